@@ -1,0 +1,320 @@
+"""FitResult: everything a fit produced and a report needs, with a lossless JSON round trip.
+
+Floats are written with ``repr`` (Python's json does), so values read back are bit-identical.
+Non-finite numbers (NaN, infinite bounds) are written as strings "nan", "inf", "-inf" so the
+file stays strict JSON. No I/O here: ``to_json``/``from_json`` work on strings.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+SCHEMA_VERSION = 1
+
+
+class ResultError(ValueError):
+    """A fit.json document does not have the expected structure."""
+
+
+def _num(x: float | None) -> float | str | None:
+    if x is None:
+        return None
+    x = float(x)
+    if math.isfinite(x):
+        return x
+    return "nan" if math.isnan(x) else ("inf" if x > 0 else "-inf")
+
+
+def _unnum(x: object, where: str) -> float:
+    if isinstance(x, bool) or not isinstance(x, int | float | str):
+        raise ResultError(f"fit.json: {where}: expected a number, found {x!r}")
+    if isinstance(x, str) and x not in ("nan", "inf", "-inf"):
+        raise ResultError(f"fit.json: {where}: expected a number, found {x!r}")
+    return float(x)
+
+
+def _opt(x: object, where: str) -> float | None:
+    return None if x is None else _unnum(x, where)
+
+
+def _array(values: np.ndarray) -> list[float | str]:
+    return [_num(v) for v in np.asarray(values, dtype=np.float64).tolist()]  # type: ignore[misc]
+
+
+def _unarray(values: object, where: str) -> np.ndarray:
+    if not isinstance(values, list):
+        raise ResultError(f"fit.json: {where}: expected a list of numbers")
+    return np.array([_unnum(v, where) for v in values], dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class ParameterEstimate:
+    """A parameter after the fit: value, standard error, 95 % interval, and where it started."""
+
+    name: str
+    unit: str
+    value: float
+    stderr: float | None
+    ci95: tuple[float, float] | None
+    min: float
+    max: float
+    vary: bool
+    initial: float
+    reference: float
+    source: str
+    description: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "unit": self.unit,
+            "value": _num(self.value),
+            "stderr": _num(self.stderr),
+            "ci95": None if self.ci95 is None else [_num(self.ci95[0]), _num(self.ci95[1])],
+            "min": _num(self.min),
+            "max": _num(self.max),
+            "vary": self.vary,
+            "initial": _num(self.initial),
+            "reference": _num(self.reference),
+            "source": self.source,
+            "description": self.description,
+        }
+
+    @classmethod
+    def from_dict(cls, name: str, d: Mapping[str, Any]) -> ParameterEstimate:
+        w = f"parameters.{name}"
+        ci = d.get("ci95")
+        return cls(
+            name=name,
+            unit=str(d["unit"]),
+            value=_unnum(d["value"], f"{w}.value"),
+            stderr=_opt(d.get("stderr"), f"{w}.stderr"),
+            ci95=None if ci is None else (_unnum(ci[0], f"{w}.ci95"), _unnum(ci[1], f"{w}.ci95")),
+            min=_unnum(d["min"], f"{w}.min"),
+            max=_unnum(d["max"], f"{w}.max"),
+            vary=bool(d["vary"]),
+            initial=_unnum(d["initial"], f"{w}.initial"),
+            reference=_unnum(d["reference"], f"{w}.reference"),
+            source=str(d["source"]),
+            description=str(d.get("description", "")),
+        )
+
+
+@dataclass(frozen=True)
+class ChannelMetrics:
+    """Agreement of one channel: RMSE [channel unit], NRMSE (RMSE / measured range), R^2."""
+
+    rmse: float
+    nrmse: float
+    r2: float
+    n: int
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"rmse": _num(self.rmse), "nrmse": _num(self.nrmse), "r2": _num(self.r2), "n": self.n}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any], where: str) -> ChannelMetrics:
+        return cls(
+            rmse=_unnum(d["rmse"], f"{where}.rmse"),
+            nrmse=_unnum(d["nrmse"], f"{where}.nrmse"),
+            r2=_unnum(d["r2"], f"{where}.r2"),
+            n=int(d["n"]),
+        )
+
+
+@dataclass(frozen=True)
+class ChannelSeries:
+    """Measured and simulated samples of one channel, with the noise used as weight."""
+
+    channel: str
+    unit: str
+    time: np.ndarray
+    measured: np.ndarray
+    simulated: np.ndarray
+    sigma: np.ndarray
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "unit": self.unit,
+            "time": _array(self.time),
+            "measured": _array(self.measured),
+            "simulated": _array(self.simulated),
+            "sigma": _array(self.sigma),
+        }
+
+    @classmethod
+    def from_dict(cls, channel: str, d: Mapping[str, Any], where: str) -> ChannelSeries:
+        return cls(
+            channel=channel,
+            unit=str(d["unit"]),
+            time=_unarray(d["time"], f"{where}.time"),
+            measured=_unarray(d["measured"], f"{where}.measured"),
+            simulated=_unarray(d["simulated"], f"{where}.simulated"),
+            sigma=_unarray(d["sigma"], f"{where}.sigma"),
+        )
+
+
+@dataclass(frozen=True)
+class NoiseSetting:
+    """The measurement noise used to weight a channel, and how it was obtained."""
+
+    sigma: float
+    unit: str
+    method: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"sigma": _num(self.sigma), "unit": self.unit, "method": self.method}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any], where: str) -> NoiseSetting:
+        return cls(_unnum(d["sigma"], f"{where}.sigma"), str(d["unit"]), str(d["method"]))
+
+
+@dataclass(frozen=True)
+class InputFile:
+    """A raw input file and its sha256 at the time of the fit."""
+
+    path: str
+    sha256: str
+
+
+Metrics = dict[str, dict[str, ChannelMetrics]]
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """The outcome of ``calib fit``; ``status`` is ``"converged"`` or ``"failed"``."""
+
+    status: Literal["converged", "failed"]
+    message: str
+    model: str
+    model_version: str
+    method: str
+    parameters: dict[str, ParameterEstimate]
+    correlation: dict[str, dict[str, float]]
+    metrics: Metrics
+    validation: Metrics
+    chisqr: float
+    redchi: float
+    aic: float
+    bic: float
+    ndata: int
+    nvarys: int
+    nfev: int
+    wall_s: float
+    warnings: tuple[str, ...]
+    inputs: tuple[InputFile, ...]
+    versions: dict[str, str]
+    command: str
+    noise: dict[str, dict[str, NoiseSetting]] = field(default_factory=dict)
+    series: dict[str, dict[str, ChannelSeries]] = field(default_factory=dict)
+    sessions: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.status not in ("converged", "failed"):
+            raise ResultError(f"fit result: status must be 'converged' or 'failed', found {self.status!r}")
+
+    @property
+    def converged(self) -> bool:
+        return self.status == "converged"
+
+    def to_dict(self) -> dict[str, Any]:
+        def metrics(m: Metrics) -> dict[str, Any]:
+            return {s: {c: v.to_dict() for c, v in ch.items()} for s, ch in m.items()}
+
+        return {
+            "schema": SCHEMA_VERSION,
+            "status": self.status,
+            "message": self.message,
+            "model": self.model,
+            "model_version": self.model_version,
+            "method": self.method,
+            "parameters": {n: p.to_dict() for n, p in self.parameters.items()},
+            "correlation": {a: {b: _num(r) for b, r in row.items()} for a, row in self.correlation.items()},
+            "metrics": metrics(self.metrics),
+            "validation": metrics(self.validation),
+            "chisqr": _num(self.chisqr),
+            "redchi": _num(self.redchi),
+            "aic": _num(self.aic),
+            "bic": _num(self.bic),
+            "ndata": self.ndata,
+            "nvarys": self.nvarys,
+            "nfev": self.nfev,
+            "wall_s": _num(self.wall_s),
+            "warnings": list(self.warnings),
+            "inputs": [{"path": i.path, "sha256": i.sha256} for i in self.inputs],
+            "versions": dict(self.versions),
+            "command": self.command,
+            "noise": {s: {c: n.to_dict() for c, n in ch.items()} for s, ch in self.noise.items()},
+            "series": {s: {c: v.to_dict() for c, v in ch.items()} for s, ch in self.series.items()},
+            "sessions": self.sessions,
+        }
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=1, allow_nan=False)
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> FitResult:
+        try:
+            def metrics(m: Mapping[str, Any], key: str) -> Metrics:
+                return {
+                    s: {c: ChannelMetrics.from_dict(v, f"{key}.{s}.{c}") for c, v in ch.items()}
+                    for s, ch in m.items()
+                }
+
+            if d.get("schema") != SCHEMA_VERSION:
+                raise ResultError(
+                    f"fit.json: schema must be {SCHEMA_VERSION}, found {d.get('schema')!r}"
+                )
+            return cls(
+                status=d["status"],
+                message=str(d["message"]),
+                model=str(d["model"]),
+                model_version=str(d["model_version"]),
+                method=str(d["method"]),
+                parameters={n: ParameterEstimate.from_dict(n, p) for n, p in d["parameters"].items()},
+                correlation={
+                    a: {b: _unnum(r, f"correlation.{a}.{b}") for b, r in row.items()}
+                    for a, row in d["correlation"].items()
+                },
+                metrics=metrics(d["metrics"], "metrics"),
+                validation=metrics(d["validation"], "validation"),
+                chisqr=_unnum(d["chisqr"], "chisqr"),
+                redchi=_unnum(d["redchi"], "redchi"),
+                aic=_unnum(d["aic"], "aic"),
+                bic=_unnum(d["bic"], "bic"),
+                ndata=int(d["ndata"]),
+                nvarys=int(d["nvarys"]),
+                nfev=int(d["nfev"]),
+                wall_s=_unnum(d["wall_s"], "wall_s"),
+                warnings=tuple(str(w) for w in d["warnings"]),
+                inputs=tuple(InputFile(str(i["path"]), str(i["sha256"])) for i in d["inputs"]),
+                versions={str(k): str(v) for k, v in d["versions"].items()},
+                command=str(d["command"]),
+                noise={
+                    s: {c: NoiseSetting.from_dict(n, f"noise.{s}.{c}") for c, n in ch.items()}
+                    for s, ch in d.get("noise", {}).items()
+                },
+                series={
+                    s: {c: ChannelSeries.from_dict(c, v, f"series.{s}.{c}") for c, v in ch.items()}
+                    for s, ch in d.get("series", {}).items()
+                },
+                sessions=dict(d.get("sessions", {})),
+            )
+        except KeyError as missing:
+            raise ResultError(f"fit.json: missing field {missing}") from None
+
+    @classmethod
+    def from_json(cls, text: str) -> FitResult:
+        try:
+            document = json.loads(text)
+        except json.JSONDecodeError as error:
+            raise ResultError(f"fit.json: not valid JSON: {error}") from None
+        if not isinstance(document, dict):
+            raise ResultError("fit.json: expected a JSON object at the top level")
+        return cls.from_dict(document)

@@ -1,0 +1,4 @@
+"""Raw lab files -> Recording: readers, the session manifest, unit conversion.
+
+Readers only read and rename to canonical channels; conversions are numerics on arrays.
+"""

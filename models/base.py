@@ -1,0 +1,110 @@
+"""What every device model declares, and the Simulation it returns.
+
+A device is an object with declared parameters, inputs and outputs and a
+``simulate(params, protocol, time, setup)`` method; calib and the CLI rely on nothing else.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any, Protocol as TypingProtocol
+
+import numpy as np
+
+from models.errors import SimulationError
+from models.parameters import ParameterSet, ParamSpec
+from models.protocol import Protocol
+
+
+@dataclass(frozen=True)
+class InputSpec:
+    """An input a device accepts: its name and the protocol kinds it can be given as."""
+
+    name: str
+    kinds: tuple[str, ...]
+    description: str
+
+
+@dataclass(frozen=True)
+class OutputSpec:
+    """An output channel of a device, with its unit (the channel table's SI unit)."""
+
+    name: str
+    unit: str
+    description: str
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """A device's reference experiment: protocol, setup description and duration."""
+
+    description: str
+    protocol: Protocol
+    geometry: Mapping[str, Any]
+    ambient_c: float
+    t_end: float
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """Simulated outputs of a device at the requested times.
+
+    ``outputs`` maps channel -> values; ``units`` maps channel -> unit (``models.base.OutputSpec``).
+    """
+
+    device: str
+    time: np.ndarray
+    outputs: Mapping[str, np.ndarray]
+    units: Mapping[str, str]
+    info: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        time = np.asarray(self.time, dtype=np.float64)
+        for name, values in self.outputs.items():
+            if np.shape(values) != time.shape:
+                raise SimulationError(
+                    f"{self.device}: output '{name}' has shape {np.shape(values)}, "
+                    f"time has {time.shape}"
+                )
+            if name not in self.units:
+                raise SimulationError(f"{self.device}: output '{name}' has no unit")
+        object.__setattr__(self, "time", time)
+        object.__setattr__(self, "outputs", MappingProxyType(dict(self.outputs)))
+        object.__setattr__(self, "units", MappingProxyType(dict(self.units)))
+        object.__setattr__(self, "info", MappingProxyType(dict(self.info)))
+
+    def __getitem__(self, channel: str) -> np.ndarray:
+        try:
+            return self.outputs[channel]
+        except KeyError:
+            raise KeyError(
+                f"{self.device} simulation has no output '{channel}'; "
+                f"outputs: {', '.join(self.outputs)}"
+            ) from None
+
+
+class Device(TypingProtocol):
+    """The interface of a device model (structural: any object with these members)."""
+
+    name: str
+    description: str
+    parameters: tuple[ParamSpec, ...]
+    default_free: tuple[str, ...]
+    inputs: tuple[InputSpec, ...]
+    outputs: tuple[OutputSpec, ...]
+
+    def setup(self, geometry: Mapping[str, Any], ambient_c: float) -> Any:
+        """Validate the manifest's geometry/load description; SetupError names the key."""
+        ...
+
+    def simulate(
+        self, params: ParameterSet, protocol: Protocol, time: np.ndarray, setup: Any
+    ) -> Simulation:
+        """Outputs at ``time`` [s] for ``protocol``; raises SimulationError on failure."""
+        ...
+
+    def seed_experiment(self) -> Experiment:
+        """The experiment ``calib simulate MODEL`` runs without a protocol file."""
+        ...

@@ -1,0 +1,1 @@
+"""Phase kinetics and constitutive laws, one law per module."""

@@ -1,0 +1,1 @@
+"""Devices: one per file, each composing laws, thermal model and elements into a Device."""

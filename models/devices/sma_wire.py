@@ -1,0 +1,202 @@
+"""``sma_wire``: a Joule-heated NiTi wire against a dead weight, a bias spring, or blocked.
+
+The building block of the seed 000 snake joints and of most bench wire rigs. Inputs: a current
+or voltage protocol. Outputs: temperature, martensite fraction, stress, strain, contraction,
+force, and the electrical quantity that is not imposed (voltage for a current drive).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from models.base import Experiment, InputSpec, OutputSpec, Simulation
+from models.elements.wire import (
+    STANDARD_GRAVITY,
+    WireGeometry,
+    WireLoad,
+    WireMaterial,
+    integrate_wire,
+)
+from models.errors import ProtocolError, SetupError
+from models.grid import integration_grid
+from models.parameter_sets import FLEXINOL_WIRE
+from models.parameters import ParameterSet, ParamSpec
+from models.protocol import Protocol
+
+VERSION = "1"
+DEFAULT_MAX_STEP = 0.02  # s; halving it changes every output by < 1e-5 of its range (tests/unit/models)
+
+_DECLARED = [
+    # name, unit, lower, upper, description
+    ("As", "degC", -50.0, 250.0, "austenite start temperature at zero stress"),
+    ("Af", "degC", -50.0, 250.0, "austenite finish temperature at zero stress"),
+    ("Ms", "degC", -50.0, 250.0, "martensite start temperature at zero stress"),
+    ("Mf", "degC", -50.0, 250.0, "martensite finish temperature at zero stress"),
+    ("CA", "Pa/degC", 1e5, 1e8, "stress influence on the austenite temperatures"),
+    ("CM", "Pa/degC", 1e5, 1e8, "stress influence on the martensite temperatures"),
+    ("Ea", "Pa", 1e9, 2e11, "Young's modulus of austenite"),
+    ("Em", "Pa", 1e9, 2e11, "Young's modulus of martensite"),
+    ("eps_L", "1", 0.0, 0.1, "maximum recoverable (transformation) strain"),
+    ("Theta", "Pa/degC", -5e6, 5e6, "thermoelastic coefficient"),
+    ("h", "W/(m^2*K)", 1.0, 5000.0, "convection coefficient (effective)"),
+    ("c_p", "J/(kg*K)", 100.0, 2000.0, "specific heat"),
+    ("rho", "kg/m^3", 4000.0, 9000.0, "density"),
+    ("rho_eA", "ohm*m", 1e-7, 3e-6, "electrical resistivity of austenite"),
+    ("rho_eM", "ohm*m", 1e-7, 3e-6, "electrical resistivity of martensite"),
+    ("dH", "J/kg", 0.0, 1e5, "latent heat of transformation (0 switches it off)"),
+]
+
+PARAMETERS: tuple[ParamSpec, ...] = tuple(
+    ParamSpec(name, unit, FLEXINOL_WIRE[name][0], lo, hi, text, FLEXINOL_WIRE[name][1])
+    for name, unit, lo, hi, text in _DECLARED
+)
+
+OUTPUTS: tuple[OutputSpec, ...] = (
+    OutputSpec("temperature", "degC", "wire temperature"),
+    OutputSpec("martensite_fraction", "1", "martensite volume fraction"),
+    OutputSpec("stress", "Pa", "axial stress in the wire"),
+    OutputSpec("strain", "1", "axial strain from the austenite length"),
+    OutputSpec("displacement", "m", "contraction from the installed length, positive when shortening"),
+    OutputSpec("force", "N", "axial force in the wire"),
+    OutputSpec("current", "A", "current through the wire"),
+    OutputSpec("voltage", "V", "voltage across the wire"),
+)
+
+
+@dataclass(frozen=True)
+class WireSetup:
+    """Validated geometry, load and ambient temperature of one wire rig."""
+
+    geometry: WireGeometry
+    load: WireLoad
+    ambient_c: float
+
+
+def _number(mapping: Mapping[str, Any], key: str, where: str) -> float:
+    value = mapping.get(key)
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise SetupError(f"{where}.{key}: expected a number, found {value!r}")
+    return float(value)
+
+
+def _only_keys(mapping: Mapping[str, Any], allowed: set[str], where: str) -> None:
+    unknown = set(mapping) - allowed
+    if unknown:
+        raise SetupError(
+            f"{where}.{sorted(unknown)[0]}: unknown key; expected one of: {', '.join(sorted(allowed))}"
+        )
+
+
+def parse_load(load: Mapping[str, Any]) -> WireLoad:
+    """WireLoad from ``{kind: dead_weight, mass_kg}``, ``{kind: bias_spring, stiffness_n_per_m,
+    preload_n}`` or ``{kind: blocked, preload_n?}``."""
+    where = "geometry.load"
+    if not isinstance(load, Mapping):
+        raise SetupError(f"{where}: expected a mapping with a 'kind'")
+    kind = load.get("kind")
+    if kind == "dead_weight":
+        _only_keys(load, {"kind", "mass_kg"}, where)
+        return WireLoad("dead_weight", _number(load, "mass_kg", where) * STANDARD_GRAVITY)
+    if kind == "bias_spring":
+        _only_keys(load, {"kind", "stiffness_n_per_m", "preload_n"}, where)
+        return WireLoad(
+            "bias_spring", _number(load, "preload_n", where), _number(load, "stiffness_n_per_m", where)
+        )
+    if kind == "blocked":
+        _only_keys(load, {"kind", "preload_n"}, where)
+        preload = _number(load, "preload_n", where) if "preload_n" in load else 0.0
+        return WireLoad("blocked", preload)
+    raise SetupError(f"{where}.kind: expected dead_weight, bias_spring or blocked, found {kind!r}")
+
+
+class SmaWire:
+    """The ``sma_wire`` device (see the module docstring)."""
+
+    name = "sma_wire"
+    version = VERSION
+    description = "Joule-heated NiTi wire (Liang-Rogers kinetics) against a dead weight, bias spring or block"
+    seed = "000"
+    parameters = PARAMETERS
+    default_free = ("As", "Af", "CA", "h")
+    inputs = (InputSpec("drive", ("current", "voltage"), "heating current [A] or voltage [V]"),)
+    outputs = OUTPUTS
+
+    def setup(self, geometry: Mapping[str, Any], ambient_c: float) -> WireSetup:
+        """WireSetup from the manifest's ``geometry: {wire: {diameter_m, length_m}, load: {...}}``."""
+        _only_keys(geometry, {"wire", "load"}, "geometry")
+        wire = geometry.get("wire")
+        if not isinstance(wire, Mapping):
+            raise SetupError("geometry.wire: expected {diameter_m, length_m}")
+        _only_keys(wire, {"diameter_m", "length_m"}, "geometry.wire")
+        if "load" not in geometry:
+            raise SetupError("geometry.load: required (dead_weight, bias_spring or blocked)")
+        if not math.isfinite(ambient_c):
+            raise SetupError(f"ambient_c: must be finite, found {ambient_c!r}")
+        return WireSetup(
+            WireGeometry(_number(wire, "diameter_m", "geometry.wire"), _number(wire, "length_m", "geometry.wire")),
+            parse_load(geometry["load"]),
+            float(ambient_c),
+        )
+
+    def simulate(
+        self,
+        params: ParameterSet,
+        protocol: Protocol,
+        time: np.ndarray,
+        setup: WireSetup,
+        max_step: float = DEFAULT_MAX_STEP,
+    ) -> Simulation:
+        """Outputs at ``time`` [s]; the wire starts at rest at t = min(0, time[0])."""
+        if protocol.kind not in ("current", "voltage"):
+            raise ProtocolError(
+                f"sma_wire: the drive must be a current or voltage protocol, found '{protocol.kind}'"
+            )
+        material = WireMaterial(**{spec.name: params[spec.name] for spec in PARAMETERS})
+        grid, index = integration_grid(np.asarray(time, dtype=float), protocol.time, max_step)
+        midpoints = 0.5 * (grid[:-1] + grid[1:])
+        drive = protocol.value_at(midpoints)
+        history = integrate_wire(
+            material, setup.geometry, setup.load, setup.ambient_c, protocol.kind, grid, drive
+        )
+        imposed = np.append(drive, drive[-1])[index]
+        resistance = history.resistance[index]
+        if protocol.kind == "current":
+            current, voltage = imposed, imposed * resistance
+        else:
+            current, voltage = imposed / resistance, imposed
+        outputs = {
+            "temperature": history.temperature[index],
+            "martensite_fraction": history.martensite_fraction[index],
+            "stress": history.stress[index],
+            "strain": history.strain[index],
+            "displacement": history.displacement[index],
+            "force": history.force[index],
+            "current": current,
+            "voltage": voltage,
+        }
+        return Simulation(
+            self.name,
+            grid[index],
+            outputs,
+            {o.name: o.unit for o in OUTPUTS},
+            {"steps": grid.size - 1, "max_step_s": max_step},
+        )
+
+    def seed_experiment(self) -> Experiment:
+        """0.254 mm Flexinol wire, 100 mm, bias spring 1000 N/m, 3 N preload: 0.6 A for 8 s."""
+        return Experiment(
+            description="Flexinol 0.010 in wire, 100 mm, bias spring 1000 N/m at 3 N preload; "
+            "0.6 A from 1 s to 9 s, then cooling",
+            protocol=Protocol.steps("current", "A", [[0.0, 0.0], [1.0, 0.6], [9.0, 0.0]]),
+            geometry={
+                "wire": {"diameter_m": 2.54e-4, "length_m": 0.10},
+                "load": {"kind": "bias_spring", "stiffness_n_per_m": 1000.0, "preload_n": 3.0},
+            },
+            ambient_c=23.0,
+            t_end=25.0,
+        )

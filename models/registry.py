@@ -1,0 +1,16 @@
+"""The explicit registry of devices: name -> device object (no inference, no elif chains)."""
+
+from __future__ import annotations
+
+from models.base import Device
+from models.devices.sma_wire import SmaWire
+
+DEVICES: dict[str, Device] = {device.name: device for device in (SmaWire(),)}
+
+
+def get_device(name: str) -> Device:
+    """The device called ``name``; KeyError lists the registered names."""
+    try:
+        return DEVICES[name]
+    except KeyError:
+        raise KeyError(f"unknown model '{name}'; available: {', '.join(sorted(DEVICES))}") from None
