@@ -78,8 +78,9 @@ def bias_spring_session(rng: np.random.Generator) -> None:
     manifest = {
         "session": "wire-bias-spring",
         "device": "sma_wire",
-        "description": "Flexinol-like 0.010 in wire on a 1 N/mm bias spring: full cycle at "
-        "620 mA, then a partial heating at 560 mA (minor loop)",
+        "description": "Flexinol-like 0.010 in wire on a 1 N/mm bias spring, 680 mA: a full "
+        "cycle (1-9 s), then a 4 s pulse that stops half way through the transformation "
+        "(a minor loop)",
         "ambient_c": 23.0,
         "geometry": {
             "wire": {"diameter_m": 2.54e-4, "length_m": 0.10},
@@ -88,7 +89,7 @@ def bias_spring_session(rng: np.random.Generator) -> None:
         "protocol": {
             "kind": "current",
             "unit": "A",
-            "steps": [[0.0, 0.0], [1.0, 0.62], [9.0, 0.0], [16.0, 0.56], [21.5, 0.0]],
+            "steps": [[0.0, 0.0], [1.0, 0.68], [9.0, 0.0], [17.0, 0.68], [21.0, 0.0]],
         },
         "sensors": {
             "logger": {
@@ -103,7 +104,7 @@ def bias_spring_session(rng: np.random.Generator) -> None:
             }
         },
     }
-    time, sim = simulate(manifest, duration=32.0, rate_hz=50.0)
+    time, sim = simulate(manifest, duration=34.0, rate_hz=50.0)
     sensors = {
         "displacement": Sensor("x_mm", "mm", 1e3, noise=0.005, resolution=0.001),
         "temperature": Sensor("T_C", "degC", 1.0, noise=0.3, resolution=0.1),

@@ -1,7 +1,8 @@
 session: wire-bias-spring
 device: sma_wire
-description: 'Flexinol-like 0.010 in wire on a 1 N/mm bias spring: full cycle at 620
-  mA, then a partial heating at 560 mA (minor loop)'
+description: 'Flexinol-like 0.010 in wire on a 1 N/mm bias spring, 680 mA: a full
+  cycle (1-9 s), then a 4 s pulse that stops half way through the transformation (a
+  minor loop)'
 ambient_c: 23.0
 geometry:
   wire:
@@ -18,12 +19,12 @@ protocol:
   - - 0.0
     - 0.0
   - - 1.0
-    - 0.62
+    - 0.68
   - - 9.0
     - 0.0
-  - - 16.0
-    - 0.56
-  - - 21.5
+  - - 17.0
+    - 0.68
+  - - 21.0
     - 0.0
 sensors:
   logger:

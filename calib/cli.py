@@ -1,0 +1,232 @@
+"""The ``calib`` command line: parse arguments, call one library function, map errors to exits.
+
+Exit codes (DESIGN.md): 0 success; 1 the work ran but failed (a fit that did not converge,
+results still written); 2 bad input or usage. Bad input prints one line to stderr; any other
+exception is a bug and keeps its traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from rich.console import Console
+from rich.markup import escape
+from rich.table import Table
+
+from calib import __version__
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def _bad_input_errors() -> tuple[type[BaseException], ...]:
+    from calib.errors import CalibError
+    from calib.result import ResultError
+    from ingest.errors import IngestError
+    from models.errors import ParameterError, ProtocolError, SetupError
+
+    return (CalibError, ResultError, IngestError, ParameterError, ProtocolError, SetupError)
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="calib", description="Calibrate SMA actuator models against lab recordings.")
+    parser.add_argument("--version", action="version", version=f"calib (smacal) {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    models = sub.add_parser("models", help="list the devices, their inputs, outputs and parameters")
+    models.add_argument("--json", action="store_true", help="print JSON instead of tables")
+
+    sim = sub.add_parser("simulate", help="simulate a device into a CSV table")
+    sim.add_argument("model", help="a name from `calib models`")
+    _add_parameter_options(sim)
+    sim.add_argument("--protocol", type=Path, help="protocol YAML (default: the seed experiment's)")
+    sim.add_argument("--session", type=Path, help="take geometry, load and protocol from this session")
+    sim.add_argument("--t-end", type=float, help="end time [s]")
+    sim.add_argument("--dt", type=float, default=0.01, help="output spacing [s] (default 0.01)")
+    sim.add_argument("--out", type=Path, required=True, help="CSV file to write")
+
+    fit = sub.add_parser("fit", help="fit a model to one or more sessions")
+    fit.add_argument("sessions", nargs="+", type=Path, metavar="SESSION", help="session folder or session.yaml")
+    fit.add_argument("--model", help="device to fit (default: the sessions' device)")
+    _add_parameter_options(fit)
+    fit.add_argument("--free", help="comma-separated names of the parameters to fit (default: the model's)")
+    fit.add_argument("--method", default="least_squares", choices=["least_squares"], help="minimiser")
+    fit.add_argument("--max-nfev", type=int, help="stop after this many model evaluations")
+    fit.add_argument("--out", type=Path, required=True, help="folder for fit.json and report.html")
+
+    report = sub.add_parser("report", help="write the HTML report of a fit.json")
+    report.add_argument("fit_json", type=Path, metavar="FIT.json")
+    report.add_argument("--out", type=Path, required=True, help="HTML file to write")
+
+    demo = sub.add_parser("demo", help="fit the bundled example sessions and write their reports")
+    demo.add_argument("--out", type=Path, default=Path("demo-out"), help="output folder (default demo-out)")
+    demo.add_argument("--examples", type=Path, help="folder of example sessions (default: examples/)")
+    return parser
+
+
+def _add_parameter_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--params", type=Path, help="parameter YAML: {NAME: VALUE} or {NAME: {value, min, max, vary}}")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="override one parameter value")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``calib`` console script."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = _parser().parse_args(argv)
+    command = "calib " + shlex.join(argv)
+    handlers = {"models": _models, "simulate": _simulate, "fit": _fit, "report": _report, "demo": _demo}
+    try:
+        return handlers[args.command](args, command)
+    except _bad_input_errors() as error:
+        print(f"calib {args.command}: error: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+def _models(args: argparse.Namespace, command: str) -> int:
+    from calib.catalog_models import describe_models
+
+    models = describe_models()
+    if args.json:
+        print(json.dumps(models, indent=1))
+        return EXIT_OK
+    console = _console()
+    for m in models:
+        console.print(f"[bold]{m['name']}[/bold] (seed {m['seed']}): {escape(m['description'])}")
+        console.print("  inputs: " + escape("; ".join(f"{i['name']} ({'/'.join(i['kinds'])})" for i in m["inputs"])))
+        console.print("  outputs: " + escape(", ".join(f"{o['name']} [{o['unit']}]" for o in m["outputs"])))
+        table = Table("parameter", "unit", "default", "min", "max", "source", caption="* fitted by default")
+        for p in m["parameters"]:
+            name = p["name"] + (" *" if p["name"] in m["default_free"] else "")
+            table.add_row(name, p["unit"], f"{p['default']:.6g}", f"{p['min']:.6g}", f"{p['max']:.6g}", escape(p["source"]))
+        console.print(table)
+    return EXIT_OK
+
+
+def _simulate(args: argparse.Namespace, command: str) -> int:
+    from calib.pipeline import initial_parameters, resolve_device
+    from calib.simulate_run import run_simulation, simulation_table, summary_rows
+    from reports.write import atomic_write_text
+
+    params = initial_parameters(resolve_device(args.model), args.params, args.set)
+    run = run_simulation(args.model, params, args.protocol, args.session, args.t_end, args.dt)
+    atomic_write_text(args.out, simulation_table(run.simulation))
+    table = Table("output", "unit", "min", "max", "final", title=escape(f"{args.model}: {run.description}"))
+    for name, unit, lo, hi, last in summary_rows(run.simulation):
+        table.add_row(name, unit, f"{lo:.5g}", f"{hi:.5g}", f"{last:.5g}")
+    _console().print(table)
+    print(f"wrote {args.out}")
+    return EXIT_OK
+
+
+def _fit(args: argparse.Namespace, command: str) -> int:
+    from calib.config import parse_free_option
+    from calib.pipeline import ParameterChoices, fit_sessions
+    from reports.write import atomic_write_text, write_report
+
+    choices = ParameterChoices(args.params, tuple(args.set), parse_free_option(args.free))
+    with _Progress(f"fitting {len(args.sessions)} session(s)") as progress:
+        result = fit_sessions(args.sessions, args.model, choices, args.max_nfev, progress.update, command)
+    atomic_write_text(args.out / "fit.json", result.to_json())
+    write_report(result, args.out / "report.html")
+    _print_result(result)
+    print(f"wrote {args.out / 'fit.json'} and {args.out / 'report.html'}")
+    return EXIT_OK if result.converged else EXIT_FAILED
+
+
+def _report(args: argparse.Namespace, command: str) -> int:
+    from calib.result import FitResult, ResultError
+    from reports.write import write_report
+
+    try:
+        text = args.fit_json.read_text(encoding="utf-8")
+    except OSError as error:
+        raise ResultError(f"{args.fit_json}: cannot read: {error.strerror}") from None
+    write_report(FitResult.from_json(text), args.out)
+    print(f"wrote {args.out}")
+    return EXIT_OK
+
+
+def _demo(args: argparse.Namespace, command: str) -> int:
+    from calib.demo import EXAMPLES, run_demo
+
+    def progress_for(name: str) -> _Progress:
+        return _Progress(f"fitting example {name}")
+
+    fits = []
+    for fit in run_demo(args.out, args.examples or EXAMPLES, _ProgressFactory(progress_for), command):
+        _print_result(fit.result, fit.truth)
+        fits.append(fit)
+    print(f"wrote {args.out / 'index.html'}")
+    return EXIT_OK if all(f.result.converged for f in fits) else EXIT_FAILED
+
+
+class _Progress:
+    """A one-line status on stderr with the number of model evaluations so far."""
+
+    def __init__(self, what: str) -> None:
+        self.what = what
+        self.console = Console(stderr=True)
+        self.status = self.console.status(f"{what}: starting")
+
+    def __enter__(self) -> _Progress:
+        self.status.__enter__()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.status.__exit__(*exc)
+
+    def update(self, nfev: int) -> None:
+        self.status.update(f"{self.what}: {nfev} model evaluations")
+
+
+class _ProgressFactory:
+    """Gives run_demo a progress callback per example, each shown while its fit runs."""
+
+    def __init__(self, make: object) -> None:
+        self.make = make
+        self.current: _Progress | None = None
+
+    def __call__(self, name: str):  # noqa: ANN204
+        if self.current is not None:
+            self.current.__exit__(None, None, None)
+        self.current = self.make(name)  # type: ignore[operator]
+        self.current.__enter__()
+        return self.current.update
+
+
+def _console() -> Console:
+    """Console on stdout; at least 120 columns wide when stdout is not a terminal."""
+    console = Console()
+    return console if console.is_terminal else Console(width=max(console.width, 120))
+
+
+def _print_result(result, truth: dict[str, float] | None = None) -> None:  # noqa: ANN001
+    console = _console()
+    session = ", ".join(result.sessions)
+    colour = "green" if result.converged else "red"
+    console.print(f"[bold]{escape(session)}[/bold] {result.model}: [{colour}]{result.status}[/{colour}] "
+                  f"({escape(result.message)}); reduced chi-square {result.redchi:.3g}, {result.nfev} evaluations, "
+                  f"{result.wall_s:.1f} s")
+    columns = ["parameter", "unit", "value", "stderr", "95 % interval"] + (["truth", "(fit - truth)/stderr"] if truth else [])
+    table = Table(*columns)
+    for name, p in result.parameters.items():
+        if not p.vary:
+            continue
+        row = [name, p.unit, f"{p.value:.5g}", f"{p.stderr:.3g}" if p.stderr else "—",
+               f"[{p.ci95[0]:.5g}, {p.ci95[1]:.5g}]" if p.ci95 else "—"]
+        if truth:
+            t = truth.get(name)
+            row += [f"{t:.5g}" if t is not None else "—",
+                    f"{(p.value - t) / p.stderr:+.2f}" if t is not None and p.stderr else "—"]
+        table.add_row(*(escape(cell) for cell in row))
+    console.print(table)
+    for warning in result.warnings:
+        console.print(f"[yellow]warning:[/yellow] {escape(warning)}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,80 @@
+"""``calib demo``: fit every bundled example session and write its report and an index page."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from calib.errors import CalibError
+from calib.fit import Progress
+from calib.pipeline import fit_sessions
+from calib.result import FitResult
+from reports.html import IndexEntry
+from reports.write import atomic_write_text, write_index, write_report
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+@dataclass(frozen=True)
+class DemoFit:
+    """One example: its session folder, the fit, where the report went, the known truth."""
+
+    folder: Path
+    result: FitResult
+    report: Path
+    truth: dict[str, float]
+
+
+def example_sessions(root: Path = EXAMPLES) -> list[Path]:
+    """Session folders under ``root`` (each holds a session.yaml), sorted by name."""
+    if not root.is_dir():
+        raise CalibError(f"{root}: examples folder not found (run from a source checkout, or give --examples)")
+    folders = sorted(p.parent for p in root.glob("*/session.yaml"))
+    if not folders:
+        raise CalibError(f"{root}: no example sessions (*/session.yaml)")
+    return folders
+
+
+def read_truth(folder: Path) -> dict[str, float]:
+    """The parameters an example was generated with (``truth.yaml``), or {} without one."""
+    path = folder / "truth.yaml"
+    if not path.is_file():
+        return {}
+    document = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+    return {str(k): float(v) for k, v in (document.get("parameters") or {}).items()}
+
+
+def run_demo(
+    out: Path,
+    examples: Path = EXAMPLES,
+    progress_for: Callable[[str], Progress] | None = None,
+    command: str = "calib demo",
+) -> list[DemoFit]:
+    """Fit each example with its device's defaults; write OUT/<session>/{fit.json,report.html}."""
+    fits = []
+    for folder in example_sessions(examples):
+        progress = progress_for(folder.name) if progress_for else None
+        result = fit_sessions([folder], progress=progress, command=command)
+        session = next(iter(result.sessions))
+        target = out / session
+        atomic_write_text(target / "fit.json", result.to_json())
+        report = write_report(result, target / "report.html")
+        fits.append(DemoFit(folder, result, report, read_truth(folder)))
+    entries = [
+        IndexEntry(
+            session=next(iter(f.result.sessions)),
+            model=f.result.model,
+            status=f.result.status,
+            report_href=f"{f.report.parent.name}/{f.report.name}",
+            redchi=f.result.redchi,
+            summary=", ".join(
+                f"{n} = {p.value:.4g} {p.unit}" for n, p in f.result.parameters.items() if p.vary
+            ),
+        )
+        for f in fits
+    ]
+    write_index(entries, out / "index.html")
+    return fits

@@ -1,0 +1,145 @@
+"""From session folders to a FitResult: load, pick targets and weights, fit, add provenance.
+
+This is where ingest meets models: a Session's Recording and protocol become the
+ExperimentData of a Problem.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from calib.config import apply_overrides
+from calib.errors import CalibError
+from calib.fit import Progress, fit
+from calib.problem import ExperimentData, Problem, Target
+from calib.result import FitResult, InputFile
+from calib.versions import software_versions
+from ingest.noise import estimate_noise_sigma
+from ingest.session import ProtocolData, Session, load_session
+from models.base import Device
+from models.errors import SetupError
+from models.parameters import ParameterSet
+from models.protocol import Protocol
+from models.registry import get_device
+
+SIGMA_ESTIMATED = "estimated from the data (MAD of second differences)"
+SIGMA_MANIFEST = "given in session.yaml"
+SIGMA_TRACE = "per-sample, from the recording"
+
+
+def resolve_device(name: str) -> Device:
+    """The registered device ``name``; CalibError lists the available ones."""
+    try:
+        return get_device(name)
+    except KeyError as error:
+        raise CalibError(str(error.args[0])) from None
+
+
+def to_protocol(data: ProtocolData) -> Protocol:
+    """models.Protocol from the protocol ingest read (same arrays, same units)."""
+    return Protocol(data.kind, data.unit, data.time, data.values, data.interpolation)
+
+
+def targets_of(session: Session, device: Device) -> tuple[Target, ...]:
+    """Measured channels the device predicts (not the imposed drive), with their noise."""
+    recording = session.recording
+    predicted = {o.name: o.unit for o in device.outputs}
+    names = [c for c in recording.channels if c in predicted and c != session.protocol.kind]
+    if not names:
+        raise CalibError(
+            f"{session.manifest_path}: no measured channel that model '{device.name}' predicts; "
+            f"channels: {', '.join(recording.channels) or 'none'}; model outputs: {', '.join(predicted)}"
+        )
+    targets = []
+    for name in names:
+        trace = recording[name]
+        if trace.sigma is not None:
+            sigma, method = trace.sigma, SIGMA_TRACE
+        elif name in session.sigmas:
+            sigma, method = session.sigmas[name], SIGMA_MANIFEST
+        else:
+            try:
+                sigma, method = estimate_noise_sigma(trace.values), SIGMA_ESTIMATED
+            except ValueError as error:
+                raise CalibError(f"{session.manifest_path}: channel '{name}': {error}") from None
+        sigma_array = trace.values * 0.0 + sigma
+        targets.append(Target(name, trace.unit, trace.time, trace.values, sigma_array, method))
+    return tuple(targets)
+
+
+def setup_of(session: Session, device: Device) -> object:
+    """The device's validated setup from the session's geometry; the device must match."""
+    manifest = session.manifest
+    if manifest.device != device.name:
+        raise CalibError(
+            f"{session.manifest_path}: device is '{manifest.device}' but the command asks for "
+            f"model '{device.name}'"
+        )
+    try:
+        return device.setup(manifest.geometry, manifest.ambient_c)
+    except SetupError as error:
+        raise CalibError(f"{session.manifest_path}: {error}") from None
+
+
+def experiment_of(session: Session, device: Device) -> ExperimentData:
+    """ExperimentData of one session for ``device``: setup, protocol, targets with noise."""
+    manifest = session.manifest
+    setup = setup_of(session, device)
+    meta = {
+        "path": str(session.folder),
+        "device": manifest.device,
+        "ambient_c": manifest.ambient_c,
+        "description": manifest.description or "",
+        "geometry": manifest.geometry,
+    }
+    return ExperimentData(manifest.session, setup, to_protocol(session.protocol), targets_of(session, device), meta)
+
+
+def initial_parameters(
+    device: Device,
+    params_file: str | Path | None = None,
+    set_items: Sequence[str] = (),
+    free: tuple[str, ...] | None = None,
+) -> ParameterSet:
+    """The device's defaults with its default free set, then the user's overrides."""
+    params = ParameterSet.from_specs(device.parameters, device.default_free)
+    return apply_overrides(params, params_file, set_items, free)
+
+
+@dataclass(frozen=True)
+class ParameterChoices:
+    """The user's parameter options: a P.yaml, ``--set NAME=VALUE`` items, ``--free`` names."""
+
+    params_file: Path | None = None
+    set_items: tuple[str, ...] = ()
+    free: tuple[str, ...] | None = None
+
+
+def fit_sessions(
+    session_paths: Sequence[str | Path],
+    model: str | None = None,
+    choices: ParameterChoices = ParameterChoices(),
+    max_nfev: int | None = None,
+    progress: Progress | None = None,
+    command: str = "",
+) -> FitResult:
+    """Fit ``model`` (default: the sessions' device) to the sessions.
+
+    Parameters start from the device's defaults and default free set, then ``choices``.
+    The result carries the inputs with their sha256, the software versions and ``command``.
+    """
+    sessions = [load_session(p) for p in session_paths]
+    device = resolve_device(model if model is not None else sessions[0].manifest.device)
+    params = initial_parameters(device, choices.params_file, choices.set_items, choices.free)
+    names = [s.manifest.session for s in sessions]
+    duplicated = sorted({n for n in names if names.count(n) > 1})
+    if duplicated:
+        raise CalibError(f"session id '{duplicated[0]}' is given more than once")
+    experiments = tuple(experiment_of(s, device) for s in sessions)
+    problem = Problem(device, experiments, params)
+    result, _ = fit(problem, max_nfev=max_nfev, progress=progress)
+    inputs = tuple(InputFile(f.path, f.sha256) for s in sessions for f in s.inputs)
+    return dataclasses.replace(result, inputs=inputs, versions=software_versions(), command=command)

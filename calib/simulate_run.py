@@ -1,0 +1,78 @@
+"""``calib simulate``: run a device from a protocol (or its seed experiment) into a CSV table."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from calib.errors import CalibError
+from calib.pipeline import resolve_device, setup_of, to_protocol
+from ingest.session import load_protocol_file, load_session
+from models.base import Simulation
+from models.errors import SetupError
+from models.parameters import ParameterSet
+
+DEFAULT_DT = 0.01  # s, output spacing of calib simulate
+TAIL_S = 10.0  # s simulated after a protocol's last break point when --t-end is not given
+
+
+@dataclass(frozen=True)
+class SimulationRun:
+    """A simulation and a one-paragraph description of what was simulated."""
+
+    simulation: Simulation
+    description: str
+
+
+def run_simulation(
+    model: str,
+    params: ParameterSet,
+    protocol_file: str | Path | None = None,
+    session: str | Path | None = None,
+    t_end: float | None = None,
+    dt: float = DEFAULT_DT,
+) -> SimulationRun:
+    """Simulate ``model``: from a session's setup, a protocol file, or the seed experiment."""
+    device = resolve_device(model)
+    if not dt > 0:
+        raise CalibError(f"--dt: must be > 0 s, found {dt!r}")
+    if session is not None:
+        loaded = load_session(session)
+        setup, protocol = setup_of(loaded, device), to_protocol(loaded.protocol)
+        what = f"session {loaded.manifest.session}"
+        default_end = max(t.time[-1] for t in loaded.recording.traces.values())
+    else:
+        seed = device.seed_experiment()
+        try:
+            setup = device.setup(seed.geometry, seed.ambient_c)
+        except SetupError as error:
+            raise CalibError(str(error)) from None
+        protocol, what, default_end = seed.protocol, f"seed experiment: {seed.description}", seed.t_end
+    if protocol_file is not None:
+        protocol = to_protocol(load_protocol_file(protocol_file))
+        what += f"; protocol from {protocol_file}"
+        default_end = protocol.end_time + TAIL_S
+    end = default_end if t_end is None else t_end
+    if not end > 0:
+        raise CalibError(f"--t-end: must be > 0 s, found {end!r}")
+    time = np.arange(0.0, end + 0.5 * dt, dt)
+    return SimulationRun(device.simulate(params, protocol, time, setup), what)
+
+
+def simulation_table(simulation: Simulation) -> str:
+    """CSV text: ``time [s]`` then ``<channel> [<unit>]`` per output (DESIGN.md contract)."""
+    columns = {"time [s]": simulation.time}
+    for name, values in simulation.outputs.items():
+        columns[f"{name} [{simulation.units[name]}]"] = values
+    return pd.DataFrame(columns).to_csv(index=False, float_format="%.10g", lineterminator="\n")
+
+
+def summary_rows(simulation: Simulation) -> list[tuple[str, str, float, float, float]]:
+    """(channel, unit, min, max, final value) of every output, for the terminal."""
+    return [
+        (name, simulation.units[name], float(np.min(v)), float(np.max(v)), float(v[-1]))
+        for name, v in simulation.outputs.items()
+    ]

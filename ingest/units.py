@@ -1,0 +1,210 @@
+"""Table-driven conversion of lab units to the SI units of the channel table.
+
+Pure numerics, no I/O. Every unit is one row ``si = factor * value + offset``, grouped by the
+SI unit it converts to. Only temperatures have an offset (affine units); a *difference* or a
+noise amplitude of those converts with the factor alone (see `to_si_difference`).
+Temperatures convert to degC, not K, because the SMA literature and the channel table use degC.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ingest.errors import UnitError
+
+
+@dataclass(frozen=True)
+class Unit:
+    """One unit: its symbol, the SI unit it converts to, and ``si = factor * value + offset``."""
+
+    symbol: str
+    si_unit: str
+    factor: float
+    offset: float = 0.0
+
+
+# Inches and pound-force are exact by definition (NIST SP 811, appendix B).
+_INCH_M = 0.0254
+_POUND_FORCE_N = 4.4482216152605
+
+_ROWS: tuple[Unit, ...] = (
+    # length -> m
+    Unit("m", "m", 1.0),
+    Unit("cm", "m", 1e-2),
+    Unit("mm", "m", 1e-3),
+    Unit("um", "m", 1e-6),
+    Unit("in", "m", _INCH_M),
+    # force -> N
+    Unit("N", "N", 1.0),
+    Unit("kN", "N", 1e3),
+    Unit("mN", "N", 1e-3),
+    Unit("lbf", "N", _POUND_FORCE_N),
+    # voltage -> V
+    Unit("V", "V", 1.0),
+    Unit("mV", "V", 1e-3),
+    Unit("uV", "V", 1e-6),
+    # current -> A
+    Unit("A", "A", 1.0),
+    Unit("mA", "A", 1e-3),
+    # time -> s
+    Unit("s", "s", 1.0),
+    Unit("ms", "s", 1e-3),
+    Unit("min", "s", 60.0),
+    Unit("h", "s", 3600.0),
+    # temperature -> degC (affine): degC = K - 273.15 ; degC = (degF - 32) * 5/9
+    Unit("degC", "degC", 1.0),
+    Unit("K", "degC", 1.0, -273.15),
+    Unit("degF", "degC", 5.0 / 9.0, -32.0 * 5.0 / 9.0),
+    # dimensionless (duty, strain, martensite fraction) -> 1
+    Unit("1", "1", 1.0),
+    Unit("%", "1", 1e-2),
+    Unit("ustrain", "1", 1e-6),
+    # pressure and stress -> Pa
+    Unit("Pa", "Pa", 1.0),
+    Unit("kPa", "Pa", 1e3),
+    Unit("MPa", "Pa", 1e6),
+    Unit("GPa", "Pa", 1e9),
+    # angle -> rad
+    Unit("rad", "rad", 1.0),
+    Unit("deg", "rad", math.pi / 180.0),
+    # angular velocity -> rad/s
+    Unit("rad/s", "rad/s", 1.0),
+    Unit("deg/s", "rad/s", math.pi / 180.0),
+    Unit("rpm", "rad/s", 2.0 * math.pi / 60.0),
+    # torque -> N*m
+    Unit("N*m", "N*m", 1.0),
+    Unit("N*mm", "N*m", 1e-3),
+    # curvature -> 1/m
+    Unit("1/m", "1/m", 1.0),
+    Unit("1/mm", "1/m", 1e3),
+)
+
+UNITS: dict[tuple[str, str], Unit] = {(u.symbol, u.si_unit): u for u in _ROWS}
+"""Every known conversion, keyed by ``(unit, si_unit)``."""
+
+_BY_SI: dict[str, tuple[str, ...]] = {}
+for _unit in _ROWS:
+    _BY_SI[_unit.si_unit] = (*_BY_SI.get(_unit.si_unit, ()), _unit.symbol)
+
+
+def accepted_units(si_unit: str) -> tuple[str, ...]:
+    """Return the units that convert to ``si_unit``, SI unit first.
+
+    Raises
+    ------
+    UnitError
+        If ``si_unit`` has no row in the table.
+    """
+    try:
+        return _BY_SI[si_unit]
+    except KeyError:
+        raise UnitError(
+            f"no unit table for SI unit '{si_unit}'; known SI units: {', '.join(_BY_SI)}"
+        ) from None
+
+
+_QUANTITIES: dict[str, str] = {
+    "m": "length",
+    "N": "force",
+    "V": "voltage",
+    "A": "current",
+    "s": "time",
+    "degC": "temperature",
+    "1": "dimensionless",
+    "Pa": "pressure or stress",
+    "rad": "angle",
+    "rad/s": "angular velocity",
+    "N*m": "torque",
+    "1/m": "curvature",
+}
+
+
+def conversion_problem(unit: str, si_unit: str) -> str | None:
+    """Say why ``unit`` cannot be converted to ``si_unit``, or return None when it can.
+
+    Used by the manifest to reject a unit before any file is read.
+    """
+    if (unit, si_unit) in UNITS or unit == si_unit:
+        return None
+    accepted = ", ".join(_BY_SI.get(si_unit, (si_unit,)))
+    target = _QUANTITIES.get(si_unit)
+    other = [_QUANTITIES.get(u.si_unit, u.si_unit) for u in _ROWS if u.symbol == unit]
+    if other and target:
+        found = f"unit '{unit}' is a {other[0]} unit, not a {target} unit ('{si_unit}')"
+    elif other:
+        found = f"unit '{unit}' is a {other[0]} unit and cannot be converted to '{si_unit}'"
+    else:
+        found = f"unknown unit '{unit}' for '{si_unit}'"
+    return f"{found}; accepted: {accepted}"
+
+
+def _lookup(unit: str, si_unit: str, what: str) -> Unit:
+    """Find the row converting ``unit`` to ``si_unit`` or raise a one-line UnitError."""
+    problem = conversion_problem(unit, si_unit)
+    if problem is not None:
+        raise UnitError(f"{what}: {problem}")
+    # An SI unit converts to itself even when the table has no row for it.
+    return UNITS.get((unit, si_unit), Unit(unit, si_unit, 1.0))
+
+
+def to_si(values: np.ndarray, unit: str, si_unit: str, *, what: str) -> np.ndarray:
+    """Convert absolute values given in ``unit`` to ``si_unit`` (offsets applied).
+
+    Parameters
+    ----------
+    values : array_like
+        Values in ``unit``; NaN stays NaN.
+    unit : str
+        Unit of ``values``, e.g. ``"mm"`` or ``"degF"``.
+    si_unit : str
+        Target unit from the channel table, e.g. ``"m"`` or ``"degC"``.
+    what : str
+        Where the unit came from, for the message (``"sensors.logger.channels.displacement"``).
+
+    Returns
+    -------
+    numpy.ndarray
+        New float64 array in ``si_unit``; the input is not changed.
+
+    Raises
+    ------
+    UnitError
+        If ``unit`` is unknown or of another dimension than ``si_unit``.
+    """
+    row = _lookup(unit, si_unit, what)
+    return np.asarray(values, dtype=np.float64) * row.factor + row.offset
+
+
+def to_si_difference(values: np.ndarray, unit: str, si_unit: str, *, what: str) -> np.ndarray:
+    """Convert a difference or a noise amplitude (no offset, even for degF and K).
+
+    A 1-sigma noise of 1.8 degF is 1.0 degC, whereas the temperature 1.8 degF is -16.8 degC.
+
+    Raises
+    ------
+    UnitError
+        As `to_si`.
+    """
+    row = _lookup(unit, si_unit, what)
+    return np.asarray(values, dtype=np.float64) * row.factor
+
+
+def scale_factor(unit: str, si_unit: str, *, what: str) -> float:
+    """Return the factor of a multiplicative unit: ``si = factor * value``.
+
+    Raises
+    ------
+    UnitError
+        If the unit is unknown or of the wrong dimension, or if it is affine (degF, K): a factor
+        alone would convert their absolute values wrongly; use `to_si` or `to_si_difference`.
+    """
+    row = _lookup(unit, si_unit, what)
+    if row.offset != 0.0:
+        raise UnitError(
+            f"{what}: unit '{unit}' has an offset to '{si_unit}', so no single factor converts "
+            "it; use to_si for values or to_si_difference for differences"
+        )
+    return row.factor

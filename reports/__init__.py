@@ -1,0 +1,1 @@
+"""Reports: figures and self-contained HTML pages of fit results; they only draw and write."""

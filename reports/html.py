@@ -1,0 +1,244 @@
+"""Self-contained HTML pages: the validation report of one fit, and the index of a batch.
+
+Python turns a FitResult into rows of already formatted strings; the jinja2 templates in
+``reports/templates`` only lay them out (autoescaped). Figures are inlined as SVG, and the pages
+reference no external CSS, script, font or image, so a report can be mailed or archived alone.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import jinja2
+from markupsafe import Markup
+
+from calib.result import ChannelMetrics, FitResult, ParameterEstimate
+from reports.figures import (
+    display_unit,
+    figure_channel,
+    figure_correlation,
+    figure_to_svg,
+    pretty_unit,
+)
+
+MISSING = "—"
+
+#: Off-diagonal correlations at or above this magnitude are highlighted: such pairs are hard to
+#: tell apart from the data (lmfit's report flags 0.1 and up; we only mark the worrying ones).
+STRONG_CORRELATION = 0.9
+
+
+@dataclass(frozen=True)
+class IndexEntry:
+    """One row of a batch index: a session's fit and the relative link to its report."""
+
+    session: str
+    model: str
+    status: str
+    report_href: str
+    redchi: float
+    summary: str
+
+
+def format_value(x: float | int | None, digits: int = 4) -> str:
+    """Format a number for a table: ``digits`` significant digits, "—" for None.
+
+    Integers are written in full; NaN is "nan" and infinities "∞" / "-∞" (unbounded limits).
+    """
+    if x is None:
+        return MISSING
+    if isinstance(x, bool):
+        return str(x)
+    if isinstance(x, int):
+        return str(x)
+    x = float(x)
+    if math.isnan(x):
+        return "nan"
+    if math.isinf(x):
+        return "∞" if x > 0 else "-∞"
+    return f"{x:.{digits}g}"
+
+
+def format_interval(interval: tuple[float, float] | None) -> str:
+    """Format a (low, high) interval as ``[low, high]``, "—" for None."""
+    if interval is None:
+        return MISSING
+    return f"[{format_value(interval[0])}, {format_value(interval[1])}]"
+
+
+@functools.cache
+def _environment() -> jinja2.Environment:
+    return jinja2.Environment(
+        loader=jinja2.PackageLoader("reports", "templates"),
+        autoescape=True,
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+    )
+
+
+def _parameter_row(p: ParameterEstimate) -> dict[str, str | bool]:
+    return {
+        "name": p.name,
+        "description": p.description or MISSING,
+        "value": format_value(p.value),
+        "stderr": format_value(p.stderr),
+        "ci95": format_interval(p.ci95),
+        "unit": pretty_unit(p.unit),
+        "initial": format_value(p.initial),
+        "min": format_value(p.min),
+        "max": format_value(p.max),
+        "vary": "free" if p.vary else "fixed",
+        "free": p.vary,
+        "reference": format_value(p.reference),
+        "source": p.source or MISSING,
+    }
+
+
+def _statistics(result: FitResult) -> list[tuple[str, str, str]]:
+    return [
+        ("chi-square", format_value(result.chisqr), "1"),
+        ("reduced chi-square", format_value(result.redchi), "1"),
+        ("AIC", format_value(result.aic), "1"),
+        ("BIC", format_value(result.bic), "1"),
+        ("data points (ndata)", format_value(result.ndata), "1"),
+        ("free parameters (nvarys)", format_value(result.nvarys), "1"),
+        ("model evaluations (nfev)", format_value(result.nfev), "1"),
+        ("wall time", format_value(result.wall_s), "s"),
+    ]
+
+
+def _channel_unit(result: FitResult, session: str, channel: str) -> str | None:
+    # ChannelMetrics carries no unit: take it from the stored series, else the noise setting.
+    series = result.series.get(session, {}).get(channel)
+    if series is not None:
+        return series.unit
+    noise = result.noise.get(session, {}).get(channel)
+    return None if noise is None else noise.unit
+
+
+def _scaled(x: float, unit: str | None) -> str:
+    return format_value(x * display_unit(unit)[1] if unit is not None else x)
+
+
+def _channel_row(
+    result: FitResult, session: str, channel: str, metric: ChannelMetrics | None
+) -> dict[str, str]:
+    unit = _channel_unit(result, session, channel)
+    noise = result.noise.get(session, {}).get(channel)
+    return {
+        "channel": channel,
+        "unit": MISSING if unit is None else display_unit(unit)[0],
+        "rmse": MISSING if metric is None else _scaled(metric.rmse, unit),
+        "nrmse": MISSING if metric is None else format_value(100.0 * metric.nrmse, 3),
+        "r2": MISSING if metric is None else format_value(metric.r2),
+        "n": MISSING if metric is None else format_value(metric.n),
+        "sigma": MISSING if noise is None else _scaled(noise.sigma, noise.unit),
+        "sigma_unit": MISSING if noise is None else display_unit(noise.unit)[0],
+        "noise_method": MISSING if noise is None else noise.method,
+    }
+
+
+def _metadata(meta: Mapping[str, Any]) -> list[tuple[str, str]]:
+    rows = []
+    for key, value in meta.items():
+        number = isinstance(value, int | float) and not isinstance(value, bool)
+        rows.append((str(key), format_value(value) if number else str(value)))
+    return rows
+
+
+def _session_block(
+    result: FitResult, session: str, metrics: Mapping[str, ChannelMetrics]
+) -> dict[str, Any]:
+    """Everything one session shows: metadata, a metrics row and a figure per channel."""
+    series = result.series.get(session, {})
+    noise = result.noise.get(session, {})
+    channels = list(dict.fromkeys([*metrics, *series, *noise]))
+    figures = []
+    for channel in series:
+        figure = figure_channel(series[channel], f"{session}: {channel.replace('_', ' ')}")
+        figures.append({"channel": channel, "svg": Markup(figure_to_svg(figure))})
+    return {
+        "name": session,
+        "metadata": _metadata(result.sessions.get(session, {})),
+        "channels": [_channel_row(result, session, c, metrics.get(c)) for c in channels],
+        "figures": figures,
+    }
+
+
+def _fitted_sessions(result: FitResult) -> list[str]:
+    # Sessions with fit metrics first, then any other session the result describes that was
+    # not held out for validation.
+    known = [*result.metrics, *result.sessions, *result.series, *result.noise]
+    return [s for s in dict.fromkeys(known) if s in result.metrics or s not in result.validation]
+
+
+def _correlation(result: FitResult) -> dict[str, Any]:
+    names = list(result.correlation)
+    rows = []
+    for a in names:
+        cells = []
+        for b in names:
+            r = result.correlation[a].get(b)
+            strong = r is not None and a != b and abs(r) >= STRONG_CORRELATION
+            cells.append((MISSING if r is None else f"{r:.3f}", strong))
+        rows.append((a, cells))
+    figure = figure_correlation(result.correlation)
+    svg = None if figure is None else Markup(figure_to_svg(figure))
+    return {"names": names, "rows": rows, "svg": svg, "strong": STRONG_CORRELATION}
+
+
+def render_report(result: FitResult) -> str:
+    """Render the validation report of ``result`` as one self-contained HTML page.
+
+    Parameters
+    ----------
+    result : the fit to report; a failed fit is rendered too, under a red banner.
+
+    Returns
+    -------
+    str
+        The HTML document, with every figure inlined as SVG.
+    """
+    template = _environment().get_template("report.html")
+    return template.render(
+        converged=result.converged,
+        status=result.status,
+        message=result.message,
+        model=result.model,
+        model_version=result.model_version,
+        method=result.method,
+        warnings=list(result.warnings),
+        parameters=[_parameter_row(p) for p in result.parameters.values()],
+        statistics=_statistics(result),
+        sessions=[
+            _session_block(result, s, result.metrics.get(s, {})) for s in _fitted_sessions(result)
+        ],
+        validation=[_session_block(result, s, m) for s, m in result.validation.items()],
+        correlation=_correlation(result),
+        inputs=[(i.path, i.sha256) for i in result.inputs],
+        versions=sorted(result.versions.items()),
+        command=result.command,
+    )
+
+
+def render_index(entries: Sequence[IndexEntry]) -> str:
+    """Render the index page of a batch: one row per session, linking to its report."""
+    rows = [
+        {
+            "session": e.session,
+            "model": e.model,
+            "status": e.status,
+            "failed": e.status != "converged",
+            "href": e.report_href,
+            "redchi": format_value(e.redchi),
+            "summary": e.summary,
+        }
+        for e in entries
+    ]
+    failed = sum(row["failed"] for row in rows)
+    return _environment().get_template("index.html").render(rows=rows, failed=failed)

@@ -1,0 +1,260 @@
+"""session.yaml schema: valid manifests load, every problem is one error naming file and key."""
+
+from __future__ import annotations
+
+import copy
+
+import pytest
+import yaml
+
+from ingest.errors import ManifestError
+from ingest.manifest import Manifest, load_manifest, load_protocol_spec
+
+# The `sma_wire` example of DESIGN.md, as a Python value to change one key at a time.
+WIRE = {
+    "session": "wire-bias-450mA",
+    "device": "sma_wire",
+    "ambient_c": 23.0,
+    "geometry": {
+        "wire": {"diameter_m": 2.54e-4, "length_m": 0.10},
+        "load": {"kind": "bias_spring", "stiffness_n_per_m": 150.0, "preload_n": 3.0},
+    },
+    "protocol": {"kind": "current", "unit": "A", "steps": [[0.0, 0.0], [1.0, 0.45], [6.0, 0.0]]},
+    "sensors": {
+        "logger": {
+            "file": "log.csv",
+            "format": "csv",
+            "time": {"column": "t_s", "unit": "s"},
+            "channels": {
+                "displacement": {"column": "x_mm", "unit": "mm"},
+                "temperature": {"column": "T_C", "unit": "degC"},
+            },
+        }
+    },
+}
+
+
+def write_manifest(tmp_path, manifest: dict | str, files=("log.csv",)):
+    for name in files:
+        (tmp_path / name).write_text("t_s,x_mm,T_C\n0,1,23\n1,2,24\n", encoding="utf-8")
+    path = tmp_path / "session.yaml"
+    text = manifest if isinstance(manifest, str) else yaml.safe_dump(manifest, sort_keys=False)
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def changed(change) -> dict:
+    manifest = copy.deepcopy(WIRE)
+    change(manifest)
+    return manifest
+
+
+def logger(manifest: dict) -> dict:
+    return manifest["sensors"]["logger"]
+
+
+def error_of(tmp_path, manifest: dict | str, files=("log.csv",)) -> ManifestError:
+    path = write_manifest(tmp_path, manifest, files)
+    with pytest.raises(ManifestError) as caught:
+        load_manifest(path)
+    assert str(caught.value).startswith(str(path))
+    assert "\n" not in str(caught.value)
+    return caught.value
+
+
+def test_design_example_loads(tmp_path):
+    manifest = load_manifest(write_manifest(tmp_path, WIRE))
+    assert isinstance(manifest, Manifest)
+    assert manifest.session == "wire-bias-450mA"
+    assert manifest.geometry["wire"]["diameter_m"] == 2.54e-4
+    sensor = manifest.sensors["logger"]
+    assert sensor.delimiter == ","
+    assert sensor.channels["displacement"].unit == "mm"
+    assert manifest.protocol.steps == [[0.0, 0.0], [1.0, 0.45], [6.0, 0.0]]
+    with pytest.raises(ValueError, match="frozen"):
+        manifest.session = "other"
+
+
+def test_unknown_top_level_key_lists_allowed_keys(tmp_path):
+    error = error_of(tmp_path, changed(lambda m: m.update(sesion="x")))
+    assert error.key == "sesion"
+    assert error.problem.startswith("unknown key; expected one of: session, device, ambient_c")
+
+
+def test_unknown_nested_key_is_named_by_its_dotted_path(tmp_path):
+    error = error_of(tmp_path, changed(lambda m: logger(m).update(chanels={})))
+    assert error.key == "sensors.logger.chanels"
+    assert "expected one of: file, format, delimiter" in error.problem
+    assert "channels" in error.problem
+
+
+def test_missing_required_key(tmp_path):
+    error = error_of(tmp_path, changed(lambda m: m.pop("ambient_c")))
+    assert (error.key, error.problem) == ("ambient_c", "required key is missing")
+
+
+def test_wrong_type_says_expected_and_found(tmp_path):
+    error = error_of(tmp_path, changed(lambda m: m.update(ambient_c="warm")))
+    assert (error.key, error.problem) == ("ambient_c", "expected a number, found text 'warm'")
+
+
+def test_unknown_channel_lists_canonical_names(tmp_path):
+    error = error_of(
+        tmp_path,
+        changed(lambda m: logger(m)["channels"].update(force_N={"column": "F", "unit": "N"})),
+    )
+    assert error.key == "sensors.logger.channels.force_N"
+    assert "unknown channel; expected one of: current, voltage" in error.problem
+
+
+def test_unit_of_wrong_dimension_names_channel_key(tmp_path):
+    error = error_of(
+        tmp_path, changed(lambda m: logger(m)["channels"]["displacement"].update(unit="V"))
+    )
+    assert error.key == "sensors.logger.channels.displacement.unit"
+    assert "unit 'V' is a voltage unit, not a length unit" in error.problem
+
+
+def test_any_raw_unit_is_allowed_with_a_scale(tmp_path):
+    manifest = load_manifest(
+        write_manifest(
+            tmp_path,
+            changed(lambda m: logger(m)["channels"]["displacement"].update(unit="V", scale=0.002)),
+        )
+    )
+    assert manifest.sensors["logger"].channels["displacement"].scale == 0.002
+
+
+def test_offset_without_scale_is_refused(tmp_path):
+    error = error_of(
+        tmp_path, changed(lambda m: logger(m)["channels"]["displacement"].update(offset=1.0))
+    )
+    assert error.key == "sensors.logger.channels.displacement.offset"
+
+
+def test_missing_raw_file_names_key_and_filename(tmp_path):
+    error = error_of(tmp_path, changed(lambda m: logger(m).update(file="missing.csv")))
+    assert error.key == "sensors.logger.file"
+    assert "missing.csv" in error.problem
+
+
+def test_unsupported_format_is_named_before_its_other_keys(tmp_path):
+    camera = {"file": "log.csv", "format": "video", "markers": "shapes"}
+    error = error_of(tmp_path, changed(lambda m: m["sensors"].update(camera=camera)))
+    assert error.key == "sensors.camera.format"
+    assert error.problem == "format 'video' is not supported yet; supported: csv, tsv"
+
+
+def test_tsv_defaults_to_a_tab_delimiter(tmp_path):
+    manifest = load_manifest(
+        write_manifest(tmp_path, changed(lambda m: logger(m).update(format="tsv")))
+    )
+    assert manifest.sensors["logger"].delimiter == "\t"
+
+
+def test_sync_auto_is_not_supported_yet(tmp_path):
+    error = error_of(tmp_path, changed(lambda m: m.update(sync={"logger": "auto"})))
+    assert error.key == "sync.logger"
+    assert "not supported yet" in error.problem
+
+
+def test_sync_key_must_be_a_sensor(tmp_path):
+    error = error_of(tmp_path, changed(lambda m: m.update(sync={"camera": 0.25})))
+    assert error.key == "sync.camera"
+    assert "'camera' is not a sensor; sensors: logger" in error.problem
+
+
+def test_steps_must_increase_in_time(tmp_path):
+    steps = [[0.0, 0.0], [2.0, 0.45], [1.0, 0.0]]
+    error = error_of(tmp_path, changed(lambda m: m["protocol"].update(steps=steps)))
+    assert error.key == "protocol.steps.2"
+    assert "step 2 at 1.0 s does not follow step 1 at 2.0 s" in error.problem
+
+
+def test_protocol_unit_must_fit_its_kind(tmp_path):
+    error = error_of(tmp_path, changed(lambda m: m["protocol"].update(unit="V")))
+    assert error.key == "protocol.unit"
+
+
+def test_multi_input_protocol_is_not_supported_yet(tmp_path):
+    error = error_of(tmp_path, changed(lambda m: m.update(protocol={"inputs": {}})))
+    assert error.key == "protocol.inputs"
+    assert "not supported yet" in error.problem
+
+
+def test_a_channel_from_two_sensors_names_both(tmp_path):
+    second = {
+        "file": "log.csv",
+        "format": "csv",
+        "time": {"rate_hz": 10.0},
+        "channels": {"temperature": {"column": "T_C", "unit": "degC"}},
+    }
+    error = error_of(tmp_path, changed(lambda m: m["sensors"].update(thermo=second)))
+    assert error.key == "sensors.thermo.channels.temperature"
+    assert "sensors 'logger' and 'thermo'" in error.problem
+
+
+def test_time_needs_exactly_one_source(tmp_path):
+    both = {"column": "t_s", "unit": "s", "rate_hz": 100.0}
+    error = error_of(tmp_path, changed(lambda m: logger(m).update(time=both)))
+    assert error.key == "sensors.logger.time"
+
+
+def test_yaml_syntax_error_names_the_line(tmp_path):
+    error = error_of(tmp_path, "session: a\nsensors:\n  logger: {file: x\n  b: 2\n")
+    assert error.key is None
+    assert error.problem.startswith("line 4, column 4: invalid YAML")
+
+
+def test_a_key_given_twice_is_an_error(tmp_path):
+    error = error_of(tmp_path, yaml.safe_dump(WIRE, sort_keys=False) + "session: again\n")
+    assert "duplicate key 'session'" in error.problem
+
+
+def test_dimensionless_unit_written_as_number_is_accepted(tmp_path):
+    # YAML reads `unit: 1` as the integer 1; it means the dimensionless unit "1".
+    manifest = load_manifest(
+        write_manifest(
+            tmp_path,
+            changed(lambda m: logger(m)["channels"].update(strain={"column": "x_mm", "unit": 1})),
+        )
+    )
+    assert manifest.sensors["logger"].channels["strain"].unit == "1"
+
+
+def test_protocol_yaml_errors_name_the_top_level_key(tmp_path):
+    path = tmp_path / "proto.yaml"
+    path.write_text("kind: current\nunit: A\nsteps: [[0, 0], [0, 1]]\n", encoding="utf-8")
+    with pytest.raises(ManifestError) as caught:
+        load_protocol_spec(path)
+    assert caught.value.key == "steps.1"
+    assert caught.value.path == str(path)
+
+
+def test_exponent_without_a_dot_is_a_number(tmp_path):
+    # PyYAML (YAML 1.1) reads `1e-3` as text; the manifest means the number 0.001.
+    manifest = changed(lambda m: logger(m)["channels"]["displacement"].update(sigma="SIGMA"))
+    text = yaml.safe_dump(manifest, sort_keys=False).replace("SIGMA", "1e-3")
+    loaded = load_manifest(write_manifest(tmp_path, text))
+    assert loaded.sensors["logger"].channels["displacement"].sigma == 0.001
+
+
+def test_unknown_key_in_protocol_lists_protocol_keys(tmp_path):
+    error = error_of(tmp_path, changed(lambda m: m["protocol"].update(stepz=[])))
+    assert error.key == "protocol.stepz"
+    assert error.problem == (
+        "unknown key; expected one of: kind, unit, steps, file, column, time, delimiter"
+    )
+
+
+def test_protocol_file_must_exist(tmp_path):
+    protocol = {
+        "kind": "current",
+        "unit": "A",
+        "file": "supply.csv",
+        "column": "I_A",
+        "time": {"column": "t_s", "unit": "s"},
+    }
+    error = error_of(tmp_path, changed(lambda m: m.update(protocol=protocol)))
+    assert error.key == "protocol.file"
+    assert "supply.csv" in error.problem

@@ -1,0 +1,190 @@
+"""Figures: display units on the axes, residual sign, noise bands, decimation, inline SVG."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+
+from calib.result import ChannelSeries
+from reports.figures import (
+    MAX_DISPLAY_POINTS,
+    display_unit,
+    envelope_indices,
+    figure_channel,
+    figure_correlation,
+    figure_to_svg,
+    plot_overlay,
+    plot_residuals,
+    scatter_indices,
+)
+
+#: Display values are products of float64 samples and a factor; only rounding differs.
+RTOL = 1e-12
+
+
+def _series(channel: str = "displacement", unit: str = "m") -> ChannelSeries:
+    # Hand-made: residual simulated - measured = [0.5, 0.0, -1.0] mm.
+    return ChannelSeries(
+        channel,
+        unit,
+        time=np.array([0.0, 0.5, 1.0]),
+        measured=np.array([1.0e-3, 2.0e-3, 4.0e-3]),
+        simulated=np.array([1.5e-3, 2.0e-3, 3.0e-3]),
+        sigma=np.array([2.0e-4, 2.0e-4, 2.0e-4]),
+    )
+
+
+def _axes() -> Figure:
+    return Figure().subplots()
+
+
+def _line(ax, label: str):
+    lines = [line for line in ax.get_lines() if line.get_label() == label]
+    assert len(lines) == 1, f"expected one line labelled {label!r}"
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    ("channel", "unit", "label"),
+    [
+        ("displacement", "m", "displacement [mm]"),
+        ("angle", "rad", "angle [deg]"),
+        ("stress", "Pa", "stress [MPa]"),
+        ("force", "N", "force [N]"),
+        ("temperature", "degC", "temperature [°C]"),
+        ("martensite_fraction", "1", "martensite fraction [1]"),
+        ("torque", "N*m", "torque [N·m]"),
+    ],
+)
+def test_overlay_labels_show_the_display_unit(channel: str, unit: str, label: str) -> None:
+    ax = plot_overlay(_axes(), _series(channel, unit), "sma_wire")
+    assert ax.get_ylabel() == label
+    assert ax.get_xlabel() == "time [s]"
+
+
+def test_overlay_draws_measured_and_simulated_in_display_units() -> None:
+    ax = plot_overlay(_axes(), _series(), "sma_wire")
+    np.testing.assert_allclose(_line(ax, "measured").get_ydata(), [1.0, 2.0, 4.0], rtol=RTOL)
+    np.testing.assert_allclose(_line(ax, "sma_wire").get_ydata(), [1.5, 2.0, 3.0], rtol=RTOL)
+    assert {t.get_text() for t in ax.get_legend().get_texts()} == {"measured", "sma_wire"}
+
+
+def test_angle_is_drawn_in_degrees() -> None:
+    angles = [math.pi / 2, math.pi]
+    series = ChannelSeries("angle", "rad", [0.0, 1.0], angles, [0.0, 0.0], [0.1, 0.1])
+    ax = plot_overlay(_axes(), series, "model")
+    np.testing.assert_allclose(_line(ax, "measured").get_ydata(), [90.0, 180.0], rtol=RTOL)
+
+
+def test_residuals_are_simulated_minus_measured() -> None:
+    ax = plot_residuals(_axes(), _series())
+    line = _line(ax, "simulated − measured")
+    np.testing.assert_allclose(line.get_xdata(), [0.0, 0.5, 1.0])
+    np.testing.assert_allclose(line.get_ydata(), [0.5, 0.0, -1.0], rtol=RTOL, atol=1e-15)
+    assert ax.get_ylabel() == "simulated − measured [mm]"
+    assert ax.get_xlabel() == "time [s]"
+
+
+def test_residual_bands_are_one_and_two_sigma() -> None:
+    ax = plot_residuals(_axes(), _series())
+    bands = {c.get_label(): c.get_paths()[0].vertices[:, 1] for c in ax.collections}
+    # sigma = 2e-4 m = 0.2 mm
+    assert bands["±1σ"].max() == pytest.approx(0.2)
+    assert bands["±1σ"].min() == pytest.approx(-0.2)
+    assert bands["±2σ"].max() == pytest.approx(0.4)
+    assert bands["±2σ"].min() == pytest.approx(-0.4)
+
+
+def test_no_bands_without_a_usable_sigma() -> None:
+    series = _series()
+    flat = ChannelSeries(
+        series.channel, series.unit, series.time, series.measured, series.simulated, np.zeros(3)
+    )
+    assert len(plot_residuals(_axes(), flat).collections) == 0
+
+
+def test_figure_channel_stacks_overlay_over_residuals() -> None:
+    fig = figure_channel(_series(), "wire-run01: displacement")
+    top, bottom = fig.axes
+    assert top.get_title() == "wire-run01: displacement"
+    assert top.get_ylabel() == "displacement [mm]"
+    assert bottom.get_ylabel() == "simulated − measured [mm]"
+    assert bottom.get_xlabel() == "time [s]"
+    assert top.get_shared_x_axes().joined(top, bottom)
+
+
+def test_correlation_figure_writes_values_in_cells() -> None:
+    correlation = {"As": {"As": 1.0, "Af": 0.97}, "Af": {"As": 0.97, "Af": 1.0}}
+    fig = figure_correlation(correlation)
+    assert fig is not None
+    ax = fig.axes[0]
+    assert sorted(t.get_text() for t in ax.texts) == ["0.97", "0.97", "1.00", "1.00"]
+    np.testing.assert_array_equal(ax.images[0].get_array(), [[1.0, 0.97], [0.97, 1.0]])
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["As", "Af"]
+
+
+def test_no_correlation_figure_below_two_free_parameters() -> None:
+    assert figure_correlation({}) is None
+    assert figure_correlation({"As": {"As": 1.0}}) is None
+
+
+def test_long_series_are_decimated_but_keep_the_outlier(rng: np.random.Generator) -> None:
+    n = 100_000
+    time = np.linspace(0.0, 100.0, n)
+    measured = np.sin(time) + 0.01 * rng.standard_normal(n)
+    measured[54_321] += 5.0  # a spike the figure must not hide
+    series = ChannelSeries("force", "N", time, measured, np.sin(time), np.full(n, 0.01))
+    fig = figure_channel(series, "long")
+    top, bottom = fig.axes
+    for line in [*top.get_lines(), *bottom.get_lines()[1:]]:  # [0] is the zero line
+        assert 10 < len(line.get_xdata()) <= MAX_DISPLAY_POINTS
+    assert _line(bottom, "simulated − measured").get_ydata().min() == pytest.approx(
+        np.sin(time[54_321]) - measured[54_321]
+    )
+
+
+def test_envelope_indices_keep_minimum_and_maximum() -> None:
+    values = np.zeros(10_000)
+    values[1234], values[8765] = -3.0, 7.0
+    keep = envelope_indices(values, 100)
+    assert len(keep) <= 100
+    assert {1234, 8765} <= set(keep.tolist())
+    np.testing.assert_array_equal(envelope_indices(values[:50], 100), np.arange(50))
+
+
+def test_scatter_indices_ignore_nan_and_stay_within_budget() -> None:
+    residual = np.full(5_000, 0.1)
+    residual[::7] = np.nan
+    residual[4321] = -9.0
+    keep = scatter_indices(residual, 500)
+    assert len(keep) <= 500
+    assert 4321 in keep
+
+
+def test_display_unit_table() -> None:
+    assert display_unit("m") == ("mm", 1e3)
+    assert display_unit("rad") == ("deg", pytest.approx(180.0 / math.pi))
+    assert display_unit("Pa") == ("MPa", 1e-6)
+    assert display_unit("W/(m^2*K)") == ("W/(m²·K)", 1.0)
+
+
+def test_svg_is_inline_ready_and_ids_do_not_collide() -> None:
+    first = figure_to_svg(figure_channel(_series(), "a"))
+    second = figure_to_svg(figure_channel(_series("angle", "rad"), "b"))
+    for svg in (first, second):
+        assert svg.startswith("<svg") and svg.endswith("</svg>")
+        assert "<metadata" not in svg
+        ids = set(re.findall(r'id="([^"]+)"', svg))
+        references = set(re.findall(r'(?:href="#|url\(#)([^")]+)', svg))
+        assert references <= ids, "every reference resolves inside its own figure"
+    assert not set(re.findall(r'id="([^"]+)"', first)) & set(re.findall(r'id="([^"]+)"', second))
+
+
+def test_svg_is_reproducible() -> None:
+    assert figure_to_svg(figure_channel(_series(), "a")) == figure_to_svg(
+        figure_channel(_series(), "a")
+    )
