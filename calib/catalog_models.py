@@ -15,8 +15,13 @@ def describe_device(device: Device) -> dict[str, Any]:
         "description": device.description,
         "seed": getattr(device, "seed", ""),
         "version": getattr(device, "version", ""),
-        "inputs": [{"name": i.name, "kinds": list(i.kinds), "description": i.description} for i in device.inputs],
-        "outputs": [{"name": o.name, "unit": o.unit, "description": o.description} for o in device.outputs],
+        "inputs": [
+            {"name": i.name, "kinds": list(i.kinds), "description": i.description}
+            for i in device.inputs
+        ],
+        "outputs": [
+            {"name": o.name, "unit": o.unit, "description": o.description} for o in device.outputs
+        ],
         "default_free": list(device.default_free),
         "parameters": [
             {

@@ -33,7 +33,9 @@ def _bad_input_errors() -> tuple[type[BaseException], ...]:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="calib", description="Calibrate SMA actuator models against lab recordings.")
+    parser = argparse.ArgumentParser(
+        prog="calib", description="Calibrate SMA actuator models against lab recordings."
+    )
     parser.add_argument("--version", action="version", version=f"calib (smacal) {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
@@ -44,17 +46,25 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("model", help="a name from `calib models`")
     _add_parameter_options(sim)
     sim.add_argument("--protocol", type=Path, help="protocol YAML (default: the seed experiment's)")
-    sim.add_argument("--session", type=Path, help="take geometry, load and protocol from this session")
+    sim.add_argument(
+        "--session", type=Path, help="take geometry, load and protocol from this session"
+    )
     sim.add_argument("--t-end", type=float, help="end time [s]")
     sim.add_argument("--dt", type=float, default=0.01, help="output spacing [s] (default 0.01)")
     sim.add_argument("--out", type=Path, required=True, help="CSV file to write")
 
     fit = sub.add_parser("fit", help="fit a model to one or more sessions")
-    fit.add_argument("sessions", nargs="+", type=Path, metavar="SESSION", help="session folder or session.yaml")
+    fit.add_argument(
+        "sessions", nargs="+", type=Path, metavar="SESSION", help="session folder or session.yaml"
+    )
     fit.add_argument("--model", help="device to fit (default: the sessions' device)")
     _add_parameter_options(fit)
-    fit.add_argument("--free", help="comma-separated names of the parameters to fit (default: the model's)")
-    fit.add_argument("--method", default="least_squares", choices=["least_squares"], help="minimiser")
+    fit.add_argument(
+        "--free", help="comma-separated names of the parameters to fit (default: the model's)"
+    )
+    fit.add_argument(
+        "--method", default="least_squares", choices=["least_squares"], help="minimiser"
+    )
     fit.add_argument("--max-nfev", type=int, help="stop after this many model evaluations")
     fit.add_argument("--out", type=Path, required=True, help="folder for fit.json and report.html")
 
@@ -63,14 +73,28 @@ def _parser() -> argparse.ArgumentParser:
     report.add_argument("--out", type=Path, required=True, help="HTML file to write")
 
     demo = sub.add_parser("demo", help="fit the bundled example sessions and write their reports")
-    demo.add_argument("--out", type=Path, default=Path("demo-out"), help="output folder (default demo-out)")
-    demo.add_argument("--examples", type=Path, help="folder of example sessions (default: examples/)")
+    demo.add_argument(
+        "--out", type=Path, default=Path("demo-out"), help="output folder (default demo-out)"
+    )
+    demo.add_argument(
+        "--examples", type=Path, help="folder of example sessions (default: examples/)"
+    )
     return parser
 
 
 def _add_parameter_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--params", type=Path, help="parameter YAML: {NAME: VALUE} or {NAME: {value, min, max, vary}}")
-    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="override one parameter value")
+    parser.add_argument(
+        "--params",
+        type=Path,
+        help="parameter YAML: {NAME: VALUE} or {NAME: {value, min, max, vary}}",
+    )
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="override one parameter value",
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -78,7 +102,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = _parser().parse_args(argv)
     command = "calib " + shlex.join(argv)
-    handlers = {"models": _models, "simulate": _simulate, "fit": _fit, "report": _report, "demo": _demo}
+    handlers = {
+        "models": _models,
+        "simulate": _simulate,
+        "fit": _fit,
+        "report": _report,
+        "demo": _demo,
+    }
     try:
         return handlers[args.command](args, command)
     except _bad_input_errors() as error:
@@ -96,12 +126,26 @@ def _models(args: argparse.Namespace, command: str) -> int:
     console = _console()
     for m in models:
         console.print(f"[bold]{m['name']}[/bold] (seed {m['seed']}): {escape(m['description'])}")
-        console.print("  inputs: " + escape("; ".join(f"{i['name']} ({'/'.join(i['kinds'])})" for i in m["inputs"])))
-        console.print("  outputs: " + escape(", ".join(f"{o['name']} [{o['unit']}]" for o in m["outputs"])))
-        table = Table("parameter", "unit", "default", "min", "max", "source", caption="* fitted by default")
+        console.print(
+            "  inputs: "
+            + escape("; ".join(f"{i['name']} ({'/'.join(i['kinds'])})" for i in m["inputs"]))
+        )
+        console.print(
+            "  outputs: " + escape(", ".join(f"{o['name']} [{o['unit']}]" for o in m["outputs"]))
+        )
+        table = Table(
+            "parameter", "unit", "default", "min", "max", "source", caption="* fitted by default"
+        )
         for p in m["parameters"]:
             name = p["name"] + (" *" if p["name"] in m["default_free"] else "")
-            table.add_row(name, p["unit"], f"{p['default']:.6g}", f"{p['min']:.6g}", f"{p['max']:.6g}", escape(p["source"]))
+            table.add_row(
+                name,
+                p["unit"],
+                f"{p['default']:.6g}",
+                f"{p['min']:.6g}",
+                f"{p['max']:.6g}",
+                escape(p["source"]),
+            )
         console.print(table)
     return EXIT_OK
 
@@ -114,7 +158,9 @@ def _simulate(args: argparse.Namespace, command: str) -> int:
     params = initial_parameters(resolve_device(args.model), args.params, args.set)
     run = run_simulation(args.model, params, args.protocol, args.session, args.t_end, args.dt)
     atomic_write_text(args.out, simulation_table(run.simulation))
-    table = Table("output", "unit", "min", "max", "final", title=escape(f"{args.model}: {run.description}"))
+    table = Table(
+        "output", "unit", "min", "max", "final", title=escape(f"{args.model}: {run.description}")
+    )
     for name, unit, lo, hi, last in summary_rows(run.simulation):
         table.add_row(name, unit, f"{lo:.5g}", f"{hi:.5g}", f"{last:.5g}")
     _console().print(table)
@@ -129,7 +175,9 @@ def _fit(args: argparse.Namespace, command: str) -> int:
 
     choices = ParameterChoices(args.params, tuple(args.set), parse_free_option(args.free))
     with _Progress(f"fitting {len(args.sessions)} session(s)") as progress:
-        result = fit_sessions(args.sessions, args.model, choices, args.max_nfev, progress.update, command)
+        result = fit_sessions(
+            args.sessions, args.model, choices, args.max_nfev, progress.update, command
+        )
     atomic_write_text(args.out / "fit.json", result.to_json())
     write_report(result, args.out / "report.html")
     _print_result(result)
@@ -157,7 +205,9 @@ def _demo(args: argparse.Namespace, command: str) -> int:
         return _Progress(f"fitting example {name}")
 
     fits = []
-    for fit in run_demo(args.out, args.examples or EXAMPLES, _ProgressFactory(progress_for), command):
+    for fit in run_demo(
+        args.out, args.examples or EXAMPLES, _ProgressFactory(progress_for), command
+    ):
         _print_result(fit.result, fit.truth)
         fits.append(fit)
     print(f"wrote {args.out / 'index.html'}")
@@ -208,20 +258,31 @@ def _print_result(result, truth: dict[str, float] | None = None) -> None:  # noq
     console = _console()
     session = ", ".join(result.sessions)
     colour = "green" if result.converged else "red"
-    console.print(f"[bold]{escape(session)}[/bold] {result.model}: [{colour}]{result.status}[/{colour}] "
-                  f"({escape(result.message)}); reduced chi-square {result.redchi:.3g}, {result.nfev} evaluations, "
-                  f"{result.wall_s:.1f} s")
-    columns = ["parameter", "unit", "value", "stderr", "95 % interval"] + (["truth", "(fit - truth)/stderr"] if truth else [])
+    console.print(
+        f"[bold]{escape(session)}[/bold] {result.model}: [{colour}]{result.status}[/{colour}] "
+        f"({escape(result.message)}); reduced chi-square {result.redchi:.3g}, {result.nfev} evaluations, "
+        f"{result.wall_s:.1f} s"
+    )
+    columns = ["parameter", "unit", "value", "stderr", "95 % interval"] + (
+        ["truth", "(fit - truth)/stderr"] if truth else []
+    )
     table = Table(*columns)
     for name, p in result.parameters.items():
         if not p.vary:
             continue
-        row = [name, p.unit, f"{p.value:.5g}", f"{p.stderr:.3g}" if p.stderr else "—",
-               f"[{p.ci95[0]:.5g}, {p.ci95[1]:.5g}]" if p.ci95 else "—"]
+        row = [
+            name,
+            p.unit,
+            f"{p.value:.5g}",
+            f"{p.stderr:.3g}" if p.stderr else "—",
+            f"[{p.ci95[0]:.5g}, {p.ci95[1]:.5g}]" if p.ci95 else "—",
+        ]
         if truth:
             t = truth.get(name)
-            row += [f"{t:.5g}" if t is not None else "—",
-                    f"{(p.value - t) / p.stderr:+.2f}" if t is not None and p.stderr else "—"]
+            row += [
+                f"{t:.5g}" if t is not None else "—",
+                f"{(p.value - t) / p.stderr:+.2f}" if t is not None and p.stderr else "—",
+            ]
         table.add_row(*(escape(cell) for cell in row))
     console.print(table)
     for warning in result.warnings:

@@ -28,19 +28,27 @@ def read_params_file(path: str | Path) -> dict[str, dict[str, Any]]:
     except (yaml.YAMLError, UnicodeDecodeError) as error:
         raise CalibError(f"{path}: not a valid YAML file: {str(error).splitlines()[0]}") from None
     if not isinstance(document, Mapping):
-        raise CalibError(f"{path}: expected a mapping NAME: VALUE or NAME: {{value, min, max, vary}}")
+        raise CalibError(
+            f"{path}: expected a mapping NAME: VALUE or NAME: {{value, min, max, vary}}"
+        )
     overrides: dict[str, dict[str, Any]] = {}
     for name, entry in document.items():
         if isinstance(entry, Mapping):
             unknown = set(entry) - set(FIELDS)
             if unknown:
-                raise CalibError(f"{path}: {name}.{sorted(unknown)[0]}: unknown field; expected one of: {', '.join(FIELDS)}")
+                raise CalibError(
+                    f"{path}: {name}.{sorted(unknown)[0]}: unknown field; expected one of: {', '.join(FIELDS)}"
+                )
             fields = dict(entry)
         else:
             fields = {"value": entry}
         for field in ("value", "min", "max"):
-            if field in fields and (isinstance(fields[field], bool) or not isinstance(fields[field], int | float)):
-                raise CalibError(f"{path}: {name}.{field}: expected a number, found {fields[field]!r}")
+            if field in fields and (
+                isinstance(fields[field], bool) or not isinstance(fields[field], int | float)
+            ):
+                raise CalibError(
+                    f"{path}: {name}.{field}: expected a number, found {fields[field]!r}"
+                )
         overrides[str(name)] = fields
     return overrides
 
@@ -78,7 +86,9 @@ def apply_overrides(
 ) -> ParameterSet:
     """Parameters after P.yaml, then ``--set``, then ``--free`` (which fixes all others)."""
     if params_file is not None:
-        params = params.with_overrides(read_params_file(params_file), source=f"user ({Path(params_file).name})")
+        params = params.with_overrides(
+            read_params_file(params_file), source=f"user ({Path(params_file).name})"
+        )
     if set_items:
         params = params.with_overrides(parse_set_options(set_items), source="user (--set)")
     if free is not None:

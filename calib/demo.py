@@ -31,7 +31,9 @@ class DemoFit:
 def example_sessions(root: Path = EXAMPLES) -> list[Path]:
     """Session folders under ``root`` (each holds a session.yaml), sorted by name."""
     if not root.is_dir():
-        raise CalibError(f"{root}: examples folder not found (run from a source checkout, or give --examples)")
+        raise CalibError(
+            f"{root}: examples folder not found (run from a source checkout, or give --examples)"
+        )
     folders = sorted(p.parent for p in root.glob("*/session.yaml"))
     if not folders:
         raise CalibError(f"{root}: no example sessions (*/session.yaml)")

@@ -75,7 +75,9 @@ def fit(
     return result, fitted
 
 
-def _estimates(problem: Problem, out: lmfit.minimizer.MinimizerResult | None, fitted: ParameterSet) -> dict[str, ParameterEstimate]:
+def _estimates(
+    problem: Problem, out: lmfit.minimizer.MinimizerResult | None, fitted: ParameterSet
+) -> dict[str, ParameterEstimate]:
     estimates = {}
     for p in fitted.entries:
         initial = problem.params.parameter(p.name)
@@ -101,7 +103,12 @@ def _estimates(problem: Problem, out: lmfit.minimizer.MinimizerResult | None, fi
     return estimates
 
 
-def _warnings(problem: Problem, out: lmfit.minimizer.MinimizerResult, fitted: ParameterSet, correlation: dict[str, dict[str, float]]) -> list[str]:
+def _warnings(
+    problem: Problem,
+    out: lmfit.minimizer.MinimizerResult,
+    fitted: ParameterSet,
+    correlation: dict[str, dict[str, float]],
+) -> list[str]:
     warnings = []
     if not out.errorbars:
         warnings.append(
@@ -111,8 +118,13 @@ def _warnings(problem: Problem, out: lmfit.minimizer.MinimizerResult, fitted: Pa
     for name in fitted.free:
         p = fitted.parameter(name)
         span = p.upper - p.lower
-        if math.isfinite(span) and min(p.value - p.lower, p.upper - p.value) <= BOUND_FRACTION * span:
-            warnings.append(f"parameter '{name}' = {p.value:.6g} {p.unit} is at a bound [{p.lower:.6g}, {p.upper:.6g}]")
+        if (
+            math.isfinite(span)
+            and min(p.value - p.lower, p.upper - p.value) <= BOUND_FRACTION * span
+        ):
+            warnings.append(
+                f"parameter '{name}' = {p.value:.6g} {p.unit} is at a bound [{p.lower:.6g}, {p.upper:.6g}]"
+            )
     names = list(correlation)
     for i, a in enumerate(names):
         for b in names[i + 1 :]:
@@ -131,7 +143,9 @@ def _warnings(problem: Problem, out: lmfit.minimizer.MinimizerResult, fitted: Pa
     return warnings
 
 
-def _correlation(out: lmfit.minimizer.MinimizerResult, free: tuple[str, ...]) -> dict[str, dict[str, float]]:
+def _correlation(
+    out: lmfit.minimizer.MinimizerResult, free: tuple[str, ...]
+) -> dict[str, dict[str, float]]:
     if not out.errorbars:
         return {}
     table: dict[str, dict[str, float]] = {}
@@ -152,7 +166,8 @@ def _series_and_metrics(problem: Problem, params: ParameterSet):  # noqa: ANN202
             t.channel: channel_metrics(t.values, p) for t, p in zip(e.targets, preds, strict=True)
         }
         noise[e.session] = {
-            t.channel: NoiseSetting(float(np.median(t.sigma)), t.unit, t.sigma_method) for t in e.targets
+            t.channel: NoiseSetting(float(np.median(t.sigma)), t.unit, t.sigma_method)
+            for t in e.targets
         }
     return series, metrics, noise
 

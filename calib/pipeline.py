@@ -95,7 +95,9 @@ def experiment_of(session: Session, device: Device) -> ExperimentData:
         "description": manifest.description or "",
         "geometry": manifest.geometry,
     }
-    return ExperimentData(manifest.session, setup, to_protocol(session.protocol), targets_of(session, device), meta)
+    return ExperimentData(
+        manifest.session, setup, to_protocol(session.protocol), targets_of(session, device), meta
+    )
 
 
 def initial_parameters(

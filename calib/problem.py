@@ -48,7 +48,9 @@ class ExperimentData:
 class Problem:
     """Device + experiments + parameters (the ``vary`` flags say which are free)."""
 
-    def __init__(self, device: Device, experiments: tuple[ExperimentData, ...], params: ParameterSet) -> None:
+    def __init__(
+        self, device: Device, experiments: tuple[ExperimentData, ...], params: ParameterSet
+    ) -> None:
         self.device = device
         self.experiments = experiments
         self.params = params

@@ -115,7 +115,12 @@ class ChannelMetrics:
     n: int
 
     def to_dict(self) -> dict[str, Any]:
-        return {"rmse": _num(self.rmse), "nrmse": _num(self.nrmse), "r2": _num(self.r2), "n": self.n}
+        return {
+            "rmse": _num(self.rmse),
+            "nrmse": _num(self.nrmse),
+            "r2": _num(self.r2),
+            "n": self.n,
+        }
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any], where: str) -> ChannelMetrics:
@@ -217,7 +222,9 @@ class FitResult:
 
     def __post_init__(self) -> None:
         if self.status not in ("converged", "failed"):
-            raise ResultError(f"fit result: status must be 'converged' or 'failed', found {self.status!r}")
+            raise ResultError(
+                f"fit result: status must be 'converged' or 'failed', found {self.status!r}"
+            )
 
     @property
     def converged(self) -> bool:
@@ -235,7 +242,9 @@ class FitResult:
             "model_version": self.model_version,
             "method": self.method,
             "parameters": {n: p.to_dict() for n, p in self.parameters.items()},
-            "correlation": {a: {b: _num(r) for b, r in row.items()} for a, row in self.correlation.items()},
+            "correlation": {
+                a: {b: _num(r) for b, r in row.items()} for a, row in self.correlation.items()
+            },
             "metrics": metrics(self.metrics),
             "validation": metrics(self.validation),
             "chisqr": _num(self.chisqr),
@@ -261,6 +270,7 @@ class FitResult:
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> FitResult:
         try:
+
             def metrics(m: Mapping[str, Any], key: str) -> Metrics:
                 return {
                     s: {c: ChannelMetrics.from_dict(v, f"{key}.{s}.{c}") for c, v in ch.items()}
@@ -277,7 +287,9 @@ class FitResult:
                 model=str(d["model"]),
                 model_version=str(d["model_version"]),
                 method=str(d["method"]),
-                parameters={n: ParameterEstimate.from_dict(n, p) for n, p in d["parameters"].items()},
+                parameters={
+                    n: ParameterEstimate.from_dict(n, p) for n, p in d["parameters"].items()
+                },
                 correlation={
                     a: {b: _unnum(r, f"correlation.{a}.{b}") for b, r in row.items()}
                     for a, row in d["correlation"].items()

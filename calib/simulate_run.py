@@ -50,7 +50,11 @@ def run_simulation(
             setup = device.setup(seed.geometry, seed.ambient_c)
         except SetupError as error:
             raise CalibError(str(error)) from None
-        protocol, what, default_end = seed.protocol, f"seed experiment: {seed.description}", seed.t_end
+        protocol, what, default_end = (
+            seed.protocol,
+            f"seed experiment: {seed.description}",
+            seed.t_end,
+        )
     if protocol_file is not None:
         protocol = to_protocol(load_protocol_file(protocol_file))
         what += f"; protocol from {protocol_file}"

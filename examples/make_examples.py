@@ -50,7 +50,14 @@ def decimals(resolution: float) -> int:
     return max(0, -int(math.floor(math.log10(resolution))))
 
 
-def write_session(folder: Path, manifest: dict, columns: dict[str, np.ndarray], resolutions: dict[str, float], truth: dict, delimiter: str) -> None:
+def write_session(
+    folder: Path,
+    manifest: dict,
+    columns: dict[str, np.ndarray],
+    resolutions: dict[str, float],
+    truth: dict,
+    delimiter: str,
+) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     names = list(columns)
     lines = [delimiter.join(names)]
@@ -59,7 +66,9 @@ def write_session(folder: Path, manifest: dict, columns: dict[str, np.ndarray], 
         lines.append(delimiter.join(f.format(v) for f, v in zip(formats, row, strict=True)))
     data_file = manifest["sensors"]["logger"]["file"]
     (folder / data_file).write_text("\n".join(lines) + "\n", encoding="utf-8")
-    (folder / "session.yaml").write_text(yaml.safe_dump(manifest, sort_keys=False), encoding="utf-8")
+    (folder / "session.yaml").write_text(
+        yaml.safe_dump(manifest, sort_keys=False), encoding="utf-8"
+    )
     (folder / "truth.yaml").write_text(yaml.safe_dump(truth, sort_keys=False), encoding="utf-8")
 
 
@@ -128,7 +137,11 @@ def blocked_session(rng: np.random.Generator) -> None:
             "wire": {"diameter_m": 2.54e-4, "length_m": 0.10},
             "load": {"kind": "blocked", "preload_n": 2.0},
         },
-        "protocol": {"kind": "current", "unit": "A", "steps": [[0.0, 0.0], [1.0, 0.65], [9.0, 0.0]]},
+        "protocol": {
+            "kind": "current",
+            "unit": "A",
+            "steps": [[0.0, 0.0], [1.0, 0.65], [9.0, 0.0]],
+        },
         "sensors": {
             "logger": {
                 "file": "loadcell.tsv",
@@ -159,8 +172,13 @@ def truth_of(sensors: dict[str, Sensor]) -> dict:
         "other_parameters": "library defaults of sma_wire (calib models)",
         "generator": {"max_step_s": GENERATOR_STEP, "seed": SEED},
         "sensors": {
-            ch: {"column": s.column, "unit": s.unit, "noise_1sigma": s.noise,
-                 "resolution": s.resolution, "raw_offset": s.offset}
+            ch: {
+                "column": s.column,
+                "unit": s.unit,
+                "noise_1sigma": s.noise,
+                "resolution": s.resolution,
+                "raw_offset": s.offset,
+            }
             for ch, s in sensors.items()
         },
     }

@@ -70,9 +70,7 @@ class Trace:
         time = _frozen_array(self.time, f"trace '{self.channel}' time")
         values = _frozen_array(self.values, f"trace '{self.channel}' values")
         if time.size != values.size:
-            raise TraceError(
-                f"trace '{self.channel}': {time.size} times but {values.size} values"
-            )
+            raise TraceError(f"trace '{self.channel}': {time.size} times but {values.size} values")
         if time.size < 2:
             raise TraceError(f"trace '{self.channel}': needs at least 2 samples, found {time.size}")
         if not np.all(np.isfinite(time)):

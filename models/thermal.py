@@ -15,7 +15,9 @@ from __future__ import annotations
 import math
 
 
-def wire_resistance(xi: float, rho_eA: float, rho_eM: float, length: float, diameter: float) -> float:
+def wire_resistance(
+    xi: float, rho_eA: float, rho_eM: float, length: float, diameter: float
+) -> float:
     """Electrical resistance [ohm] of a wire at martensite fraction ``xi`` (rule of mixtures)."""
     area = math.pi * diameter * diameter / 4.0
     return length / area * (xi * rho_eM + (1.0 - xi) * rho_eA)
@@ -35,7 +37,9 @@ def time_constant(rho: float, c_p: float, diameter: float, h: float) -> float:
     return rho * c_p * diameter / (4.0 * h)
 
 
-def steady_state_temperature(power: float, ambient_c: float, h: float, diameter: float, length: float) -> float:
+def steady_state_temperature(
+    power: float, ambient_c: float, h: float, diameter: float, length: float
+) -> float:
     """T_amb + P / (h pi d L) [degC]: where a wire settles at constant power ``power`` [W]."""
     return ambient_c + power / (h * math.pi * diameter * length)
 

@@ -91,7 +91,9 @@ class BranchMemory:
         return cls(xi_h=xi, xi_A=xi)
 
 
-def reanchor_after_heating(xi: float, x_m: float, Ms: float, Mf: float, memory: BranchMemory) -> BranchMemory:
+def reanchor_after_heating(
+    xi: float, x_m: float, Ms: float, Mf: float, memory: BranchMemory
+) -> BranchMemory:
     """Cooling branch through (x_m, xi) after a heating step; x_m = T - sigma/CM [degC]."""
     f_c = cooling_shape(x_m, Ms, Mf)
     # xi = xi_A + (1 - xi_A) f_C  ->  xi_A = (xi - f_C) / (1 - f_C); at f_C = 1 no branch fits.
@@ -99,7 +101,9 @@ def reanchor_after_heating(xi: float, x_m: float, Ms: float, Mf: float, memory: 
     return BranchMemory(memory.xi_h, xi_a)
 
 
-def reanchor_after_cooling(xi: float, x_a: float, As: float, Af: float, memory: BranchMemory) -> BranchMemory:
+def reanchor_after_cooling(
+    xi: float, x_a: float, As: float, Af: float, memory: BranchMemory
+) -> BranchMemory:
     """Heating branch through (x_a, xi) after a cooling step; x_a = T - sigma/CA [degC]."""
     f_h = heating_shape(x_a, As, Af)
     # xi = xi_h f_H  ->  xi_h = xi / f_H; at f_H = 0 (above Af) no branch fits.

@@ -29,7 +29,9 @@ from models.parameters import ParameterSet, ParamSpec
 from models.protocol import Protocol
 
 VERSION = "1"
-DEFAULT_MAX_STEP = 0.02  # s; halving it changes every output by < 1e-5 of its range (tests/unit/models)
+DEFAULT_MAX_STEP = (
+    0.02  # s; halving it changes every output by < 1e-5 of its range (tests/unit/models)
+)
 
 _DECLARED = [
     # name, unit, lower, upper, description
@@ -61,7 +63,9 @@ OUTPUTS: tuple[OutputSpec, ...] = (
     OutputSpec("martensite_fraction", "1", "martensite volume fraction"),
     OutputSpec("stress", "Pa", "axial stress in the wire"),
     OutputSpec("strain", "1", "axial strain from the austenite length"),
-    OutputSpec("displacement", "m", "contraction from the installed length, positive when shortening"),
+    OutputSpec(
+        "displacement", "m", "contraction from the installed length, positive when shortening"
+    ),
     OutputSpec("force", "N", "axial force in the wire"),
     OutputSpec("current", "A", "current through the wire"),
     OutputSpec("voltage", "V", "voltage across the wire"),
@@ -105,7 +109,9 @@ def parse_load(load: Mapping[str, Any]) -> WireLoad:
     if kind == "bias_spring":
         _only_keys(load, {"kind", "stiffness_n_per_m", "preload_n"}, where)
         return WireLoad(
-            "bias_spring", _number(load, "preload_n", where), _number(load, "stiffness_n_per_m", where)
+            "bias_spring",
+            _number(load, "preload_n", where),
+            _number(load, "stiffness_n_per_m", where),
         )
     if kind == "blocked":
         _only_keys(load, {"kind", "preload_n"}, where)
@@ -119,7 +125,9 @@ class SmaWire:
 
     name = "sma_wire"
     version = VERSION
-    description = "Joule-heated NiTi wire (Liang-Rogers kinetics) against a dead weight, bias spring or block"
+    description = (
+        "Joule-heated NiTi wire (Liang-Rogers kinetics) against a dead weight, bias spring or block"
+    )
     seed = "000"
     parameters = PARAMETERS
     default_free = ("As", "Af", "CA", "h")
@@ -138,7 +146,10 @@ class SmaWire:
         if not math.isfinite(ambient_c):
             raise SetupError(f"ambient_c: must be finite, found {ambient_c!r}")
         return WireSetup(
-            WireGeometry(_number(wire, "diameter_m", "geometry.wire"), _number(wire, "length_m", "geometry.wire")),
+            WireGeometry(
+                _number(wire, "diameter_m", "geometry.wire"),
+                _number(wire, "length_m", "geometry.wire"),
+            ),
             parse_load(geometry["load"]),
             float(ambient_c),
         )

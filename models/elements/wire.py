@@ -52,7 +52,9 @@ class WireGeometry:
     def __post_init__(self) -> None:
         for name, value in (("diameter_m", self.diameter), ("length_m", self.length)):
             if not (math.isfinite(value) and value > 0):
-                raise SetupError(f"geometry.wire.{name}: must be a positive length in m, found {value!r}")
+                raise SetupError(
+                    f"geometry.wire.{name}: must be a positive length in m, found {value!r}"
+                )
 
     @property
     def area(self) -> float:
@@ -75,7 +77,9 @@ class WireLoad:
             )
         if not (math.isfinite(self.preload) and self.preload >= 0):
             raise SetupError(f"geometry.load: preload must be >= 0 N, found {self.preload!r}")
-        if self.kind == "bias_spring" and not (math.isfinite(self.stiffness) and self.stiffness > 0):
+        if self.kind == "bias_spring" and not (
+            math.isfinite(self.stiffness) and self.stiffness > 0
+        ):
             raise SetupError(
                 f"geometry.load.stiffness_n_per_m: must be > 0 for a bias spring, found {self.stiffness!r}"
             )
@@ -205,7 +209,9 @@ def integrate_wire(
         step = kinetics.step(xi, target + (T - target) * decay, latent_step, memory)
         if step[0] != xi:
             # transforming: redo the thermal step with the power at the mean fraction (Heun)
-            target = ambient_c + joule_power(drive_kind, u, resistance_of(0.5 * (xi + step[0]))) / h_area
+            target = (
+                ambient_c + joule_power(drive_kind, u, resistance_of(0.5 * (xi + step[0]))) / h_area
+            )
             step = kinetics.step(xi, target + (T - target) * decay, latent_step, memory)
         xi, T, sigma, memory = step
         temperature[k + 1], xi_out[k + 1], sigma_out[k + 1] = T, xi, sigma
@@ -226,7 +232,9 @@ def integrate_wire(
     )
 
 
-def _resistance_function(m: WireMaterial, length: float, diameter: float) -> Callable[[float], float]:
+def _resistance_function(
+    m: WireMaterial, length: float, diameter: float
+) -> Callable[[float], float]:
     def resistance(xi: float) -> float:
         return wire_resistance(xi, m.rho_eA, m.rho_eM, length, diameter)
 
@@ -236,7 +244,9 @@ def _resistance_function(m: WireMaterial, length: float, diameter: float) -> Cal
 class _Kinetics:
     """One implicit kinetics step: xi, T and sigma consistent with the branch, load and latent heat."""
 
-    def __init__(self, m: WireMaterial, stress: Callable[[float, float], float], ambient: float) -> None:
+    def __init__(
+        self, m: WireMaterial, stress: Callable[[float, float], float], ambient: float
+    ) -> None:
         self.m, self.stress, self.ambient = m, stress, ambient
 
     def step(
@@ -248,26 +258,54 @@ class _Kinetics:
         """
         m, stress, ambient = self.m, self.stress, self.ambient
         sigma_pred = stress(xi, T_pred - ambient)
-        if memory.xi_h * heating_shape(T_pred - sigma_pred / m.CA, m.As, m.Af) < xi - START_THRESHOLD:
-            xi_new = brentq(self._heating_residual, 0.0, xi, args=(xi, T_pred, latent, memory.xi_h), xtol=XI_TOLERANCE)
+        if (
+            memory.xi_h * heating_shape(T_pred - sigma_pred / m.CA, m.As, m.Af)
+            < xi - START_THRESHOLD
+        ):
+            xi_new = brentq(
+                self._heating_residual,
+                0.0,
+                xi,
+                args=(xi, T_pred, latent, memory.xi_h),
+                xtol=XI_TOLERANCE,
+            )
             T = T_pred + latent * (xi_new - xi)
             sigma = stress(xi_new, T - ambient)
-            return xi_new, T, sigma, reanchor_after_heating(xi_new, T - sigma / m.CM, m.Ms, m.Mf, memory)
+            return (
+                xi_new,
+                T,
+                sigma,
+                reanchor_after_heating(xi_new, T - sigma / m.CM, m.Ms, m.Mf, memory),
+            )
         xi_a = memory.xi_A
-        if xi_a + (1.0 - xi_a) * cooling_shape(T_pred - sigma_pred / m.CM, m.Ms, m.Mf) > xi + START_THRESHOLD:
-            xi_new = brentq(self._cooling_residual, xi, 1.0, args=(xi, T_pred, latent, xi_a), xtol=XI_TOLERANCE)
+        if (
+            xi_a + (1.0 - xi_a) * cooling_shape(T_pred - sigma_pred / m.CM, m.Ms, m.Mf)
+            > xi + START_THRESHOLD
+        ):
+            xi_new = brentq(
+                self._cooling_residual, xi, 1.0, args=(xi, T_pred, latent, xi_a), xtol=XI_TOLERANCE
+            )
             T = T_pred + latent * (xi_new - xi)
             sigma = stress(xi_new, T - ambient)
-            return xi_new, T, sigma, reanchor_after_cooling(xi_new, T - sigma / m.CA, m.As, m.Af, memory)
+            return (
+                xi_new,
+                T,
+                sigma,
+                reanchor_after_cooling(xi_new, T - sigma / m.CA, m.As, m.Af, memory),
+            )
         return xi, T_pred, sigma_pred, memory
 
-    def _heating_residual(self, z: float, xi: float, T_pred: float, latent: float, xi_h: float) -> float:
+    def _heating_residual(
+        self, z: float, xi: float, T_pred: float, latent: float, xi_h: float
+    ) -> float:
         # z - xi_h f_H(T(z) - sigma(z)/CA), T(z) = T_pred + latent (z - xi): increasing in z
         t = T_pred + latent * (z - xi)
         m = self.m
         return z - xi_h * heating_shape(t - self.stress(z, t - self.ambient) / m.CA, m.As, m.Af)
 
-    def _cooling_residual(self, z: float, xi: float, T_pred: float, latent: float, xi_a: float) -> float:
+    def _cooling_residual(
+        self, z: float, xi: float, T_pred: float, latent: float, xi_a: float
+    ) -> float:
         # z - [xi_A + (1 - xi_A) f_C(T(z) - sigma(z)/CM)]: increasing in z
         t = T_pred + latent * (z - xi)
         m = self.m

@@ -22,7 +22,14 @@ from models.errors import SimulationError
 from models.thermal import joule_power, wire_resistance
 
 
-def heating_rhs(material: WireMaterial, geometry: WireGeometry, stress: float, ambient_c: float, drive_kind: str, drive: float):  # noqa: ANN201
+def heating_rhs(
+    material: WireMaterial,
+    geometry: WireGeometry,
+    stress: float,
+    ambient_c: float,
+    drive_kind: str,
+    drive: float,
+):  # noqa: ANN201
     """Right-hand side f(t, [T]) of the heating ODE, as a plain Python function."""
     m = material
     d, length = geometry.diameter, geometry.length
@@ -59,8 +66,15 @@ def solve_heating(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Temperature [degC] and martensite fraction [1] at ``time`` for a constant drive from t=0."""
     rhs = heating_rhs(material, geometry, stress, ambient_c, drive_kind, drive)
-    sol = solve_ivp(rhs, (0.0, float(time[-1])), [ambient_c], method=method, t_eval=time,
-                    rtol=rtol, atol=rtol * 1e-2)
+    sol = solve_ivp(
+        rhs,
+        (0.0, float(time[-1])),
+        [ambient_c],
+        method=method,
+        t_eval=time,
+        rtol=rtol,
+        atol=rtol * 1e-2,
+    )
     if not sol.success:
         raise SimulationError(f"{method} failed: {sol.message}")
     T = sol.y[0]

@@ -10,7 +10,9 @@ from models.errors import ParameterError
 from models.parameters import ParameterSet, ParamSpec
 
 
-def spec(name: str = "As", default: float = 68.0, lower: float = 0.0, upper: float = 200.0) -> ParamSpec:
+def spec(
+    name: str = "As", default: float = 68.0, lower: float = 0.0, upper: float = 200.0
+) -> ParamSpec:
     return ParamSpec(name, "degC", default, lower, upper, "austenite start", "test")
 
 
@@ -25,7 +27,9 @@ def test_equal_bounds_raise() -> None:
 
 
 def test_default_outside_bounds_is_not_clipped() -> None:
-    with pytest.raises(ParameterError, match=r"'Af': value 300.0 is outside its bounds \[0.0, 200.0\]"):
+    with pytest.raises(
+        ParameterError, match=r"'Af': value 300.0 is outside its bounds \[0.0, 200.0\]"
+    ):
         spec("Af", default=300.0)
 
 

@@ -41,7 +41,9 @@ def test_halving_the_step_changes_little(load: str) -> None:
     for channel in ("temperature", "martensite_fraction", "displacement", "force"):
         span = np.ptp(fine[channel])
         if span > 0:
-            assert np.max(np.abs(coarse[channel] - fine[channel])) <= STEP_CONVERGENCE * span, channel
+            assert np.max(np.abs(coarse[channel] - fine[channel])) <= STEP_CONVERGENCE * span, (
+                channel
+            )
 
 
 def test_heating_agrees_with_the_rate_form_under_lsoda() -> None:
@@ -51,7 +53,9 @@ def test_heating_agrees_with_the_rate_form_under_lsoda() -> None:
     time = np.linspace(0.0, 15.0, 751)
     stress = 3.0 / geometry.area
     T_ref, xi_ref = solve_heating(material, geometry, stress, 23.0, "current", 0.6, time)
-    setup = DEVICE.setup({"wire": WIRE, "load": {"kind": "dead_weight", "mass_kg": 3.0 / STANDARD_GRAVITY}}, 23.0)
+    setup = DEVICE.setup(
+        {"wire": WIRE, "load": {"kind": "dead_weight", "mass_kg": 3.0 / STANDARD_GRAVITY}}, 23.0
+    )
     sim = DEVICE.simulate(defaults(), Protocol.steps("current", "A", [[0.0, 0.6]]), time, setup)
     assert xi_ref[-1] < 0.01, "the run must cross the whole window"
     np.testing.assert_allclose(sim["temperature"], T_ref, atol=RATE_FORM_ATOL_K)
@@ -69,7 +73,9 @@ def test_blocked_wire_does_not_move_and_its_force_rises() -> None:
     sim = run("blocked")
     np.testing.assert_array_equal(sim["displacement"], 0.0)
     assert sim["force"].max() > 5 * 2.0
-    np.testing.assert_allclose(sim["force"], sim["stress"] * np.pi * WIRE["diameter_m"] ** 2 / 4, rtol=CLOSURE_RTOL)
+    np.testing.assert_allclose(
+        sim["force"], sim["stress"] * np.pi * WIRE["diameter_m"] ** 2 / 4, rtol=CLOSURE_RTOL
+    )
 
 
 def test_dead_weight_force_is_m_g() -> None:
@@ -84,16 +90,30 @@ def test_current_drive_reports_the_voltage_across_the_wire() -> None:
     # V = I R(xi), with R between the martensite and austenite values
     r = sim["voltage"][on] / sim["current"][on]
     area = np.pi * WIRE["diameter_m"] ** 2 / 4
-    assert np.all(r >= 0.1 / area * 80e-8 * (1 - 1e-12)) and np.all(r <= 0.1 / area * 100e-8 * (1 + 1e-12))
+    assert np.all(r >= 0.1 / area * 80e-8 * (1 - 1e-12)) and np.all(
+        r <= 0.1 / area * 100e-8 * (1 + 1e-12)
+    )
 
 
 @pytest.mark.parametrize(
     ("geometry", "message"),
     [
-        ({"wire": WIRE, "load": {"kind": "bias_spring", "stiffnes_n_per_m": 1.0, "preload_n": 1.0}}, "geometry.load.stiffnes_n_per_m: unknown key"),
+        (
+            {
+                "wire": WIRE,
+                "load": {"kind": "bias_spring", "stiffnes_n_per_m": 1.0, "preload_n": 1.0},
+            },
+            "geometry.load.stiffnes_n_per_m: unknown key",
+        ),
         ({"wire": WIRE}, "geometry.load: required"),
-        ({"wire": {"diameter_m": -1.0, "length_m": 0.1}, "load": LOADS["blocked"]}, "geometry.wire.diameter_m: must be a positive"),
-        ({"wire": WIRE, "load": {"kind": "rubber_band"}}, "geometry.load.kind: expected dead_weight"),
+        (
+            {"wire": {"diameter_m": -1.0, "length_m": 0.1}, "load": LOADS["blocked"]},
+            "geometry.wire.diameter_m: must be a positive",
+        ),
+        (
+            {"wire": WIRE, "load": {"kind": "rubber_band"}},
+            "geometry.load.kind: expected dead_weight",
+        ),
         ({"wire": WIRE, "load": LOADS["blocked"], "pulley": {}}, "geometry.pulley: unknown key"),
     ],
 )
@@ -105,7 +125,9 @@ def test_bad_setups_name_the_key(geometry: dict, message: str) -> None:
 def test_a_temperature_protocol_is_refused() -> None:
     setup = DEVICE.setup({"wire": WIRE, "load": LOADS["blocked"]}, 23.0)
     with pytest.raises(ProtocolError, match="current or voltage"):
-        DEVICE.simulate(defaults(), Protocol.steps("temperature", "degC", [[0, 80.0]]), np.arange(3.0), setup)
+        DEVICE.simulate(
+            defaults(), Protocol.steps("temperature", "degC", [[0, 80.0]]), np.arange(3.0), setup
+        )
 
 
 def test_inverted_windows_are_refused() -> None:

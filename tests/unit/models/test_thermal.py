@@ -42,7 +42,10 @@ def test_current_step_follows_the_exponential_solution() -> None:
     expected = 21.0 + (t_ss - 21.0) * (1.0 - np.exp(-np.clip(time - t_on, 0.0, None) / tau))
     np.testing.assert_allclose(sim["temperature"], expected, rtol=ANALYTIC_RTOL)
     # the closed form itself: T_ss = T_amb + I^2 R / (h pi d L)
-    assert t_ss == pytest.approx(21.0 + current**2 * 0.1 / (math.pi * d**2 / 4) * p["rho_eM"] / (p["h"] * math.pi * d * L), rel=1e-12)
+    assert t_ss == pytest.approx(
+        21.0 + current**2 * 0.1 / (math.pi * d**2 / 4) * p["rho_eM"] / (p["h"] * math.pi * d * L),
+        rel=1e-12,
+    )
 
 
 def test_voltage_step_settles_at_v_squared_over_r() -> None:
@@ -50,8 +53,12 @@ def test_voltage_step_settles_at_v_squared_over_r() -> None:
     setup = DEVICE.setup({"wire": WIRE, "load": {"kind": "blocked"}}, 23.0)
     protocol = Protocol.steps("voltage", "V", [[0.0, 1.2]])
     sim = DEVICE.simulate(p, protocol, np.linspace(0.0, 200.0, 201), setup)
-    resistance = wire_resistance(1.0, p["rho_eA"], p["rho_eM"], WIRE["length_m"], WIRE["diameter_m"])
-    expected = steady_state_temperature(1.2**2 / resistance, 23.0, p["h"], WIRE["diameter_m"], WIRE["length_m"])
+    resistance = wire_resistance(
+        1.0, p["rho_eA"], p["rho_eM"], WIRE["length_m"], WIRE["diameter_m"]
+    )
+    expected = steady_state_temperature(
+        1.2**2 / resistance, 23.0, p["h"], WIRE["diameter_m"], WIRE["length_m"]
+    )
     assert sim["temperature"][-1] == pytest.approx(expected, rel=ANALYTIC_RTOL)
     assert sim["current"][-1] == pytest.approx(1.2 / resistance, rel=1e-12)
 
@@ -63,10 +70,25 @@ SEED000_RESISTIVITY = 6.0 * math.pi * 0.25e-3**2 / 0.7
 
 
 def seed000_peak(voltage: float, wire_length: float, h: float) -> float:
-    p = params({"c_p": 322.0, "rho": 6450.0, "h": h, "dH": 0.0, "As": 75.0, "Af": 110.0,
-                "rho_eA": SEED000_RESISTIVITY, "rho_eM": SEED000_RESISTIVITY})
-    setup = DEVICE.setup({"wire": {"diameter_m": 0.5e-3, "length_m": wire_length},
-                          "load": {"kind": "dead_weight", "mass_kg": 0.0}}, 23.0)
+    p = params(
+        {
+            "c_p": 322.0,
+            "rho": 6450.0,
+            "h": h,
+            "dH": 0.0,
+            "As": 75.0,
+            "Af": 110.0,
+            "rho_eA": SEED000_RESISTIVITY,
+            "rho_eM": SEED000_RESISTIVITY,
+        }
+    )
+    setup = DEVICE.setup(
+        {
+            "wire": {"diameter_m": 0.5e-3, "length_m": wire_length},
+            "load": {"kind": "dead_weight", "mass_kg": 0.0},
+        },
+        23.0,
+    )
     protocol = Protocol.steps("voltage", "V", [[0.0, voltage], [20.0, 0.0]])
     return float(DEVICE.simulate(p, protocol, np.array([20.0]), setup)["temperature"][0])
 
@@ -78,9 +100,16 @@ def test_seed000_table_i_as_read_gives_87_1_degc() -> None:
 
 @pytest.mark.parametrize(
     ("voltage", "length", "reconstruction", "paper"),
-    [(5.0, 0.7, 62.56, 62.0), (6.0, 0.7, 79.96, 80.0), (8.2, 0.9, 87.36, 88.0), (3.2, 0.42, 68.01, 70.0)],
+    [
+        (5.0, 0.7, 62.56, 62.0),
+        (6.0, 0.7, 79.96, 80.0),
+        (8.2, 0.9, 87.36, 88.0),
+        (3.2, 0.42, 68.01, 70.0),
+    ],
 )
-def test_seed000_temperatures_with_calibrated_h(voltage: float, length: float, reconstruction: float, paper: float) -> None:
+def test_seed000_temperatures_with_calibrated_h(
+    voltage: float, length: float, reconstruction: float, paper: float
+) -> None:
     # SEED_NOTES A 1.4, column B: h = 95.73 W/(m^2 K) calibrated on the 6 V point
     peak = seed000_peak(voltage, length, 95.73)
     assert peak == pytest.approx(reconstruction, rel=RECONSTRUCTION_RTOL)
