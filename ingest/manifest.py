@@ -10,6 +10,7 @@ missing file) into one `ManifestError` naming the file and the dotted key, e.g.
 from __future__ import annotations
 
 import codecs
+import difflib
 import re
 import types
 from pathlib import Path
@@ -383,7 +384,9 @@ def _validate(model: type[_SchemaT], data: dict, path: Path) -> _SchemaT:
     try:
         return model.model_validate(data)
     except ValidationError as error:
-        first = error.errors(include_url=False)[0]
+        errors = error.errors(include_url=False)
+        # a typo'd key is also a missing key: name the unknown key, it says more
+        first = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
         loc = [str(part) for part in first["loc"]]
         ctx = first.get("ctx") or {}
         if first["type"] == "smacal" and ctx.get("key") is not None:
@@ -405,7 +408,9 @@ def _problem(error: Any, model: type[BaseModel]) -> str:
         return str(ctx["problem"])
     if kind == "extra_forbidden":
         allowed = _allowed_keys(model, list(error["loc"][:-1]))
-        return f"unknown key; expected one of: {', '.join(allowed)}"
+        close = difflib.get_close_matches(str(error["loc"][-1]), allowed, n=1)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        return f"unknown key{hint}; expected one of: {', '.join(allowed)}"
     if kind == "missing":
         return "required key is missing"
     if kind == "literal_error":

@@ -1,0 +1,35 @@
+"""The dependency rules of the design card, checked by importing each package alone."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+from smacal_testing import REPO
+
+FORBIDDEN = {
+    "models": {"ingest", "vision", "calib", "reports"},
+    "ingest": {"models", "calib", "reports"},
+    "vision": {"models", "calib", "reports"},
+}
+MODULES = {
+    "models": ["models.registry", "models.elements.wire_rate_form"],
+    "ingest": ["ingest.session", "ingest.noise"],
+    "vision": ["vision"],
+}
+
+
+@pytest.mark.parametrize("package", sorted(FORBIDDEN))
+def test_package_imports_only_what_it_may(package: str) -> None:
+    code = (
+        "import importlib, json, sys\n"
+        f"for m in {MODULES[package]!r}: importlib.import_module(m)\n"
+        "print(json.dumps(sorted({n.split('.')[0] for n in sys.modules})))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, check=True
+    )
+    loaded = set(json.loads(done.stdout))
+    assert not (loaded & FORBIDDEN[package]), f"{package} pulls in {loaded & FORBIDDEN[package]}"
