@@ -78,7 +78,9 @@ def test_design_example_loads(tmp_path):
 def test_unknown_top_level_key_lists_allowed_keys(tmp_path):
     error = error_of(tmp_path, changed(lambda m: m.update(sesion="x")))
     assert error.key == "sesion"
-    assert error.problem.startswith("unknown key; expected one of: session, device, ambient_c")
+    assert error.problem.startswith(
+        "unknown key (did you mean 'session'?); expected one of: session, device, ambient_c"
+    )
 
 
 def test_unknown_nested_key_is_named_by_its_dotted_path(tmp_path):
@@ -243,7 +245,7 @@ def test_unknown_key_in_protocol_lists_protocol_keys(tmp_path):
     error = error_of(tmp_path, changed(lambda m: m["protocol"].update(stepz=[])))
     assert error.key == "protocol.stepz"
     assert error.problem == (
-        "unknown key; expected one of: kind, unit, steps, file, column, time, delimiter"
+        "unknown key (did you mean 'steps'?); expected one of: kind, unit, steps, file, column, time, delimiter"
     )
 
 
