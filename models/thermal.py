@@ -7,14 +7,18 @@ Heat balance per wire (seed 000 eq 5, seed 001 eq 14)::
 with m = rho pi d^2 L / 4, A_s = pi d L, and P = I^2 R(xi) (current drive) or V^2 / R(xi)
 (voltage drive), R(xi) = 4 L / (pi d^2) [xi rho_eM + (1 - xi) rho_eA]. With P and xi constant the
 solution is exponential with time constant tau = rho c_p d / (4 h) towards
-T_amb + P / (h A_s); the integrator uses that exact step.
+T_amb + P / (h A_s); the integrator uses that exact step. The functions are compiled with
+numba so the wire stepper's compiled loop can call them.
 """
 
 from __future__ import annotations
 
 import math
 
+from numba import njit
 
+
+@njit(cache=True)
 def wire_resistance(
     xi: float, rho_eA: float, rho_eM: float, length: float, diameter: float
 ) -> float:
@@ -23,20 +27,23 @@ def wire_resistance(
     return length / area * (xi * rho_eM + (1.0 - xi) * rho_eA)
 
 
+@njit(cache=True)
 def joule_power(kind: str, drive: float, resistance: float) -> float:
     """Joule power [W]: I^2 R for ``kind == "current"``, V^2 / R for ``kind == "voltage"``."""
     if kind == "current":
         return drive * drive * resistance
     if kind == "voltage":
         return drive * drive / resistance
-    raise ValueError(f"joule_power: drive kind must be 'current' or 'voltage', found '{kind}'")
+    raise ValueError("joule_power: drive kind must be 'current' or 'voltage'")
 
 
+@njit(cache=True)
 def time_constant(rho: float, c_p: float, diameter: float, h: float) -> float:
     """Thermal time constant tau = m c_p / (h A_s) = rho c_p d / (4 h) [s] of a wire."""
     return rho * c_p * diameter / (4.0 * h)
 
 
+@njit(cache=True)
 def steady_state_temperature(
     power: float, ambient_c: float, h: float, diameter: float, length: float
 ) -> float:
@@ -44,6 +51,7 @@ def steady_state_temperature(
     return ambient_c + power / (h * math.pi * diameter * length)
 
 
+@njit(cache=True)
 def exponential_step(temperature: float, target: float, decay: float) -> float:
     """Exact step of dT/dt = (target - T)/tau over dt, with ``decay`` = exp(-dt/tau)."""
     return target + (temperature - target) * decay

@@ -15,6 +15,9 @@ continues from its turning point (a minor loop) instead of jumping to the major 
 The ratchet (xi only falls on the heating branch and only rises on the cooling branch) is the
 Elahinia-Ahmadian switching logic of seed 001 eq 13.
 
+The scalar functions are compiled with numba so the wire stepper (models.elements.wire) can
+call them from its compiled loop; they are ordinary functions to Python callers.
+
 References
 ----------
 .. [1] C. Liang, C. A. Rogers, J. Intell. Mater. Syst. Struct. 1 (1990) 207-234.
@@ -23,11 +26,13 @@ References
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+
+from numba import njit
 
 from models.errors import ParameterError
 
 
+@njit(cache=True)
 def heating_shape(x: float, As: float, Af: float) -> float:
     """f_H: 1 at or below As, 0 at or above Af, cosine between. ``x`` = T - sigma/CA [degC]."""
     if x <= As:
@@ -37,6 +42,7 @@ def heating_shape(x: float, As: float, Af: float) -> float:
     return 0.5 * (math.cos(math.pi * (x - As) / (Af - As)) + 1.0)
 
 
+@njit(cache=True)
 def cooling_shape(x: float, Ms: float, Mf: float) -> float:
     """f_C: 0 at or above Ms, 1 at or below Mf, cosine between. ``x`` = T - sigma/CM [degC]."""
     if x >= Ms:
@@ -46,6 +52,7 @@ def cooling_shape(x: float, Ms: float, Mf: float) -> float:
     return 0.5 * (math.cos(math.pi * (x - Mf) / (Ms - Mf)) + 1.0)
 
 
+@njit(cache=True)
 def heating_fraction(
     temperature: float, stress: float, xi_start: float, As: float, Af: float, CA: float
 ) -> float:
@@ -57,6 +64,7 @@ def heating_fraction(
     return xi_start * heating_shape(temperature - stress / CA, As, Af)
 
 
+@njit(cache=True)
 def cooling_fraction(
     temperature: float, stress: float, xi_start: float, Ms: float, Mf: float, CM: float
 ) -> float:
@@ -67,45 +75,31 @@ def cooling_fraction(
     return xi_start + (1.0 - xi_start) * cooling_shape(temperature - stress / CM, Ms, Mf)
 
 
+@njit(cache=True)
+def cooling_base_through(xi: float, x_m: float, Ms: float, Mf: float) -> float:
+    """Cooling base xi_A of the branch through (x_m, xi), re-anchored after a heating step.
+
+    xi = xi_A + (1 - xi_A) f_C(x_m)  ->  xi_A = (xi - f_C) / (1 - f_C); at f_C = 1 (below Mf)
+    no branch fits and xi itself is kept. ``x_m`` = T - sigma/CM [degC].
+    """
+    f_c = cooling_shape(x_m, Ms, Mf)
+    return xi if f_c >= 1.0 else (xi - f_c) / (1.0 - f_c)
+
+
+@njit(cache=True)
+def heating_amplitude_through(xi: float, x_a: float, As: float, Af: float) -> float:
+    """Heating amplitude xi_h of the branch through (x_a, xi), re-anchored after a cooling step.
+
+    xi = xi_h f_H(x_a)  ->  xi_h = xi / f_H; at f_H = 0 (above Af) xi itself is kept.
+    ``x_a`` = T - sigma/CA [degC].
+    """
+    f_h = heating_shape(x_a, As, Af)
+    return xi if f_h <= 0.0 else xi / f_h
+
+
 def check_temperatures(As: float, Af: float, Ms: float, Mf: float) -> None:
     """Raise ParameterError unless As < Af and Mf < Ms (the windows must not be inverted)."""
     if not As < Af:
         raise ParameterError(f"parameters 'As' ({As!r}) and 'Af' ({Af!r}): As must be below Af")
     if not Mf < Ms:
         raise ParameterError(f"parameters 'Mf' ({Mf!r}) and 'Ms' ({Ms!r}): Mf must be below Ms")
-
-
-@dataclass(frozen=True)
-class BranchMemory:
-    """Turning-point memory: heating amplitude ``xi_h`` and cooling base ``xi_A`` [1].
-
-    A fully martensitic start is ``BranchMemory(xi_h=1.0, xi_A=1.0)``.
-    """
-
-    xi_h: float
-    xi_A: float
-
-    @classmethod
-    def at_rest(cls, xi: float) -> BranchMemory:
-        """Memory of a specimen at fraction ``xi`` below every window (no transformation yet)."""
-        return cls(xi_h=xi, xi_A=xi)
-
-
-def reanchor_after_heating(
-    xi: float, x_m: float, Ms: float, Mf: float, memory: BranchMemory
-) -> BranchMemory:
-    """Cooling branch through (x_m, xi) after a heating step; x_m = T - sigma/CM [degC]."""
-    f_c = cooling_shape(x_m, Ms, Mf)
-    # xi = xi_A + (1 - xi_A) f_C  ->  xi_A = (xi - f_C) / (1 - f_C); at f_C = 1 no branch fits.
-    xi_a = xi if f_c >= 1.0 else (xi - f_c) / (1.0 - f_c)
-    return BranchMemory(memory.xi_h, xi_a)
-
-
-def reanchor_after_cooling(
-    xi: float, x_a: float, As: float, Af: float, memory: BranchMemory
-) -> BranchMemory:
-    """Heating branch through (x_a, xi) after a cooling step; x_a = T - sigma/CA [degC]."""
-    f_h = heating_shape(x_a, As, Af)
-    # xi = xi_h f_H  ->  xi_h = xi / f_H; at f_H = 0 (above Af) no branch fits.
-    xi_h = xi if f_h <= 0.0 else xi / f_h
-    return BranchMemory(xi_h, memory.xi_A)

@@ -13,33 +13,39 @@ sigma_0 = F_0 / A, so its installed strain is eps_inst = eps_L + sigma_0 / Em. L
 
 Each step: an exact exponential thermal step at frozen power, then the kinetics solved
 implicitly together with the load closure and the latent heat (one monotone scalar equation
-in xi, solved by Brent's method), so stress feedback and latent heat never overshoot.
+in xi), so stress feedback and latent heat never overshoot. A step that transforms is redone
+with the power at the mean fraction (Heun), and the latent heat of a step relaxes like the
+rest of the temperature, which makes the scheme second order in the step.
+
+The loop is compiled with numba (``cache=True``: compiled once, then loaded from __pycache__).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from scipy.optimize import brentq
+from numba import njit
 
 from models.constitutive.liang_rogers import (
-    BranchMemory,
     check_temperatures,
+    cooling_base_through,
     cooling_shape,
+    heating_amplitude_through,
     heating_shape,
-    reanchor_after_cooling,
-    reanchor_after_heating,
 )
 from models.errors import SetupError, SimulationError
-from models.thermal import joule_power, time_constant, wire_resistance
+from models.thermal import exponential_step, joule_power, time_constant, wire_resistance
 
 STANDARD_GRAVITY = 9.80665  # m/s^2, for dead weights given as a mass
-XI_TOLERANCE = 1e-13  # absolute tolerance of the implicit kinetics solve [1]
+XI_TOLERANCE = 1e-13  # |residual| bound of the kinetics solve; the residual's slope is >= 1
 START_THRESHOLD = 1e-15  # a branch must move xi by more than this to count as transforming
+MAX_ITERATIONS = 200  # of the kinetics solve; Illinois converges in ~10, bisection in ~45
+LOAD_CODES = {"dead_weight": 0, "bias_spring": 1, "blocked": 2}
+# positions in the constants array the compiled kernel receives
+(AS, AF, MS, MF, CA, CM, EA, EM, EPS_L, THETA, SIGMA0, EPS_INST, KAPPA, AMBIENT) = range(14)
 
 
 @dataclass(frozen=True)
@@ -134,29 +140,19 @@ class WireMechanics:
         self.eps_inst = material.eps_L + self.sigma0 / material.Em
         self.parent_length = geometry.length / (1.0 + self.eps_inst)
         self.kappa = load.stiffness * self.parent_length / area  # spring stiffness as a stress [Pa]
-        self.stress: Callable[[float, float], float] = {
-            "dead_weight": self._stress_dead_weight,
-            "bias_spring": self._stress_bias_spring,
-            "blocked": self._stress_blocked,
-        }[load.kind]
+        self.code = LOAD_CODES[load.kind]
 
-    def modulus(self, xi: float) -> float:
+    def constants(self, ambient_c: float) -> np.ndarray:
+        """The constants array of the compiled kernel (positions AS ... AMBIENT)."""
         m = self.material
-        return m.Ea + xi * (m.Em - m.Ea)
+        return np.array(
+            [m.As, m.Af, m.Ms, m.Mf, m.CA, m.CM, m.Ea, m.Em, m.eps_L, m.Theta,
+             self.sigma0, self.eps_inst, self.kappa, ambient_c]
+        )  # fmt: skip
 
-    def _stress_dead_weight(self, xi: float, dT: float) -> float:
-        return self.sigma0
-
-    def _stress_bias_spring(self, xi: float, dT: float) -> float:
-        # sigma = E(eps - eps_L xi) + Theta dT  and  sigma = sigma0 + kappa (eps_inst - eps)
-        m, kappa = self.material, self.kappa
-        e = m.Ea + xi * (m.Em - m.Ea)
-        s = self.sigma0 + kappa * self.eps_inst
-        return (e * (s - kappa * m.eps_L * xi) + kappa * m.Theta * dT) / (e + kappa)
-
-    def _stress_blocked(self, xi: float, dT: float) -> float:
-        m = self.material
-        return (m.Ea + xi * (m.Em - m.Ea)) * (self.eps_inst - m.eps_L * xi) + m.Theta * dT
+    def stress(self, xi: float, dT: float) -> float:
+        """Stress [Pa] at martensite fraction ``xi`` and T - T_amb = ``dT`` [K]."""
+        return _stress(self.code, xi, dT, self.constants(0.0))
 
     def strain(self, xi: np.ndarray, dT: np.ndarray, stress: np.ndarray) -> np.ndarray:
         """Strain [1] from the constitutive law (equal to eps_inst when blocked)."""
@@ -165,6 +161,18 @@ class WireMechanics:
         m = self.material
         e = m.Ea + xi * (m.Em - m.Ea)
         return (stress - m.Theta * dT) / e + m.eps_L * xi
+
+
+@njit(cache=True)
+def _stress(code: int, xi: float, dT: float, c: np.ndarray) -> float:
+    if code == 0:  # dead weight
+        return c[SIGMA0]
+    e = c[EA] + xi * (c[EM] - c[EA])
+    if code == 1:
+        # sigma = E(eps - eps_L xi) + Theta dT  and  sigma = sigma0 + kappa (eps_inst - eps)
+        s = c[SIGMA0] + c[KAPPA] * c[EPS_INST]
+        return (e * (s - c[KAPPA] * c[EPS_L] * xi) + c[KAPPA] * c[THETA] * dT) / (e + c[KAPPA])
+    return e * (c[EPS_INST] - c[EPS_L] * xi) + c[THETA] * dT  # blocked
 
 
 def integrate_wire(
@@ -184,37 +192,23 @@ def integrate_wire(
     mech = WireMechanics(material, geometry, load)
     m = material
     d, length = geometry.diameter, geometry.length
-    tau = time_constant(m.rho, m.c_p, d, m.h)
-    h_area = m.h * math.pi * d * length
-    latent = m.dH / m.c_p  # temperature change per unit change of xi [K]
-    stress = mech.stress
     n = time.size
-    temperature = np.empty(n)
-    xi_out = np.empty(n)
-    sigma_out = np.empty(n)
-    T, xi = float(ambient_c), 1.0
-    memory = BranchMemory.at_rest(xi)
-    sigma = stress(xi, 0.0)
-    temperature[0], xi_out[0], sigma_out[0] = T, xi, sigma
-    kinetics = _Kinetics(m, stress, ambient_c)
-    resistance_of = _resistance_function(m, length, d)
-    for k in range(n - 1):
-        dt = time[k + 1] - time[k]
-        decay = math.exp(-dt / tau)
-        # latent heat released at a constant rate over the step relaxes like the rest:
-        # its share left at the end of the step is tau/dt (1 - exp(-dt/tau))
-        latent_step = latent * (1.0 - decay) * tau / dt
-        u = float(drive[k])
-        target = ambient_c + joule_power(drive_kind, u, resistance_of(xi)) / h_area
-        step = kinetics.step(xi, target + (T - target) * decay, latent_step, memory)
-        if step[0] != xi:
-            # transforming: redo the thermal step with the power at the mean fraction (Heun)
-            target = (
-                ambient_c + joule_power(drive_kind, u, resistance_of(0.5 * (xi + step[0]))) / h_area
-            )
-            step = kinetics.step(xi, target + (T - target) * decay, latent_step, memory)
-        xi, T, sigma, memory = step
-        temperature[k + 1], xi_out[k + 1], sigma_out[k + 1] = T, xi, sigma
+    temperature, xi_out, sigma_out = np.empty(n), np.empty(n), np.empty(n)
+    _integrate(
+        np.ascontiguousarray(time, dtype=np.float64),
+        np.ascontiguousarray(drive, dtype=np.float64),
+        drive_kind,
+        mech.constants(ambient_c),
+        mech.code,
+        time_constant(m.rho, m.c_p, d, m.h),
+        m.h * math.pi * d * length,
+        m.dH / m.c_p,  # temperature change per unit change of xi [K]
+        wire_resistance(0.0, m.rho_eA, m.rho_eM, length, d),
+        wire_resistance(1.0, m.rho_eA, m.rho_eM, length, d),
+        temperature,
+        xi_out,
+        sigma_out,
+    )
     if not np.all(np.isfinite(temperature)):
         raise SimulationError("sma wire: temperature became non-finite; check h, c_p and the drive")
     dT = temperature - ambient_c
@@ -232,82 +226,113 @@ def integrate_wire(
     )
 
 
-def _resistance_function(
-    m: WireMaterial, length: float, diameter: float
-) -> Callable[[float], float]:
-    def resistance(xi: float) -> float:
-        return wire_resistance(xi, m.rho_eA, m.rho_eM, length, diameter)
-
-    return resistance
-
-
-class _Kinetics:
-    """One implicit kinetics step: xi, T and sigma consistent with the branch, load and latent heat."""
-
-    def __init__(
-        self, m: WireMaterial, stress: Callable[[float, float], float], ambient: float
-    ) -> None:
-        self.m, self.stress, self.ambient = m, stress, ambient
-
-    def step(
-        self, xi: float, T_pred: float, latent: float, memory: BranchMemory
-    ) -> tuple[float, float, float, BranchMemory]:
-        """(xi, T, sigma, memory) after a step whose thermal prediction (frozen xi) is T_pred.
-
-        ``latent`` [K] is the temperature change per unit change of xi within this step.
-        """
-        m, stress, ambient = self.m, self.stress, self.ambient
-        sigma_pred = stress(xi, T_pred - ambient)
-        if (
-            memory.xi_h * heating_shape(T_pred - sigma_pred / m.CA, m.As, m.Af)
-            < xi - START_THRESHOLD
-        ):
-            xi_new = brentq(
-                self._heating_residual,
-                0.0,
-                xi,
-                args=(xi, T_pred, latent, memory.xi_h),
-                xtol=XI_TOLERANCE,
+@njit(cache=True)
+def _integrate(
+    time,
+    drive,
+    drive_kind,
+    c,
+    code,
+    tau,
+    h_area,
+    latent,
+    r_austenite,
+    r_martensite,
+    T_out,
+    xi_out,
+    sigma_out,
+):  # noqa: ANN001, E501
+    """Fill T_out, xi_out, sigma_out over the grid; the wire starts at rest, martensite."""
+    ambient = c[AMBIENT]
+    T, xi, xi_h, xi_a = ambient, 1.0, 1.0, 1.0
+    T_out[0], xi_out[0], sigma_out[0] = T, xi, _stress(code, xi, 0.0, c)
+    for k in range(time.size - 1):
+        dt = time[k + 1] - time[k]
+        decay = math.exp(-dt / tau)
+        # latent heat released at a constant rate over the step relaxes like the rest:
+        # its share left at the end of the step is tau/dt (1 - exp(-dt/tau))
+        latent_step = latent * (1.0 - decay) * tau / dt
+        r = r_martensite * xi + r_austenite * (1.0 - xi)
+        target = ambient + joule_power(drive_kind, drive[k], r) / h_area
+        T_pred = exponential_step(T, target, decay)
+        step = _kinetics(xi, T_pred, latent_step, xi_h, xi_a, c, code)
+        if step[0] != xi:
+            # transforming: redo the thermal step with the power at the mean fraction (Heun)
+            x_mean = 0.5 * (xi + step[0])
+            r = r_martensite * x_mean + r_austenite * (1.0 - x_mean)
+            target = ambient + joule_power(drive_kind, drive[k], r) / h_area
+            step = _kinetics(
+                xi, exponential_step(T, target, decay), latent_step, xi_h, xi_a, c, code
             )
-            T = T_pred + latent * (xi_new - xi)
-            sigma = stress(xi_new, T - ambient)
-            return (
-                xi_new,
-                T,
-                sigma,
-                reanchor_after_heating(xi_new, T - sigma / m.CM, m.Ms, m.Mf, memory),
-            )
-        xi_a = memory.xi_A
-        if (
-            xi_a + (1.0 - xi_a) * cooling_shape(T_pred - sigma_pred / m.CM, m.Ms, m.Mf)
-            > xi + START_THRESHOLD
-        ):
-            xi_new = brentq(
-                self._cooling_residual, xi, 1.0, args=(xi, T_pred, latent, xi_a), xtol=XI_TOLERANCE
-            )
-            T = T_pred + latent * (xi_new - xi)
-            sigma = stress(xi_new, T - ambient)
-            return (
-                xi_new,
-                T,
-                sigma,
-                reanchor_after_cooling(xi_new, T - sigma / m.CA, m.As, m.Af, memory),
-            )
-        return xi, T_pred, sigma_pred, memory
+        xi, T, sigma, xi_h, xi_a = step
+        T_out[k + 1], xi_out[k + 1], sigma_out[k + 1] = T, xi, sigma
 
-    def _heating_residual(
-        self, z: float, xi: float, T_pred: float, latent: float, xi_h: float
-    ) -> float:
-        # z - xi_h f_H(T(z) - sigma(z)/CA), T(z) = T_pred + latent (z - xi): increasing in z
-        t = T_pred + latent * (z - xi)
-        m = self.m
-        return z - xi_h * heating_shape(t - self.stress(z, t - self.ambient) / m.CA, m.As, m.Af)
 
-    def _cooling_residual(
-        self, z: float, xi: float, T_pred: float, latent: float, xi_a: float
-    ) -> float:
-        # z - [xi_A + (1 - xi_A) f_C(T(z) - sigma(z)/CM)]: increasing in z
-        t = T_pred + latent * (z - xi)
-        m = self.m
-        f_c = cooling_shape(t - self.stress(z, t - self.ambient) / m.CM, m.Ms, m.Mf)
-        return z - (xi_a + (1.0 - xi_a) * f_c)
+@njit(cache=True)
+def _kinetics(xi, T_pred, latent, xi_h, xi_a, c, code):  # noqa: ANN001, ANN202
+    """(xi, T, sigma, xi_h, xi_A) after a step whose thermal prediction (frozen xi) is T_pred.
+
+    ``latent`` [K] is the temperature change per unit change of xi within the step; xi_h and
+    xi_A are the branch memory (models.constitutive.liang_rogers).
+    """
+    ambient = c[AMBIENT]
+    sigma_pred = _stress(code, xi, T_pred - ambient, c)
+    if xi_h * heating_shape(T_pred - sigma_pred / c[CA], c[AS], c[AF]) < xi - START_THRESHOLD:
+        z = _solve(True, 0.0, xi, xi, T_pred, latent, xi_h, c, code)
+        T = T_pred + latent * (z - xi)
+        sigma = _stress(code, z, T - ambient, c)
+        return z, T, sigma, xi_h, cooling_base_through(z, T - sigma / c[CM], c[MS], c[MF])
+    if (
+        xi_a + (1.0 - xi_a) * cooling_shape(T_pred - sigma_pred / c[CM], c[MS], c[MF])
+        > xi + START_THRESHOLD
+    ):
+        z = _solve(False, xi, 1.0, xi, T_pred, latent, xi_a, c, code)
+        T = T_pred + latent * (z - xi)
+        sigma = _stress(code, z, T - ambient, c)
+        return z, T, sigma, heating_amplitude_through(z, T - sigma / c[CA], c[AS], c[AF]), xi_a
+    return xi, T_pred, sigma_pred, xi_h, xi_a
+
+
+@njit(cache=True)
+def _residual(z, heating, xi, T_pred, latent, memory, c, code):  # noqa: ANN001, ANN202
+    """z - branch(T(z) - sigma(z)/C), T(z) = T_pred + latent (z - xi): slope >= 1 in z."""
+    t = T_pred + latent * (z - xi)
+    s = _stress(code, z, t - c[AMBIENT], c)
+    if heating:
+        return z - memory * heating_shape(t - s / c[CA], c[AS], c[AF])
+    return z - (memory + (1.0 - memory) * cooling_shape(t - s / c[CM], c[MS], c[MF]))
+
+
+@njit(cache=True)
+def _solve(heating, lo, hi, xi, T_pred, latent, memory, c, code):  # noqa: ANN001, ANN202
+    """Root of the monotone residual on [lo, hi] (residual(lo) <= 0 <= residual(hi)).
+
+    Illinois (regula falsi that halves a stale end's value). The residual's slope is at least
+    1, so |residual(z)| <= XI_TOLERANCE bounds the error in z by the same amount.
+    """
+    f_lo = _residual(lo, heating, xi, T_pred, latent, memory, c, code)
+    f_hi = _residual(hi, heating, xi, T_pred, latent, memory, c, code)
+    if f_lo >= 0.0:
+        return lo
+    if f_hi <= 0.0:
+        return hi
+    side = 0
+    z = lo
+    for _ in range(MAX_ITERATIONS):
+        z = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+        if not lo < z < hi:
+            z = 0.5 * (lo + hi)
+        f = _residual(z, heating, xi, T_pred, latent, memory, c, code)
+        if abs(f) <= XI_TOLERANCE:
+            return z
+        if f < 0.0:
+            lo, f_lo = z, f
+            if side == -1:
+                f_hi *= 0.5
+            side = -1
+        else:
+            hi, f_hi = z, f
+            if side == 1:
+                f_lo *= 0.5
+            side = 1
+    return z
