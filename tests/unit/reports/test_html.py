@@ -56,25 +56,36 @@ def test_parameter_table_has_name_unit_value_stderr_interval(
     result: FitResult, report_html: str
 ) -> None:
     for p in result.parameters.values():
-        cells = _cells(_row(report_html, f"param-{p.name}"))
-        assert cells[0] == p.name
-        assert cells[2] == format_value(p.value)
-        assert cells[3] == format_value(p.stderr)
-        assert cells[4] == format_interval(p.ci95)
-        assert cells[5] == html.escape(pretty_unit(p.unit))
-        assert cells[6] == format_value(p.initial)
-        assert cells[7:9] == [format_value(p.min), format_value(p.max)]
-        assert cells[9] == ("free" if p.vary else "fixed")
-        assert cells[10] == format_value(p.reference)
-        assert cells[11] == p.source
+        row = _row(report_html, f"param-{p.name}")
+        cells = _cells(row)
+        if p.vary:  # fitted: name (with description), value, stderr, CI, unit, initial, bounds
+            assert cells[0] == p.name + html.escape(p.description)
+            assert cells[1:5] == [
+                format_value(p.value),
+                format_value(p.stderr),
+                format_interval(p.ci95),
+                html.escape(pretty_unit(p.unit)),
+            ]
+            assert cells[5:8] == [format_value(p.initial), format_value(p.min), format_value(p.max)]
+            assert cells[8:10] == [format_value(p.reference), p.source]
+        else:  # fixed: name, description, value, unit, bounds, source
+            assert 'class="fixed"' in _row_tag(report_html, f"param-{p.name}")
+            assert cells[0] == p.name and cells[1] == html.escape(p.description)
+            assert cells[2:4] == [format_value(p.value), html.escape(pretty_unit(p.unit))]
+            assert cells[4:7] == [format_value(p.min), format_value(p.max), p.source]
+
+
+def _row_tag(page: str, row_id: str) -> str:
+    match = re.search(rf'<tr id="{re.escape(row_id)}"[^>]*>', page)
+    assert match, f"no row {row_id!r} in the page"
+    return match.group(0)
 
 
 def test_parameter_row_hand_formatted(report_html: str) -> None:
     # As = 45.12345 +- 0.1152 degC; CI = value +- 1.96 * stderr = [44.8977, 45.3492].
-    assert _cells(_row(report_html, "param-As"))[2:6] == ["45.12", "0.1152", "[44.9, 45.35]", "°C"]
-    h = _cells(_row(report_html, "param-h"))
-    assert h[3:6] == ["—", "—", "W/(m²·K)"]
-    assert h[9] == "fixed"
+    assert _cells(_row(report_html, "param-As"))[1:5] == ["45.12", "0.1152", "[44.9, 45.35]", "°C"]
+    h = _cells(_row(report_html, "param-h"))  # a fixed parameter
+    assert h[3] == "W/(m²·K)"
     assert h[1] == "convection &lt;coefficient&gt;"  # autoescaped, not markup
 
 
