@@ -70,9 +70,13 @@ def main() -> None:
         return device.simulate(params, protocol, TIME, setup)["temperature"]
 
     def lsoda() -> np.ndarray:
-        return solve_heating(material, geometry, stress, 23.0, "current", CURRENT, TIME, "LSODA", 1e-6)[0]
+        return solve_heating(
+            material, geometry, stress, 23.0, "current", CURRENT, TIME, "LSODA", 1e-6
+        )[0]
 
-    reference = solve_heating(material, geometry, stress, 23.0, "current", CURRENT, TIME, "LSODA", 1e-11)[0]
+    reference = solve_heating(
+        material, geometry, stress, 23.0, "current", CURRENT, TIME, "LSODA", 1e-11
+    )[0]
     error_stepper = float(np.max(np.abs(stepper() - reference)))
     error_lsoda = float(np.max(np.abs(lsoda() - reference)))
 
@@ -102,8 +106,10 @@ def main() -> None:
         "lsoda_rtol_1e-6_max_error_K": "K",
         "sma_wire_seed_experiment_sims_per_s": "1/s",
     }
-    print(f"heating scenario, 15 s at 100 Hz: sma_wire {stepper_rate:.1f}/s (max error {error_stepper:.2g} K), "
-          f"LSODA {lsoda_rate:.1f}/s (max error {error_lsoda:.2g} K), ratio {stepper_rate / lsoda_rate:.2f}")
+    print(
+        f"heating scenario, 15 s at 100 Hz: sma_wire {stepper_rate:.1f}/s (max error {error_stepper:.2g} K), "
+        f"LSODA {lsoda_rate:.1f}/s (max error {error_lsoda:.2g} K), ratio {stepper_rate / lsoda_rate:.2f}"
+    )
     print(f"seed experiment ({seed.t_end:.0f} s, bias spring, heat and cool): {seed_rate:.1f}/s")
     print(json.dumps({"benchmark": "simulate", "figures": figures, "units": units}))
 

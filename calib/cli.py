@@ -13,12 +13,16 @@ import shlex
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
 from calib import __version__
+
+if TYPE_CHECKING:
+    from calib.result import FitResult
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -117,7 +121,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _models(args: argparse.Namespace, command: str) -> int:
-    from calib.catalog_models import describe_models
+    from calib.model_info import describe_models
 
     models = describe_models()
     if args.json:
@@ -201,15 +205,10 @@ def _report(args: argparse.Namespace, command: str) -> int:
 def _demo(args: argparse.Namespace, command: str) -> int:
     from calib.demo import EXAMPLES, run_demo
 
-    def progress_for(name: str) -> _Progress:
-        return _Progress(f"fitting example {name}")
-
-    fits = []
-    for fit in run_demo(
-        args.out, args.examples or EXAMPLES, _ProgressFactory(progress_for), command
-    ):
+    with _Progress("fitting the examples") as progress:
+        fits = run_demo(args.out, args.examples or EXAMPLES, progress.update_example, command)
+    for fit in fits:
         _print_result(fit.result, fit.truth)
-        fits.append(fit)
     print(f"wrote {args.out / 'index.html'}")
     return EXIT_OK if all(f.result.converged for f in fits) else EXIT_FAILED
 
@@ -232,20 +231,8 @@ class _Progress:
     def update(self, nfev: int) -> None:
         self.status.update(f"{self.what}: {nfev} model evaluations")
 
-
-class _ProgressFactory:
-    """Gives run_demo a progress callback per example, each shown while its fit runs."""
-
-    def __init__(self, make: object) -> None:
-        self.make = make
-        self.current: _Progress | None = None
-
-    def __call__(self, name: str):  # noqa: ANN204
-        if self.current is not None:
-            self.current.__exit__(None, None, None)
-        self.current = self.make(name)  # type: ignore[operator]
-        self.current.__enter__()
-        return self.current.update
+    def update_example(self, example: str, nfev: int) -> None:
+        self.status.update(f"{self.what}: {example}, {nfev} model evaluations")
 
 
 def _console() -> Console:
@@ -254,7 +241,7 @@ def _console() -> Console:
     return console if console.is_terminal else Console(width=max(console.width, 120))
 
 
-def _print_result(result, truth: dict[str, float] | None = None) -> None:  # noqa: ANN001
+def _print_result(result: FitResult, truth: dict[str, float] | None = None) -> None:
     console = _console()
     session = ", ".join(result.sessions)
     colour = "green" if result.converged else "red"

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import yaml
 
 from calib.errors import CalibError
-from calib.fit import Progress
 from calib.pipeline import fit_sessions
 from calib.result import FitResult
 from reports.html import IndexEntry
@@ -52,14 +52,17 @@ def read_truth(folder: Path) -> dict[str, float]:
 def run_demo(
     out: Path,
     examples: Path = EXAMPLES,
-    progress_for: Callable[[str], Progress] | None = None,
+    progress: Callable[[str, int], None] | None = None,
     command: str = "calib demo",
 ) -> list[DemoFit]:
-    """Fit each example with its device's defaults; write OUT/<session>/{fit.json,report.html}."""
+    """Fit each example with its device's defaults; write OUT/<session>/{fit.json,report.html}.
+
+    ``progress(example, nfev)`` is called after every model evaluation.
+    """
     fits = []
     for folder in example_sessions(examples):
-        progress = progress_for(folder.name) if progress_for else None
-        result = fit_sessions([folder], progress=progress, command=command)
+        callback = None if progress is None else partial(progress, folder.name)
+        result = fit_sessions([folder], progress=callback, command=command)
         session = next(iter(result.sessions))
         target = out / session
         atomic_write_text(target / "fit.json", result.to_json())

@@ -16,7 +16,7 @@ import numpy as np
 from calib.lmfit_bridge import to_lmfit, values_of
 from calib.metrics import channel_metrics
 from calib.problem import Problem
-from calib.result import ChannelSeries, FitResult, NoiseSetting, ParameterEstimate
+from calib.result import ChannelSeries, FitResult, Metrics, NoiseSetting, ParameterEstimate
 from models.errors import ParameterError, SimulationError
 from models.parameters import ParameterSet
 
@@ -155,7 +155,9 @@ def _correlation(
     return table
 
 
-def _series_and_metrics(problem: Problem, params: ParameterSet):  # noqa: ANN202
+def _series_and_metrics(
+    problem: Problem, params: ParameterSet
+) -> tuple[dict[str, dict[str, ChannelSeries]], Metrics, dict[str, dict[str, NoiseSetting]]]:
     series, metrics, noise = {}, {}, {}
     for e, preds in zip(problem.experiments, problem.predictions(params), strict=True):
         series[e.session] = {
@@ -172,7 +174,14 @@ def _series_and_metrics(problem: Problem, params: ParameterSet):  # noqa: ANN202
     return series, metrics, noise
 
 
-def _assemble(problem, out, fitted, success, message, wall) -> FitResult:  # noqa: ANN001
+def _assemble(
+    problem: Problem,
+    out: lmfit.minimizer.MinimizerResult,
+    fitted: ParameterSet,
+    success: bool,
+    message: str,
+    wall: float,
+) -> FitResult:
     correlation = _correlation(out, fitted.free)
     series, metrics, noise = _series_and_metrics(problem, fitted)
     return FitResult(

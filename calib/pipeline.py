@@ -11,6 +11,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from calib.config import apply_overrides
 from calib.errors import CalibError
 from calib.fit import Progress, fit
@@ -65,7 +67,7 @@ def targets_of(session: Session, device: Device) -> tuple[Target, ...]:
                 sigma, method = estimate_noise_sigma(trace.values), SIGMA_ESTIMATED
             except ValueError as error:
                 raise CalibError(f"{session.manifest_path}: channel '{name}': {error}") from None
-        sigma_array = trace.values * 0.0 + sigma
+        sigma_array = np.broadcast_to(np.asarray(sigma, dtype=float), trace.values.shape)
         targets.append(Target(name, trace.unit, trace.time, trace.values, sigma_array, method))
     return tuple(targets)
 

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from models.base import Simulation
 from models.devices.sma_wire import SmaWire
 from models.parameters import ParameterSet
 from models.protocol import Protocol
@@ -72,7 +73,7 @@ def write_session(
     (folder / "truth.yaml").write_text(yaml.safe_dump(truth, sort_keys=False), encoding="utf-8")
 
 
-def simulate(manifest: dict, duration: float, rate_hz: float):  # noqa: ANN201
+def simulate(manifest: dict, duration: float, rate_hz: float) -> tuple[np.ndarray, Simulation]:
     device = SmaWire()
     setup = device.setup(manifest["geometry"], manifest["ambient_c"])
     p = manifest["protocol"]

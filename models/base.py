@@ -90,6 +90,8 @@ class Device(TypingProtocol):
     """The interface of a device model (structural: any object with these members)."""
 
     name: str
+    version: str
+    seed: str
     description: str
     parameters: tuple[ParamSpec, ...]
     default_free: tuple[str, ...]

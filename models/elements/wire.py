@@ -150,10 +150,6 @@ class WireMechanics:
              self.sigma0, self.eps_inst, self.kappa, ambient_c]
         )  # fmt: skip
 
-    def stress(self, xi: float, dT: float) -> float:
-        """Stress [Pa] at martensite fraction ``xi`` and T - T_amb = ``dT`` [K]."""
-        return _stress(self.code, xi, dT, self.constants(0.0))
-
     def strain(self, xi: np.ndarray, dT: np.ndarray, stress: np.ndarray) -> np.ndarray:
         """Strain [1] from the constitutive law (equal to eps_inst when blocked)."""
         if self.load.kind == "blocked":
@@ -241,7 +237,7 @@ def _integrate(
     T_out,
     xi_out,
     sigma_out,
-):  # noqa: ANN001, E501
+):
     """Fill T_out, xi_out, sigma_out over the grid; the wire starts at rest, martensite."""
     ambient = c[AMBIENT]
     T, xi, xi_h, xi_a = ambient, 1.0, 1.0, 1.0
@@ -269,7 +265,7 @@ def _integrate(
 
 
 @njit(cache=True)
-def _kinetics(xi, T_pred, latent, xi_h, xi_a, c, code):  # noqa: ANN001, ANN202
+def _kinetics(xi, T_pred, latent, xi_h, xi_a, c, code):
     """(xi, T, sigma, xi_h, xi_A) after a step whose thermal prediction (frozen xi) is T_pred.
 
     ``latent`` [K] is the temperature change per unit change of xi within the step; xi_h and
@@ -294,7 +290,7 @@ def _kinetics(xi, T_pred, latent, xi_h, xi_a, c, code):  # noqa: ANN001, ANN202
 
 
 @njit(cache=True)
-def _residual(z, heating, xi, T_pred, latent, memory, c, code):  # noqa: ANN001, ANN202
+def _residual(z, heating, xi, T_pred, latent, memory, c, code):
     """z - branch(T(z) - sigma(z)/C), T(z) = T_pred + latent (z - xi): slope >= 1 in z."""
     t = T_pred + latent * (z - xi)
     s = _stress(code, z, t - c[AMBIENT], c)
@@ -304,7 +300,7 @@ def _residual(z, heating, xi, T_pred, latent, memory, c, code):  # noqa: ANN001,
 
 
 @njit(cache=True)
-def _solve(heating, lo, hi, xi, T_pred, latent, memory, c, code):  # noqa: ANN001, ANN202
+def _solve(heating, lo, hi, xi, T_pred, latent, memory, c, code):
     """Root of the monotone residual on [lo, hi] (residual(lo) <= 0 <= residual(hi)).
 
     Illinois (regula falsi that halves a stale end's value). The residual's slope is at least

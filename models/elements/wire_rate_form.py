@@ -13,6 +13,7 @@ that stepper and as the LSODA baseline of ``benchmarks/bench_simulate.py``.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -29,7 +30,7 @@ def heating_rhs(
     ambient_c: float,
     drive_kind: str,
     drive: float,
-):  # noqa: ANN201
+) -> Callable[[float, np.ndarray], list[float]]:
     """Right-hand side f(t, [T]) of the heating ODE, as a plain Python function."""
     m = material
     d, length = geometry.diameter, geometry.length

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -10,7 +11,7 @@ from smacal_testing import EXAMPLES
 
 
 @pytest.fixture
-def example_copy(tmp_path: Path):  # noqa: ANN201
+def example_copy(tmp_path: Path) -> Callable[[str], Path]:
     """Copy an example session folder into tmp_path; returns a function name -> folder."""
 
     def copy(name: str) -> Path:

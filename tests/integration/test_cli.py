@@ -140,3 +140,14 @@ def test_version_and_usage_errors() -> None:
     assert (
         done.returncode == 2 and "unknown model 'no_such_model'; available: sma_wire" in done.stderr
     )
+
+
+def test_demo_fits_every_example_and_links_the_reports(tmp_path: Path) -> None:
+    out = tmp_path / "demo"
+    done = run_calib("demo", "--out", out)
+    assert done.returncode == 0, done.stderr
+    index = (out / "index.html").read_text()
+    for name in ("wire-bias-spring", "wire-blocked"):
+        assert json.loads((out / name / "fit.json").read_text())["status"] == "converged"
+        assert f'href="{name}/report.html"' in index
+    assert "truth" in done.stdout  # the recovered values are printed against truth.yaml

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from models.base import Simulation
 from models.devices.sma_wire import DEFAULT_MAX_STEP, PARAMETERS, SmaWire
 from models.elements.wire import STANDARD_GRAVITY, WireGeometry, WireMaterial
 from models.elements.wire_rate_form import solve_heating
@@ -30,7 +31,9 @@ def defaults() -> ParameterSet:
     return ParameterSet.from_specs(DEVICE.parameters)
 
 
-def run(load: str, max_step: float = DEFAULT_MAX_STEP, params: ParameterSet | None = None):  # noqa: ANN201
+def run(
+    load: str, max_step: float = DEFAULT_MAX_STEP, params: ParameterSet | None = None
+) -> Simulation:
     setup = DEVICE.setup({"wire": WIRE, "load": LOADS[load]}, 23.0)
     return DEVICE.simulate(params or defaults(), CYCLE, np.arange(0.0, 32.0, 0.02), setup, max_step)
 

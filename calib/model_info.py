@@ -13,8 +13,8 @@ def describe_device(device: Device) -> dict[str, Any]:
     return {
         "name": device.name,
         "description": device.description,
-        "seed": getattr(device, "seed", ""),
-        "version": getattr(device, "version", ""),
+        "seed": device.seed,
+        "version": device.version,
         "inputs": [
             {"name": i.name, "kinds": list(i.kinds), "description": i.description}
             for i in device.inputs
