@@ -67,7 +67,7 @@ def main() -> None:
     protocol = Protocol.steps("current", "A", [[0.0, CURRENT]])
 
     def stepper() -> np.ndarray:
-        return device.simulate(params, protocol, TIME, setup)["temperature"]
+        return device.simulate(params, {"drive": protocol}, TIME, setup)["temperature"]
 
     def lsoda() -> np.ndarray:
         return solve_heating(
@@ -85,7 +85,7 @@ def main() -> None:
     seed_time = np.arange(0.0, seed.t_end, 0.01)
 
     def seed_run() -> object:
-        return device.simulate(params, seed.protocol, seed_time, seed_setup)
+        return device.simulate(params, seed.inputs, seed_time, seed_setup)
 
     stepper_rate = rate(stepper, seconds)
     lsoda_rate = rate(lsoda, seconds)

@@ -21,7 +21,7 @@ from calib.result import FitResult, InputFile
 from calib.versions import software_versions
 from ingest.noise import estimate_noise_sigma
 from ingest.session import ProtocolData, Session, load_session
-from models.base import Device
+from models.base import Device, Inputs
 from models.errors import SetupError
 from models.parameters import ParameterSet
 from models.protocol import Protocol
@@ -45,11 +45,24 @@ def to_protocol(data: ProtocolData) -> Protocol:
     return Protocol(data.kind, data.unit, data.time, data.values, data.interpolation)
 
 
+def to_inputs(device: Device, data: ProtocolData, where: str) -> Inputs:
+    """The device's inputs from a single protocol: only for a device with one input."""
+    if len(device.inputs) != 1:
+        names = ", ".join(i.name for i in device.inputs)
+        raise CalibError(
+            f"{where}: model '{device.name}' has several inputs ({names}); one protocol "
+            "cannot drive it"
+        )
+    return {device.inputs[0].name: to_protocol(data)}
+
+
 def targets_of(session: Session, device: Device) -> tuple[Target, ...]:
     """Measured channels the device predicts (not the imposed drive), with their noise."""
     recording = session.recording
     predicted = {o.name: o.unit for o in device.outputs}
-    names = [c for c in recording.channels if c in predicted and c != session.protocol.kind]
+    names = [
+        c for c in recording.channels if c in predicted and c != session.protocol.kind
+    ]  # the drive is imposed, not predicted
     if not names:
         raise CalibError(
             f"{session.manifest_path}: no measured channel that model '{device.name}' predicts; "
@@ -98,7 +111,11 @@ def experiment_of(session: Session, device: Device) -> ExperimentData:
         "geometry": manifest.geometry,
     }
     return ExperimentData(
-        manifest.session, setup, to_protocol(session.protocol), targets_of(session, device), meta
+        manifest.session,
+        setup,
+        to_inputs(device, session.protocol, str(session.manifest_path)),
+        targets_of(session, device),
+        meta,
     )
 
 

@@ -12,9 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from models.base import Device, Simulation
+from models.base import Device, Inputs, Simulation
 from models.parameters import ParameterSet
-from models.protocol import Protocol
 
 
 @dataclass(frozen=True)
@@ -31,11 +30,11 @@ class Target:
 
 @dataclass(frozen=True)
 class ExperimentData:
-    """One session as the fitter sees it: setup, protocol and targets."""
+    """One session as the fitter sees it: setup, inputs (name -> Protocol) and targets."""
 
     session: str
     setup: Any
-    protocol: Protocol
+    inputs: Inputs
     targets: tuple[Target, ...]
     meta: Mapping[str, Any]
 
@@ -67,7 +66,7 @@ class Problem:
     def simulate(self, params: ParameterSet) -> list[Simulation]:
         """One Simulation per experiment at the union of its target times."""
         return [
-            self.device.simulate(params, e.protocol, times, e.setup)
+            self.device.simulate(params, e.inputs, times, e.setup)
             for e, times in zip(self.experiments, self._times, strict=True)
         ]
 

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from calib.errors import CalibError
-from calib.pipeline import resolve_device, setup_of, to_protocol
+from calib.pipeline import resolve_device, setup_of, to_inputs
 from ingest.session import load_protocol_file, load_session
 from models.base import Simulation
 from models.errors import SetupError
@@ -41,7 +41,8 @@ def run_simulation(
         raise CalibError(f"--dt: must be > 0 s, found {dt!r}")
     if session is not None:
         loaded = load_session(session)
-        setup, protocol = setup_of(loaded, device), to_protocol(loaded.protocol)
+        setup = setup_of(loaded, device)
+        inputs = to_inputs(device, loaded.protocol, str(loaded.manifest_path))
         what = f"session {loaded.manifest.session}"
         default_end = max(t.time[-1] for t in loaded.recording.traces.values())
     else:
@@ -50,20 +51,20 @@ def run_simulation(
             setup = device.setup(seed.geometry, seed.ambient_c)
         except SetupError as error:
             raise CalibError(str(error)) from None
-        protocol, what, default_end = (
-            seed.protocol,
+        inputs, what, default_end = (
+            seed.inputs,
             f"seed experiment: {seed.description}",
             seed.t_end,
         )
     if protocol_file is not None:
-        protocol = to_protocol(load_protocol_file(protocol_file))
+        inputs = to_inputs(device, load_protocol_file(protocol_file), str(protocol_file))
         what += f"; protocol from {protocol_file}"
-        default_end = protocol.end_time + TAIL_S
+        default_end = max(p.end_time for p in inputs.values()) + TAIL_S
     end = default_end if t_end is None else t_end
     if not end > 0:
         raise CalibError(f"--t-end: must be > 0 s, found {end!r}")
     time = np.arange(0.0, end + 0.5 * dt, dt)
-    return SimulationRun(device.simulate(params, protocol, time, setup), what)
+    return SimulationRun(device.simulate(params, inputs, time, setup), what)
 
 
 def simulation_table(simulation: Simulation) -> str:

@@ -1,7 +1,8 @@
 """What every device model declares, and the Simulation it returns.
 
 A device is an object with declared parameters, inputs and outputs and a
-``simulate(params, protocol, time, setup)`` method; calib and the CLI rely on nothing else.
+``simulate(params, inputs, time, setup)`` method, where ``inputs`` maps each declared input name
+to a Protocol; calib and the CLI rely on nothing else.
 """
 
 from __future__ import annotations
@@ -14,9 +15,11 @@ from typing import Protocol as TypingProtocol
 
 import numpy as np
 
-from models.errors import SimulationError
+from models.errors import ProtocolError, SimulationError
 from models.parameters import ParameterSet, ParamSpec
 from models.protocol import Protocol
+
+Inputs = Mapping[str, Protocol]  # input name (InputSpec.name) -> its protocol
 
 
 @dataclass(frozen=True)
@@ -39,10 +42,10 @@ class OutputSpec:
 
 @dataclass(frozen=True)
 class Experiment:
-    """A device's reference experiment: protocol, setup description and duration."""
+    """A device's reference experiment: inputs, setup description and duration."""
 
     description: str
-    protocol: Protocol
+    inputs: Inputs
     geometry: Mapping[str, Any]
     ambient_c: float
     t_end: float
@@ -103,11 +106,28 @@ class Device(TypingProtocol):
         ...
 
     def simulate(
-        self, params: ParameterSet, protocol: Protocol, time: np.ndarray, setup: Any
+        self, params: ParameterSet, inputs: Inputs, time: np.ndarray, setup: Any
     ) -> Simulation:
-        """Outputs at ``time`` [s] for ``protocol``; raises SimulationError on failure."""
+        """Outputs at ``time`` [s] for ``inputs``; raises SimulationError on failure."""
         ...
 
     def seed_experiment(self) -> Experiment:
         """The experiment ``calib simulate MODEL`` runs without a protocol file."""
         ...
+
+
+def check_inputs(device: str, specs: tuple[InputSpec, ...], inputs: Inputs) -> None:
+    """Raise ProtocolError unless ``inputs`` gives each declared input once, of an accepted kind."""
+    names = [s.name for s in specs]
+    unknown = sorted(set(inputs) - set(names))
+    if unknown:
+        raise ProtocolError(f"{device}: unknown input '{unknown[0]}'; inputs: {', '.join(names)}")
+    for spec in specs:
+        if spec.name not in inputs:
+            raise ProtocolError(f"{device}: input '{spec.name}' is missing ({spec.description})")
+        kind = inputs[spec.name].kind
+        if kind not in spec.kinds:
+            raise ProtocolError(
+                f"{device}: input '{spec.name}' must be a {' or '.join(spec.kinds)} protocol, "
+                f"found '{kind}'"
+            )

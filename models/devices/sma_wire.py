@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from models.base import Experiment, InputSpec, OutputSpec, Simulation
+from models.base import Experiment, Inputs, InputSpec, OutputSpec, Simulation, check_inputs
 from models.elements.wire import (
     STANDARD_GRAVITY,
     WireGeometry,
@@ -22,9 +22,9 @@ from models.elements.wire import (
     WireMaterial,
     integrate_wire,
 )
-from models.errors import ProtocolError, SetupError
+from models.errors import SetupError
 from models.grid import integration_grid
-from models.parameter_sets import FLEXINOL_WIRE
+from models.parameter_sets.flexinol import FLEXINOL_WIRE
 from models.parameters import ParameterSet, ParamSpec
 from models.protocol import Protocol
 
@@ -157,16 +157,14 @@ class SmaWire:
     def simulate(
         self,
         params: ParameterSet,
-        protocol: Protocol,
+        inputs: Inputs,
         time: np.ndarray,
         setup: WireSetup,
         max_step: float = DEFAULT_MAX_STEP,
     ) -> Simulation:
-        """Outputs at ``time`` [s]; the wire starts at rest at t = min(0, time[0])."""
-        if protocol.kind not in ("current", "voltage"):
-            raise ProtocolError(
-                f"sma_wire: the drive must be a current or voltage protocol, found '{protocol.kind}'"
-            )
+        """Outputs at ``time`` [s] for ``inputs["drive"]``; the wire starts at rest at min(0, t0)."""
+        check_inputs(self.name, self.inputs, inputs)
+        protocol = inputs["drive"]
         material = WireMaterial(**{spec.name: params[spec.name] for spec in PARAMETERS})
         grid, index = integration_grid(np.asarray(time, dtype=float), protocol.time, max_step)
         midpoints = 0.5 * (grid[:-1] + grid[1:])
@@ -203,7 +201,7 @@ class SmaWire:
         return Experiment(
             description="Flexinol 0.010 in wire, 100 mm, bias spring 1000 N/m at 3 N preload; "
             "0.65 A from 1 s to 9 s, then cooling",
-            protocol=Protocol.steps("current", "A", [[0.0, 0.0], [1.0, 0.65], [9.0, 0.0]]),
+            inputs={"drive": Protocol.steps("current", "A", [[0.0, 0.0], [1.0, 0.65], [9.0, 0.0]])},
             geometry={
                 "wire": {"diameter_m": 2.54e-4, "length_m": 0.10},
                 "load": {"kind": "bias_spring", "stiffness_n_per_m": 1000.0, "preload_n": 3.0},

@@ -32,7 +32,7 @@ def blocked_problem(
     setup = DEVICE.setup(GEOMETRY, 23.0)
     truth = ParameterSet.from_specs(DEVICE.parameters).with_values(TRUTH)
     time = np.arange(0.0, 18.0, 0.04)
-    sim = DEVICE.simulate(truth, protocol, time, setup, max_step=1e-3)
+    sim = DEVICE.simulate(truth, {"drive": protocol}, time, setup, max_step=1e-3)
     targets = tuple(
         Target(
             c,
@@ -47,7 +47,7 @@ def blocked_problem(
     params = ParameterSet.from_specs(DEVICE.parameters, free)
     if overrides:
         params = params.with_values(overrides)
-    return Problem(DEVICE, (ExperimentData("synthetic", setup, protocol, targets, {}),), params)
+    return Problem(DEVICE, (ExperimentData("synthetic", setup, {"drive": protocol}, targets, {}),), params)
 
 
 def test_recovers_known_parameters(rng: np.random.Generator) -> None:

@@ -35,7 +35,9 @@ def run(
     load: str, max_step: float = DEFAULT_MAX_STEP, params: ParameterSet | None = None
 ) -> Simulation:
     setup = DEVICE.setup({"wire": WIRE, "load": LOADS[load]}, 23.0)
-    return DEVICE.simulate(params or defaults(), CYCLE, np.arange(0.0, 32.0, 0.02), setup, max_step)
+    return DEVICE.simulate(
+        params or defaults(), {"drive": CYCLE}, np.arange(0.0, 32.0, 0.02), setup, max_step
+    )
 
 
 @pytest.mark.parametrize("load", sorted(LOADS))
@@ -59,7 +61,9 @@ def test_heating_agrees_with_the_rate_form_under_lsoda() -> None:
     setup = DEVICE.setup(
         {"wire": WIRE, "load": {"kind": "dead_weight", "mass_kg": 3.0 / STANDARD_GRAVITY}}, 23.0
     )
-    sim = DEVICE.simulate(defaults(), Protocol.steps("current", "A", [[0.0, 0.6]]), time, setup)
+    sim = DEVICE.simulate(
+        defaults(), {"drive": Protocol.steps("current", "A", [[0.0, 0.6]])}, time, setup
+    )
     assert xi_ref[-1] < 0.01, "the run must cross the whole window"
     np.testing.assert_allclose(sim["temperature"], T_ref, atol=RATE_FORM_ATOL_K)
     np.testing.assert_allclose(sim["martensite_fraction"], xi_ref, atol=RATE_FORM_ATOL_K / 10)
@@ -127,10 +131,11 @@ def test_bad_setups_name_the_key(geometry: dict, message: str) -> None:
 
 def test_a_temperature_protocol_is_refused() -> None:
     setup = DEVICE.setup({"wire": WIRE, "load": LOADS["blocked"]}, 23.0)
-    with pytest.raises(ProtocolError, match="current or voltage"):
-        DEVICE.simulate(
-            defaults(), Protocol.steps("temperature", "degC", [[0, 80.0]]), np.arange(3.0), setup
-        )
+    heat = Protocol.steps("temperature", "degC", [[0, 80.0]])
+    with pytest.raises(ProtocolError, match="input 'drive' must be a current or voltage protocol"):
+        DEVICE.simulate(defaults(), {"drive": heat}, np.arange(3.0), setup)
+    with pytest.raises(ProtocolError, match="unknown input 'current'; inputs: drive"):
+        DEVICE.simulate(defaults(), {"current": heat}, np.arange(3.0), setup)
 
 
 def test_inverted_windows_are_refused() -> None:

@@ -1,4 +1,4 @@
-"""Published and data-sheet parameter values for NiTi actuator wire, each with its source.
+"""Flexinol (Dynalloy) NiTi actuator wire, with seed 000's convection and stress influence.
 
 Values are data with provenance (pvlib's habit): ``FLEXINOL_WIRE[name] = (value, source)``.
 Units are those of the parameter table in DESIGN.md (temperatures in degC).
