@@ -168,6 +168,12 @@ def _simulate(args: argparse.Namespace, command: str) -> int:
     for name, unit, lo, hi, last in summary_rows(run.simulation):
         table.add_row(name, unit, f"{lo:.5g}", f"{hi:.5g}", f"{last:.5g}")
     _console().print(table)
+    if run.headlines:
+        table = Table("seed experiment", "value", "unit", "paper", "source")
+        for h in run.headlines:
+            paper = "—" if h.paper is None else f"{h.paper:.5g}"
+            table.add_row(escape(h.name), f"{h.value:.5g}", h.unit, paper, escape(h.source))
+        _console().print(table)
     print(f"wrote {args.out}")
     return EXIT_OK
 

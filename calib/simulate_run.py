@@ -11,7 +11,7 @@ import pandas as pd
 from calib.errors import CalibError
 from calib.pipeline import resolve_device, setup_of, to_inputs
 from ingest.session import load_protocol_file, load_session
-from models.base import Simulation
+from models.base import Headline, Simulation
 from models.errors import SetupError
 from models.parameters import ParameterSet
 
@@ -21,10 +21,11 @@ TAIL_S = 10.0  # s simulated after a protocol's last break point when --t-end is
 
 @dataclass(frozen=True)
 class SimulationRun:
-    """A simulation and a one-paragraph description of what was simulated."""
+    """A simulation, a description of what was simulated, and (seed experiment) its headlines."""
 
     simulation: Simulation
     description: str
+    headlines: tuple[Headline, ...] = ()
 
 
 def run_simulation(
@@ -64,7 +65,9 @@ def run_simulation(
     if not end > 0:
         raise CalibError(f"--t-end: must be > 0 s, found {end!r}")
     time = np.arange(0.0, end + 0.5 * dt, dt)
-    return SimulationRun(device.simulate(params, inputs, time, setup), what)
+    simulation = device.simulate(params, inputs, time, setup)
+    seed_run = session is None and protocol_file is None and t_end is None
+    return SimulationRun(simulation, what, device.headlines(simulation) if seed_run else ())
 
 
 def simulation_table(simulation: Simulation) -> str:

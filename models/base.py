@@ -52,6 +52,17 @@ class Experiment:
 
 
 @dataclass(frozen=True)
+class Headline:
+    """A number of a seed experiment, next to the paper's value where it has one."""
+
+    name: str
+    value: float
+    unit: str
+    paper: float | None
+    source: str
+
+
+@dataclass(frozen=True)
 class Simulation:
     """Simulated outputs of a device at the requested times.
 
@@ -113,6 +124,10 @@ class Device(TypingProtocol):
 
     def seed_experiment(self) -> Experiment:
         """The experiment ``calib simulate MODEL`` runs without a protocol file."""
+        ...
+
+    def headlines(self, simulation: Simulation) -> tuple[Headline, ...]:
+        """The seed experiment's headline numbers (with the paper's values) from its simulation."""
         ...
 
 

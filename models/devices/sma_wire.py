@@ -14,7 +14,15 @@ from typing import Any
 
 import numpy as np
 
-from models.base import Experiment, Inputs, InputSpec, OutputSpec, Simulation, check_inputs
+from models.base import (
+    Experiment,
+    Headline,
+    Inputs,
+    InputSpec,
+    OutputSpec,
+    Simulation,
+    check_inputs,
+)
 from models.elements.wire import (
     STANDARD_GRAVITY,
     WireGeometry,
@@ -208,4 +216,22 @@ class SmaWire:
             },
             ambient_c=23.0,
             t_end=25.0,
+        )
+
+    def headlines(self, simulation: Simulation) -> tuple[Headline, ...]:
+        """Peak temperature, stroke and peak force of a run (no paper numbers: a bench rig)."""
+        note = "sma_wire reference rig (Flexinol data sheet defaults)"
+        return (
+            Headline(
+                "peak temperature", float(simulation["temperature"].max()), "degC", None, note
+            ),
+            Headline("stroke", float(simulation["displacement"].max()), "m", None, note),
+            Headline("peak force", float(simulation["force"].max()), "N", None, note),
+            Headline(
+                "lowest martensite fraction",
+                float(simulation["martensite_fraction"].min()),
+                "1",
+                None,
+                note,
+            ),
         )
