@@ -22,6 +22,7 @@ _TABLE = [
     Channel("current", "A", "Electrical current through the SMA element"),
     Channel("voltage", "V", "Voltage across the SMA element"),
     Channel("duty", "1", "PWM duty ratio of the heating supply, 0..1"),
+    Channel("command", "1", "On/off command of an actuator part (clutch, valve), 0 or 1"),
     Channel("temperature", "degC", "Temperature of the SMA element"),
     Channel("ambient_temperature", "degC", "Temperature of the surrounding air"),
     Channel("force", "N", "Axial force on the load cell, positive in tension"),

@@ -33,7 +33,8 @@ from ingest.errors import ManifestError
 from ingest.units import conversion_problem, to_si
 
 PROTOCOL_KINDS: dict[str, str] = {
-    kind: CHANNELS[kind].unit for kind in ("current", "voltage", "duty", "temperature", "stress")
+    kind: CHANNELS[kind].unit
+    for kind in ("current", "voltage", "duty", "temperature", "stress", "angle", "command")
 }
 """Protocol kind -> SI unit its values are converted to."""
 
@@ -201,7 +202,7 @@ class ProtocolTime(_Schema):
 class ProtocolSpec(_Schema):
     """The device input: break points ``steps: [[t, v], ...]`` or a column of a file."""
 
-    kind: Literal["current", "voltage", "duty", "temperature", "stress"]
+    kind: Literal["current", "voltage", "duty", "temperature", "stress", "angle", "command"]
     unit: Name
     steps: list[list[Number]] | None = None
     file: Name | None = None

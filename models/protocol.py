@@ -19,6 +19,8 @@ PROTOCOL_UNITS: dict[str, str] = {
     "duty": "1",
     "temperature": "degC",
     "stress": "Pa",
+    "angle": "rad",
+    "command": "1",
 }
 
 

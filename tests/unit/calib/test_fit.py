@@ -47,7 +47,9 @@ def blocked_problem(
     params = ParameterSet.from_specs(DEVICE.parameters, free)
     if overrides:
         params = params.with_values(overrides)
-    return Problem(DEVICE, (ExperimentData("synthetic", setup, {"drive": protocol}, targets, {}),), params)
+    return Problem(
+        DEVICE, (ExperimentData("synthetic", setup, {"drive": protocol}, targets, {}),), params
+    )
 
 
 def test_recovers_known_parameters(rng: np.random.Generator) -> None:
