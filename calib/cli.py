@@ -67,9 +67,34 @@ def _parser() -> argparse.ArgumentParser:
         "--free", help="comma-separated names of the parameters to fit (default: the model's)"
     )
     fit.add_argument(
-        "--method", default="least_squares", choices=["least_squares"], help="minimiser"
+        "--per-session",
+        metavar="NAME,NAME",
+        help="parameters free per session: time_offset, ambient_c, offset.<channel>, geometry.<key>",
     )
+    fit.add_argument(
+        "--method",
+        default="least_squares",
+        choices=["least_squares", "differential_evolution", "emcee"],
+        help="minimiser",
+    )
+    fit.add_argument("--seed", type=int, default=0, help="seed of the global start and of emcee")
     fit.add_argument("--max-nfev", type=int, help="stop after this many model evaluations")
+    fit.add_argument(
+        "--profile-ci",
+        action="store_true",
+        help="95 %% intervals by profile likelihood (several fits per parameter)",
+    )
+    fit.add_argument("--emcee-steps", type=int, default=600, help="emcee steps per walker")
+    fit.add_argument("--emcee-walkers", type=int, default=32, help="emcee walkers")
+    fit.add_argument("--emcee-burn", type=int, default=200, help="emcee burn-in steps discarded")
+    fit.add_argument(
+        "--validate",
+        nargs="+",
+        type=Path,
+        default=[],
+        metavar="SESSION",
+        help="sessions to predict with the fitted parameters, without refitting",
+    )
     fit.add_argument("--out", type=Path, required=True, help="folder for fit.json and report.html")
 
     report = sub.add_parser("report", help="write the HTML report of a fit.json")
@@ -179,14 +204,22 @@ def _simulate(args: argparse.Namespace, command: str) -> int:
 
 
 def _fit(args: argparse.Namespace, command: str) -> int:
-    from calib.config import parse_free_option
+    from calib.config import parse_free_option, parse_per_session_option
+    from calib.fit import FitOptions
     from calib.pipeline import ParameterChoices, fit_sessions
     from reports.write import atomic_write_text, write_report
 
-    choices = ParameterChoices(args.params, tuple(args.set), parse_free_option(args.free))
+    choices = ParameterChoices(
+        args.params, tuple(args.set), parse_free_option(args.free),
+        parse_per_session_option(args.per_session),
+    )  # fmt: skip
+    options = FitOptions(
+        args.method, args.max_nfev, args.seed, args.emcee_walkers, args.emcee_steps,
+        args.emcee_burn, args.profile_ci,
+    )  # fmt: skip
     with _Progress(f"fitting {len(args.sessions)} session(s)") as progress:
         result = fit_sessions(
-            args.sessions, args.model, choices, args.max_nfev, progress.update, command
+            args.sessions, args.model, choices, options, progress.update, command, args.validate
         )
     atomic_write_text(args.out / "fit.json", result.to_json())
     write_report(result, args.out / "report.html")

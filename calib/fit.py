@@ -1,7 +1,10 @@
-"""fit(problem) -> FitResult: lmfit least squares with honest statistics and loud failure.
+"""fit(problem) -> FitOutcome: lmfit with honest statistics and loud failure.
 
-Non-convergence and solver failure are a ``status == "failed"`` result with its message,
-never a print; the caller decides the exit code.
+Methods: ``least_squares`` (trust-region reflective, finite-difference Jacobian); a global
+``differential_evolution`` start polished by least squares; and ``emcee`` (lmfit's wrapper),
+which samples the posterior around the least-squares optimum. Non-convergence and solver failure
+are a ``status == "failed"`` result with its message, never a print; the caller decides the
+exit code.
 """
 
 from __future__ import annotations
@@ -9,232 +12,181 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
 
 import lmfit
 import numpy as np
 
-from calib.lmfit_bridge import to_lmfit, values_of
-from calib.metrics import channel_metrics
+from calib.assemble import assemble_result, failed_result
+from calib.parameter_map import ParameterMap
 from calib.problem import Problem
-from calib.result import ChannelSeries, FitResult, Metrics, NoiseSetting, ParameterEstimate
 from models.errors import ParameterError, SimulationError
 from models.parameters import ParameterSet
 
-Z95 = 1.959963984540054  # two-sided 95 % quantile of the normal distribution
-CORRELATION_WARNING = 0.95  # |r| above this: the pair is practically not separable
-BOUND_FRACTION = 1e-6  # a value this close to a bound (relative to the range) is "at the bound"
-REDCHI_RANGE = (0.5, 2.0)  # reduced chi-square outside this: the noise model or the model is off
-
+METHODS = ("least_squares", "differential_evolution", "emcee")
 Progress = Callable[[int], None]
+
+
+@dataclass(frozen=True)
+class FitOptions:
+    """How to fit: method, evaluation budget, seed, sampler size, profile intervals."""
+
+    method: str = "least_squares"
+    max_nfev: int | None = None
+    seed: int = 0
+    emcee_walkers: int = 32
+    emcee_steps: int = 600
+    emcee_burn: int = 200
+    profile_ci: bool = False
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ValueError(
+                f"fit method '{self.method}' is unknown; expected one of {', '.join(METHODS)}"
+            )
+        if self.emcee_burn >= self.emcee_steps:
+            raise ValueError("emcee: burn-in must be shorter than the number of steps")
+
+
+DEFAULT_OPTIONS = FitOptions()
+
+
+@dataclass(frozen=True)
+class FitOutcome:
+    """The result, the fitted shared parameters and the fitted per-session nuisance values."""
+
+    result: Any  # calib.result.FitResult
+    params: ParameterSet
+    per_session: list[dict[str, float]] = field(default_factory=list)
+
+
+class _Counter:
+    def __init__(self, progress: Progress | None) -> None:
+        self.progress, self.nfev = progress, 0
+
+    def __call__(
+        self, params: lmfit.Parameters, iteration: int, *args: object, **kws: object
+    ) -> bool:
+        self.nfev += 1
+        if self.progress is not None:
+            self.progress(self.nfev)
+        return False
 
 
 def fit(
     problem: Problem,
-    method: str = "least_squares",
-    max_nfev: int | None = None,
+    options: FitOptions | None = None,
     progress: Progress | None = None,
-) -> tuple[FitResult, ParameterSet]:
-    """Fit the problem's free parameters; return the result and the fitted ParameterSet.
-
-    ``progress(nfev)`` is called after every model evaluation (for a progress display).
-    """
-    if method != "least_squares":
-        raise ValueError(f"fit method '{method}' is not available yet; use least_squares")
-    if not problem.params.free:
+    validation: Problem | None = None,
+) -> FitOutcome:
+    """Fit the problem's free parameters (and nuisances); predict ``validation`` without refitting."""
+    options = options or DEFAULT_OPTIONS
+    if not problem.params.free and not problem.nuisances:
         raise ValueError("no free parameters: give at least one with --free")
     started = time.perf_counter()
+    pmap = ParameterMap(
+        problem.params, problem.nuisances, [e.session for e in problem.experiments],
+        problem.initial_nuisances(),
+    )  # fmt: skip
 
     def residual(p: lmfit.Parameters) -> np.ndarray:
-        return problem.residual(values_of(p))
+        shared, per_session = pmap.unpack(p)
+        return problem.residual(shared, per_session)
 
-    def iteration(params: lmfit.Parameters, nfev: int, *args: object) -> bool:
-        if progress is not None:
-            progress(nfev)
-        return False
-
-    failure = None
+    counter = _Counter(progress)
+    minimizer = lmfit.Minimizer(residual, pmap.lmfit_parameters(), iter_cb=counter)
     try:
-        out = lmfit.minimize(
-            residual,
-            to_lmfit(problem.params),
-            method="least_squares",
-            max_nfev=max_nfev,
-            iter_cb=iteration,
-            x_scale="jac",
-        )
+        out, info = _minimise(minimizer, options)
+        if options.method == "emcee" and out.success:
+            info |= _sample(minimizer, out, pmap, options)
+        elif options.profile_ci and out.success and out.errorbars:
+            info |= _profile(minimizer, out, pmap)
     except (SimulationError, ParameterError) as error:
-        failure = f"the model failed during the fit: {error}"
-        out = None
-    wall = time.perf_counter() - started
-    if out is None:
-        return _failed_result(problem, failure or "", wall), problem.params
-    fitted = problem.params.with_values(values_of(out.params), source="fitted")
+        wall = time.perf_counter() - started
+        message = f"the model failed during the fit: {error}"
+        return FitOutcome(
+            failed_result(problem, message, wall, options.method, counter.nfev), problem.params
+        )
+    shared, per_session = pmap.unpack(out.params)
+    fitted = problem.params.with_values(shared, source="fitted")
     success = bool(out.success) and not getattr(out, "aborted", False)
     message = str(out.message) if success else f"did not converge: {out.message}"
-    result = _assemble(problem, out, fitted, success, message, wall)
-    return result, fitted
+    result = assemble_result(
+        problem, out, pmap, fitted, per_session, success, message,
+        time.perf_counter() - started, options.method, counter.nfev, info, validation,
+    )  # fmt: skip
+    return FitOutcome(result, fitted, per_session)
 
 
-def _estimates(
-    problem: Problem, out: lmfit.minimizer.MinimizerResult | None, fitted: ParameterSet
-) -> dict[str, ParameterEstimate]:
-    estimates = {}
-    for p in fitted.entries:
-        initial = problem.params.parameter(p.name)
-        stderr = None
-        if out is not None and p.vary:
-            s = out.params[p.name].stderr
-            stderr = float(s) if s is not None and math.isfinite(s) else None
-        ci = (p.value - Z95 * stderr, p.value + Z95 * stderr) if stderr is not None else None
-        estimates[p.name] = ParameterEstimate(
-            name=p.name,
-            unit=p.unit,
-            value=p.value,
-            stderr=stderr,
-            ci95=ci,
-            min=p.lower,
-            max=p.upper,
-            vary=p.vary,
-            initial=initial.value,
-            reference=p.spec.default,
-            source=p.spec.source,
-            description=p.spec.description,
-        )
-    return estimates
-
-
-def _warnings(
-    problem: Problem,
-    out: lmfit.minimizer.MinimizerResult,
-    fitted: ParameterSet,
-    correlation: dict[str, dict[str, float]],
-) -> list[str]:
-    warnings = []
-    if not out.errorbars:
-        warnings.append(
-            "standard errors could not be estimated (singular or ill-conditioned Jacobian): "
-            "some free parameters do not change the simulated channels"
-        )
-    for name in fitted.free:
-        p = fitted.parameter(name)
-        span = p.upper - p.lower
-        if (
-            math.isfinite(span)
-            and min(p.value - p.lower, p.upper - p.value) <= BOUND_FRACTION * span
-        ):
-            warnings.append(
-                f"parameter '{name}' = {p.value:.6g} {p.unit} is at a bound [{p.lower:.6g}, {p.upper:.6g}]"
+def _minimise(minimizer: lmfit.Minimizer, options: FitOptions) -> tuple[Any, dict[str, Any]]:
+    """Least squares, after a differential-evolution start when asked."""
+    info: dict[str, Any] = {}
+    params = None
+    if options.method == "differential_evolution":
+        varying = [p for p in minimizer.params.values() if p.vary]
+        unbounded = [p.name for p in varying if not (math.isfinite(p.min) and math.isfinite(p.max))]
+        if unbounded:
+            raise ParameterError(
+                f"differential_evolution needs finite bounds; parameter '{unbounded[0]}' has none"
             )
-    names = list(correlation)
-    for i, a in enumerate(names):
-        for b in names[i + 1 :]:
-            r = correlation[a][b]
-            if abs(r) > CORRELATION_WARNING:
-                warnings.append(
-                    f"parameters '{a}' and '{b}' are correlated (r = {r:+.3f}): the data cannot "
-                    "separate them well"
-                )
-    lo, hi = REDCHI_RANGE
-    if math.isfinite(out.redchi) and not lo <= out.redchi <= hi:
-        warnings.append(
-            f"reduced chi-square is {out.redchi:.3g} (expected near 1): the noise estimate or the "
-            "model does not match the data; standard errors are scaled by it"
-        )
-    return warnings
+        start = minimizer.minimize(method="differential_evolution", seed=options.seed, polish=False,
+                                   max_nfev=options.max_nfev)  # fmt: skip
+        info["global_start"] = {"method": "differential_evolution", "nfev": int(start.nfev),
+                                "seed": options.seed, "chisqr": _finite(start.chisqr)}  # fmt: skip
+        params = start.params
+    out = minimizer.minimize(method="least_squares", params=params, max_nfev=options.max_nfev,
+                             x_scale="jac")  # fmt: skip
+    return out, info
 
 
-def _correlation(
-    out: lmfit.minimizer.MinimizerResult, free: tuple[str, ...]
-) -> dict[str, dict[str, float]]:
-    if not out.errorbars:
-        return {}
-    table: dict[str, dict[str, float]] = {}
-    for a in free:
-        correl = out.params[a].correl or {}
-        table[a] = {b: (1.0 if a == b else float(correl.get(b, float("nan")))) for b in free}
-    return table
+def _finite(x: float) -> float | None:
+    x = float(x)
+    return x if math.isfinite(x) else None
 
 
-def _series_and_metrics(
-    problem: Problem, params: ParameterSet
-) -> tuple[dict[str, dict[str, ChannelSeries]], Metrics, dict[str, dict[str, NoiseSetting]]]:
-    series, metrics, noise = {}, {}, {}
-    for e, preds in zip(problem.experiments, problem.predictions(params), strict=True):
-        series[e.session] = {
-            t.channel: ChannelSeries(t.channel, t.unit, t.time, t.values, p, t.sigma)
-            for t, p in zip(e.targets, preds, strict=True)
+def _sample(
+    minimizer: lmfit.Minimizer, out: Any, pmap: ParameterMap, options: FitOptions
+) -> dict[str, Any]:
+    """Posterior by emcee around the optimum: medians, 68 % and 95 % intervals, autocorrelation."""
+    params = out.params.copy()
+    run = minimizer.emcee(params=params, steps=options.emcee_steps, nwalkers=options.emcee_walkers,
+                          burn=options.emcee_burn, seed=options.seed, is_weighted=True,
+                          progress=False)  # fmt: skip
+    chain = run.flatchain
+    posterior = {}
+    for row in pmap.reported():
+        samples = np.sum([chain[term].to_numpy() for term in row.lmfit_terms], axis=0)
+        q = np.percentile(samples, [2.5, 15.865, 50.0, 84.135, 97.5])
+        posterior[row.name] = {"median": float(q[2]), "sigma68": float((q[3] - q[1]) / 2),
+                               "ci95": [float(q[0]), float(q[4])]}  # fmt: skip
+    acor = getattr(run, "acor", None)
+    names = list(run.var_names)
+    return {
+        "emcee": {
+            "walkers": options.emcee_walkers,
+            "steps": options.emcee_steps,
+            "burn": options.emcee_burn,
+            "seed": options.seed,
+            "samples_kept": int(chain.shape[0]),
+            "acceptance_fraction": float(np.mean(run.acceptance_fraction)),
+            "autocorrelation_steps": None
+            if acor is None
+            else {n: _finite(a) for n, a in zip(names, np.atleast_1d(acor), strict=True)},
+            "posterior": posterior,
         }
-        metrics[e.session] = {
-            t.channel: channel_metrics(t.values, p) for t, p in zip(e.targets, preds, strict=True)
-        }
-        noise[e.session] = {
-            t.channel: NoiseSetting(float(np.median(t.sigma)), t.unit, t.sigma_method)
-            for t in e.targets
-        }
-    return series, metrics, noise
+    }
 
 
-def _assemble(
-    problem: Problem,
-    out: lmfit.minimizer.MinimizerResult,
-    fitted: ParameterSet,
-    success: bool,
-    message: str,
-    wall: float,
-) -> FitResult:
-    correlation = _correlation(out, fitted.free)
-    series, metrics, noise = _series_and_metrics(problem, fitted)
-    return FitResult(
-        status="converged" if success else "failed",
-        message=message,
-        model=problem.device.name,
-        model_version=str(getattr(problem.device, "version", "")),
-        method="least_squares",
-        parameters=_estimates(problem, out, fitted),
-        correlation=correlation,
-        metrics=metrics,
-        validation={},
-        chisqr=float(out.chisqr),
-        redchi=float(out.redchi),
-        aic=float(out.aic),
-        bic=float(out.bic),
-        ndata=int(out.ndata),
-        nvarys=int(out.nvarys),
-        nfev=int(out.nfev),
-        wall_s=wall,
-        warnings=tuple(_warnings(problem, out, fitted, correlation)),
-        inputs=(),
-        versions={},
-        command="",
-        noise=noise,
-        series=series,
-        sessions={e.session: dict(e.meta) for e in problem.experiments},
-    )
-
-
-def _failed_result(problem: Problem, message: str, wall: float) -> FitResult:
-    nan = float("nan")
-    return FitResult(
-        status="failed",
-        message=message,
-        model=problem.device.name,
-        model_version=str(getattr(problem.device, "version", "")),
-        method="least_squares",
-        parameters=_estimates(problem, None, problem.params),
-        correlation={},
-        metrics={},
-        validation={},
-        chisqr=nan,
-        redchi=nan,
-        aic=nan,
-        bic=nan,
-        ndata=problem.ndata,
-        nvarys=len(problem.params.free),
-        nfev=0,
-        wall_s=wall,
-        warnings=(),
-        inputs=(),
-        versions={},
-        command="",
-        sessions={e.session: dict(e.meta) for e in problem.experiments},
-    )
+def _profile(minimizer: lmfit.Minimizer, out: Any, pmap: ParameterMap) -> dict[str, Any]:
+    """95 % profile-likelihood intervals (lmfit.conf_interval) of the directly varied parameters."""
+    direct = [r.name for r in pmap.reported() if r.lmfit_terms == (r.name,)]
+    try:
+        ci = lmfit.conf_interval(minimizer, out, p_names=direct, sigmas=[0.95])
+    except (ValueError, RuntimeError, lmfit.minimizer.MinimizerException) as error:
+        return {"profile_ci95": {}, "profile_ci95_error": str(error)}
+    intervals = {}
+    for name, rows in ci.items():
+        values = [v for _, v in rows]
+        intervals[name] = [float(min(values)), float(max(values))]
+    return {"profile_ci95": intervals}

@@ -13,10 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
-from calib.config import apply_overrides
+from calib.config import apply_overrides, read_nuisances
 from calib.errors import CalibError
-from calib.fit import Progress, fit
-from calib.problem import ExperimentData, Problem, Target
+from calib.fit import DEFAULT_OPTIONS, FitOptions, Progress, fit
+from calib.problem import ExperimentData, Nuisance, Problem, Target
 from calib.result import FitResult, InputFile
 from calib.versions import software_versions
 from ingest.noise import estimate_noise_sigma
@@ -116,6 +116,8 @@ def experiment_of(session: Session, device: Device) -> ExperimentData:
         to_inputs(device, session.protocol, str(session.manifest_path)),
         targets_of(session, device),
         meta,
+        manifest.geometry,
+        manifest.ambient_c,
     )
 
 
@@ -132,35 +134,51 @@ def initial_parameters(
 
 @dataclass(frozen=True)
 class ParameterChoices:
-    """The user's parameter options: a P.yaml, ``--set NAME=VALUE`` items, ``--free`` names."""
+    """The user's parameter options: a P.yaml, ``--set`` items, ``--free`` names, per-session ones."""
 
     params_file: Path | None = None
     set_items: tuple[str, ...] = ()
     free: tuple[str, ...] | None = None
+    per_session: tuple[Nuisance, ...] = ()
+
+    def nuisances(self) -> tuple[Nuisance, ...]:
+        """Per-session parameters from the file's ``per_session`` section, then the option."""
+        chosen = {n.name: n for n in read_nuisances(self.params_file)}
+        chosen |= {n.name: n for n in self.per_session}
+        return tuple(chosen.values())
+
+
+def _experiments(device: Device, sessions: Sequence[Session]) -> tuple[ExperimentData, ...]:
+    names = [s.manifest.session for s in sessions]
+    duplicated = sorted({n for n in names if names.count(n) > 1})
+    if duplicated:
+        raise CalibError(f"session id '{duplicated[0]}' is given more than once")
+    return tuple(experiment_of(s, device) for s in sessions)
 
 
 def fit_sessions(
     session_paths: Sequence[str | Path],
     model: str | None = None,
     choices: ParameterChoices = ParameterChoices(),
-    max_nfev: int | None = None,
+    options: FitOptions = DEFAULT_OPTIONS,
     progress: Progress | None = None,
     command: str = "",
+    validate_paths: Sequence[str | Path] = (),
 ) -> FitResult:
-    """Fit ``model`` (default: the sessions' device) to the sessions.
+    """Fit ``model`` (default: the sessions' device) to the sessions; predict ``validate_paths``.
 
     Parameters start from the device's defaults and default free set, then ``choices``.
     The result carries the inputs with their sha256, the software versions and ``command``.
     """
     sessions = [load_session(p) for p in session_paths]
+    held_out = [load_session(p) for p in validate_paths]
     device = resolve_device(model if model is not None else sessions[0].manifest.device)
     params = initial_parameters(device, choices.params_file, choices.set_items, choices.free)
-    names = [s.manifest.session for s in sessions]
-    duplicated = sorted({n for n in names if names.count(n) > 1})
-    if duplicated:
-        raise CalibError(f"session id '{duplicated[0]}' is given more than once")
-    experiments = tuple(experiment_of(s, device) for s in sessions)
-    problem = Problem(device, experiments, params)
-    result, _ = fit(problem, max_nfev=max_nfev, progress=progress)
-    inputs = tuple(InputFile(f.path, f.sha256) for s in sessions for f in s.inputs)
-    return dataclasses.replace(result, inputs=inputs, versions=software_versions(), command=command)
+    experiments = _experiments(device, [*sessions, *held_out])
+    problem = Problem(device, experiments[: len(sessions)], params, choices.nuisances())
+    validation = Problem(device, experiments[len(sessions) :], params) if held_out else None
+    outcome = fit(problem, options, progress, validation)
+    inputs = tuple(InputFile(f.path, f.sha256) for s in [*sessions, *held_out] for f in s.inputs)
+    return dataclasses.replace(
+        outcome.result, inputs=inputs, versions=software_versions(), command=command
+    )

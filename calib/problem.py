@@ -1,19 +1,27 @@
-"""The calibration problem: a device, its experiments (sessions), targets and weights.
+"""The calibration problem: a device, its experiments (sessions), targets, weights and nuisances.
 
 A Problem only turns parameter values into weighted residuals; lmfit minimises them
-(calib.fit). Residual of a target sample: (simulated - measured) / sigma.
+(calib.fit). Residual of a target sample: (simulated + offset - measured) / sigma.
+
+Material parameters are shared by every experiment. Nuisance parameters take one value per
+experiment: a time offset, a measurement offset of a channel, the ambient temperature, or a
+number of the manifest's geometry (e.g. the preload).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import copy
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from calib.errors import CalibError
 from models.base import Device, Inputs, Simulation
 from models.parameters import ParameterSet
+
+NoValues: Mapping[str, float] = {}
 
 
 @dataclass(frozen=True)
@@ -30,13 +38,19 @@ class Target:
 
 @dataclass(frozen=True)
 class ExperimentData:
-    """One session as the fitter sees it: setup, inputs (name -> Protocol) and targets."""
+    """One session as the fitter sees it: geometry, ambient, inputs and targets.
+
+    ``setup`` is the device's validated setup of ``geometry`` and ``ambient_c``; it is rebuilt
+    only when a nuisance parameter changes one of them.
+    """
 
     session: str
     setup: Any
     inputs: Inputs
     targets: tuple[Target, ...]
     meta: Mapping[str, Any]
+    geometry: Mapping[str, Any]
+    ambient_c: float
 
     @property
     def times(self) -> np.ndarray:
@@ -44,45 +58,144 @@ class ExperimentData:
         return np.unique(np.concatenate([t.time for t in self.targets]))
 
 
+@dataclass(frozen=True)
+class Nuisance:
+    """A parameter with one value per experiment.
+
+    ``name`` is ``time_offset`` [s] (measured time = model time + offset), ``ambient_c`` [degC],
+    ``offset.<channel>`` (measured = simulated + offset, in the channel's unit), or
+    ``geometry.<key>.<key>`` (a number of the manifest's geometry, in its manifest unit).
+    """
+
+    name: str
+    unit: str
+    lower: float
+    upper: float
+
+    def __post_init__(self) -> None:
+        kind = self.name.split(".")[0]
+        if kind not in ("time_offset", "ambient_c", "offset", "geometry"):
+            raise CalibError(
+                f"per-session parameter '{self.name}': expected time_offset, ambient_c, "
+                "offset.<channel> or geometry.<key>"
+            )
+        if not self.lower < self.upper:
+            raise CalibError(
+                f"per-session parameter '{self.name}': lower bound ({self.lower!r}) must be "
+                f"less than upper bound ({self.upper!r})"
+            )
+
+    def initial(self, experiment: ExperimentData) -> float:
+        """The value the session's manifest implies (offsets start at zero)."""
+        if self.name == "ambient_c":
+            return float(experiment.ambient_c)
+        if self.name.startswith("geometry."):
+            return float(_lookup(experiment.geometry, self.name.split(".")[1:], self.name))
+        return 0.0
+
+
+def _lookup(geometry: Mapping[str, Any], keys: Sequence[str], name: str) -> Any:
+    node: Any = geometry
+    for key in keys:
+        if not isinstance(node, Mapping) or key not in node:
+            raise CalibError(f"per-session parameter '{name}': the geometry has no '{key}'")
+        node = node[key]
+    if isinstance(node, bool) or not isinstance(node, int | float):
+        raise CalibError(f"per-session parameter '{name}': expected a number in the geometry")
+    return node
+
+
 class Problem:
-    """Device + experiments + parameters (the ``vary`` flags say which are free)."""
+    """Device + experiments + shared parameters (``vary`` says which) + per-session nuisances."""
 
     def __init__(
-        self, device: Device, experiments: tuple[ExperimentData, ...], params: ParameterSet
+        self,
+        device: Device,
+        experiments: tuple[ExperimentData, ...],
+        params: ParameterSet,
+        nuisances: tuple[Nuisance, ...] = (),
     ) -> None:
         self.device = device
         self.experiments = experiments
         self.params = params
+        self.nuisances = nuisances
         self._times = [e.times for e in experiments]
         self._index = [
             [np.searchsorted(times, t.time) for t in e.targets]
             for e, times in zip(experiments, self._times, strict=True)
         ]
+        channels = {t.channel for e in experiments for t in e.targets}
+        for n in nuisances:
+            if n.name.startswith("offset.") and n.name[len("offset.") :] not in channels:
+                raise CalibError(
+                    f"per-session parameter '{n.name}': no fitted channel "
+                    f"'{n.name[len('offset.') :]}'; fitted channels: {', '.join(sorted(channels))}"
+                )
+            for e in experiments:
+                n.initial(e)  # checks geometry paths now, not in the middle of a fit
 
     @property
     def ndata(self) -> int:
         return sum(t.values.size for e in self.experiments for t in e.targets)
 
-    def simulate(self, params: ParameterSet) -> list[Simulation]:
-        """One Simulation per experiment at the union of its target times."""
+    def initial_nuisances(self) -> list[dict[str, float]]:
+        """Per experiment, the starting value of every nuisance."""
+        return [{n.name: n.initial(e) for n in self.nuisances} for e in self.experiments]
+
+    def _setup(self, experiment: ExperimentData, values: Mapping[str, float]) -> Any:
+        changes = {k: v for k, v in values.items() if k == "ambient_c" or k.startswith("geometry.")}
+        if not changes:
+            return experiment.setup
+        geometry = copy.deepcopy(dict(experiment.geometry))
+        for name, value in changes.items():
+            if name.startswith("geometry."):
+                *path, last = name.split(".")[1:]
+                node = geometry
+                for key in path:
+                    node = node[key]
+                node[last] = value
+        return self.device.setup(geometry, changes.get("ambient_c", experiment.ambient_c))
+
+    def simulate(
+        self, params: ParameterSet, per_session: Sequence[Mapping[str, float]] | None = None
+    ) -> list[Simulation]:
+        """One Simulation per experiment at the union of its target times (minus time offset)."""
+        per_session = per_session or [NoValues] * len(self.experiments)
         return [
-            self.device.simulate(params, e.inputs, times, e.setup)
-            for e, times in zip(self.experiments, self._times, strict=True)
+            self.device.simulate(
+                params, e.inputs, times - values.get("time_offset", 0.0), self._setup(e, values)
+            )
+            for e, times, values in zip(self.experiments, self._times, per_session, strict=True)
         ]
 
-    def predictions(self, params: ParameterSet) -> list[list[np.ndarray]]:
-        """Simulated values at each target's sample times, per experiment and target."""
+    def predictions(
+        self, params: ParameterSet, per_session: Sequence[Mapping[str, float]] | None = None
+    ) -> list[list[np.ndarray]]:
+        """Predicted measurements at each target's sample times, per experiment and target."""
+        per_session = per_session or [NoValues] * len(self.experiments)
         result = []
-        for sim, e, index in zip(self.simulate(params), self.experiments, self._index, strict=True):
-            result.append([sim[t.channel][i] for t, i in zip(e.targets, index, strict=True)])
+        sims = self.simulate(params, per_session)
+        for sim, e, index, values in zip(
+            sims, self.experiments, self._index, per_session, strict=True
+        ):
+            result.append(
+                [
+                    sim[t.channel][i] + values.get(f"offset.{t.channel}", 0.0)
+                    for t, i in zip(e.targets, index, strict=True)
+                ]
+            )
         return result
 
-    def residual(self, values: Mapping[str, float]) -> np.ndarray:
-        """Weighted residuals (simulated - measured) / sigma of every target sample."""
+    def residual(
+        self, values: Mapping[str, float], per_session: Sequence[Mapping[str, float]] | None = None
+    ) -> np.ndarray:
+        """Weighted residuals (predicted - measured) / sigma of every target sample."""
         params = self.params.with_values(values)
         parts = [
             (p - t.values) / t.sigma
-            for e, preds in zip(self.experiments, self.predictions(params), strict=True)
+            for e, preds in zip(
+                self.experiments, self.predictions(params, per_session), strict=True
+            )
             for t, p in zip(e.targets, preds, strict=True)
         ]
         return np.concatenate(parts)

@@ -219,6 +219,7 @@ class FitResult:
     noise: dict[str, dict[str, NoiseSetting]] = field(default_factory=dict)
     series: dict[str, dict[str, ChannelSeries]] = field(default_factory=dict)
     sessions: dict[str, dict[str, Any]] = field(default_factory=dict)
+    method_info: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.status not in ("converged", "failed"):
@@ -262,6 +263,7 @@ class FitResult:
             "noise": {s: {c: n.to_dict() for c, n in ch.items()} for s, ch in self.noise.items()},
             "series": {s: {c: v.to_dict() for c, v in ch.items()} for s, ch in self.series.items()},
             "sessions": self.sessions,
+            "method_info": self.method_info,
         }
 
     def to_json(self) -> str:
@@ -317,6 +319,7 @@ class FitResult:
                     for s, ch in d.get("series", {}).items()
                 },
                 sessions=dict(d.get("sessions", {})),
+                method_info=dict(d.get("method_info", {})),
             )
         except KeyError as missing:
             raise ResultError(f"fit.json: missing field {missing}") from None

@@ -112,6 +112,31 @@ def _statistics(result: FitResult) -> list[tuple[str, str, str]]:
     ]
 
 
+def _flatten(info: Mapping[str, Any], prefix: str = "") -> list[tuple[str, str]]:
+    """Nested method information as (dotted key, formatted value) rows."""
+    rows: list[tuple[str, str]] = []
+    for key, value in info.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            rows += _flatten(value, f"{name}.")
+        elif isinstance(value, list | tuple):
+            rows.append(
+                (
+                    name,
+                    "["
+                    + ", ".join(
+                        format_value(v) if isinstance(v, int | float) else str(v) for v in value
+                    )
+                    + "]",
+                )
+            )
+        elif isinstance(value, int | float) and not isinstance(value, bool):
+            rows.append((name, format_value(value)))
+        else:
+            rows.append((name, MISSING if value is None else str(value)))
+    return rows
+
+
 def _channel_unit(result: FitResult, session: str, channel: str) -> str | None:
     # ChannelMetrics carries no unit: take it from the stored series, else the noise setting.
     series = result.series.get(session, {}).get(channel)
@@ -215,6 +240,7 @@ def render_report(result: FitResult) -> str:
         warnings=list(result.warnings),
         parameters=[_parameter_row(p) for p in result.parameters.values()],
         statistics=_statistics(result),
+        method_details=_flatten(result.method_info),
         sessions=[
             _session_block(result, s, result.metrics.get(s, {})) for s in _fitted_sessions(result)
         ],

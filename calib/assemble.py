@@ -1,0 +1,157 @@
+"""Turn an lmfit result into a FitResult: estimates, correlations, warnings, series, metrics."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from calib.identifiability import (
+    bound_warnings,
+    correlation_matrix,
+    correlation_warnings,
+    redchi_warning,
+)
+from calib.metrics import channel_metrics
+from calib.parameter_map import ParameterMap
+from calib.problem import Problem
+from calib.result import ChannelSeries, FitResult, Metrics, NoiseSetting, ParameterEstimate
+from models.parameters import ParameterSet
+
+Z95 = 1.959963984540054  # two-sided 95 % quantile of the normal distribution
+
+
+def _estimate(name: str, unit: str, value: float, stderr: float | None, lower: float,
+              upper: float, vary: bool, initial: float, reference: float, source: str,
+              description: str, ci: tuple[float, float] | None = None) -> ParameterEstimate:  # fmt: skip
+    if ci is None and stderr is not None:
+        ci = (value - Z95 * stderr, value + Z95 * stderr)
+    return ParameterEstimate(name, unit, value, stderr, ci, lower, upper, vary, initial,
+                             reference, source, description)  # fmt: skip
+
+
+def _estimates(
+    problem: Problem,
+    pmap: ParameterMap | None,
+    fitted: ParameterSet,
+    per_session: list[dict[str, float]],
+    stderr: dict[str, float],
+    intervals: dict[str, tuple[float, float]],
+) -> dict[str, ParameterEstimate]:
+    rows: dict[str, ParameterEstimate] = {}
+    for p in fitted.entries:
+        initial = problem.params.parameter(p.name)
+        rows[p.name] = _estimate(
+            p.name, p.unit, p.value, stderr.get(p.name) if p.vary else None, p.lower, p.upper,
+            p.vary, initial.value, p.spec.default, p.spec.source, p.spec.description,
+            intervals.get(p.name),
+        )  # fmt: skip
+    starts = problem.initial_nuisances()
+    for i, e in enumerate(problem.experiments):
+        for n in problem.nuisances:
+            name = f"{n.name}[{e.session}]"
+            value = per_session[i][n.name] if per_session else starts[i][n.name]
+            rows[name] = _estimate(
+                name, n.unit, value, stderr.get(name), n.lower, n.upper, True, starts[i][n.name],
+                starts[i][n.name], "session manifest (per-session parameter)",
+                f"per-session {n.name} of {e.session}", intervals.get(name),
+            )  # fmt: skip
+    return rows
+
+
+def series_and_metrics(
+    problem: Problem, params: ParameterSet, per_session: list[dict[str, float]] | None
+) -> tuple[dict[str, dict[str, ChannelSeries]], Metrics, dict[str, dict[str, NoiseSetting]]]:
+    """Measured vs predicted per experiment and channel, their metrics and the noise used."""
+    series, metrics, noise = {}, {}, {}
+    for e, preds in zip(problem.experiments, problem.predictions(params, per_session), strict=True):
+        series[e.session] = {
+            t.channel: ChannelSeries(t.channel, t.unit, t.time, t.values, p, t.sigma)
+            for t, p in zip(e.targets, preds, strict=True)
+        }
+        metrics[e.session] = {
+            t.channel: channel_metrics(t.values, p) for t, p in zip(e.targets, preds, strict=True)
+        }
+        noise[e.session] = {
+            t.channel: NoiseSetting(float(np.median(t.sigma)), t.unit, t.sigma_method)
+            for t in e.targets
+        }
+    return series, metrics, noise
+
+
+def _uncertainty(
+    out: Any, pmap: ParameterMap
+) -> tuple[dict[str, float], dict[str, dict[str, float]]]:
+    """Standard errors and correlations of the reported parameters (empty without a covariance)."""
+    if not out.errorbars or out.covar is None:
+        return {}, {}
+    names = [r.name for r in pmap.reported()]
+    cov = pmap.covariance(out.var_names, out.covar)
+    stderr = {n: float(math.sqrt(c)) for n, c in zip(names, np.diag(cov), strict=True) if c >= 0}
+    return stderr, correlation_matrix(names, cov)
+
+
+def _intervals(info: dict[str, Any]) -> tuple[dict[str, tuple[float, float]], dict[str, float]]:
+    """Intervals (and emcee standard errors) that replace the Wald ones where the method gave them."""
+    intervals = {k: (v[0], v[1]) for k, v in info.get("profile_ci95", {}).items()}
+    sigmas = {}
+    for name, post in info.get("emcee", {}).get("posterior", {}).items():
+        intervals[name] = (post["ci95"][0], post["ci95"][1])
+        sigmas[name] = post["sigma68"]
+    return intervals, sigmas
+
+
+def assemble_result(
+    problem: Problem, out: Any, pmap: ParameterMap, fitted: ParameterSet,
+    per_session: list[dict[str, float]], success: bool, message: str, wall: float,
+    method: str, nfev: int, info: dict[str, Any], validation: Problem | None,
+) -> FitResult:  # fmt: skip
+    """The FitResult of a completed minimisation (converged or not)."""
+    stderr, correlation = _uncertainty(out, pmap)
+    intervals, sigmas = _intervals(info)
+    stderr |= sigmas
+    estimates = _estimates(problem, pmap, fitted, per_session, stderr, intervals)
+    warnings = []
+    if not out.errorbars:
+        warnings.append(
+            "standard errors could not be estimated (singular or ill-conditioned Jacobian): "
+            "some free parameters do not change the simulated channels"
+        )
+    free = [e for e in estimates.values() if e.vary]
+    warnings += bound_warnings([(e.name, e.value, e.min, e.max, e.unit) for e in free])
+    warnings += correlation_warnings(correlation)
+    warnings += redchi_warning(float(out.redchi))
+    series, metrics, noise = series_and_metrics(problem, fitted, per_session)
+    sessions = {e.session: dict(e.meta) | {"role": "fit"} for e in problem.experiments}
+    validation_metrics = {}
+    if validation is not None:
+        v_series, validation_metrics, v_noise = series_and_metrics(validation, fitted, None)
+        series |= v_series
+        noise |= v_noise
+        sessions |= {
+            e.session: dict(e.meta) | {"role": "validation"} for e in validation.experiments
+        }
+    return FitResult(
+        status="converged" if success else "failed", message=message, model=problem.device.name,
+        model_version=problem.device.version, method=method, parameters=estimates,
+        correlation=correlation, metrics=metrics, validation=validation_metrics,
+        chisqr=float(out.chisqr), redchi=float(out.redchi), aic=float(out.aic), bic=float(out.bic),
+        ndata=int(out.ndata), nvarys=int(out.nvarys), nfev=nfev, wall_s=wall,
+        warnings=tuple(warnings), inputs=(), versions={}, command="", noise=noise, series=series,
+        sessions=sessions, method_info=info,
+    )  # fmt: skip
+
+
+def failed_result(problem: Problem, message: str, wall: float, method: str, nfev: int) -> FitResult:
+    """The FitResult of a fit that stopped on a model error: the starting values, no statistics."""
+    nan = float("nan")
+    return FitResult(
+        status="failed", message=message, model=problem.device.name,
+        model_version=problem.device.version, method=method,
+        parameters=_estimates(problem, None, problem.params, [], {}, {}), correlation={},
+        metrics={}, validation={}, chisqr=nan, redchi=nan, aic=nan, bic=nan, ndata=problem.ndata,
+        nvarys=len(problem.params.free), nfev=nfev, wall_s=wall, warnings=(), inputs=(),
+        versions={}, command="",
+        sessions={e.session: dict(e.meta) | {"role": "fit"} for e in problem.experiments},
+    )  # fmt: skip
