@@ -151,3 +151,22 @@ def test_demo_fits_every_example_and_links_the_reports(tmp_path: Path) -> None:
         assert json.loads((out / name / "fit.json").read_text())["status"] == "converged"
         assert f'href="{name}/report.html"' in index
     assert "truth" in done.stdout  # the recovered values are printed against truth.yaml
+
+
+def test_validate_predicts_held_out_sessions_and_per_session_offsets(
+    example_copy, tmp_path: Path
+) -> None:
+    fitted, held_out = example_copy("wire-blocked"), example_copy("wire-bias-spring")
+    out = tmp_path / "out"
+    done = run_calib(
+        "fit", fitted, "--per-session", "offset.force", "--validate", held_out, "--out", out
+    )
+    assert done.returncode == 0, done.stderr
+    document = json.loads((out / "fit.json").read_text())
+    assert set(document["validation"]["wire-bias-spring"]) == {"displacement", "temperature"}
+    assert document["sessions"]["wire-bias-spring"]["role"] == "validation"
+    offset = document["parameters"]["offset.force[wire-blocked]"]
+    assert (
+        offset["unit"] == "N" and abs(offset["value"]) < 3 * offset["stderr"]
+    )  # no zero error left
+    assert "Validation" in (out / "report.html").read_text()

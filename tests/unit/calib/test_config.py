@@ -63,3 +63,31 @@ def test_bad_files_and_options(tmp_path: Path) -> None:
 def test_free_option_fixes_the_others() -> None:
     params = apply_overrides(defaults(), None, [], parse_free_option("h,Ms"))
     assert params.free == ("Ms", "h")
+
+
+def test_per_session_section_and_option(tmp_path: Path) -> None:
+    from calib.config import parse_per_session_option, read_nuisances
+
+    path = tmp_path / "p.yaml"
+    path.write_text(
+        "h: 90.0\nper_session:\n  ambient_c: {min: 10.0, max: 40.0}\n  offset.force:\n  geometry.load.preload_n: {max: 20}\n"
+    )
+    nuisances = {n.name: n for n in read_nuisances(path)}
+    assert (
+        nuisances["ambient_c"].unit,
+        nuisances["ambient_c"].lower,
+        nuisances["ambient_c"].upper,
+    ) == ("degC", 10.0, 40.0)
+    assert (
+        nuisances["offset.force"].unit == "N" and nuisances["geometry.load.preload_n"].unit == "N"
+    )
+    assert (
+        apply_overrides(defaults(), path, [], None)["h"] == 90.0
+    )  # the section is not a parameter
+    assert [n.name for n in parse_per_session_option("time_offset")] == ["time_offset"]
+    with pytest.raises(CalibError, match="'forse' is not a channel"):
+        parse_per_session_option("offset.forse")
+    with pytest.raises(CalibError, match="cannot tell the unit"):
+        parse_per_session_option("geometry.wire.diameter")
+    with pytest.raises(CalibError, match="expected time_offset, ambient_c"):
+        parse_per_session_option("humidity")

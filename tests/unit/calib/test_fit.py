@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from calib.fit import fit
+from calib.fit import FitOptions, fit
 from calib.problem import ExperimentData, Problem, Target
 from models.devices.sma_wire import SmaWire
 from models.parameters import ParameterSet
@@ -48,12 +48,15 @@ def blocked_problem(
     if overrides:
         params = params.with_values(overrides)
     return Problem(
-        DEVICE, (ExperimentData("synthetic", setup, {"drive": protocol}, targets, {}),), params
+        DEVICE,
+        (ExperimentData("synthetic", setup, {"drive": protocol}, targets, {}, GEOMETRY, 23.0),),
+        params,
     )
 
 
 def test_recovers_known_parameters(rng: np.random.Generator) -> None:
-    result, fitted = fit(blocked_problem(rng, DEVICE.default_free))
+    outcome = fit(blocked_problem(rng, DEVICE.default_free))
+    result, fitted = outcome.result, outcome.params
     assert result.status == "converged"
     for name, true_value in TRUTH.items():
         p = result.parameters[name]
@@ -66,27 +69,27 @@ def test_recovers_known_parameters(rng: np.random.Generator) -> None:
 
 
 def test_too_few_evaluations_is_a_failed_fit(rng: np.random.Generator) -> None:
-    result, _ = fit(blocked_problem(rng, DEVICE.default_free), max_nfev=3)
+    result = fit(blocked_problem(rng, DEVICE.default_free), FitOptions(max_nfev=3)).result
     assert result.status == "failed" and "did not converge" in result.message
     assert result.parameters["As"].value == pytest.approx(68.0)  # still the starting value
 
 
 def test_a_model_error_during_the_fit_is_a_failed_fit(rng: np.random.Generator) -> None:
     problem = blocked_problem(rng, ("h",), overrides={"As": 90.0, "Af": 80.0})
-    result, _ = fit(problem)
+    result = fit(problem).result
     assert result.status == "failed" and "As must be below Af" in result.message
 
 
 def test_parameters_the_data_cannot_see_give_a_warning(rng: np.random.Generator) -> None:
     # a heating-only record never reaches the cooling window: Ms has no effect
     heating_only = Protocol.steps("current", "A", [[0.0, 0.0], [1.0, 0.65]])
-    result, _ = fit(blocked_problem(rng, ("Ms", "h"), heating_only))
+    result = fit(blocked_problem(rng, ("Ms", "h"), heating_only)).result
     assert any("standard errors could not be estimated" in w for w in result.warnings)
     assert result.parameters["Ms"].stderr is None
 
 
 def test_strongly_correlated_parameters_give_a_warning(rng: np.random.Generator) -> None:
-    result, _ = fit(blocked_problem(rng, DEVICE.default_free))
+    result = fit(blocked_problem(rng, DEVICE.default_free)).result
     r = result.correlation["Af"]["CA"]
     assert abs(r) > 0.95
     assert any("'Af' and 'CA' are correlated" in w for w in result.warnings)

@@ -227,3 +227,17 @@ def test_index_links_to_each_report() -> None:
 
 def test_empty_index() -> None:
     assert "No sessions." in render_index([])
+
+
+def test_method_details_are_listed(make_result) -> None:
+    info = {
+        "emcee": {
+            "walkers": 16,
+            "acceptance_fraction": 0.3125,
+            "posterior": {"h": {"ci95": [95.5, 96.5]}},
+        }
+    }
+    page = render_report(make_result(method_info=info))
+    assert "<code>emcee.walkers</code>" in page and ">16<" in page
+    assert "<code>emcee.posterior.h.ci95</code>" in page and "[95.5, 96.5]" in page
+    assert "method-details" not in render_report(make_result(method_info={}))

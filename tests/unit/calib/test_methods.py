@@ -1,0 +1,69 @@
+"""Global start, posterior sampling and profile intervals give consistent, reproducible answers."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from calib.fit import FitOptions, fit
+from calib.problem import Problem
+from calib.synthetic import TRUTH, problem, session
+
+RECOVERY_SIGMAS = 3.0  # a correct fit lands within 3 standard errors of the truth
+BLOCKED = {"kind": "blocked", "preload_n": 2.0}
+FREE = ("CA", "h")
+# For a nearly linear problem the posterior and the profile interval match the Wald interval;
+# 25 % allows for Monte-Carlo scatter of a short chain (~1500 independent samples)
+WIDTH_RTOL = 0.25
+
+
+def blocked(rng: np.random.Generator) -> Problem:
+    return problem([session(rng, "b", BLOCKED, ("force", "temperature"), duration=15.0)], FREE)
+
+
+def test_differential_evolution_is_seeded_and_agrees_with_least_squares(
+    rng: np.random.Generator,
+) -> None:
+    p = blocked(rng)
+    local = fit(p).result
+    first = fit(p, FitOptions("differential_evolution", seed=3)).result
+    again = fit(p, FitOptions("differential_evolution", seed=3)).result
+    assert first.method_info["global_start"]["seed"] == 3
+    for name in FREE:
+        assert first.parameters[name].value == again.parameters[name].value  # same seed, same fit
+        assert (
+            abs(first.parameters[name].value - local.parameters[name].value)
+            <= 0.1 * local.parameters[name].stderr
+        )
+        assert (
+            abs(first.parameters[name].value - TRUTH[name])
+            <= RECOVERY_SIGMAS * first.parameters[name].stderr
+        )
+
+
+def test_emcee_posterior_matches_the_local_fit(rng: np.random.Generator) -> None:
+    p = blocked(rng)
+    local = fit(p).result
+    options = FitOptions("emcee", seed=7, emcee_walkers=16, emcee_steps=300, emcee_burn=100)
+    sampled = fit(p, options).result
+    info = sampled.method_info["emcee"]
+    assert info["samples_kept"] == 16 * 200 and 0.1 < info["acceptance_fraction"] < 0.9
+    for name in FREE:
+        post, wald = sampled.parameters[name], local.parameters[name]
+        assert abs(post.value - wald.value) <= 3 * wald.stderr
+        assert abs(post.stderr - wald.stderr) <= WIDTH_RTOL * wald.stderr
+        assert post.ci95[0] < TRUTH[name] + RECOVERY_SIGMAS * post.stderr
+    json.loads(sampled.to_json())  # method_info stays strict JSON
+
+
+def test_profile_intervals_are_close_to_wald_for_a_nearly_linear_fit(
+    rng: np.random.Generator,
+) -> None:
+    result = fit(blocked(rng), FitOptions(profile_ci=True)).result
+    profile = result.method_info["profile_ci95"]
+    for name in FREE:
+        p = result.parameters[name]
+        lo, hi = profile[name]
+        assert (lo, hi) == p.ci95 and lo < p.value < hi
+        assert abs((hi - lo) - 2 * 1.96 * p.stderr) <= WIDTH_RTOL * 2 * 1.96 * p.stderr

@@ -1,0 +1,53 @@
+"""Per-session nuisance parameters: time offsets, sensor offsets and ambient temperature."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from calib.errors import CalibError
+from calib.fit import fit
+from calib.problem import Nuisance
+from calib.synthetic import TRUTH, problem, session
+
+RECOVERY_SIGMAS = 3.0  # a correct fit lands within 3 standard errors of the truth
+BLOCKED = {"kind": "blocked", "preload_n": 2.0}
+
+
+def test_time_and_force_offsets_are_recovered_per_session(rng: np.random.Generator) -> None:
+    truths = {"a": (0.35, 0.4), "b": (-0.2, -0.25)}  # (time offset [s], force zero error [N])
+    sessions = [
+        session(rng, n, BLOCKED, ("force", "temperature"), time_offset=dt, offsets={"force": df})
+        for n, (dt, df) in truths.items()
+    ]
+    nuisances = (Nuisance("time_offset", "s", -2.0, 2.0), Nuisance("offset.force", "N", -5.0, 5.0))
+    result = fit(problem(sessions, ("CA", "h"), nuisances)).result
+    assert result.status == "converged"
+    for name, (dt, df) in truths.items():
+        for key, true in ((f"time_offset[{name}]", dt), (f"offset.force[{name}]", df)):
+            p = result.parameters[key]
+            assert abs(p.value - true) <= RECOVERY_SIGMAS * p.stderr, key
+    for name in ("CA", "h"):
+        p = result.parameters[name]
+        assert abs(p.value - TRUTH[name]) <= RECOVERY_SIGMAS * p.stderr, name
+
+
+def test_ambient_temperature_per_session(rng: np.random.Generator) -> None:
+    # the manifest says 23 degC, the room was 26.5 degC
+    one = session(rng, "warm", BLOCKED, ("force", "temperature"), ambient_c=26.5)
+    one = type(one)(one.session, one.setup, one.inputs, one.targets, {}, one.geometry, 23.0)
+    result = fit(problem([one], ("h",), (Nuisance("ambient_c", "degC", 0.0, 50.0),))).result
+    p = result.parameters["ambient_c[warm]"]
+    assert p.initial == 23.0 and abs(p.value - 26.5) <= RECOVERY_SIGMAS * p.stderr
+
+
+def test_offset_of_a_channel_that_is_not_fitted_is_an_error(rng: np.random.Generator) -> None:
+    sessions = [session(rng, "a", BLOCKED, ("temperature",))]
+    with pytest.raises(CalibError, match="'offset.force': no fitted channel 'force'"):
+        problem(sessions, ("h",), (Nuisance("offset.force", "N", -1.0, 1.0),))
+
+
+def test_geometry_path_that_does_not_exist_is_an_error(rng: np.random.Generator) -> None:
+    sessions = [session(rng, "a", BLOCKED, ("force",))]
+    with pytest.raises(CalibError, match="the geometry has no 'spring'"):
+        problem(sessions, ("h",), (Nuisance("geometry.spring.preload_n", "N", 0.0, 10.0),))
