@@ -34,6 +34,23 @@ _TABLE = [
     Channel("curvature", "1/m", "Curvature of a bending element"),
     Channel("displacement", "m", "Contraction of the actuator, positive when it shortens"),
     Channel("martensite_fraction", "1", "Martensite volume fraction, 0 (austenite) .. 1"),
+    Channel("angle_1", "rad", "Rotation of joint 1 from its rest pose, positive as its wire pulls"),
+    Channel("angle_2", "rad", "Rotation of joint 2 from its rest pose, positive as its wire pulls"),
+    Channel("temperature_1", "degC", "Temperature of the SMA wire of joint 1"),
+    Channel("temperature_2", "degC", "Temperature of the SMA wire of joint 2"),
+    Channel("martensite_fraction_1", "1", "Martensite fraction of the wire of joint 1, 0 .. 1"),
+    Channel("martensite_fraction_2", "1", "Martensite fraction of the wire of joint 2, 0 .. 1"),
+    Channel("force_b", "N", "Tension of the second (B) spring of an antagonistic pair"),
+    Channel("motor_current", "A", "Phase current of an electric motor"),
+    Channel("temperature_a", "degC", "Temperature of the first (A) SMA element of a pair"),
+    Channel("temperature_b", "degC", "Temperature of the second (B) SMA element of a pair"),
+    Channel("martensite_fraction_a", "1", "Martensite fraction of the first (A) element, 0 .. 1"),
+    Channel("martensite_fraction_b", "1", "Martensite fraction of the second (B) element, 0 .. 1"),
+    Channel("cable_length_1", "m", "Length of cable 1 of a Stewart module (node at 90 deg)"),
+    Channel("cable_length_2", "m", "Length of cable 2 of a Stewart module (node at -30 deg)"),
+    Channel("cable_length_3", "m", "Length of cable 3 of a Stewart module (node at 210 deg)"),
+    Channel("duty_1", "1", "PWM duty ratio applied to SMA wire 1, 0..1"),
+    Channel("duty_2", "1", "PWM duty ratio applied to SMA wire 2, 0..1"),
 ]
 
 CHANNELS: dict[str, Channel] = {c.name: c for c in _TABLE}

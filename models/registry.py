@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 from models.base import Device
+from models.devices.knee_orthosis import KneeOrthosis
 from models.devices.sma_wire import SmaWire
 
-DEVICES: dict[str, Device] = {device.name: device for device in (SmaWire(),)}
+DEVICES: dict[str, Device] = {
+    device.name: device for device in (SmaWire(), KneeOrthosis())
+}
 
 
 def get_device(name: str) -> Device:
