@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 from models.base import Device
+from models.devices.isobaric import Isobaric
 from models.devices.knee_orthosis import KneeOrthosis
 from models.devices.sma_wire import SmaWire
+from models.devices.snake_wire import SnakeWire
 
 DEVICES: dict[str, Device] = {
-    device.name: device for device in (SmaWire(), KneeOrthosis())
+    device.name: device for device in (SmaWire(), SnakeWire(), Isobaric(), KneeOrthosis())
 }
 
 
