@@ -115,6 +115,10 @@ class ParameterSet(Mapping[str, float]):
     def __iter__(self) -> Iterator[str]:
         return iter(self._entries)
 
+    def __contains__(self, name: object) -> bool:
+        # Mapping's default catches only KeyError; an unknown name raises ParameterError here
+        return name in self._entries
+
     def __len__(self) -> int:
         return len(self._entries)
 

@@ -3,13 +3,24 @@
 from __future__ import annotations
 
 from models.base import Device
+from models.devices.esmaa_bending import EsmaaBending, EsmaaBendingPPlus
 from models.devices.isobaric import Isobaric
 from models.devices.knee_orthosis import KneeOrthosis
+from models.devices.origami_muscle import OrigamiMuscle
 from models.devices.sma_wire import SmaWire
 from models.devices.snake_wire import SnakeWire
 
 DEVICES: dict[str, Device] = {
-    device.name: device for device in (SmaWire(), SnakeWire(), Isobaric(), KneeOrthosis())
+    device.name: device
+    for device in (
+        SmaWire(),
+        SnakeWire(),
+        OrigamiMuscle(),
+        EsmaaBending(),
+        EsmaaBendingPPlus(),
+        KneeOrthosis(),
+        Isobaric(),
+    )
 }
 
 

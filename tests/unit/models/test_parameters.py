@@ -69,3 +69,8 @@ def test_vary_must_be_a_boolean() -> None:
 def test_unknown_free_name_raises() -> None:
     with pytest.raises(ParameterError, match="unknown parameter"):
         ParameterSet.from_specs([spec()], free=["h"])
+
+
+def test_membership_of_an_unknown_name_is_false() -> None:
+    params = ParameterSet.from_specs([spec()])
+    assert "As" in params and "h" not in params
