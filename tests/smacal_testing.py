@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import hashlib
+import os
 import subprocess
 import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 EXAMPLES = REPO / "examples"
+# the read-only shared material beside the checkout (SMACAL_SHARED overrides, e.g. in a temp clone)
+SHARED = Path(os.environ.get("SMACAL_SHARED", REPO.parent / "shared"))
 
 
 def run_calib(*args: str | Path, cwd: Path = REPO) -> subprocess.CompletedProcess[str]:
