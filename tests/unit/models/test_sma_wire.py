@@ -141,3 +141,28 @@ def test_a_temperature_protocol_is_refused() -> None:
 def test_inverted_windows_are_refused() -> None:
     with pytest.raises(ValueError, match="As must be below Af"):
         run("blocked", params=defaults().with_values({"As": 80.0, "Af": 70.0}))
+
+
+ENERGY_RTOL = 1e-4  # trapezoid quadrature of 10 ms samples against a second-order stepper
+
+
+def test_energy_balance_over_a_cycle() -> None:
+    # m c_p dT/dt = P - h A_s (T - T_amb) + m dH dxi/dt, integrated over heat-and-cool:
+    # int P dt = int h A_s (T - T_amb) dt + m c_p [T] - m dH [xi]
+    p = defaults()
+    setup = DEVICE.setup({"wire": WIRE, "load": LOADS["bias_spring"]}, 23.0)
+    time = np.arange(0.0, 60.0, 0.01)
+    drive = Protocol.steps("current", "A", [[0.0, 0.0], [1.0, 0.7], [9.0, 0.0]])
+    sim = DEVICE.simulate(p, {"drive": drive}, time, setup, DEFAULT_MAX_STEP / 4)
+    assert sim["martensite_fraction"].min() < 0.01, "the cycle must cross the whole window"
+    d, length = WIRE["diameter_m"], WIRE["length_m"]
+    mass = p["rho"] * np.pi * d**2 / 4 * length
+    # the supply is on over [1, 9] s: integrate I^2 R(t) there (R is continuous, P jumps)
+    on = (time >= 1.0) & (time <= 9.0 + 1e-9)
+    xi = sim["martensite_fraction"][on]
+    resistance = length / (np.pi * d**2 / 4) * (xi * p["rho_eM"] + (1 - xi) * p["rho_eA"])
+    loss = p["h"] * np.pi * d * length * (sim["temperature"] - 23.0)
+    stored = mass * p["c_p"] * (sim["temperature"][-1] - sim["temperature"][0])
+    latent = mass * p["dH"] * (sim["martensite_fraction"][-1] - sim["martensite_fraction"][0])
+    energy_in = np.trapezoid(0.7**2 * resistance, time[on])
+    assert energy_in == pytest.approx(np.trapezoid(loss, time) + stored - latent, rel=ENERGY_RTOL)
