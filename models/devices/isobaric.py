@@ -34,12 +34,12 @@ from models.base import (
     check_inputs,
 )
 from models.constitutive import brinson, liang_rogers, tanaka
-from models.devices.sma_wire import _only_keys
 from models.errors import ParameterError, ProtocolError, SetupError
 from models.grid import integration_grid
 from models.parameter_sets.flexinol import FLEXINOL_WIRE
 from models.parameters import ParameterSet, ParamSpec
 from models.protocol import Protocol
+from models.setup_keys import only_keys
 
 VERSION = "1"
 START_THRESHOLD = 1e-15  # a branch must move xi by more than this to count as transforming
@@ -164,7 +164,7 @@ class Isobaric:
 
     def setup(self, geometry: Mapping[str, Any], ambient_c: float) -> IsobaricSetup:
         """IsobaricSetup from ``geometry: {kinetics: liang_rogers | tanaka | brinson}``."""
-        _only_keys(geometry, {"kinetics"}, "geometry")
+        only_keys(geometry, {"kinetics"}, "geometry")
         kinetics = geometry.get("kinetics", "liang_rogers")
         if kinetics not in KINETICS:
             raise SetupError(

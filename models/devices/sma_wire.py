@@ -35,6 +35,7 @@ from models.grid import integration_grid
 from models.parameter_sets.flexinol import FLEXINOL_WIRE
 from models.parameters import ParameterSet, ParamSpec
 from models.protocol import Protocol
+from models.setup_keys import number, only_keys
 
 VERSION = "1"
 DEFAULT_MAX_STEP = (
@@ -89,21 +90,6 @@ class WireSetup:
     ambient_c: float
 
 
-def _number(mapping: Mapping[str, Any], key: str, where: str) -> float:
-    value = mapping.get(key)
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise SetupError(f"{where}.{key}: expected a number, found {value!r}")
-    return float(value)
-
-
-def _only_keys(mapping: Mapping[str, Any], allowed: set[str], where: str) -> None:
-    unknown = set(mapping) - allowed
-    if unknown:
-        raise SetupError(
-            f"{where}.{sorted(unknown)[0]}: unknown key; expected one of: {', '.join(sorted(allowed))}"
-        )
-
-
 def parse_load(load: Mapping[str, Any]) -> WireLoad:
     """WireLoad from ``{kind: dead_weight, mass_kg}``, ``{kind: bias_spring, stiffness_n_per_m,
     preload_n}`` or ``{kind: blocked, preload_n?}``."""
@@ -112,18 +98,18 @@ def parse_load(load: Mapping[str, Any]) -> WireLoad:
         raise SetupError(f"{where}: expected a mapping with a 'kind'")
     kind = load.get("kind")
     if kind == "dead_weight":
-        _only_keys(load, {"kind", "mass_kg"}, where)
-        return WireLoad("dead_weight", _number(load, "mass_kg", where) * STANDARD_GRAVITY)
+        only_keys(load, {"kind", "mass_kg"}, where)
+        return WireLoad("dead_weight", number(load, "mass_kg", where) * STANDARD_GRAVITY)
     if kind == "bias_spring":
-        _only_keys(load, {"kind", "stiffness_n_per_m", "preload_n"}, where)
+        only_keys(load, {"kind", "stiffness_n_per_m", "preload_n"}, where)
         return WireLoad(
             "bias_spring",
-            _number(load, "preload_n", where),
-            _number(load, "stiffness_n_per_m", where),
+            number(load, "preload_n", where),
+            number(load, "stiffness_n_per_m", where),
         )
     if kind == "blocked":
-        _only_keys(load, {"kind", "preload_n"}, where)
-        preload = _number(load, "preload_n", where) if "preload_n" in load else 0.0
+        only_keys(load, {"kind", "preload_n"}, where)
+        preload = number(load, "preload_n", where) if "preload_n" in load else 0.0
         return WireLoad("blocked", preload)
     raise SetupError(f"{where}.kind: expected dead_weight, bias_spring or blocked, found {kind!r}")
 
@@ -144,19 +130,19 @@ class SmaWire:
 
     def setup(self, geometry: Mapping[str, Any], ambient_c: float) -> WireSetup:
         """WireSetup from the manifest's ``geometry: {wire: {diameter_m, length_m}, load: {...}}``."""
-        _only_keys(geometry, {"wire", "load"}, "geometry")
+        only_keys(geometry, {"wire", "load"}, "geometry")
         wire = geometry.get("wire")
         if not isinstance(wire, Mapping):
             raise SetupError("geometry.wire: expected {diameter_m, length_m}")
-        _only_keys(wire, {"diameter_m", "length_m"}, "geometry.wire")
+        only_keys(wire, {"diameter_m", "length_m"}, "geometry.wire")
         if "load" not in geometry:
             raise SetupError("geometry.load: required (dead_weight, bias_spring or blocked)")
         if not math.isfinite(ambient_c):
             raise SetupError(f"ambient_c: must be finite, found {ambient_c!r}")
         return WireSetup(
             WireGeometry(
-                _number(wire, "diameter_m", "geometry.wire"),
-                _number(wire, "length_m", "geometry.wire"),
+                number(wire, "diameter_m", "geometry.wire"),
+                number(wire, "length_m", "geometry.wire"),
             ),
             parse_load(geometry["load"]),
             float(ambient_c),

@@ -27,7 +27,6 @@ from models.base import (
     Simulation,
     check_inputs,
 )
-from models.devices.sma_wire import _number, _only_keys
 from models.elements.snake_joint import (
     KERNELS,
     JointGeometry,
@@ -41,6 +40,7 @@ from models.grid import integration_grid
 from models.parameter_sets.seed000 import SEED000, SEED000_GEOMETRY, XI_M
 from models.parameters import ParameterSet, ParamSpec
 from models.protocol import Protocol
+from models.setup_keys import number, only_keys
 
 VERSION = "1"
 # s; 1/140 of the shortest mechanical period (0.07 s). Halving it changes the angles by
@@ -97,12 +97,12 @@ def _section(geometry: Mapping[str, Any], key: str, keys: set[str]) -> Mapping[s
     section = geometry.get(key)
     if not isinstance(section, Mapping):
         raise SetupError(f"geometry.{key}: expected a mapping with {', '.join(sorted(keys))}")
-    _only_keys(section, keys, f"geometry.{key}")
+    only_keys(section, keys, f"geometry.{key}")
     return section
 
 
 def _positive(section: Mapping[str, Any], key: str, where: str) -> float:
-    value = _number(section, key, where)
+    value = number(section, key, where)
     if not (math.isfinite(value) and value > 0):
         raise SetupError(f"{where}.{key}: expected a positive number, found {value!r}")
     return value
@@ -126,7 +126,7 @@ class SnakeWire:
     def setup(self, geometry: Mapping[str, Any], ambient_c: float) -> SnakeSetup:
         """SnakeSetup from ``geometry: {links: {half_length_m, mass_kg}, wire: {radius_m,
         length_m}, spring: {stiffness_n_m_per_rad}, kinetics: windowed | paper}``."""
-        _only_keys(geometry, {"links", "wire", "spring", "kinetics"}, "geometry")
+        only_keys(geometry, {"links", "wire", "spring", "kinetics"}, "geometry")
         links = _section(geometry, "links", {"half_length_m", "mass_kg"})
         wire = _section(geometry, "wire", {"radius_m", "length_m"})
         spring = _section(geometry, "spring", {"stiffness_n_m_per_rad"})
