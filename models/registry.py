@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from models.base import Device
+from models.devices.bipennate_rotary import BipennateRotary
 from models.devices.esmaa_bending import EsmaaBending, EsmaaBendingPPlus
 from models.devices.isobaric import Isobaric
 from models.devices.knee_orthosis import KneeOrthosis
@@ -15,6 +16,7 @@ DEVICES: dict[str, Device] = {
     for device in (
         SmaWire(),
         SnakeWire(),
+        BipennateRotary(),
         OrigamiMuscle(),
         EsmaaBending(),
         EsmaaBendingPPlus(),

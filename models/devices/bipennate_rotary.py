@@ -1,0 +1,230 @@
+"""``bipennate_rotary``: 16 Joule-heated SMA springs pulling a cam follower (seed 001).
+
+Two tests of the paper (SEED_NOTES B 1.1), picked by the manifest's ``geometry.test``:
+
+- ``blocked``: the follower is held at its installed position; outputs: the follower force
+  N_s F cos alpha_p, the spring temperature and martensite fraction;
+- ``free``: the follower turns the cam against a constant force F_pre (friction); outputs:
+  the cam angle theta + beta (eq 20), the follower displacement, temperature and fraction;
+- ``paper``: both, plus the paper's torque construction Gamma = F_blocked(t) l(theta_free(t));
+  temperature and martensite fraction are then the blocked test's (the free test's, and theta
+  and beta, are in ``Simulation.info``).
+
+The input ``current`` is the current through each spring [A]. With the current on the kinetics
+follow the heating branch, with it off the cooling branch (the Elahinia-Ahmadian ratchet).
+Integration: ``models.devices.bipennate_stepper``; a second implementation under LSODA is
+``models.devices.bipennate_reference``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from models.base import (
+    Experiment,
+    Headline,
+    Inputs,
+    InputSpec,
+    OutputSpec,
+    Simulation,
+    check_inputs,
+)
+from models.devices import bipennate_stepper as stepper
+from models.devices.bipennate_setup import (
+    BipennateSetup,
+    SpringModel,
+    follower_force,
+    parse_setup,
+    spring_model,
+)
+from models.elements.cam_follower import lever_arm
+from models.errors import SimulationError
+from models.grid import integration_grid
+from models.parameter_sets.seed001 import SEED001, SEED001_GEOMETRY
+from models.parameters import ParameterSet, ParamSpec
+from models.protocol import Protocol
+
+VERSION = "1"
+DEFAULT_MAX_STEP = 0.01  # s; halving it moves F(10 s) by ~1e-8 relative (check 001-12: < 5e-4)
+HEADLINE_TIME = 10.0  # s, the end of the paper's 4 A pulse
+SEED = "seed 001 (SEED_NOTES B 1.4)"
+
+_DECLARED = [
+    # name, unit, lower, upper, description
+    ("As", "degC", -50.0, 250.0, "austenite start temperature at zero stress"),
+    ("Af", "degC", -50.0, 250.0, "austenite finish temperature at zero stress"),
+    ("Ms", "degC", -50.0, 250.0, "martensite start temperature at zero stress"),
+    ("Mf", "degC", -50.0, 250.0, "martensite finish temperature at zero stress"),
+    ("CA", "Pa/degC", 1e5, 1e8, "tensile stress influence on A_s, A_f (shear: CA/sqrt 3)"),
+    ("CM", "Pa/degC", 1e5, 1e8, "tensile stress influence on M_s, M_f (shear: CM/sqrt 3)"),
+    ("Ga", "Pa", 1e9, 1e11, "shear modulus of austenite"),
+    ("Gm", "Pa", 1e9, 1e11, "shear modulus of martensite"),
+    ("gamma_L", "1", 1e-4, 0.2, "maximum recoverable shear strain (sqrt 3 eps_L)"),
+    ("Theta", "Pa/degC", -5e6, 5e6, "tensile thermoelastic coefficient (eq 10: Theta/sqrt 3)"),
+    ("h", "W/(m^2*K)", 1.0, 5000.0, "effective heat transfer coefficient"),
+    ("c_p", "J/(kg*K)", 100.0, 2000.0, "specific heat"),
+    ("rho", "kg/m^3", 4000.0, 9000.0, "density"),
+    ("rho_eA", "ohm*m", 1e-7, 3e-6, "electrical resistivity of austenite"),
+    ("rho_eM", "ohm*m", 1e-7, 3e-6, "electrical resistivity of martensite"),
+    ("dH", "J/kg", 0.0, 1e5, "latent heat of transformation (0 switches it off)"),
+    ("nu", "1", 0.0, 0.5, "Poisson's ratio"),
+    ("wire_diameter", "m", 5e-5, 5e-3, "spring wire diameter d"),
+    ("coil_diameter", "m", 2e-4, 5e-2, "mean coil diameter D_0 of the memorised coil"),
+    ("pitch_angle", "rad", 0.0, 0.5, "pitch angle alpha_0 of the memorised coil"),
+    ("n_coils", "1", 1.0, 100.0, "number of active coils n"),
+]
+
+PARAMETERS: tuple[ParamSpec, ...] = tuple(
+    ParamSpec(name, unit, SEED001[name][0], lo, hi, text, SEED001[name][1])
+    for name, unit, lo, hi, text in _DECLARED
+)
+
+OUTPUTS: tuple[OutputSpec, ...] = (
+    OutputSpec("force", "N", "blocked test: follower force N_s F cos alpha_p"),
+    OutputSpec("angle", "rad", "free test: cam angle theta + beta of the follower (eq 20)"),
+    OutputSpec(
+        "torque", "N*m", "paper test: F_blocked(t) l(theta_free(t)), seed 001's construction"
+    ),
+    OutputSpec("temperature", "degC", "spring temperature (the blocked test's in paper mode)"),
+    OutputSpec(
+        "martensite_fraction", "1", "martensite fraction (the blocked test's in paper mode)"
+    ),
+    OutputSpec(
+        "displacement", "m", "free test: follower displacement x_f, positive as springs contract"
+    ),
+)
+UNITS = {o.name: o.unit for o in OUTPUTS}
+
+
+def assemble(
+    name: str,
+    setup: BipennateSetup,
+    model: SpringModel,
+    time: np.ndarray,
+    blocked: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
+    free: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
+    info: Mapping[str, Any],
+) -> Simulation:
+    """Simulation from the sampled states: ``blocked`` = (T, xi, tau), ``free`` = (T, xi, sin alpha).
+
+    Shared by the stepper and the LSODA reference, so both report the same channels.
+    """
+    outputs: dict[str, np.ndarray] = {}
+    extra = dict(info, test=setup.test)
+    if blocked is not None:
+        T, xi, tau = blocked
+        outputs.update(
+            force=follower_force(tau, model, setup), temperature=T, martensite_fraction=xi
+        )
+    if free is not None:
+        T, xi, s = free
+        cam = setup.cam
+        x_f, theta, angle = stepper.free_kinematics(
+            np.ascontiguousarray(s), model.constants, cam.a, cam.b, cam.r
+        )
+        if np.max(x_f) > cam.a - cam.b:
+            raise SimulationError(
+                f"geometry.cam: follower stroke {np.max(x_f) * 1e3:.2f} mm exceeds a - b = "
+                f"{(cam.a - cam.b) * 1e3:.2f} mm (the cam would pass 90 deg)"
+            )
+        outputs.update(angle=angle, displacement=x_f)
+        extra.update(theta_rad=theta, beta_rad=angle - theta)
+        if blocked is None:
+            outputs.update(temperature=T, martensite_fraction=xi)
+        else:
+            extra.update(free_temperature_c=T, free_martensite_fraction=xi)
+            lever = np.array([lever_arm(t, cam.a, cam.b) for t in theta])
+            outputs["torque"] = outputs["force"] * lever  # eq 19 with F = F_blocked
+    return Simulation(name, time, outputs, {k: UNITS[k] for k in outputs}, extra)
+
+
+class BipennateRotary:
+    """The ``bipennate_rotary`` device (see the module docstring)."""
+
+    name = "bipennate_rotary"
+    version = VERSION
+    seed = "001"
+    description = (
+        "bipennate rotary actuator: 16 SMA springs (large deformation, Elahinia-Ahmadian "
+        "kinetics) on a cam follower; blocked-force, free-rotation and paper-torque tests"
+    )
+    parameters = PARAMETERS
+    default_free = ("As", "Af", "CA", "h", "Ga", "Gm")  # DESIGN.md; see SEED_NOTES B 1.6
+    inputs = (InputSpec("current", ("current",), "current through each spring [A]"),)
+    outputs = OUTPUTS
+
+    def setup(self, geometry: Mapping[str, Any], ambient_c: float) -> BipennateSetup:
+        """BipennateSetup from the manifest's geometry (models.devices.bipennate_setup)."""
+        return parse_setup(geometry, ambient_c)
+
+    def simulate(
+        self,
+        params: ParameterSet,
+        inputs: Inputs,
+        time: np.ndarray,
+        setup: BipennateSetup,
+        max_step: float = DEFAULT_MAX_STEP,
+    ) -> Simulation:
+        """Outputs at ``time`` [s]; the springs start installed, at ambient, martensite."""
+        check_inputs(self.name, self.inputs, inputs)
+        protocol = inputs["current"]
+        model = spring_model(params, setup)
+        grid, index = integration_grid(np.asarray(time, dtype=float), protocol.time, max_step)
+        current = protocol.value_at(0.5 * (grid[:-1] + grid[1:]))
+        states = {}
+        tests = {"blocked": (stepper.BLOCKED,), "free": (stepper.FREE,)}
+        for code in tests.get(setup.test, (stepper.BLOCKED, stepper.FREE)):
+            T, xi, tau, s = stepper.run(
+                code, grid, current, model.constants, model.thermal, model.tau_th, model.latent
+            )
+            if not np.all(np.isfinite(T)):
+                raise SimulationError(
+                    "bipennate_rotary: temperature became non-finite; check h and c_p"
+                )
+            states[code] = (T[index], xi[index], (tau if code == stepper.BLOCKED else s)[index])
+        return assemble(
+            self.name, setup, model, grid[index],
+            states.get(stepper.BLOCKED), states.get(stepper.FREE),
+            {"steps": grid.size - 1, "max_step_s": max_step},
+        )  # fmt: skip
+
+    def seed_experiment(self) -> Experiment:
+        """4 A per spring for 10 s, blocked and free tests and the paper's torque."""
+        return Experiment(
+            description="seed 001 rig, 16 springs (4 x 4), 4 A per spring for 10 s: "
+            "blocked force, free rotation against 5 N, torque F_blocked l(theta_free)",
+            inputs={"current": Protocol.steps("current", "A", [[0.0, 4.0], [HEADLINE_TIME, 0.0]])},
+            geometry=dict(SEED001_GEOMETRY),
+            ambient_c=25.0,  # T_inf, SEED_NOTES B 1.2 (ASSUMED)
+            t_end=HEADLINE_TIME,
+        )
+
+    def headlines(self, simulation: Simulation) -> tuple[Headline, ...]:
+        """The paper's numbers at 10 s (SEED_NOTES B 1.4), for the outputs the run has."""
+        t, out, info = simulation.time, simulation.outputs, simulation.info
+
+        def at(values: np.ndarray) -> float:
+            return float(np.interp(HEADLINE_TIME, t, values))
+
+        rows = []
+        if "force" in out:
+            rows.append(Headline("blocked force at 10 s", at(out["force"]), "N", 136.0, SEED))
+        if "angle" in out:
+            rows += [
+                Headline("theta + beta at 10 s (paper: 62 analytical, 64 measured)",
+                         math.degrees(at(out["angle"])), "deg", 62.0, SEED),
+                Headline("theta at 10 s", math.degrees(at(info["theta_rad"])), "deg", 61.0, SEED),
+                Headline("beta max", math.degrees(float(np.max(info["beta_rad"]))), "deg", 4.0, SEED),
+            ]  # fmt: skip
+        if "torque" in out:
+            rows.append(Headline("torque at 10 s", at(out["torque"]), "N*m", 2.1, SEED))
+        if "force" in out:
+            rows.append(
+                Headline("blocked spring temperature at 10 s", at(out["temperature"]), "degC", None,
+                         "not reported by seed 001; SEED_NOTES B 1.3 reconstruction: 167.1")
+            )  # fmt: skip
+        return tuple(rows)
