@@ -1,11 +1,14 @@
-"""Benchmark: sma_wire simulations per second, against scipy LSODA with a Python right-hand side.
+"""Benchmark: simulated 30 s cycles per second for sma_wire and bipennate_rotary, each against
+scipy's LSODA with a Python right-hand side, measured in the same run.
 
-Scenario shared by both (the only one the smooth rate form can integrate): a 0.254 mm wire
-under a 3 N dead weight heated at 0.6 A from t = 0 through the whole transformation, 15 s,
-outputs at 100 Hz. The library stepper (models.elements.wire) runs at its default step; the
-baseline is models.elements.wire_rate_form under solve_ivp(method="LSODA", rtol=1e-6). Both are
-scored against LSODA at rtol 1e-11. Also timed: the seed experiment (bias spring, heating and
-cooling with turning-point memory), which the baseline cannot run.
+- sma_wire: the library stepper (models.elements.wire, numba) on a 30 s cycle (0.65 A from 1 s
+  to 9 s, then cooling, bias spring); and on 30 s of constant-current heating under a dead
+  weight, the scenario its smooth rate form (models.elements.wire_rate_form) can integrate
+  under LSODA (rtol 1e-6). Both heating runs are scored against LSODA at rtol 1e-11.
+- bipennate_rotary: the compiled stepper against its LSODA reference
+  (models.devices.bipennate_reference, rtol 1e-6) on the paper's 30 s run (4 A for 10 s, then
+  cooling); the stepper is scored against the reference at rtol 1e-9.
+Outputs every 10 ms. One core; the figure is the median over repeated batches.
 
     python benchmarks/bench_simulate.py [--quick]
 
@@ -22,6 +25,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from models.devices.bipennate_reference import benchmark_run
 from models.devices.sma_wire import PARAMETERS, SmaWire
 from models.elements.wire import STANDARD_GRAVITY, WireGeometry, WireMaterial
 from models.elements.wire_rate_form import solve_heating
@@ -29,16 +33,15 @@ from models.parameters import ParameterSet
 from models.protocol import Protocol
 
 DIAMETER, LENGTH, LOAD_N, CURRENT = 2.54e-4, 0.10, 3.0, 0.6
-TIME = np.linspace(0.0, 15.0, 1501)
+TIME = np.arange(0.0, 30.0 + 0.005, 0.01)
 
 
 def rate(function: Callable[[], object], seconds: float) -> float:
     """Runs per second: median over repeated batches filling about ``seconds``."""
-    function()  # warm up
+    function()  # warm up (numba compile or cache load)
     start = time.perf_counter()
     function()
-    once = time.perf_counter() - start
-    per_batch = max(1, int(0.2 / max(once, 1e-9)))
+    per_batch = max(1, int(0.2 / max(time.perf_counter() - start, 1e-9)))
     rates = []
     deadline = time.perf_counter() + seconds
     while time.perf_counter() < deadline or len(rates) < 3:
@@ -49,68 +52,82 @@ def rate(function: Callable[[], object], seconds: float) -> float:
     return statistics.median(rates)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="about 10 s in all")
-    seconds = 1.5 if parser.parse_args().quick else 8.0
+def relative_error(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> float:
+    """Largest |a - b| over all outputs, each relative to the range of b."""
+    return max(float(np.max(np.abs(a[k] - b[k])) / np.ptp(b[k])) for k in b if np.ptp(b[k]) > 0)
 
+
+def sma_wire_figures(seconds: float) -> dict[str, float]:
     device = SmaWire()
     params = ParameterSet.from_specs(device.parameters)
     material = WireMaterial(**{p.name: p.default for p in PARAMETERS})
     geometry = WireGeometry(DIAMETER, LENGTH)
     stress = LOAD_N / geometry.area
-    setup = device.setup(
+    heating_setup = device.setup(
         {"wire": {"diameter_m": DIAMETER, "length_m": LENGTH},
          "load": {"kind": "dead_weight", "mass_kg": LOAD_N / STANDARD_GRAVITY}},
         23.0,
     )  # fmt: skip
-    protocol = Protocol.steps("current", "A", [[0.0, CURRENT]])
+    heating = {"drive": Protocol.steps("current", "A", [[0.0, CURRENT]])}
+    seed = device.seed_experiment()
+    cycle_setup = device.setup(seed.geometry, seed.ambient_c)
 
-    def stepper() -> np.ndarray:
-        return device.simulate(params, {"drive": protocol}, TIME, setup)["temperature"]
+    def stepper_heating() -> np.ndarray:
+        return device.simulate(params, heating, TIME, heating_setup)["temperature"]
 
-    def lsoda() -> np.ndarray:
+    def lsoda_heating() -> np.ndarray:
         return solve_heating(
             material, geometry, stress, 23.0, "current", CURRENT, TIME, "LSODA", 1e-6
         )[0]
 
+    def stepper_cycle() -> object:
+        return device.simulate(params, seed.inputs, TIME, cycle_setup)
+
     reference = solve_heating(
         material, geometry, stress, 23.0, "current", CURRENT, TIME, "LSODA", 1e-11
     )[0]
-    error_stepper = float(np.max(np.abs(stepper() - reference)))
-    error_lsoda = float(np.max(np.abs(lsoda() - reference)))
-
-    seed = device.seed_experiment()
-    seed_setup = device.setup(seed.geometry, seed.ambient_c)
-    seed_time = np.arange(0.0, seed.t_end, 0.01)
-
-    def seed_run() -> object:
-        return device.simulate(params, seed.inputs, seed_time, seed_setup)
-
-    stepper_rate = rate(stepper, seconds)
-    lsoda_rate = rate(lsoda, seconds)
-    seed_rate = rate(seed_run, seconds)
-    figures = {
-        "sma_wire_heating_sims_per_s": round(stepper_rate, 2),
-        "lsoda_python_rhs_sims_per_s": round(lsoda_rate, 2),
-        "ratio_sma_wire_to_lsoda": round(stepper_rate / lsoda_rate, 3),
-        "sma_wire_max_error_K": error_stepper,
-        "lsoda_rtol_1e-6_max_error_K": error_lsoda,
-        "sma_wire_seed_experiment_sims_per_s": round(seed_rate, 2),
+    span = float(np.ptp(reference))
+    stepper_rate, lsoda_rate = rate(stepper_heating, seconds), rate(lsoda_heating, seconds)
+    return {
+        "sma_wire_cycles_per_s": round(rate(stepper_cycle, seconds), 1),
+        "sma_wire_heating_runs_per_s": round(stepper_rate, 1),
+        "sma_wire_lsoda_heating_runs_per_s": round(lsoda_rate, 1),
+        "sma_wire_ratio_to_lsoda": round(stepper_rate / lsoda_rate, 2),
+        "sma_wire_relative_error": float(np.max(np.abs(stepper_heating() - reference)) / span),
+        "sma_wire_lsoda_relative_error": float(np.max(np.abs(lsoda_heating() - reference)) / span),
     }
-    units = {
-        "sma_wire_heating_sims_per_s": "1/s",
-        "lsoda_python_rhs_sims_per_s": "1/s",
-        "ratio_sma_wire_to_lsoda": "1",
-        "sma_wire_max_error_K": "K",
-        "lsoda_rtol_1e-6_max_error_K": "K",
-        "sma_wire_seed_experiment_sims_per_s": "1/s",
+
+
+def bipennate_figures(seconds: float) -> dict[str, float]:
+    def fast() -> object:
+        return benchmark_run("fast")[0]
+
+    def lsoda() -> object:
+        return benchmark_run("reference", rtol=1e-6)[0]
+
+    tight = benchmark_run("reference", rtol=1e-9)[0].outputs
+    fast_rate, lsoda_rate = rate(fast, seconds), rate(lsoda, seconds / 2)
+    return {
+        "bipennate_cycles_per_s": round(fast_rate, 2),
+        "bipennate_lsoda_cycles_per_s": round(lsoda_rate, 3),
+        "bipennate_ratio_to_lsoda": round(fast_rate / lsoda_rate, 1),
+        "bipennate_relative_error": relative_error(benchmark_run("fast")[0].outputs, tight),
     }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="about 20 s in all")
+    seconds = 1.5 if parser.parse_args().quick else 8.0
+    figures = sma_wire_figures(seconds) | bipennate_figures(seconds)
+    units = {k: ("1/s" if k.endswith("per_s") else "1") for k in figures}
     print(
-        f"heating scenario, 15 s at 100 Hz: sma_wire {stepper_rate:.1f}/s (max error {error_stepper:.2g} K), "
-        f"LSODA {lsoda_rate:.1f}/s (max error {error_lsoda:.2g} K), ratio {stepper_rate / lsoda_rate:.2f}"
+        f"sma_wire: {figures['sma_wire_cycles_per_s']:.0f} cycles/s; heating "
+        f"{figures['sma_wire_heating_runs_per_s']:.0f}/s vs LSODA "
+        f"{figures['sma_wire_lsoda_heating_runs_per_s']:.0f}/s (x{figures['sma_wire_ratio_to_lsoda']}); "
+        f"bipennate_rotary: {figures['bipennate_cycles_per_s']:.1f} cycles/s vs LSODA "
+        f"{figures['bipennate_lsoda_cycles_per_s']:.2f}/s (x{figures['bipennate_ratio_to_lsoda']})"
     )
-    print(f"seed experiment ({seed.t_end:.0f} s, bias spring, heat and cool): {seed_rate:.1f}/s")
     print(json.dumps({"benchmark": "simulate", "figures": figures, "units": units}))
 
 

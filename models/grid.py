@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 from models.errors import SimulationError
 
@@ -24,12 +27,26 @@ def integration_grid(
     start, end = min(0.0, float(output_times[0])), float(output_times[-1])
     inner = break_points[(break_points > start) & (break_points < end)]
     nodes = np.unique(np.concatenate(([start], inner, output_times)))
-    gaps = np.diff(nodes)
-    pieces = np.maximum(np.ceil(gaps / max_step - 1e-9).astype(np.int64), 1)
-    # each gap i is cut into pieces[i] equal steps
-    starts = np.repeat(nodes[:-1], pieces)
-    offsets = np.arange(pieces.sum()) - np.repeat(np.cumsum(pieces) - pieces, pieces)
-    grid = np.append(starts + offsets * np.repeat(gaps / pieces, pieces), nodes[-1])
-    node_index = np.append(np.cumsum(pieces) - pieces, pieces.sum())
+    grid, node_index = _subdivide(nodes, max_step)
     index = node_index[np.searchsorted(nodes, output_times)]
     return grid, index
+
+
+@njit(cache=True)
+def _subdivide(nodes: np.ndarray, max_step: float) -> tuple[np.ndarray, np.ndarray]:
+    """Cut each gap between nodes into equal steps no longer than max_step; node positions."""
+    n = nodes.size
+    pieces = np.empty(n - 1, dtype=np.int64)
+    for i in range(n - 1):
+        pieces[i] = max(int(math.ceil((nodes[i + 1] - nodes[i]) / max_step - 1e-9)), 1)
+    grid = np.empty(pieces.sum() + 1)
+    node_index = np.empty(n, dtype=np.int64)
+    k = 0
+    for i in range(n - 1):
+        node_index[i] = k
+        step = (nodes[i + 1] - nodes[i]) / pieces[i]
+        for j in range(pieces[i]):
+            grid[k] = nodes[i] + j * step
+            k += 1
+    grid[k], node_index[n - 1] = nodes[n - 1], k
+    return grid, node_index
