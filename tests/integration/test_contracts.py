@@ -26,3 +26,35 @@ def test_every_device_input_kind_is_a_protocol_kind() -> None:
     for device in DEVICES.values():
         for spec in device.inputs:
             assert set(spec.kinds) <= set(PROTOCOL_UNITS), f"{device.name}: input '{spec.name}'"
+
+
+# DESIGN.md, "Parameter names (shared by every device, so one material can be fitted across rigs)"
+SHARED_PARAMETER_UNITS = {
+    "As": "degC", "Af": "degC", "Ms": "degC", "Mf": "degC", "CA": "Pa/degC", "CM": "Pa/degC",
+    "Ea": "Pa", "Em": "Pa", "Ga": "Pa", "Gm": "Pa", "eps_L": "1", "Theta": "Pa/degC",
+    "h": "W/(m^2*K)", "c_p": "J/(kg*K)", "rho": "kg/m^3", "rho_eA": "ohm*m", "rho_eM": "ohm*m",
+    "dH": "J/kg",
+}  # fmt: skip
+
+
+def test_shared_parameter_names_have_the_design_units() -> None:
+    for device in DEVICES.values():
+        for p in device.parameters:
+            if p.name in SHARED_PARAMETER_UNITS:
+                assert p.unit == SHARED_PARAMETER_UNITS[p.name], f"{device.name}: {p.name}"
+            assert p.source, f"{device.name}: parameter '{p.name}' has no source"
+
+
+def test_every_device_runs_its_seed_experiment() -> None:
+    import numpy as np
+
+    from models.parameters import ParameterSet
+
+    for device in DEVICES.values():
+        seed = device.seed_experiment()
+        setup = device.setup(seed.geometry, seed.ambient_c)
+        time = np.linspace(0.0, seed.t_end, 200)
+        sim = device.simulate(ParameterSet.from_specs(device.parameters), seed.inputs, time, setup)
+        assert set(sim.outputs) == {o.name for o in device.outputs}, device.name
+        assert all(np.all(np.isfinite(v)) for v in sim.outputs.values()), device.name
+        assert device.headlines(sim), device.name
