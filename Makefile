@@ -19,7 +19,7 @@ test: $(BIN)/calib  ## run the whole test suite
 	$(BIN)/python -m pytest
 
 bench: $(BIN)/calib  ## print the benchmark figures (quick mode)
-	$(BIN)/python benchmarks/bench_simulate.py --quick
+	for b in benchmarks/bench_*.py; do $(BIN)/python $$b --quick || exit 1; done
 
 examples: $(BIN)/calib  ## regenerate examples/ from known parameters
 	$(BIN)/python examples/make_examples.py
