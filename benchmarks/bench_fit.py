@@ -17,12 +17,14 @@ import argparse
 import json
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import TypeVar
 
 import lmfit
 import numpy as np
 
 from calib.fit import FitOptions, fit
+from calib.isobaric_curves import Curve, joint_problem
 from calib.parameter_map import ParameterMap
 from calib.problem import Problem
 from calib.result import FitResult
@@ -63,6 +65,34 @@ def unscaled_fit(p: Problem) -> tuple[int, float, float]:
     shared, _ = pmap.unpack(out.params)
     z = max(abs(shared[n] - TRUTH[n]) / out.params[n].stderr for n in p.params.free)
     return int(out.nfev), wall, float(z)
+
+
+FLEXINOL = (
+    Path(__file__).resolve().parents[2]
+    / "shared/data/external/maestrolab_calibrating/data/NiTi_flexinol"
+)
+FLEXINOL_MPA = (50, 100, 150, 172, 200)
+
+
+def flexinol_figures() -> dict[str, float]:
+    """Real data: the five Flexinol isobaric curves fitted jointly with `isobaric` (SOURCES.md 1.5)."""
+    curves = []
+    for mpa in FLEXINOL_MPA:
+        data = np.loadtxt(FLEXINOL / f"filtered_data_{mpa}MPa.txt", skiprows=1)
+        curves.append(Curve(f"{mpa}MPa", data[:, 0], data[:, 1], mpa * 1e6))
+    result, wall = timed(lambda: fit(joint_problem(curves)).result)
+    figures = {
+        f"flexinol_{k}": round(result.parameters[k].value, 4) for k in ("As", "Af", "Ms", "Mf")
+    }
+    figures |= {
+        f"flexinol_{k}_MPa_per_K": round(result.parameters[k].value / 1e6, 3) for k in ("CA", "CM")
+    }
+    figures["flexinol_eps_L"] = round(result.parameters["eps_L"].value, 5)
+    figures |= {
+        f"flexinol_nrmse_{s}": round(m["strain"].nrmse, 4) for s, m in result.metrics.items()
+    }
+    figures["flexinol_wall_s"] = round(wall, 2)
+    return figures
 
 
 def main() -> None:
@@ -106,9 +136,13 @@ def main() -> None:
         "emcee_evaluations_per_s": round(walkers * steps / emcee_wall, 1),
         "emcee_acceptance_fraction": round(sampled.method_info["emcee"]["acceptance_fraction"], 3),
     }
+    if FLEXINOL.is_dir():  # the shared real data sit beside the checkout
+        figures |= flexinol_figures()
     units = {
         k: ("1/s" if k.endswith("per_s") else "s" if k.endswith("_s") else "1") for k in figures
     }
+    units |= {k: "degC" for k in figures if k.split("_")[-1] in ("As", "Af", "Ms", "Mf")}
+    units |= {k: "MPa/K" for k in figures if k.endswith("MPa_per_K")}
     print(
         f"one session, 5 free: {single_wall:.3f} s, {single.nfev} evaluations (unscaled baseline "
         f"{base_wall:.3f} s, {base_nfev}); three sessions: {joint_wall:.3f} s, {joint.nfev}; "
