@@ -6,7 +6,7 @@ calib.synthetic), so the truth is known. Baseline measured in the same run: the 
 one-session fit with lmfit's default x_scale (no Jacobian scaling) — the ratio shows what the
 scaling buys.
 
-    python benchmarks/bench_fit.py [--quick]
+    python benchmarks/bench_fit.py [--quick] [--workers N]
 
 The last line printed is one JSON object (benchmark contract in DESIGN.md).
 """
@@ -98,7 +98,9 @@ def flexinol_figures() -> dict[str, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="a shorter emcee run (under a minute)")
-    quick = parser.parse_args().quick
+    parser.add_argument("--workers", type=int, default=2, help="emcee worker processes")
+    arguments = parser.parse_args()
+    quick, workers = arguments.quick, arguments.workers
     rng = np.random.default_rng(20261213)
     one = problem([session(rng, "one", BIAS, CHANNELS)], FIVE)
     fit(one)  # warm up the compiled model
@@ -112,7 +114,12 @@ def main() -> None:
 
     walkers, steps = (32, 500) if quick else (64, 1000)
     options = FitOptions(
-        "emcee", seed=1, emcee_walkers=walkers, emcee_steps=steps, emcee_burn=steps // 4
+        "emcee",
+        seed=1,
+        emcee_walkers=walkers,
+        emcee_steps=steps,
+        emcee_burn=steps // 4,
+        workers=workers,
     )
     blocked = problem(
         [session(rng, "b", {"kind": "blocked", "preload_n": 2.0}, ("force", "temperature"))],
@@ -132,6 +139,7 @@ def main() -> None:
         "joint_three_sessions_nfev": joint.nfev,
         "joint_max_z": round(max_z(joint, ("As", "Af", "CA", "Ms", "Mf", "CM")), 2),
         "emcee_evaluations": walkers * steps,
+        "emcee_workers": workers,
         "emcee_wall_s": round(emcee_wall, 2),
         "emcee_evaluations_per_s": round(walkers * steps / emcee_wall, 1),
         "emcee_acceptance_fraction": round(sampled.method_info["emcee"]["acceptance_fraction"], 3),

@@ -87,6 +87,7 @@ def _parser() -> argparse.ArgumentParser:
     fit.add_argument("--emcee-steps", type=int, default=600, help="emcee steps per walker")
     fit.add_argument("--emcee-walkers", type=int, default=32, help="emcee walkers")
     fit.add_argument("--emcee-burn", type=int, default=200, help="emcee burn-in steps discarded")
+    fit.add_argument("--workers", type=int, default=1, help="emcee: processes for the walkers")
     fit.add_argument(
         "--validate",
         nargs="+",
@@ -215,7 +216,7 @@ def _fit(args: argparse.Namespace, command: str) -> int:
     )  # fmt: skip
     options = FitOptions(
         args.method, args.max_nfev, args.seed, args.emcee_walkers, args.emcee_steps,
-        args.emcee_burn, args.profile_ci,
+        args.emcee_burn, args.profile_ci, args.workers,
     )  # fmt: skip
     with _Progress(f"fitting {len(args.sessions)} session(s)") as progress:
         result = fit_sessions(

@@ -39,6 +39,7 @@ class FitOptions:
     emcee_steps: int = 600
     emcee_burn: int = 200
     profile_ci: bool = False
+    workers: int = 1  # emcee: processes evaluating walkers in parallel
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -59,6 +60,17 @@ class FitOutcome:
     result: Any  # calib.result.FitResult
     params: ParameterSet
     per_session: list[dict[str, float]] = field(default_factory=list)
+
+
+class _Residual:
+    """Weighted residuals of the problem at lmfit parameters (picklable, for worker processes)."""
+
+    def __init__(self, problem: Problem, pmap: ParameterMap) -> None:
+        self.problem, self.pmap = problem, pmap
+
+    def __call__(self, params: lmfit.Parameters) -> np.ndarray:
+        shared, per_session = self.pmap.unpack(params)
+        return self.problem.residual(shared, per_session)
 
 
 class _Counter:
@@ -90,16 +102,15 @@ def fit(
         problem.initial_nuisances(),
     )  # fmt: skip
 
-    def residual(p: lmfit.Parameters) -> np.ndarray:
-        shared, per_session = pmap.unpack(p)
-        return problem.residual(shared, per_session)
-
+    residual = _Residual(problem, pmap)
     counter = _Counter(progress)
     minimizer = lmfit.Minimizer(residual, pmap.lmfit_parameters(), iter_cb=counter)
     try:
         out, info = _minimise(minimizer, options)
         if options.method == "emcee" and out.success:
-            info |= _sample(minimizer, out, pmap, options)
+            # the sampler's worker processes get a minimizer without the progress callback
+            sampler = minimizer if options.workers == 1 else lmfit.Minimizer(residual, out.params)
+            info |= _sample(sampler, out, pmap, options)
         elif options.profile_ci and out.success and out.errorbars:
             info |= _profile(minimizer, out, pmap)
     except (SimulationError, ParameterError) as error:
@@ -152,6 +163,7 @@ def _sample(
     params = out.params.copy()
     run = minimizer.emcee(params=params, steps=options.emcee_steps, nwalkers=options.emcee_walkers,
                           burn=options.emcee_burn, seed=options.seed, is_weighted=True,
+                          workers=options.workers,
                           progress=False)  # fmt: skip
     chain = run.flatchain
     posterior = {}
@@ -168,6 +180,7 @@ def _sample(
             "steps": options.emcee_steps,
             "burn": options.emcee_burn,
             "seed": options.seed,
+            "workers": options.workers,
             "samples_kept": int(chain.shape[0]),
             "acceptance_fraction": float(np.mean(run.acceptance_fraction)),
             "autocorrelation_steps": None

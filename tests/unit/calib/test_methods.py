@@ -67,3 +67,12 @@ def test_profile_intervals_are_close_to_wald_for_a_nearly_linear_fit(
         lo, hi = profile[name]
         assert (lo, hi) == p.ci95 and lo < p.value < hi
         assert abs((hi - lo) - 2 * 1.96 * p.stderr) <= WIDTH_RTOL * 2 * 1.96 * p.stderr
+
+
+def test_emcee_in_two_worker_processes_gives_the_same_chain(rng: np.random.Generator) -> None:
+    p = blocked(rng)
+    one = fit(p, FitOptions("emcee", seed=5, emcee_walkers=8, emcee_steps=60, emcee_burn=20)).result
+    two = fit(p, FitOptions("emcee", seed=5, emcee_walkers=8, emcee_steps=60, emcee_burn=20,
+                            workers=2)).result  # fmt: skip
+    assert one.method_info["emcee"]["posterior"] == two.method_info["emcee"]["posterior"]
+    assert two.method_info["emcee"]["workers"] == 2
