@@ -7,6 +7,7 @@ start with the comment character are skipped wherever they are, and every data r
 
 from __future__ import annotations
 
+import csv
 import difflib
 import io
 import re
@@ -20,6 +21,7 @@ import pandas as pd
 
 from ingest.errors import DataFormatError
 
+LINE_DTYPE = np.int32  # line numbers up to 2**31: half the memory of int64 for a long file
 _PANDAS_FIELDS = re.compile(r"Expected (\d+) fields in line (\d+), saw (\d+)")
 
 
@@ -36,9 +38,12 @@ class Table:
     path : str
         The file the columns were read from.
     lines : numpy.ndarray, optional
-        1-based file line of every data row; consecutive from ``first_data_line`` if omitted.
+        1-based file line of every data row (int32); consecutive from ``first_data_line`` if
+        omitted.
     units : mapping, optional
         Column name -> text of the units row, when the file has one.
+    text : mapping, optional
+        Column name -> the raw text cells (stripped) of columns read as text, e.g. clock times.
     """
 
     columns: Mapping[str, np.ndarray]
@@ -46,17 +51,19 @@ class Table:
     path: str
     lines: np.ndarray | None = None
     units: Mapping[str, str] = field(default_factory=dict)
+    text: Mapping[str, np.ndarray] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         n_rows = len(next(iter(self.columns.values()))) if self.columns else 0
         lines = self.lines
         if lines is None:
-            lines = np.arange(self.first_data_line, self.first_data_line + n_rows)
-        lines = np.array(lines, dtype=np.int64)
+            lines = np.arange(self.first_data_line, self.first_data_line + n_rows, dtype=LINE_DTYPE)
+        lines = np.array(lines, dtype=LINE_DTYPE)
         lines.flags.writeable = False
         object.__setattr__(self, "lines", lines)
         object.__setattr__(self, "columns", MappingProxyType(dict(self.columns)))
         object.__setattr__(self, "units", MappingProxyType(dict(self.units)))
+        object.__setattr__(self, "text", MappingProxyType(dict(self.text)))
 
     def __getitem__(self, column: str) -> np.ndarray:
         try:
@@ -81,6 +88,8 @@ def read_table_columns(
     encoding: str = "utf-8",
     na_values: Sequence[str] = (),
     comment: str | None = None,
+    text_columns: Sequence[str] = (),
+    names: Sequence[str] | None = None,
 ) -> Table:
     """Read the named numeric ``columns`` of a delimited text file.
 
@@ -102,6 +111,10 @@ def read_table_columns(
         Tokens that mean "missing" (e.g. ``"NA"``, ``"-9999"``); they and empty cells become NaN.
     comment : str, optional
         Lines starting with this character are skipped; text after it on a line is ignored.
+    text_columns : sequence of str
+        Columns kept as text (``Table.text``) instead of numbers, e.g. date-time stamps.
+    names : sequence of str, optional
+        Column names for a file without a column-name row (its first row is data).
 
     Returns
     -------
@@ -114,28 +127,70 @@ def read_table_columns(
         If the file is empty, binary or undecodable, has no data rows, lacks a requested column,
         has a row with too many fields, or holds text in a requested column.
     """
+    if comment is None and not text_columns and names is None and decimal == ".":
+        from ingest.csv_fast import read_numeric_table  # imports this module's helpers
+
+        _check_options(delimiter, decimal, header_rows, comment)
+        table = read_numeric_table(path, columns, delimiter, header_rows, units_row, encoding,
+                                   na_values)  # fmt: skip
+        if table is not None:
+            return table
+    # Anything the fast path does not take, or any problem it met, is parsed (and reported
+    # with its line) here.
+    return parse_table_columns(
+        read_text(path, encoding), str(path), columns, delimiter=delimiter, decimal=decimal,
+        header_rows=header_rows, units_row=units_row, na_values=na_values, comment=comment,
+        text_columns=text_columns, names=names,
+    )  # fmt: skip
+
+
+def parse_table_columns(
+    text: str,
+    path: str,
+    columns: Sequence[str],
+    *,
+    delimiter: str = ",",
+    decimal: str = ".",
+    header_rows: int = 0,
+    units_row: bool = False,
+    na_values: Sequence[str] = (),
+    comment: str | None = None,
+    text_columns: Sequence[str] = (),
+    names: Sequence[str] | None = None,
+) -> Table:
+    """Parse the decoded ``text`` of a delimited file; see `read_table_columns`.
+
+    ``path`` only names the source in errors. Line numbers count the lines of ``text``.
+    """
     if isinstance(columns, str):
         raise TypeError("columns must be a sequence of column names, not one string")
     _check_options(delimiter, decimal, header_rows, comment)
     path_text = str(path)
-    rows = _significant_rows(_read_text(path, encoding), path_text, header_rows, comment)
+    rows = _significant_rows(text, path_text, header_rows, comment)
+    if names is not None:
+        rows = [(0, delimiter.join(names)), *rows]
     frame = _parse(rows, path_text, delimiter, comment)
     names = [str(name).strip() for name in frame.iloc[0]]
     first = 2 if units_row else 1
     if len(rows) <= first:
         what = "the column-name and units rows" if units_row else "the column-name row"
         raise DataFormatError(path_text, f"no data rows after {what}", line=rows[-1][0])
-    wanted = list(dict.fromkeys(columns))
+    wanted = list(dict.fromkeys([*columns, *text_columns]))
     positions = _column_positions(names, wanted, path_text, rows[0][0])
-    lines = np.array([number for number, _ in rows[first:]], dtype=np.int64)
+    _check_last_row(rows[-1], delimiter, positions, path_text)
+    lines = np.array([number for number, _ in rows[first:]], dtype=LINE_DTYPE)
     values = {}
     units = {}
+    text = {}
     for name, position in positions.items():
         tokens = frame.iloc[first:, position].to_numpy(dtype=object)
-        values[name] = _to_numbers(tokens, lines, path_text, name, decimal, na_values)
+        if name in text_columns:
+            text[name] = np.char.strip(np.asarray(tokens, dtype=str))
+        else:
+            values[name] = _to_numbers(tokens, lines, path_text, name, decimal, na_values)
         if units_row:
             units[name] = str(frame.iat[1, position]).strip()
-    return Table(values, int(lines[0]), path_text, lines, units)
+    return Table(values, int(lines[0]), path_text, lines, units, text)
 
 
 def _check_options(delimiter: str, decimal: str, header_rows: int, comment: str | None) -> None:
@@ -152,8 +207,14 @@ def _check_options(delimiter: str, decimal: str, header_rows: int, comment: str 
         raise ValueError(f"comment must be one character, found {comment!r}")
 
 
-def _read_text(path: str | Path, encoding: str) -> str:
-    """Read and decode the whole file, refusing empty, undecodable and binary content."""
+def read_text(path: str | Path, encoding: str = "utf-8") -> str:
+    """Read and decode the whole file, refusing empty, undecodable and binary content.
+
+    Raises
+    ------
+    DataFormatError
+        If the file cannot be read, is empty, cannot be decoded or holds a NUL byte.
+    """
     try:
         data = Path(path).read_bytes()
     except OSError as error:
@@ -225,7 +286,9 @@ def _parse(
         expected, index, found = (int(g) for g in match.groups())
         raise DataFormatError(
             path,
-            f"row has {found} fields, but the column-name row (line {rows[0][0]}) has {expected}",
+            f"row has {found} fields, but the column-name row (line {rows[0][0]}) has {expected}"
+            if rows[0][0]
+            else f"row has {found} fields, expected {expected} (two rows joined?)",
             line=rows[index - 1][0],
         ) from None
     if len(frame) != len(rows):
@@ -234,6 +297,21 @@ def _parse(
             path, "a quoted field spans several lines; expected one table row per line"
         )
     return frame
+
+
+def _check_last_row(
+    row: tuple[int, str], delimiter: str, positions: dict[str, int], path: str
+) -> None:
+    """A last row that stops before a requested column is a truncated file, not missing data."""
+    fields = next(csv.reader([row[1]], delimiter=delimiter, skipinitialspace=True), [])
+    short = [name for name, position in positions.items() if position >= len(fields)]
+    if short:
+        raise DataFormatError(
+            path,
+            f"row ends after {len(fields)} fields, before column '{short[0]}'; expected a "
+            "complete row (truncated file?)",
+            line=row[0],
+        )
 
 
 def _column_positions(
@@ -250,6 +328,8 @@ def _column_positions(
         )
         if hint:
             problem += f" (did you mean '{hint[0]}'?)"
+        elif len(names) == 1 and any(mark in names[0] for mark in ",;\t|"):
+            problem += " (one field only: wrong delimiter?)"
         raise DataFormatError(path, problem, line=names_line, field=missing[0])
     positions = {}
     for name in wanted:

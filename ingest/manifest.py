@@ -9,255 +9,47 @@ missing file) into one `ManifestError` naming the file and the dotted key, e.g.
 
 from __future__ import annotations
 
-import codecs
 import difflib
-import re
 import types
 from pathlib import Path
 from typing import Annotated, Any, Literal, TypeVar, Union, get_args, get_origin
 
 import yaml
-from pydantic import (
-    BaseModel,
-    BeforeValidator,
-    ConfigDict,
-    Field,
-    ValidationError,
-    field_validator,
-    model_validator,
-)
-from pydantic_core import PydanticCustomError
+from pydantic import BaseModel, Field, ValidationError, field_validator, model_validator
 
-from ingest.channels import CHANNELS
 from ingest.errors import ManifestError
-from ingest.units import conversion_problem, to_si
+from ingest.protocol_schema import (
+    PROTOCOL_KINDS,
+    ProtocolSpec,
+    ProtocolTime,
+    check_protocol_channels,
+    protocol_forms,
+    protocol_kinds,
+)
+from ingest.schema_base import Number, Schema, Text, invalid
+from ingest.sensor_schema import (
+    FORMAT_OPTIONS,
+    SUPPORTED_FORMATS,
+    TIME_FROM_FILE,
+    BridgeSpec,
+    ChannelSpec,
+    Sensor,
+    TareSpec,
+    TimeSpec,
+)
 
-PROTOCOL_KINDS: dict[str, str] = {
-    kind: CHANNELS[kind].unit
-    for kind in ("current", "voltage", "duty", "temperature", "stress", "angle", "command")
-}
-"""Protocol kind -> SI unit its values are converted to."""
+__all__ = [
+    "FORMAT_OPTIONS", "PROTOCOL_KINDS", "SUPPORTED_FORMATS", "SYNC_MODES", "TIME_FROM_FILE",
+    "BridgeSpec", "ChannelSpec", "Manifest", "ProtocolSpec", "ProtocolTime", "Sensor", "TareSpec",
+    "TimeSpec", "load_manifest", "load_protocol_spec", "protocol_forms",
+]  # fmt: skip
 
-SUPPORTED_FORMATS: tuple[str, ...] = ("csv", "tsv")
+SYNC_MODES: tuple[str, ...] = ("auto", "start_time")
 
-
-def _invalid(problem: str, key: str | int | None = None) -> PydanticCustomError:
-    """A validation error with a one-line problem; ``key`` is appended to the error's location."""
-    return PydanticCustomError("smacal", "{problem}", {"problem": problem, "key": key})
-
-
-def _integer_as_text(value: object) -> object:
-    # YAML reads `unit: 1` (dimensionless) or `column: 2` as integers; they are meant as text.
-    if isinstance(value, int) and not isinstance(value, bool):
-        return str(value)
-    return value
-
-
-_EXPONENT = re.compile(r"[-+]?[0-9]+(\.[0-9]*)?[eE][-+]?[0-9]+")
-
-
-def _exponent_as_number(value: object) -> object:
-    # YAML 1.1 (PyYAML) reads `1e-3` without a dot as text; it is meant as a number.
-    if isinstance(value, str) and _EXPONENT.fullmatch(value.strip()):
-        return float(value)
-    return value
+SchemaT = TypeVar("SchemaT", bound=Schema)
 
 
-Text = Annotated[str, Field(min_length=1)]
-Name = Annotated[str, BeforeValidator(_integer_as_text), Field(min_length=1)]
-Char = Annotated[str, Field(min_length=1, max_length=1)]
-Number = Annotated[float, BeforeValidator(_exponent_as_number), Field(allow_inf_nan=False)]
-Positive = Annotated[float, BeforeValidator(_exponent_as_number), Field(gt=0, allow_inf_nan=False)]
-
-
-def _check_unit(unit: str, si_unit: str, key: str | None, hint: str = "") -> None:
-    problem = conversion_problem(unit, si_unit)
-    if problem is not None:
-        raise _invalid(problem + hint, key)
-
-
-class _Schema(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
-
-
-_SchemaT = TypeVar("_SchemaT", bound=_Schema)
-
-
-class TimeSpec(_Schema):
-    """Time of a sensor's rows: a column with its unit, or a constant sampling rate."""
-
-    column: Name | None = None
-    unit: Name | None = None
-    rate_hz: Positive | None = None
-
-    @model_validator(mode="after")
-    def _one_source(self) -> TimeSpec:
-        if (self.column is None) == (self.rate_hz is None):
-            raise _invalid("expected either {column, unit} or {rate_hz}, not both or neither")
-        if self.column is not None:
-            if self.unit is None:
-                raise _invalid("required key is missing (unit of the time column, e.g. s)", "unit")
-            _check_unit(self.unit, "s", "unit")
-        elif self.unit is not None:
-            raise _invalid("a unit goes with a time column; rate_hz is always in Hz", "unit")
-        return self
-
-
-class ChannelSpec(_Schema):
-    """One column mapped to a canonical channel: unit conversion, or scale and offset to SI."""
-
-    column: Name
-    unit: Name
-    scale: Number | None = None
-    offset: Number | None = None
-    sigma: Positive | None = None
-
-    @model_validator(mode="before")
-    @classmethod
-    def _not_yet(cls, data: Any) -> Any:
-        if isinstance(data, dict) and "bridge" in data:
-            raise _invalid("bridge conversion is not supported yet; use scale and offset", "bridge")
-        return data
-
-    @model_validator(mode="after")
-    def _scale_offset(self) -> ChannelSpec:
-        if self.scale == 0.0:
-            raise _invalid("scale must not be zero", "scale")
-        if self.offset is not None and self.scale is None:
-            raise _invalid("offset needs a scale (value = scale * raw + offset)", "offset")
-        return self
-
-
-class Sensor(_Schema):
-    """One raw file: its format, reading options, time base and channel map."""
-
-    file: Name
-    format: Literal["csv", "tsv"]
-    delimiter: Char
-    decimal: Char = "."
-    header_rows: Annotated[int, Field(ge=0)] = 0
-    units_row: bool = False
-    encoding: Text = "utf-8"
-    na_values: list[Annotated[str, BeforeValidator(_integer_as_text)]] = []
-    comment: Char | None = None
-    time: TimeSpec
-    channels: Annotated[dict[str, ChannelSpec], Field(min_length=1)]
-
-    @model_validator(mode="before")
-    @classmethod
-    def _format_first(cls, data: Any) -> Any:
-        # The format decides which keys make sense, so an unsupported one is reported first.
-        if not isinstance(data, dict):
-            return data
-        fmt = data.get("format")
-        if isinstance(fmt, str) and fmt not in SUPPORTED_FORMATS:
-            raise _invalid(
-                f"format '{fmt}' is not supported yet; supported: {', '.join(SUPPORTED_FORMATS)}",
-                "format",
-            )
-        if "delimiter" not in data and fmt in SUPPORTED_FORMATS:
-            data = {**data, "delimiter": "\t" if fmt == "tsv" else ","}
-        return data
-
-    @field_validator("encoding")
-    @classmethod
-    def _known_encoding(cls, encoding: str) -> str:
-        try:
-            codecs.lookup(encoding)
-        except LookupError:
-            raise _invalid(f"unknown text encoding '{encoding}'") from None
-        return encoding
-
-    @field_validator("channels")
-    @classmethod
-    def _canonical(cls, channels: dict[str, ChannelSpec]) -> dict[str, ChannelSpec]:
-        for name, spec in channels.items():
-            if name not in CHANNELS:
-                raise _invalid(f"unknown channel; expected one of: {', '.join(CHANNELS)}", name)
-            if spec.scale is None:
-                hint = "; or give a scale (value = scale * raw + offset)"
-                _check_unit(spec.unit, CHANNELS[name].unit, f"{name}.unit", hint)
-        return channels
-
-    @model_validator(mode="after")
-    def _marks_differ(self) -> Sensor:
-        if self.delimiter == self.decimal:
-            raise _invalid(f"decimal mark and delimiter are both '{self.decimal}'", "decimal")
-        return self
-
-
-class ProtocolTime(_Schema):
-    """The time column of a protocol file."""
-
-    column: Name
-    unit: Name
-
-    @field_validator("unit")
-    @classmethod
-    def _seconds(cls, unit: str) -> str:
-        _check_unit(unit, "s", None)
-        return unit
-
-
-class ProtocolSpec(_Schema):
-    """The device input: break points ``steps: [[t, v], ...]`` or a column of a file."""
-
-    kind: Literal["current", "voltage", "duty", "temperature", "stress", "angle", "command"]
-    unit: Name
-    steps: list[list[Number]] | None = None
-    file: Name | None = None
-    column: Name | None = None
-    time: ProtocolTime | None = None
-    delimiter: Char | None = None
-
-    @model_validator(mode="before")
-    @classmethod
-    def _not_yet(cls, data: Any) -> Any:
-        if isinstance(data, dict):
-            for key, what in (("inputs", "several inputs"), ("channel", "a recorded channel")):
-                if key in data:
-                    raise _invalid(f"a protocol from {what} ({key}:) is not supported yet", key)
-        return data
-
-    @model_validator(mode="after")
-    def _one_form(self) -> ProtocolSpec:
-        _check_unit(self.unit, PROTOCOL_KINDS[self.kind], "unit")
-        if (self.steps is None) == (self.file is None):
-            raise _invalid("expected either steps or file (with column and time), not both")
-        if self.file is not None:
-            for key in ("column", "time"):
-                if getattr(self, key) is None:
-                    raise _invalid("required key is missing (protocol read from a file)", key)
-            return self
-        for key in ("column", "time", "delimiter"):
-            if getattr(self, key) is not None:
-                raise _invalid("only for a protocol read from a file, not with steps", key)
-        _check_steps(self.steps, self.kind, self.unit)
-        return self
-
-
-def _check_steps(steps: list[list[float]], kind: str, unit: str) -> None:
-    """Steps are [time_s, value] pairs with strictly increasing times; duty stays in 0..1."""
-    if not steps:
-        raise _invalid("expected at least one [time_s, value] step", "steps")
-    for i, step in enumerate(steps):
-        if len(step) != 2:
-            raise _invalid(
-                f"expected a pair [time_s, value], found {len(step)} numbers", f"steps.{i}"
-            )
-        if i > 0 and step[0] <= steps[i - 1][0]:
-            raise _invalid(
-                f"step {i} at {step[0]!r} s does not follow step {i - 1} at {steps[i - 1][0]!r} s;"
-                " times must be strictly increasing",
-                f"steps.{i}",
-            )
-        if kind == "duty":
-            duty = float(to_si([step[1]], unit, "1", what="protocol")[0])
-            if not 0.0 <= duty <= 1.0:
-                raise _invalid(f"duty must be within 0..1, found {duty!r}", f"steps.{i}")
-
-
-class Manifest(_Schema):
+class Manifest(Schema):
     """A session: what was tested, the input applied, and how to read each raw file."""
 
     session: Text
@@ -267,37 +59,45 @@ class Manifest(_Schema):
     geometry: dict[str, Any] = {}
     protocol: ProtocolSpec
     sensors: Annotated[dict[str, Sensor], Field(min_length=1)]
-    sync: dict[str, Number] = {}
+    sync: dict[str, Number | Literal["auto", "start_time"]] = {}
 
     @field_validator("sync", mode="before")
     @classmethod
-    def _no_auto(cls, sync: Any) -> Any:
+    def _sync_values(cls, sync: Any) -> Any:
         if isinstance(sync, dict):
             for name, offset in sync.items():
-                if offset == "auto":
-                    raise _invalid(
-                        "automatic alignment (auto) is not supported yet; give the offset in s",
-                        name,
-                    )
+                if isinstance(offset, str) and offset not in SYNC_MODES:
+                    raise invalid(f"expected an offset in s, or one of: {', '.join(SYNC_MODES)}; "
+                                   f"found '{offset}'", name)  # fmt: skip
         return sync
 
     @model_validator(mode="after")
     def _cross_references(self) -> Manifest:
         for name in self.sync:
             if name not in self.sensors:
-                raise _invalid(
+                raise invalid(
                     f"'{name}' is not a sensor; sensors: {', '.join(self.sensors)}", f"sync.{name}"
                 )
         source: dict[str, str] = {}
         for sensor_name, sensor in self.sensors.items():
             for channel in sensor.channels:
                 if channel in source:
-                    raise _invalid(
+                    raise invalid(
                         f"channel '{channel}' is given by sensors '{source[channel]}' and "
                         f"'{sensor_name}'; each channel must come from one sensor",
                         f"sensors.{sensor_name}.channels.{channel}",
                     )
                 source[channel] = sensor_name
+        check_protocol_channels(self.protocol, source, "protocol")
+        for name, mode in self.sync.items():
+            if mode == "auto":
+                kinds = protocol_kinds(self.protocol)
+                if not any(k in self.sensors[name].channels for k in kinds):
+                    raise invalid(
+                        f"auto alignment cross-correlates a recorded protocol channel "
+                        f"({', '.join(kinds) or 'none'}) with the protocol; sensor '{name}' "
+                        "records none", f"sync.{name}",
+                    )  # fmt: skip
         return self
 
 
@@ -313,8 +113,9 @@ def load_manifest(path: str | Path) -> Manifest:
     manifest = _validate(Manifest, _load_yaml(path), path)
     for name, sensor in manifest.sensors.items():
         _check_file(path, sensor.file, f"sensors.{name}.file")
-    if manifest.protocol.file is not None:
-        _check_file(path, manifest.protocol.file, "protocol.file")
+    for key, spec in protocol_forms(manifest.protocol, "protocol"):
+        if spec.file is not None:
+            _check_file(path, spec.file, f"{key}.file")
     return manifest
 
 
@@ -328,8 +129,15 @@ def load_protocol_spec(path: str | Path) -> ProtocolSpec:
     """
     path = Path(path)
     spec = _validate(ProtocolSpec, _load_yaml(path), path)
-    if spec.file is not None:
-        _check_file(path, spec.file, "file")
+    for key, single in protocol_forms(spec):
+        if single.channel is not None:
+            raise ManifestError(
+                path,
+                f"{key + '.' if key else ''}channel",
+                "a recorded channel needs a session; give steps or a file",
+            )
+        if single.file is not None:
+            _check_file(path, single.file, f"{key + '.' if key else ''}file")
     return spec
 
 
@@ -381,7 +189,7 @@ def _load_yaml(path: Path) -> dict:
     return data
 
 
-def _validate(model: type[_SchemaT], data: dict, path: Path) -> _SchemaT:
+def _validate(model: type[SchemaT], data: dict, path: Path) -> SchemaT:
     try:
         return model.model_validate(data)
     except ValidationError as error:

@@ -8,15 +8,15 @@ This module never imports ``models`` or ``calib`` (ingest sits below both).
 from __future__ import annotations
 
 import copy
-from collections.abc import Mapping
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 from typing import Literal
 
 import numpy as np
 
-from ingest.channels import CHANNELS
 from ingest.csv_file import Table, read_table_columns
 from ingest.errors import DataFormatError, ManifestError
 from ingest.hashing import sha256_file
@@ -24,12 +24,14 @@ from ingest.manifest import (
     PROTOCOL_KINDS,
     Manifest,
     ProtocolSpec,
-    Sensor,
     load_manifest,
     load_protocol_spec,
+    protocol_forms,
 )
-from ingest.recording import Provenance, Recording, Trace
-from ingest.units import to_si, to_si_difference
+from ingest.recording import Recording, Trace
+from ingest.sensors import SensorData, read_sensor
+from ingest.sync import sync_offsets
+from ingest.units import to_si
 
 MANIFEST_NAME = "session.yaml"
 
@@ -89,34 +91,53 @@ class Session:
 
     ``inputs`` lists the manifest first, then every raw file read, each once. ``sigmas`` maps
     a channel to its 1-sigma noise [channel unit] where the manifest gave one.
+    ``protocol`` is the device input of the single form (steps, a file, or a recorded
+    channel) and None for the multi-input form ``{inputs: {NAME: ...}}``; ``inputs_protocols``
+    maps every input name to its data (the single form under the name of its kind).
     """
 
     folder: Path
     manifest_path: Path
     manifest: Manifest
     recording: Recording
-    protocol: ProtocolData
+    protocol: ProtocolData | None
     inputs: tuple[InputFile, ...]
     sigmas: Mapping[str, float]
+    inputs_protocols: Mapping[str, ProtocolData] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "sigmas", MappingProxyType(dict(self.sigmas)))
+        object.__setattr__(self, "inputs_protocols", MappingProxyType(dict(self.inputs_protocols)))
 
 
 class _Hashes:
-    """Collects the inputs in order of first use, hashing each file once."""
+    """Collects the inputs in order of first use, hashing each file once.
 
-    def __init__(self) -> None:
-        self.files: dict[str, str] = {}
+    `start` hashes in a worker thread (hashlib releases the GIL), so a large raw file is hashed
+    while its reader parses it; `add` waits for the digest.
+    """
 
-    def add(self, path: Path) -> str:
+    def __init__(self, pool: ThreadPoolExecutor | None = None) -> None:
+        self.files: dict[str, Future[str] | str] = {}
+        self.pool = pool
+
+    def start(self, path: Path) -> Callable[[], str]:
         key = str(path)
         if key not in self.files:
-            self.files[key] = sha256_file(path)
-        return self.files[key]
+            self.files[key] = (
+                self.pool.submit(sha256_file, path) if self.pool else sha256_file(path)
+            )
+        entry = self.files[key]
+        return entry.result if isinstance(entry, Future) else lambda: entry
+
+    def add(self, path: Path) -> str:
+        return self.start(path)()
 
     def inputs(self) -> tuple[InputFile, ...]:
-        return tuple(InputFile(path, sha) for path, sha in self.files.items())
+        return tuple(
+            InputFile(path, sha.result() if isinstance(sha, Future) else sha)
+            for path, sha in self.files.items()
+        )
 
 
 def load_session(folder_or_manifest: str | Path) -> Session:
@@ -132,16 +153,32 @@ def load_session(folder_or_manifest: str | Path) -> Session:
     manifest_path = _manifest_path(Path(folder_or_manifest))
     manifest = load_manifest(manifest_path)
     folder = manifest_path.parent
-    hashes = _Hashes()
-    hashes.add(manifest_path)
+    read: dict[str, SensorData] = {}
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        hashes = _Hashes(pool)
+        hashes.add(manifest_path)
+        for name, sensor in manifest.sensors.items():
+            path = (folder / sensor.file).resolve()
+            read[name] = read_sensor(name, sensor, path, hashes.start(path))
+        hashes.pool = None  # protocol files are hashed in this thread
+    step_inputs = {
+        key: _protocol_data(spec, manifest_path, key, hashes)
+        for key, spec in protocol_forms(manifest.protocol, "protocol") if spec.channel is None
+    }  # fmt: skip
+    offsets = sync_offsets(manifest, read, step_inputs)
     traces: dict[str, Trace] = {}
     sigmas: dict[str, float] = {}
-    for name, sensor in manifest.sensors.items():
-        offset = manifest.sync.get(name, 0.0)
-        sensor_traces, sensor_sigmas = _read_sensor(name, sensor, folder, offset, hashes)
-        traces.update(sensor_traces)
-        sigmas.update(sensor_sigmas)
-    protocol = _protocol_data(manifest.protocol, manifest_path, "protocol", hashes)
+    quality: dict[str, dict[str, int]] = {}
+    for name, data in read.items():
+        offset = offsets[name]
+        traces.update({c: t.shifted(offset) if offset else t for c, t in data.traces.items()})
+        sigmas.update(data.sigmas)
+        quality.update(data.quality)
+    named = {}
+    for key, spec in protocol_forms(manifest.protocol, "protocol"):
+        data = step_inputs.get(key) or _recorded_input(spec.channel, traces, manifest_path, key)
+        named[key.rpartition(".")[2] if "inputs." in key else data.kind] = data
+    protocol = None if manifest.protocol.inputs is not None else next(iter(named.values()))
     inputs = hashes.inputs()
     meta = {
         "device": manifest.device,
@@ -150,9 +187,43 @@ def load_session(folder_or_manifest: str | Path) -> Session:
         "description": manifest.description,
         "manifest": str(manifest_path),
         "inputs": [{"path": f.path, "sha256": f.sha256} for f in inputs],
+        "quality": quality,
+        "sync_s": offsets,
+        "starts": {n: d.raw.start.isoformat() for n, d in read.items() if d.raw.start is not None},
     }
     recording = Recording(manifest.session, traces, meta)
-    return Session(folder, manifest_path, manifest, recording, protocol, inputs, sigmas)
+    return Session(folder, manifest_path, manifest, recording, protocol, inputs, sigmas, named)
+
+
+def _recorded_input(
+    channel: str, traces: Mapping[str, Trace], manifest_path: Path, key: str
+) -> ProtocolData:
+    """An input measured by a sensor (e.g. the temperature history of an isobaric test)."""
+    trace = traces[channel]
+    if channel not in PROTOCOL_KINDS:
+        raise ManifestError(manifest_path, f"{key}.channel", "a recorded input must be one of: "
+                            f"{', '.join(PROTOCOL_KINDS)}")  # fmt: skip
+    source = f"{manifest_path}: {key}.channel ({trace.provenance.path}, {trace.provenance.locator})"
+    return ProtocolData(channel, trace.unit, trace.time, trace.values, "linear", source)
+
+
+def load_protocol_inputs(path: str | Path) -> dict[str, ProtocolData]:
+    """Read a standalone protocol YAML of either form: ``{NAME: data}`` for ``inputs:``, or
+    ``{kind: data}`` for a single input.
+
+    Raises
+    ------
+    ManifestError, DataFormatError
+        As `load_protocol_file`.
+    """
+    yaml_path = Path(path).resolve()
+    spec = load_protocol_spec(yaml_path)
+    hashes = _Hashes()
+    out = {}
+    for key, single in protocol_forms(spec):
+        data = _protocol_data(single, yaml_path, key, hashes)
+        out[key.rpartition(".")[2] if key else data.kind] = data
+    return out
 
 
 def load_protocol_file(path: str | Path) -> ProtocolData:
@@ -167,6 +238,9 @@ def load_protocol_file(path: str | Path) -> ProtocolData:
     """
     yaml_path = Path(path).resolve()
     spec = load_protocol_spec(yaml_path)
+    if spec.inputs is not None:
+        raise ManifestError(yaml_path, "inputs", "several inputs; read them with "
+                            "load_protocol_inputs")  # fmt: skip
     return _protocol_data(spec, yaml_path, "", _Hashes())
 
 
@@ -181,65 +255,6 @@ def _manifest_path(path: Path) -> Path:
     if not path.is_file():
         raise ManifestError(path, None, "session folder or manifest not found")
     return path
-
-
-def _read_sensor(
-    name: str, sensor: Sensor, folder: Path, sync_s: float, hashes: _Hashes
-) -> tuple[dict[str, Trace], dict[str, float]]:
-    """Read one sensor file and return its Traces and channel sigmas, in SI units."""
-    path = (folder / sensor.file).resolve()
-    sha = hashes.add(path)
-    columns = [spec.column for spec in sensor.channels.values()]
-    if sensor.time.column is not None:
-        columns.insert(0, sensor.time.column)
-    table = read_table_columns(
-        path,
-        columns,
-        delimiter=sensor.delimiter,
-        decimal=sensor.decimal,
-        header_rows=sensor.header_rows,
-        units_row=sensor.units_row,
-        encoding=sensor.encoding,
-        na_values=sensor.na_values,
-        comment=sensor.comment,
-    )
-    time = _sensor_time(name, sensor, table) + sync_s
-    _check_time(time, table, sensor.time.column or f"rate {sensor.time.rate_hz} Hz")
-    traces: dict[str, Trace] = {}
-    sigmas: dict[str, float] = {}
-    for channel, spec in sensor.channels.items():
-        what = f"sensors.{name}.channels.{channel}"
-        si_unit = CHANNELS[channel].unit
-        raw = table[spec.column]
-        if spec.scale is not None:
-            # The sensor's calibration goes straight to SI: value = scale * raw + offset.
-            values = spec.scale * raw + (spec.offset or 0.0)
-        else:
-            values = to_si(raw, spec.unit, si_unit, what=what)
-        if spec.sigma is not None:
-            sigmas[channel] = (
-                abs(spec.scale) * spec.sigma
-                if spec.scale is not None
-                else float(to_si_difference(spec.sigma, spec.unit, si_unit, what=what))
-            )
-        present = ~np.isnan(values)  # missing tokens: the sample is dropped, not filled
-        if np.count_nonzero(present) < 2:
-            raise DataFormatError(
-                path,
-                f"expected at least 2 values for channel '{channel}', found "
-                f"{np.count_nonzero(present)}",
-                field=spec.column,
-            )
-        provenance = Provenance(str(path), sha, f"column '{spec.column}'")
-        traces[channel] = Trace(channel, si_unit, time[present], values[present], provenance)
-    return traces, sigmas
-
-
-def _sensor_time(name: str, sensor: Sensor, table: Table) -> np.ndarray:
-    """Time of every row [s]: the time column converted, or row index / rate."""
-    if sensor.time.rate_hz is not None:
-        return np.arange(len(table), dtype=np.float64) / sensor.time.rate_hz
-    return to_si(table[sensor.time.column], sensor.time.unit, "s", what=f"sensors.{name}.time")
 
 
 def _check_time(time: np.ndarray, table: Table, field: str) -> None:

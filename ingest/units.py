@@ -175,7 +175,9 @@ def to_si(values: np.ndarray, unit: str, si_unit: str, *, what: str) -> np.ndarr
         If ``unit`` is unknown or of another dimension than ``si_unit``.
     """
     row = _lookup(unit, si_unit, what)
-    return np.asarray(values, dtype=np.float64) * row.factor + row.offset
+    converted = np.asarray(values, dtype=np.float64) * row.factor
+    converted += row.offset  # in place: a large column is not copied twice
+    return converted
 
 
 def to_si_difference(values: np.ndarray, unit: str, si_unit: str, *, what: str) -> np.ndarray:
@@ -208,3 +210,41 @@ def scale_factor(unit: str, si_unit: str, *, what: str) -> float:
             "it; use to_si for values or to_si_difference for differences"
         )
     return row.factor
+
+
+# Unit text as instruments write it -> the symbol of the table above. Instron and MTS put the
+# unit in brackets ("(mm)", "Load (N)"), LabVIEW and NI write "Volts", FlukeView and MTS write
+# "°C" or just "C" for temperature, MTS writes strain as "mm/mm".
+UNIT_ALIASES: dict[str, str] = {
+    "Volts": "V", "Volt": "V", "volts": "V", "Amps": "A", "Amperes": "A",
+    "°C": "degC", "ºC": "degC", "C": "degC", "deg C": "degC", "Celsius": "degC",
+    "°F": "degF", "F": "degF", "Kelvin": "K",
+    "mm/mm": "1", "in/in": "1", "m/m": "1",
+    "sec": "s", "Sec": "s", "hr": "h", "inch": "in", "lb": "lbf", "°": "deg", "Nm": "N*m",
+}  # fmt: skip
+
+
+def normalize_unit(text: str) -> str | None:
+    """The table symbol of unit ``text`` found in a file, or None when it is not recognised.
+
+    Brackets and spaces around the unit are ignored: ``"(mm)"`` -> ``"mm"``, ``"°C"`` ->
+    ``"degC"``, ``"Volts"`` -> ``"V"``.
+    """
+    bare = text.strip().strip("()[]").strip()
+    bare = UNIT_ALIASES.get(bare, bare)
+    return bare if any(bare == u.symbol for u in _ROWS) else None
+
+
+def same_quantity_and_scale(file_unit: str, manifest_unit: str) -> bool:
+    """Whether a unit stated in a file agrees with the manifest's unit of that column.
+
+    Both are normalised first; an unrecognised file unit cannot disagree (returns True).
+    """
+    found, declared = normalize_unit(file_unit), normalize_unit(manifest_unit)
+    if found is None or declared is None:
+        return True
+    if found == declared:
+        return True
+    rows = {u.symbol: u for u in _ROWS}
+    a, b = rows[found], rows[declared]
+    return a.si_unit == b.si_unit and a.factor == b.factor and a.offset == b.offset

@@ -144,7 +144,10 @@ def test_unsupported_format_is_named_before_its_other_keys(tmp_path):
     camera = {"file": "log.csv", "format": "video", "markers": "shapes"}
     error = error_of(tmp_path, changed(lambda m: m["sensors"].update(camera=camera)))
     assert error.key == "sensors.camera.format"
-    assert error.problem == "format 'video' is not supported yet; supported: csv, tsv"
+    assert error.problem == (
+        "format 'video' is not supported yet; supported: csv, tsv, graphtec-gl, mts, lvm, fluke, "
+        "xlsx, tdms, mcap"
+    )
 
 
 def test_tsv_defaults_to_a_tab_delimiter(tmp_path):
@@ -154,10 +157,17 @@ def test_tsv_defaults_to_a_tab_delimiter(tmp_path):
     assert manifest.sensors["logger"].delimiter == "\t"
 
 
-def test_sync_auto_is_not_supported_yet(tmp_path):
+def test_sync_auto_needs_a_recorded_protocol_channel(tmp_path):
+    # The logger records displacement and temperature, not the protocol's current.
     error = error_of(tmp_path, changed(lambda m: m.update(sync={"logger": "auto"})))
     assert error.key == "sync.logger"
-    assert "not supported yet" in error.problem
+    assert "records none" in error.problem and "current" in error.problem
+
+
+def test_sync_mode_must_be_known(tmp_path):
+    error = error_of(tmp_path, changed(lambda m: m.update(sync={"logger": "trigger"})))
+    assert error.key == "sync.logger"
+    assert "auto, start_time" in error.problem
 
 
 def test_sync_key_must_be_a_sensor(tmp_path):
@@ -178,10 +188,36 @@ def test_protocol_unit_must_fit_its_kind(tmp_path):
     assert error.key == "protocol.unit"
 
 
-def test_multi_input_protocol_is_not_supported_yet(tmp_path):
+def test_multi_input_protocol_must_not_be_empty(tmp_path):
     error = error_of(tmp_path, changed(lambda m: m.update(protocol={"inputs": {}})))
     assert error.key == "protocol.inputs"
-    assert "not supported yet" in error.problem
+    assert error.problem == "must not be empty"
+
+
+def test_multi_input_protocol_with_a_recorded_channel_loads(tmp_path):
+    protocol = {
+        "inputs": {
+            "temperature": {"channel": "temperature"},
+            "stress": {"kind": "stress", "unit": "Pa", "steps": [[0, 1.0e8]]},
+        }
+    }
+    manifest = load_manifest(
+        write_manifest(tmp_path, changed(lambda m: m.update(protocol=protocol)))
+    )
+    assert manifest.protocol.inputs["temperature"].channel == "temperature"
+    assert manifest.protocol.inputs["stress"].steps == [[0.0, 1.0e8]]
+
+
+def test_recorded_input_must_be_a_recorded_channel(tmp_path):
+    error = error_of(tmp_path, changed(lambda m: m.update(protocol={"channel": "current"})))
+    assert error.key == "protocol.channel"
+    assert "no sensor records channel 'current'" in error.problem
+
+
+def test_inputs_error_names_the_input(tmp_path):
+    protocol = {"inputs": {"stress": {"kind": "stress", "unit": "degC", "steps": [[0, 1.0]]}}}
+    error = error_of(tmp_path, changed(lambda m: m.update(protocol=protocol)))
+    assert error.key == "protocol.inputs.stress.unit"
 
 
 def test_a_channel_from_two_sensors_names_both(tmp_path):
@@ -245,7 +281,7 @@ def test_unknown_key_in_protocol_lists_protocol_keys(tmp_path):
     error = error_of(tmp_path, changed(lambda m: m["protocol"].update(stepz=[])))
     assert error.key == "protocol.stepz"
     assert error.problem == (
-        "unknown key (did you mean 'steps'?); expected one of: kind, unit, steps, file, column, time, delimiter"
+        "unknown key (did you mean 'steps'?); expected one of: kind, unit, steps, file, column, time, delimiter, channel, inputs"
     )
 
 
@@ -260,3 +296,46 @@ def test_protocol_file_must_exist(tmp_path):
     error = error_of(tmp_path, changed(lambda m: m.update(protocol=protocol)))
     assert error.key == "protocol.file"
     assert "supply.csv" in error.problem
+
+
+def test_bridge_on_curvature_needs_its_distance(tmp_path):
+    bridge = {"type": "half", "gauge_factor": 2.1, "excitation_v": 5.0}
+    error = error_of(tmp_path, changed(lambda m: logger(m)["channels"].update(
+        curvature={"column": "x_mm", "unit": "mV", "bridge": bridge})))  # fmt: skip
+    assert error.key == "sensors.logger.channels.curvature.bridge.distance_m"
+
+
+def test_bridge_reads_volts(tmp_path):
+    bridge = {"type": "full", "gauge_factor": 2.0, "excitation_v": 5.0}
+    error = error_of(tmp_path, changed(lambda m: logger(m)["channels"].update(
+        strain={"column": "x_mm", "unit": "mm", "bridge": bridge})))  # fmt: skip
+    assert error.key == "sensors.logger.channels.strain.unit"
+    assert "(a bridge reads volts)" in error.problem
+
+
+def test_scale_and_bridge_are_exclusive(tmp_path):
+    bridge = {"type": "full", "gauge_factor": 2.0, "excitation_v": 5.0}
+    error = error_of(tmp_path, changed(lambda m: logger(m)["channels"].update(
+        strain={"column": "x_mm", "unit": "V", "scale": 2.0, "bridge": bridge})))  # fmt: skip
+    assert error.problem == "give one of scale, calibration or bridge, not scale and bridge"
+
+
+def test_tare_reference_must_be_a_channel_of_the_sensor(tmp_path):
+    tare = {"at": "max", "of": "current"}
+    error = error_of(tmp_path, changed(lambda m: logger(m)["channels"]["displacement"].update(
+        tare=tare)))  # fmt: skip
+    assert error.key == "sensors.logger.channels.displacement.tare.of"
+
+
+def test_tare_window_must_be_ordered(tmp_path):
+    error = error_of(tmp_path, changed(lambda m: logger(m)["channels"]["displacement"].update(
+        tare={"window": [2.0, 1.0]})))  # fmt: skip
+    assert error.key == "sensors.logger.channels.displacement.tare.window"
+
+
+def test_formats_with_their_own_time_refuse_a_time_key(tmp_path):
+    bag = {"file": "log.csv", "format": "mcap", "time": {"rate_hz": 10},
+           "channels": {"current": {"column": "/supply:i", "unit": "A"}}}  # fmt: skip
+    error = error_of(tmp_path, changed(lambda m: m["sensors"].update(bag=bag)))
+    assert error.key == "sensors.bag.time"
+    assert error.problem == "format 'mcap' carries its own time axis; remove time"

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from calib.result import FitResult
+from ingest import atomic_file
 from reports import write
 from reports.html import IndexEntry, render_index
 from reports.write import (
@@ -28,7 +29,7 @@ def test_write_creates_parent_and_file(tmp_path: Path) -> None:
     assert atomic_write_text(target, "<p>é</p>") == target
     assert target.read_bytes() == "<p>é</p>".encode()
     assert os.listdir(target.parent) == ["report.html"]
-    assert _mode(target) == write.NEW_FILE_MODE
+    assert _mode(target) == atomic_file.NEW_FILE_MODE
 
 
 def test_write_replaces_an_existing_file(tmp_path: Path) -> None:

@@ -1,0 +1,119 @@
+"""Fast path of `ingest.csv_file.read_table_columns` for a plain numeric table.
+
+pandas' C parser reads the file straight to float64. It is used only when the result is
+certain to equal the careful path's: no comment character, a '.' decimal mark,
+no blank line (it would read as a row of NaN) or whitespace-only line (not a number), so that
+row i is file line first + i; every cell a number or a missing token (else pandas raises), and
+no row with extra fields. Line ends may be LF, CRLF or CR, as in the careful path. On anything
+else it returns None and the careful path parses the file again and reports the line.
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Sequence
+from itertools import islice
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ingest.csv_file import (
+    Table,
+    _check_last_row,
+    _column_positions,
+    _parse,
+    _significant_rows,
+)
+from ingest.errors import DataFormatError
+
+_TAIL_BYTES = 1 << 16  # the last line of a table is far shorter than 64 KiB
+
+
+def read_numeric_table(
+    path: str | Path, columns: Sequence[str], delimiter: str, header_rows: int,
+    units_row: bool, encoding: str, na_values: Sequence[str],
+) -> Table | None:  # fmt: skip
+    """The table read by pandas' C parser, or None when the careful path must read it."""
+    head_count = header_rows + 1 + int(units_row)
+    last_line = _last_line_if_clean(path)
+    if last_line is None:
+        return None
+    try:
+        with open(path, encoding=encoding, newline="") as stream:
+            head = "".join(islice(stream, head_count)).removeprefix("\ufeff")
+    except (OSError, UnicodeDecodeError, LookupError):
+        return None
+    path_text = str(path)
+    try:
+        rows = _significant_rows(head, path_text, header_rows, None)
+    except DataFormatError:
+        return None  # the careful path says what is wrong with the whole file
+    if len(rows) != 1 + int(units_row) or rows[0][0] != header_rows + 1:
+        return None
+    frame_head = _parse(rows, path_text, delimiter, None)
+    names = [str(name).strip() for name in frame_head.iloc[0]]
+    positions = _column_positions(names, list(dict.fromkeys(columns)), path_text, rows[0][0])
+    frame = _read_floats(path, delimiter, head_count, len(names), encoding, na_values)
+    if frame is None or len(frame) == 0:
+        return None
+    # A blank line reads as a row of NaN here but is skipped by the careful path.
+    blank = np.ones(len(frame), dtype=bool)
+    for position in range(frame.shape[1]):
+        blank &= np.isnan(frame.iloc[:, position].to_numpy())
+        if not blank.any():
+            break
+    if blank.any():
+        return None
+    first = head_count + 1
+    _check_last_row((first + len(frame) - 1, last_line), delimiter, positions, path_text)
+    values = {}
+    for name, position in positions.items():
+        column = frame.iloc[:, position].to_numpy(dtype=np.float64, copy=False)
+        column.flags.writeable = False  # a view on pandas' own column: no copy of the data
+        values[name] = column
+    units = {}
+    if units_row:
+        units = {name: str(frame_head.iat[1, p]).strip() for name, p in positions.items()}
+    return Table(values, first, path_text, None, units)
+
+
+def _last_line_if_clean(path: str | Path) -> str | None:
+    """The file's last non-empty line (None for an empty file).
+
+    A NUL byte needs no scan: pandas keeps it in the token, float conversion fails, and the
+    careful path reports the binary content with its line.
+    """
+    try:
+        with open(path, "rb") as stream:
+            size = stream.seek(0, 2)
+            stream.seek(max(0, size - _TAIL_BYTES))
+            tail = stream.read().rstrip(b"\r\n")
+    except OSError:
+        return None
+    if not tail.strip():
+        return None
+    return tail.replace(b"\r", b"\n").rsplit(b"\n", 1)[-1].decode("latin-1")
+
+
+def _read_floats(
+    path: str | Path, delimiter: str, skip: int, n_columns: int, encoding: str,
+    na_values: Sequence[str],
+) -> pd.DataFrame | None:  # fmt: skip
+    try:
+        frame = pd.read_csv(
+            path, sep=delimiter, header=None, skiprows=skip, dtype=np.float64, engine="c",
+            na_values=["", *[t.strip() for t in na_values]], keep_default_na=False,
+            encoding=encoding, skip_blank_lines=False,
+        )  # fmt: skip
+    except (
+        ValueError,
+        pd.errors.ParserError,
+        UnicodeDecodeError,
+        OSError,
+        io.UnsupportedOperation,
+    ):
+        return None
+    if frame.shape[1] != n_columns:
+        return None
+    return frame

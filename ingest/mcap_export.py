@@ -1,0 +1,144 @@
+"""Write a Recording to MCAP (JSON channels, one topic per channel) and read it back losslessly.
+
+Each Trace becomes the topic ``/smacal/<channel>`` with a JSON-schema channel whose messages are
+``{"t": seconds, "value": v}`` (plus ``"sigma"`` when the Trace has one); ``log_time`` is
+``start_ns + round(t * 1e9)`` so Foxglove/Lichtblick and PlotJuggler plot it on a time axis,
+while ``t`` keeps the exact float64 time (JSON floats round-trip exactly in Python). NaN is
+written as ``null``. The channel metadata holds the unit and provenance; Metadata records hold
+the session id, the Recording's meta (JSON) and the raw files' hashes. The file is written to a
+temporary name next to the target and renamed when complete, so no half-written file is left.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
+from mcap.writer import CompressionType, Writer
+
+from ingest.atomic_file import atomic_output
+from ingest.errors import DataFormatError
+from ingest.recording import Provenance, Recording, Trace
+
+PROFILE = "smacal"
+TOPIC_PREFIX = "/smacal/"
+SESSION_METADATA = "smacal.session"
+INPUTS_METADATA = "smacal.inputs"
+SCHEMA_NAME = "smacal.Sample"
+
+
+def _schema(with_sigma: bool) -> bytes:
+    properties = {"t": {"type": "number", "description": "time since session start [s]"},
+                  "value": {"type": ["number", "null"]}}  # fmt: skip
+    if with_sigma:
+        properties["sigma"] = {"type": "number"}
+    return json.dumps({"type": "object", "properties": properties}).encode()
+
+
+def _number(x: float) -> float | None:
+    return None if math.isnan(x) else float(x)
+
+
+def write_recording_mcap(recording: Recording, path: str | Path, *, start_ns: int = 0) -> Path:
+    """Write ``recording`` to ``path`` (zstd-compressed, chunked, indexed); return the path.
+
+    The target appears only once complete (temporary file, then ``os.replace``).
+    """
+    target = Path(path)
+    with atomic_output(target, suffix=".part") as temporary, open(temporary, "wb") as stream:
+        writer = Writer(stream, compression=CompressionType.ZSTD)
+        writer.start(profile=PROFILE, library="smacal ingest.mcap_export")
+        schemas = {flag: writer.register_schema(SCHEMA_NAME, "jsonschema", _schema(flag))
+                   for flag in (False, True)}  # fmt: skip
+        for trace in recording.traces.values():
+            _write_trace(writer, schemas[trace.sigma is not None], trace, start_ns)
+        writer.add_metadata(SESSION_METADATA, {
+            "session": recording.session,
+            "meta_json": json.dumps(dict(recording.meta), default=_jsonable),
+        })  # fmt: skip
+        inputs = recording.meta.get("inputs", [])
+        writer.add_metadata(INPUTS_METADATA, {i["path"]: i["sha256"] for i in inputs})
+        writer.finish()
+    return target
+
+
+def _write_trace(writer: Writer, schema_id: int, trace: Trace, start_ns: int) -> None:
+    metadata = {"channel": trace.channel, "unit": trace.unit, **trace.provenance.to_dict()}
+    channel_id = writer.register_channel(TOPIC_PREFIX + trace.channel, "json", schema_id, metadata)
+    sigma = trace.sigma
+    for i, (t, v) in enumerate(zip(trace.time.tolist(), trace.values.tolist(), strict=True)):
+        sample = {"t": t, "value": _number(v)}
+        if sigma is not None:
+            sample["sigma"] = float(sigma[i])
+        stamp = start_ns + round(t * 1e9)
+        writer.add_message(channel_id, stamp, json.dumps(sample).encode(), stamp, sequence=i)
+
+
+def _jsonable(value: object) -> object:
+    if isinstance(value, np.ndarray | tuple):
+        return list(value)
+    if hasattr(value, "items"):
+        return dict(value)
+    raise TypeError(f"metadata value of type {type(value).__name__} is not JSON")
+
+
+def read_recording_mcap(path: str | Path) -> Recording:
+    """Read a Recording written by `write_recording_mcap`.
+
+    Raises
+    ------
+    DataFormatError
+        If the file is not a readable MCAP file or was not written by smacal.
+    """
+    path_text = str(path)
+    try:
+        with open(path, "rb") as stream:
+            reader = make_reader(stream)
+            if reader.get_header().profile != PROFILE:
+                raise DataFormatError(path_text, f"MCAP profile is '{reader.get_header().profile}'"
+                                      f"; expected '{PROFILE}' (a file written by calib ingest)")  # fmt: skip
+            session_meta = next((m.metadata for m in reader.iter_metadata()
+                                 if m.name == SESSION_METADATA), None)  # fmt: skip
+            samples: dict[str, tuple[dict, list]] = {}
+            for _, channel, message in reader.iter_messages():
+                entry = samples.setdefault(channel.topic, (dict(channel.metadata), []))
+                entry[1].append(json.loads(message.data))
+    except DataFormatError:
+        raise
+    except (McapError, OSError, ValueError, EOFError) as error:
+        raise DataFormatError(path_text, f"not a readable MCAP file: {error}") from None
+    if session_meta is None:
+        raise DataFormatError(path_text, f"no '{SESSION_METADATA}' metadata record")
+    traces = {}
+    for channel_meta, rows in samples.values():
+        traces[channel_meta["channel"]] = _trace(channel_meta, rows)
+    return Recording(session_meta["session"], traces, json.loads(session_meta["meta_json"]))
+
+
+def _trace(meta: dict, rows: list[dict]) -> Trace:
+    rows.sort(key=lambda r: r["t"])  # iter_messages yields log-time order already
+    time = np.array([r["t"] for r in rows], dtype=np.float64)
+    values = np.array([np.nan if r["value"] is None else r["value"] for r in rows])
+    sigma = np.array([r["sigma"] for r in rows]) if rows and "sigma" in rows[0] else None
+    provenance = Provenance(meta["path"], meta["sha256"], meta["locator"])
+    return Trace(meta["channel"], meta["unit"], time, values, provenance, sigma)
+
+
+def ingest_to_mcap(session: str | Path, out: str | Path) -> Path:
+    """``calib ingest SESSION --out REC.mcap``: load the session and write its Recording.
+
+    Nothing is written when the session fails to load (the error is raised first), and a
+    failed write leaves no file behind.
+
+    Raises
+    ------
+    ManifestError, DataFormatError
+        One line naming the file and the key or line, as `ingest.session.load_session`.
+    """
+    from ingest.session import load_session  # the session reads files; this module writes them
+
+    return write_recording_mcap(load_session(session).recording, out)

@@ -1,0 +1,186 @@
+"""One manifest sensor -> Traces in SI units: time base, unit check, calibration, bridge, tare.
+
+Numerics on the arrays a reader returned (`ingest.readers`); the file is read once.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ingest.bridge import bridge_to_strain, fit_calibration, strain_to_curvature
+from ingest.channels import CHANNELS
+from ingest.errors import DataFormatError
+from ingest.manifest import ChannelSpec, Sensor
+from ingest.readers import read_sensor_file
+from ingest.readers.base import RawFile
+from ingest.recording import Provenance, Trace
+from ingest.sensor_schema import DATETIME
+from ingest.tare import tare_at_extreme, tare_window
+from ingest.units import same_quantity_and_scale, to_si, to_si_difference
+
+
+@dataclass(frozen=True)
+class SensorData:
+    """What one sensor gave: Traces (on the file's own time), sigmas, flags, the raw file."""
+
+    traces: dict[str, Trace]
+    sigmas: dict[str, float]
+    quality: dict[str, dict[str, int]]
+    raw: RawFile
+
+
+def read_sensor(name: str, sensor: Sensor, path: Path, sha: str | Callable[[], str]) -> SensorData:
+    """Read one sensor file and convert its channels; NaN samples are dropped, and counted.
+
+    Channels are converted one at a time, each released once its Trace holds a copy, so the
+    peak memory stays near the raw columns plus the Traces. ``sha`` is the file's SHA-256, or
+    a callable that waits for it (hashed in another thread while the file is parsed).
+    """
+    columns = [spec.column for spec in sensor.channels.values()]
+    if sensor.time is not None and sensor.time.column is not None:
+        columns.insert(0, sensor.time.column)
+    raw = read_sensor_file(path, sensor, list(dict.fromkeys(columns)))
+    times: dict[str, np.ndarray] = {}
+    sigmas: dict[str, float] = {}
+    shared_time = None  # a tabular file's time column is converted and checked once
+    for channel, spec in sensor.channels.items():
+        what = f"sensors.{name}.channels.{channel}"
+        _check_file_unit(raw, spec, what)
+        if shared_time is None or raw.times:
+            shared_time = _time_of(name, sensor, raw, spec.column)
+        times[channel] = shared_time
+        sigma = _sigma_si(spec, channel, what)
+        if sigma is not None:
+            sigmas[channel] = sigma
+    sha = sha if isinstance(sha, str) else sha()
+    traces, quality = {}, {}
+    for channel, spec in sensor.channels.items():
+        values = _si_values(name, sensor, channel, raw)
+        if spec.tare is not None:
+            values = values - _tare_value(name, sensor, channel, times, values, raw)
+        traces[channel], quality[channel] = _trace(channel, spec, times[channel], values, raw, sha)
+    return SensorData(traces, sigmas, quality, raw)
+
+
+def _si_values(name: str, sensor: Sensor, channel: str, raw: RawFile) -> np.ndarray:
+    spec = sensor.channels[channel]
+    return _to_si(raw.column(spec.column), spec, channel, f"sensors.{name}.channels.{channel}")
+
+
+def _trace(
+    channel: str, spec: ChannelSpec, time: np.ndarray, values: np.ndarray, raw: RawFile, sha: str
+) -> tuple[Trace, dict[str, int]]:
+    """The Trace of one channel (missing samples dropped, not filled) and its quality counts."""
+    missing = np.isnan(values)
+    n_missing = int(np.count_nonzero(missing))
+    if values.size - n_missing < 2:
+        raise DataFormatError(raw.path, f"expected at least 2 values for channel '{channel}', "
+                              f"found {values.size - n_missing}", field=spec.column)  # fmt: skip
+    flags = raw.flags.get(spec.column)
+    quality = {"missing": n_missing,
+               "flagged": int(np.count_nonzero(flags)) if flags is not None else 0}  # fmt: skip
+    if n_missing:
+        time, values = time[~missing], values[~missing]
+    provenance = Provenance(raw.path, sha, f"column '{spec.column}'")
+    return Trace(channel, CHANNELS[channel].unit, time, values, provenance), quality
+
+
+def _time_of(name: str, sensor: Sensor, raw: RawFile, column: str) -> np.ndarray:
+    """Time [s] of every row of ``column``: its own axis, the time column, or index / rate."""
+    if sensor.time is None:
+        return raw.times[column]
+    if sensor.time.rate_hz is not None:
+        return np.arange(raw.column(column).size, dtype=np.float64) / sensor.time.rate_hz
+    time = raw.column(sensor.time.column)
+    if sensor.time.unit not in ("s", DATETIME):  # a clock time was read as seconds already
+        time = to_si(time, sensor.time.unit, "s", what=f"sensors.{name}.time")
+    check_time(time, raw, sensor.time.column)
+    return time
+
+
+def check_time(time: np.ndarray, raw: RawFile, field: str) -> None:
+    """Times must be finite and strictly increasing; the error names the file line."""
+    bad = ~np.isfinite(time)
+    if np.any(bad):
+        i = int(np.argmax(bad))
+        raise DataFormatError(raw.path, "time is missing or not finite; expected a number",
+                              line=raw.line_of(i), field=field)  # fmt: skip
+    steps = np.diff(time)
+    if np.any(steps <= 0):
+        i = int(np.argmax(steps <= 0)) + 1
+        previous = f" (line {raw.line_of(i - 1)})" if raw.lines is not None else ""
+        raise DataFormatError(
+            raw.path, f"time must be strictly increasing; found {float(time[i])!r} s after "
+            f"{float(time[i - 1])!r} s{previous}", line=raw.line_of(i), field=field,
+        )  # fmt: skip
+
+
+def _check_file_unit(raw: RawFile, spec: ChannelSpec, what: str) -> None:
+    found = raw.units.get(spec.column)
+    if found and not same_quantity_and_scale(found, spec.unit):
+        raise DataFormatError(raw.path, f"the file gives unit '{found}' but {what}.unit is "
+                              f"'{spec.unit}'; expected them to agree", field=spec.column)  # fmt: skip
+
+
+def _sigma_si(spec: ChannelSpec, channel: str, what: str) -> float | None:
+    """The manifest's 1-sigma noise converted like the values (a difference: no offset)."""
+    if spec.sigma is None:
+        return None
+    if spec.bridge is not None:
+        return abs(float(_bridge(np.array([1.0]), spec, channel, what)[0])) * spec.sigma
+    if spec.calibration is not None or spec.scale is not None:
+        return abs(_calibration(spec)[0]) * spec.sigma
+    return float(to_si_difference(spec.sigma, spec.unit, CHANNELS[channel].unit, what=what))
+
+
+def _calibration(spec: ChannelSpec) -> tuple[float, float]:
+    """``scale, offset`` of the manifest's scale, or fitted to its known-weight points."""
+    if spec.calibration is not None:
+        points = np.array(spec.calibration, dtype=np.float64)
+        return fit_calibration(points[:, 0], points[:, 1])
+    return float(spec.scale), float(spec.offset or 0.0)
+
+
+def _bridge(raw: np.ndarray, spec: ChannelSpec, channel: str, what: str) -> np.ndarray:
+    b = spec.bridge
+    volts = raw * to_si(1.0, spec.unit, "V", what=what)
+    strain = bridge_to_strain(volts, bridge=b.type, gauge_factor=b.gauge_factor,
+                              excitation_v=b.excitation_v, gain=b.gain)  # fmt: skip
+    return strain_to_curvature(strain, b.distance_m) if channel == "curvature" else strain
+
+
+def _to_si(raw: np.ndarray, spec: ChannelSpec, channel: str, what: str) -> np.ndarray:
+    """Values in the channel's SI unit: bridge, calibration, or the unit table."""
+    si_unit = CHANNELS[channel].unit
+    if spec.bridge is not None:
+        return _bridge(raw, spec, channel, what)
+    if spec.scale is not None or spec.calibration is not None:
+        # The sensor's calibration goes straight to SI: value = scale * raw + offset.
+        scale, offset = _calibration(spec)
+        values = scale * raw
+        values += offset  # in place: one new array, not two
+        return values
+    if spec.unit == si_unit:
+        return raw  # already SI: no copy (the Trace copies it once)
+    return to_si(raw, spec.unit, si_unit, what=what)
+
+
+def _tare_value(
+    name: str, sensor: Sensor, channel: str, times: dict, values: np.ndarray, raw: RawFile
+) -> float:
+    """The reference value subtracted by the channel's ``tare`` (on the file's own time)."""
+    spec = sensor.channels[channel]
+    tare = spec.tare
+    try:
+        if tare.window is not None:
+            return tare_window(times[channel], values, *tare.window)
+        reference = _si_values(name, sensor, tare.of, raw)
+        return tare_at_extreme(times[channel], values, times[tare.of], reference, tare.at)
+    except ValueError as error:
+        raise DataFormatError(
+            raw.path, f"tare of '{channel}': {error}", field=spec.column
+        ) from None

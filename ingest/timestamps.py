@@ -1,0 +1,56 @@
+"""Checks of a time column: non-monotonic steps, duplicated stamps, dropped samples (gaps).
+
+Pure numerics. A step is a gap (dropped samples) when it exceeds ``GAP_FACTOR`` times the
+median step; the number of samples missing in it is ``round(step / median) - 1``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+GAP_FACTOR = 1.5  # a step 1.5x the median is at least one dropped sample at a steady rate
+
+
+@dataclass(frozen=True)
+class TimestampReport:
+    """Problems of one time column; indices are 0-based rows, ``rate_hz`` is 1 / median step."""
+
+    n_samples: int
+    rate_hz: float
+    duration_s: float
+    backwards: tuple[int, ...]
+    duplicates: tuple[int, ...]
+    gaps: tuple[tuple[int, float, int], ...]  # (row after the gap, gap [s], samples dropped)
+
+    @property
+    def ok(self) -> bool:
+        return not (self.backwards or self.duplicates or self.gaps)
+
+    def summary(self) -> str:
+        """One line: counts of each problem, or ``ok``."""
+        if self.ok:
+            return "ok"
+        dropped = sum(g[2] for g in self.gaps)
+        return (f"{len(self.backwards)} backwards, {len(self.duplicates)} duplicated, "
+                f"{len(self.gaps)} gaps ({dropped} samples dropped)")  # fmt: skip
+
+
+def check_timestamps(time: np.ndarray) -> TimestampReport:
+    """Find backward steps, repeated stamps and gaps in ``time`` [s] (NaN rows ignored)."""
+    t = np.asarray(time, dtype=np.float64)
+    t = t[np.isfinite(t)]
+    if t.size < 2:
+        return TimestampReport(int(t.size), float("nan"), 0.0, (), (), ())
+    steps = np.diff(t)
+    forward = steps[steps > 0]
+    median = float(np.median(forward)) if forward.size else float("nan")
+    backwards = tuple(int(i) + 1 for i in np.flatnonzero(steps < 0))
+    duplicates = tuple(int(i) + 1 for i in np.flatnonzero(steps == 0))
+    gaps = tuple(
+        (int(i) + 1, float(steps[i]), int(round(steps[i] / median)) - 1)
+        for i in np.flatnonzero(steps > GAP_FACTOR * median)
+    ) if forward.size else ()  # fmt: skip
+    return TimestampReport(int(t.size), 1.0 / median if median > 0 else float("nan"),
+                           float(t.max() - t.min()), backwards, duplicates, gaps)  # fmt: skip

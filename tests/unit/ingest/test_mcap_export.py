@@ -1,0 +1,111 @@
+"""Recording -> MCAP -> Recording is lossless; the file is a plain JSON-channel MCAP."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from unit.ingest.external_paths import CDR_TEST, REPO
+
+from ingest.errors import DataFormatError
+from ingest.mcap_export import ingest_to_mcap, read_recording_mcap, write_recording_mcap
+from ingest.readers.mcap_file import read_mcap
+from ingest.recording import Provenance, Recording, Trace
+from ingest.session import load_session
+
+PROVENANCE = Provenance("/raw/log.csv", "ab" * 32, "column 'F_V'")
+
+
+def random_recording(rng) -> Recording:
+    time = np.cumsum(rng.uniform(1e-4, 1e-2, 500))  # irregular, arbitrary float64 times
+    force = rng.standard_normal(500) * 3.0
+    force[17] = np.nan  # a missing sample survives as NaN
+    angle = rng.standard_normal(200)
+    traces = {
+        "force": Trace("force", "N", time, force, PROVENANCE),
+        "angle": Trace(
+            "angle", "rad", time[:200], angle, PROVENANCE, sigma=rng.uniform(0.01, 0.02, 200)
+        ),  # fmt: skip
+    }
+    meta = {"device": "sma_wire", "ambient_c": 23.0, "geometry": {"wire": {"length_m": 0.1}},
+            "inputs": [{"path": "/raw/log.csv", "sha256": "ab" * 32}]}  # fmt: skip
+    return Recording("run-04", traces, meta)
+
+
+def assert_same(a: Recording, b: Recording) -> None:
+    assert a.session == b.session and dict(a.meta) == dict(b.meta)
+    assert set(a.traces) == set(b.traces)
+    for name, trace in a.traces.items():
+        other = b[name]
+        assert (trace.unit, trace.provenance) == (other.unit, other.provenance)
+        np.testing.assert_array_equal(trace.time, other.time)  # bit for bit
+        np.testing.assert_array_equal(trace.values, other.values)
+        if trace.sigma is None:
+            assert other.sigma is None
+        else:
+            np.testing.assert_array_equal(trace.sigma, other.sigma)
+
+
+def test_round_trip_is_lossless(tmp_path, rng):
+    recording = random_recording(rng)
+    path = write_recording_mcap(recording, tmp_path / "rec.mcap")
+    assert_same(recording, read_recording_mcap(path))
+    assert os.listdir(tmp_path) == ["rec.mcap"]  # no temporary file left
+
+
+def test_session_round_trip(tmp_path):
+    session = load_session(REPO / "examples" / "wire-bias-spring")
+    path = write_recording_mcap(session.recording, tmp_path / "rec.mcap")
+    assert_same(session.recording, read_recording_mcap(path))
+
+
+def test_file_is_json_channels_with_metadata_for_foxglove(tmp_path, rng):
+    recording = random_recording(rng)
+    path = write_recording_mcap(recording, tmp_path / "rec.mcap")
+    with open(path, "rb") as stream:
+        reader = make_reader(stream)
+        summary = reader.get_summary()
+        topics = {c.topic: c for c in summary.channels.values()}
+        metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+    assert set(topics) == {"/smacal/force", "/smacal/angle"}
+    assert all(c.message_encoding == "json" for c in topics.values())
+    schema = summary.schemas[topics["/smacal/force"].schema_id]
+    assert schema.encoding == "jsonschema" and "value" in json.loads(schema.data)["properties"]
+    assert topics["/smacal/force"].metadata["unit"] == "N"
+    assert metadata["smacal.inputs"] == {"/raw/log.csv": "ab" * 32}
+    assert summary.statistics.message_count == 700
+    # the generic reader (any JSON MCAP) sees the same samples on the log-time axis
+    raw = read_mcap(path, ["/smacal/force:value"])
+    np.testing.assert_array_equal(raw.columns["/smacal/force:value"], recording["force"].values)
+
+
+def test_failed_write_leaves_no_file(tmp_path, rng):
+    recording = random_recording(rng)
+    bad = Recording("run-04", dict(recording.traces), {"geometry": {"bad": object()}})
+    with pytest.raises(TypeError, match="not JSON"):
+        write_recording_mcap(bad, tmp_path / "rec.mcap")
+    assert os.listdir(tmp_path) == []
+
+
+def test_foreign_mcap_is_not_a_recording():
+    with pytest.raises(DataFormatError, match="MCAP profile is 'ros2'; expected 'smacal'"):
+        read_recording_mcap(CDR_TEST)
+
+
+def test_truncated_mcap_is_one_line_error(tmp_path, rng):
+    path = write_recording_mcap(random_recording(rng), tmp_path / "rec.mcap")
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(path.read_bytes()[:400])
+    with pytest.raises(DataFormatError) as caught:
+        read_recording_mcap(cut)
+    assert str(caught.value).startswith(f"{cut}: not a readable MCAP file")
+    assert "\n" not in str(caught.value)
+
+
+def test_ingest_to_mcap_writes_the_session_recording(tmp_path):
+    out = ingest_to_mcap(REPO / "examples" / "wire-blocked", tmp_path / "rec.mcap")
+    assert_same(load_session(REPO / "examples" / "wire-blocked").recording,
+                read_recording_mcap(out))  # fmt: skip
