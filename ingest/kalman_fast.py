@@ -1,0 +1,374 @@
+"""Fast path of the Kalman stage: the same filter, gating and RTS smoother as the filterpy
+reference (``ingest.kalman.run_reference``), compiled with numba.
+
+The numbers are the full time-varying recursion, transient included; nothing is replaced by a
+steady-state gain. Speed comes from three exact shortcuts:
+
+- no allocation inside the loop (fixed scratch arrays);
+- memoisation: when a step's inputs are bit-for-bit those of the step before (same transition
+  table entry, same measurement variance, no jump, same prior covariance), the covariance part
+  of that step gives bit-for-bit the same result, so it is reused instead of recomputed. Once
+  the covariance has converged to its floating-point fixed point only the state (mean) is
+  propagated; a gated sample, a jump or a change of step length breaks the match and the full
+  recursion runs again until it re-converges. A model with a slow mode (the force model's
+  drifting bias) never converges bit for bit within a record, so it always runs the full
+  recursion (about 1-1.6 M samples/s on the 2-core development machine, see
+  benchmarks/bench_kalman.py), while 2-state models with converging covariance run 2.3-7.5 M/s.
+- the Joseph-form update of filterpy, expanded exactly (Pp - K h^T - h K^T + K S K^T with
+  h = Pp H^T): n^2 instead of 2 n^3 operations, the same numbers to rounding.
+
+Conventions (shared with the reference): sample 0 takes the prior ``x0, P0`` without a
+prediction; step k >= 1 predicts with ``F_table[index[k]]`` and ``Q_table[index[k]]`` (plus a
+jump variance on state ``jump_state`` where a level change was found), then updates with the
+scalar measurement ``z[k]`` of variance ``r[k]`` (``r`` may have length 1). Flags: 0 clean,
+1 outlier (gated and bridged: prediction only), 2 missing (NaN, bridged).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+FLAG_CLEAN = 0
+FLAG_OUTLIER = 1
+FLAG_MISSING = 2
+LOG_2PI = math.log(2.0 * math.pi)
+# compiled once and cached; divisions follow IEEE (S > 0 always: r > 0), no Python error checks
+_jit = njit(cache=True, error_model="numpy")
+RUN_WAIT_FACTOR = 4  # a gated run that has not settled after 4 (max_run + 1) samples is resolved
+
+
+@_jit
+def _same(a, b):
+    """True when two (n, n) arrays are equal element for element."""
+    n = a.shape[0]
+    for i in range(n):
+        for j in range(n):
+            if a[i, j] != b[i, j]:
+                return False
+    return True
+
+
+@_jit
+def _sandwich(A, P, out, tmp):
+    """out = A P A^T for a symmetric P (square matrices), using tmp as scratch."""
+    n = P.shape[0]
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            for m in range(n):
+                s += A[i, m] * P[m, j]
+            tmp[i, j] = s
+    for i in range(n):  # the result is symmetric (P is): upper triangle, then mirror
+        for j in range(i, n):
+            s = 0.0
+            for m in range(n):
+                s += tmp[i, m] * A[j, m]
+            out[i, j] = s
+            out[j, i] = s
+
+
+@_jit
+def _invert(A, out, work):
+    """out = inverse of A by Gauss-Jordan elimination with partial pivoting."""
+    n = A.shape[0]
+    for i in range(n):
+        for j in range(n):
+            work[i, j] = A[i, j]
+            out[i, j] = 1.0 if i == j else 0.0
+    for c in range(n):
+        p = c
+        for i in range(c + 1, n):
+            if abs(work[i, c]) > abs(work[p, c]):
+                p = i
+        if p != c:
+            for j in range(n):
+                work[c, j], work[p, j] = work[p, j], work[c, j]
+                out[c, j], out[p, j] = out[p, j], out[c, j]
+        d = work[c, c]
+        for j in range(n):
+            work[c, j] /= d
+            out[c, j] /= d
+        for i in range(n):
+            if i != c:
+                f = work[i, c]
+                if f != 0.0:
+                    for j in range(n):
+                        work[i, j] -= f * work[c, j]
+                        out[i, j] -= f * out[c, j]
+
+
+@_jit
+def _covariance_step(F, Q, jump, jump_state, H, r, P, Pp, Ppost, K, tmp, ikh, use_predict):
+    """Prior Pp, innovation variance S, gain K and Joseph-form posterior Ppost; returns S.
+
+    ``tmp`` and ``ikh`` are (n, n) scratch arrays.
+    """
+    n = P.shape[0]
+    if use_predict:
+        _sandwich(F, P, Pp, tmp)
+        for i in range(n):
+            for j in range(n):
+                Pp[i, j] += Q[i, j]
+    else:
+        for i in range(n):
+            for j in range(n):
+                Pp[i, j] = P[i, j]
+    Pp[jump_state, jump_state] += jump
+    S = r
+    pht = ikh[0]  # P H^T (scratch row)
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += Pp[i, j] * H[j]
+        pht[i] = s
+        S += H[i] * s
+    for i in range(n):
+        K[i] = pht[i] / S
+    # Joseph form (I - K H) Pp (I - K H)^T + K r K^T, as filterpy, expanded exactly:
+    # Pp - K (Pp H^T)^T - (Pp H^T) K^T + K S K^T  (n^2 work instead of 2 n^3)
+    for i in range(n):
+        for j in range(i, n):
+            v = Pp[i, j] - K[i] * pht[j] - pht[i] * K[j] + K[i] * S * K[j]
+            Ppost[i, j] = v
+            Ppost[j, i] = v
+    return S
+
+
+@_jit
+def _copy(src, dst):
+    """dst[:, :] = src for (n, n) arrays, as a plain loop (no temporary)."""
+    n = src.shape[0]
+    for i in range(n):
+        for j in range(n):
+            dst[i, j] = src[i, j]
+
+
+@_jit
+def _new_level(z, start, end, settled):
+    """The level a run of gated samples start..end leads to: its last sample once two agree
+    (settled), else (a run too long to wait for) the median of its finite samples."""
+    if settled:
+        return z[end]
+    count = 0
+    values = np.empty(end - start + 1)
+    for i in range(start, end + 1):
+        if not math.isnan(z[i]):
+            values[count] = z[i]
+            count += 1
+    return np.median(values[:count])
+
+
+@_jit
+def _resolve_run(z, start, end, old, new, margin, spike):
+    """Mark the spikes of a run of gated samples start..end; return the level change's sample.
+
+    A sample outside [min(old, new) - margin, max(old, new) + margin] (old: the level
+    predicted at ``start``) belongs to neither level and is a spike: a glitch, not part of
+    the transition. The level change goes on the first sample that is not one.
+    """
+    lo, hi = min(old, new) - margin, max(old, new) + margin
+    first = -1
+    for i in range(start, end + 1):
+        if math.isnan(z[i]):
+            continue
+        if z[i] < lo or z[i] > hi:
+            spike[i] = 1
+        elif first < 0:
+            first = i
+    if first < 0:  # every sample is outside: the median-level fallback keeps the last one
+        spike[end] = 0
+        first = end
+    return first
+
+
+@_jit
+def _filter(z, index, F_table, Q_table, H, r, x0, P0, jump_state, gate, max_run, jump_scale,
+            x_out, P_out, flags, jumps, loglik):  # fmt: skip
+    """Forward pass with gating and rewinds; fills x_out, P_out, flags, jumps, loglik terms.
+
+    The cache (c_*) holds the covariance part of the last computed step: prior c_Pp,
+    innovation variance c_S, gain c_K and posterior c_Ppost for the prior covariance c_in.
+    """
+    N, n = x_out.shape
+    xp, tmp, ikh = np.empty(n), np.empty((n, n)), np.empty((n, n))
+    c_in, c_Pp, c_Ppost, c_K = np.empty((n, n)), np.empty((n, n)), np.empty((n, n)), np.empty(n)
+    c_ok, c_ti, c_r, c_S = False, -1, 0.0, 0.0
+    spike = np.zeros(N, dtype=np.uint8)  # samples a resolved run showed to be spikes
+    run_len, run_start, run_old, run_S, run_last = 0, -1, 0.0, 0.0, 0.0
+    k = 0
+    while k < N:
+        ti = index[k]
+        rk = r[k] if r.size > 1 else r[0]
+        F = F_table[ti]
+        x = x0 if k == 0 else x_out[k - 1]
+        P = P0 if k == 0 else P_out[k - 1]
+        if not (c_ok and jumps[k] == 0.0 and ti == c_ti and rk == c_r and _same(P, c_in)):
+            _copy(P, c_in)
+            c_S = _covariance_step(
+                F, Q_table[ti], jumps[k], jump_state, H, rk, P, c_Pp, c_Ppost, c_K, tmp, ikh, k > 0
+            )
+            c_ok, c_ti, c_r = k > 0 and jumps[k] == 0.0, ti, rk
+        y = z[k]
+        for i in range(n):
+            s = 0.0
+            if k > 0:
+                for j in range(n):
+                    s += F[i, j] * x[j]
+            else:
+                s = x[i]
+            xp[i] = s
+            y -= H[i] * s
+        loglik[k] = 0.0
+        missing = math.isnan(z[k])
+        gated = spike[k] == 1 or (y * y > gate * c_S and jumps[k] == 0.0)
+        if gated and spike[k] == 0:
+            margin = math.sqrt(gate * run_S) if run_len > 0 else 0.0
+            settled = run_len > 0 and abs(z[k] - run_last) <= margin
+            if run_len == 0:
+                run_start, run_old, run_S = k, z[k] - y, c_S
+            run_len += 1
+            run_last = z[k]
+            if run_len > max_run and (settled or run_len > RUN_WAIT_FACTOR * (max_run + 1)):
+                new = _new_level(z, run_start, k, settled)
+                j = _resolve_run(z, run_start, k, run_old, new, math.sqrt(gate * run_S), spike)
+                jumps[j] = jump_scale * (z[j] - run_old) ** 2 / (H[jump_state] * H[jump_state])
+                k, run_len = run_start, 0
+                continue
+        if missing or gated:
+            flags[k] = FLAG_MISSING if missing else FLAG_OUTLIER
+            if gated and not missing:  # counts as if on the gate: gating gains no likelihood
+                loglik[k] = -0.5 * (LOG_2PI + math.log(c_S) + gate)
+            for i in range(n):
+                x_out[k, i] = xp[i]
+            _copy(c_Pp, P_out[k])
+        else:
+            run_len = 0
+            flags[k] = FLAG_CLEAN
+            for i in range(n):
+                x_out[k, i] = xp[i] + c_K[i] * y
+            _copy(c_Ppost, P_out[k])
+            loglik[k] = -0.5 * (LOG_2PI + math.log(c_S) + y * y / c_S)
+        k += 1
+
+
+@_jit
+def _smooth(index, F_table, Q_table, jump_state, jumps, x_out, P_out):
+    """RTS smoother in place over the filtered x_out, P_out (filterpy's rts_smoother algebra).
+
+    Cached: the prior c_Pp and gain c_Ks of the last computed step (for filtered covariance
+    c_in), and the smoothed covariance c_Pout computed from the next one c_Pnext.
+    """
+    N, n = x_out.shape
+    Pi, tmp, work, D = np.empty((n, n)), np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
+    c_in, c_Pp, c_Ks = np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
+    c_Pnext, c_Pout = np.empty((n, n)), np.empty((n, n))
+    c_ok, c_out_ok, c_ti = False, False, -1
+    dx = np.empty(n)
+    for k in range(N - 2, -1, -1):
+        ti = index[k + 1]
+        F, Pk = F_table[ti], P_out[k]
+        hit = c_ok and jumps[k + 1] == 0.0 and ti == c_ti and _same(Pk, c_in)
+        if not hit:
+            _copy(Pk, c_in)
+            _sandwich(F, Pk, c_Pp, tmp)
+            Q = Q_table[ti]
+            for i in range(n):
+                for j in range(n):
+                    c_Pp[i, j] += Q[i, j]
+            c_Pp[jump_state, jump_state] += jumps[k + 1]
+            _invert(c_Pp, Pi, work)
+            for i in range(n):  # Ks = P F^T Pp^-1
+                for j in range(n):
+                    s = 0.0
+                    for m in range(n):
+                        s += Pk[i, m] * F[j, m]
+                    tmp[i, j] = s
+            for i in range(n):
+                for j in range(n):
+                    s = 0.0
+                    for m in range(n):
+                        s += tmp[i, m] * Pi[m, j]
+                    c_Ks[i, j] = s
+            c_ok, c_ti, c_out_ok = jumps[k + 1] == 0.0, ti, False
+        for i in range(n):
+            s = x_out[k + 1, i]
+            for j in range(n):
+                s -= F[i, j] * x_out[k, j]
+            dx[i] = s
+        for i in range(n):
+            s = 0.0
+            for j in range(n):
+                s += c_Ks[i, j] * dx[j]
+            x_out[k, i] += s
+        if hit and c_out_ok and _same(P_out[k + 1], c_Pnext):
+            _copy(c_Pout, Pk)
+            continue
+        _copy(P_out[k + 1], c_Pnext)
+        for i in range(n):
+            for j in range(n):
+                D[i, j] = P_out[k + 1, i, j] - c_Pp[i, j]
+        _sandwich(c_Ks, D, work, tmp)
+        for i in range(n):
+            for j in range(n):
+                Pk[i, j] += work[i, j]
+        _copy(Pk, c_Pout)
+        c_out_ok = c_ok
+
+
+def run_fast(
+    z: np.ndarray,
+    index: np.ndarray,
+    F_table: np.ndarray,
+    Q_table: np.ndarray,
+    H: np.ndarray,
+    r: np.ndarray,
+    x0: np.ndarray,
+    P0: np.ndarray,
+    jump_state: int,
+    gate: float,
+    max_run: int,
+    jump_scale: float,
+    smooth: bool = True,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """Filter (and smooth) the scalar measurements ``z`` with gating; numba fast path.
+
+    Parameters
+    ----------
+    z : (N,) measurements; NaN is a missing sample.
+    index : (N,) int, entry of the tables that takes sample k-1 to sample k (entry 0 unused).
+    F_table, Q_table : (m, n, n) transition matrices and process-noise covariances.
+    H : (n,) measurement row.
+    r : (N,) or (1,) measurement variance per sample.
+    x0, P0 : prior state (n,) and covariance (n, n) at sample 0.
+    jump_state : state whose variance a found level change inflates.
+    gate : chi-square threshold on y^2 / S (1 degree of freedom); ``inf`` disables gating.
+    max_run : longest run of gated samples treated as spikes; a longer run is a level change.
+    jump_scale : a level change adds ``jump_scale * y^2 / H[jump_state]^2`` to that state's variance.
+    smooth : run the RTS smoother after the filter (else the filtered values are returned).
+
+    Returns
+    -------
+    x : (N, n) states; P : (N, n, n) covariances; flags : (N,) uint8;
+    jumps : (N,) jump variance added at each sample (0 where none); loglik : float, the
+    log-likelihood: the updated samples' Gaussian terms, plus, for each gated sample, the term
+    it would have on the gate (y^2 / S = gate), so no setting gains likelihood by gating.
+    """
+    N, n = z.size, H.size
+    x_out, P_out = np.empty((N, n)), np.empty((N, n, n))
+    flags, jumps, loglik = np.zeros(N, dtype=np.uint8), np.zeros(N), np.zeros(N)
+    _filter(
+        np.ascontiguousarray(z, dtype=np.float64), np.ascontiguousarray(index, dtype=np.int64),
+        np.ascontiguousarray(F_table, dtype=np.float64), np.ascontiguousarray(Q_table, dtype=np.float64),
+        np.ascontiguousarray(H, dtype=np.float64), np.ascontiguousarray(r, dtype=np.float64),
+        np.array(x0, dtype=np.float64), np.array(P0, dtype=np.float64), int(jump_state),
+        float(gate), int(max_run), float(jump_scale), x_out, P_out, flags, jumps, loglik,
+    )  # fmt: skip
+    if smooth:
+        _smooth(
+            np.ascontiguousarray(index, dtype=np.int64), np.ascontiguousarray(F_table, dtype=np.float64),
+            np.ascontiguousarray(Q_table, dtype=np.float64), int(jump_state), jumps, x_out, P_out,
+        )  # fmt: skip
+    return x_out, P_out, flags, jumps, float(loglik.sum())
