@@ -67,7 +67,7 @@ def series_and_metrics(
     series, metrics, noise = {}, {}, {}
     for e, preds in zip(problem.experiments, problem.predictions(params, per_session), strict=True):
         series[e.session] = {
-            t.channel: ChannelSeries(t.channel, t.unit, t.time, t.values, p, t.sigma)
+            t.channel: ChannelSeries(t.channel, t.unit, t.time, t.values, p, t.sigma, t.clean)
             for t, p in zip(e.targets, preds, strict=True)
         }
         metrics[e.session] = {

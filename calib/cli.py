@@ -89,6 +89,16 @@ def _parser() -> argparse.ArgumentParser:
     fit.add_argument("--emcee-burn", type=int, default=200, help="emcee burn-in steps discarded")
     fit.add_argument("--workers", type=int, default=1, help="emcee: processes for the walkers")
     fit.add_argument(
+        "--no-clean",
+        action="store_true",
+        help="skip the Kalman cleaning stage (fit the raw samples)",
+    )
+    fit.add_argument(
+        "--no-sensitivity",
+        action="store_true",
+        help="skip the refits that show how the cleaning settings move the result",
+    )
+    fit.add_argument(
         "--validate",
         nargs="+",
         type=Path,
@@ -97,6 +107,18 @@ def _parser() -> argparse.ArgumentParser:
         help="sessions to predict with the fitted parameters, without refitting",
     )
     fit.add_argument("--out", type=Path, required=True, help="folder for fit.json and report.html")
+
+    inspect = sub.add_parser("inspect", help="channels, units, rates, gaps, flags and provenance")
+    inspect.add_argument(
+        "target",
+        type=Path,
+        metavar="SESSION|FILE",
+        help="session folder, session.yaml, .mcap or .tdms file",
+    )
+
+    ingest = sub.add_parser("ingest", help="write a session's aligned recording as MCAP")
+    ingest.add_argument("session", type=Path, metavar="SESSION")
+    ingest.add_argument("--out", type=Path, required=True, help="MCAP file to write")
 
     report = sub.add_parser("report", help="write the HTML report of a fit.json")
     report.add_argument("fit_json", type=Path, metavar="FIT.json")
@@ -133,6 +155,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     command = "calib " + shlex.join(argv)
     handlers = {
+        "inspect": _inspect,
+        "ingest": _ingest,
         "models": _models,
         "simulate": _simulate,
         "fit": _fit,
@@ -205,6 +229,7 @@ def _simulate(args: argparse.Namespace, command: str) -> int:
 
 
 def _fit(args: argparse.Namespace, command: str) -> int:
+    from calib.cleaning_stage import CleaningChoice
     from calib.config import parse_free_option, parse_per_session_option
     from calib.fit import FitOptions
     from calib.pipeline import ParameterChoices, fit_sessions
@@ -219,14 +244,36 @@ def _fit(args: argparse.Namespace, command: str) -> int:
         args.emcee_burn, args.profile_ci, args.workers,
     )  # fmt: skip
     with _Progress(f"fitting {len(args.sessions)} session(s)") as progress:
+        cleaning = CleaningChoice(not args.no_clean, not args.no_sensitivity)
         result = fit_sessions(
-            args.sessions, args.model, choices, options, progress.update, command, args.validate
+            args.sessions,
+            args.model,
+            choices,
+            options,
+            progress.update,
+            command,
+            args.validate,
+            cleaning,
         )
     atomic_write_text(args.out / "fit.json", result.to_json())
     write_report(result, args.out / "report.html")
     _print_result(result)
     print(f"wrote {args.out / 'fit.json'} and {args.out / 'report.html'}")
     return EXIT_OK if result.converged else EXIT_FAILED
+
+
+def _inspect(args: argparse.Namespace, command: str) -> int:
+    from ingest.inspect_report import inspect_report
+
+    print(inspect_report(args.target))
+    return EXIT_OK
+
+
+def _ingest(args: argparse.Namespace, command: str) -> int:
+    from ingest.mcap_export import ingest_to_mcap
+
+    print(f"wrote {ingest_to_mcap(args.session, args.out)}")
+    return EXIT_OK
 
 
 def _report(args: argparse.Namespace, command: str) -> int:

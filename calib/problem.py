@@ -34,6 +34,7 @@ class Target:
     values: np.ndarray
     sigma: np.ndarray
     sigma_method: str
+    clean: np.ndarray | None = None  # the Kalman-smoothed values, for the report only
 
 
 @dataclass(frozen=True)

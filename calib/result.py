@@ -142,15 +142,19 @@ class ChannelSeries:
     measured: np.ndarray
     simulated: np.ndarray
     sigma: np.ndarray
+    clean: np.ndarray | None = None  # the Kalman-smoothed samples, where the cleaning stage ran
 
     def to_dict(self) -> dict[str, Any]:
-        return {
+        out = {
             "unit": self.unit,
             "time": _array(self.time),
             "measured": _array(self.measured),
             "simulated": _array(self.simulated),
             "sigma": _array(self.sigma),
         }
+        if self.clean is not None:
+            out["clean"] = _array(self.clean)
+        return out
 
     @classmethod
     def from_dict(cls, channel: str, d: Mapping[str, Any], where: str) -> ChannelSeries:
@@ -161,6 +165,7 @@ class ChannelSeries:
             measured=_unarray(d["measured"], f"{where}.measured"),
             simulated=_unarray(d["simulated"], f"{where}.simulated"),
             sigma=_unarray(d["sigma"], f"{where}.sigma"),
+            clean=_unarray(d["clean"], f"{where}.clean") if "clean" in d else None,
         )
 
 
@@ -220,6 +225,7 @@ class FitResult:
     series: dict[str, dict[str, ChannelSeries]] = field(default_factory=dict)
     sessions: dict[str, dict[str, Any]] = field(default_factory=dict)
     method_info: dict[str, Any] = field(default_factory=dict)
+    cleaning: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.status not in ("converged", "failed"):
@@ -264,6 +270,7 @@ class FitResult:
             "series": {s: {c: v.to_dict() for c, v in ch.items()} for s, ch in self.series.items()},
             "sessions": self.sessions,
             "method_info": self.method_info,
+            "cleaning": self.cleaning,
         }
 
     def to_json(self) -> str:
@@ -320,6 +327,7 @@ class FitResult:
                 },
                 sessions=dict(d.get("sessions", {})),
                 method_info=dict(d.get("method_info", {})),
+                cleaning=dict(d.get("cleaning", {})),
             )
         except KeyError as missing:
             raise ResultError(f"fit.json: missing field {missing}") from None

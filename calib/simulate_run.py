@@ -10,7 +10,7 @@ import pandas as pd
 
 from calib.errors import CalibError
 from calib.pipeline import resolve_device, setup_of, to_inputs
-from ingest.session import load_protocol_file, load_session
+from ingest.session import load_protocol_inputs, load_session
 from models.base import Headline, Simulation
 from models.errors import SetupError
 from models.parameters import ParameterSet
@@ -43,7 +43,7 @@ def run_simulation(
     if session is not None:
         loaded = load_session(session)
         setup = setup_of(loaded, device)
-        inputs = to_inputs(device, loaded.protocol, str(loaded.manifest_path))
+        inputs = to_inputs(device, loaded.inputs_protocols, str(loaded.manifest_path))
         what = f"session {loaded.manifest.session}"
         default_end = max(t.time[-1] for t in loaded.recording.traces.values())
     else:
@@ -58,7 +58,7 @@ def run_simulation(
             seed.t_end,
         )
     if protocol_file is not None:
-        inputs = to_inputs(device, load_protocol_file(protocol_file), str(protocol_file))
+        inputs = to_inputs(device, load_protocol_inputs(protocol_file), str(protocol_file))
         what += f"; protocol from {protocol_file}"
         default_end = max(p.end_time for p in inputs.values()) + TAIL_S
     end = default_end if t_end is None else t_end

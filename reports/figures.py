@@ -149,6 +149,10 @@ def plot_overlay(ax: Axes, series: ChannelSeries, label: str) -> Axes:
         label="measured",
         rasterized=True,
     )
+    if series.clean is not None:  # the Kalman-smoothed signal, where the cleaning stage ran
+        clean = display_unit(series.unit)[1] * np.asarray(series.clean, dtype=np.float64)
+        keep = envelope_indices(clean)
+        ax.plot(time[keep], clean[keep], color="tab:blue", linewidth=0.9, label="clean (Kalman)")
     keep = envelope_indices(simulated)
     ax.plot(time[keep], simulated[keep], color="tab:red", linewidth=1.4, label=label)
     ax.set_xlabel("time [s]")

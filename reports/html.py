@@ -192,7 +192,52 @@ def _session_block(
         "metadata": _metadata(result.sessions.get(session, {})),
         "channels": [_channel_row(result, session, c, metrics.get(c)) for c in channels],
         "figures": figures,
+        "cleaning": _cleaning_rows(result, session),
     }
+
+
+def _cleaning_rows(result: FitResult, session: str) -> list[dict[str, str]]:
+    """One row per channel the Kalman stage cleaned: model, noise settings, flag counts."""
+    channels = result.cleaning.get("sessions", {}).get(session, {}).get("channels", {})
+    rows = []
+    for channel, r in channels.items():
+        unit, factor = display_unit(r["unit"])
+        densities = ", ".join(f"{k} {format_value(v)}" for k, v in r["densities"].items())
+        rows.append({
+            "channel": channel, "model": f"{r['model']} ({', '.join(r['states'])})",
+            "sigma": format_value(factor * r["measurement_sigma"]), "unit": pretty_unit(unit),
+            "sigma_method": r["measurement_sigma_method"],
+            "densities": densities, "density_method": r["density_method"],
+            "outliers": format_value(r["outliers"]), "missing": format_value(r["missing"]),
+            "level_changes": format_value(r["level_changes"]),
+            "samples": format_value(r["samples"]), "path": r["path"],
+        })  # fmt: skip
+    return rows
+
+
+def _sensitivity(result: FitResult) -> list[dict[str, str]]:
+    """Fitted values with the cleaning off, and with its process noise halved and doubled."""
+    runs = result.cleaning.get("sensitivity", {})
+    rows = []
+    for name, p in result.parameters.items():
+        if not p.vary or not runs:
+            continue
+        cells = []
+        for values in runs.values():
+            value = values.get(name)
+            shift = (
+                "" if value is None or not p.stderr else f" ({(value - p.value) / p.stderr:+.2f} σ)"
+            )
+            cells.append(format_value(value) + shift)
+        rows.append(
+            {
+                "name": name,
+                "unit": pretty_unit(p.unit),
+                "value": format_value(p.value),
+                "runs": cells,
+            }
+        )
+    return rows
 
 
 def _fitted_sessions(result: FitResult) -> list[str]:
@@ -241,6 +286,9 @@ def render_report(result: FitResult) -> str:
         parameters=[_parameter_row(p) for p in result.parameters.values()],
         statistics=_statistics(result),
         method_details=_flatten(result.method_info),
+        sensitivity=_sensitivity(result),
+        sensitivity_runs=list(result.cleaning.get("sensitivity", {})),
+        cleaning_enabled=result.cleaning.get("enabled"),
         sessions=[
             _session_block(result, s, result.metrics.get(s, {})) for s in _fitted_sessions(result)
         ],

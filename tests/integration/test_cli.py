@@ -137,9 +137,8 @@ def test_version_and_usage_errors() -> None:
     assert run_calib("--version").stdout.startswith("calib (smacal)")
     assert run_calib("fit").returncode == 2
     done = run_calib("simulate", "no_such_model", "--out", "x.csv")
-    assert (
-        done.returncode == 2 and "unknown model 'no_such_model'; available: sma_wire" in done.stderr
-    )
+    assert done.returncode == 2 and "unknown model 'no_such_model'; available: " in done.stderr
+    assert "sma_wire" in done.stderr.split("available: ")[1]
 
 
 def test_demo_fits_every_example_and_links_the_reports(tmp_path: Path) -> None:

@@ -2,20 +2,16 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
+from smacal_testing import SHARED
 
 from calib.tangent_method import TangentError, clausius_clapeyron, tangent_temperatures
 
 EXACT = 1e-9  # straight-line loop: the construction is exact up to rounding [degC]
 NOISY_K = 0.5  # with 1e-4 strain noise on a 4 % loop, corners move by a fraction of a kelvin
 SYMMETRY_K = 0.01  # cosine branch: the plateau lines take in a sliver of the rounded ends
-FLEXINOL = (
-    Path(__file__).resolve().parents[3]
-    / "../shared/data/external/maestrolab_calibrating/data/NiTi_flexinol"
-)
+FLEXINOL = SHARED / "data/external/maestrolab_calibrating/data/NiTi_flexinol"
 
 
 def trapezoid_loop(
