@@ -211,7 +211,8 @@ def _simulate(args: argparse.Namespace, command: str) -> int:
 
     params = initial_parameters(resolve_device(args.model), args.params, args.set)
     run = run_simulation(args.model, params, args.protocol, args.session, args.t_end, args.dt)
-    atomic_write_text(args.out, simulation_table(run.simulation))
+    order = [o.name for o in resolve_device(args.model).outputs]
+    atomic_write_text(args.out, simulation_table(run.simulation, order))
     table = Table(
         "output", "unit", "min", "max", "final", title=escape(f"{args.model}: {run.description}")
     )

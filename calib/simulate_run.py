@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -70,11 +71,18 @@ def run_simulation(
     return SimulationRun(simulation, what, device.headlines(simulation) if seed_run else ())
 
 
-def simulation_table(simulation: Simulation) -> str:
-    """CSV text: ``time [s]`` then ``<channel> [<unit>]`` per output (DESIGN.md contract)."""
+def simulation_table(simulation: Simulation, order: Sequence[str] = ()) -> str:
+    """CSV text: ``time [s]`` then ``<channel> [<unit>]`` per output (DESIGN.md contract).
+
+    Columns follow ``order`` (the device's declared outputs), then any other output.
+    """
     columns = {"time [s]": simulation.time}
-    for name, values in simulation.outputs.items():
-        columns[f"{name} [{simulation.units[name]}]"] = values
+    names = [
+        *[n for n in order if n in simulation.outputs],
+        *[n for n in simulation.outputs if n not in order],
+    ]
+    for name in names:
+        columns[f"{name} [{simulation.units[name]}]"] = simulation.outputs[name]
     return pd.DataFrame(columns).to_csv(index=False, float_format="%.10g", lineterminator="\n")
 
 
