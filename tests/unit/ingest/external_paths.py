@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from smacal_testing import SHARED
+from smacal_testing import REPO, SHARED  # noqa: F401  (REPO is re-exported to the tests)
 
 EXTERNAL = (SHARED / "data" / "external").resolve()
 REACT = EXTERNAL / "maestrolab_SMA-REACT" / "input" / "preprocessor_samples"
