@@ -32,8 +32,11 @@ def _bad_input_errors() -> tuple[type[BaseException], ...]:
     from calib.result import ResultError
     from ingest.errors import IngestError
     from models.errors import ParameterError, ProtocolError, SetupError
+    from vision.errors import VisionError
 
-    return (CalibError, ResultError, IngestError, ParameterError, ProtocolError, SetupError)
+    return (
+        CalibError, ResultError, IngestError, ParameterError, ProtocolError, SetupError, VisionError,
+    )  # fmt: skip
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -108,6 +111,27 @@ def _parser() -> argparse.ArgumentParser:
     )
     fit.add_argument("--out", type=Path, required=True, help="folder for fit.json and report.html")
 
+    track = sub.add_parser("track", help="cam angle per frame from an overhead video")
+    track.add_argument("video", type=Path, metavar="VIDEO")
+    track.add_argument(
+        "--markers",
+        choices=["shapes", "aruco"],
+        default="shapes",
+        help="drawn circle/cross/squares (default) or fiducials",
+    )
+    track.add_argument(
+        "--dictionary",
+        default="DICT_4X4_50",
+        help="ArUco/AprilTag dictionary, e.g. DICT_APRILTAG_16h5 (default DICT_4X4_50)",
+    )
+    track.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        help="CSV: time [s], angle [rad], angle_sigma [rad], confidence [1]",
+    )
+    track.add_argument("--overlay", type=Path, help="QA video with detections and the angle")
+
     inspect = sub.add_parser("inspect", help="channels, units, rates, gaps, flags and provenance")
     inspect.add_argument(
         "target",
@@ -155,6 +179,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     command = "calib " + shlex.join(argv)
     handlers = {
+        "track": _track,
         "inspect": _inspect,
         "ingest": _ingest,
         "models": _models,
@@ -263,6 +288,32 @@ def _fit(args: argparse.Namespace, command: str) -> int:
     return EXIT_OK if result.converged else EXIT_FAILED
 
 
+def _track(args: argparse.Namespace, command: str) -> int:
+    import warnings
+
+    from vision.angle_csv import write_angle_csv
+    from vision.config import TrackConfig
+    from vision.errors import TrackingWarning
+    from vision.overlay_video import write_overlay
+    from vision.pipeline import track_video
+
+    config = TrackConfig(markers=args.markers, dictionary=args.dictionary)
+    with (
+        warnings.catch_warnings(record=True) as caught,
+        _Progress(f"tracking {args.video.name}") as bar,
+    ):
+        warnings.simplefilter("always", TrackingWarning)
+        result = track_video(args.video, config, progress=bar.update_frames)
+        write_angle_csv(result, args.out)
+        if args.overlay is not None:
+            write_overlay(args.video, result, args.overlay, progress=bar.update_frames)
+    for warning in caught:
+        if issubclass(warning.category, TrackingWarning):
+            print(f"calib track: warning: {warning.message}", file=sys.stderr)
+    print(f"wrote {args.out}" + (f" and {args.overlay}" if args.overlay else ""))
+    return EXIT_OK
+
+
 def _inspect(args: argparse.Namespace, command: str) -> int:
     from ingest.inspect_report import inspect_report
 
@@ -318,6 +369,9 @@ class _Progress:
 
     def update(self, nfev: int) -> None:
         self.status.update(f"{self.what}: {nfev} model evaluations")
+
+    def update_frames(self, done: int, total: int | None) -> None:
+        self.status.update(f"{self.what}: frame {done}" + (f" of {total}" if total else ""))
 
     def update_example(self, example: str, nfev: int) -> None:
         self.status.update(f"{self.what}: {example}, {nfev} model evaluations")

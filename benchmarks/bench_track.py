@@ -1,0 +1,229 @@
+"""Benchmark: cam-angle accuracy, tracking throughput and memory on rendered 720p clips.
+
+Clips come from vision.render with every degradation of the Vision issue at once: blur,
+sensor noise, JPEG then MPEG-4 compression, changing and uneven light, occlusions and a small
+perspective tilt (undone by the plane homography from the render's reference points). The
+baseline is measured in the same run on the same file: decode-only frames per second with a
+bare cv2.VideoCapture loop. Memory is the peak RSS (VmHWM) of a fresh process tracking a long
+and a short clip.
+
+    python benchmarks/bench_track.py [--quick]
+
+The last line printed is one JSON object (benchmark contract in DESIGN.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from vision.config import TrackConfig
+from vision.errors import TrackingWarning
+from vision.geometry import PlaneMapping, homography_from_points
+from vision.pipeline import track_video
+from vision.render import (
+    Degradations,
+    Scene,
+    render_fiducial_video,
+    render_video,
+    smooth_angle_history,
+)
+
+SEED = 20261213
+SCENE = Scene(
+    width=1280, height=720, fps=30.0, marker_size=36.0, semi_major=216.0, semi_minor=150.0
+)
+ALL_DEGRADATIONS = Degradations(
+    blur_sigma=1.2,
+    noise_sigma=3.0,
+    jpeg_quality=80,
+    light_amplitude=0.25,
+    light_gradient=0.3,
+    tilt_deg=3.0,
+    occlusions=((100, 101, "cross"), (200, 200, "square_0")),
+)
+FIDUCIAL_DEGRADATIONS = Degradations(
+    blur_sigma=1.0, noise_sigma=3.0, jpeg_quality=80, light_amplitude=0.25, light_gradient=0.3
+)
+REPEATS = 3
+
+
+def decode_fps(path: Path) -> float:
+    """Frames per second of a bare decode loop (the baseline)."""
+    capture = cv2.VideoCapture(str(path))
+    start, count = time.perf_counter(), 0
+    while capture.read()[0]:
+        count += 1
+    capture.release()
+    return count / (time.perf_counter() - start)
+
+
+def track_fps(path: Path, config: TrackConfig) -> float:
+    start = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", TrackingWarning)
+        n = track_video(path, config).time.size
+    return n / (time.perf_counter() - start)
+
+
+def throughput(path: Path, config: TrackConfig) -> tuple[float, float]:
+    """Median decode-only and tracking fps, runs interleaved so both see the same machine load."""
+    decode, track = [], []
+    for _ in range(REPEATS):
+        decode.append(decode_fps(path))
+        track.append(track_fps(path, config))
+    return statistics.median(decode), statistics.median(track)
+
+
+def angle_errors(result, truth) -> np.ndarray:
+    err = result.angle - truth.angle
+    ok = np.isfinite(err)
+    return err[ok] - 2 * np.pi * np.round(np.median(err[ok]) / (2 * np.pi))
+
+
+def shapes_figures(folder: Path, seconds: float, rng: np.random.Generator) -> dict[str, float]:
+    n = int(seconds * SCENE.fps)
+    truth = render_video(
+        folder / "shapes.mp4", smooth_angle_history(n, SCENE.fps, 1.5), SCENE, ALL_DEGRADATIONS, rng
+    )
+    mapping = PlaneMapping(
+        homography=homography_from_points(truth.reference_image, truth.reference_plane)
+    )
+    config = TrackConfig(mapping=mapping)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", TrackingWarning)
+        result = track_video(truth.path, config)
+    err = angle_errors(result, truth)
+    untracked = ~result.tracked
+    decode, track = throughput(truth.path, config)
+    return {
+        "shapes_frames": float(n),
+        "shapes_angle_rms_deg": float(np.degrees(np.sqrt(np.mean(err**2)))),
+        "shapes_angle_max_deg": float(np.degrees(np.max(np.abs(err)))),
+        "shapes_error_over_sigma_rms": float(
+            np.sqrt(np.mean((err / result.sigma[result.tracked]) ** 2))
+        ),
+        "shapes_tracked_fraction": result.fraction_tracked,
+        "shapes_occluded_fraction": float(truth.occluded.mean()),
+        # every untracked frame is a flagged gap (NaN, confidence 0) and is an occluded frame
+        "shapes_gaps_flagged": float(
+            np.all(result.confidence[untracked] == 0.0)
+            and np.all(np.isnan(result.sigma[untracked]))
+            and np.array_equal(untracked, truth.occluded)
+        ),
+        "shapes_decode_fps": decode,
+        "shapes_track_fps": track,
+        "shapes_throughput_ratio": track / decode,
+    }
+
+
+def fiducial_figures(folder: Path, seconds: float, rng: np.random.Generator) -> dict[str, float]:
+    n = int(seconds * SCENE.fps)
+    truth = render_fiducial_video(
+        folder / "aruco.mp4",
+        smooth_angle_history(n, SCENE.fps, 1.5),
+        SCENE,
+        FIDUCIAL_DEGRADATIONS,
+        rng,
+    )
+    config = TrackConfig(markers="aruco", dictionary="DICT_4X4_50")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", TrackingWarning)
+        result = track_video(truth.path, config)
+    err = angle_errors(result, truth)
+    decode, track = throughput(truth.path, config)
+    return {
+        "aruco_angle_rms_deg": float(np.degrees(np.sqrt(np.mean(err**2)))),
+        "aruco_angle_max_deg": float(np.degrees(np.max(np.abs(err)))),
+        "aruco_tracked_fraction": result.fraction_tracked,
+        "aruco_decode_fps": decode,
+        "aruco_track_fps": track,
+        "aruco_throughput_ratio": track / decode,
+    }
+
+
+# VmHWM is the peak RSS of this process image only; ru_maxrss would also count the parent's
+# RSS at fork (Linux keeps it across exec), i.e. this benchmark's own rendering buffers.
+CHILD = """
+import sys, warnings
+from vision.config import TrackConfig
+from vision.pipeline import track_video
+warnings.simplefilter("ignore")
+track_video(sys.argv[1], TrackConfig())
+with open("/proc/self/status") as status:
+    print(next(line.split()[1] for line in status if line.startswith("VmHWM:")))
+"""
+
+
+def peak_rss_mb(path: Path) -> float:
+    """Peak resident memory [MB] of a fresh process that tracks ``path``."""
+    done = subprocess.run(
+        [sys.executable, "-c", CHILD, str(path)],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=Path(__file__).resolve().parents[1],
+    )
+    return int(done.stdout.split()[-1]) / 1024.0  # VmHWM is in kB
+
+
+def memory_figures(folder: Path, short_s: float, long_s: float, rng) -> dict[str, float]:
+    light = Degradations(noise_sigma=3.0)  # memory does not depend on the degradations
+    out = {}
+    for name, seconds in (("short", short_s), ("long", long_s)):
+        n = int(seconds * SCENE.fps)
+        truth = render_video(
+            folder / f"{name}.mp4", smooth_angle_history(n, SCENE.fps, 1.0), SCENE, light, rng
+        )
+        out[f"memory_{name}_clip_s"] = seconds
+        out[f"memory_{name}_peak_mb"] = peak_rss_mb(truth.path)
+    out["memory_long_over_short"] = out["memory_long_peak_mb"] / out["memory_short_peak_mb"]
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="shorter clips, under a minute")
+    args = parser.parse_args()
+    rng = np.random.default_rng(SEED)
+    accuracy_s, fiducial_s, short_s, long_s = (
+        (10.0, 5.0, 2.0, 12.0) if args.quick else (30.0, 10.0, 10.0, 60.0)
+    )
+    started = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        figures = shapes_figures(folder, accuracy_s, rng)
+        figures.update(fiducial_figures(folder, fiducial_s, rng))
+        figures.update(memory_figures(folder, short_s, long_s, rng))
+    figures["wall_s"] = time.perf_counter() - started
+    for name, value in figures.items():
+        print(f"{name:32s} {value:12.4f}")
+    units = {
+        name: (
+            "deg"
+            if name.endswith("_deg")
+            else "1/s"
+            if name.endswith("_fps")
+            else "MB"
+            if name.endswith("_mb")
+            else "s"
+            if name.endswith("_s")
+            else "1"
+        )
+        for name in figures
+    }
+    print(json.dumps({"benchmark": "track", "figures": figures, "units": units}))
+
+
+if __name__ == "__main__":
+    main()

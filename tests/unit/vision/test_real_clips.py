@@ -1,0 +1,108 @@
+"""Real clips no one here rendered (SOURCES.md §1.2 and §4)."""
+
+from __future__ import annotations
+
+import warnings
+
+import cv2
+import numpy as np
+import pytest
+
+from vision.cam_angle import Unwrapper, direction_angle
+from vision.config import TrackConfig
+from vision.errors import MarkerKindError, TrackingWarning
+from vision.pipeline import track_video
+from vision.video import iter_frames
+
+# SOURCES.md §4.2: the tag was found in all 272 frames and its corner-0->1 angle, unwrapped,
+# runs from -79 to +1636 degrees (y down, i.e. clockwise positive: our angle's mirror).
+APRILTAG_FRAMES = 272
+APRILTAG_SPAN_DEG = 1636.0 + 79.0
+# Our angle (mean of four edges, contour-refined corners) and the single edge of SOURCES.md
+# differ per frame by the edges' disagreement, ~1.5 deg median on this oblique view; 5 deg
+# bounds the span's difference.
+SPAN_TOLERANCE_DEG = 5.0
+# Rotation is at most ~16 deg per frame (measured); a wrong unwrap would jump by ~360 deg.
+MAX_STEP_DEG = 45.0
+# Two implementations on the same frames (ours: mean of four edges; a plain detector +
+# np.unwrap on edge 0->1): one edge departs from the four-edge mean by about the edges' std,
+# i.e. 2 sigma of ours; 5 of those bounds every frame (measured max 4.05, RMS 3.8 deg).
+AGREEMENT_SIGMAS = 5.0
+# The Tracker export's angle column (the repo's calc_angle.py) equals atan2 unwrapped minus pi;
+# the two computations agree to float rounding.
+WHEEL_EXACT_RAD = 1e-9
+
+
+@pytest.fixture
+def apriltag_result(apriltag_video):
+    return track_video(
+        apriltag_video, TrackConfig(markers="aruco", dictionary="DICT_APRILTAG_16h5")
+    )
+
+
+def test_apriltag_is_tracked_in_every_frame_and_continuously(apriltag_result) -> None:
+    result = apriltag_result
+    assert result.time.size == APRILTAG_FRAMES and result.fraction_tracked == 1.0
+    degrees = np.degrees(result.angle)
+    assert np.ptp(degrees) == pytest.approx(APRILTAG_SPAN_DEG, abs=SPAN_TOLERANCE_DEG)
+    assert degrees[-1] < degrees[0]  # clockwise as seen: negative in our convention
+    assert np.max(np.abs(np.diff(degrees))) < MAX_STEP_DEG
+    assert np.all(result.sigma > 0) and np.all(np.isfinite(result.sigma))
+    # the phone wrote a variable-rate file: 30 ms steps with some of 60 and 90 ms
+    assert result.dropped_before.sum() > 0
+
+
+def test_apriltag_agrees_with_a_plain_detector(apriltag_result, apriltag_video) -> None:
+    detector = cv2.aruco.ArucoDetector(
+        cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_16h5)
+    )
+    plain = []
+    for frame in iter_frames(apriltag_video):
+        corners, ids, _ = detector.detectMarkers(cv2.cvtColor(frame.image, cv2.COLOR_BGR2GRAY))
+        quad = corners[list(ids.ravel()).index(23)].reshape(4, 2)
+        plain.append(direction_angle(quad[0], quad[1]))
+    plain = np.unwrap(plain)
+    diff = apriltag_result.angle - plain
+    offset = np.median(diff)
+    assert abs(offset) < np.radians(MAX_STEP_DEG)  # same turn count from the first frame on
+    assert np.all(np.abs(diff - offset) < AGREEMENT_SIGMAS * 2.0 * apriltag_result.sigma)
+
+
+def test_apriltag_clip_with_shapes_asked_names_the_fiducials(apriltag_video) -> None:
+    with pytest.raises(
+        MarkerKindError,
+        match=r"expected drawn shapes, found fiducials of "
+        r"DICT_APRILTAG_16h5 \(ids \[23\]\) \(tracked",
+    ):
+        track_video(apriltag_video, TrackConfig(markers="shapes"))
+
+
+def test_aruco_video_frames_with_the_marker(aruco_single) -> None:
+    with pytest.warns(TrackingWarning, match=r"tracked \d+ of 145 frames"):
+        result = track_video(
+            aruco_single / "video.avi",
+            TrackConfig(markers="aruco", dictionary="DICT_ARUCO_ORIGINAL", cam_id=101),
+        )
+    # SOURCES.md §4.1: markers appear in 143 of 145 frames; id 101 is in fewer (it leaves the
+    # view), and each untracked frame is a flagged gap
+    assert 0.5 < result.fraction_tracked <= 143 / 145
+    assert np.all(result.confidence[~result.tracked] == 0.0)
+    gaps = result.gaps
+    assert sum(b - a + 1 for a, b in gaps) == np.count_nonzero(~result.tracked)
+
+
+def test_wheel_track_angle_matches_the_exported_column(wheel_track) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        table = np.loadtxt(wheel_track, skiprows=2)  # line 1 point name, line 2 "t y x angle"
+    t, y, x, exported = table.T
+    unwrapper = Unwrapper()
+    # Tracker's y axis points up, ours down: flip y so counter-clockwise as seen stays positive
+    ours = np.array(
+        [
+            unwrapper.update(tt, direction_angle([0.0, 0.0], [xx, -yy]))
+            for tt, xx, yy in zip(t, x, y, strict=True)
+        ]
+    )
+    assert np.ptp(exported) / (2 * np.pi) > 40  # 44 turns: many wraps
+    np.testing.assert_allclose(ours - exported, -np.pi, atol=WHEEL_EXACT_RAD)

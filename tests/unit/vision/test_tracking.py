@@ -1,0 +1,130 @@
+"""Identity tracking: prediction and gating keep same-kind markers apart; misses stay gaps."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from vision.markers import Detection
+from vision.tracking import ShapeTracker, dedupe
+
+AREA = 196.0
+
+
+def _det(kind: str, x: float, y: float, area: float = AREA) -> Detection:
+    return Detection(kind, x, y, area, 14.0, 1.0)
+
+
+def _layout(sq0=(50.0, 100.0), sq1=(150.0, 100.0)) -> list[Detection]:
+    return [
+        _det("circle", 60, 100),
+        _det("cross", 140, 100),
+        _det("square", *sq1),
+        _det("square", *sq0),
+    ]
+
+
+def test_initialise_names_the_left_square_first() -> None:
+    tracker = ShapeTracker()
+    assert tracker.initialise(_layout())
+    assert (tracker.tracks["square_0"].x, tracker.tracks["square_1"].x) == (50.0, 150.0)
+
+
+def test_initialise_needs_the_whole_layout() -> None:
+    assert not ShapeTracker().initialise(_layout()[:3])
+    # two squares side by side make no datum line
+    assert not ShapeTracker().initialise(_layout((50.0, 100.0), (60.0, 100.0)))
+
+
+def test_crossing_squares_keep_their_identity() -> None:
+    # square_0 moves right and square_1 left at 6 px/frame; they pass each other at x = 100
+    tracker = ShapeTracker(gate_px=10.0)
+    tracker.initialise(_layout((40.0, 100.0), (160.0, 104.0)))
+    for k in range(1, 21):
+        a, b = 40.0 + 6 * k, 160.0 - 6 * k
+        dets = [
+            _det("circle", 60, 60),
+            _det("cross", 140, 60),
+            _det("square", b, 104.0),
+            _det("square", a, 100.0),
+        ]
+        tracker.update(dets if k > 1 else dets)
+        if k == 1:  # the first step has no speed yet: re-seed both tracks' motion from it
+            continue
+        assert tracker.tracks["square_0"].x == a
+        assert tracker.tracks["square_1"].x == b
+    assert tracker.tracks["square_0"].x > tracker.tracks["square_1"].x  # they did cross
+
+
+def test_gate_and_kind_reject_impostors() -> None:
+    tracker = ShapeTracker(gate_px=10.0)
+    tracker.initialise(_layout())
+    matched = tracker.update(
+        [
+            _det("square", 60, 100),
+            _det("circle", 200, 100),
+            _det("cross", 141, 101),
+            _det("square", 51, 100),
+            _det("square", 150, 100),
+        ]
+    )
+    assert (
+        matched["circle"] is None
+    )  # the only circle is 140 px away; the square there is no circle
+    assert matched["cross"].x == 141
+    assert (matched["square_0"].x, matched["square_1"].x) == (51, 150)
+
+
+def test_a_partly_hidden_marker_is_rejected_by_its_area() -> None:
+    tracker = ShapeTracker()
+    tracker.initialise(_layout())
+    matched = tracker.update([*_layout()[1:], _det("circle", 60, 100, area=0.5 * AREA)])
+    assert matched["circle"] is None
+
+
+def test_misses_are_gaps_then_the_marker_is_reacquired() -> None:
+    tracker = ShapeTracker(max_misses=2)
+    tracker.initialise(_layout())
+    for _ in range(3):
+        assert tracker.update(_layout()[1:])["circle"] is None
+    assert tracker.lost
+    matched = tracker.update([_det("circle", 10, 10), *_layout()[1:]])  # jumped: found anywhere
+    assert matched["circle"].x == 10 and not tracker.lost
+
+
+def test_dedupe_drops_repeats_of_the_same_kind_only() -> None:
+    kept = dedupe([_det("square", 10, 10), _det("square", 10.4, 10), _det("circle", 10, 10)])
+    assert [(d.kind, d.x) for d in kept] == [("square", 10), ("circle", 10)]
+
+
+def test_windows_follow_the_prediction() -> None:
+    tracker = ShapeTracker(gate_px=10.0)
+    tracker.initialise(_layout())
+    tracker.update([_det("circle", 64, 100), *_layout()[1:]])
+    x, y, half = tracker.windows()[0]
+    assert x > 64 and y == 100 and half > 10.0
+    np.testing.assert_allclose(len(tracker.windows()), 4)
+
+
+def test_cam_markers_are_predicted_along_their_circle() -> None:
+    # circle and cross at radius 60 px, speeding up by 0.1 rad/frame to 0.5 rad per frame: a
+    # straight-line prediction would then miss by r w^2 = 15 px, beyond this 10 px gate; the
+    # turning prediction misses only by the change of rate (6 px while speeding up)
+    tracker = ShapeTracker(gate_px=10.0)
+    centre = np.array([200.0, 200.0])
+    phases = np.cumsum([min(0.1 * k, 0.5) for k in range(40)])
+
+    def frame(k: int) -> list[Detection]:
+        u = 60.0 * np.array([np.cos(phases[k]), np.sin(phases[k])])
+        return [
+            _det("circle", *(centre - u)),
+            _det("cross", *(centre + u)),
+            _det("square", 40.0, 200.0),
+            _det("square", 360.0, 200.0),
+        ]
+
+    tracker.initialise(frame(0))
+    for k in range(40):
+        matched = tracker.update(frame(k))
+        assert matched["circle"] is not None and matched["cross"] is not None, k
+    assert tracker.cam_rate == pytest.approx(0.5)

@@ -1,0 +1,64 @@
+"""Decoding: container time stamps, dropped and repeated frames, bad files."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from vision.errors import VideoError
+from vision.render import Degradations
+from vision.video import VideoWriter, dropped_frames, iter_frames, probe_video
+
+
+def test_frames_carry_the_container_time_stamps(render_clip) -> None:
+    truth = render_clip(Degradations(noise_sigma=2.0), n_frames=15)
+    frames = list(iter_frames(truth.path))
+    assert [f.index for f in frames] == list(range(15))
+    # mp4v at 30 fps: stamps are k/30 s to the container's millisecond rounding
+    np.testing.assert_allclose([f.time for f in frames], truth.time, atol=1e-3)
+    assert frames[0].image.shape == (240, 320, 3)
+    info = probe_video(truth.path)
+    assert (info.width, info.height, info.fps, info.frame_count) == (320, 240, 30.0, 15)
+
+
+def test_repeated_frames_are_flagged(render_clip) -> None:
+    truth = render_clip(Degradations(noise_sigma=3.0, duplicate_after=(4, 9)), n_frames=15)
+    flags = [f.duplicate for f in iter_frames(truth.path)]
+    np.testing.assert_array_equal(flags, truth.duplicate)
+    assert sum(flags) == 2
+
+
+def test_dropped_frames_from_irregular_stamps() -> None:
+    # the rotating-AprilTag clip's pattern: a 30 ms sensor period with steps of 60 and 90 ms
+    stamps = np.cumsum([0.0, 0.03, 0.03, 0.06, 0.03, 0.09, 0.03, 0.03])
+    np.testing.assert_array_equal(dropped_frames(stamps), [0, 0, 0, 1, 0, 2, 0, 0])
+    assert dropped_frames(np.arange(10) / 25.0).sum() == 0
+
+
+def test_missing_file(tmp_path) -> None:
+    with pytest.raises(
+        VideoError, match=r"nothere\.mp4: expected a video file, found no such file"
+    ):
+        probe_video(tmp_path / "nothere.mp4")
+
+
+def test_unreadable_file(tmp_path) -> None:
+    path = tmp_path / "junk.mp4"
+    path.write_bytes(b"this is not a video" * 100)
+    with pytest.raises(VideoError, match=r"junk\.mp4: expected a video OpenCV/FFmpeg can decode"):
+        list(iter_frames(path))
+
+
+def test_empty_file(tmp_path) -> None:
+    path = tmp_path / "empty.mp4"
+    path.write_bytes(b"")
+    with pytest.raises(VideoError, match=r"empty\.mp4"):
+        list(iter_frames(path))
+
+
+def test_writer_checks_the_frame_size(tmp_path) -> None:
+    with (
+        VideoWriter(tmp_path / "w.mp4", 10.0, (32, 24)) as writer,
+        pytest.raises(VideoError, match=r"expected frames of \(32, 24\), found \(24, 32\)"),
+    ):
+        writer.write(np.zeros((32, 24, 3), np.uint8))

@@ -1,0 +1,104 @@
+"""Tracking options and the per-frame result of a tracked video."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ingest.recording import Provenance, Trace
+from vision.errors import TrackConfigError
+from vision.geometry import PlaneMapping
+
+MARKER_KINDS = ("shapes", "aruco")
+# Marker sizes [px] tried on a frame when the size is not given: about 1.4x apart, so every
+# size is within the 0.5x..2x band that one setting accepts.
+AUTO_MARKER_SIZES = (6.0, 9.0, 13.0, 19.0, 27.0, 38.0, 54.0, 76.0, 108.0)
+
+
+@dataclass(frozen=True)
+class TrackConfig:
+    """How to track a video.
+
+    Parameters
+    ----------
+    markers : "shapes" (circle and cross on the cam, a square per follower) or "aruco"
+        (ArUco or AprilTag fiducials of ``dictionary``).
+    dictionary : cv2.aruco dictionary name for ``markers="aruco"``, e.g. "DICT_APRILTAG_16h5".
+    cam_id : fiducial id on the cam; None takes the first id seen.
+    datum_ids : two fiducial ids whose centres define the datum line; None uses the image x axis.
+    marker_size_px : drawn marker side [px]; None finds it on the first frame with markers.
+    roi : (x, y, width, height) [px] searched; None is the whole frame.
+    gate_px : association gate [px]; None is one marker size (tracking.GATE_SIZES).
+    max_misses : frames a marker may be missing before it is searched for in the whole ROI.
+    mapping : undistortion and plane homography applied to marker positions.
+    """
+
+    markers: str = "shapes"
+    dictionary: str = "DICT_4X4_50"
+    cam_id: int | None = None
+    datum_ids: tuple[int, int] | None = None
+    marker_size_px: float | None = None
+    roi: tuple[int, int, int, int] | None = None
+    gate_px: float | None = None
+    max_misses: int = 5
+    mapping: PlaneMapping = field(default_factory=PlaneMapping)
+
+    def __post_init__(self) -> None:
+        if self.markers not in MARKER_KINDS:
+            raise TrackConfigError(
+                f"markers must be one of {', '.join(MARKER_KINDS)}, found '{self.markers}'"
+            )
+        if self.roi is not None and (len(self.roi) != 4 or min(self.roi[2:]) <= 0):
+            raise TrackConfigError(
+                f"roi must be (x, y, width, height) with width, height > 0, found {self.roi}"
+            )
+        if self.marker_size_px is not None and self.marker_size_px <= 0:
+            raise TrackConfigError(f"marker_size_px must be positive, found {self.marker_size_px}")
+        if self.max_misses < 0:
+            raise TrackConfigError(f"max_misses must be >= 0, found {self.max_misses}")
+
+
+@dataclass(frozen=True)
+class TrackResult:
+    """Per-frame cam angle of one video; gaps have NaN angle and sigma and zero confidence.
+
+    ``positions`` holds the marker centroids [px] per frame and identity (NaN when missing),
+    in the order of ``names``. ``dropped_before`` counts frames the container skipped before
+    each frame; ``duplicate`` flags repeated frames (never counted as measurements).
+    """
+
+    path: str
+    fps: float
+    time: np.ndarray  # [s]
+    angle: np.ndarray  # [rad]
+    sigma: np.ndarray  # [rad]
+    confidence: np.ndarray  # [1]
+    duplicate: np.ndarray  # bool
+    dropped_before: np.ndarray  # int
+    names: tuple[str, ...]
+    positions: np.ndarray  # (frames, markers, 2) [px]
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def tracked(self) -> np.ndarray:
+        """Frames with a valid angle."""
+        return np.isfinite(self.angle)
+
+    @property
+    def fraction_tracked(self) -> float:
+        return float(self.tracked.mean()) if self.angle.size else 0.0
+
+    @property
+    def gaps(self) -> list[tuple[int, int]]:
+        """(first, last) frame index of each run of untracked frames."""
+        bad = ~self.tracked
+        edges = np.flatnonzero(np.diff(np.r_[0, bad.astype(np.int8), 0]))
+        return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+    def to_trace(self, provenance: Provenance) -> Trace:
+        """The tracked frames as an ``angle`` Trace with sigma; gap frames are left out."""
+        keep = self.tracked
+        return Trace(
+            "angle", "rad", self.time[keep], self.angle[keep], provenance, self.sigma[keep]
+        )

@@ -1,0 +1,239 @@
+"""Marker detection on one image: drawn shapes by contour geometry, fiducials via cv2.aruco.
+
+Pure functions of an image array; nothing here opens a file. Coordinates are image pixels
+(x right, y down) of the full frame, with ``offset`` added when a sub-image is given.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from vision.errors import TrackConfigError
+
+CIRCLE, CROSS, SQUARE = "circle", "cross", "square"
+SHAPE_KINDS = (CIRCLE, CROSS, SQUARE)
+
+# Area / min-area-rectangle area ("rect fill"): square 1, disc pi/4, cross with arms a third of
+# its span 5/9. Area / min-enclosing-circle area ("disc fill"): disc 1, square and cross 2/pi.
+# Class limits sit half-way between prototypes; blur rounds square corners, so squares are told
+# from discs by the disc fill (which blur hardly moves for a disc), not by the rect fill.
+DISC_FILL_CIRCLE_MIN = 0.82
+RECT_FILL_SQUARE_MIN = 0.80
+# Area / convex-hull area: discs and squares are convex (1, but a 14 px square turned by ~10
+# degrees has a jagged pixel contour: 0.91 measured), an ideal cross 5/7, which 1 px of blur
+# raises to 0.84 at 14 px. The limit sits between the two.
+SOLIDITY_CONVEX_MIN = 0.88
+RECT_FILL_CROSS = (0.40, 0.86)
+# Blur makes a small cross nearly convex (solidity 0.89, rect fill 0.83 at 1 px blur on 14 px):
+# its inner corners still notch the hull by >= 0.089 sizes, a jagged or blurred square's by
+# <= 0.066 (sharp) to 0.09 (1.5 px blur), measured; only blobs with rect fill under
+# RECT_FILL_SQUARE_SURE (squares fill >= 0.88) are asked.
+DEFECT_CROSS = 0.08
+RECT_FILL_SQUARE_SURE = 0.88
+# A drawn marker is about as wide as it is tall; a rectangle of aspect > 1.35 is something else.
+ASPECT_MAX = 1.35
+# Adaptive threshold: a pixel is ink when darker than its neighbourhood mean by this [grey levels].
+INK_CONTRAST = 12
+# Ring of pixels [px] around a contour used for the intensity-weighted sub-pixel centroid.
+CENTROID_PAD = 2
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One marker candidate in one frame."""
+
+    kind: str  # "circle", "cross", "square" or "fiducial"
+    x: float  # sub-pixel centroid [px]
+    y: float  # [px]
+    area: float  # contour area [px^2]
+    size: float  # side of the min-area rectangle, mean of both [px]
+    quality: float  # 0..1: how closely the geometry matches the ideal shape
+    marker_id: int = -1  # fiducial id, -1 for drawn shapes
+    corners: np.ndarray | None = None  # fiducial corners (4, 2) [px], OpenCV order
+
+
+def _defect_depth(contour: np.ndarray) -> float:
+    """Deepest notch of a contour below its convex hull [px] (a cross's inner corners)."""
+    if len(contour) < 4:
+        return 0.0
+    hull = cv2.convexHull(contour, returnPoints=False)
+    try:
+        defects = cv2.convexityDefects(contour, hull)
+    except cv2.error:  # self-intersecting pixel contours
+        return 0.0
+    return 0.0 if defects is None or defects.size == 0 else float(defects[..., 3].max()) / 256.0
+
+
+def _classify(contour: np.ndarray, area: float, size: float) -> tuple[str | None, float]:
+    """Return (kind, quality in 0..1) of a contour from its fills, solidity, notches and aspect."""
+    (_, _), (rw, rh), _ = cv2.minAreaRect(contour)
+    _, radius = cv2.minEnclosingCircle(contour)
+    hull = cv2.contourArea(cv2.convexHull(contour))
+    if rw <= 0 or rh <= 0 or hull <= 0 or max(rw, rh) / min(rw, rh) > ASPECT_MAX:
+        return None, 0.0
+    rect_fill, disc_fill, solidity = area / (rw * rh), area / (np.pi * radius**2), area / hull
+    lo, hi = RECT_FILL_CROSS
+    notched = rect_fill < RECT_FILL_SQUARE_SURE and _defect_depth(contour) >= DEFECT_CROSS * size
+    if solidity >= SOLIDITY_CONVEX_MIN and not notched:
+        if disc_fill >= DISC_FILL_CIRCLE_MIN:
+            # a digitised disc fills ~0.95 of its enclosing circle
+            return CIRCLE, float(np.clip((disc_fill - DISC_FILL_CIRCLE_MIN) / 0.13, 0, 1))
+        if rect_fill >= RECT_FILL_SQUARE_MIN:
+            return SQUARE, float(np.clip((rect_fill - RECT_FILL_SQUARE_MIN) / 0.15, 0, 1))
+        return None, 0.0
+    if lo <= rect_fill <= hi and disc_fill < DISC_FILL_CIRCLE_MIN:
+        return CROSS, float(np.clip(1.0 - abs(solidity - 5.0 / 7.0) / 0.25, 0, 1))
+    return None, 0.0
+
+
+def _weighted_centroid(gray: np.ndarray, contour: np.ndarray) -> tuple[float, float] | None:
+    """Darkness-weighted centroid inside the contour dilated by CENTROID_PAD pixels."""
+    x0, y0, w, h = cv2.boundingRect(contour)
+    pad = CENTROID_PAD + 1
+    xa, ya = max(x0 - pad, 0), max(y0 - pad, 0)
+    xb, yb = min(x0 + w + pad, gray.shape[1]), min(y0 + h + pad, gray.shape[0])
+    patch = gray[ya:yb, xa:xb].astype(np.float32)
+    mask = np.zeros(patch.shape, np.uint8)
+    cv2.drawContours(mask, [contour - (xa, ya)], -1, 255, -1)
+    inside = cv2.dilate(mask, np.ones((2 * CENTROID_PAD + 1,) * 2, np.uint8)) > 0
+    outside = ~inside
+    if not outside.any():
+        return None
+    background = float(np.median(patch[outside]))
+    weight = np.where(inside, np.maximum(background - patch, 0.0), 0.0).astype(np.float32)
+    moments = cv2.moments(weight)
+    if moments["m00"] <= 0.0:
+        return None
+    return xa + moments["m10"] / moments["m00"], ya + moments["m01"] / moments["m00"]
+
+
+def _touches_border(contour: np.ndarray, shape: tuple[int, ...]) -> bool:
+    """A blob cut by the (sub-)image border is partial: its centroid would be biased."""
+    x, y, w, h = cv2.boundingRect(contour)
+    return x <= 0 or y <= 0 or x + w >= shape[1] or y + h >= shape[0]
+
+
+def ink_mask(gray: np.ndarray, marker_size: float) -> np.ndarray:
+    """Binary mask of pixels darker than their neighbourhood (robust to uneven light)."""
+    block = int(2 * round(1.5 * marker_size) + 1)
+    return cv2.adaptiveThreshold(
+        gray, 255, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV, max(block, 3), INK_CONTRAST
+    )
+
+
+def detect_shapes(
+    gray: np.ndarray,
+    marker_size: float,
+    offset: tuple[float, float] = (0.0, 0.0),
+) -> list[Detection]:
+    """Find drawn circles, crosses and squares (filled or outlined) in a grey image.
+
+    Parameters
+    ----------
+    gray : 2-D uint8 image (or a sub-image of a frame).
+    marker_size : expected marker side [px]; blobs outside 0.5..2 times it are ignored.
+    offset : (x, y) [px] of the sub-image's top-left corner in the frame.
+
+    Returns
+    -------
+    list of Detection, centroids in frame coordinates.
+    """
+    if marker_size <= 0:
+        raise TrackConfigError(f"marker_size must be positive [px], found {marker_size}")
+    mask = ink_mask(gray, marker_size)
+    lo, hi = (0.5 * marker_size) ** 2 * 0.5, (2.0 * marker_size) ** 2
+    found = []
+    # CCOMP: outer boundaries at the top level, so a marker inside a hole of another ink region
+    # (the dark table around the cam) is still an outer boundary; holes (parent >= 0) are skipped
+    contours, hierarchy = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_SIMPLE)
+    for contour, links in zip(contours, hierarchy[0] if hierarchy is not None else [], strict=True):
+        area = cv2.contourArea(contour)
+        if links[3] >= 0 or not lo <= area <= hi or _touches_border(contour, gray.shape):
+            continue
+        kind, quality = _classify(contour, area, marker_size)
+        if kind is None:
+            continue
+        centre = _weighted_centroid(gray, contour)
+        if centre is None:
+            continue
+        (_, _), (rw, rh), _ = cv2.minAreaRect(contour)
+        found.append(
+            Detection(
+                kind, centre[0] + offset[0], centre[1] + offset[1], area, 0.5 * (rw + rh), quality
+            )
+        )
+    return found
+
+
+def aruco_dictionary(name: str) -> cv2.aruco.Dictionary:
+    """The predefined dictionary ``name``, e.g. "DICT_4X4_50" or "DICT_APRILTAG_16h5"."""
+    code = getattr(cv2.aruco, name, None) if name.startswith("DICT_") else None
+    if not isinstance(code, int):
+        known = sorted(n for n in dir(cv2.aruco) if n.startswith("DICT_"))
+        raise TrackConfigError(f"unknown marker dictionary '{name}'; known: {', '.join(known)}")
+    return cv2.aruco.getPredefinedDictionary(code)
+
+
+def make_fiducial_detector(name: str) -> cv2.aruco.ArucoDetector:
+    """An ArUco/AprilTag detector refining corners by fitting lines to the marker edges.
+
+    Contour refinement reproduces the original ArUco library's corners (paroj_aruco test
+    data: 0.12 px RMS, against 0.54 px for the corner-window method).
+    """
+    parameters = cv2.aruco.DetectorParameters()
+    parameters.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_CONTOUR
+    return cv2.aruco.ArucoDetector(aruco_dictionary(name), parameters)
+
+
+def detect_fiducials(
+    gray: np.ndarray,
+    detector: cv2.aruco.ArucoDetector,
+    offset: tuple[float, float] = (0.0, 0.0),
+) -> list[Detection]:
+    """Find fiducials; each Detection carries its id and corners in frame coordinates."""
+    corners, ids, _ = detector.detectMarkers(gray)
+    found = []
+    if ids is None:
+        return found
+    for quad, marker_id in zip(corners, ids.ravel(), strict=True):
+        points = quad.reshape(4, 2).astype(np.float64) + np.asarray(offset)
+        centre = points.mean(axis=0)
+        area = float(cv2.contourArea(points.astype(np.float32)))
+        side = float(np.sqrt(max(area, 0.0)))
+        found.append(
+            Detection(
+                "fiducial",
+                float(centre[0]),
+                float(centre[1]),
+                area,
+                side,
+                1.0,
+                int(marker_id),
+                points,
+            )
+        )
+    return found
+
+
+def fiducial_angle(corners: np.ndarray) -> tuple[float, float]:
+    """In-plane angle of a fiducial [rad], counter-clockwise as seen in the image, and its 1-sigma.
+
+    The marker's x axis is estimated four times: from edges 0->1 and 3->2, and from edges
+    3->0 and 2->1 turned by -90 degrees. The angle is their circular mean; sigma is their
+    scatter divided by sqrt(4). The 3-D pose is not used, so a marker facing the camera
+    squarely does not flip.
+    """
+    c = np.asarray(corners, dtype=np.float64).reshape(4, 2)
+    edges = np.array([c[1] - c[0], c[2] - c[3], c[0] - c[3], c[1] - c[2]])
+    # image y points down: counter-clockwise as seen means atan2(-dy, dx)
+    angles = np.arctan2(-edges[:, 1], edges[:, 0])
+    angles[2:] -= np.pi / 2.0
+    mean = float(np.angle(np.exp(1j * angles).mean()))
+    spread = np.angle(np.exp(1j * (angles - mean)))
+    side = float(np.mean(np.linalg.norm(edges, axis=1)))
+    # floor: corner positions are no better than the 1/sqrt(12) px of pixel quantisation
+    floor = np.sqrt(2.0 / 12.0) / side / 2.0
+    return mean, float(max(np.std(spread, ddof=1) / 2.0, floor))

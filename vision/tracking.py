@@ -1,0 +1,235 @@
+"""Marker identity across frames: constant-velocity prediction, gating and assignment.
+
+Pure numerics on Detections. A marker not matched inside its gate is missing in that frame
+(a gap); nothing is interpolated. Identities of same-kind markers (the two follower squares)
+are kept by the prediction, not by their order in the image.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from vision.markers import CIRCLE, CROSS, SQUARE, Detection
+
+# Default layout of DESIGN.md: a circle and a cross on the cam, a square on each follower.
+SHAPE_LAYOUT = (("circle", CIRCLE), ("cross", CROSS), ("square_0", SQUARE), ("square_1", SQUARE))
+# The two ends of the cam line and of the datum line are further apart than this many marker
+# sizes in any real layout (the angle error grows as 1 / separation).
+LAYOUT_MIN_SEPARATION = 3.0
+# Default gate radius in marker sizes: the constant-velocity prediction misses a marker turning
+# at radius r and rate w by about r w^2 dt^2 (one size at 14 px markers, r = 57 px and
+# 0.5 rad per frame); a miss in the window is searched for again in the whole ROI.
+GATE_SIZES = 1.0
+# Search window beyond the gate, in marker sizes: the marker itself (0.71 sizes from its centre)
+# plus room for the local-mean threshold.
+WINDOW_MARGIN_SIZES = 1.2
+# Gain of the velocity update (alpha-beta filter, alpha = 1): 0.5 follows a change of speed in a
+# couple of frames while halving the centroid noise passed on to the prediction.
+VELOCITY_GAIN = 0.5
+# A detection whose area differs from the track's by more than this fraction is another blob
+# (or a partly occluded marker, whose centroid would be biased): rejected. A blurred 14 px
+# cross's thresholded area swings by +-15 % with its orientation (99-129 px^2 measured).
+AREA_TOLERANCE = 0.40
+# Weight of a new area in the running area of a track.
+AREA_GAIN = 0.1
+# Re-acquisition after loss: squares are searched within this many marker sizes of their last
+# position, since followers only slide along their guides.
+REACQUIRE_SIZES = 4.0
+
+
+@dataclass
+class Track:
+    """State of one marker identity."""
+
+    name: str
+    kind: str
+    x: float
+    y: float
+    area: float
+    size: float
+    vx: float = 0.0
+    vy: float = 0.0
+    misses: int = 0
+
+    def predicted(self) -> tuple[float, float]:
+        steps = self.misses + 1
+        return self.x + steps * self.vx, self.y + steps * self.vy
+
+
+class ShapeTracker:
+    """Keep the identities of the drawn markers of ``SHAPE_LAYOUT`` from frame to frame.
+
+    Parameters
+    ----------
+    gate_px : gate radius [px] around the prediction; None sets it to GATE_SIZES marker sizes.
+    max_misses : frames a marker may be missing before it is lost and re-acquired.
+    """
+
+    def __init__(self, gate_px: float | None = None, max_misses: int = 5) -> None:
+        self.gate_px = gate_px
+        self.max_misses = max_misses
+        self.tracks: dict[str, Track] = {}
+        # cam turn per frame [rad, image axes] and the frame count since circle and cross were
+        # last both found: the cam markers are predicted by turning about the cam line's middle
+        self.cam_rate: float | None = None
+        self._cam_phase: float | None = None
+        self._frames_since_cam = 0
+        self._cam_middle = (0.0, 0.0)
+
+    @property
+    def initialised(self) -> bool:
+        return bool(self.tracks)
+
+    @property
+    def lost(self) -> bool:
+        """True until initialised, and while any marker has been missing too long."""
+        return not self.tracks or any(t.misses > self.max_misses for t in self.tracks.values())
+
+    def gate(self, track: Track) -> float:
+        base = self.gate_px if self.gate_px is not None else GATE_SIZES * track.size
+        return base * (1 + track.misses)
+
+    def windows(self) -> list[tuple[float, float, float]]:
+        """(x, y, half-width) [px] of the image windows to search in the next frame."""
+        out = []
+        for track in self.tracks.values():
+            px, py = self.predicted(track)
+            # a marker reaches 0.71 sizes from its centre; the threshold needs a little margin
+            out.append((px, py, self.gate(track) + WINDOW_MARGIN_SIZES * track.size))
+        return out
+
+    def initialise(self, detections: Sequence[Detection]) -> bool:
+        """Start tracks from one frame holding a circle, a cross and two squares.
+
+        The best-matching shape of each kind is taken; ``square_0`` is the left one (smaller x),
+        so the datum line runs from the left follower to the right one.
+        """
+        best = {}
+        for kind in (CIRCLE, CROSS):
+            of_kind = [d for d in detections if d.kind == kind]
+            if not of_kind:
+                return False
+            best[kind] = max(of_kind, key=lambda d: d.quality)
+        squares = sorted((d for d in detections if d.kind == SQUARE), key=lambda d: -d.quality)
+        if len(squares) < 2:
+            return False
+        left, right = sorted(squares[:2], key=lambda d: d.x)
+        size = float(np.median([best[CIRCLE].size, best[CROSS].size, left.size, right.size]))
+        for a, b in ((best[CIRCLE], best[CROSS]), (left, right)):
+            if np.hypot(a.x - b.x, a.y - b.y) < LAYOUT_MIN_SEPARATION * size:
+                return False  # the marker lines need length to give an angle: not this layout
+        chosen = {"circle": best[CIRCLE], "cross": best[CROSS], "square_0": left, "square_1": right}
+        self.tracks = {
+            name: Track(
+                name, kind, chosen[name].x, chosen[name].y, chosen[name].area, chosen[name].size
+            )
+            for name, kind in SHAPE_LAYOUT
+        }
+        return True
+
+    def _cost(self, tracks: list[Track], candidates: list[Detection], wide: bool) -> np.ndarray:
+        """Distances to the predictions, inf outside the gate or for a foreign area."""
+        cost = np.full((len(tracks), len(candidates)), np.inf)
+        for i, track in enumerate(tracks):
+            px, py = self.predicted(track)
+            lost = track.misses > self.max_misses
+            if lost:
+                px, py = track.x, track.y
+            gate = self.gate(track)
+            if lost:
+                gate = REACQUIRE_SIZES * track.size if track.kind == SQUARE else np.inf
+            elif wide and track.kind == SQUARE:
+                gate = max(gate, REACQUIRE_SIZES * track.size)
+            for j, det in enumerate(candidates):
+                distance = np.hypot(det.x - px, det.y - py)
+                area_ok = abs(det.area - track.area) <= AREA_TOLERANCE * track.area
+                if distance <= gate and area_ok:
+                    cost[i, j] = distance
+        return cost
+
+    def update(self, detections: Iterable[Detection]) -> dict[str, Detection | None]:
+        """Assign this frame's detections to the tracks and advance them; None marks a miss."""
+        matched = self.match(detections)
+        self.commit(matched)
+        return matched
+
+    def predicted(self, track: Track) -> tuple[float, float]:
+        """Position [px] expected in the next frame.
+
+        Circle and cross turn with the cam: they are turned about the middle of the cam line by
+        the last turn rate (a straight-line prediction would miss by r w^2 dt^2 per frame);
+        the squares slide along their guides and get the constant-velocity prediction.
+        """
+        if track.kind not in (CIRCLE, CROSS) or self.cam_rate is None:
+            return track.predicted()
+        mx, my = self._cam_middle
+        turn = self.cam_rate * (track.misses + 1)  # the track's position is misses frames old
+        dx, dy = track.x - mx, track.y - my
+        cos, sin = np.cos(turn), np.sin(turn)
+        return mx + cos * dx - sin * dy, my + sin * dx + cos * dy
+
+    def commit(self, matched: dict[str, Detection | None]) -> None:
+        """Advance every track with its match of this frame (None: missing)."""
+        for name, det in matched.items():
+            self._advance(self.tracks[name], det)
+        if matched.get("circle") is None or matched.get("cross") is None:
+            self._frames_since_cam += 1
+            return
+        circle, cross = matched["circle"], matched["cross"]
+        phase = float(np.arctan2(cross.y - circle.y, cross.x - circle.x))
+        if self._cam_phase is not None and self._frames_since_cam <= self.max_misses:
+            step = (phase - self._cam_phase + np.pi) % (2.0 * np.pi) - np.pi
+            self.cam_rate = step / (self._frames_since_cam + 1)
+        self._cam_phase, self._frames_since_cam = phase, 0
+        self._cam_middle = (0.5 * (circle.x + cross.x), 0.5 * (circle.y + cross.y))
+
+    def match(
+        self, detections: Iterable[Detection], wide: bool = False
+    ) -> dict[str, Detection | None]:
+        """Assign detections to tracks without changing any state; None marks a miss.
+
+        ``wide`` widens the squares' gates to REACQUIRE_SIZES (for a second look in the whole
+        ROI): followers accelerate hard when the cam turns fast, and they are far apart.
+        """
+        detections = list(detections)
+        matched: dict[str, Detection | None] = {name: None for name in self.tracks}
+        for kind in (CIRCLE, CROSS, SQUARE):
+            tracks = [t for t in self.tracks.values() if t.kind == kind]
+            candidates = [d for d in detections if d.kind == kind]
+            if not tracks or not candidates:
+                continue
+            cost = self._cost(tracks, candidates, wide)
+            finite = np.where(np.isfinite(cost), cost, 1e12)
+            rows, cols = linear_sum_assignment(finite)
+            for i, j in zip(rows, cols, strict=True):
+                if np.isfinite(cost[i, j]):
+                    matched[tracks[i].name] = candidates[j]
+        return matched
+
+    def _advance(self, track: Track, det: Detection | None) -> None:
+        if det is None:
+            track.misses += 1
+            return
+        if track.misses > self.max_misses:
+            track.vx = track.vy = 0.0  # re-acquired: the old speed says nothing
+        else:
+            px, py = track.predicted()
+            steps = track.misses + 1
+            track.vx += VELOCITY_GAIN * (det.x - px) / steps
+            track.vy += VELOCITY_GAIN * (det.y - py) / steps
+        track.x, track.y, track.misses = det.x, det.y, 0
+        track.area += AREA_GAIN * (det.area - track.area)
+        track.size += AREA_GAIN * (det.size - track.size)
+
+
+def dedupe(detections: Iterable[Detection], radius: float = 1.0) -> list[Detection]:
+    """Drop detections of the same kind closer than ``radius`` [px] to one already kept."""
+    kept: list[Detection] = []
+    for det in detections:
+        if all(k.kind != det.kind or np.hypot(k.x - det.x, k.y - det.y) >= radius for k in kept):
+            kept.append(det)
+    return kept

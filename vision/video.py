@@ -1,0 +1,221 @@
+"""Video decoding and encoding at the edge: the only module that opens video files.
+
+Frames come with their container time stamps (``CAP_PROP_POS_MSEC``). Dropped frames show as
+a time step of about two or more frame periods; a duplicated frame is a decoded image almost
+identical to the one before (a real sensor never repeats its noise) or a repeated stamp.
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+from collections import deque
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from vision.errors import VideoError
+
+# A step of more than 1.5 periods cannot be jitter of one frame: at least one frame is missing.
+DROP_FACTOR = 1.5
+# Repeated frames: a decoded frame whose mean absolute difference from the previous one is
+# below DUPLICATE_RATIO times the median difference of the last DUPLICATE_MEMORY frames repeats
+# it. Measured on mp4v/JPEG renders: a re-encoded repeat differs by 0.01-0.04 of the typical
+# difference, a new frame by >= 0.09 once the sensor's noise survives compression. A noise-free
+# (or denoised) stream of a still cam looks repeated: those frames become flagged gaps, never
+# silently repeated measurements. An exact repeat (difference 0) is always one.
+DUPLICATE_RATIO = 0.05
+DUPLICATE_MEMORY = 31
+# Frames decoded ahead by the decoder thread (bounded: frames are streamed, never all held).
+PREFETCH = 4
+
+
+@dataclass(frozen=True)
+class VideoInfo:
+    """What the container says about a video."""
+
+    path: str
+    width: int  # [px]
+    height: int  # [px]
+    fps: float  # nominal frames per second [1/s]
+    frame_count: int | None  # None when the container does not say
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One decoded frame with its time stamp and timing flags."""
+
+    index: int  # position in decoding order, from 0
+    time: float  # container time stamp [s]
+    image: np.ndarray  # BGR, uint8, (height, width, 3)
+    duplicate: bool  # same image (DUPLICATE_RATIO) or time stamp as the previous frame
+
+
+def _open(path: str | Path) -> tuple[cv2.VideoCapture, VideoInfo]:
+    path = Path(path)
+    if not path.is_file():
+        raise VideoError(path, "expected a video file, found no such file")
+    capture = cv2.VideoCapture(str(path))
+    if not capture.isOpened():
+        raise VideoError(
+            path, "expected a video OpenCV/FFmpeg can decode, found an unreadable file"
+        )
+    count = int(capture.get(cv2.CAP_PROP_FRAME_COUNT))
+    info = VideoInfo(
+        path=str(path),
+        width=int(capture.get(cv2.CAP_PROP_FRAME_WIDTH)),
+        height=int(capture.get(cv2.CAP_PROP_FRAME_HEIGHT)),
+        fps=float(capture.get(cv2.CAP_PROP_FPS)),
+        frame_count=count if count > 0 else None,
+    )
+    return capture, info
+
+
+def probe_video(path: str | Path) -> VideoInfo:
+    """Return the container's description of ``path``.
+
+    Raises
+    ------
+    VideoError
+        If the file is missing or cannot be opened.
+    """
+    capture, info = _open(path)
+    capture.release()
+    return info
+
+
+def dropped_frames(time: np.ndarray) -> np.ndarray:
+    """Frames estimated missing before each frame, from container time stamps [s].
+
+    The frame period is the median time step (phones write variable-rate files whose average
+    rate is not the sensor's); a step of k periods (k > DROP_FACTOR) means k - 1 missing frames.
+    """
+    time = np.asarray(time, dtype=np.float64)
+    out = np.zeros(time.size, dtype=int)
+    if time.size < 3:
+        return out
+    steps = np.diff(time)
+    period = float(np.median(steps[steps > 0])) if np.any(steps > 0) else 0.0
+    if period <= 0:
+        return out
+    missing = np.where(steps > DROP_FACTOR * period, np.maximum(np.round(steps / period) - 1, 1), 0)
+    out[1:] = missing.astype(int)
+    return out
+
+
+def _mean_abs_difference(image: np.ndarray, previous: np.ndarray | None) -> float:
+    if previous is None or image.shape != previous.shape:
+        return np.inf
+    # every 4th row (a strided view, no copy): a repeat is one everywhere, a new frame's noise
+    # and motion show on any rows
+    rows, rows_previous = image[::4], previous[::4]
+    return cv2.norm(rows, rows_previous, cv2.NORM_L1) / rows.size
+
+
+def _decode(capture: cv2.VideoCapture, out: queue.Queue, stop: threading.Event) -> None:
+    """Decoder thread: put (image, stamp [s]) pairs, then None; OpenCV releases the GIL."""
+    try:
+        while not stop.is_set():
+            ok, image = capture.read()
+            if not ok:
+                break
+            item = (image, capture.get(cv2.CAP_PROP_POS_MSEC) / 1000.0)
+            while not stop.is_set():
+                try:
+                    out.put(item, timeout=0.1)
+                    break
+                except queue.Full:
+                    continue
+    finally:
+        out.put(None)
+
+
+def _decoded(capture: cv2.VideoCapture) -> Iterator[tuple[np.ndarray, float]]:
+    """Decode ahead in a thread, at most PREFETCH frames: decoding overlaps the tracking."""
+    frames: queue.Queue = queue.Queue(maxsize=PREFETCH)
+    stop = threading.Event()
+    worker = threading.Thread(target=_decode, args=(capture, frames, stop), daemon=True)
+    worker.start()
+    try:
+        while (item := frames.get()) is not None:
+            yield item
+    finally:
+        stop.set()
+        while worker.is_alive():  # drain so the thread can finish its last put
+            try:
+                frames.get(timeout=0.1)
+            except queue.Empty:
+                continue
+        worker.join()
+
+
+def iter_frames(path: str | Path) -> Iterator[Frame]:
+    """Decode ``path`` frame by frame; at most PREFETCH + 2 frames are held at any time.
+
+    Raises
+    ------
+    VideoError
+        If the file cannot be opened or yields no frame at all.
+    """
+    capture, info = _open(path)
+    period = 1.0 / info.fps if info.fps > 0 else 0.0
+    previous: np.ndarray | None = None
+    previous_time = -np.inf
+    recent: deque[float] = deque(maxlen=DUPLICATE_MEMORY)
+    index = 0
+    try:
+        for image, stamp in _decoded(capture):
+            if not np.isfinite(stamp) or (stamp <= 0.0 and index > 0):
+                stamp = index * period  # containers without stamps: nominal timing
+            difference = _mean_abs_difference(image, previous)
+            typical = float(np.median(recent)) if recent else np.nan  # no reference yet
+            duplicate = (
+                stamp <= previous_time
+                or difference == 0.0
+                or (difference < DUPLICATE_RATIO * typical)
+            )
+            if np.isfinite(difference) and not duplicate:
+                recent.append(difference)
+            yield Frame(index, stamp, image, bool(duplicate))
+            previous, previous_time = image, max(stamp, previous_time)
+            index += 1
+    finally:
+        capture.release()
+    if index == 0:
+        raise VideoError(path, "expected at least one decodable frame, found none (empty video)")
+
+
+class VideoWriter:
+    """Write BGR frames to a video file (MPEG-4 part 2 in .mp4/.avi, MJPG in .avi if asked).
+
+    Use as a context manager; frames must all have the size given here.
+    """
+
+    def __init__(self, path: str | Path, fps: float, size: tuple[int, int], codec: str = "mp4v"):
+        self.path = Path(path)
+        self._writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*codec), fps, size)
+        if not self._writer.isOpened():
+            raise VideoError(
+                self.path, f"expected a writable video with codec '{codec}', open failed"
+            )
+        self.size = size
+
+    def write(self, image: np.ndarray) -> None:
+        """Append one BGR uint8 frame of shape (height, width, 3)."""
+        if image.shape[1::-1] != self.size:
+            raise VideoError(
+                self.path, f"expected frames of {self.size}, found {image.shape[1::-1]}"
+            )
+        self._writer.write(image)
+
+    def close(self) -> None:
+        self._writer.release()
+
+    def __enter__(self) -> VideoWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
