@@ -273,16 +273,19 @@ def _kinetics(xi, T_pred, latent, xi_h, xi_a, c, code):
     """
     ambient = c[AMBIENT]
     sigma_pred = _stress(code, xi, T_pred - ambient, c)
-    if xi_h * heating_shape(T_pred - sigma_pred / c[CA], c[AS], c[AF]) < xi - START_THRESHOLD:
-        z = _solve(True, 0.0, xi, xi, T_pred, latent, xi_h, c, code)
+    # the branch value at frozen (xi, sigma) brackets the root with xi: stress feedback and
+    # latent heat only hold the transformation back (the residual is increasing in z)
+    heating_candidate = xi_h * heating_shape(T_pred - sigma_pred / c[CA], c[AS], c[AF])
+    if heating_candidate < xi - START_THRESHOLD:
+        z = _solve(True, heating_candidate, xi, xi, T_pred, latent, xi_h, c, code)
         T = T_pred + latent * (z - xi)
         sigma = _stress(code, z, T - ambient, c)
         return z, T, sigma, xi_h, cooling_base_through(z, T - sigma / c[CM], c[MS], c[MF])
-    if (
-        xi_a + (1.0 - xi_a) * cooling_shape(T_pred - sigma_pred / c[CM], c[MS], c[MF])
-        > xi + START_THRESHOLD
-    ):
-        z = _solve(False, xi, 1.0, xi, T_pred, latent, xi_a, c, code)
+    cooling_candidate = xi_a + (1.0 - xi_a) * cooling_shape(
+        T_pred - sigma_pred / c[CM], c[MS], c[MF]
+    )
+    if cooling_candidate > xi + START_THRESHOLD:
+        z = _solve(False, xi, cooling_candidate, xi, T_pred, latent, xi_a, c, code)
         T = T_pred + latent * (z - xi)
         sigma = _stress(code, z, T - ambient, c)
         return z, T, sigma, heating_amplitude_through(z, T - sigma / c[CA], c[AS], c[AF]), xi_a
