@@ -45,7 +45,8 @@ def recording_table(recording: Recording, quality: dict | None = None) -> list[s
     for name, trace in recording.traces.items():
         report = check_timestamps(trace.time)
         flags = (quality or {}).get(name, {})
-        extra = "".join(f", {count} {what}" for what, count in flags.items() if count)
+        extra = "".join(f", {count} {what}" for what, count in flags.items()
+                        if isinstance(count, int) and count)  # fmt: skip
         lines.append(f"{name:<20} {trace.unit:<6} {report.n_samples:>8} {report.rate_hz:>9.4g} "
                      f"{trace.time[0]:>10.4g} {report.duration_s:>11.4g}  "
                      f"{report.summary()}{extra}")  # fmt: skip

@@ -31,6 +31,7 @@ from ingest.sensor_schema import (
     FORMAT_OPTIONS,
     SUPPORTED_FORMATS,
     TIME_FROM_FILE,
+    VIDEO,
     BridgeSpec,
     ChannelSpec,
     Sensor,
@@ -80,23 +81,26 @@ class Manifest(Schema):
                 )
         source: dict[str, str] = {}
         for sensor_name, sensor in self.sensors.items():
-            for channel in sensor.channels:
+            for channel in sensor.channel_names:
                 if channel in source:
+                    where = "" if sensor.format == VIDEO else f".channels.{channel}"
                     raise invalid(
                         f"channel '{channel}' is given by sensors '{source[channel]}' and "
                         f"'{sensor_name}'; each channel must come from one sensor",
-                        f"sensors.{sensor_name}.channels.{channel}",
+                        f"sensors.{sensor_name}{where}",
                     )
                 source[channel] = sensor_name
         check_protocol_channels(self.protocol, source, "protocol")
         for name, mode in self.sync.items():
             if mode == "auto":
                 kinds = protocol_kinds(self.protocol)
-                if not any(k in self.sensors[name].channels for k in kinds):
+                sensor = self.sensors[name]
+                if not any(k in sensor.channel_names for k in kinds):
+                    video = " (a video records the angle only); give the offset in s"
                     raise invalid(
                         f"auto alignment cross-correlates a recorded protocol channel "
                         f"({', '.join(kinds) or 'none'}) with the protocol; sensor '{name}' "
-                        "records none", f"sync.{name}",
+                        f"records none{video if sensor.format == VIDEO else ''}", f"sync.{name}",
                     )  # fmt: skip
         return self
 

@@ -4,11 +4,16 @@ and channel map (unit, scale, known-weight calibration, bridge, tare).
 Column locators by format: csv/tsv/mts/graphtec-gl/fluke/xlsx use the header text (xlsx also an
 Excel letter such as ``I``), lvm the header name or, without header, the 1-based position
 (``"2"``), tdms ``GROUP/CHANNEL``, mcap ``TOPIC:FIELD`` (dotted, ``[i]`` for array elements).
+
+A ``video`` sensor (an overhead camera) has no ``time`` or ``channels``: the tracker
+(`vision.pipeline.track_video`) gives the ``angle`` channel on the container's time stamps. It
+takes ``markers`` (shapes, the default, or aruco) and, with aruco, ``dictionary``.
 """
 
 from __future__ import annotations
 
 import codecs
+import difflib
 from typing import Annotated, Any, Literal
 
 from pydantic import BeforeValidator, Field, field_validator, model_validator
@@ -27,9 +32,14 @@ from ingest.schema_base import (
 )
 
 SUPPORTED_FORMATS: tuple[str, ...] = (
-    "csv", "tsv", "graphtec-gl", "mts", "lvm", "fluke", "xlsx", "tdms", "mcap",
+    "csv", "tsv", "graphtec-gl", "mts", "lvm", "fluke", "xlsx", "tdms", "mcap", "video",
 )  # fmt: skip
-"""Raw file formats with a reader in ``ingest.readers`` (video is read by ``vision``)."""
+"""Raw file formats: a reader in ``ingest.readers``, or the tracker of ``vision`` for video."""
+VIDEO = "video"
+VIDEO_KEYS: tuple[str, ...] = ("file", "format", "markers", "dictionary")
+"""Every key a video sensor takes."""
+VIDEO_CHANNEL = "angle"
+"""The channel a video sensor gives (the cam angle tracked from its markers)."""
 
 # Reading options each format accepts, besides file, format, time and channels.
 FORMAT_OPTIONS: dict[str, tuple[str, ...]] = {
@@ -42,8 +52,9 @@ FORMAT_OPTIONS: dict[str, tuple[str, ...]] = {
     "xlsx": ("sheet", "header_rows"),
     "tdms": (),
     "mcap": (),
+    VIDEO: ("markers", "dictionary"),
 }
-TIME_FROM_FILE: tuple[str, ...] = ("tdms", "mcap")
+TIME_FROM_FILE: tuple[str, ...] = ("tdms", "mcap", VIDEO)
 DATETIME = "datetime"
 """Time unit of a clock-time column (csv/tsv), parsed with the time's ``format``."""
 """Formats whose series carry their own time axis, so ``time:`` is not given."""
@@ -153,10 +164,16 @@ class ChannelSpec(Schema):
 
 
 class Sensor(Schema):
-    """One raw file: its format, reading options, time base and channel map."""
+    """One raw file: its format, reading options, time base and channel map.
+
+    ``channels`` is required for every format but video, which gives the ``angle`` channel
+    from its markers (see `channel_names`); ``markers`` and ``dictionary`` are video options.
+    """
 
     file: Name
-    format: Literal["csv", "tsv", "graphtec-gl", "mts", "lvm", "fluke", "xlsx", "tdms", "mcap"]
+    format: Literal[
+        "csv", "tsv", "graphtec-gl", "mts", "lvm", "fluke", "xlsx", "tdms", "mcap", "video"
+    ]
     delimiter: Char | None = None
     decimal: Char = "."
     header_rows: Annotated[int, Field(ge=0)] = 0
@@ -165,8 +182,10 @@ class Sensor(Schema):
     na_values: list[Annotated[str, BeforeValidator(integer_as_text)]] = []
     comment: Char | None = None
     sheet: Annotated[str, BeforeValidator(integer_as_text)] | None = None
+    markers: Literal["shapes", "aruco"] | None = None
+    dictionary: Text | None = None
     time: TimeSpec | None = None
-    channels: Annotated[dict[str, ChannelSpec], Field(min_length=1)]
+    channels: Annotated[dict[str, ChannelSpec], Field(min_length=1)] = {}
 
     @model_validator(mode="before")
     @classmethod
@@ -180,6 +199,8 @@ class Sensor(Schema):
                 f"format '{fmt}' is not supported yet; supported: {', '.join(SUPPORTED_FORMATS)}",
                 "format",
             )
+        if fmt == VIDEO:
+            return _video_keys(data)
         if fmt in FORMAT_OPTIONS:
             allowed = FORMAT_OPTIONS[fmt]
             for key in data:
@@ -224,6 +245,17 @@ class Sensor(Schema):
         return channels
 
     @model_validator(mode="after")
+    def _video_or_channels(self) -> Sensor:
+        # channels has a default only so that a video sensor may leave it out
+        if self.format != VIDEO and "channels" not in self.model_fields_set:
+            raise invalid("required key is missing", "channels")
+        if self.dictionary is not None and self.markers != "aruco":
+            raise invalid("only with markers: aruco", "dictionary")
+        if self.dictionary is not None:
+            _check_dictionary(self.dictionary)
+        return self
+
+    @model_validator(mode="after")
     def _marks_differ(self) -> Sensor:
         if (
             self.time is not None
@@ -234,3 +266,35 @@ class Sensor(Schema):
         if self.delimiter is not None and self.delimiter == self.decimal:
             raise invalid(f"decimal mark and delimiter are both '{self.decimal}'", "decimal")
         return self
+
+    @property
+    def channel_names(self) -> tuple[str, ...]:
+        """The canonical channels this sensor gives: its channel map, or ``angle`` for video."""
+        return (VIDEO_CHANNEL,) if self.format == VIDEO else tuple(self.channels)
+
+
+def _video_keys(data: dict[str, Any]) -> dict[str, Any]:
+    """Refuse every key a video sensor does not take, naming it; markers default to shapes."""
+    for key in data:
+        if key in VIDEO_KEYS:
+            continue
+        if key == "time":
+            problem = "format 'video' carries its own time axis (frame time stamps); remove time"
+        elif key == "channels":
+            problem = f"format 'video' gives the {VIDEO_CHANNEL} channel; remove channels"
+        else:
+            close = difflib.get_close_matches(str(key), VIDEO_KEYS, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            problem = f"not a key of format 'video'{hint}; its keys: {', '.join(VIDEO_KEYS)}"
+        raise invalid(problem, key)
+    return {"markers": "shapes", **data}
+
+
+def _check_dictionary(name: str) -> None:
+    """The ArUco/AprilTag dictionary must be one OpenCV knows (cv2 is imported only here)."""
+    import cv2
+
+    if not (name.startswith("DICT_") and isinstance(getattr(cv2.aruco, name, None), int)):
+        known = sorted(n for n in dir(cv2.aruco) if n.startswith("DICT_"))
+        raise invalid(f"unknown marker dictionary '{name}'; known: {', '.join(known)}",
+                      "dictionary")  # fmt: skip

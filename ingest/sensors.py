@@ -29,7 +29,7 @@ class SensorData:
 
     traces: dict[str, Trace]
     sigmas: dict[str, float]
-    quality: dict[str, dict[str, int]]
+    quality: dict[str, dict[str, int | float | str]]
     raw: RawFile
 
 

@@ -29,9 +29,11 @@ from ingest.manifest import (
     protocol_forms,
 )
 from ingest.recording import Recording, Trace
+from ingest.sensor_schema import VIDEO
 from ingest.sensors import SensorData, read_sensor
 from ingest.sync import sync_offsets
 from ingest.units import to_si
+from ingest.video_sensor import read_video_sensor
 
 MANIFEST_NAME = "session.yaml"
 
@@ -159,7 +161,8 @@ def load_session(folder_or_manifest: str | Path) -> Session:
         hashes.add(manifest_path)
         for name, sensor in manifest.sensors.items():
             path = (folder / sensor.file).resolve()
-            read[name] = read_sensor(name, sensor, path, hashes.start(path))
+            reader = read_video_sensor if sensor.format == VIDEO else read_sensor
+            read[name] = reader(name, sensor, path, hashes.start(path))
         hashes.pool = None  # protocol files are hashed in this thread
     step_inputs = {
         key: _protocol_data(spec, manifest_path, key, hashes)
@@ -168,7 +171,7 @@ def load_session(folder_or_manifest: str | Path) -> Session:
     offsets = sync_offsets(manifest, read, step_inputs)
     traces: dict[str, Trace] = {}
     sigmas: dict[str, float] = {}
-    quality: dict[str, dict[str, int]] = {}
+    quality: dict[str, dict[str, int | float | str]] = {}
     for name, data in read.items():
         offset = offsets[name]
         traces.update({c: t.shifted(offset) if offset else t for c, t in data.traces.items()})

@@ -19,7 +19,10 @@ from ingest.errors import DataFormatError
 from ingest.hx711_csv import read_hx711_log
 from ingest.kalman import ChannelSettings
 
-LOG = SHARED / "data/external/mvsivaselvan_CIE324-Swing-Project/calibration/LoadCellCalibrationData.txt"
+LOG = (
+    SHARED
+    / "data/external/mvsivaselvan_CIE324-Swing-Project/calibration/LoadCellCalibrationData.txt"
+)
 WEIGHTS_LB = np.array([0.0, 10.0, 20.0, 30.0, 40.0, 30.0, 20.0, 10.0, 0.0])  # SOURCES.md 3.2
 AUTHORS_COUNTS_PER_LB = 1000.0  # loadCellCal.m: "calibration factor 1lb/1000units"
 AUTHORS_RTOL = 0.05  # "about 1 lb per 1000 counts": checked by eye against 10 000-count grid lines

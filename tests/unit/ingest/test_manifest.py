@@ -141,12 +141,12 @@ def test_missing_raw_file_names_key_and_filename(tmp_path):
 
 
 def test_unsupported_format_is_named_before_its_other_keys(tmp_path):
-    camera = {"file": "log.csv", "format": "video", "markers": "shapes"}
-    error = error_of(tmp_path, changed(lambda m: m["sensors"].update(camera=camera)))
-    assert error.key == "sensors.camera.format"
+    scope = {"file": "log.csv", "format": "hdf5", "dataset": "/ch1"}
+    error = error_of(tmp_path, changed(lambda m: m["sensors"].update(scope=scope)))
+    assert error.key == "sensors.scope.format"
     assert error.problem == (
-        "format 'video' is not supported yet; supported: csv, tsv, graphtec-gl, mts, lvm, fluke, "
-        "xlsx, tdms, mcap"
+        "format 'hdf5' is not supported yet; supported: csv, tsv, graphtec-gl, mts, lvm, fluke, "
+        "xlsx, tdms, mcap, video"
     )
 
 
