@@ -15,14 +15,14 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
 from calib import __version__
+from calib.terminal import Progress, print_result, stdout_console
 
 if TYPE_CHECKING:
-    from calib.result import FitResult
+    pass
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -202,7 +202,7 @@ def _models(args: argparse.Namespace, command: str) -> int:
     if args.json:
         print(json.dumps(models, indent=1))
         return EXIT_OK
-    console = _console()
+    console = stdout_console()
     for m in models:
         console.print(f"[bold]{m['name']}[/bold] (seed {m['seed']}): {escape(m['description'])}")
         console.print(
@@ -243,13 +243,13 @@ def _simulate(args: argparse.Namespace, command: str) -> int:
     )
     for name, unit, lo, hi, last in summary_rows(run.simulation):
         table.add_row(name, unit, f"{lo:.5g}", f"{hi:.5g}", f"{last:.5g}")
-    _console().print(table)
+    stdout_console().print(table)
     if run.headlines:
         table = Table("seed experiment", "value", "unit", "paper", "source")
         for h in run.headlines:
             paper = "—" if h.paper is None else f"{h.paper:.5g}"
             table.add_row(escape(h.name), f"{h.value:.5g}", h.unit, paper, escape(h.source))
-        _console().print(table)
+        stdout_console().print(table)
     print(f"wrote {args.out}")
     return EXIT_OK
 
@@ -269,7 +269,7 @@ def _fit(args: argparse.Namespace, command: str) -> int:
         args.method, args.max_nfev, args.seed, args.emcee_walkers, args.emcee_steps,
         args.emcee_burn, args.profile_ci, args.workers,
     )  # fmt: skip
-    with _Progress(f"fitting {len(args.sessions)} session(s)") as progress:
+    with Progress(f"fitting {len(args.sessions)} session(s)") as progress:
         cleaning = CleaningChoice(not args.no_clean, not args.no_sensitivity)
         result = fit_sessions(
             args.sessions,
@@ -283,7 +283,7 @@ def _fit(args: argparse.Namespace, command: str) -> int:
         )
     atomic_write_text(args.out / "fit.json", result.to_json())
     write_report(result, args.out / "report.html")
-    _print_result(result)
+    print_result(result)
     print(f"wrote {args.out / 'fit.json'} and {args.out / 'report.html'}")
     return EXIT_OK if result.converged else EXIT_FAILED
 
@@ -300,7 +300,7 @@ def _track(args: argparse.Namespace, command: str) -> int:
     config = TrackConfig(markers=args.markers, dictionary=args.dictionary)
     with (
         warnings.catch_warnings(record=True) as caught,
-        _Progress(f"tracking {args.video.name}") as bar,
+        Progress(f"tracking {args.video.name}") as bar,
     ):
         warnings.simplefilter("always", TrackingWarning)
         result = track_video(args.video, config, progress=bar.update_frames)
@@ -344,78 +344,12 @@ def _report(args: argparse.Namespace, command: str) -> int:
 def _demo(args: argparse.Namespace, command: str) -> int:
     from calib.demo import EXAMPLES, run_demo
 
-    with _Progress("fitting the examples") as progress:
+    with Progress("fitting the examples") as progress:
         fits = run_demo(args.out, args.examples or EXAMPLES, progress.update_example, command)
     for fit in fits:
-        _print_result(fit.result, fit.truth)
+        print_result(fit.result, fit.truth)
     print(f"wrote {args.out / 'index.html'}")
     return EXIT_OK if all(f.result.converged for f in fits) else EXIT_FAILED
-
-
-class _Progress:
-    """A one-line status on stderr with the number of model evaluations so far."""
-
-    def __init__(self, what: str) -> None:
-        self.what = what
-        self.console = Console(stderr=True)
-        self.status = self.console.status(f"{what}: starting")
-
-    def __enter__(self) -> _Progress:
-        self.status.__enter__()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.status.__exit__(*exc)
-
-    def update(self, nfev: int) -> None:
-        self.status.update(f"{self.what}: {nfev} model evaluations")
-
-    def update_frames(self, done: int, total: int | None) -> None:
-        self.status.update(f"{self.what}: frame {done}" + (f" of {total}" if total else ""))
-
-    def update_example(self, example: str, nfev: int) -> None:
-        self.status.update(f"{self.what}: {example}, {nfev} model evaluations")
-
-
-def _console() -> Console:
-    """Console on stdout; at least 120 columns wide when stdout is not a terminal."""
-    console = Console()
-    return console if console.is_terminal else Console(width=max(console.width, 120))
-
-
-def _print_result(result: FitResult, truth: dict[str, float] | None = None) -> None:
-    console = _console()
-    session = ", ".join(result.sessions)
-    colour = "green" if result.converged else "red"
-    console.print(
-        f"[bold]{escape(session)}[/bold] {result.model}: [{colour}]{result.status}[/{colour}] "
-        f"({escape(result.message)}); reduced chi-square {result.redchi:.3g}, {result.nfev} evaluations, "
-        f"{result.wall_s:.1f} s"
-    )
-    columns = ["parameter", "unit", "value", "stderr", "95 % interval"] + (
-        ["truth", "(fit - truth)/stderr"] if truth else []
-    )
-    table = Table(*columns)
-    for name, p in result.parameters.items():
-        if not p.vary:
-            continue
-        row = [
-            name,
-            p.unit,
-            f"{p.value:.5g}",
-            f"{p.stderr:.3g}" if p.stderr else "—",
-            f"[{p.ci95[0]:.5g}, {p.ci95[1]:.5g}]" if p.ci95 else "—",
-        ]
-        if truth:
-            t = truth.get(name)
-            row += [
-                f"{t:.5g}" if t is not None else "—",
-                f"{(p.value - t) / p.stderr:+.2f}" if t is not None and p.stderr else "—",
-            ]
-        table.add_row(*(escape(cell) for cell in row))
-    console.print(table)
-    for warning in result.warnings:
-        console.print(f"[yellow]warning:[/yellow] {escape(warning)}")
 
 
 if __name__ == "__main__":

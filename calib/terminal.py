@@ -1,0 +1,78 @@
+"""Terminal output of the ``calib`` command: progress on stderr, result tables on stdout (rich)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from rich.console import Console
+from rich.markup import escape
+from rich.table import Table
+
+if TYPE_CHECKING:
+    from calib.result import FitResult
+
+
+class Progress:
+    """A one-line status on stderr with the number of model evaluations so far."""
+
+    def __init__(self, what: str) -> None:
+        self.what = what
+        self.console = Console(stderr=True)
+        self.status = self.console.status(f"{what}: starting")
+
+    def __enter__(self) -> Progress:
+        self.status.__enter__()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.status.__exit__(*exc)
+
+    def update(self, nfev: int) -> None:
+        self.status.update(f"{self.what}: {nfev} model evaluations")
+
+    def update_frames(self, done: int, total: int | None) -> None:
+        self.status.update(f"{self.what}: frame {done}" + (f" of {total}" if total else ""))
+
+    def update_example(self, example: str, nfev: int) -> None:
+        self.status.update(f"{self.what}: {example}, {nfev} model evaluations")
+
+
+def stdout_console() -> Console:
+    """Console on stdout; at least 120 columns wide when stdout is not a terminal."""
+    console = Console()
+    return console if console.is_terminal else Console(width=max(console.width, 120))
+
+
+def print_result(result: FitResult, truth: dict[str, float] | None = None) -> None:
+    console = stdout_console()
+    session = ", ".join(result.sessions)
+    colour = "green" if result.converged else "red"
+    console.print(
+        f"[bold]{escape(session)}[/bold] {result.model}: [{colour}]{result.status}[/{colour}] "
+        f"({escape(result.message)}); reduced chi-square {result.redchi:.3g}, {result.nfev} evaluations, "
+        f"{result.wall_s:.1f} s"
+    )
+    columns = ["parameter", "unit", "value", "stderr", "95 % interval"] + (
+        ["truth", "(fit - truth)/stderr"] if truth else []
+    )
+    table = Table(*columns)
+    for name, p in result.parameters.items():
+        if not p.vary:
+            continue
+        row = [
+            name,
+            p.unit,
+            f"{p.value:.5g}",
+            f"{p.stderr:.3g}" if p.stderr else "—",
+            f"[{p.ci95[0]:.5g}, {p.ci95[1]:.5g}]" if p.ci95 else "—",
+        ]
+        if truth:
+            t = truth.get(name)
+            row += [
+                f"{t:.5g}" if t is not None else "—",
+                f"{(p.value - t) / p.stderr:+.2f}" if t is not None and p.stderr else "—",
+            ]
+        table.add_row(*(escape(cell) for cell in row))
+    console.print(table)
+    for warning in result.warnings:
+        console.print(f"[yellow]warning:[/yellow] {escape(warning)}")
