@@ -9,7 +9,7 @@ piezoelectric load cells, and on strain-gauge cells it absorbs slow creep of the
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -49,15 +49,13 @@ def quiet_segment(session: Session) -> tuple[float, float] | None:
 
 def clean_session(session: Session, process_noise_factor: float = 1.0) -> CleanedRecording:
     """The session's Recording through the Kalman stage (fast path)."""
-    segment = quiet_segment(session)
     settings = CleaningSettings(
-        channels=DEFAULT_CHANNELS, quiet_segment=segment, process_noise_factor=process_noise_factor
+        channels=DEFAULT_CHANNELS,
+        quiet_segment=quiet_segment(session),
+        process_noise_factor=process_noise_factor,
     )
     try:
         return clean_recording(session.recording, settings)
     except NoiseTuningError:
         # the segment was too quiet for some channel: estimate that noise from the whole channel
-        settings = CleaningSettings(
-            channels=DEFAULT_CHANNELS, process_noise_factor=process_noise_factor
-        )
-        return clean_recording(session.recording, settings)
+        return clean_recording(session.recording, replace(settings, quiet_segment=None))

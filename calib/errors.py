@@ -3,7 +3,3 @@
 
 class CalibError(ValueError):
     """Bad input to a calibration: unknown model, channel mismatch, bad parameter file."""
-
-
-class FitFailed(RuntimeError):
-    """The fit ran but did not converge; the FitResult is still available as ``.result``."""

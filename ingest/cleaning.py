@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from types import MappingProxyType
 
 import numpy as np
@@ -256,8 +256,3 @@ def clean_recording(recording: Recording, settings: CleaningSettings) -> Cleaned
     if settings.resample_step_s is not None:
         clean, method = resample_recording(clean, settings.resample_step_s)
     return CleanedRecording(clean, recording, MappingProxyType(channels), method, True)
-
-
-def with_process_noise_factor(settings: CleaningSettings, factor: float) -> CleaningSettings:
-    """The same settings with the process-noise densities scaled by ``factor`` (0.5, 2 ...)."""
-    return replace(settings, process_noise_factor=settings.process_noise_factor * factor)
