@@ -17,6 +17,18 @@ def rng() -> np.random.Generator:
     return np.random.default_rng(SEED)
 
 
+def pytest_sessionstart(session: pytest.Session) -> None:
+    """Stop with one clear line when the shared real data are not where the tests look."""
+    from smacal_testing import SHARED
+
+    if not (SHARED / "data" / "external").is_dir():
+        pytest.exit(
+            f"shared test data not found at {SHARED} (expected ../shared beside the checkout); "
+            "set SMACAL_SHARED to its folder",
+            returncode=4,
+        )
+
+
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
         parts = Path(str(item.fspath)).parts
