@@ -80,6 +80,13 @@ def _parser() -> argparse.ArgumentParser:
         choices=["least_squares", "differential_evolution", "emcee"],
         help="minimiser",
     )
+    fit.add_argument(
+        "--start",
+        default="defaults",
+        choices=["defaults", "tangent"],
+        help="starting values: the model's defaults, or As/Af/Ms/Mf (and CA/CM from several "
+        "stress levels) by the tangent method on the sessions' temperature-deformation loops",
+    )
     fit.add_argument("--seed", type=int, default=0, help="seed of the global start and of emcee")
     fit.add_argument("--max-nfev", type=int, help="stop after this many model evaluations")
     fit.add_argument(
@@ -263,7 +270,7 @@ def _fit(args: argparse.Namespace, command: str) -> int:
 
     choices = ParameterChoices(
         args.params, tuple(args.set), parse_free_option(args.free),
-        parse_per_session_option(args.per_session),
+        parse_per_session_option(args.per_session), args.start,
     )  # fmt: skip
     options = FitOptions(
         args.method, args.max_nfev, args.seed, args.emcee_walkers, args.emcee_steps,

@@ -15,6 +15,7 @@ import numpy as np
 
 from calib.cleaning_stage import CleaningChoice, clean_session
 from calib.config import apply_overrides, read_nuisances
+from calib.data_start import tangent_start
 from calib.errors import CalibError
 from calib.fit import DEFAULT_OPTIONS, FitOptions, Progress, fit
 from calib.problem import ExperimentData, Nuisance, Problem, Target
@@ -168,6 +169,9 @@ def initial_parameters(
     return apply_overrides(params, params_file, set_items, free)
 
 
+STARTS = ("defaults", "tangent")
+
+
 @dataclass(frozen=True)
 class ParameterChoices:
     """The user's parameter options: a P.yaml, ``--set`` items, ``--free`` names, per-session ones."""
@@ -176,6 +180,11 @@ class ParameterChoices:
     set_items: tuple[str, ...] = ()
     free: tuple[str, ...] | None = None
     per_session: tuple[Nuisance, ...] = ()
+    start: str = "defaults"  # or "tangent": As, Af, Ms, Mf (CA, CM) from the data
+
+    def __post_init__(self) -> None:
+        if self.start not in STARTS:
+            raise CalibError(f"--start '{self.start}' is unknown; expected {' or '.join(STARTS)}")
 
     def nuisances(self) -> tuple[Nuisance, ...]:
         """Per-session parameters from the file's ``per_session`` section, then the option."""
@@ -210,7 +219,9 @@ def fit_sessions(
 ) -> FitResult:
     """Fit ``model`` (default: the sessions' device) to the sessions; predict ``validate_paths``.
 
-    Parameters start from the device's defaults and default free set, then ``choices``. Each
+    Parameters start from the device's defaults and default free set, then ``choices`` (with
+    ``choices.start == "tangent"`` the free transformation temperatures not set by the user start
+    from the tangent method on the sessions' temperature-deformation loops). Each
     session goes through the Kalman cleaning stage unless ``cleaning.enabled`` is False; with
     ``cleaning.sensitivity`` the fit is repeated without cleaning and with the process noise
     halved and doubled, and the fitted values of each run are kept in ``result.cleaning``.
@@ -221,6 +232,12 @@ def fit_sessions(
     device = resolve_device(model if model is not None else sessions[0].manifest.device)
     params = initial_parameters(device, choices.params_file, choices.set_items, choices.free)
     nuisances = choices.nuisances()
+    start_info: dict[str, object] = {"method": choices.start}
+    if choices.start == "tangent":
+        experiments = _experiments(device, sessions, [None] * len(sessions))
+        start = tangent_start(Problem(device, experiments, params, nuisances))
+        params = params.with_values(start.values, source=start.source)
+        start_info |= {"values": start.values, "notes": list(start.notes)}
 
     def run(factor: float | None, progress: Progress | None = None) -> tuple[FitResult, list]:
         everything = [*sessions, *held_out]
@@ -231,6 +248,7 @@ def fit_sessions(
         return fit(problem, options, progress, validation).result, cleaned
 
     result, cleaned = run(1.0 if cleaning.enabled else None, progress)
+    result = dataclasses.replace(result, method_info=result.method_info | {"start": start_info})
     report: dict[str, object] = {"enabled": cleaning.enabled}
     if cleaning.enabled:
         report["sessions"] = {

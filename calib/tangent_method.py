@@ -20,6 +20,7 @@ PLATEAU_FRACTION = 0.1  # a plateau is the outer 10 % of the branch's strain ran
 RAMP_WINDOW = (0.3, 0.7)  # the transformation line is fitted where 30-70 % has transformed
 MIN_POINTS = 3  # per fitted line
 SMOOTHING_SAMPLES = 9  # moving average of temperature before splitting heating from cooling
+CYCLE_HYSTERESIS = 0.2  # a temperature reversal counts when it is 20 % of the record's range
 
 
 class TangentError(ValueError):
@@ -71,23 +72,40 @@ def branch_tangents(temperature: np.ndarray, strain: np.ndarray, what: str) -> t
     t_reach_low = (lo - ramp_line[1]) / ramp_line[0]
     beyond_high = (T < t_reach_high) if t_high < t_low else (T > t_reach_high)
     beyond_low = (T > t_reach_low) if t_high < t_low else (T < t_reach_low)
-    high = (s > 1 - PLATEAU_FRACTION) & on_high_side & beyond_high
-    low = (s < PLATEAU_FRACTION) & ~on_high_side & beyond_low
+    high = (s > 1 - PLATEAU_FRACTION) & on_high_side
+    low = (s < PLATEAU_FRACTION) & ~on_high_side
+    # a gradual ramp (a wire against a bias spring) may leave nothing beyond: keep the outer part
+    high = high & beyond_high if np.sum(high & beyond_high) >= MIN_POINTS else high
+    low = low & beyond_low if np.sum(low & beyond_low) >= MIN_POINTS else low
     at_high = _crossing(ramp_line, _line(T[high], e[high], f"{what} martensite plateau"), what)
     at_low = _crossing(ramp_line, _line(T[low], e[low], f"{what} austenite plateau"), what)
     return at_high, at_low
 
 
-def split_branches(temperature: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Boolean masks of the heating and cooling samples, from the smoothed temperature's slope."""
+def _smoothed(temperature: np.ndarray) -> np.ndarray:
+    """Moving average of the temperature (edges padded), against sensor noise."""
     T = np.asarray(temperature, float)
     if T.size < 2 * SMOOTHING_SAMPLES:
         raise TangentError(
             f"tangent method: needs at least {2 * SMOOTHING_SAMPLES} samples, found {T.size}"
         )
     kernel = np.ones(SMOOTHING_SAMPLES) / SMOOTHING_SAMPLES
-    slope = np.gradient(np.convolve(T, kernel, mode="same"))
-    return slope > 0, slope < 0
+    return np.convolve(np.pad(T, SMOOTHING_SAMPLES // 2, mode="edge"), kernel, mode="valid")
+
+
+def split_branches(temperature: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Boolean masks of the heating and cooling samples: the rising and falling stretches
+    between the smoothed temperature's turning points (reversals under 20 % of the range are
+    noise, e.g. a latent-heat plateau, and do not split a branch)."""
+    smooth = _smoothed(temperature)
+    points = turning_points(smooth, CYCLE_HYSTERESIS * np.ptp(smooth))
+    heating = np.zeros(smooth.size, dtype=bool)
+    cooling = np.zeros(smooth.size, dtype=bool)
+    for a, b in zip(points[:-1], points[1:], strict=True):
+        (heating if smooth[b] > smooth[a] else cooling)[a : b + 1] = True
+    both = heating & cooling  # a turning point ends one branch and starts the next
+    heating[both], cooling[both] = False, False
+    return heating, cooling
 
 
 def tangent_temperatures(temperature: np.ndarray, strain: np.ndarray) -> Tangents:
@@ -100,6 +118,54 @@ def tangent_temperatures(temperature: np.ndarray, strain: np.ndarray) -> Tangent
     As, Af = branch_tangents(T[heating], e[heating], "heating branch")
     Mf, Ms = branch_tangents(T[cooling], e[cooling], "cooling branch")
     return Tangents(As=As, Af=Af, Ms=Ms, Mf=Mf)
+
+
+def turning_points(temperature: np.ndarray, hysteresis: float) -> list[int]:
+    """Indices of the temperature's extremes, ignoring reversals smaller than ``hysteresis``.
+
+    The classic zig-zag: a maximum is confirmed once the temperature has fallen ``hysteresis``
+    below it (and a minimum once it has risen as much), so sensor noise on a plateau makes no
+    turning point. The first and last samples are included.
+    """
+    T = np.asarray(temperature, float)
+    points, direction, low, high, extreme = [0], 0, 0, 0, 0
+    for i in range(1, T.size):
+        if direction == 0:  # not yet known whether the record starts by rising or falling
+            low = i if T[i] < T[low] else low
+            high = i if T[i] > T[high] else high
+            if T[i] - T[low] >= hysteresis:
+                points += [high, low] if 0 < high < low else [low]
+                direction, extreme = 1, i
+            elif T[high] - T[i] >= hysteresis:
+                points += [low, high] if 0 < low < high else [high]
+                direction, extreme = -1, i
+        elif direction * (T[i] - T[extreme]) > 0:
+            extreme = i
+        elif direction * (T[extreme] - T[i]) >= hysteresis:
+            points.append(extreme)
+            direction, extreme = -direction, i
+    points.append(T.size - 1)
+    return sorted(set(points))
+
+
+def largest_cycle(temperature: np.ndarray, strain: np.ndarray) -> slice:
+    """The heating-then-cooling cycle of a record with the largest strain range.
+
+    A record with several cycles (a full one and a minor loop, say) would mix their branches
+    in the tangent method; this picks one: from a temperature minimum over the next maximum to
+    the minimum after it (or the record's end).
+    """
+    T, e = np.asarray(temperature, float), np.asarray(strain, float)
+    smooth = _smoothed(T)
+    points = turning_points(smooth, CYCLE_HYSTERESIS * np.ptp(smooth))
+    cycles = [
+        slice(points[i], points[i + 2] + 1)
+        for i in range(len(points) - 2)
+        if smooth[points[i + 1]] > smooth[points[i]]
+    ]
+    if not cycles:
+        return slice(0, T.size)
+    return max(cycles, key=lambda c: np.ptp(e[c]))
 
 
 @dataclass(frozen=True)
