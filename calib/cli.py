@@ -13,30 +13,15 @@ import shlex
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from rich.markup import escape
 from rich.table import Table
 
 from calib import __version__
+from calib.errors import bad_input_errors
 from calib.terminal import Progress, print_result, stdout_console
 
-if TYPE_CHECKING:
-    pass
-
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
-
-
-def _bad_input_errors() -> tuple[type[BaseException], ...]:
-    from calib.errors import CalibError
-    from calib.result import ResultError
-    from ingest.errors import IngestError
-    from models.errors import ParameterError, ProtocolError, SetupError
-    from vision.errors import VisionError
-
-    return (
-        CalibError, ResultError, IngestError, ParameterError, ProtocolError, SetupError, VisionError,
-    )  # fmt: skip
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -118,6 +103,44 @@ def _parser() -> argparse.ArgumentParser:
     )
     fit.add_argument("--out", type=Path, required=True, help="folder for fit.json and report.html")
 
+    batch = sub.add_parser(
+        "batch", help="fit every session under a folder; catalog, reports and an index page"
+    )
+    batch.add_argument("root", type=Path, metavar="ROOT", help="folder searched for session.yaml")
+    batch.add_argument("--out", type=Path, required=True, help="folder for reports and index.html")
+    batch.add_argument(
+        "--workers", type=int, default=1, help="local worker processes (default 1: this process)"
+    )
+    batch.add_argument(
+        "--scheduler", metavar="tcp://HOST:PORT", help="send the sessions to this Dask cluster"
+    )
+    batch.add_argument(
+        "--catalog", type=Path, help="SQLite catalog of runs and fits (default OUT/catalog.sqlite)"
+    )
+    batch.add_argument(
+        "--force",
+        action="store_true",
+        help="refit sessions whose inputs and settings are unchanged",
+    )
+    batch.add_argument("--model", help="device to fit (default: each session's device)")
+    _add_parameter_options(batch)
+    batch.add_argument(
+        "--free", help="comma-separated names of the parameters to fit (default: the model's)"
+    )
+    batch.add_argument(
+        "--method",
+        default="least_squares",
+        choices=["least_squares", "differential_evolution", "emcee"],
+        help="minimiser",
+    )
+    batch.add_argument("--start", default="defaults", choices=["defaults", "tangent"],
+                       help="starting values (see calib fit --help)")  # fmt: skip
+    batch.add_argument("--seed", type=int, default=0, help="seed of the global start and of emcee")
+    batch.add_argument("--no-clean", action="store_true", help="skip the Kalman cleaning stage")
+    batch.add_argument(
+        "--no-sensitivity", action="store_true", help="skip the cleaning-sensitivity refits"
+    )
+
     track = sub.add_parser("track", help="cam angle per frame from an overhead video")
     track.add_argument("video", type=Path, metavar="VIDEO")
     track.add_argument(
@@ -194,10 +217,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         "fit": _fit,
         "report": _report,
         "demo": _demo,
+        "batch": _batch,
     }
     try:
         return handlers[args.command](args, command)
-    except _bad_input_errors() as error:
+    except bad_input_errors() as error:
         print(f"calib {args.command}: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
 
@@ -293,6 +317,31 @@ def _fit(args: argparse.Namespace, command: str) -> int:
     print_result(result)
     print(f"wrote {args.out / 'fit.json'} and {args.out / 'report.html'}")
     return EXIT_OK if result.converged else EXIT_FAILED
+
+
+def _batch(args: argparse.Namespace, command: str) -> int:
+    from calib.batch import BatchSettings, executor_name, run_batch
+    from calib.cleaning_stage import CleaningChoice
+    from calib.config import parse_free_option
+    from calib.fit import FitOptions
+    from calib.pipeline import ParameterChoices
+    from calib.terminal import BatchProgress, print_batch
+
+    settings = BatchSettings(
+        args.model,
+        ParameterChoices(
+            args.params, tuple(args.set), parse_free_option(args.free), start=args.start
+        ),  # fmt: skip
+        FitOptions(args.method, seed=args.seed),
+        CleaningChoice(not args.no_clean, not args.no_sensitivity),
+    )
+    with BatchProgress(executor_name(args.workers, args.scheduler)) as progress:
+        summary = run_batch(
+            args.root, args.out, settings, args.workers, args.scheduler, args.catalog,
+            args.force, command, progress.planned, progress.done,
+        )  # fmt: skip
+    print_batch(summary)
+    return EXIT_OK if summary.failed == 0 else EXIT_FAILED
 
 
 def _track(args: argparse.Namespace, command: str) -> int:

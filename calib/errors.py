@@ -3,3 +3,15 @@
 
 class CalibError(ValueError):
     """Bad input to a calibration: unknown model, channel mismatch, bad parameter file."""
+
+
+def bad_input_errors() -> tuple[type[BaseException], ...]:
+    """The exceptions that mean bad input (exit 2, one line), as opposed to a bug."""
+    from calib.result import ResultError
+    from ingest.errors import IngestError
+    from models.errors import ParameterError, ProtocolError, SetupError
+    from vision.errors import VisionError
+
+    return (
+        CalibError, ResultError, IngestError, ParameterError, ProtocolError, SetupError, VisionError,
+    )  # fmt: skip

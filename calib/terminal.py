@@ -6,9 +6,12 @@ from typing import TYPE_CHECKING
 
 from rich.console import Console
 from rich.markup import escape
+from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn
+from rich.progress import Progress as RichProgress
 from rich.table import Table
 
 if TYPE_CHECKING:
+    from calib.batch import BatchSummary, SessionOutcome
     from calib.result import FitResult
 
 
@@ -76,3 +79,50 @@ def print_result(result: FitResult, truth: dict[str, float] | None = None) -> No
     console.print(table)
     for warning in result.warnings:
         console.print(f"[yellow]warning:[/yellow] {escape(warning)}")
+
+
+class BatchProgress:
+    """A progress bar over a batch's sessions on stderr, with one line per finished session."""
+
+    def __init__(self, executor: str) -> None:
+        self.console = Console(stderr=True)
+        self.bar = RichProgress(
+            TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+            TimeElapsedColumn(), console=self.console,
+        )  # fmt: skip
+        self.executor = executor
+        self.task = self.bar.add_task("finding sessions", total=None)
+
+    def __enter__(self) -> BatchProgress:
+        self.bar.__enter__()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.bar.__exit__(*exc)
+
+    def planned(self, to_run: int, skipped: int) -> None:
+        description = f"fitting ({self.executor})" + (f", {skipped} unchanged" if skipped else "")
+        self.bar.update(self.task, description=description, total=to_run)
+
+    def done(self, outcome: SessionOutcome) -> None:
+        colour = "green" if outcome.status == "converged" else "red"
+        self.console.print(
+            f"[{colour}]{outcome.status}[/{colour}] {escape(outcome.task.relative)} "
+            f"({outcome.wall_s:.1f} s)"
+            + ("" if outcome.status == "converged" else f": {escape(outcome.message)}")
+        )
+        if outcome.detail:
+            self.console.print(escape(outcome.detail))
+        self.bar.advance(self.task)
+
+
+def print_batch(summary: BatchSummary) -> None:
+    """Counts of the batch and where its index and catalog are."""
+    console = stdout_console()
+    total = len(summary.entries)
+    colour = "red" if summary.failed else "green"
+    console.print(
+        f"{total} session(s): {total - summary.failed} converged "
+        f"({summary.skipped} unchanged, not rerun), [{colour}]{summary.failed} failed[/{colour}]"
+    )
+    print(f"wrote {summary.index}; catalog {summary.catalog} (run {summary.run_id})")

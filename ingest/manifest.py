@@ -123,6 +123,15 @@ def load_manifest(path: str | Path) -> Manifest:
     return manifest
 
 
+def manifest_files(path: str | Path, manifest: Manifest) -> list[Path]:
+    """The manifest itself, then every sensor and protocol file it names (resolved, each once)."""
+    path = Path(path)
+    named = [path.parent / s.file for s in manifest.sensors.values()]
+    named += [path.parent / spec.file for _, spec in protocol_forms(manifest.protocol, "protocol")
+              if spec.file is not None]  # fmt: skip
+    return list(dict.fromkeys(p.resolve() for p in [path, *named]))
+
+
 def load_protocol_spec(path: str | Path) -> ProtocolSpec:
     """Load and check a standalone protocol YAML (the schema of the manifest's ``protocol``).
 

@@ -39,9 +39,10 @@ class IndexEntry:
     session: str
     model: str
     status: str
-    report_href: str
-    redchi: float
+    report_href: str  # empty when there is no report (a session that could not be fitted)
+    redchi: float | None
     summary: str
+    skipped: bool = False  # unchanged since an earlier batch run, whose fit is shown
 
 
 def format_value(x: float | int | None, digits: int = 4) -> str:
@@ -308,6 +309,7 @@ def render_index(entries: Sequence[IndexEntry]) -> str:
             "model": e.model,
             "status": e.status,
             "failed": e.status != "converged",
+            "skipped": e.skipped,
             "href": e.report_href,
             "redchi": format_value(e.redchi),
             "summary": e.summary,

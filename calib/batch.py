@@ -1,0 +1,326 @@
+"""``calib batch``: every session under a folder through ingest -> clean -> fit -> report.
+
+The coordinating process finds the sessions, keys each by the sha256 of its raw files and the
+fit settings, skips those the catalog already holds under that key (with their fit.json still
+on disk), and hands the rest to workers: in this process (one worker), a local process pool, or
+an existing Dask cluster (``scheduler``). Workers only compute; they return the fit.json and
+report texts, and the coordinator writes them (atomically), the SQLite catalog and the index.
+A failing session is recorded with its error and the others go on.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import hashlib
+import json
+import os
+import time
+import traceback
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+
+from calib import __version__
+from calib.catalog import Catalog, FitRow, ParameterRow
+from calib.cleaning_stage import CleaningChoice
+from calib.errors import CalibError, bad_input_errors
+from calib.fit import FitOptions
+from calib.pipeline import ParameterChoices, fit_sessions
+from ingest.hashing import sha256_file
+from ingest.manifest import load_manifest, manifest_files
+from reports.html import IndexEntry, render_report
+from reports.write import atomic_write_text, write_index
+
+MANIFEST = "session.yaml"
+DEFAULT_CATALOG = "catalog.sqlite"
+CONNECT_TIMEOUT = "10s"  # to reach an existing Dask scheduler
+
+
+@dataclass(frozen=True)
+class BatchSettings:
+    """The fit settings every session of a batch gets (a session's device unless ``model``)."""
+
+    model: str | None = None
+    choices: ParameterChoices = ParameterChoices()
+    options: FitOptions = FitOptions()
+    cleaning: CleaningChoice = CleaningChoice()
+
+    def fingerprint(self) -> dict[str, object]:
+        """Everything that changes a fit, as JSON-able values (a P.yaml by its sha256)."""
+        choices = dataclasses.asdict(self.choices)
+        if self.choices.params_file is not None:
+            choices["params_file"] = sha256_file(self.choices.params_file)
+        return {
+            "model": self.model,
+            "choices": choices,
+            "options": dataclasses.asdict(self.options),
+            "cleaning": dataclasses.asdict(self.cleaning),
+            "smacal": __version__,
+        }
+
+
+@dataclass(frozen=True)
+class SessionTask:
+    """One session to fit: its folder, its output subfolder (relative), its key, the settings."""
+
+    folder: Path
+    relative: str
+    key: str
+    settings: BatchSettings
+    command: str
+
+
+@dataclass(frozen=True)
+class SessionOutcome:
+    """What a worker returns for one session (texts, not files: the coordinator writes)."""
+
+    task: SessionTask
+    status: str  # converged, failed (the fit ran but did not converge) or error
+    message: str
+    session: str
+    model: str | None = None
+    redchi: float | None = None
+    nfev: int | None = None
+    wall_s: float = 0.0
+    fit_json: str | None = None
+    report_html: str | None = None
+    parameters: tuple[ParameterRow, ...] = ()
+    inputs: tuple[tuple[str, str], ...] = ()
+    detail: str = ""  # the traceback of an unexpected error, for the terminal
+
+
+@dataclass(frozen=True)
+class BatchEntry:
+    """One session of the batch as the index shows it: computed now or skipped."""
+
+    row: FitRow
+    skipped: bool
+
+
+@dataclass(frozen=True)
+class BatchSummary:
+    """The whole batch: every session's entry, the run id and where the index went."""
+
+    run_id: int
+    entries: tuple[BatchEntry, ...]
+    index: Path
+    catalog: Path
+
+    @property
+    def failed(self) -> int:
+        return sum(e.row.status != "converged" for e in self.entries)
+
+    @property
+    def skipped(self) -> int:
+        return sum(e.skipped for e in self.entries)
+
+
+def find_sessions(root: Path, exclude: Sequence[Path] = ()) -> list[Path]:
+    """Folders under ``root`` holding a session.yaml, sorted; none inside ``exclude`` or hidden."""
+    if not root.is_dir():
+        raise CalibError(f"{root}: not a folder")
+    excluded = [e.resolve() for e in exclude]
+    found = []
+    for manifest in sorted(root.rglob(MANIFEST)):
+        folder = manifest.parent.resolve()
+        relative = manifest.parent.relative_to(root)
+        if any(part.startswith(".") for part in relative.parts):
+            continue
+        if any(folder == e or e in folder.parents for e in excluded):
+            continue
+        found.append(manifest.parent)
+    if not found:
+        raise CalibError(f"{root}: no sessions found (no */{MANIFEST} below it)")
+    return found
+
+
+def session_key(folder: Path, settings: BatchSettings) -> str:
+    """sha256 of the session's raw files (as the manifest names them) and the settings.
+
+    A manifest that does not load is keyed by its own bytes; its error is recorded by the fit.
+    """
+    manifest = folder / MANIFEST
+    try:
+        files = manifest_files(manifest, load_manifest(manifest))
+    except bad_input_errors():
+        files = [manifest]
+    digest = hashlib.sha256()
+    for path in files:
+        digest.update(f"{path.name}\0{sha256_file(path)}\0".encode())
+    digest.update(json.dumps(settings.fingerprint(), sort_keys=True, default=str).encode())
+    return digest.hexdigest()
+
+
+def run_session(task: SessionTask) -> SessionOutcome:
+    """Ingest, clean, fit and render one session; every problem becomes an 'error' outcome."""
+    start = time.perf_counter()
+    s = task.settings
+    try:
+        result = fit_sessions(
+            [task.folder], s.model, s.choices, s.options, None, task.command, (), s.cleaning
+        )
+        report = render_report(result)
+    except bad_input_errors() as error:
+        return SessionOutcome(task, "error", str(error), task.relative,
+                              wall_s=time.perf_counter() - start)  # fmt: skip
+    except Exception as error:  # a bug must not stop the batch; its traceback is kept
+        return SessionOutcome(
+            task, "error", f"internal error ({type(error).__name__}): {error}", task.relative,
+            wall_s=time.perf_counter() - start, detail=traceback.format_exc(),
+        )  # fmt: skip
+    parameters = tuple(
+        ParameterRow(n, p.unit, p.value, p.stderr, p.vary) for n, p in result.parameters.items()
+    )
+    return SessionOutcome(
+        task, result.status, result.message, next(iter(result.sessions)), result.model,
+        result.redchi, result.nfev, time.perf_counter() - start, result.to_json(), report,
+        parameters, tuple((i.path, i.sha256) for i in result.inputs),
+    )  # fmt: skip
+
+
+def _in_process(tasks: Sequence[SessionTask]) -> Iterator[SessionOutcome]:
+    for task in tasks:
+        yield run_session(task)
+
+
+def _process_pool(tasks: Sequence[SessionTask], workers: int) -> Iterator[SessionOutcome]:
+    # forkserver: workers fork from a clean server that has imported smacal once (no threads
+    # or numba state of this process are forked, and each worker does not re-import)
+    context = get_context("forkserver")
+    context.set_forkserver_preload(["calib.batch"])
+    with ProcessPoolExecutor(workers, mp_context=context) as pool:
+        futures = {pool.submit(run_session, t): t for t in tasks}
+        for future in as_completed(futures):
+            yield _outcome(future, futures[future])
+
+
+def connect_dask(address: str):
+    """A client of the existing Dask cluster at ``address``; CalibError when it is unreachable."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise CalibError("--scheduler needs dask.distributed: pip install 'smacal[dask]'") from None
+    try:
+        return Client(address, timeout=CONNECT_TIMEOUT)
+    except (OSError, TimeoutError) as error:
+        raise CalibError(f"cannot reach the Dask scheduler at {address}: {error}") from None
+
+
+def _dask(tasks: Sequence[SessionTask], client) -> Iterator[SessionOutcome]:
+    from distributed import as_completed as dask_completed
+
+    futures = {client.submit(run_session, t, pure=False): t for t in tasks}
+    for future in dask_completed(list(futures)):
+        yield _outcome(future, futures[future])
+
+
+def _outcome(future, task: SessionTask) -> SessionOutcome:
+    """A future's outcome; a worker that died gives an error outcome for its session."""
+    try:
+        return future.result()
+    except Exception as error:
+        return SessionOutcome(
+            task, "error", f"worker failed ({type(error).__name__}): {error}", task.relative
+        )
+
+
+def executor_name(workers: int, scheduler: str | None) -> str:
+    if scheduler:
+        return f"dask {scheduler}"
+    return "in-process" if workers == 1 else f"process pool ({workers} workers)"
+
+
+def _write_outputs(outcome: SessionOutcome, out: Path) -> tuple[str | None, str | None]:
+    """Write fit.json and report.html of a computed session; returns their absolute paths."""
+    if outcome.fit_json is None or outcome.report_html is None:
+        return None, None
+    folder = out / outcome.task.relative
+    fit_json = atomic_write_text(folder / "fit.json", outcome.fit_json)
+    report = atomic_write_text(folder / "report.html", outcome.report_html)
+    return str(fit_json.resolve()), str(report.resolve())
+
+
+def _row(outcome: SessionOutcome, paths: tuple[str | None, str | None]) -> FitRow:
+    task = outcome.task
+    return FitRow(
+        outcome.session, str(task.folder.resolve()), task.key, outcome.status, outcome.message,
+        outcome.model, outcome.redchi, outcome.nfev, outcome.wall_s, paths[0], paths[1],
+        outcome.parameters, outcome.inputs,
+    )  # fmt: skip
+
+
+def index_entries(entries: Iterable[BatchEntry], index: Path) -> list[IndexEntry]:
+    """Index rows: link to each report relative to the index page; an error shows its message."""
+    rows = []
+    for entry in entries:
+        row = entry.row
+        href = "" if row.report is None else os.path.relpath(row.report, index.parent)
+        summary = (
+            ", ".join(f"{p.name} = {p.value:.4g} {p.unit}" for p in row.parameters if p.vary)
+            or row.message
+        )
+        rows.append(IndexEntry(row.session, row.model or "—", row.status, href, row.redchi,
+                               summary, entry.skipped))  # fmt: skip
+    return rows
+
+
+def run_batch(
+    root: Path,
+    out: Path,
+    settings: BatchSettings = BatchSettings(),
+    workers: int = 1,
+    scheduler: str | None = None,
+    catalog_path: Path | None = None,
+    force: bool = False,
+    command: str = "calib batch",
+    on_planned: Callable[[int, int], None] | None = None,
+    on_done: Callable[[SessionOutcome], None] | None = None,
+) -> BatchSummary:
+    """Fit every session under ``root``; OUT/<relative folder>/{fit.json,report.html}, OUT/index.html.
+
+    ``on_planned(to_run, skipped)`` is called once the unchanged sessions are known, and
+    ``on_done(outcome)`` after each computed session. ``force`` recomputes unchanged ones.
+    """
+    if workers < 1:
+        raise CalibError(f"--workers must be at least 1, found {workers}")
+    folders = find_sessions(root, exclude=[out])
+    catalog_path = catalog_path or out / DEFAULT_CATALOG
+    client = connect_dask(scheduler) if scheduler else None  # before anything is written
+    with Catalog(catalog_path) as catalog, client or contextlib.nullcontext():
+        run_id = catalog.start_run(
+            str(root.resolve()), command, __version__, executor_name(workers, scheduler)
+        )
+        entries: dict[str, BatchEntry] = {}
+        tasks = []
+        for folder in folders:
+            relative = folder.relative_to(root).as_posix()
+            key = session_key(folder, settings)
+            previous = None if force else catalog.finished_fit(key)
+            if previous is not None and previous.fit_json and Path(previous.fit_json).is_file():
+                entries[relative] = BatchEntry(previous, skipped=True)
+            else:
+                tasks.append(SessionTask(folder, relative, key, settings, command))
+        if on_planned is not None:
+            on_planned(len(tasks), len(entries))
+        if not tasks:
+            outcomes: Iterable[SessionOutcome] = ()
+        elif client is not None:
+            outcomes = _dask(tasks, client)
+        elif workers == 1 or len(tasks) == 1:
+            outcomes = _in_process(tasks)
+        else:
+            outcomes = _process_pool(tasks, min(workers, len(tasks)))
+        for outcome in outcomes:
+            row = _row(outcome, _write_outputs(outcome, out))
+            catalog.add_fit(run_id, row)
+            entries[outcome.task.relative] = BatchEntry(row, skipped=False)
+            if on_done is not None:
+                on_done(outcome)
+        ordered = tuple(entries[f.relative_to(root).as_posix()] for f in folders)
+        index = write_index(index_entries(ordered, out / "index.html"), out / "index.html")
+        summary = BatchSummary(run_id, ordered, index, catalog_path)
+        catalog.finish_run(run_id, len(ordered), summary.skipped, summary.failed)
+    return summary

@@ -1,0 +1,202 @@
+"""The batch catalog: runs, fits and fitted parameters in one SQLite file (DESIGN.md, batch).
+
+Only the coordinating process writes it. A fit row is keyed by the hash of its inputs and
+settings, so a later run can skip a session whose inputs and settings are unchanged.
+
+Tables: ``runs`` (one per ``calib batch``), ``fits`` (one per session processed, with its
+status: converged, failed or error), ``parameters`` (value, standard error and unit of each
+parameter of a fit) and ``inputs`` (path and sha256 of each raw file a fit read).
+"""
+
+from __future__ import annotations
+
+import sqlite3
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+
+from calib.errors import CalibError
+
+SCHEMA_VERSION = 1
+SCHEMA = """
+CREATE TABLE IF NOT EXISTS runs (
+    run_id INTEGER PRIMARY KEY AUTOINCREMENT,
+    started TEXT NOT NULL,
+    finished TEXT,
+    root TEXT NOT NULL,
+    command TEXT NOT NULL,
+    smacal_version TEXT NOT NULL,
+    executor TEXT NOT NULL,
+    sessions INTEGER,
+    skipped INTEGER,
+    failed INTEGER
+);
+CREATE TABLE IF NOT EXISTS fits (
+    fit_id INTEGER PRIMARY KEY AUTOINCREMENT,
+    run_id INTEGER NOT NULL REFERENCES runs(run_id),
+    session TEXT NOT NULL,
+    folder TEXT NOT NULL,
+    key TEXT NOT NULL,
+    status TEXT NOT NULL CHECK (status IN ('converged', 'failed', 'error')),
+    message TEXT NOT NULL,
+    model TEXT,
+    redchi REAL,
+    nfev INTEGER,
+    wall_s REAL NOT NULL,
+    fit_json TEXT,
+    report TEXT,
+    finished TEXT NOT NULL
+);
+CREATE INDEX IF NOT EXISTS fits_by_key ON fits (key);
+CREATE TABLE IF NOT EXISTS parameters (
+    fit_id INTEGER NOT NULL REFERENCES fits(fit_id),
+    name TEXT NOT NULL,
+    unit TEXT NOT NULL,
+    value REAL NOT NULL,
+    stderr REAL,
+    vary INTEGER NOT NULL,
+    PRIMARY KEY (fit_id, name)
+);
+CREATE TABLE IF NOT EXISTS inputs (
+    fit_id INTEGER NOT NULL REFERENCES fits(fit_id),
+    path TEXT NOT NULL,
+    sha256 TEXT NOT NULL
+);
+"""
+FINAL_STATUSES = ("converged", "failed")  # deterministic outcomes: an unchanged session is skipped
+
+
+@dataclass(frozen=True)
+class ParameterRow:
+    """One fitted (or fixed) parameter of a fit, in its unit."""
+
+    name: str
+    unit: str
+    value: float
+    stderr: float | None
+    vary: bool
+
+
+@dataclass(frozen=True)
+class FitRow:
+    """What the catalog keeps of one session's fit (paths relative to the batch output)."""
+
+    session: str
+    folder: str
+    key: str
+    status: str
+    message: str
+    model: str | None
+    redchi: float | None
+    nfev: int | None
+    wall_s: float
+    fit_json: str | None
+    report: str | None
+    parameters: tuple[ParameterRow, ...] = ()
+    inputs: tuple[tuple[str, str], ...] = ()
+
+
+def _now() -> str:
+    return datetime.now(UTC).isoformat(timespec="seconds")
+
+
+class Catalog:
+    """An open catalog file; use as a context manager (commits per call, closes on exit)."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.db = sqlite3.connect(self.path)
+            version = self.db.execute("PRAGMA user_version").fetchone()[0]
+            tables = self.db.execute("SELECT count(*) FROM sqlite_master").fetchone()[0]
+        except (sqlite3.DatabaseError, OSError) as error:
+            raise CalibError(f"{self.path}: not a usable SQLite catalog ({error})") from None
+        if tables and version != SCHEMA_VERSION:
+            self.db.close()
+            raise CalibError(
+                f"{self.path}: catalog schema version {version}, expected {SCHEMA_VERSION} "
+                "(give another --catalog file)"
+            )
+        with self.db:
+            self.db.executescript(SCHEMA)
+            self.db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+
+    def __enter__(self) -> Catalog:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.db.close()
+
+    def start_run(self, root: str, command: str, version: str, executor: str) -> int:
+        """A new run row; returns its id."""
+        with self.db:
+            cursor = self.db.execute(
+                "INSERT INTO runs (started, root, command, smacal_version, executor) "
+                "VALUES (?, ?, ?, ?, ?)",
+                (_now(), root, command, version, executor),
+            )
+        return int(cursor.lastrowid)
+
+    def finish_run(self, run_id: int, sessions: int, skipped: int, failed: int) -> None:
+        with self.db:
+            self.db.execute(
+                "UPDATE runs SET finished = ?, sessions = ?, skipped = ?, failed = ? "
+                "WHERE run_id = ?",
+                (_now(), sessions, skipped, failed, run_id),
+            )
+
+    def add_fit(self, run_id: int, row: FitRow) -> int:
+        """Record one session's outcome with its parameters and inputs; returns the fit id."""
+        with self.db:
+            cursor = self.db.execute(
+                "INSERT INTO fits (run_id, session, folder, key, status, message, model, redchi, "
+                "nfev, wall_s, fit_json, report, finished) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (run_id, row.session, row.folder, row.key, row.status, row.message, row.model,
+                 row.redchi, row.nfev, row.wall_s, row.fit_json, row.report, _now()),
+            )  # fmt: skip
+            fit_id = int(cursor.lastrowid)
+            self.db.executemany(
+                "INSERT INTO parameters (fit_id, name, unit, value, stderr, vary) "
+                "VALUES (?, ?, ?, ?, ?, ?)",
+                [(fit_id, p.name, p.unit, p.value, p.stderr, int(p.vary)) for p in row.parameters],
+            )
+            self.db.executemany(
+                "INSERT INTO inputs (fit_id, path, sha256) VALUES (?, ?, ?)",
+                [(fit_id, path, sha) for path, sha in row.inputs],
+            )
+        return fit_id
+
+    def finished_fit(self, key: str) -> FitRow | None:
+        """The latest converged or failed fit recorded under ``key``, or None."""
+        found = self.db.execute(
+            "SELECT fit_id, session, folder, key, status, message, model, redchi, nfev, wall_s, "
+            "fit_json, report FROM fits WHERE key = ? AND status IN (?, ?) "
+            "ORDER BY fit_id DESC LIMIT 1",
+            (key, *FINAL_STATUSES),
+        ).fetchone()
+        if found is None:
+            return None
+        fit_id, *fields = found
+        return FitRow(*fields, parameters=self._parameters(fit_id))
+
+    def _parameters(self, fit_id: int) -> tuple[ParameterRow, ...]:
+        rows = self.db.execute(
+            "SELECT name, unit, value, stderr, vary FROM parameters WHERE fit_id = ? "
+            "ORDER BY rowid",
+            (fit_id,),
+        ).fetchall()
+        return tuple(ParameterRow(n, u, v, s, bool(vary)) for n, u, v, s, vary in rows)
+
+    def runs(self) -> list[tuple]:
+        """All runs: (run_id, started, finished, sessions, skipped, failed), oldest first."""
+        return self.db.execute(
+            "SELECT run_id, started, finished, sessions, skipped, failed FROM runs ORDER BY run_id"
+        ).fetchall()
+
+    def fits_of_run(self, run_id: int) -> list[tuple[str, str]]:
+        """(session, status) of the fits a run computed."""
+        return self.db.execute(
+            "SELECT session, status FROM fits WHERE run_id = ? ORDER BY fit_id", (run_id,)
+        ).fetchall()
