@@ -50,29 +50,12 @@ def _parser() -> argparse.ArgumentParser:
         "sessions", nargs="+", type=Path, metavar="SESSION", help="session folder or session.yaml"
     )
     fit.add_argument("--model", help="device to fit (default: the sessions' device)")
-    _add_parameter_options(fit)
-    fit.add_argument(
-        "--free", help="comma-separated names of the parameters to fit (default: the model's)"
-    )
+    _add_fit_options(fit)
     fit.add_argument(
         "--per-session",
         metavar="NAME,NAME",
         help="parameters free per session: time_offset, ambient_c, offset.<channel>, geometry.<key>",
     )
-    fit.add_argument(
-        "--method",
-        default="least_squares",
-        choices=["least_squares", "differential_evolution", "emcee"],
-        help="minimiser",
-    )
-    fit.add_argument(
-        "--start",
-        default="defaults",
-        choices=["defaults", "tangent"],
-        help="starting values: the model's defaults, or As/Af/Ms/Mf (and CA/CM from several "
-        "stress levels) by the tangent method on the sessions' temperature-deformation loops",
-    )
-    fit.add_argument("--seed", type=int, default=0, help="seed of the global start and of emcee")
     fit.add_argument("--max-nfev", type=int, help="stop after this many model evaluations")
     fit.add_argument(
         "--profile-ci",
@@ -83,16 +66,6 @@ def _parser() -> argparse.ArgumentParser:
     fit.add_argument("--emcee-walkers", type=int, default=32, help="emcee walkers")
     fit.add_argument("--emcee-burn", type=int, default=200, help="emcee burn-in steps discarded")
     fit.add_argument("--workers", type=int, default=1, help="emcee: processes for the walkers")
-    fit.add_argument(
-        "--no-clean",
-        action="store_true",
-        help="skip the Kalman cleaning stage (fit the raw samples)",
-    )
-    fit.add_argument(
-        "--no-sensitivity",
-        action="store_true",
-        help="skip the refits that show how the cleaning settings move the result",
-    )
     fit.add_argument(
         "--validate",
         nargs="+",
@@ -123,23 +96,7 @@ def _parser() -> argparse.ArgumentParser:
         help="refit sessions whose inputs and settings are unchanged",
     )
     batch.add_argument("--model", help="device to fit (default: each session's device)")
-    _add_parameter_options(batch)
-    batch.add_argument(
-        "--free", help="comma-separated names of the parameters to fit (default: the model's)"
-    )
-    batch.add_argument(
-        "--method",
-        default="least_squares",
-        choices=["least_squares", "differential_evolution", "emcee"],
-        help="minimiser",
-    )
-    batch.add_argument("--start", default="defaults", choices=["defaults", "tangent"],
-                       help="starting values (see calib fit --help)")  # fmt: skip
-    batch.add_argument("--seed", type=int, default=0, help="seed of the global start and of emcee")
-    batch.add_argument("--no-clean", action="store_true", help="skip the Kalman cleaning stage")
-    batch.add_argument(
-        "--no-sensitivity", action="store_true", help="skip the cleaning-sensitivity refits"
-    )
+    _add_fit_options(batch)
 
     track = sub.add_parser("track", help="cam angle per frame from an overhead video")
     track.add_argument("video", type=Path, metavar="VIDEO")
@@ -186,6 +143,38 @@ def _parser() -> argparse.ArgumentParser:
         "--examples", type=Path, help="folder of example sessions (default: examples/)"
     )
     return parser
+
+
+def _add_fit_options(parser: argparse.ArgumentParser) -> None:
+    """The options that say how to fit, shared by ``fit`` and ``batch``."""
+    _add_parameter_options(parser)
+    parser.add_argument(
+        "--free", help="comma-separated names of the parameters to fit (default: the model's)"
+    )
+    parser.add_argument(
+        "--method",
+        default="least_squares",
+        choices=["least_squares", "differential_evolution", "emcee"],
+        help="minimiser",
+    )
+    parser.add_argument(
+        "--start",
+        default="defaults",
+        choices=["defaults", "tangent"],
+        help="starting values: the model's defaults, or As/Af/Ms/Mf (and CA/CM from several "
+        "stress levels) by the tangent method on the sessions' temperature-deformation loops",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of the global start and of emcee")
+    parser.add_argument(
+        "--no-clean",
+        action="store_true",
+        help="skip the Kalman cleaning stage (fit the raw samples)",
+    )
+    parser.add_argument(
+        "--no-sensitivity",
+        action="store_true",
+        help="skip the refits that show how the cleaning settings move the result",
+    )
 
 
 def _add_parameter_options(parser: argparse.ArgumentParser) -> None:
