@@ -166,25 +166,27 @@ class SmaWire:
         history = integrate_wire(
             material, setup.geometry, setup.load, setup.ambient_c, protocol.kind, grid, drive
         )
-        imposed = np.append(drive, drive[-1])[index]
-        resistance = history.resistance[index]
+        # every node an output time (index is then 0..n-1): views instead of copies
+        at = slice(None) if index.size == grid.size else index
+        imposed = np.append(drive, drive[-1])[at]
+        resistance = history.resistance[at]
         if protocol.kind == "current":
             current, voltage = imposed, imposed * resistance
         else:
             current, voltage = imposed / resistance, imposed
         outputs = {
-            "temperature": history.temperature[index],
-            "martensite_fraction": history.martensite_fraction[index],
-            "stress": history.stress[index],
-            "strain": history.strain[index],
-            "displacement": history.displacement[index],
-            "force": history.force[index],
+            "temperature": history.temperature[at],
+            "martensite_fraction": history.martensite_fraction[at],
+            "stress": history.stress[at],
+            "strain": history.strain[at],
+            "displacement": history.displacement[at],
+            "force": history.force[at],
             "current": current,
             "voltage": voltage,
         }
         return Simulation(
             self.name,
-            grid[index],
+            grid[at],
             outputs,
             {o.name: o.unit for o in OUTPUTS},
             {"steps": grid.size - 1, "max_step_s": max_step},

@@ -17,7 +17,10 @@ in xi), so stress feedback and latent heat never overshoot. A step that transfor
 with the power at the mean fraction (Heun), and the latent heat of a step relaxes like the
 rest of the temperature, which makes the scheme second order in the step.
 
-The loop is compiled with numba (``cache=True``: compiled once, then loaded from __pycache__).
+The scalar equation is solved by Halley's method from the last step's change of xi (the
+corrector from the predictor's root): 1-3 residual evaluations per solve on the seed cycle.
+Steps where no branch can move xi (outside the windows, or against the ratchet) skip the
+solve. The loop is compiled with numba (``cache=True``: compiled once, then loaded from __pycache__).
 """
 
 from __future__ import annotations
@@ -41,8 +44,11 @@ from models.thermal import exponential_step, joule_power, time_constant, wire_re
 
 STANDARD_GRAVITY = 9.80665  # m/s^2, for dead weights given as a mass
 XI_TOLERANCE = 1e-13  # |residual| bound of the kinetics solve; the residual's slope is >= 1
+# the Heun predictor's xi only sets the mean resistance of the step: an error of 1e-10 in it
+# moves T by < 1e-12 K (dT/dxi_pred ~ (1 - exp(-dt/tau)) dR/R (T_target - T_amb) / 2)
+PREDICTOR_TOLERANCE = 1e-10
 START_THRESHOLD = 1e-15  # a branch must move xi by more than this to count as transforming
-MAX_ITERATIONS = 200  # of the kinetics solve; Illinois converges in ~10, bisection in ~45
+MAX_ITERATIONS = 200  # of the kinetics solve; Halley takes 1-3, bisection ~45
 LOAD_CODES = {"dead_weight": 0, "bias_spring": 1, "blocked": 2}
 # positions in the constants array the compiled kernel receives
 (AS, AF, MS, MF, CA, CM, EA, EM, EPS_L, THETA, SIGMA0, EPS_INST, KAPPA, AMBIENT) = range(14)
@@ -150,25 +156,27 @@ class WireMechanics:
              self.sigma0, self.eps_inst, self.kappa, ambient_c]
         )  # fmt: skip
 
-    def strain(self, xi: np.ndarray, dT: np.ndarray, stress: np.ndarray) -> np.ndarray:
-        """Strain [1] from the constitutive law (equal to eps_inst when blocked)."""
-        if self.load.kind == "blocked":
-            return np.full_like(np.asarray(xi, dtype=float), self.eps_inst)
-        m = self.material
-        e = m.Ea + xi * (m.Em - m.Ea)
-        return (stress - m.Theta * dT) / e + m.eps_L * xi
-
 
 @njit(cache=True)
 def _stress(code: int, xi: float, dT: float, c: np.ndarray) -> float:
+    return _stress_and_slope(code, xi, dT, 0.0, c)[0]
+
+
+@njit(cache=True)
+def _stress_and_slope(code, xi, dT, latent, c):
+    """Stress [Pa] at (xi, T - T_amb) and its derivative in xi when T moves by latent per xi."""
     if code == 0:  # dead weight
-        return c[SIGMA0]
-    e = c[EA] + xi * (c[EM] - c[EA])
+        return c[SIGMA0], 0.0
+    de = c[EM] - c[EA]
+    e = c[EA] + xi * de
     if code == 1:
         # sigma = E(eps - eps_L xi) + Theta dT  and  sigma = sigma0 + kappa (eps_inst - eps)
         s = c[SIGMA0] + c[KAPPA] * c[EPS_INST]
-        return (e * (s - c[KAPPA] * c[EPS_L] * xi) + c[KAPPA] * c[THETA] * dT) / (e + c[KAPPA])
-    return e * (c[EPS_INST] - c[EPS_L] * xi) + c[THETA] * dT  # blocked
+        sigma = (e * (s - c[KAPPA] * c[EPS_L] * xi) + c[KAPPA] * c[THETA] * dT) / (e + c[KAPPA])
+        d_num = de * (s - c[KAPPA] * c[EPS_L] * xi) - e * c[KAPPA] * c[EPS_L]
+        return sigma, (d_num + c[KAPPA] * c[THETA] * latent - sigma * de) / (e + c[KAPPA])
+    strain = c[EPS_INST] - c[EPS_L] * xi  # blocked
+    return e * strain + c[THETA] * dT, de * strain - e * c[EPS_L] + c[THETA] * latent
 
 
 def integrate_wire(
@@ -185,48 +193,67 @@ def integrate_wire(
     ``drive_kind`` is ``"current"`` [A] or ``"voltage"`` [V]. The wire starts at ``ambient_c``,
     fully martensite, at rest.
     """
+    if drive_kind not in ("current", "voltage"):
+        raise ValueError(
+            f"sma wire: drive kind must be 'current' or 'voltage', found {drive_kind!r}"
+        )
     mech = WireMechanics(material, geometry, load)
     m = material
     d, length = geometry.diameter, geometry.length
-    n = time.size
-    temperature, xi_out, sigma_out = np.empty(n), np.empty(n), np.empty(n)
+    c = mech.constants(ambient_c)
+    r_austenite = wire_resistance(0.0, m.rho_eA, m.rho_eM, length, d)
+    r_martensite = wire_resistance(1.0, m.rho_eA, m.rho_eM, length, d)
+    # rows: temperature, xi, stress (the stepper), strain, displacement, force, resistance
+    states = np.empty((7, time.size))
     _integrate(
         np.ascontiguousarray(time, dtype=np.float64),
         np.ascontiguousarray(drive, dtype=np.float64),
-        drive_kind,
-        mech.constants(ambient_c),
+        drive_kind == "current",
+        c,
         mech.code,
         time_constant(m.rho, m.c_p, d, m.h),
         m.h * math.pi * d * length,
         m.dH / m.c_p,  # temperature change per unit change of xi [K]
-        wire_resistance(0.0, m.rho_eA, m.rho_eM, length, d),
-        wire_resistance(1.0, m.rho_eA, m.rho_eM, length, d),
-        temperature,
-        xi_out,
-        sigma_out,
+        r_austenite,
+        r_martensite,
+        states[0],
+        states[1],
+        states[2],
     )
-    if not np.all(np.isfinite(temperature)):
+    if not _observables(
+        states, mech.code, c, r_austenite, r_martensite, mech.parent_length, geometry.area
+    ):
         raise SimulationError("sma wire: temperature became non-finite; check h, c_p and the drive")
-    dT = temperature - ambient_c
-    strain = mech.strain(xi_out, dT, sigma_out)
-    resistance = (length / geometry.area) * (xi_out * m.rho_eM + (1.0 - xi_out) * m.rho_eA)
-    return WireHistory(
-        time=time,
-        temperature=temperature,
-        martensite_fraction=xi_out,
-        stress=sigma_out,
-        strain=strain,
-        displacement=mech.parent_length * (mech.eps_inst - strain),
-        force=sigma_out * geometry.area,
-        resistance=resistance,
-    )
+    return WireHistory(time, *states)
+
+
+@njit(cache=True)
+def _observables(states, code, c, r_austenite, r_martensite, parent_length, area):
+    """Fill rows 3-6 of ``states`` (strain, displacement, force, resistance) from rows 0-2.
+
+    Strain from the constitutive law (eps_inst when blocked). False if a temperature is not
+    finite.
+    """
+    finite = True
+    for k in range(states.shape[1]):
+        T, xi, sigma = states[0, k], states[1, k], states[2, k]
+        finite &= math.isfinite(T)
+        strain = c[EPS_INST]
+        if code != 2:
+            e = c[EA] + xi * (c[EM] - c[EA])
+            strain = (sigma - c[THETA] * (T - c[AMBIENT])) / e + c[EPS_L] * xi
+        states[3, k] = strain
+        states[4, k] = parent_length * (c[EPS_INST] - strain)
+        states[5, k] = sigma * area
+        states[6, k] = r_martensite * xi + r_austenite * (1.0 - xi)
+    return finite
 
 
 @njit(cache=True)
 def _integrate(
     time,
     drive,
-    drive_kind,
+    current_drive,
     c,
     code,
     tau,
@@ -241,97 +268,168 @@ def _integrate(
     """Fill T_out, xi_out, sigma_out over the grid; the wire starts at rest, martensite."""
     ambient = c[AMBIENT]
     T, xi, xi_h, xi_a = ambient, 1.0, 1.0, 1.0
+    dz = 0.0  # change of xi over the last step: the next kinetics solve starts at xi + dz
     T_out[0], xi_out[0], sigma_out[0] = T, xi, _stress(code, xi, 0.0, c)
     for k in range(time.size - 1):
         dt = time[k + 1] - time[k]
         decay = math.exp(-dt / tau)
-        # latent heat released at a constant rate over the step relaxes like the rest:
-        # its share left at the end of the step is tau/dt (1 - exp(-dt/tau))
-        latent_step = latent * (1.0 - decay) * tau / dt
-        r = r_martensite * xi + r_austenite * (1.0 - xi)
-        target = ambient + joule_power(drive_kind, drive[k], r) / h_area
+        target = _target(current_drive, drive[k], xi, r_austenite, r_martensite, h_area, ambient)
         T_pred = exponential_step(T, target, decay)
-        step = _kinetics(xi, T_pred, latent_step, xi_h, xi_a, c, code)
-        if step[0] != xi:
-            # transforming: redo the thermal step with the power at the mean fraction (Heun)
-            x_mean = 0.5 * (xi + step[0])
-            r = r_martensite * x_mean + r_austenite * (1.0 - x_mean)
-            target = ambient + joule_power(drive_kind, drive[k], r) / h_area
-            step = _kinetics(
-                xi, exponential_step(T, target, decay), latent_step, xi_h, xi_a, c, code
-            )
-        xi, T, sigma, xi_h, xi_a = step
+        sigma_pred = _stress(code, xi, T_pred - ambient, c)
+        branch, candidate = _branch(xi, T_pred, sigma_pred, xi_h, xi_a, c)
+        if branch == 0:
+            # no branch moves xi (outside the windows, or the ratchet holds): no solve
+            T, sigma, dz = T_pred, sigma_pred, 0.0
+        else:
+            # latent heat released at a constant rate over the step relaxes like the rest:
+            # its share left at the end of the step is tau/dt (1 - exp(-dt/tau))
+            latent_step = latent * (1.0 - decay) * tau / dt
+            step = _transform(
+                branch, candidate, xi, T_pred, latent_step, xi_h, xi_a, xi + dz,
+                PREDICTOR_TOLERANCE, c, code,
+            )  # fmt: skip
+            if step[0] != xi:
+                # transforming: redo the thermal step with the power at the mean fraction (Heun)
+                x_mean = 0.5 * (xi + step[0])
+                target = _target(
+                    current_drive, drive[k], x_mean, r_austenite, r_martensite, h_area, ambient
+                )
+                T_pred = exponential_step(T, target, decay)
+                step = _kinetics(
+                    xi, T_pred, latent_step, xi_h, xi_a, step[0], XI_TOLERANCE, c, code
+                )
+            dz = step[0] - xi
+            xi, T, sigma, xi_h, xi_a = step
         T_out[k + 1], xi_out[k + 1], sigma_out[k + 1] = T, xi, sigma
 
 
 @njit(cache=True)
-def _kinetics(xi, T_pred, latent, xi_h, xi_a, c, code):
-    """(xi, T, sigma, xi_h, xi_A) after a step whose thermal prediction (frozen xi) is T_pred.
+def _target(current_drive, drive, xi, r_austenite, r_martensite, h_area, ambient):
+    """Temperature [degC] the wire relaxes to at fraction xi (drive kind fixed per call)."""
+    r = r_martensite * xi + r_austenite * (1.0 - xi)
+    # literal kinds: numba folds joule_power's kind test away
+    if current_drive:
+        return ambient + joule_power("current", drive, r) / h_area
+    return ambient + joule_power("voltage", drive, r) / h_area
 
-    ``latent`` [K] is the temperature change per unit change of xi within the step; xi_h and
-    xi_A are the branch memory (models.constitutive.liang_rogers).
+
+@njit(cache=True, inline="always")
+def _branch(xi, T_pred, sigma_pred, xi_h, xi_a, c):
+    """(1, candidate) heating, (-1, candidate) cooling or (0, xi): which branch moves xi.
+
+    The candidate is the branch value at the frozen (xi, sigma_pred); with xi it brackets the
+    root, as stress feedback and latent heat only hold the transformation back.
     """
-    ambient = c[AMBIENT]
-    sigma_pred = _stress(code, xi, T_pred - ambient, c)
-    # the branch value at frozen (xi, sigma) brackets the root with xi: stress feedback and
-    # latent heat only hold the transformation back (the residual is increasing in z)
     heating_candidate = xi_h * heating_shape(T_pred - sigma_pred / c[CA], c[AS], c[AF])
     if heating_candidate < xi - START_THRESHOLD:
-        z = _solve(True, heating_candidate, xi, xi, T_pred, latent, xi_h, c, code)
-        T = T_pred + latent * (z - xi)
-        sigma = _stress(code, z, T - ambient, c)
-        return z, T, sigma, xi_h, cooling_base_through(z, T - sigma / c[CM], c[MS], c[MF])
+        return 1, heating_candidate
     cooling_candidate = xi_a + (1.0 - xi_a) * cooling_shape(
         T_pred - sigma_pred / c[CM], c[MS], c[MF]
     )
     if cooling_candidate > xi + START_THRESHOLD:
-        z = _solve(False, xi, cooling_candidate, xi, T_pred, latent, xi_a, c, code)
-        T = T_pred + latent * (z - xi)
-        sigma = _stress(code, z, T - ambient, c)
-        return z, T, sigma, heating_amplitude_through(z, T - sigma / c[CA], c[AS], c[AF]), xi_a
-    return xi, T_pred, sigma_pred, xi_h, xi_a
+        return -1, cooling_candidate
+    return 0, xi
+
+
+@njit(cache=True)
+def _kinetics(xi, T_pred, latent, xi_h, xi_a, guess, tolerance, c, code):
+    """(xi, T, sigma, xi_h, xi_A) after a step whose thermal prediction (frozen xi) is T_pred.
+
+    ``latent`` [K] is the temperature change per unit change of xi within the step; xi_h and
+    xi_A are the branch memory (models.constitutive.liang_rogers); ``guess`` starts the solve.
+    """
+    sigma_pred = _stress(code, xi, T_pred - c[AMBIENT], c)
+    branch, candidate = _branch(xi, T_pred, sigma_pred, xi_h, xi_a, c)
+    if branch == 0:
+        return xi, T_pred, sigma_pred, xi_h, xi_a
+    return _transform(branch, candidate, xi, T_pred, latent, xi_h, xi_a, guess, tolerance, c, code)
+
+
+@njit(cache=True)
+def _transform(branch, candidate, xi, T_pred, latent, xi_h, xi_a, guess, tolerance, c, code):
+    """_kinetics on a branch that moves xi (``branch`` and ``candidate`` from _branch)."""
+    if branch == 1:  # heating: the residual is increasing in z on [candidate, xi]
+        z = _solve(True, candidate, xi, guess, tolerance, xi, T_pred, latent, xi_h, c, code)
+    else:
+        z = _solve(False, xi, candidate, guess, tolerance, xi, T_pred, latent, xi_a, c, code)
+    T = T_pred + latent * (z - xi)
+    sigma = _stress(code, z, T - c[AMBIENT], c)
+    if branch == 1:  # re-anchor the other branch through the new state
+        return z, T, sigma, xi_h, cooling_base_through(z, T - sigma / c[CM], c[MS], c[MF])
+    return z, T, sigma, heating_amplitude_through(z, T - sigma / c[CA], c[AS], c[AF]), xi_a
+
+
+@njit(cache=True)
+def _cosine_step(x, start, finish):
+    """(f, df/dx, d2f/dx2) of f = 1 at or below start, 0 at or above finish, cosine between.
+
+    heating_shape(x, As, Af) is f(x, As, Af) and cooling_shape(x, Ms, Mf) is f(x, Mf, Ms).
+    """
+    if x <= start:
+        return 1.0, 0.0, 0.0
+    if x >= finish:
+        return 0.0, 0.0, 0.0
+    rate = math.pi / (finish - start)
+    phase = math.pi * (x - start) / (finish - start)
+    cos = math.cos(phase)
+    return 0.5 * (cos + 1.0), -0.5 * rate * math.sin(phase), -0.5 * rate * rate * cos
 
 
 @njit(cache=True)
 def _residual(z, heating, xi, T_pred, latent, memory, c, code):
-    """z - branch(T(z) - sigma(z)/C), T(z) = T_pred + latent (z - xi): slope >= 1 in z."""
+    """(r, dr/dz, ~d2r/dz2): r = z - branch(T(z) - sigma(z)/C), T(z) = T_pred + latent (z - xi).
+
+    The branch falls (heating) or rises (cooling) with T - sigma/C, which rises with z, so
+    dr/dz >= 1. The curvature leaves out the stress's own (exact for a dead weight): it only
+    steers Halley's step.
+    """
     t = T_pred + latent * (z - xi)
-    s = _stress(code, z, t - c[AMBIENT], c)
+    s, ds = _stress_and_slope(code, z, t - c[AMBIENT], latent, c)
     if heating:
-        return z - memory * heating_shape(t - s / c[CA], c[AS], c[AF])
-    return z - (memory + (1.0 - memory) * cooling_shape(t - s / c[CM], c[MS], c[MF]))
+        f, df, d2f = _cosine_step(t - s / c[CA], c[AS], c[AF])
+        dx = latent - ds / c[CA]
+        return z - memory * f, 1.0 - memory * df * dx, -memory * d2f * dx * dx
+    f, df, d2f = _cosine_step(t - s / c[CM], c[MF], c[MS])
+    dx = latent - ds / c[CM]
+    amplitude = 1.0 - memory
+    return z - (memory + amplitude * f), 1.0 - amplitude * df * dx, -amplitude * d2f * dx * dx
 
 
 @njit(cache=True)
-def _solve(heating, lo, hi, xi, T_pred, latent, memory, c, code):
+def _solve(heating, lo, hi, guess, tolerance, xi, T_pred, latent, memory, c, code):
     """Root of the monotone residual on [lo, hi] (residual(lo) <= 0 <= residual(hi)).
 
-    Illinois (regula falsi that halves a stale end's value). The residual's slope is at least
-    1, so |residual(z)| <= XI_TOLERANCE bounds the error in z by the same amount.
+    Halley from ``guess`` (clamped to the bracket), bisecting whenever a step leaves the
+    bracket, which every evaluation narrows. The residual's slope is at least 1, so
+    |residual(z)| <= ``tolerance`` bounds the error in z by the same amount; a root on the
+    candidate's end is returned exactly.
     """
-    f_lo = _residual(lo, heating, xi, T_pred, latent, memory, c, code)
-    f_hi = _residual(hi, heating, xi, T_pred, latent, memory, c, code)
-    if f_lo >= 0.0:
-        return lo
-    if f_hi <= 0.0:
-        return hi
-    side = 0
-    z = lo
+    end = lo if heating else hi  # the candidate's end, where the root may sit exactly
+    z = min(max(guess, lo), hi)
     for _ in range(MAX_ITERATIONS):
-        z = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
-        if not lo < z < hi:
-            z = 0.5 * (lo + hi)
-        f = _residual(z, heating, xi, T_pred, latent, memory, c, code)
-        if abs(f) <= XI_TOLERANCE:
+        f, slope, curvature = _residual(z, heating, xi, T_pred, latent, memory, c, code)
+        if abs(f) <= tolerance:
+            if abs(z - end) <= tolerance and _root_at(
+                end, heating, xi, T_pred, latent, memory, c, code
+            ):
+                return end
             return z
         if f < 0.0:
-            lo, f_lo = z, f
-            if side == -1:
-                f_hi *= 0.5
-            side = -1
+            lo = z
         else:
-            hi, f_hi = z, f
-            if side == 1:
-                f_lo *= 0.5
-            side = 1
+            hi = z
+        z -= 2.0 * f * slope / (2.0 * slope * slope - f * curvature)  # Halley's step
+        if not lo < z < hi:
+            z = 0.5 * (lo + hi)
     return z
+
+
+@njit(cache=True)
+def _root_at(end, heating, xi, T_pred, latent, memory, c, code):
+    """Whether the root is exactly the candidate's end (a saturated branch, or no feedback).
+
+    Landing on it exactly matters: the next step compares xi with the branch exactly, and a
+    sliver left to transform would re-anchor the memory at another state.
+    """
+    f = _residual(end, heating, xi, T_pred, latent, memory, c, code)[0]
+    return f >= 0.0 if heating else f <= 0.0
