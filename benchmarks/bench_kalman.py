@@ -9,9 +9,9 @@ whole log: its cost per sample does not depend on the length (it is a plain loop
 benchmark checks by timing two subset lengths. The two paths are also compared on that subset.
 Peak memory of the fast path is traced with tracemalloc (numpy allocations; the compiled
 kernel allocates only n x n scratch) and divided by the size of its input and output arrays.
-Also timed: a 2-state model (value + rate, e.g. strain) on a 600 000-sample sine, whose
-covariance converges so the exact memo of the fast path applies, and the maximum-likelihood
-choice of the process noise on the whole force log.
+Also timed: a 2-state model (value + rate, e.g. strain) on a 600 000-sample sine (the fast
+path's scalar kernels run it padded to 3 states), and the maximum-likelihood choice of the
+process noise on the whole force log.
 
     python benchmarks/bench_kalman.py [--quick]
 
@@ -103,7 +103,7 @@ def main() -> None:
         filter_values(model, t[:n_ref], z[:n_ref], SETTINGS), reference(n_ref)
     )
 
-    # a 2-state model whose covariance converges (strain, temperature): the exact memo applies
+    # a 2-state model (strain, temperature), on the same scalar kernels as the force model
     strain = np.sin(t) + rng.normal(0.0, 0.01, t.size)
     rate_model = build_model("rate", t, strain, 0.01, 1.0, None)
     rate_s = best_seconds(

@@ -16,7 +16,7 @@ from ingest.kalman import (
     rate_model,
     run_reference,
 )
-from ingest.kalman_fast import run_fast
+from ingest.kalman_fast import _unit_upper_triangular, run_fast
 
 FAST_RTOL = 1e-9  # the issue's bound: same numbers as filterpy to 1e-9 relative
 N_RANDOM_MODELS = 6  # dimensions 1..4, each with gating, missing samples and several step tables
@@ -109,3 +109,46 @@ def test_quantity_models_with_steps_spikes_and_jittered_clock(
         (reference.states, reference.covariances, reference.flags, reference.jumps, reference.log_likelihood),
         (fast.states, fast.covariances, fast.flags, fast.jumps, fast.log_likelihood),
     )  # fmt: skip
+
+
+def kinematic_case(rng: np.random.Generator, n: int, N: int) -> tuple:
+    """A random model with unit upper triangular transitions (the scalar kernels' fast case),
+    per-sample variances, spikes, gaps and a level step (a found jump)."""
+    tables = 4
+    F = np.stack([np.eye(n) + np.triu(rng.normal(size=(n, n)) * 0.01, 1) for _ in range(tables)])
+    B = rng.normal(size=(tables, n, n)) * 0.01
+    Q = B @ np.transpose(B, (0, 2, 1)) + 1e-6 * np.eye(n)
+    H = np.zeros(n)
+    H[0] = 1.0
+    r = rng.uniform(0.5, 2.0, N) * 1e-2
+    index = rng.integers(0, tables, N)
+    z = np.cumsum(rng.normal(0.0, 0.01, N)) + rng.normal(0.0, 0.1, N)
+    z[N // 2 :] += 5.0  # 50 sigma: a level change, not a spike
+    z[rng.choice(np.arange(10, N // 2 - 10), 6, replace=False)] += 3.0
+    z[rng.choice(np.arange(10, N), 3, replace=False)] = np.nan
+    x0, P0 = np.zeros(n), np.diag(rng.uniform(1.0, 10.0, n))
+    return z, index, F, Q, H, r, x0, P0, 0
+
+
+@pytest.mark.parametrize("smooth", [False, True])
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_scalar_kernels_on_triangular_models(
+    rng: np.random.Generator, n: int, smooth: bool
+) -> None:
+    # n <= 3 runs padded to 3 states, with the products by the exact zeros and ones of a unit
+    # upper triangular F skipped: each dimension, with gating, a jump, gaps and varying r
+    args = kinematic_case(rng, n, 2000)
+    assert _unit_upper_triangular(args[2])
+    settings = (GATE_CHI2, MAX_SPIKE_RUN, JUMP_SCALE, smooth)
+    reference = run_reference(*args, *settings)
+    assert np.sum(reference[2] == 1) >= 6 and np.sum(reference[2] == 2) == 3
+    assert np.any(reference[3] > 0)
+    assert_same_numbers(reference, run_fast(*args, *settings))
+
+
+def test_triangular_detection(rng: np.random.Generator) -> None:
+    F = np.stack([np.eye(3) + np.triu(rng.normal(size=(3, 3)), 1) for _ in range(2)])
+    assert _unit_upper_triangular(F)
+    F[1, 2, 1] = 1e-300  # one entry below the diagonal: the general products
+    assert not _unit_upper_triangular(F)
+    assert not _unit_upper_triangular(2.0 * np.eye(3)[None])
