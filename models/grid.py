@@ -27,14 +27,15 @@ def integration_grid(
     start, end = min(0.0, float(output_times[0])), float(output_times[-1])
     inner = break_points[(break_points > start) & (break_points < end)]
     nodes = np.unique(np.concatenate(([start], inner, output_times)))
-    grid, node_index = _subdivide(nodes, max_step)
-    index = node_index[np.searchsorted(nodes, output_times)]
-    return grid, index
+    return _subdivide(nodes, output_times, max_step)
 
 
 @njit(cache=True)
-def _subdivide(nodes: np.ndarray, max_step: float) -> tuple[np.ndarray, np.ndarray]:
-    """Cut each gap between nodes into equal steps no longer than max_step; node positions."""
+def _subdivide(
+    nodes: np.ndarray, output_times: np.ndarray, max_step: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Cut each gap between nodes into equal steps no longer than max_step; the grid positions
+    of the output times (every one is a node, both are sorted: one merge)."""
     n = nodes.size
     pieces = np.empty(n - 1, dtype=np.int64)
     for i in range(n - 1):
@@ -49,4 +50,10 @@ def _subdivide(nodes: np.ndarray, max_step: float) -> tuple[np.ndarray, np.ndarr
             grid[k] = nodes[i] + j * step
             k += 1
     grid[k], node_index[n - 1] = nodes[n - 1], k
-    return grid, node_index
+    index = np.empty(output_times.size, dtype=np.int64)
+    j = 0
+    for i in range(output_times.size):
+        while nodes[j] != output_times[i]:
+            j += 1
+        index[i] = node_index[j]
+    return grid, index
