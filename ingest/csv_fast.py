@@ -57,25 +57,44 @@ def read_numeric_table(
     frame = _read_floats(path, delimiter, head_count, len(names), encoding, na_values)
     if frame is None or len(frame) == 0:
         return None
-    # A blank line reads as a row of NaN here but is skipped by the careful path.
-    blank = np.ones(len(frame), dtype=bool)
-    for position in range(frame.shape[1]):
-        blank &= np.isnan(frame.iloc[:, position].to_numpy())
-        if not blank.any():
-            break
-    if blank.any():
+    if _has_blank_row(frame):
         return None
     first = head_count + 1
     _check_last_row((first + len(frame) - 1, last_line), delimiter, positions, path_text)
-    values = {}
-    for name, position in positions.items():
-        column = frame.iloc[:, position].to_numpy(dtype=np.float64, copy=False)
-        column.flags.writeable = False  # a view on pandas' own column: no copy of the data
-        values[name] = column
+    values = _frozen_columns(frame, positions)
     units = {}
     if units_row:
         units = {name: str(frame_head.iat[1, p]).strip() for name, p in positions.items()}
     return Table(values, first, path_text, None, units)
+
+
+def _has_blank_row(frame: pd.DataFrame) -> bool:
+    """Whether a row is NaN in every field: a blank line, which the careful path skips."""
+    blank = np.isnan(frame.iloc[:, 0].to_numpy())
+    for position in range(1, frame.shape[1]):
+        if not blank.any():
+            return False
+        blank &= np.isnan(frame.iloc[:, position].to_numpy())
+    return bool(blank.any())
+
+
+def _frozen_columns(frame: pd.DataFrame, positions: dict[str, int]) -> dict[str, np.ndarray]:
+    """The requested columns as float64 arrays that are read-only down to their memory.
+
+    When the file holds only requested columns, they are views on pandas' block, which no one
+    else holds once the frame is dropped: no copy, and a Trace can keep them as they are.
+    Otherwise each is copied out, so that a kept column does not hold the others' memory.
+    """
+    share = len(positions) == frame.shape[1]
+    values = {}
+    for name, position in positions.items():
+        column = frame.iloc[:, position].to_numpy(dtype=np.float64, copy=not share)
+        array = column
+        while isinstance(array, np.ndarray):
+            array.flags.writeable = False
+            array = array.base
+        values[name] = column
+    return values
 
 
 def _last_line_if_clean(path: str | Path) -> str | None:

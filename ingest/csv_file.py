@@ -55,10 +55,11 @@ class Table:
 
     def __post_init__(self) -> None:
         n_rows = len(next(iter(self.columns.values()))) if self.columns else 0
-        lines = self.lines
-        if lines is None:
-            lines = np.arange(self.first_data_line, self.first_data_line + n_rows, dtype=LINE_DTYPE)
-        lines = np.array(lines, dtype=LINE_DTYPE)
+        first = self.first_data_line
+        if self.lines is None:
+            lines = np.arange(first, first + n_rows, dtype=LINE_DTYPE)
+        else:
+            lines = np.array(self.lines, dtype=LINE_DTYPE)
         lines.flags.writeable = False
         object.__setattr__(self, "lines", lines)
         object.__setattr__(self, "columns", MappingProxyType(dict(self.columns)))

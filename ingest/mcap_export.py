@@ -103,10 +103,18 @@ def read_recording_mcap(path: str | Path) -> Recording:
                                       f"; expected '{PROFILE}' (a file written by calib ingest)")  # fmt: skip
             session_meta = next((m.metadata for m in reader.iter_metadata()
                                  if m.name == SESSION_METADATA), None)  # fmt: skip
-            samples: dict[str, tuple[dict, list]] = {}
-            for _, channel, message in reader.iter_messages():
-                entry = samples.setdefault(channel.topic, (dict(channel.metadata), []))
-                entry[1].append(json.loads(message.data))
+            channels, payloads = {}, {}
+            # file order (no time-ordered merge of the chunks): each trace is sorted by time below
+            for _, channel, message in reader.iter_messages(log_time_order=False):
+                rows = payloads.get(channel.id)
+                if rows is None:
+                    rows = payloads[channel.id] = []
+                    channels[channel.id] = channel
+                rows.append(message.data)
+            samples = {
+                cid: (dict(channels[cid].metadata), json.loads(b"[" + b",".join(rows) + b"]"))
+                for cid, rows in payloads.items()
+            }  # one JSON parse per channel instead of one per message
     except DataFormatError:
         raise
     except (McapError, OSError, ValueError, EOFError) as error:
@@ -120,10 +128,11 @@ def read_recording_mcap(path: str | Path) -> Recording:
 
 
 def _trace(meta: dict, rows: list[dict]) -> Trace:
-    rows.sort(key=lambda r: r["t"])  # iter_messages yields log-time order already
     time = np.array([r["t"] for r in rows], dtype=np.float64)
-    values = np.array([np.nan if r["value"] is None else r["value"] for r in rows])
-    sigma = np.array([r["sigma"] for r in rows]) if rows and "sigma" in rows[0] else None
+    order = np.argsort(time, kind="stable")
+    values = np.array([np.nan if r["value"] is None else r["value"] for r in rows])[order]
+    sigma = np.array([r["sigma"] for r in rows])[order] if rows and "sigma" in rows[0] else None
+    time = time[order]
     provenance = Provenance(meta["path"], meta["sha256"], meta["locator"])
     return Trace(meta["channel"], meta["unit"], time, values, provenance, sigma)
 

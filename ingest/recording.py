@@ -27,12 +27,53 @@ class Provenance:
         return {"path": self.path, "sha256": self.sha256, "locator": self.locator}
 
 
+def _read_only_throughout(values: object) -> bool:
+    """Whether ``values`` is a contiguous float64 array that no array under it can write to.
+
+    Such an array is as frozen as a copy would be, so Traces may share it (e.g. one time base
+    for every channel of a file); anything writeable, strided, or on memory not owned by a
+    numpy array (a buffer, a memory map) is copied.
+    """
+    if not isinstance(values, np.ndarray) or values.dtype != np.float64:
+        return False
+    if not values.flags.c_contiguous:
+        return False
+    array = values
+    while isinstance(array, np.ndarray):
+        if array.flags.writeable:
+            return False
+        if array.base is None:
+            return True
+        array = array.base
+    return False
+
+
 def _frozen_array(values: object, what: str) -> np.ndarray:
-    array = np.array(values, dtype=np.float64, copy=True)
+    if _read_only_throughout(values):
+        array = values
+    else:
+        array = np.array(values, dtype=np.float64, copy=True)
     if array.ndim != 1:
         raise TraceError(f"{what} must be one-dimensional, found shape {array.shape}")
     array.flags.writeable = False
     return array
+
+
+def _check_time(time: np.ndarray, channel: str) -> None:
+    """Times must be finite and strictly increasing.
+
+    One comparison pass decides (strictly increasing between finite ends means all finite,
+    and NaN fails every comparison); only a failing time base is searched for the message.
+    """
+    if np.isfinite(time[0]) and np.isfinite(time[-1]) and np.all(time[1:] > time[:-1]):
+        return
+    if not np.all(np.isfinite(time)):
+        raise TraceError(f"trace '{channel}': time contains NaN or infinity")
+    i = int(np.argmax(time[1:] <= time[:-1]))
+    raise TraceError(
+        f"trace '{channel}': time must be strictly increasing; "
+        f"sample {i + 1} at {float(time[i + 1])!r} s follows {float(time[i])!r} s"
+    )
 
 
 @dataclass(frozen=True)
@@ -47,6 +88,9 @@ class Trace:
     values : samples, same length as ``time``; NaN marks a missing sample.
     provenance : file, sha256 and column of the raw data.
     sigma : optional 1-sigma measurement noise per sample, in ``unit``.
+
+    The arrays are stored as read-only float64 copies; one that is read-only throughout
+    already (a reader's frozen column, another Trace's time) is kept as it is, not copied.
     """
 
     channel: str
@@ -73,15 +117,7 @@ class Trace:
             raise TraceError(f"trace '{self.channel}': {time.size} times but {values.size} values")
         if time.size < 2:
             raise TraceError(f"trace '{self.channel}': needs at least 2 samples, found {time.size}")
-        if not np.all(np.isfinite(time)):
-            raise TraceError(f"trace '{self.channel}': time contains NaN or infinity")
-        steps = np.diff(time)
-        if np.any(steps <= 0):
-            i = int(np.argmax(steps <= 0))
-            raise TraceError(
-                f"trace '{self.channel}': time must be strictly increasing; "
-                f"sample {i + 1} at {float(time[i + 1])!r} s follows {float(time[i])!r} s"
-            )
+        _check_time(time, self.channel)
         object.__setattr__(self, "time", time)
         object.__setattr__(self, "values", values)
         if self.sigma is not None:
@@ -106,9 +142,9 @@ class Trace:
 
     def shifted(self, offset_s: float) -> Trace:
         """Return a copy with ``offset_s`` [s] added to every time stamp."""
-        return Trace(
-            self.channel, self.unit, self.time + offset_s, self.values, self.provenance, self.sigma
-        )
+        time = self.time + offset_s
+        time.flags.writeable = False  # a new array no one else holds: the Trace keeps it
+        return Trace(self.channel, self.unit, time, self.values, self.provenance, self.sigma)
 
 
 @dataclass(frozen=True)

@@ -69,3 +69,21 @@ def test_missing_tokens_are_nan_in_both(tmp_path, rng):
     fast, slow = both(path)
     assert fast is not None and int(np.isnan(slow["F_V"]).sum()) == 7  # rows 3, 10, ..., 45
     np.testing.assert_array_equal(fast["F_V"], slow["F_V"])  # NaN compares equal here
+
+
+def _owner(array):
+    while isinstance(array.base, np.ndarray):
+        array = array.base
+    return array
+
+
+def test_columns_are_read_only_down_to_their_memory(tmp_path, rng):
+    path = tmp_path / "log.csv"
+    write_table(path, rng, n=50)
+    every = read_numeric_table(path, ["t_s", "F_V", "T_C", "x_mm"], ",", 1, True, "utf-8", ())
+    some = read_numeric_table(path, ["t_s", "x_mm"], ",", 1, True, "utf-8", ())
+    for table in (every, some):
+        for column in table.columns.values():
+            assert not column.flags.writeable and not _owner(column).flags.writeable
+    # Only requested columns stay in memory: a subset is copied out of pandas' block.
+    assert all(_owner(c).size == c.size for c in some.columns.values())

@@ -67,3 +67,23 @@ def test_recording_names_missing_channels_and_keys_must_match() -> None:
         Recording("run-1", {"force": trace([0.0, 1.0])})
     added = rec.with_trace(Trace("force", "N", np.array([0.0, 1.0]), np.array([1.0, 2.0]), SOURCE))
     assert added.channels == ("displacement", "force") and rec.channels == ("displacement",)
+
+
+def test_an_array_read_only_throughout_is_shared_and_a_read_only_view_is_copied() -> None:
+    frozen = np.array([0.0, 1.0, 2.0])
+    frozen.flags.writeable = False
+    shared = Trace("force", "N", frozen, frozen, SOURCE)
+    assert shared.time is frozen and shared.values is frozen
+    writeable = np.array([0.0, 1.0, 2.0])
+    view = writeable.view()
+    view.flags.writeable = False  # read-only, but its memory can still change
+    copied = Trace("force", "N", view, view, SOURCE)
+    writeable[0] = -5.0
+    assert copied.time[0] == 0.0 and copied.values[0] == 0.0
+
+
+def test_shifted_time_is_new_and_read_only() -> None:
+    t = trace([0.0, 1.0, 2.0]).shifted(0.5)
+    np.testing.assert_array_equal(t.time, [0.5, 1.5, 2.5])
+    with pytest.raises(ValueError, match="read-only"):
+        t.time[0] = 0.0
