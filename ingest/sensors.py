@@ -68,7 +68,11 @@ def read_sensor(name: str, sensor: Sensor, path: Path, sha: str | Callable[[], s
 
 def _si_values(name: str, sensor: Sensor, channel: str, raw: RawFile) -> np.ndarray:
     spec = sensor.channels[channel]
-    return _to_si(raw.column(spec.column), spec, channel, f"sensors.{name}.channels.{channel}")
+    column = raw.column(spec.column)
+    values = _to_si(column, spec, channel, f"sensors.{name}.channels.{channel}")
+    if values is not column:
+        values.flags.writeable = False  # a new array only this channel holds: its Trace keeps it
+    return values
 
 
 def _trace(
@@ -85,6 +89,7 @@ def _trace(
                "flagged": int(np.count_nonzero(flags)) if flags is not None else 0}  # fmt: skip
     if n_missing:
         time, values = time[~missing], values[~missing]
+        time.flags.writeable = values.flags.writeable = False  # new, held by this Trace only
     provenance = Provenance(raw.path, sha, f"column '{spec.column}'")
     return Trace(channel, CHANNELS[channel].unit, time, values, provenance), quality
 
@@ -104,6 +109,13 @@ def _time_of(name: str, sensor: Sensor, raw: RawFile, column: str) -> np.ndarray
 
 def check_time(time: np.ndarray, raw: RawFile, field: str) -> None:
     """Times must be finite and strictly increasing; the error names the file line."""
+    if (
+        time.size
+        and np.isfinite(time[0])
+        and np.isfinite(time[-1])
+        and np.all(time[1:] > time[:-1])
+    ):
+        return  # one pass: increasing between finite ends is all finite (NaN fails a comparison)
     bad = ~np.isfinite(time)
     if np.any(bad):
         i = int(np.argmax(bad))
