@@ -7,6 +7,10 @@ baseline is measured in the same run on the same file: decode-only frames per se
 bare cv2.VideoCapture loop. Memory is the peak RSS (VmHWM) of a fresh process tracking a long
 and a short clip.
 
+The throughput ratio assumes an otherwise idle machine. Decoding alone keeps about 1.4 of 2
+cores busy (2.3 ms of CPU per 720p frame); tracking adds about 1 ms of CPU per frame in its
+own thread. On a loaded machine the ratio falls towards the ratio of CPU times (about 0.7).
+
     python benchmarks/bench_track.py [--quick]
 
 The last line printed is one JSON object (benchmark contract in DESIGN.md).

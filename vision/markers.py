@@ -39,6 +39,7 @@ ASPECT_MAX = 1.35
 INK_CONTRAST = 12
 # Ring of pixels [px] around a contour used for the intensity-weighted sub-pixel centroid.
 CENTROID_PAD = 2
+_CENTROID_KERNEL = np.ones((2 * CENTROID_PAD + 1,) * 2, np.uint8)
 
 
 @dataclass(frozen=True)
@@ -67,9 +68,19 @@ def _defect_depth(contour: np.ndarray) -> float:
     return 0.0 if defects is None or defects.size == 0 else float(defects[..., 3].max()) / 256.0
 
 
-def _classify(contour: np.ndarray, area: float, size: float) -> tuple[str | None, float]:
-    """Return (kind, quality in 0..1) of a contour from its fills, solidity, notches and aspect."""
-    (_, _), (rw, rh), _ = cv2.minAreaRect(contour)
+def _unit(value: float) -> float:
+    """``value`` clipped to 0..1 (np.clip costs more than the rest of a scalar's work)."""
+    return float(min(max(value, 0.0), 1.0))
+
+
+def _classify(
+    contour: np.ndarray, area: float, size: float, sides: tuple[float, float]
+) -> tuple[str | None, float]:
+    """Return (kind, quality in 0..1) of a contour from its fills, solidity, notches and aspect.
+
+    ``sides`` are the sides of the contour's min-area rectangle [px].
+    """
+    rw, rh = sides
     _, radius = cv2.minEnclosingCircle(contour)
     hull = cv2.contourArea(cv2.convexHull(contour))
     if rw <= 0 or rh <= 0 or hull <= 0 or max(rw, rh) / min(rw, rh) > ASPECT_MAX:
@@ -80,39 +91,51 @@ def _classify(contour: np.ndarray, area: float, size: float) -> tuple[str | None
     if solidity >= SOLIDITY_CONVEX_MIN and not notched:
         if disc_fill >= DISC_FILL_CIRCLE_MIN:
             # a digitised disc fills ~0.95 of its enclosing circle
-            return CIRCLE, float(np.clip((disc_fill - DISC_FILL_CIRCLE_MIN) / 0.13, 0, 1))
+            return CIRCLE, _unit((disc_fill - DISC_FILL_CIRCLE_MIN) / 0.13)
         if rect_fill >= RECT_FILL_SQUARE_MIN:
-            return SQUARE, float(np.clip((rect_fill - RECT_FILL_SQUARE_MIN) / 0.15, 0, 1))
+            return SQUARE, _unit((rect_fill - RECT_FILL_SQUARE_MIN) / 0.15)
         return None, 0.0
     if lo <= rect_fill <= hi and disc_fill < DISC_FILL_CIRCLE_MIN:
-        return CROSS, float(np.clip(1.0 - abs(solidity - 5.0 / 7.0) / 0.25, 0, 1))
+        return CROSS, _unit(1.0 - abs(solidity - 5.0 / 7.0) / 0.25)
     return None, 0.0
 
 
-def _weighted_centroid(gray: np.ndarray, contour: np.ndarray) -> tuple[float, float] | None:
-    """Darkness-weighted centroid inside the contour dilated by CENTROID_PAD pixels."""
-    x0, y0, w, h = cv2.boundingRect(contour)
+def _median_u8(values: np.ndarray) -> float:
+    """Median of a non-empty uint8 array (a partial sort: np.median's overhead is larger)."""
+    middle = [(values.size - 1) // 2, values.size // 2]
+    lower, upper = np.partition(values, middle)[middle]
+    return 0.5 * (int(lower) + int(upper))
+
+
+def _weighted_centroid(
+    gray: np.ndarray, contour: np.ndarray, box: tuple[int, int, int, int]
+) -> tuple[float, float] | None:
+    """Darkness-weighted centroid inside the contour dilated by CENTROID_PAD pixels.
+
+    ``box`` is the contour's bounding rectangle (x, y, width, height) [px].
+    """
+    x0, y0, w, h = box
     pad = CENTROID_PAD + 1
     xa, ya = max(x0 - pad, 0), max(y0 - pad, 0)
     xb, yb = min(x0 + w + pad, gray.shape[1]), min(y0 + h + pad, gray.shape[0])
-    patch = gray[ya:yb, xa:xb].astype(np.float32)
+    patch = gray[ya:yb, xa:xb]
     mask = np.zeros(patch.shape, np.uint8)
-    cv2.drawContours(mask, [contour - (xa, ya)], -1, 255, -1)
-    inside = cv2.dilate(mask, np.ones((2 * CENTROID_PAD + 1,) * 2, np.uint8)) > 0
-    outside = ~inside
-    if not outside.any():
+    cv2.drawContours(mask, [contour], -1, 255, -1, offset=(-xa, -ya))
+    outside = cv2.dilate(mask, _CENTROID_KERNEL) == 0
+    ring = patch[outside]
+    if ring.size == 0:
         return None
-    background = float(np.median(patch[outside]))
-    weight = np.where(inside, np.maximum(background - patch, 0.0), 0.0).astype(np.float32)
+    weight = np.maximum(_median_u8(ring) - patch.astype(np.float32), 0.0)
+    weight[outside] = 0.0
     moments = cv2.moments(weight)
     if moments["m00"] <= 0.0:
         return None
     return xa + moments["m10"] / moments["m00"], ya + moments["m01"] / moments["m00"]
 
 
-def _touches_border(contour: np.ndarray, shape: tuple[int, ...]) -> bool:
+def _touches_border(box: tuple[int, int, int, int], shape: tuple[int, ...]) -> bool:
     """A blob cut by the (sub-)image border is partial: its centroid would be biased."""
-    x, y, w, h = cv2.boundingRect(contour)
+    x, y, w, h = box
     return x <= 0 or y <= 0 or x + w >= shape[1] or y + h >= shape[0]
 
 
@@ -122,6 +145,18 @@ def ink_mask(gray: np.ndarray, marker_size: float) -> np.ndarray:
     return cv2.adaptiveThreshold(
         gray, 255, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV, max(block, 3), INK_CONTRAST
     )
+
+
+def _outer_contours(mask: np.ndarray) -> list[np.ndarray]:
+    """Outer boundaries of the ink regions, leaving out those of fewer than 3 vertices (0 px^2).
+
+    CCOMP puts every outer boundary at the top level, so a marker inside a hole of another ink
+    region (the dark table around the cam) is still one; holes (parent >= 0) are left out.
+    """
+    contours, hierarchy = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_SIMPLE)
+    if hierarchy is None:
+        return []
+    return [contours[i] for i in np.flatnonzero(hierarchy[0, :, 3] < 0) if len(contours[i]) > 2]
 
 
 def detect_shapes(
@@ -143,28 +178,24 @@ def detect_shapes(
     """
     if marker_size <= 0:
         raise TrackConfigError(f"marker_size must be positive [px], found {marker_size}")
-    mask = ink_mask(gray, marker_size)
     lo, hi = (0.5 * marker_size) ** 2 * 0.5, (2.0 * marker_size) ** 2
     found = []
-    # CCOMP: outer boundaries at the top level, so a marker inside a hole of another ink region
-    # (the dark table around the cam) is still an outer boundary; holes (parent >= 0) are skipped
-    contours, hierarchy = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_SIMPLE)
-    for contour, links in zip(contours, hierarchy[0] if hierarchy is not None else [], strict=True):
+    for contour in _outer_contours(ink_mask(gray, marker_size)):
         area = cv2.contourArea(contour)
-        if links[3] >= 0 or not lo <= area <= hi or _touches_border(contour, gray.shape):
+        if not lo <= area <= hi:
             continue
-        kind, quality = _classify(contour, area, marker_size)
+        box = cv2.boundingRect(contour)
+        if _touches_border(box, gray.shape):
+            continue
+        sides = cv2.minAreaRect(contour)[1]
+        kind, quality = _classify(contour, area, marker_size, sides)
         if kind is None:
             continue
-        centre = _weighted_centroid(gray, contour)
+        centre = _weighted_centroid(gray, contour, box)
         if centre is None:
             continue
-        (_, _), (rw, rh), _ = cv2.minAreaRect(contour)
-        found.append(
-            Detection(
-                kind, centre[0] + offset[0], centre[1] + offset[1], area, 0.5 * (rw + rh), quality
-            )
-        )
+        x, y, side = centre[0] + offset[0], centre[1] + offset[1], 0.5 * (sides[0] + sides[1])
+        found.append(Detection(kind, x, y, area, side, quality))
     return found
 
 

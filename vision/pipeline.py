@@ -1,9 +1,10 @@
 """track_video: stream a video through detection, tracking and the cam angle.
 
-Frames are decoded one at a time (a decoder thread reads a few ahead) and dropped after use;
-only per-frame numbers are kept. After the first frames, markers are searched only in small
-windows around their predicted positions; the whole region of interest is searched again when
-a marker is missed there or has been lost.
+Frames are decoded one at a time (a decoder thread reads a few ahead, so decoding overlaps the
+detection) and dropped after use; only per-frame numbers are kept. After the first frames,
+markers are searched only in small windows around their predicted positions: first close to
+the prediction, then in the whole gate for a marker missed there. The whole region of
+interest is searched again when a marker is missed in its windows or has been lost.
 """
 
 from __future__ import annotations
@@ -68,14 +69,15 @@ def _find_marker_size(image: np.ndarray, roi: tuple[int, int, int, int]) -> floa
     return best
 
 
-def _shape_detections(
-    image: np.ndarray, tracker: ShapeTracker, size: float, roi: tuple[int, int, int, int]
+def _search_windows(
+    image: np.ndarray,
+    windows: list[tuple[float, float, float]],
+    size: float,
+    roi: tuple[int, int, int, int],
 ) -> list[Detection]:
-    """Shapes in the windows around the predictions, or in the whole ROI while lost."""
-    if tracker.lost:
-        return detect_shapes(_gray(image, roi), size, roi[:2])
+    """Shapes in the (x, y, half-width) windows, clipped to the ROI; overlaps found once."""
     found = []
-    for x, y, half in tracker.windows():
+    for x, y, half in windows:
         box = _clip_box(x, y, half, roi)
         if box[2] > 2 and box[3] > 2:
             found.extend(detect_shapes(_gray(image, box), size, box[:2]))
@@ -93,21 +95,42 @@ class _ShapeStep:
         self.tracker = ShapeTracker(config.gate_px, config.max_misses)
         self.estimator = ShapeAngleEstimator()
 
+    def _match_in_windows(self, image: np.ndarray) -> dict[str, Detection | None]:
+        """Look near the predictions, then in the gate windows of the markers missed there."""
+        tracker, size = self.tracker, self.size
+        found = _search_windows(image, tracker.windows(near=True), size, self.roi)
+        matched = tracker.match(found)
+        if all(d is not None for d in matched.values()):
+            return matched
+        gates = zip(tracker.windows(), matched.values(), strict=True)  # both in track order
+        missed = [window for window, d in gates if d is None]
+        found = dedupe(found + _search_windows(image, missed, size, self.roi))
+        return tracker.match(found)
+
+    def _match(self, image: np.ndarray) -> dict[str, Detection | None] | None:
+        """This frame's detection per marker (None: missed); None when not initialised."""
+        tracker = self.tracker
+        if tracker.lost:
+            found = detect_shapes(_gray(image, self.roi), self.size, self.roi[:2])
+            if not tracker.initialised and not tracker.initialise(found):
+                return None
+            return tracker.match(found)
+        matched = self._match_in_windows(image)
+        if any(d is None for d in matched.values()):
+            # a miss in the windows: look once in the whole ROI before calling it a gap
+            full = detect_shapes(_gray(image, self.roi), self.size, self.roi[:2])
+            matched = tracker.match(full, wide=True)
+        return matched
+
     def __call__(self, time: float, image: np.ndarray) -> tuple[float, float, float, np.ndarray]:
         nan = np.full((len(self.names), 2), np.nan)
         if self.size is None:
             self.size = _find_marker_size(image, self.roi)
             if self.size is None:
                 return np.nan, np.nan, 0.0, nan
-        windowed = not self.tracker.lost
-        found = _shape_detections(image, self.tracker, self.size, self.roi)
-        if not self.tracker.initialised and not self.tracker.initialise(found):
+        matched = self._match(image)
+        if matched is None:
             return np.nan, np.nan, 0.0, nan
-        matched = self.tracker.match(found)
-        if windowed and any(d is None for d in matched.values()):
-            # a miss in the windows: look once in the whole ROI before calling it a gap
-            full = detect_shapes(_gray(image, self.roi), self.size, self.roi[:2])
-            matched = self.tracker.match(full, wide=True)
         self.tracker.commit(matched)
         positions = np.array(
             [

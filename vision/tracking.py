@@ -27,6 +27,11 @@ GATE_SIZES = 1.0
 # Search window beyond the gate, in marker sizes: the marker itself (0.71 sizes from its centre)
 # plus room for the local-mean threshold.
 WINDOW_MARGIN_SIZES = 1.2
+# Half-width of the first-look window around each prediction, in marker sizes: a marker reaches
+# 0.71 sizes from its centre, which leaves 0.29 sizes for the prediction's miss (at most 0.25
+# on the benchmark clip: 9 px at 36 px markers). A marker not found there (cut by the window's
+# edge) is looked for in its whole gate window: one window in six at 0.55 rad per frame.
+NEAR_SIZES = 1.0
 # Gain of the velocity update (alpha-beta filter, alpha = 1): 0.5 follows a change of speed in a
 # couple of frames while halving the centroid noise passed on to the prediction.
 VELOCITY_GAIN = 0.5
@@ -93,13 +98,20 @@ class ShapeTracker:
         base = self.gate_px if self.gate_px is not None else GATE_SIZES * track.size
         return base * (1 + track.misses)
 
-    def windows(self) -> list[tuple[float, float, float]]:
-        """(x, y, half-width) [px] of the image windows to search in the next frame."""
+    def windows(self, near: bool = False) -> list[tuple[float, float, float]]:
+        """(x, y, half-width) [px] of the image windows to search in the next frame.
+
+        One window per track, in the order of ``tracks``: the whole gate, or with ``near``
+        at most NEAR_SIZES around the prediction (the first look).
+        """
         out = []
         for track in self.tracks.values():
             px, py = self.predicted(track)
             # a marker reaches 0.71 sizes from its centre; the threshold needs a little margin
-            out.append((px, py, self.gate(track) + WINDOW_MARGIN_SIZES * track.size))
+            half = self.gate(track) + WINDOW_MARGIN_SIZES * track.size
+            if near:
+                half = min(half, NEAR_SIZES * track.size)
+            out.append((px, py, half))
         return out
 
     def initialise(self, detections: Sequence[Detection]) -> bool:
@@ -203,8 +215,10 @@ class ShapeTracker:
             if not tracks or not candidates:
                 continue
             cost = self._cost(tracks, candidates, wide)
-            finite = np.where(np.isfinite(cost), cost, 1e12)
-            rows, cols = linear_sum_assignment(finite)
+            if len(tracks) == 1:  # the assignment of one track is its nearest candidate
+                rows, cols = [0], [int(np.argmin(cost[0]))]
+            else:
+                rows, cols = linear_sum_assignment(np.where(np.isfinite(cost), cost, 1e12))
             for i, j in zip(rows, cols, strict=True):
                 if np.isfinite(cost[i, j]):
                     matched[tracks[i].name] = candidates[j]

@@ -8,6 +8,7 @@ identical to the one before (a real sensor never repeats its noise) or a repeate
 from __future__ import annotations
 
 import queue
+import statistics
 import threading
 from collections import deque
 from collections.abc import Iterator
@@ -171,7 +172,7 @@ def iter_frames(path: str | Path) -> Iterator[Frame]:
             if not np.isfinite(stamp) or (stamp <= 0.0 and index > 0):
                 stamp = index * period  # containers without stamps: nominal timing
             difference = _mean_abs_difference(image, previous)
-            typical = float(np.median(recent)) if recent else np.nan  # no reference yet
+            typical = statistics.median(recent) if recent else np.nan  # no reference yet
             duplicate = (
                 stamp <= previous_time
                 or difference == 0.0

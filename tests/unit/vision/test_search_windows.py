@@ -1,0 +1,62 @@
+"""The per-frame search: border blobs, the background median, near windows then gate windows."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from vision.config import TrackConfig
+from vision.markers import _median_u8, detect_shapes
+from vision.pipeline import _ShapeStep
+from vision.tracking import NEAR_SIZES
+
+SIZE = 20
+
+
+def _frame(circle=(100, 120)) -> np.ndarray:
+    """A BGR frame with the default layout drawn as blurred dark shapes on light grey."""
+    image = np.full((240, 400), 200, np.uint8)
+    cv2.circle(image, circle, SIZE // 2, 40, -1)
+    cx, cy, half, arm = 300, 120, SIZE // 2, SIZE // 6
+    cv2.rectangle(image, (cx - half, cy - arm), (cx + half, cy + arm), 40, -1)
+    cv2.rectangle(image, (cx - arm, cy - half), (cx + arm, cy + half), 40, -1)
+    for x in (60, 340):
+        cv2.rectangle(image, (x - half, 200 - half), (x + half, 200 + half), 40, -1)
+    return cv2.cvtColor(cv2.GaussianBlur(image, (0, 0), 1.0), cv2.COLOR_GRAY2BGR)
+
+
+@pytest.mark.parametrize("n", [1, 2, 7, 500, 501])
+def test_background_median_is_numpy_median(n: int, rng) -> None:
+    values = rng.integers(0, 256, n).astype(np.uint8)
+    assert _median_u8(values) == np.median(values)
+
+
+@pytest.mark.parametrize("side", ["left", "top", "right", "bottom"])
+def test_a_blob_one_pixel_clear_of_the_border_is_found_and_a_touching_one_is_not(side) -> None:
+    image = np.full((60, 60), 210, np.uint8)
+    cv2.rectangle(image, (20, 20), (39, 39), 30, -1)  # a 20 px square, x and y 20..39
+    cut = {"left": np.s_[:, 20:], "top": np.s_[20:, :], "right": np.s_[:, :40],
+           "bottom": np.s_[:40, :]}[side]  # fmt: skip
+    clear = {"left": np.s_[:, 19:], "top": np.s_[19:, :], "right": np.s_[:, :41],
+             "bottom": np.s_[:41, :]}[side]  # fmt: skip
+    assert [d.kind for d in detect_shapes(image[clear], SIZE)] == ["square"]
+    assert detect_shapes(image[cut], SIZE) == []
+
+
+def test_near_windows_are_inside_the_gate_windows() -> None:
+    step = _ShapeStep(TrackConfig(marker_size_px=SIZE), (0, 0, 400, 240))
+    step(0.0, _frame())
+    near, gate = step.tracker.windows(near=True), step.tracker.windows()
+    for (_, _, a), (_, _, b), track in zip(near, gate, step.tracker.tracks.values(), strict=True):
+        assert a == pytest.approx(NEAR_SIZES * track.size) and a < b
+
+
+def test_a_marker_beyond_its_near_window_is_still_tracked() -> None:
+    step = _ShapeStep(TrackConfig(marker_size_px=SIZE, gate_px=2.0 * SIZE), (0, 0, 400, 240))
+    for _ in range(3):
+        step(0.0, _frame())
+    jump = int(1.5 * SIZE)  # the circle leaves its near window, inside the gate of 2 sizes
+    angle, _, _, positions = step(0.1, _frame(circle=(100 + jump, 120)))
+    assert np.isfinite(angle)
+    assert positions[0] == pytest.approx([100 + jump, 120], abs=0.1)
