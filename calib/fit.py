@@ -21,6 +21,7 @@ import numpy as np
 from calib.assemble import assemble_result, failed_result
 from calib.parameter_map import ParameterMap
 from calib.problem import Problem
+from calib.profile_derived import profile_interval
 from models.errors import ParameterError, SimulationError
 from models.parameters import ParameterSet
 
@@ -192,8 +193,10 @@ def _sample(
 
 
 def _profile(minimizer: lmfit.Minimizer, out: Any, pmap: ParameterMap) -> dict[str, Any]:
-    """95 % profile-likelihood intervals (lmfit.conf_interval) of the directly varied parameters."""
-    direct = [r.name for r in pmap.reported() if r.lmfit_terms == (r.name,)]
+    """95 % profile-likelihood intervals: lmfit.conf_interval for the directly varied parameters,
+    calib.profile_derived for those fitted through a width (Af = As + width)."""
+    reported = pmap.reported()
+    direct = [r.name for r in reported if r.lmfit_terms == (r.name,)]
     try:
         ci = lmfit.conf_interval(minimizer, out, p_names=direct, sigmas=[0.95])
     except (ValueError, RuntimeError, lmfit.minimizer.MinimizerException) as error:
@@ -202,4 +205,18 @@ def _profile(minimizer: lmfit.Minimizer, out: Any, pmap: ParameterMap) -> dict[s
     for name, rows in ci.items():
         values = [v for _, v in rows]
         intervals[name] = [float(min(values)), float(max(values))]
-    return {"profile_ci95": intervals}
+    at_bound = []
+    for r in reported:
+        if r.lmfit_terms == (r.name,):
+            continue
+        spec = pmap.params.parameter(r.name)
+        try:
+            interval, stopped = profile_interval(
+                minimizer, out, r.name, *r.lmfit_terms, (spec.lower, spec.upper)
+            )
+        except (ValueError, RuntimeError, SimulationError, ParameterError) as error:
+            return {"profile_ci95": intervals, "profile_ci95_error": f"{r.name}: {error}"}
+        intervals[r.name] = interval
+        if stopped:
+            at_bound.append(r.name)
+    return {"profile_ci95": intervals} | ({"profile_ci95_at_bound": at_bound} if at_bound else {})

@@ -5,10 +5,12 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
+from scipy.stats import f as f_distribution
 
 from calib.fit import FitOptions, fit
 from calib.problem import Problem
-from calib.synthetic import TRUTH, problem, session
+from calib.synthetic import DEVICE, TRUTH, problem, session
 
 RECOVERY_SIGMAS = 3.0  # a correct fit lands within 3 standard errors of the truth
 BLOCKED = {"kind": "blocked", "preload_n": 2.0}
@@ -16,6 +18,9 @@ FREE = ("CA", "h")
 # For a nearly linear problem the posterior and the profile interval match the Wald interval;
 # 25 % allows for Monte-Carlo scatter of a short chain (~1500 independent samples)
 WIDTH_RTOL = 0.25
+# an interval end is found to 1e-3 standard errors and each refit converges to lmfit's default
+# tolerances: the chi-square rise there matches the F quantile to well within 2 %
+F_POINT_RTOL = 0.02
 
 
 def blocked(rng: np.random.Generator) -> Problem:
@@ -67,6 +72,28 @@ def test_profile_intervals_are_close_to_wald_for_a_nearly_linear_fit(
         lo, hi = profile[name]
         assert (lo, hi) == p.ci95 and lo < p.value < hi
         assert abs((hi - lo) - 2 * 1.96 * p.stderr) <= WIDTH_RTOL * 2 * 1.96 * p.stderr
+
+
+def test_a_width_fitted_parameter_gets_its_own_profile_interval(rng: np.random.Generator) -> None:
+    # Af = As + width: profiled by calib.profile_derived, checked against the Wald interval
+    # (the same near-linearity argument as above) and against a fixed-Af refit by hand
+    sessions = [session(rng, "dw", {"kind": "dead_weight", "mass_kg": 0.5},
+                        ("displacement", "temperature"), duration=15.0)]  # fmt: skip
+    result = fit(problem(sessions, ("As", "Af", "h")), FitOptions(profile_ci=True)).result
+    profile = result.method_info["profile_ci95"]
+    assert set(profile) == {"As", "Af", "h"} and "profile_ci95_at_bound" not in result.method_info
+    for name in ("As", "Af"):
+        p = result.parameters[name]
+        lo, hi = profile[name]
+        assert (lo, hi) == p.ci95 and lo < p.value < hi
+        assert abs((hi - lo) - 2 * 1.96 * p.stderr) <= WIDTH_RTOL * 2 * 1.96 * p.stderr
+    # at the interval's end a refit with Af fixed there (calib.fit through its own parameter
+    # map, not the profile's lmfit expression) raises chi-square by the F-test's 95 % point
+    fixed = problem(sessions, ("As", "h")).params.with_values({"Af": profile["Af"][1]})
+    refit = fit(Problem(DEVICE, tuple(sessions), fixed)).result
+    nfree = result.ndata - result.nvarys
+    rise = (refit.chisqr - result.chisqr) / (result.chisqr / nfree)
+    assert rise == pytest.approx(f_distribution.ppf(0.95, 1, nfree), rel=F_POINT_RTOL)
 
 
 def test_emcee_in_two_worker_processes_gives_the_same_chain(rng: np.random.Generator) -> None:
