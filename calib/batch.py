@@ -31,7 +31,7 @@ from calib.fit import FitOptions
 from calib.pipeline import ParameterChoices, fit_sessions
 from ingest.hashing import sha256_file
 from ingest.manifest import load_manifest, manifest_files
-from reports.html import IndexEntry, render_report
+from reports.html import FittedValue, IndexEntry, render_report
 from reports.write import atomic_write_text, write_index
 
 MANIFEST = "session.yaml"
@@ -262,8 +262,10 @@ def index_entries(entries: Iterable[BatchEntry], index: Path) -> list[IndexEntry
             ", ".join(f"{p.name} = {p.value:.4g} {p.unit}" for p in row.parameters if p.vary)
             or row.message
         )
+        fitted = tuple(FittedValue(p.name, p.unit, p.value, p.stderr)
+                       for p in row.parameters if p.vary)  # fmt: skip
         rows.append(IndexEntry(row.session, row.model or "—", row.status, href, row.redchi,
-                               summary, entry.skipped))  # fmt: skip
+                               summary, entry.skipped, fitted))  # fmt: skip
     return rows
 
 

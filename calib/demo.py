@@ -12,7 +12,7 @@ import yaml
 from calib.errors import CalibError
 from calib.pipeline import fit_sessions
 from calib.result import FitResult
-from reports.html import IndexEntry
+from reports.html import FittedValue, IndexEntry
 from reports.write import atomic_write_text, write_index, write_report
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
@@ -49,6 +49,13 @@ def read_truth(folder: Path) -> dict[str, float]:
     return {str(k): float(v) for k, v in (document.get("parameters") or {}).items()}
 
 
+def fitted_values(result: FitResult) -> tuple[FittedValue, ...]:
+    """The free parameters of a fit, as the index's parameter table lists them."""
+    return tuple(
+        FittedValue(n, p.unit, p.value, p.stderr) for n, p in result.parameters.items() if p.vary
+    )
+
+
 def run_demo(
     out: Path,
     examples: Path = EXAMPLES,
@@ -78,6 +85,7 @@ def run_demo(
             summary=", ".join(
                 f"{n} = {p.value:.4g} {p.unit}" for n, p in f.result.parameters.items() if p.vary
             ),
+            fitted=fitted_values(f.result),
         )
         for f in fits
     ]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import math
+import statistics
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -33,6 +34,16 @@ STRONG_CORRELATION = 0.9
 
 
 @dataclass(frozen=True)
+class FittedValue:
+    """A fitted parameter as the index lists it: name, unit, value and standard error."""
+
+    name: str
+    unit: str
+    value: float
+    stderr: float | None
+
+
+@dataclass(frozen=True)
 class IndexEntry:
     """One row of a batch index: a session's fit and the relative link to its report."""
 
@@ -43,6 +54,7 @@ class IndexEntry:
     redchi: float | None
     summary: str
     skipped: bool = False  # unchanged since an earlier batch run, whose fit is shown
+    fitted: tuple[FittedValue, ...] = ()  # the free parameters, for the table across sessions
 
 
 def format_value(x: float | int | None, digits: int = 4) -> str:
@@ -317,4 +329,43 @@ def render_index(entries: Sequence[IndexEntry]) -> str:
         for e in entries
     ]
     failed = sum(row["failed"] for row in rows)
-    return _environment().get_template("index.html").render(rows=rows, failed=failed)
+    columns, table, spread = _parameter_table(entries)
+    return (
+        _environment()
+        .get_template("index.html")
+        .render(rows=rows, failed=failed, columns=columns, parameter_rows=table, spread=spread)
+    )
+
+
+def _parameter_table(
+    entries: Sequence[IndexEntry],
+) -> tuple[list[str], list[tuple[str, list[str]]], list[str] | None]:
+    """Headers "name [unit]", one row of "value ± stderr" per fitted session, and the spread
+    (mean ± sample standard deviation over the converged sessions) when two or more have it."""
+    keys = list(dict.fromkeys((v.name, v.unit) for e in entries for v in e.fitted))
+    if not keys:
+        return [], [], None
+    rows, converged = [], {key: [] for key in keys}
+    for e in entries:
+        if not e.fitted:
+            continue
+        values = {(v.name, v.unit): v for v in e.fitted}
+        cells = []
+        for key in keys:
+            v = values.get(key)
+            cells.append("" if v is None else format_interval_pm(v.value, v.stderr))
+            if v is not None and e.status == "converged":
+                converged[key].append(v.value)
+        rows.append((e.session, cells))
+    spread = [
+        f"{format_value(statistics.mean(x))} ± {format_value(statistics.stdev(x), 2)} ({len(x)})"
+        if len(x) >= 2 else ""
+        for x in converged.values()
+    ]  # fmt: skip
+    headers = [f"{name} [{unit}]" for name, unit in keys]
+    return headers, rows, spread if any(spread) else None
+
+
+def format_interval_pm(value: float, stderr: float | None) -> str:
+    """ "value ± stderr" (or the value alone without a standard error)."""
+    return format_value(value) + ("" if stderr is None else f" ± {format_value(stderr, 2)}")

@@ -9,7 +9,14 @@ import pytest
 
 from calib.result import ChannelSeries, FitResult
 from reports.figures import pretty_unit
-from reports.html import IndexEntry, format_interval, format_value, render_index, render_report
+from reports.html import (
+    FittedValue,
+    IndexEntry,
+    format_interval,
+    format_value,
+    render_index,
+    render_report,
+)
 
 EXTERNAL = ('src="http', "src='http", 'href="http', "href='http", "<link", "<script src", "@import")
 
@@ -223,6 +230,23 @@ def test_index_links_to_each_report() -> None:
     assert "1 failed" in page
     for reference in EXTERNAL:
         assert reference not in page
+
+
+def test_index_tabulates_fitted_parameters_with_their_spread() -> None:
+    def entry(session: str, status: str, As: float, h: float | None = None) -> IndexEntry:
+        fitted = (FittedValue("As", "degC", As, 0.1),) + (
+            () if h is None else (FittedValue("h", "W/(m^2*K)", h, None),)
+        )
+        return IndexEntry(session, "sma_wire", status, "", 1.0, "", fitted=fitted)
+
+    page = render_index([entry("a", "converged", 70.0, 90.0), entry("b", "converged", 72.0),
+                         entry("c", "failed", 99.0), IndexEntry("d", "—", "error", "", None, "bad")])  # fmt: skip
+    assert "<th>As [degC]</th><th>h [W/(m^2*K)]</th>" in page
+    assert '<td class="num">99 ± 0.1</td>' in page  # the failed fit is listed ...
+    # ... but not averaged: mean and sample standard deviation of 70 and 72 are 71 and sqrt(2)
+    assert '<th class="num">71 ± 1.4 (2)</th>' in page
+    assert '<tr><td>a</td><td class="num">70 ± 0.1</td><td class="num">90</td></tr>' in page
+    assert "<tr><td>d</td>" not in page  # nothing fitted, no row
 
 
 def test_empty_index() -> None:
