@@ -95,8 +95,11 @@ class Manifest(Schema):
             if mode == "auto":
                 kinds = protocol_kinds(self.protocol)
                 sensor = self.sensors[name]
+                if sensor.format == VIDEO and sensor.trigger is not None:
+                    continue  # aligned by its trigger light
                 if not any(k in sensor.channel_names for k in kinds):
-                    video = " (a video records the angle only); give the offset in s"
+                    video = (" (a video records the angle only); give the offset in s, or a "
+                             f"trigger light: sensors.{name}.trigger.roi")  # fmt: skip
                     raise invalid(
                         f"auto alignment cross-correlates a recorded protocol channel "
                         f"({', '.join(kinds) or 'none'}) with the protocol; sensor '{name}' "

@@ -36,7 +36,7 @@ SUPPORTED_FORMATS: tuple[str, ...] = (
 )  # fmt: skip
 """Raw file formats: a reader in ``ingest.readers``, or the tracker of ``vision`` for video."""
 VIDEO = "video"
-VIDEO_KEYS: tuple[str, ...] = ("file", "format", "markers", "dictionary")
+VIDEO_KEYS: tuple[str, ...] = ("file", "format", "markers", "dictionary", "trigger")
 """Every key a video sensor takes."""
 VIDEO_CHANNEL = "angle"
 """The channel a video sensor gives (the cam angle tracked from its markers)."""
@@ -52,13 +52,30 @@ FORMAT_OPTIONS: dict[str, tuple[str, ...]] = {
     "xlsx": ("sheet", "header_rows"),
     "tdms": (),
     "mcap": (),
-    VIDEO: ("markers", "dictionary"),
+    VIDEO: ("markers", "dictionary", "trigger"),
 }
 TIME_FROM_FILE: tuple[str, ...] = ("tdms", "mcap", VIDEO)
 DATETIME = "datetime"
 """Time unit of a clock-time column (csv/tsv), parsed with the time's ``format``."""
 """Formats whose series carry their own time axis, so ``time:`` is not given."""
 _ALL_OPTIONS = frozenset(key for keys in FORMAT_OPTIONS.values() for key in keys)
+
+
+class TriggerSpec(Schema):
+    """A trigger light in a video's view, lit with the protocol's first step (``sync: auto``).
+
+    ``roi`` is its image region [x, y, width, height] in pixels, inside the frame.
+    """
+
+    roi: list[Annotated[int, Field(ge=0)]]
+
+    @field_validator("roi")
+    @classmethod
+    def _region(cls, roi: list[int]) -> list[int]:
+        if len(roi) != 4 or roi[2] <= 0 or roi[3] <= 0:
+            raise invalid(f"expected [x, y, width, height] in pixels with width, height > 0, "
+                          f"found {roi}")  # fmt: skip
+        return roi
 
 
 class TimeSpec(Schema):
@@ -167,7 +184,8 @@ class Sensor(Schema):
     """One raw file: its format, reading options, time base and channel map.
 
     ``channels`` is required for every format but video, which gives the ``angle`` channel
-    from its markers (see `channel_names`); ``markers`` and ``dictionary`` are video options.
+    from its markers (see `channel_names`); ``markers``, ``dictionary`` and ``trigger`` are
+    video options.
     """
 
     file: Name
@@ -184,6 +202,7 @@ class Sensor(Schema):
     sheet: Annotated[str, BeforeValidator(integer_as_text)] | None = None
     markers: Literal["shapes", "aruco"] | None = None
     dictionary: Text | None = None
+    trigger: TriggerSpec | None = None
     time: TimeSpec | None = None
     channels: Annotated[dict[str, ChannelSpec], Field(min_length=1)] = {}
 

@@ -2,7 +2,8 @@
 
 ``start_time`` uses the absolute start each file records (two loggers started at different
 clock times), shared by every sensor marked so. ``auto`` cross-correlates the sensor's
-recording of a protocol channel (e.g. the supply current) with that protocol.
+recording of a protocol channel (e.g. the supply current) with that protocol; for a video with
+a ``trigger`` light it puts the light's switch-on at the protocol's first step.
 """
 
 from __future__ import annotations
@@ -41,6 +42,9 @@ def sync_offsets(manifest: Manifest, read: Mapping, protocols: Mapping) -> dict[
 
 
 def _auto(name: str, data, protocols: Mapping) -> float:
+    trigger_s = data.raw.meta.get("trigger_s")
+    if trigger_s is not None:  # a video's trigger light switches on with the first step
+        return _first_step_time(name, data, protocols) - trigger_s
     for protocol in protocols.values():
         trace = data.traces.get(protocol.kind)
         if trace is None:
@@ -55,3 +59,16 @@ def _auto(name: str, data, protocols: Mapping) -> float:
         return xcorr_offset(trace.time, trace.values, grid, ref, dt_s, 0.5 * trace.duration)
     raise DataFormatError(data.raw.path, f"sync.{name} is auto, but the sensor records no "
                           "protocol channel")  # fmt: skip
+
+
+def _first_step_time(name: str, data, protocols: Mapping) -> float:
+    """The earliest time [s] at which a protocol leaves its initial value."""
+    times = [
+        float(p.time[np.argmax(p.values != p.values[0])])
+        for p in protocols.values()
+        if np.any(p.values != p.values[0])
+    ]
+    if not times:
+        raise DataFormatError(data.raw.path, f"sync.{name} is auto by its trigger light, but "
+                              "the protocol never changes, so nothing switches the light")  # fmt: skip
+    return min(times)

@@ -37,7 +37,9 @@ def read_video_sensor(
     SensorData
         ``traces["angle"]`` holds the tracked frames only; ``quality["angle"]`` the tracker's
         summary: frames, tracked, fraction_tracked, gaps, missing (untracked frames),
-        duplicated, dropped, and the tracker's warning text when some frames are gaps.
+        duplicated, dropped, and the tracker's warning text when some frames are gaps. With a
+        ``trigger``, ``raw.meta["trigger_s"]`` is its light's switch-on time on the video's
+        clock (`vision.trigger`), for ``sync: auto``.
 
     Raises
     ------
@@ -53,6 +55,7 @@ def read_video_sensor(
     from vision.config import TrackConfig
     from vision.errors import VisionError
     from vision.pipeline import track_video
+    from vision.trigger import trigger_time
 
     if sensor.format != VIDEO:
         raise ValueError(f"sensor '{name}' has format '{sensor.format}', not '{VIDEO}'")
@@ -60,6 +63,9 @@ def read_video_sensor(
     try:
         options = {"dictionary": sensor.dictionary} if sensor.dictionary is not None else {}
         result = track_video(path, TrackConfig(markers=markers, **options))
+        trigger_s = (
+            None if sensor.trigger is None else trigger_time(path, tuple(sensor.trigger.roi))
+        )
     except VisionError as error:
         raise DataFormatError(path, _without_path(str(error), path)) from None
     n_tracked = int(np.count_nonzero(result.tracked))
@@ -84,7 +90,8 @@ def read_video_sensor(
         str(path),
         {VIDEO_CHANNEL: frozen(result.angle)},
         times={VIDEO_CHANNEL: frozen(result.time)},
-        meta={"fps": float(result.fps), "markers": markers, "names": list(result.names)},
+        meta={"fps": float(result.fps), "markers": markers, "names": list(result.names)}
+        | ({} if trigger_s is None else {"trigger_s": trigger_s}),
     )
     return SensorData({VIDEO_CHANNEL: trace}, {}, {VIDEO_CHANNEL: quality}, raw)
 

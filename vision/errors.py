@@ -39,3 +39,7 @@ class TrackConfigError(VisionError):
 
 class TrackingWarning(UserWarning):
     """Some frames could not be tracked; the message gives the fraction tracked."""
+
+
+class TriggerError(VisionError):
+    """No usable trigger-light edge in the region given (the message says why)."""

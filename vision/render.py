@@ -57,6 +57,10 @@ class Scene:
     datum_angle: float = 0.03  # direction square_0 -> square_1, counter-clockwise as seen [rad]
     outlined: bool = False  # outlined instead of filled markers
     codec: str = "mp4v"
+    # a trigger light (x, y, side [px], in the image) that switches on at trigger_on_s; frame k
+    # is exposed over [k, k + 1) / fps, so the frame it switches on in is partly lit
+    trigger_light: tuple[int, int, int] | None = None
+    trigger_on_s: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -207,6 +211,16 @@ def _draw_rig(image, scene: Scene, angle: float, h: np.ndarray) -> dict[str, np.
     return centres
 
 
+LIGHT_OFF, LIGHT_ON = 60.0, 250.0  # grey levels of the trigger light
+
+
+def _light(image: np.ndarray, scene: Scene, k: int) -> None:
+    """Draw the trigger light of frame k, lit for the part of its exposure after switch-on."""
+    x, y, side = scene.trigger_light
+    lit = float(np.clip(k + 1 - scene.trigger_on_s * scene.fps, 0.0, 1.0))
+    image[y : y + side, x : x + side] = LIGHT_OFF + lit * (LIGHT_ON - LIGHT_OFF)
+
+
 def _degrade(image, k: int, scene: Scene, deg: Degradations, gain_map, noise, rng) -> np.ndarray:
     if deg.light_amplitude or deg.light_gradient:
         gain = 1.0 + deg.light_amplitude * np.sin(2.0 * np.pi * k / (scene.fps * LIGHT_PERIOD_S))
@@ -275,6 +289,8 @@ def render_video(
                 _composite(
                     image, [(disc + centres[name] + (0.7 * scene.marker_size, 0), 1.0)], OCCLUDER
                 )
+            if scene.trigger_light is not None:
+                _light(image, scene, k)
             bgr = _degrade(image, k, scene, deg, gain_map, noise, rng)
             repeats = 2 if k in deg.duplicate_after else 1
             for r in range(repeats):

@@ -184,6 +184,46 @@ def test_auto_sync_of_a_video_asks_for_an_offset(tmp_path):
     assert "a video records the angle only); give the offset in s" in caught.value.problem
 
 
+# vision.trigger recovers a rendered light's switch-on within 0.01 frame (tests/unit/vision);
+# a tenth of a frame at 30 fps leaves room for another noise draw and codec
+TRIGGER_ATOL_S = 0.1 / 30.0
+LIGHT = (8, 8, 12)  # x, y, side [px]: top-left corner, clear of the rig
+
+
+def test_auto_sync_by_a_trigger_light_puts_its_switch_on_at_the_first_step(tmp_path, rng):
+    t_on = 0.3217  # on the camera's clock; the protocol's first step is at 0.5 s
+    scene = Scene(trigger_light=LIGHT, trigger_on_s=t_on)
+    history = smooth_angle_history(N_FRAMES, scene.fps)
+    clip = render_video(tmp_path / "overhead.mp4", history, scene, CLEAN, rng)
+    camera = CAMERA | {"trigger": {"roi": [LIGHT[0], LIGHT[1], LIGHT[2], LIGHT[2]]}}
+    session = load_session(write(tmp_path, {"camera": camera}, sync={"camera": "auto"}))
+    offset = session.recording["angle"].time[0] - clip.time[0]
+    assert offset == pytest.approx(0.5 - t_on, abs=TRIGGER_ATOL_S)
+
+
+@pytest.mark.parametrize(
+    ("trigger", "problem"),
+    [({"roi": [1, 2, 3]}, "expected [x, y, width, height]"),
+     ({"roi": [0, 0, 0, 5]}, "width, height > 0, found [0, 0, 0, 5]"),
+     ({"roi": [0, 0, 4, 4], "level": 3}, "unknown key; expected one of: roi")],
+)  # fmt: skip
+def test_a_bad_trigger_region_names_its_key(tmp_path, trigger, problem):
+    (tmp_path / "overhead.mp4").write_bytes(b"")
+    with pytest.raises(ManifestError) as caught:
+        load_manifest(write(tmp_path, {"camera": CAMERA | {"trigger": trigger}}))
+    assert caught.value.key.startswith("sensors.camera.trigger")
+    assert problem in caught.value.problem
+
+
+def test_a_trigger_region_outside_the_frame_names_the_video(tmp_path, clip):
+    camera = CAMERA | {"trigger": {"roi": [310, 0, 40, 10]}}
+    with pytest.raises(DataFormatError) as caught:
+        load_session(write(tmp_path, {"camera": camera}, sync={"camera": "auto"}))
+    assert "overhead.mp4" in str(caught.value) and "trigger region [310, 0, 40, 10]" in str(
+        caught.value
+    )
+
+
 def test_garbage_video_is_a_data_format_error_naming_the_file(tmp_path):
     (tmp_path / "overhead.mp4").write_bytes(b"\x00not a video" * 100)
     with pytest.raises(DataFormatError) as caught:
