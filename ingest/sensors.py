@@ -125,9 +125,15 @@ def check_time(time: np.ndarray, raw: RawFile, field: str) -> None:
     if np.any(steps <= 0):
         i = int(np.argmax(steps <= 0)) + 1
         previous = f" (line {raw.line_of(i - 1)})" if raw.lines is not None else ""
+        repeated = (
+            "; the time stamp repeats: if the file rounds time more coarsely than it samples, "
+            "give time: {rate_hz: ...} instead"
+            if time[i] == time[i - 1]
+            else ""
+        )
         raise DataFormatError(
             raw.path, f"time must be strictly increasing; found {float(time[i])!r} s after "
-            f"{float(time[i - 1])!r} s{previous}", line=raw.line_of(i), field=field,
+            f"{float(time[i - 1])!r} s{previous}{repeated}", line=raw.line_of(i), field=field,
         )  # fmt: skip
 
 

@@ -89,7 +89,8 @@ def test_xlsx_sheet_with_a_repeated_time_stamp_names_the_row(tmp_path):
         load_session(write(tmp_path, {"mts": xlsx_sensor("69%, -25%")}))
     assert str(caught.value).endswith(
         "line 652: field 'Time (s)': time must be strictly increasing; found 66.9 s after 66.9 s "
-        "(line 651)"
+        "(line 651); the time stamp repeats: if the file rounds time more coarsely than it "
+        "samples, give time: {rate_hz: ...} instead"
     )
 
 
