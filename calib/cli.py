@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shlex
 import sys
 from collections.abc import Sequence
@@ -82,7 +83,10 @@ def _parser() -> argparse.ArgumentParser:
     batch.add_argument("root", type=Path, metavar="ROOT", help="folder searched for session.yaml")
     batch.add_argument("--out", type=Path, required=True, help="folder for reports and index.html")
     batch.add_argument(
-        "--workers", type=int, default=1, help="local worker processes (default 1: this process)"
+        "--workers",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="local worker processes (default: one per core; 1 runs in this process)",
     )
     batch.add_argument(
         "--scheduler", metavar="tcp://HOST:PORT", help="send the sessions to this Dask cluster"
