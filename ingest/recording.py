@@ -59,13 +59,23 @@ def _frozen_array(values: object, what: str) -> np.ndarray:
     return array
 
 
-def _check_time(time: np.ndarray, channel: str) -> None:
-    """Times must be finite and strictly increasing.
+def is_valid_time(time: np.ndarray) -> bool:
+    """Whether ``time`` is non-empty, finite and strictly increasing, in one comparison pass.
 
-    One comparison pass decides (strictly increasing between finite ends means all finite,
-    and NaN fails every comparison); only a failing time base is searched for the message.
+    Strictly increasing between finite ends means all finite (NaN fails every comparison), so
+    only a failing time base needs a second look, to say what is wrong.
     """
-    if np.isfinite(time[0]) and np.isfinite(time[-1]) and np.all(time[1:] > time[:-1]):
+    return bool(
+        time.size
+        and np.isfinite(time[0])
+        and np.isfinite(time[-1])
+        and np.all(time[1:] > time[:-1])
+    )
+
+
+def _check_time(time: np.ndarray, channel: str) -> None:
+    """Times must be finite and strictly increasing (the message says where not)."""
+    if is_valid_time(time):
         return
     if not np.all(np.isfinite(time)):
         raise TraceError(f"trace '{channel}': time contains NaN or infinity")

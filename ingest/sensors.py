@@ -17,7 +17,7 @@ from ingest.errors import DataFormatError
 from ingest.manifest import ChannelSpec, Sensor
 from ingest.readers import read_sensor_file
 from ingest.readers.base import RawFile
-from ingest.recording import Provenance, Trace
+from ingest.recording import Provenance, Trace, is_valid_time
 from ingest.sensor_schema import DATETIME
 from ingest.tare import tare_at_extreme, tare_window
 from ingest.units import same_quantity_and_scale, to_si, to_si_difference
@@ -109,13 +109,8 @@ def _time_of(name: str, sensor: Sensor, raw: RawFile, column: str) -> np.ndarray
 
 def check_time(time: np.ndarray, raw: RawFile, field: str) -> None:
     """Times must be finite and strictly increasing; the error names the file line."""
-    if (
-        time.size
-        and np.isfinite(time[0])
-        and np.isfinite(time[-1])
-        and np.all(time[1:] > time[:-1])
-    ):
-        return  # one pass: increasing between finite ends is all finite (NaN fails a comparison)
+    if is_valid_time(time):
+        return
     bad = ~np.isfinite(time)
     if np.any(bad):
         i = int(np.argmax(bad))
