@@ -12,6 +12,7 @@ shorter exposure the error stays within one frame period.
 from __future__ import annotations
 
 from collections.abc import Iterable
+from contextlib import closing
 from pathlib import Path
 
 import cv2
@@ -48,13 +49,23 @@ def edge_time(time: np.ndarray, level: np.ndarray, period: float) -> float:
 def region_levels(
     frames: Iterable, roi: tuple[int, int, int, int]
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(time [s], mean grey level) of the region ``roi`` = (x, y, width, height) per frame."""
+    """(time [s], mean grey level) of the region ``roi`` = (x, y, width, height) per frame.
+
+    Decoding stops once the light has been on (MIN_CONTRAST above its level before) for
+    BEFORE_FRAMES frames in a row: the edge and the on level are known then, and the rest of
+    a long video (which the tracker decodes anyway) is not decoded a second time.
+    """
     x, y, w, h = roi
-    times, levels = [], []
+    times, levels, lit_in_a_row = [], [], 0
     for frame in frames:
         patch = frame.image[y : y + h, x : x + w]
         levels.append(float(np.mean(cv2.cvtColor(patch, cv2.COLOR_BGR2GRAY))))
         times.append(frame.time)
+        if len(levels) > BEFORE_FRAMES:
+            off = np.median(levels[:BEFORE_FRAMES])
+            lit_in_a_row = lit_in_a_row + 1 if levels[-1] - off >= MIN_CONTRAST else 0
+            if lit_in_a_row >= BEFORE_FRAMES:
+                break
     return np.array(times), np.array(levels)
 
 
@@ -76,7 +87,8 @@ def trigger_time(path: str | Path, roi: tuple[int, int, int, int]) -> float:
             f"{path}: trigger region {list(roi)} is not inside the {info.width} x "
             f"{info.height} frame"
         )
-    time, level = region_levels(iter_frames(path), roi)
+    with closing(iter_frames(path)) as frames:  # stops the decoder when the edge is found
+        time, level = region_levels(frames, roi)
     period = 1.0 / info.fps if info.fps > 0 else float(np.median(np.diff(time)))
     try:
         return edge_time(time, level, period)

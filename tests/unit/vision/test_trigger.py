@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
 from vision.errors import TriggerError
 from vision.render import Degradations, Scene, render_video
-from vision.trigger import edge_time, trigger_time
+from vision.trigger import BEFORE_FRAMES, edge_time, region_levels, trigger_time
 
 EXACT = 1e-12  # s: the lit-fraction formula inverts the exposure model exactly
 FPS = 30.0
@@ -36,6 +38,15 @@ def test_a_light_that_never_switches_or_switches_too_early_is_refused() -> None:
         edge_time(time, np.full(40, 60.0), 1 / FPS)
     with pytest.raises(TriggerError, match="on from the first frames"):
         edge_time(*exposure_levels(3.3 / FPS), 1 / FPS)  # within the frames of the off level
+
+
+def test_levels_stop_once_the_light_has_stayed_on() -> None:
+    # 12 dark frames then 188 lit ones: read up to the 5th lit frame in a row, not to the end
+    frames = [SimpleNamespace(time=k / FPS, image=np.full((4, 4, 3), 60 if k < 12 else 250,
+                                                          np.uint8)) for k in range(200)]  # fmt: skip
+    time, level = region_levels(iter(frames), (0, 0, 4, 4))
+    assert time.size == 12 + BEFORE_FRAMES
+    assert edge_time(time, level, 1 / FPS) == pytest.approx(12 / FPS, abs=EXACT)
 
 
 def test_rendered_clip_gives_the_switch_on_time(tmp_path, rng) -> None:
