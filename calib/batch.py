@@ -295,10 +295,10 @@ def run_batch(
         run_id = catalog.start_run(
             str(root.resolve()), command, __version__, executor_name(workers, scheduler)
         )
+        relatives = [folder.relative_to(root).as_posix() for folder in folders]
         entries: dict[str, BatchEntry] = {}
         tasks = []
-        for folder in folders:
-            relative = folder.relative_to(root).as_posix()
+        for folder, relative in zip(folders, relatives, strict=True):
             key = session_key(folder, settings)
             previous = None if force else catalog.finished_fit(key)
             if previous is not None and previous.fit_json and Path(previous.fit_json).is_file():
@@ -321,7 +321,7 @@ def run_batch(
             entries[outcome.task.relative] = BatchEntry(row, skipped=False)
             if on_done is not None:
                 on_done(outcome)
-        ordered = tuple(entries[f.relative_to(root).as_posix()] for f in folders)
+        ordered = tuple(entries[relative] for relative in relatives)
         index = write_index(index_entries(ordered, out / "index.html"), out / "index.html")
         summary = BatchSummary(run_id, ordered, index, catalog_path)
         catalog.finish_run(run_id, len(ordered), summary.skipped, summary.failed)
