@@ -21,6 +21,9 @@ CHANNELS = ("temperature", "displacement")
 # (1/2 - 1/pi of the width, SEED_NOTES' cosine law), i.e. 1.9 K for the synthetic wire, plus
 # what 0.3 K of temperature noise moves them
 COSINE_CORNER_K = 3.0
+# two least-squares runs from different starts that reach one minimum agree far inside its
+# standard error; a tenth of it would still tell a neighbouring minimum apart
+SAME_MINIMUM_SIGMAS = 0.1
 CC_RELATIVE = 0.15  # CA from two loops' corners: both shifted alike, noise on a 15 K stress shift
 
 
@@ -109,10 +112,14 @@ def test_fit_from_the_tangent_start_reaches_the_same_minimum() -> None:
     tangent = results["tangent"]
     assert tangent.method_info["start"]["method"] == "tangent"
     assert set(tangent.method_info["start"]["values"]) == {"As", "Af"}
-    for name, p in results["defaults"].parameters.items():
+    defaults = results["defaults"].parameters
+    for name in ("As", "Af"):
+        assert tangent.parameters[name].initial != defaults[name].initial  # started elsewhere
+    for name, p in defaults.items():
         if p.vary:
-            assert tangent.parameters[name].value == pytest.approx(p.value, abs=0.1 * p.stderr)
-            assert tangent.parameters[name].initial != p.initial or name not in ("As", "Af")
+            assert tangent.parameters[name].value == pytest.approx(
+                p.value, abs=SAME_MINIMUM_SIGMAS * p.stderr
+            )
 
 
 def test_an_unknown_start_is_refused() -> None:
