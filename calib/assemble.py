@@ -13,6 +13,7 @@ from calib.identifiability import (
     correlation_warnings,
     redchi_warning,
 )
+from calib.identification import Identification
 from calib.metrics import channel_metrics
 from calib.parameter_map import ParameterMap
 from calib.problem import Problem
@@ -24,38 +25,44 @@ Z95 = 1.959963984540054  # two-sided 95 % quantile of the normal distribution
 
 def _estimate(name: str, unit: str, value: float, stderr: float | None, lower: float,
               upper: float, vary: bool, initial: float, reference: float, source: str,
-              description: str, ci: tuple[float, float] | None = None) -> ParameterEstimate:  # fmt: skip
+              description: str, origin: str, initial_origin: str, initial_source: str,
+              ci: tuple[float, float] | None = None) -> ParameterEstimate:  # fmt: skip
     if ci is None and stderr is not None:
         ci = (value - Z95 * stderr, value + Z95 * stderr)
     return ParameterEstimate(name, unit, value, stderr, ci, lower, upper, vary, initial,
-                             reference, source, description)  # fmt: skip
+                             reference, source, description, origin, initial_origin,
+                             initial_source)  # fmt: skip
 
 
 def _estimates(
     problem: Problem,
-    pmap: ParameterMap | None,
     fitted: ParameterSet,
     per_session: list[dict[str, float]],
     stderr: dict[str, float],
     intervals: dict[str, tuple[float, float]],
+    medians: dict[str, float],
 ) -> dict[str, ParameterEstimate]:
+    """One row per parameter; ``medians`` (a sampler's posterior) replace the optimum's values."""
     rows: dict[str, ParameterEstimate] = {}
     for p in fitted.entries:
         initial = problem.params.parameter(p.name)
         rows[p.name] = _estimate(
-            p.name, p.unit, p.value, stderr.get(p.name) if p.vary else None, p.lower, p.upper,
-            p.vary, initial.value, p.spec.default, p.spec.source, p.spec.description,
-            intervals.get(p.name),
+            p.name, p.unit, medians.get(p.name, p.value), stderr.get(p.name) if p.vary else None,
+            p.lower, p.upper, p.vary, initial.value, p.spec.default, p.spec.source,
+            p.spec.description, p.origin, initial.origin, initial.source, intervals.get(p.name),
         )  # fmt: skip
     starts = problem.initial_nuisances()
     for i, e in enumerate(problem.experiments):
-        for n in problem.nuisances:
+        for n in problem.session_nuisances()[i]:
             name = f"{n.name}[{e.session}]"
-            value = per_session[i][n.name] if per_session else starts[i][n.name]
+            start = starts[i][n.name]
+            value = per_session[i][n.name] if per_session else start
+            origin = "fitted" if per_session else "default"
             rows[name] = _estimate(
-                name, n.unit, value, stderr.get(name), n.lower, n.upper, True, starts[i][n.name],
-                starts[i][n.name], "session manifest (per-session parameter)",
-                f"per-session {n.name} of {e.session}", intervals.get(name),
+                name, n.unit, medians.get(name, value), stderr.get(name), n.lower, n.upper, True,
+                start, start, "session manifest (per-session parameter)",
+                f"per-session {n.name} of {e.session}", origin, "default",
+                "the session's manifest (offsets start at zero)", intervals.get(name),
             )  # fmt: skip
     return rows
 
@@ -87,42 +94,87 @@ def _uncertainty(
     if not out.errorbars or out.covar is None:
         return {}, {}
     names = [r.name for r in pmap.reported()]
-    cov = pmap.covariance(out.var_names, out.covar)
+    x = {n: float(out.params[n].value) for n in out.var_names}
+    cov = pmap.covariance(out.var_names, out.covar, x)
     stderr = {n: float(math.sqrt(c)) for n, c in zip(names, np.diag(cov), strict=True) if c >= 0}
     return stderr, correlation_matrix(names, cov)
 
 
-def _intervals(info: dict[str, Any]) -> tuple[dict[str, tuple[float, float]], dict[str, float]]:
-    """Intervals (and emcee standard errors) that replace the Wald ones where the method gave them."""
+def _intervals(
+    info: dict[str, Any],
+) -> tuple[dict[str, tuple[float, float]], dict[str, float], dict[str, float]]:
+    """Intervals, standard errors and values that replace the optimum's where a method gave them
+    (profile intervals; a sampler's posterior interval, sigma and median)."""
     intervals = {k: (v[0], v[1]) for k, v in info.get("profile_ci95", {}).items()}
-    sigmas = {}
+    sigmas, medians = {}, {}
     for name, post in info.get("emcee", {}).get("posterior", {}).items():
         intervals[name] = (post["ci95"][0], post["ci95"][1])
         sigmas[name] = post["sigma68"]
-    return intervals, sigmas
+        medians[name] = post["median"]
+    return intervals, sigmas, medians
+
+
+def _nothing_reproduced(metrics: Metrics) -> bool:
+    """True when every fitted channel has R^2 <= 0: the model explains none of the variation."""
+    r2 = [m.r2 for channels in metrics.values() for m in channels.values()]
+    finite = [r for r in r2 if math.isfinite(r)]
+    return bool(finite) and all(r <= 0.0 for r in finite)
+
+
+def sampler_warnings(info: dict[str, Any]) -> list[str]:
+    """The sampler's own diagnostics as warnings: chain length against autocorrelation."""
+    emcee = info.get("emcee")
+    if not emcee:
+        return []
+    ratio = emcee.get("steps_per_autocorrelation")
+    if emcee.get("long_enough"):
+        return []
+    kept = emcee["steps"] - emcee["burn"]
+    told = "unknown" if ratio is None else f"{ratio:.1f}"
+    return [
+        f"emcee: the chain kept {kept} steps per walker, {told} autocorrelation times (emcee "
+        "asks for at least 50): the posterior intervals are not converged; run more "
+        "--emcee-steps"
+    ]
 
 
 def assemble_result(
     problem: Problem, out: Any, pmap: ParameterMap, fitted: ParameterSet,
-    per_session: list[dict[str, float]], success: bool, message: str, wall: float,
+    per_session: list[dict[str, float]], status: str, message: str, wall: float,
     method: str, nfev: int, info: dict[str, Any], validation: Problem | None,
+    identified: Identification,
 ) -> FitResult:  # fmt: skip
-    """The FitResult of a completed minimisation (converged or not)."""
-    stderr, correlation = _uncertainty(out, pmap)
-    intervals, sigmas = _intervals(info)
+    """The FitResult of a completed minimisation (converged, failed or not identified)."""
+    stderr, correlation = _uncertainty(out, pmap) if identified.ok else ({}, {})
+    intervals, sigmas, medians = _intervals(info)
     stderr |= sigmas
-    estimates = _estimates(problem, pmap, fitted, per_session, stderr, intervals)
+    estimates = _estimates(problem, fitted, per_session, stderr, intervals, medians)
     warnings = []
-    if not out.errorbars:
+    if not identified.ok:
+        warnings.append(identified.message)
+    elif not out.errorbars:
         warnings.append(
             "standard errors could not be estimated (singular or ill-conditioned Jacobian): "
             "some free parameters do not change the simulated channels"
         )
+    if "failed_evaluations" in info:
+        failed = info["failed_evaluations"]
+        warnings.append(
+            f"the model could not be evaluated at {failed['count']} trial point(s), which the "
+            f"optimiser stepped back from; the first: {failed['first']}"
+        )
     free = [e for e in estimates.values() if e.vary]
     warnings += bound_warnings([(e.name, e.value, e.min, e.max, e.unit) for e in free])
-    warnings += correlation_warnings(correlation)
+    warnings += correlation_warnings(correlation, stderr, {e.name: e.value for e in free})
     warnings += redchi_warning(float(out.redchi))
+    warnings += sampler_warnings(info)
     series, metrics, noise = series_and_metrics(problem, fitted, per_session)
+    if status == "converged" and _nothing_reproduced(metrics):
+        status = "failed"
+        message = (
+            "the fitted model reproduces none of the measured variation (R^2 <= 0 on every "
+            "channel): check the model, the free parameters and the starting values"
+        )
     sessions = {e.session: dict(e.meta) | {"role": "fit"} for e in problem.experiments}
     validation_metrics = {}
     if validation is not None:
@@ -132,8 +184,9 @@ def assemble_result(
         sessions |= {
             e.session: dict(e.meta) | {"role": "validation"} for e in validation.experiments
         }
+    info = info | {"identification": identified.to_dict()}
     return FitResult(
-        status="converged" if success else "failed", message=message, model=problem.device.name,
+        status=status, message=message, model=problem.device.name,
         model_version=problem.device.version, method=method, parameters=estimates,
         correlation=correlation, metrics=metrics, validation=validation_metrics,
         chisqr=float(out.chisqr), redchi=float(out.redchi), aic=float(out.aic), bic=float(out.bic),
@@ -143,15 +196,19 @@ def assemble_result(
     )  # fmt: skip
 
 
-def failed_result(problem: Problem, message: str, wall: float, method: str, nfev: int) -> FitResult:
+def failed_result(
+    problem: Problem, message: str, wall: float, method: str, nfev: int,
+    info: dict[str, Any] | None = None,
+) -> FitResult:  # fmt: skip
     """The FitResult of a fit that stopped on a model error: the starting values, no statistics."""
     nan = float("nan")
     return FitResult(
         status="failed", message=message, model=problem.device.name,
         model_version=problem.device.version, method=method,
-        parameters=_estimates(problem, None, problem.params, [], {}, {}), correlation={},
+        parameters=_estimates(problem, problem.params, [], {}, {}, {}), correlation={},
         metrics={}, validation={}, chisqr=nan, redchi=nan, aic=nan, bic=nan, ndata=problem.ndata,
         nvarys=len(problem.params.free), nfev=nfev, wall_s=wall, warnings=(), inputs=(),
         versions={}, command="",
         sessions={e.session: dict(e.meta) | {"role": "fit"} for e in problem.experiments},
+        method_info=dict(info or {}),
     )  # fmt: skip

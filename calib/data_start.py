@@ -8,7 +8,7 @@ as the median over the samples inside the transformation ramp. The zero-stress v
 the Clausius-Clapeyron lines: fitted through the experiments when they span two or more stress
 levels (which also gives CA and CM), else shifted with the current CA and CM.
 
-Only free parameters that the user did not set (their source does not start with "user") take a
+Only free parameters that the user did not set (origin not a file or the command line) take a
 start from the data; a value outside its bounds or against the As < Af, Mf < Ms order is left
 out with a note. Pure numerics: no files are read here.
 """
@@ -39,7 +39,7 @@ DEFORMATION_CHANNELS = ("strain", "displacement")
 DISTINCT_STRESS_SPREAD = (
     0.2  # stress levels 20 % apart (of the largest) make a C-C line worth fitting
 )
-USER_SOURCE_PREFIX = "user"
+USER_ORIGINS = ("file", "command line")  # values the user gave: a data start never replaces them
 
 
 @dataclass(frozen=True)
@@ -175,7 +175,7 @@ def tangent_start(problem: Problem) -> DataStart:
             continue
         entry = params.parameter(name)
         value = float(getattr(stress_free, name))
-        if not entry.vary or entry.source.startswith(USER_SOURCE_PREFIX):
+        if not entry.vary or entry.origin in USER_ORIGINS:
             continue
         if not entry.lower <= value <= entry.upper:
             notes.append(

@@ -1,14 +1,26 @@
-"""fit(problem) -> FitOutcome: lmfit with honest statistics and loud failure.
+"""fit(problem) -> FitOutcome: lmfit with honest statistics; a fit always ends with a result.
 
 Methods: ``least_squares`` (trust-region reflective, finite-difference Jacobian); a global
 ``differential_evolution`` start polished by least squares; and ``emcee`` (lmfit's wrapper),
-which samples the posterior around the least-squares optimum. Non-convergence and solver failure
-are a ``status == "failed"`` result with its message, never a print; the caller decides the
-exit code.
+which samples the posterior around the least-squares optimum.
+
+Every trial point respects the parameters' bounds and orderings (calib.parameter_map). A trial
+point where the model refuses to run (a validity error, a solver failure, a non-finite output)
+is a failed evaluation: its residual is a large finite constant, PENALTY_FACTOR times the
+residual scale at the start, so the optimiser sees a much worse point and steps back; how many
+evaluations failed, and the first message, go into ``method_info``. The starting point itself
+must evaluate: a model error there is bad input (CalibError, exit 2) named as such.
+
+The status is ``converged``, ``failed`` (the optimiser did not converge, or the fitted model
+reproduces nothing: R^2 <= 0 on every channel) or ``not_identified`` (no free parameter moved
+from its start, or the Jacobian at the optimum is rank-deficient; the message names the
+parameters).
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import time
 from collections.abc import Callable
@@ -17,16 +29,24 @@ from typing import Any
 
 import lmfit
 import numpy as np
+from emcee.autocorr import integrated_time
 
 from calib.assemble import assemble_result, failed_result
+from calib.errors import CalibError
+from calib.identification import identification
 from calib.parameter_map import ParameterMap
 from calib.problem import Problem
 from calib.profile_derived import profile_interval
-from models.errors import ParameterError, SimulationError
+from models.errors import ParameterError, ProtocolError, SetupError, SimulationError
 from models.parameters import ParameterSet
 
 METHODS = ("least_squares", "differential_evolution", "emcee")
 Progress = Callable[[int], None]
+# errors a model raises at a point it cannot simulate: a failed evaluation, not an abort
+MODEL_ERRORS = (SimulationError, ParameterError, ProtocolError, SetupError)
+PENALTY_FACTOR = 1e3  # a failed evaluation costs (1e3)^2 times the start's mean square residual
+# emcee's guideline: a chain is long enough for stable intervals at 50 autocorrelation times
+EMCEE_MIN_TAU_MULTIPLE = 50.0
 
 
 @dataclass(frozen=True)
@@ -44,11 +64,24 @@ class FitOptions:
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
-            raise ValueError(
-                f"fit method '{self.method}' is unknown; expected one of {', '.join(METHODS)}"
+            raise CalibError(
+                f"--method {self.method}: unknown; expected one of {', '.join(METHODS)}"
             )
+        if self.max_nfev is not None and self.max_nfev < 1:
+            raise CalibError(f"--max-nfev {self.max_nfev}: expected a positive number")
+        if self.method != "emcee":
+            return  # the sampler's options apply only to the sampler
+        for option, value, least in (("--emcee-steps", self.emcee_steps, 1),
+                                     ("--emcee-walkers", self.emcee_walkers, 2),
+                                     ("--emcee-burn", self.emcee_burn, 0),
+                                     ("--workers", self.workers, 1)):  # fmt: skip
+            if value < least:
+                raise CalibError(f"{option} {value}: expected at least {least}")
         if self.emcee_burn >= self.emcee_steps:
-            raise ValueError("emcee: burn-in must be shorter than the number of steps")
+            raise CalibError(
+                f"--emcee-burn {self.emcee_burn}: the burn-in must be shorter than "
+                f"--emcee-steps ({self.emcee_steps})"
+            )
 
 
 DEFAULT_OPTIONS = FitOptions()
@@ -64,14 +97,31 @@ class FitOutcome:
 
 
 class _Residual:
-    """Weighted residuals of the problem at lmfit parameters (picklable, for worker processes)."""
+    """Weighted residuals at lmfit parameters; a model error gives the penalty (picklable)."""
 
-    def __init__(self, problem: Problem, pmap: ParameterMap) -> None:
-        self.problem, self.pmap = problem, pmap
+    def __init__(self, problem: Problem, pmap: ParameterMap, penalty: float) -> None:
+        self.problem, self.pmap, self.penalty = problem, pmap, penalty
+        self.size = problem.ndata
+        self.failed = 0
+        self.first_error: str | None = None
 
     def __call__(self, params: lmfit.Parameters) -> np.ndarray:
         shared, per_session = self.pmap.unpack(params)
-        return self.problem.residual(shared, per_session)
+        try:
+            r = self.problem.residual(shared, per_session)
+            if np.all(np.isfinite(r)):
+                return r
+            error = "the model gave a non-finite value"
+        except MODEL_ERRORS as exc:
+            error = str(exc)
+        self.failed += 1
+        if self.first_error is None:
+            self.first_error = f"{error} (at {_point(shared)})"
+        return np.full(self.size, self.penalty)
+
+
+def _point(values: dict[str, float]) -> str:
+    return ", ".join(f"{k}={v:.6g}" for k, v in values.items())
 
 
 class _Counter:
@@ -87,6 +137,31 @@ class _Counter:
         return False
 
 
+def start_residual(problem: Problem, pmap: ParameterMap) -> np.ndarray:
+    """Residuals at the starting values; CalibError (bad input) when the model refuses them."""
+    shared, per_session = pmap.unpack(pmap.lmfit_parameters())
+    try:
+        r = problem.residual(shared, per_session)
+    except MODEL_ERRORS as error:
+        raise CalibError(
+            f"the model '{problem.device.name}' cannot be evaluated at the starting values "
+            f"({_origins(problem.params)}): {error}"
+        ) from None
+    if not np.all(np.isfinite(r)):
+        raise CalibError(
+            f"the model '{problem.device.name}' gives non-finite values at the starting values "
+            f"({_origins(problem.params)})"
+        )
+    return r
+
+
+def _origins(params: ParameterSet) -> str:
+    """Where the free parameters' starting values came from, e.g. 'As=70.5 (data start)'."""
+    return ", ".join(
+        f"{p.name}={p.value:.6g} ({p.origin})" for p in params.entries if p.vary
+    ) or "no free shared parameter"
+
+
 def fit(
     problem: Problem,
     options: FitOptions | None = None,
@@ -95,39 +170,47 @@ def fit(
 ) -> FitOutcome:
     """Fit the problem's free parameters (and nuisances); predict ``validation`` without refitting."""
     options = options or DEFAULT_OPTIONS
-    if not problem.params.free and not problem.nuisances:
-        raise ValueError("no free parameters: give at least one with --free")
+    pmap = ParameterMap.for_problem(problem)
+    if not pmap.reported():
+        raise CalibError("no free parameters: give at least one with --free or --per-session")
     started = time.perf_counter()
-    pmap = ParameterMap(
-        problem.params, problem.nuisances, [e.session for e in problem.experiments],
-        problem.initial_nuisances(),
-    )  # fmt: skip
-
-    residual = _Residual(problem, pmap)
+    r0 = start_residual(problem, pmap)
+    penalty = PENALTY_FACTOR * max(float(np.sqrt(np.mean(r0**2))), 1.0)
+    residual = _Residual(problem, pmap, penalty)
     counter = _Counter(progress)
     minimizer = lmfit.Minimizer(residual, pmap.lmfit_parameters(), iter_cb=counter)
-    try:
-        out, info = _minimise(minimizer, options)
-        if options.method == "emcee" and out.success:
-            # the sampler's worker processes get a minimizer without the progress callback
-            sampler = minimizer if options.workers == 1 else lmfit.Minimizer(residual, out.params)
-            info |= _sample(sampler, out, pmap, options)
-        elif options.profile_ci and out.success and out.errorbars:
-            info |= _profile(minimizer, out, pmap)
-    except (SimulationError, ParameterError) as error:
-        wall = time.perf_counter() - started
-        message = f"the model failed during the fit: {error}"
-        return FitOutcome(
-            failed_result(problem, message, wall, options.method, counter.nfev), problem.params
-        )
+    out, info = _minimise(minimizer, options)
+    identified = identification(out, pmap)
+    if options.method == "emcee" and out.success and identified.ok:
+        # the sampler's worker processes get a minimizer without the progress callback
+        sampler = minimizer if options.workers == 1 else lmfit.Minimizer(residual, out.params)
+        info |= _sample(sampler, out, pmap, options)
+    elif options.profile_ci and out.success and identified.ok and out.errorbars:
+        info |= _profile(problem, minimizer, out, pmap, penalty)
+    if residual.failed:
+        info["failed_evaluations"] = {"count": residual.failed, "first": residual.first_error}
     shared, per_session = pmap.unpack(out.params)
-    fitted = problem.params.with_values(shared, source="fitted")
-    success = bool(out.success) and not getattr(out, "aborted", False)
-    message = str(out.message) if success else f"did not converge: {out.message}"
-    result = assemble_result(
-        problem, out, pmap, fitted, per_session, success, message,
-        time.perf_counter() - started, options.method, counter.nfev, info, validation,
+    fitted = problem.params.with_values(
+        {n: shared[n] for n in problem.params.free}, source=f"fitted ({options.method})",
+        origin="fitted",
     )  # fmt: skip
+    if not (out.success and not getattr(out, "aborted", False)):
+        status, message = "failed", f"did not converge: {out.message}"
+    elif not identified.ok:
+        status, message = "not_identified", identified.message
+    else:
+        status, message = "converged", str(out.message)
+    try:
+        result = assemble_result(
+            problem, out, pmap, fitted, per_session, status, message,
+            time.perf_counter() - started, options.method, counter.nfev, info, validation,
+            identified,
+        )  # fmt: skip
+    except MODEL_ERRORS as error:  # the optimum itself cannot be simulated again
+        message = f"the model failed at the fitted values: {error}"
+        result = failed_result(
+            problem, message, time.perf_counter() - started, options.method, counter.nfev, info
+        )
     return FitOutcome(result, fitted, per_session)
 
 
@@ -139,8 +222,9 @@ def _minimise(minimizer: lmfit.Minimizer, options: FitOptions) -> tuple[Any, dic
         varying = [p for p in minimizer.params.values() if p.vary]
         unbounded = [p.name for p in varying if not (math.isfinite(p.min) and math.isfinite(p.max))]
         if unbounded:
-            raise ParameterError(
-                f"differential_evolution needs finite bounds; parameter '{unbounded[0]}' has none"
+            raise CalibError(
+                f"--method differential_evolution needs finite bounds; parameter "
+                f"'{unbounded[0]}' has none (give min and max in the parameter file)"
             )
         start = minimizer.minimize(method="differential_evolution", seed=options.seed, polish=False,
                                    max_nfev=options.max_nfev)  # fmt: skip
@@ -149,6 +233,8 @@ def _minimise(minimizer: lmfit.Minimizer, options: FitOptions) -> tuple[Any, dic
         params = start.params
     out = minimizer.minimize(method="least_squares", params=params, max_nfev=options.max_nfev,
                              x_scale="jac")  # fmt: skip
+    if options.method == "emcee":
+        info["optimum"] = {name: float(out.params[name].value) for name in out.var_names}
     return out, info
 
 
@@ -161,20 +247,31 @@ def _sample(
     minimizer: lmfit.Minimizer, out: Any, pmap: ParameterMap, options: FitOptions
 ) -> dict[str, Any]:
     """Posterior by emcee around the optimum: medians, 68 % and 95 % intervals, autocorrelation."""
-    params = out.params.copy()
-    run = minimizer.emcee(params=params, steps=options.emcee_steps, nwalkers=options.emcee_walkers,
-                          burn=options.emcee_burn, seed=options.seed, is_weighted=True,
-                          workers=options.workers,
-                          progress=False)  # fmt: skip
+    nvarys = len(out.var_names)
+    if options.emcee_walkers < 2 * nvarys:
+        raise CalibError(
+            f"--emcee-walkers {options.emcee_walkers}: emcee needs at least twice the number of "
+            f"varied parameters ({2 * nvarys})"
+        )
+    with contextlib.redirect_stdout(io.StringIO()):  # lmfit prints emcee's short-chain error
+        run = minimizer.emcee(params=out.params.copy(), steps=options.emcee_steps,
+                              nwalkers=options.emcee_walkers, burn=options.emcee_burn,
+                              seed=options.seed, is_weighted=True, workers=options.workers,
+                              progress=False)  # fmt: skip
     chain = run.flatchain
+    samples = pmap.reported_values({n: chain[n].to_numpy() for n in chain.columns})
     posterior = {}
-    for row in pmap.reported():
-        samples = np.sum([chain[term].to_numpy() for term in row.lmfit_terms], axis=0)
-        q = np.percentile(samples, [2.5, 15.865, 50.0, 84.135, 97.5])
-        posterior[row.name] = {"median": float(q[2]), "sigma68": float((q[3] - q[1]) / 2),
-                               "ci95": [float(q[0]), float(q[4])]}  # fmt: skip
-    acor = getattr(run, "acor", None)
+    for name, values in samples.items():
+        q = np.percentile(values, [2.5, 15.865, 50.0, 84.135, 97.5])
+        posterior[name] = {"median": float(q[2]), "sigma68": float((q[3] - q[1]) / 2),
+                           "ci95": [float(q[0]), float(q[4])]}  # fmt: skip
     names = list(run.var_names)
+    # tau per parameter on the kept chain (steps, walkers, parameters); quiet: an estimate
+    # even when the chain is too short, which the check below then reports
+    tau = integrated_time(np.asarray(run.chain), quiet=True) if run.chain.ndim == 3 else None
+    kept = options.emcee_steps - options.emcee_burn
+    tau_max = None if tau is None else float(np.nanmax(tau))
+    long_enough = tau_max is not None and kept >= EMCEE_MIN_TAU_MULTIPLE * tau_max
     return {
         "emcee": {
             "walkers": options.emcee_walkers,
@@ -185,18 +282,22 @@ def _sample(
             "samples_kept": int(chain.shape[0]),
             "acceptance_fraction": float(np.mean(run.acceptance_fraction)),
             "autocorrelation_steps": None
-            if acor is None
-            else {n: _finite(a) for n, a in zip(names, np.atleast_1d(acor), strict=True)},
+            if tau is None
+            else {n: _finite(a) for n, a in zip(names, np.atleast_1d(tau), strict=True)},
+            "steps_per_autocorrelation": None if not tau_max else kept / tau_max,
+            "long_enough": bool(long_enough),
             "posterior": posterior,
         }
     }
 
 
-def _profile(minimizer: lmfit.Minimizer, out: Any, pmap: ParameterMap) -> dict[str, Any]:
+def _profile(
+    problem: Problem, minimizer: lmfit.Minimizer, out: Any, pmap: ParameterMap, penalty: float
+) -> dict[str, Any]:
     """95 % profile-likelihood intervals: lmfit.conf_interval for the directly varied parameters,
-    calib.profile_derived for those fitted through a width (Af = As + width)."""
+    calib.profile_derived for the upper ends of ordered pairs (fitted through their position)."""
     reported = pmap.reported()
-    direct = [r.name for r in reported if r.lmfit_terms == (r.name,)]
+    direct = [r.name for r in reported if r.direct]
     try:
         ci = lmfit.conf_interval(minimizer, out, p_names=direct, sigmas=[0.95])
     except (ValueError, RuntimeError, lmfit.minimizer.MinimizerException) as error:
@@ -205,18 +306,46 @@ def _profile(minimizer: lmfit.Minimizer, out: Any, pmap: ParameterMap) -> dict[s
     for name, rows in ci.items():
         values = [v for _, v in rows]
         intervals[name] = [float(min(values)), float(max(values))]
+    shared, per_session = pmap.unpack(out.params)
+    best = problem.params.with_values(shared)
+    stderr = _stderr_of(out, pmap)
     at_bound = []
     for r in reported:
-        if r.lmfit_terms == (r.name,):
+        if r.direct:
             continue
-        spec = pmap.params.parameter(r.name)
+        lo, hi = pmap.upper_ends[r.name].lo, r.name
+
+        def refit(value: float, lo: str = lo, hi: str = hi) -> Any:
+            start = best.with_overrides({
+                hi: {"value": value, "vary": False},
+                lo: {"value": min(best[lo], value - 2 * pmap.upper_ends[hi].gap)},
+            })  # fmt: skip
+            trial = ParameterMap.for_problem(problem, start, per_session)
+            fixed = lmfit.Minimizer(_Residual(problem, trial, penalty), trial.lmfit_parameters())
+            return fixed.minimize(method="least_squares", x_scale="jac")
+
+        spec = problem.params.parameter(hi)
+        # As must stay below the trial Af by the pair's gap
+        low_end = max(spec.lower, problem.params.parameter(lo).lower + 3 * pmap.upper_ends[hi].gap)
         try:
             interval, stopped = profile_interval(
-                minimizer, out, r.name, *r.lmfit_terms, (spec.lower, spec.upper)
+                refit, out, best[hi], stderr.get(hi), (low_end, spec.upper), hi
             )
-        except (ValueError, RuntimeError, SimulationError, ParameterError) as error:
-            return {"profile_ci95": intervals, "profile_ci95_error": f"{r.name}: {error}"}
-        intervals[r.name] = interval
+        except (ValueError, RuntimeError, *MODEL_ERRORS) as error:
+            return {"profile_ci95": intervals, "profile_ci95_error": f"{hi}: {error}"}
+        intervals[hi] = interval
         if stopped:
-            at_bound.append(r.name)
+            at_bound.append(hi)
     return {"profile_ci95": intervals} | ({"profile_ci95_at_bound": at_bound} if at_bound else {})
+
+
+def _stderr_of(out: Any, pmap: ParameterMap) -> dict[str, float]:
+    if out.covar is None:
+        return {}
+    x = {n: float(out.params[n].value) for n in out.var_names}
+    cov = pmap.covariance(out.var_names, out.covar, x)
+    return {
+        r.name: float(math.sqrt(c))
+        for r, c in zip(pmap.reported(), np.diag(cov), strict=True)
+        if c >= 0
+    }

@@ -14,6 +14,8 @@ import numpy as np
 
 CORRELATION_WARNING = 0.95  # |r| above this: the pair is practically not separable
 BOUND_FRACTION = 1e-6  # a value this close to a bound (relative to the range) is "at the bound"
+# both parameters of a correlated pair known to 1 % of their values: correlated, not confounded
+DETERMINED_FRACTION = 0.01
 REDCHI_RANGE = (0.5, 2.0)  # reduced chi-square outside this: the noise model or the model is off
 
 _CA_HINT = (
@@ -47,8 +49,17 @@ HINTS: dict[frozenset[str], str] = {
 }
 
 
-def correlation_warnings(correlation: Mapping[str, Mapping[str, float]]) -> list[str]:
-    """One warning per pair with |r| above CORRELATION_WARNING, with a hint where one is known."""
+def correlation_warnings(
+    correlation: Mapping[str, Mapping[str, float]],
+    stderr: Mapping[str, float] | None = None,
+    values: Mapping[str, float] | None = None,
+) -> list[str]:
+    """One warning per pair with |r| above CORRELATION_WARNING, with a hint where one is known.
+
+    The wording weighs the standard errors: a pair whose members are both determined to better
+    than DETERMINED_FRACTION of their values is correlated, but separated by the data.
+    """
+    stderr, values = stderr or {}, values or {}
     warnings = []
     names = list(correlation)
     for i, a in enumerate(names):
@@ -58,12 +69,26 @@ def correlation_warnings(correlation: Mapping[str, Mapping[str, float]]) -> list
                 continue
             base_a, base_b = a.split("[")[0], b.split("[")[0]
             hint = HINTS.get(frozenset({base_a, base_b}))
+            relative = [_relative(stderr.get(n), values.get(n)) for n in (a, b)]
+            if all(x is not None and x < DETERMINED_FRACTION for x in relative):
+                warnings.append(
+                    f"parameters '{a}' and '{b}' are correlated (r = {r:+.3f}) but both are "
+                    f"determined (relative standard errors {relative[0]:.2g} and "
+                    f"{relative[1]:.2g}): the estimates move together, the data separate them"
+                )
+                continue
             text = (
                 f"parameters '{a}' and '{b}' are correlated (r = {r:+.3f}): the data cannot "
                 "separate them well"
             )
             warnings.append(text + (f"; to separate them, {hint}" if hint else ""))
     return warnings
+
+
+def _relative(stderr: float | None, value: float | None) -> float | None:
+    if stderr is None or value is None or value == 0 or not math.isfinite(stderr):
+        return None
+    return abs(stderr / value)
 
 
 def bound_warnings(values: Sequence[tuple[str, float, float, float, str]]) -> list[str]:

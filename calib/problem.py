@@ -86,6 +86,13 @@ class Nuisance:
                 f"less than upper bound ({self.upper!r})"
             )
 
+    def applies_to(self, experiment: ExperimentData) -> bool:
+        """Whether the session has what this nuisance moves (an offset needs its channel)."""
+        if self.name.startswith("offset."):
+            channel = self.name[len("offset.") :]
+            return any(t.channel == channel for t in experiment.targets)
+        return True
+
     def initial(self, experiment: ExperimentData) -> float:
         """The value the session's manifest implies (offsets start at zero)."""
         if self.name == "ambient_c":
@@ -133,15 +140,23 @@ class Problem:
                     f"'{n.name[len('offset.') :]}'; fitted channels: {', '.join(sorted(channels))}"
                 )
             for e in experiments:
-                n.initial(e)  # checks geometry paths now, not in the middle of a fit
+                if n.applies_to(e):
+                    n.initial(e)  # checks geometry paths now, not in the middle of a fit
 
     @property
     def ndata(self) -> int:
         return sum(t.values.size for e in self.experiments for t in e.targets)
 
+    def session_nuisances(self) -> list[tuple[Nuisance, ...]]:
+        """Per experiment, the nuisances that apply to it (``offset.force`` only where force is)."""
+        return [tuple(n for n in self.nuisances if n.applies_to(e)) for e in self.experiments]
+
     def initial_nuisances(self) -> list[dict[str, float]]:
-        """Per experiment, the starting value of every nuisance."""
-        return [{n.name: n.initial(e) for n in self.nuisances} for e in self.experiments]
+        """Per experiment, the starting value of every nuisance that applies to it."""
+        return [
+            {n.name: n.initial(e) for n in applicable}
+            for e, applicable in zip(self.experiments, self.session_nuisances(), strict=True)
+        ]
 
     def _setup(self, experiment: ExperimentData, values: Mapping[str, float]) -> Any:
         changes = {k: v for k, v in values.items() if k == "ambient_c" or k.startswith("geometry.")}

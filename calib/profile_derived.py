@@ -1,20 +1,20 @@
-"""95 % profile-likelihood intervals of parameters fitted through a positive width (Af = As + w).
+"""95 % profile-likelihood intervals of parameters fitted through a transform (the upper end Af
+of an ordered pair, fitted through its position above As).
 
-``lmfit.conf_interval`` profiles only the parameters it varies directly. An ordered parameter
-such as Af is an expression of two varied ones, so here it is profiled by hand with the same
-criterion: Af is fixed at a trial value v, the width becomes the expression ``v - As`` (As kept
-below v by its upper bound), everything else is refitted, and the F-test of that fit against
-the best one gives the probability; the interval ends are where it reaches 0.95 (bracketed by
-stepping out in standard errors, then found by Brent's method). An end that the probability
-does not reach within the parameter's bounds is the bound itself.
+``lmfit.conf_interval`` profiles only the parameters it varies directly. An upper end such as Af
+is a function of two varied ones, so here it is profiled with the same criterion: Af is fixed
+at a trial value v, everything else is refitted (``refit(v)``, which keeps As below v by its
+bound), and the F-test of that fit against the best one gives the probability; the interval
+ends are where it reaches 0.95 (bracketed by stepping out in standard errors, then found by
+Brent's method). An end that the probability does not reach within the bounds is the bound.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
-import lmfit
 from lmfit.confidence import f_compare
 from scipy.optimize import brentq
 
@@ -23,27 +23,19 @@ STEP_SIGMAS = (1.0, 2.0, 4.0, 8.0, 16.0)  # trial distances of the bracket, in s
 X_TOLERANCE = 1e-3  # of an interval end, in standard errors
 
 
-def _refit_at(minimizer: lmfit.Minimizer, best: Any, name: str, lower: str, width: str,
-              value: float) -> Any:  # fmt: skip
-    """The fit with ``name`` fixed at ``value`` (its width the expression value - lower)."""
-    params = best.params.copy()
-    floor = params[width].min
-    params[name].set(value=value, vary=False, expr="")
-    params[width].set(expr=f"{name} - {lower}")
-    params[lower].set(max=min(params[lower].max, value - floor))
-    params[lower].set(value=min(params[lower].value, params[lower].max))
-    return lmfit.Minimizer(minimizer.userfcn, params).minimize(method="least_squares")
+def profile_interval(refit: Callable[[float], Any], best: Any, centre: float,
+                     sigma: float | None, bounds: tuple[float, float],
+                     name: str) -> tuple[list[float], bool]:  # fmt: skip
+    """[lo, hi] of ``name`` at 95 %, and whether an end stopped at a bound of ``bounds``.
 
-
-def profile_interval(minimizer: lmfit.Minimizer, best: Any, name: str, lower: str, width: str,
-                     bounds: tuple[float, float]) -> tuple[list[float], bool]:  # fmt: skip
-    """[lo, hi] of ``name`` at 95 %, and whether an end stopped at a bound of ``bounds``."""
-    centre, sigma = best.params[name].value, best.params[name].stderr
+    ``refit(value)`` is the lmfit result of the fit with ``name`` fixed at ``value``; ``best``
+    the best fit, ``centre`` its value of ``name`` and ``sigma`` its standard error.
+    """
     if not (sigma and math.isfinite(sigma) and sigma > 0):
         raise ValueError(f"'{name}' has no standard error to start its profile from")
 
     def excess(value: float) -> float:
-        return f_compare(best, _refit_at(minimizer, best, name, lower, width, value)) - LEVEL
+        return f_compare(best, refit(value)) - LEVEL
 
     ends, at_bound = [], False
     for direction, bound in ((-1.0, bounds[0]), (1.0, bounds[1])):

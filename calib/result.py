@@ -15,7 +15,9 @@ from typing import Any, Literal
 
 import numpy as np
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: parameter origins, status not_identified
+READABLE_SCHEMAS = (1, 2)  # a version-1 file reads with origins inferred from its vary flags
+STATUSES = ("converged", "failed", "not_identified")
 
 
 class ResultError(ValueError):
@@ -55,7 +57,12 @@ def _unarray(values: object, where: str) -> np.ndarray:
 
 @dataclass(frozen=True)
 class ParameterEstimate:
-    """A parameter after the fit: value, standard error, 95 % interval, and where it started."""
+    """A parameter after the fit: value, standard error, 95 % interval, and where it started.
+
+    ``reference`` is the model's default with its literature ``source``; ``origin`` says where
+    ``value`` came from (one of models.parameters.ORIGINS: "fitted" for a free parameter) and
+    ``initial_origin`` / ``initial_source`` where the starting value ``initial`` came from.
+    """
 
     name: str
     unit: str
@@ -69,6 +76,9 @@ class ParameterEstimate:
     reference: float
     source: str
     description: str
+    origin: str = "default"
+    initial_origin: str = "default"
+    initial_source: str = ""
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -83,12 +93,16 @@ class ParameterEstimate:
             "reference": _num(self.reference),
             "source": self.source,
             "description": self.description,
+            "origin": self.origin,
+            "initial_origin": self.initial_origin,
+            "initial_source": self.initial_source,
         }
 
     @classmethod
     def from_dict(cls, name: str, d: Mapping[str, Any]) -> ParameterEstimate:
         w = f"parameters.{name}"
         ci = d.get("ci95")
+        inferred = "fitted" if d.get("vary") else "default"  # schema 1 had no origins
         return cls(
             name=name,
             unit=str(d["unit"]),
@@ -102,6 +116,9 @@ class ParameterEstimate:
             reference=_unnum(d["reference"], f"{w}.reference"),
             source=str(d["source"]),
             description=str(d.get("description", "")),
+            origin=str(d.get("origin", inferred)),
+            initial_origin=str(d.get("initial_origin", "default")),
+            initial_source=str(d.get("initial_source", d["source"])),
         )
 
 
@@ -198,9 +215,9 @@ Metrics = dict[str, dict[str, ChannelMetrics]]
 
 @dataclass(frozen=True)
 class FitResult:
-    """The outcome of ``calib fit``; ``status`` is ``"converged"`` or ``"failed"``."""
+    """The outcome of ``calib fit``; ``status`` is one of ``STATUSES``."""
 
-    status: Literal["converged", "failed"]
+    status: Literal["converged", "failed", "not_identified"]
     message: str
     model: str
     model_version: str
@@ -228,9 +245,9 @@ class FitResult:
     cleaning: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if self.status not in ("converged", "failed"):
+        if self.status not in STATUSES:
             raise ResultError(
-                f"fit result: status must be 'converged' or 'failed', found {self.status!r}"
+                f"fit result: status must be one of {', '.join(STATUSES)}, found {self.status!r}"
             )
 
     @property
@@ -286,9 +303,9 @@ class FitResult:
                     for s, ch in m.items()
                 }
 
-            if d.get("schema") != SCHEMA_VERSION:
+            if d.get("schema") not in READABLE_SCHEMAS:
                 raise ResultError(
-                    f"fit.json: schema must be {SCHEMA_VERSION}, found {d.get('schema')!r}"
+                    f"fit.json: schema must be one of {READABLE_SCHEMAS}, found {d.get('schema')!r}"
                 )
             return cls(
                 status=d["status"],

@@ -12,6 +12,10 @@ from dataclasses import dataclass, replace
 
 from models.errors import ParameterError
 
+# where a parameter's value came from: the model's default (its spec's source), a parameter
+# file, the command line (--set), a start estimated from the data, or a fit
+ORIGINS = ("default", "file", "command line", "data start", "fitted")
+
 
 def _check_bounds(name: str, value: float, lower: float, upper: float) -> None:
     if not math.isfinite(value):
@@ -56,7 +60,11 @@ class ParamSpec:
 
 @dataclass(frozen=True)
 class Parameter:
-    """One parameter's current value, bounds, vary flag and the source of its value."""
+    """One parameter's current value, bounds, vary flag, and where its value came from.
+
+    ``origin`` is one of ``ORIGINS``; ``source`` says more (the literature source of a default,
+    the file's name, the sessions a data start came from).
+    """
 
     spec: ParamSpec
     value: float
@@ -64,9 +72,15 @@ class Parameter:
     upper: float
     vary: bool
     source: str
+    origin: str = "default"
 
     def __post_init__(self) -> None:
         _check_bounds(self.spec.name, self.value, self.lower, self.upper)
+        if self.origin not in ORIGINS:
+            raise ParameterError(
+                f"parameter '{self.spec.name}': origin must be one of {', '.join(ORIGINS)}, "
+                f"found {self.origin!r}"
+            )
 
     @property
     def name(self) -> str:
@@ -144,14 +158,22 @@ class ParameterSet(Mapping[str, float]):
         """Names of the parameters that vary in a fit, in declaration order."""
         return tuple(n for n, p in self._entries.items() if p.vary)
 
-    def with_values(self, values: Mapping[str, float], source: str | None = None) -> ParameterSet:
+    def with_values(
+        self, values: Mapping[str, float], source: str | None = None, origin: str | None = None
+    ) -> ParameterSet:
         """New set with ``values`` replaced; unknown names and out-of-bound values raise."""
-        return self.with_overrides({n: {"value": v} for n, v in values.items()}, source)
+        return self.with_overrides({n: {"value": v} for n, v in values.items()}, source, origin)
 
     def with_overrides(
-        self, overrides: Mapping[str, Mapping[str, object]], source: str | None = None
+        self,
+        overrides: Mapping[str, Mapping[str, object]],
+        source: str | None = None,
+        origin: str | None = None,
     ) -> ParameterSet:
-        """New set with fields of entries replaced: ``{NAME: {value, min, max, vary}}``."""
+        """New set with fields of entries replaced: ``{NAME: {value, min, max, vary}}``.
+
+        A replaced value takes ``source`` and ``origin`` (one of ``ORIGINS``) when given.
+        """
         entries = dict(self._entries)
         for name, fields in overrides.items():
             current = self.parameter(name)
@@ -166,6 +188,8 @@ class ParameterSet(Mapping[str, float]):
                 changes["value"] = float(fields["value"])  # type: ignore[arg-type]
                 if source is not None:
                     changes["source"] = source
+                if origin is not None:
+                    changes["origin"] = origin
             if "min" in fields:
                 changes["lower"] = float(fields["min"])  # type: ignore[arg-type]
             if "max" in fields:

@@ -89,7 +89,7 @@ def test_two_stress_levels_give_the_clausius_clapeyron_slopes(rng) -> None:
 
 def test_user_values_and_fixed_parameters_keep_their_start(rng) -> None:
     params = ParameterSet.from_specs(DEVICE.parameters, ("As", "Af", "h"))
-    params = params.with_values({"As": 60.0}, source="user (--set)")
+    params = params.with_values({"As": 60.0}, source="--set", origin="command line")
     start = tangent_start(Problem(DEVICE, (dead_weight_session(rng, 0.5),), params))
     assert set(start.values) == {"Af"}
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from calib.errors import CalibError
 from calib.fit import FitOptions, fit
 from calib.problem import ExperimentData, Problem, Target
 from models.devices.sma_wire import SmaWire
@@ -74,18 +75,20 @@ def test_too_few_evaluations_is_a_failed_fit(rng: np.random.Generator) -> None:
     assert result.parameters["As"].value == pytest.approx(68.0)  # still the starting value
 
 
-def test_a_model_error_during_the_fit_is_a_failed_fit(rng: np.random.Generator) -> None:
+def test_starting_values_the_model_refuses_are_bad_input(rng: np.random.Generator) -> None:
+    # detected before the first evaluation: a one-line CalibError (exit 2) that names the start
     problem = blocked_problem(rng, ("h",), overrides={"As": 90.0, "Af": 80.0})
-    result = fit(problem).result
-    assert result.status == "failed" and "As must be below Af" in result.message
+    with pytest.raises(CalibError, match=r"starting values \(h=85 \(default\)\).*As must be below Af"):
+        fit(problem)
 
 
 def test_parameters_the_data_cannot_see_give_a_warning(rng: np.random.Generator) -> None:
     # a heating-only record never reaches the cooling window: Ms has no effect
     heating_only = Protocol.steps("current", "A", [[0.0, 0.0], [1.0, 0.65]])
     result = fit(blocked_problem(rng, ("Ms", "h"), heating_only)).result
-    assert any("standard errors could not be estimated" in w for w in result.warnings)
-    assert result.parameters["Ms"].stderr is None
+    assert result.status == "not_identified" and "Ms do(es) not change" in result.message
+    assert result.method_info["identification"]["insensitive"] == ["Ms"]
+    assert result.parameters["Ms"].stderr is None and result.parameters["h"].stderr is None
 
 
 def test_strongly_correlated_parameters_give_a_warning(rng: np.random.Generator) -> None:

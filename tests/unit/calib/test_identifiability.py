@@ -17,17 +17,22 @@ def correlated(warnings: tuple[str, ...], a: str, b: str) -> bool:
     return any(f"'{a}' and '{b}' are correlated" in w for w in warnings)
 
 
-def test_as_vs_ca_from_one_stress_level_warns_with_a_hint(rng: np.random.Generator) -> None:
-    # one constant-stress (isobaric) record: only As + sigma/CA and Af + sigma/CA are seen
+def test_as_vs_ca_from_one_stress_level_is_not_identified_with_a_hint(
+    rng: np.random.Generator,
+) -> None:
+    # one constant-stress (isobaric) record: only As + sigma/CA and Af + sigma/CA are seen, so
+    # the Jacobian is rank-deficient (an exact confound, not a strong correlation)
     result = fit(problem([session(rng, "one", DEAD_WEIGHT, CHANNELS)], ("As", "Af", "CA"))).result
-    assert correlated(result.warnings, "As", "CA")
-    assert any("two or more stress levels" in w for w in result.warnings)
+    assert result.status == "not_identified"
+    assert "cannot separate" in result.message and "CA" in result.message
+    assert "two or more stress levels" in result.message
+    assert result.parameters["CA"].stderr is None  # no covariance of a singular problem
 
 
-def test_ms_vs_cm_from_one_cooling_run_warns(rng: np.random.Generator) -> None:
+def test_ms_vs_cm_from_one_cooling_run_is_not_identified(rng: np.random.Generator) -> None:
     result = fit(problem([session(rng, "one", DEAD_WEIGHT, CHANNELS)], ("Ms", "Mf", "CM"))).result
-    assert correlated(result.warnings, "Ms", "CM")
-    assert any("cool at two or more preloads" in w for w in result.warnings)
+    assert result.status == "not_identified" and "CM" in result.message
+    assert "cool at two or more preloads" in result.message
 
 
 def test_three_stress_levels_separate_what_one_cannot(rng: np.random.Generator) -> None:
