@@ -17,6 +17,7 @@ import yaml
 from calib.errors import CalibError
 from calib.problem import Nuisance
 from ingest.channels import CHANNELS
+from ingest.yaml_loader import load_yaml
 from models.parameters import ParameterSet
 
 FIELDS = ("value", "min", "max", "vary")
@@ -34,7 +35,7 @@ def read_params_file(path: str | Path) -> dict[str, dict[str, Any]]:
     """
     path = Path(path)
     try:
-        document = yaml.safe_load(path.read_text(encoding="utf-8"))
+        document = load_yaml(path.read_text(encoding="utf-8"))  # YAML 1.2 floats: 1e-6
     except FileNotFoundError:
         raise CalibError(f"{path}: parameter file not found") from None
     except (yaml.YAMLError, UnicodeDecodeError) as error:

@@ -7,11 +7,10 @@ from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 
-import yaml
-
 from calib.errors import CalibError
 from calib.pipeline import fit_sessions
 from calib.result import FitResult
+from ingest.yaml_loader import load_yaml
 from reports.html import FittedValue, IndexEntry
 from reports.write import atomic_write_text, write_index, write_report
 
@@ -45,7 +44,7 @@ def read_truth(folder: Path) -> dict[str, float]:
     path = folder / "truth.yaml"
     if not path.is_file():
         return {}
-    document = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+    document = load_yaml(path.read_text(encoding="utf-8")) or {}
     return {str(k): float(v) for k, v in (document.get("parameters") or {}).items()}
 
 

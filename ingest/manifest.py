@@ -38,6 +38,7 @@ from ingest.sensor_schema import (
     TareSpec,
     TimeSpec,
 )
+from ingest.yaml_loader import load_yaml
 
 __all__ = [
     "FORMAT_OPTIONS", "PROTOCOL_KINDS", "SUPPORTED_FORMATS", "SYNC_MODES", "TIME_FROM_FILE",
@@ -163,35 +164,9 @@ def _check_file(yaml_path: Path, file: str, key: str) -> None:
         raise ManifestError(yaml_path, key, f"file not found: {target.resolve()}")
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """SafeLoader that refuses a key given twice in one mapping (the last would win silently)."""
-
-
-def _construct_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode) -> dict:
-    seen = set()
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node)
-        if not isinstance(key, str | int | float):
-            continue  # unhashable keys are reported by construct_mapping itself
-        if key in seen:
-            raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key '{key}'", key_node.start_mark
-            )
-        seen.add(key)
-    return loader.construct_mapping(node)
-
-
-class _FastUniqueKeyLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
-    """The same loader on libyaml when present; a file it refuses is re-read by the other,
-    so that the error message is always the same."""
-
-
-for _loader in (_UniqueKeyLoader, _FastUniqueKeyLoader):
-    _loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
-
-
 def _load_yaml(path: Path) -> dict:
-    """Read a YAML mapping; syntax errors name the line."""
+    """Read a YAML mapping (`ingest.yaml_loader`: YAML 1.2 floats, no duplicate keys); syntax
+    errors name the line."""
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -199,10 +174,7 @@ def _load_yaml(path: Path) -> dict:
     except (OSError, UnicodeDecodeError) as error:
         raise ManifestError(path, None, f"cannot read as UTF-8 text: {error}") from None
     try:
-        try:
-            data = yaml.load(text, Loader=_FastUniqueKeyLoader)  # SafeLoaders: no objects
-        except yaml.YAMLError:
-            data = yaml.load(text, Loader=_UniqueKeyLoader)  # its messages, as before
+        data = load_yaml(text)  # libyaml; a refused file re-read in Python for its message
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""

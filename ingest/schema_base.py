@@ -27,7 +27,8 @@ _EXPONENT = re.compile(r"[-+]?[0-9]+(\.[0-9]*)?[eE][-+]?[0-9]+")
 
 
 def exponent_as_number(value: object) -> object:
-    # YAML 1.1 (PyYAML) reads `1e-3` without a dot as text; it is meant as a number.
+    # The loader (ingest.yaml_loader) reads `1e-3` as a number; a number field also takes it
+    # quoted, as manifests written for the YAML 1.1 loader did (text fields keep it as text).
     if isinstance(value, str) and _EXPONENT.fullmatch(value.strip()):
         return float(value)
     return value
