@@ -1,8 +1,8 @@
 """The ``calib`` command line: parse arguments, call one library function, map errors to exits.
 
-Exit codes (DESIGN.md): 0 success; 1 the work ran but failed (a fit that did not converge,
-results still written); 2 bad input or usage. Bad input prints one line to stderr; any other
-exception is a bug and keeps its traceback.
+Exit codes (DESIGN.md): 0 success; 1 the work ran but failed (a fit that did not converge or
+did not identify its parameters, results still written); 2 bad input or usage. Bad input prints
+one line to stderr; any other exception is a bug and keeps its traceback.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ import shlex
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from rich.markup import escape
 from rich.table import Table
@@ -22,6 +23,11 @@ from calib import __version__
 from calib.errors import bad_input_errors
 from calib.terminal import Progress, print_result, stdout_console
 
+if TYPE_CHECKING:
+    from calib.fit import FitOptions
+
+# 0: success (status converged); 1: the work ran but gave no valid calibration (status failed or
+# not_identified; fit.json and the report are written); 2: bad input or usage, nothing written
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 
@@ -63,10 +69,10 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="95 %% intervals by profile likelihood (several fits per parameter)",
     )
-    fit.add_argument("--emcee-steps", type=int, default=600, help="emcee steps per walker")
-    fit.add_argument("--emcee-walkers", type=int, default=32, help="emcee walkers")
-    fit.add_argument("--emcee-burn", type=int, default=200, help="emcee burn-in steps discarded")
-    fit.add_argument("--workers", type=int, default=1, help="emcee: processes for the walkers")
+    fit.add_argument("--emcee-steps", type=int, help="emcee steps per walker (default 600)")
+    fit.add_argument("--emcee-walkers", type=int, help="emcee walkers (default 32)")
+    fit.add_argument("--emcee-burn", type=int, help="emcee burn-in steps discarded (default 200)")
+    fit.add_argument("--workers", type=int, help="emcee: processes for the walkers (default 1)")
     fit.add_argument(
         "--validate",
         nargs="+",
@@ -163,10 +169,11 @@ def _add_fit_options(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--start",
-        default="defaults",
-        choices=["defaults", "tangent"],
-        help="starting values: the model's defaults, or As/Af/Ms/Mf (and CA/CM from several "
-        "stress levels) by the tangent method on the sessions' temperature-deformation loops",
+        default="auto",
+        choices=["auto", "defaults", "tangent"],
+        help="starting values: auto (default) takes As/Af/Ms/Mf (and CA/CM from several stress "
+        "levels) by the tangent method where the sessions hold temperature-deformation loops, "
+        "else the model's defaults; defaults or tangent force one",
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the global start and of emcee")
     parser.add_argument(
@@ -281,7 +288,6 @@ def _simulate(args: argparse.Namespace, command: str) -> int:
 def _fit(args: argparse.Namespace, command: str) -> int:
     from calib.cleaning_stage import CleaningChoice
     from calib.config import parse_free_option, parse_per_session_option
-    from calib.fit import FitOptions
     from calib.pipeline import ParameterChoices, fit_sessions
     from reports.write import atomic_write_text, write_report
 
@@ -289,10 +295,7 @@ def _fit(args: argparse.Namespace, command: str) -> int:
         args.params, tuple(args.set), parse_free_option(args.free),
         parse_per_session_option(args.per_session), args.start,
     )  # fmt: skip
-    options = FitOptions(
-        args.method, args.max_nfev, args.seed, args.emcee_walkers, args.emcee_steps,
-        args.emcee_burn, args.profile_ci, args.workers,
-    )  # fmt: skip
+    options = _fit_options(args)
     with Progress(f"fitting {len(args.sessions)} session(s)") as progress:
         cleaning = CleaningChoice(not args.no_clean, not args.no_sensitivity)
         result = fit_sessions(
@@ -310,6 +313,24 @@ def _fit(args: argparse.Namespace, command: str) -> int:
     print_result(result)
     print(f"wrote {args.out / 'fit.json'} and {args.out / 'report.html'}")
     return EXIT_OK if result.converged else EXIT_FAILED
+
+
+EMCEE_OPTIONS = {"emcee_steps": 600, "emcee_walkers": 32, "emcee_burn": 200, "workers": 1}
+
+
+def _fit_options(args: argparse.Namespace) -> FitOptions:
+    """FitOptions from the command line; the sampler's options are checked only for emcee."""
+    from calib.fit import FitOptions
+
+    given = {k: getattr(args, k) for k in EMCEE_OPTIONS if getattr(args, k) is not None}
+    if given and args.method != "emcee":
+        names = ", ".join("--" + k.replace("_", "-") for k in given)
+        print(f"calib fit: warning: {names} apply only to --method emcee; ignored", file=sys.stderr)
+        given = {}
+    return FitOptions(
+        args.method, args.max_nfev, args.seed, profile_ci=args.profile_ci,
+        **(EMCEE_OPTIONS | given),
+    )  # fmt: skip
 
 
 def _batch(args: argparse.Namespace, command: str) -> int:

@@ -157,9 +157,10 @@ def start_residual(problem: Problem, pmap: ParameterMap) -> np.ndarray:
 
 def _origins(params: ParameterSet) -> str:
     """Where the free parameters' starting values came from, e.g. 'As=70.5 (data start)'."""
-    return ", ".join(
-        f"{p.name}={p.value:.6g} ({p.origin})" for p in params.entries if p.vary
-    ) or "no free shared parameter"
+    return (
+        ", ".join(f"{p.name}={p.value:.6g} ({p.origin})" for p in params.entries if p.vary)
+        or "no free shared parameter"
+    )
 
 
 def fit(

@@ -13,11 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
+from calib.campaign_defaults import CampaignDefaults, campaign_defaults
 from calib.cleaning_stage import CleaningChoice, clean_session
 from calib.config import apply_overrides, read_nuisances
 from calib.data_start import tangent_start
 from calib.errors import CalibError
-from calib.fit import DEFAULT_OPTIONS, FitOptions, Progress, fit
+from calib.fit import DEFAULT_OPTIONS, FitOptions, Progress, fit, start_residual
+from calib.parameter_map import ParameterMap
 from calib.problem import ExperimentData, Nuisance, Problem, Target
 from calib.result import FitResult, InputFile
 from calib.versions import software_versions
@@ -169,22 +171,28 @@ def initial_parameters(
     return apply_overrides(params, params_file, set_items, free)
 
 
-STARTS = ("defaults", "tangent")
+STARTS = ("auto", "defaults", "tangent")
 
 
 @dataclass(frozen=True)
 class ParameterChoices:
-    """The user's parameter options: a P.yaml, ``--set`` items, ``--free`` names, per-session ones."""
+    """The user's parameter options: a P.yaml, ``--set`` items, ``--free`` names, per-session ones.
+
+    ``start`` is ``auto`` (the tangent start where the sessions hold temperature-deformation
+    loops, else the defaults), ``defaults`` or ``tangent``.
+    """
 
     params_file: Path | None = None
     set_items: tuple[str, ...] = ()
     free: tuple[str, ...] | None = None
     per_session: tuple[Nuisance, ...] = ()
-    start: str = "defaults"  # or "tangent": As, Af, Ms, Mf (CA, CM) from the data
+    start: str = "auto"
 
     def __post_init__(self) -> None:
         if self.start not in STARTS:
-            raise CalibError(f"--start '{self.start}' is unknown; expected {' or '.join(STARTS)}")
+            raise CalibError(
+                f"--start '{self.start}' is unknown; expected one of {', '.join(STARTS)}"
+            )
 
     def nuisances(self) -> tuple[Nuisance, ...]:
         """Per-session parameters from the file's ``per_session`` section, then the option."""
@@ -203,6 +211,58 @@ def _experiments(
     return tuple(experiment_of(s, device, c) for s, c in zip(sessions, cleaned, strict=True))
 
 
+def _campaign_parameters(
+    device: Device, sessions: Sequence[Session], choices: ParameterChoices
+) -> tuple[ParameterSet, tuple[Nuisance, ...], CampaignDefaults]:
+    """The starting parameter set and nuisances: device defaults, campaign, then the user's."""
+    base = ParameterSet.from_specs(device.parameters, device.default_free)
+    params = apply_overrides(base, choices.params_file, choices.set_items, choices.free)
+    nuisances = choices.nuisances()
+    experiments = _experiments(device, sessions, [None] * len(sessions))
+    defaults = campaign_defaults(
+        device, experiments, params, choices.free is not None, bool(nuisances)
+    )
+    if set(defaults.free) != set(params.free):  # P.yaml's vary flags and --set still win
+        params = apply_overrides(
+            base.with_free(defaults.free), choices.params_file, choices.set_items, choices.free
+        )
+    return params, nuisances + defaults.nuisances, defaults
+
+
+def _start(
+    device: Device, sessions: Sequence[Session], params: ParameterSet,
+    nuisances: tuple[Nuisance, ...], start: str,
+) -> tuple[ParameterSet, dict[str, object]]:  # fmt: skip
+    """The starting values: the tangent start where asked (or, with ``auto``, where the data
+    allow it and the model accepts it), else the defaults; with what was done and why."""
+    info: dict[str, object] = {"requested": start, "method": "defaults"}
+    if start == "defaults":
+        return params, info
+    experiments = _experiments(device, sessions, [None] * len(sessions))
+    found = tangent_start(Problem(device, experiments, params, nuisances))
+    info["notes"] = list(found.notes)
+    if not found.values:
+        info["why"] = "no session gave a tangent start; the defaults are used"
+        if start == "tangent":
+            info["why"] = "--start tangent found nothing to start from; the defaults are used"
+        return params, info
+    candidate = params.with_values(found.values, source=found.source, origin="data start")
+    try:
+        problem = Problem(device, experiments, candidate, nuisances)
+        start_residual(problem, ParameterMap.for_problem(problem))
+    except CalibError as error:
+        if start == "tangent":
+            raise CalibError(f"--start tangent: {error}; try --start defaults") from None
+        info["why"] = f"the tangent start was not used: {error}"
+        return params, info
+    info |= {"method": "tangent", "values": found.values}
+    info["why"] = (
+        "asked for by --start tangent" if start == "tangent"
+        else "the sessions hold temperature-deformation loops (--start auto)"
+    )  # fmt: skip
+    return candidate, info
+
+
 DEFAULT_CLEANING = CleaningChoice()
 SENSITIVITY_RUNS = (("cleaning off", None), ("process noise x0.5", 0.5), ("process noise x2", 2.0))
 
@@ -219,9 +279,10 @@ def fit_sessions(
 ) -> FitResult:
     """Fit ``model`` (default: the sessions' device) to the sessions; predict ``validate_paths``.
 
-    Parameters start from the device's defaults and default free set, then ``choices`` (with
-    ``choices.start == "tangent"`` the free transformation temperatures not set by the user start
-    from the tangent method on the sessions' temperature-deformation loops). Each
+    Parameters start from the device's defaults and default free set, extended by what the
+    campaign implies (calib.campaign_defaults), then ``choices``; the free transformation
+    temperatures not set by the user start from the tangent method where ``choices.start``
+    asks for it (``auto``: where the sessions allow it). Each
     session goes through the Kalman cleaning stage unless ``cleaning.enabled`` is False; with
     ``cleaning.sensitivity`` the fit is repeated without cleaning and with the process noise
     halved and doubled, and the fitted values of each run are kept in ``result.cleaning``.
@@ -230,16 +291,17 @@ def fit_sessions(
     sessions = [load_session(p) for p in session_paths]
     held_out = [load_session(p) for p in validate_paths]
     device = resolve_device(model if model is not None else sessions[0].manifest.device)
-    params = initial_parameters(device, choices.params_file, choices.set_items, choices.free)
-    nuisances = choices.nuisances()
-    start_info: dict[str, object] = {"method": choices.start}
-    if choices.start == "tangent":
-        experiments = _experiments(device, sessions, [None] * len(sessions))
-        start = tangent_start(Problem(device, experiments, params, nuisances))
-        params = params.with_values(start.values, source=start.source)
-        start_info |= {"values": start.values, "notes": list(start.notes)}
+    params, nuisances, defaults = _campaign_parameters(device, sessions, choices)
+    params, start_info = _start(device, sessions, params, nuisances, choices.start)
+    # the cleaning-sensitivity refits need values only: no sampler, no profile intervals
+    refit_options = dataclasses.replace(
+        options, profile_ci=False,
+        method="least_squares" if options.method == "emcee" else options.method,
+    )  # fmt: skip
 
-    def run(factor: float | None, progress: Progress | None = None) -> tuple[FitResult, list]:
+    def run(
+        factor: float | None, options: FitOptions, progress: Progress | None = None
+    ) -> tuple[FitResult, list]:
         everything = [*sessions, *held_out]
         cleaned = [None if factor is None else clean_session(s, factor) for s in everything]
         experiments = _experiments(device, everything, cleaned)
@@ -247,8 +309,9 @@ def fit_sessions(
         validation = Problem(device, experiments[len(sessions) :], params) if held_out else None
         return fit(problem, options, progress, validation).result, cleaned
 
-    result, cleaned = run(1.0 if cleaning.enabled else None, progress)
-    result = dataclasses.replace(result, method_info=result.method_info | {"start": start_info})
+    result, cleaned = run(1.0 if cleaning.enabled else None, options, progress)
+    info = result.method_info | {"start": start_info, "defaults": defaults.to_dict()}
+    result = dataclasses.replace(result, method_info=info)
     report: dict[str, object] = {"enabled": cleaning.enabled}
     if cleaning.enabled:
         report["sessions"] = {
@@ -256,8 +319,13 @@ def fit_sessions(
             for s, c in zip([*sessions, *held_out], cleaned, strict=True)
         }
         if cleaning.sensitivity:
+            report["sensitivity_method"] = refit_options.method
             report["sensitivity"] = {
-                label: {n: p.value for n, p in run(factor)[0].parameters.items() if p.vary}
+                label: {
+                    n: p.value
+                    for n, p in run(factor, refit_options)[0].parameters.items()
+                    if p.vary
+                }
                 for label, factor in SENSITIVITY_RUNS
             }
     inputs = tuple(InputFile(f.path, f.sha256) for s in [*sessions, *held_out] for f in s.inputs)

@@ -78,7 +78,9 @@ def test_too_few_evaluations_is_a_failed_fit(rng: np.random.Generator) -> None:
 def test_starting_values_the_model_refuses_are_bad_input(rng: np.random.Generator) -> None:
     # detected before the first evaluation: a one-line CalibError (exit 2) that names the start
     problem = blocked_problem(rng, ("h",), overrides={"As": 90.0, "Af": 80.0})
-    with pytest.raises(CalibError, match=r"starting values \(h=85 \(default\)\).*As must be below Af"):
+    with pytest.raises(
+        CalibError, match=r"starting values \(h=85 \(default\)\).*As must be below Af"
+    ):
         fit(problem)
 
 
