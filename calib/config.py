@@ -156,9 +156,11 @@ def apply_overrides(
     if params_file is not None:
         overrides = read_params_file(params_file)
         overrides.pop(PER_SESSION, None)
-        params = params.with_overrides(overrides, source=f"user ({Path(params_file).name})")
+        params = params.with_overrides(overrides, source=str(params_file), origin="file")
     if set_items:
-        params = params.with_overrides(parse_set_options(set_items), source="user (--set)")
+        params = params.with_overrides(
+            parse_set_options(set_items), source="--set", origin="command line"
+        )
     if free is not None:
         params = params.with_free(free)
     return params

@@ -26,7 +26,12 @@ def test_short_and_long_forms(tmp_path: Path) -> None:
     assert params["As"] == 66.5 and params["CA"] == 9.5e6
     h = params.parameter("h")
     assert (h.value, h.lower, h.upper, h.vary) == (90.0, 10.0, 300.0, False)
-    assert params.parameter("As").source == "user (p.yaml)"
+    assert (params.parameter("As").origin, params.parameter("As").source) == ("file", str(path))
+    assert (params.parameter("CA").origin, params.parameter("CA").source) == (
+        "command line",
+        "--set",
+    )
+    assert params.parameter("Af").origin == "default"
 
 
 def test_unknown_parameter_is_named(tmp_path: Path) -> None:
