@@ -44,8 +44,12 @@ class CleaningSettings:
     Parameters
     ----------
     channels : per-channel overrides; other channels get ``ChannelSettings(MODEL_OF_CHANNEL[c])``.
-    quiet_segment : [start, end] [s] with no stimulus (e.g. before the protocol's first step),
-        used for the measurement noise of every channel without a given sigma.
+    quiet_segment : (start, end) [s]: no stimulus from start until the change at end (e.g. the
+        protocol's first step), used for the measurement noise of every channel without a
+        given sigma; the samples used are ``ingest.noise_tuning.quiet_samples`` (half-open, and
+        the last sample before the change left out).
+    passthrough : channels left as they are (not filtered, not in the report), e.g. a constant
+        imposed input that has no noise to estimate.
     process_noise_factor : multiplies every process-noise density after it is chosen (the
         report's sensitivity runs use 0.5 and 2).
     path : ``"fast"`` (numba) or ``"reference"`` (filterpy); the same numbers to 1e-9.
@@ -56,6 +60,7 @@ class CleaningSettings:
 
     channels: Mapping[str, ChannelSettings] = field(default_factory=dict)
     quiet_segment: tuple[float, float] | None = None
+    passthrough: frozenset[str] = frozenset()
     process_noise_factor: float = 1.0
     path: str = "fast"
     resample_step_s: float | None = None
@@ -71,6 +76,7 @@ class CleaningSettings:
                 f"cleaning path: expected fast or reference, found '{self.path}'"
             )
         object.__setattr__(self, "channels", MappingProxyType(dict(self.channels)))
+        object.__setattr__(self, "passthrough", frozenset(self.passthrough))
 
 
 @dataclass(frozen=True)
@@ -133,15 +139,16 @@ class CleanedRecording:
 
 def _measurement_noise(name: str, time: np.ndarray, values: np.ndarray, sigma: np.ndarray | None,
                        given: float | None, quiet: tuple[float, float] | None,
-                       ) -> tuple[float, np.ndarray | None, str]:  # fmt: skip
+                       source: str = "the settings") -> tuple[float, np.ndarray | None, str]:  # fmt: skip
     """(sigma, per-sample variance or None, method) of a series' measurement noise."""
     if given is not None:
-        return float(given), None, "given in the settings"
+        return float(given), None, f"given in {source}"
     if sigma is not None:
         return float(np.median(sigma)), np.square(sigma), "per-sample, from the recording"
     if quiet is not None:
         found = quiet_segment_sigma(time, values, quiet[0], quiet[1], name)
-        return found, None, f"quiet segment {quiet[0]:g}..{quiet[1]:g} s (residual of a line fit)"
+        return found, None, (f"quiet segment {quiet[0]:g}..{quiet[1]:g} s, up to one sample "
+                             "before the change (residual of a line fit)")  # fmt: skip
     return estimate_noise_sigma(values), None, "MAD of second differences (ingest.noise)"
 
 
@@ -171,8 +178,8 @@ def clean_series(name: str, unit: str, time: np.ndarray, values: np.ndarray,
     """
     time, values = np.asarray(time, dtype=float), np.asarray(values, dtype=float)
     r_sigma, variance, sigma_method = _measurement_noise(
-        name, time, values, sigma, settings.measurement_sigma, quiet
-    )
+        name, time, values, sigma, settings.measurement_sigma, quiet, settings.measurement_sigma_source
+    )  # fmt: skip
     order = {"force": 1, "angle": 3, "rate": 2}[settings.model]
     dt = float(np.median(np.diff(time)))
     if settings.density is not None:
@@ -241,7 +248,7 @@ def clean_recording(recording: Recording, settings: CleaningSettings) -> Cleaned
     channels: dict[str, ChannelCleaning] = {}
     for name, trace in recording.traces.items():
         chosen = settings.channels.get(name)
-        if chosen is None and name not in MODEL_OF_CHANNEL:
+        if name in settings.passthrough or (chosen is None and name not in MODEL_OF_CHANNEL):
             continue
         chosen = chosen or ChannelSettings(MODEL_OF_CHANNEL[name])
         run, report = clean_trace(trace, chosen, settings.quiet_segment,

@@ -51,5 +51,10 @@ class UnitError(IngestError):
     """A unit is unknown, or cannot be converted to the channel's SI unit."""
 
 
+class NoiseEstimateError(IngestError):
+    """A channel's noise cannot be estimated from its samples (constant, or too few): its
+    1-sigma must be given (``sigma:`` in session.yaml)."""
+
+
 class TraceError(IngestError):
     """A Trace or Recording was built from inconsistent arrays or metadata."""

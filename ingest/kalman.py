@@ -305,6 +305,8 @@ class ChannelSettings:
         may bend by about one measurement sigma over a record of duration T).
     drift : force only; False drops the bias states (strain-gauge cells do not leak charge).
     gate_chi2, max_spike_run, jump_scale : the gating settings (module docstring).
+    measurement_sigma_source : where a given ``measurement_sigma`` came from, for the report
+        (``"session.yaml"`` reads "given in session.yaml").
     """
 
     model: str
@@ -315,6 +317,7 @@ class ChannelSettings:
     gate_chi2: float = GATE_CHI2
     max_spike_run: int = MAX_SPIKE_RUN
     jump_scale: float = JUMP_SCALE
+    measurement_sigma_source: str = "the settings"
 
     def __post_init__(self) -> None:
         if self.model not in ("force", "angle", "rate"):

@@ -14,6 +14,11 @@ from scipy.optimize import minimize_scalar
 from ingest.errors import IngestError
 
 MIN_QUIET_SAMPLES = 10  # fewer samples than this give a sigma uncertain by more than ~25 %
+# The quiet segment ends one sample period before the first change of the input: the last
+# sample before it may already hold the response (a sensor's latency, a sync offset or a
+# logger that stamps the end of its averaging window are each up to about one period).
+QUIET_GUARD_PERIODS = 1.0
+QUIET_GUARD_RTOL = 1e-6  # of a period: stamps k * dt off by rounding still count as k * dt
 ML_SEARCH_DECADES = (-12.0, 3.0)  # log10 range of q / q_equal searched (see maximize_likelihood)
 ML_XATOL_DECADES = 0.005  # log10 resolution of the optimum: 1.2 % in q
 ML_GRID_DECADES = 0.5  # coarse grid first: gating and level changes make the curve multimodal
@@ -43,13 +48,26 @@ class LikelihoodResult:
     at_bound: bool
 
 
+def quiet_samples(time: np.ndarray, start_s: float, end_s: float) -> np.ndarray:
+    """Which samples at ``time`` [s] are in the quiet segment from ``start_s`` up to a change at
+    ``end_s``: the half-open [start_s, end_s - guard), guard = QUIET_GUARD_PERIODS median sample
+    periods. A sample at the change is never in it, nor the last one before it (on a regular
+    grid exactly one sample before the change is left out, wherever the change falls).
+    """
+    t = np.asarray(time, dtype=float)
+    period = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    end = end_s - QUIET_GUARD_PERIODS * (1.0 + QUIET_GUARD_RTOL) * period
+    return (t >= start_s) & (t < end)
+
+
 def quiet_segment_sigma(
     time: np.ndarray, values: np.ndarray, start_s: float, end_s: float, what: str = "channel"
 ) -> float:
-    """1-sigma white noise of ``values`` in the quiet segment [start_s, end_s] [s].
+    """1-sigma white noise of ``values`` in the quiet segment before a change at ``end_s`` [s].
 
-    The segment may hold a constant or a slow linear drift, so a straight line is fitted and
-    the residual standard deviation is returned with 2 degrees of freedom removed.
+    The segment is `quiet_samples`: from ``start_s`` up to one sample period before ``end_s``
+    (half-open). It may hold a constant or a slow linear drift, so a straight line is fitted
+    and the residual standard deviation is returned with 2 degrees of freedom removed.
 
     Raises
     ------
@@ -57,7 +75,7 @@ def quiet_segment_sigma(
         If the segment holds fewer than MIN_QUIET_SAMPLES finite samples, or no noise.
     """
     t, x = np.asarray(time, dtype=float), np.asarray(values, dtype=float)
-    inside = (t >= start_s) & (t <= end_s) & np.isfinite(x)
+    inside = quiet_samples(t, start_s, end_s) & np.isfinite(x)
     count = int(inside.sum())
     if count < MIN_QUIET_SAMPLES:
         raise NoiseTuningError(

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ingest.noise import estimate_noise_sigma
+from ingest.errors import IngestError, NoiseEstimateError
+from ingest.noise import estimate_noise_sigma, noise_problem
 
 NOISE_RTOL = 0.10  # 4000 samples: the MAD estimate scatters by about 2 %; 10 % is the bound
 
@@ -28,3 +29,17 @@ def test_constant_and_short_channels_raise() -> None:
         estimate_noise_sigma(np.ones(10))
     with pytest.raises(ValueError, match="at least 5"):
         estimate_noise_sigma(np.array([1.0, 2.0, np.nan]))
+
+
+def test_a_constant_channel_is_an_ingest_error_that_says_to_give_sigma() -> None:
+    # an IngestError: calib fit treats it as bad input (exit 2), not as an internal error
+    with pytest.raises(NoiseEstimateError) as caught:
+        estimate_noise_sigma(np.full(20, 1e8))
+    assert isinstance(caught.value, IngestError)
+    assert str(caught.value) == (
+        "the channel is constant (every sample is 100000000.0); give its sigma in the manifest"
+    )
+    assert (
+        noise_problem(np.full(20, 1e8)) == "the channel is constant (every sample is 100000000.0)"
+    )
+    assert noise_problem(np.array([1.0, 1.0, 1.0, 1.0, 1.0 + 1e-12])) is None

@@ -58,4 +58,6 @@ def test_measurement_noise_in_the_report_comes_from_the_quiet_segment(
         Trace("curvature", "1/m", t, z, SOURCE), ChannelSettings("rate"), quiet=(0.0, 10.0)
     )
     assert report.measurement_sigma == pytest.approx(0.004, rel=NOISE_RTOL)
-    assert report.measurement_sigma_method == "quiet segment 0..10 s (residual of a line fit)"
+    assert report.measurement_sigma_method == (
+        "quiet segment 0..10 s, up to one sample before the change (residual of a line fit)"
+    )
