@@ -94,6 +94,11 @@ def _environment() -> jinja2.Environment:
     )
 
 
+def _origin_text(origin: str, detail: str) -> str:
+    """Where a value came from, e.g. "data start: tangent method (s1, s2)" or "default"."""
+    return origin if origin == "default" or not detail else f"{origin}: {detail}"
+
+
 def _parameter_row(p: ParameterEstimate) -> dict[str, str | bool]:
     return {
         "name": p.name,
@@ -109,7 +114,53 @@ def _parameter_row(p: ParameterEstimate) -> dict[str, str | bool]:
         "free": p.vary,
         "reference": format_value(p.reference),
         "source": p.source or MISSING,
+        "initial_origin": _origin_text(p.initial_origin, p.initial_source),
+        "origin": _origin_text(p.origin, p.initial_source if p.origin != "default" else ""),
     }
+
+
+def _banner(result: FitResult) -> dict[str, str]:
+    """The verdict at the top of the report: its kind (a CSS class), title and message."""
+    if result.status == "failed":
+        return {"kind": "failed", "title": "FIT FAILED: the values below are not a valid "
+                "calibration", "message": result.message}  # fmt: skip
+    if result.status == "not_identified":
+        return {"kind": "failed", "title": "NOT IDENTIFIED: the data do not determine the "
+                "free parameters; the values below are not a calibration",
+                "message": result.message}  # fmt: skip
+    emcee = result.method_info.get("emcee")
+    if emcee:
+        ratio, long_enough = emcee.get("steps_per_autocorrelation"), emcee.get("long_enough")
+        kept = emcee["steps"] - emcee["burn"] if {"steps", "burn"} <= set(emcee) else None
+        parts = [f"emcee, {emcee.get('walkers', '?')} walkers"]
+        if "acceptance_fraction" in emcee:
+            parts.append(f"acceptance fraction {emcee['acceptance_fraction']:.2f}")
+        if kept is not None:
+            parts.append(f"{kept} kept steps per walker")
+        if ratio is not None:
+            parts.append(f"{ratio:.1f} autocorrelation times")
+        parts.append(
+            "long enough (emcee asks for 50 autocorrelation times)"
+            if long_enough
+            else "chain length not shown to be enough (emcee asks for 50 autocorrelation times)"
+        )
+        return {
+            "kind": "converged" if long_enough else "warning",
+            "title": "Posterior sampled" if long_enough else "Posterior sampled, chain too short",
+            "message": "; ".join(parts) + "; values are posterior medians",
+        }
+    return {"kind": "converged", "title": "Fit converged", "message": result.message}
+
+
+def interval_caption(result: FitResult) -> str:
+    """What the value and interval columns mean for the method that produced them."""
+    if "emcee" in result.method_info:
+        return ("posterior median, standard error from the 16-84 % percentiles and the 2.5-97.5 % "
+                "percentile interval of the emcee chain")  # fmt: skip
+    if result.method_info.get("profile_ci95"):
+        return ("least-squares estimate with its standard error and the 95 % profile-likelihood "
+                "interval (estimate ± 1.96 standard errors where no profile was found)")  # fmt: skip
+    return "least-squares estimate with its standard error and 95 % interval (estimate ± 1.96 standard errors)"
 
 
 def _statistics(result: FitResult) -> list[tuple[str, str, str]]:
@@ -290,6 +341,8 @@ def render_report(result: FitResult) -> str:
     template = _environment().get_template("report.html")
     return template.render(
         converged=result.converged,
+        banner=_banner(result),
+        interval_caption=interval_caption(result),
         status=result.status,
         message=result.message,
         model=result.model,

@@ -73,13 +73,16 @@ def test_parameter_table_has_name_unit_value_stderr_interval(
                 format_interval(p.ci95),
                 html.escape(pretty_unit(p.unit)),
             ]
-            assert cells[5:8] == [format_value(p.initial), format_value(p.min), format_value(p.max)]
-            assert cells[8:10] == [format_value(p.reference), p.source]
+            assert cells[5] == format_value(p.initial)
+            assert cells[6].startswith(p.initial_origin)  # where the start came from
+            assert cells[7:9] == [format_value(p.min), format_value(p.max)]
+            assert cells[9:11] == [format_value(p.reference), p.source]
         else:  # fixed: name, description, value, unit, bounds, source
             assert 'class="fixed"' in _row_tag(report_html, f"param-{p.name}")
             assert cells[0] == p.name and cells[1] == html.escape(p.description)
             assert cells[2:4] == [format_value(p.value), html.escape(pretty_unit(p.unit))]
-            assert cells[4:7] == [format_value(p.min), format_value(p.max), p.source]
+            assert cells[4].startswith(p.origin)
+            assert cells[5:8] == [format_value(p.min), format_value(p.max), p.source]
 
 
 def _row_tag(page: str, row_id: str) -> str:
