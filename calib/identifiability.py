@@ -22,6 +22,10 @@ _CA_HINT = (
     "record at two or more stress levels (preloads or dead weights): the onset shift "
     "sigma/CA separates the coefficient from the transformation temperatures"
 )
+_ESMAA_HINT = (
+    "measure the wire's temperature (a thermocouple on it) or record a cooling with the power "
+    "off: its time constant gives h without the transformation law (SEED_NOTES, seed 003)"
+)
 HINTS: dict[frozenset[str], str] = {
     frozenset({"h", "CA"}): (
         "only CA/h is observable from one heating record: add a cooling phase (its time constant "
@@ -46,6 +50,19 @@ HINTS: dict[frozenset[str], str] = {
         "measure isothermal force-extension below Mf and above Af: it gives Gm and Ga directly"
     ),
     frozenset({"Ea", "Em"}): "measure isothermal stress-strain below Mf and above Af",
+    # esmaa_bending (seed 003): the exponential law's mid temperatures and h both set when the
+    # curvature moves; a temperature record, or a cooling with the power off, gives h alone
+    frozenset({"beta_H", "h"}): _ESMAA_HINT,
+    frozenset({"beta_C", "h"}): _ESMAA_HINT,
+    frozenset({"k_H", "h"}): _ESMAA_HINT,
+    frozenset({"k_C", "h"}): _ESMAA_HINT,
+    frozenset({"beta_H", "k_H"}): (
+        "heat in smaller power steps: each plateau of curvature pins the heating law at one "
+        "temperature"
+    ),
+    frozenset({"beta_C", "k_C"}): (
+        "cool from several partial heatings: each plateau pins the cooling law at one temperature"
+    ),
 }
 
 

@@ -55,6 +55,29 @@ def test_parameters_are_recovered(name: str, rng: np.random.Generator) -> None:
         assert abs(p.value - truth[n]) <= RECOVERY_SIGMAS * p.stderr, n
 
 
+# a poorer experiment than the recovery's (1 % noise, 100 samples) makes more pairs correlate
+HINT_NOISE_FRACTION = 1e-2
+
+
+@pytest.mark.parametrize("name", sorted(DEVICES))
+def test_every_confounded_pair_comes_with_a_hint(name: str, rng: np.random.Generator) -> None:
+    device = DEVICES[name]
+    free = FREE.get(name, device.default_free)
+    start = ParameterSet.from_specs(device.parameters, free)
+    truth = start.with_values({n: start[n] * OFFSET for n in free})
+    seed = synthetic(device, truth, rng, samples=100)
+    noisy = tuple(
+        type(t)(t.channel, t.unit, t.time, t.values + rng.normal(0.0, HINT_NOISE_FRACTION * np.ptp(t.values), t.time.size),
+                np.full(t.time.size, HINT_NOISE_FRACTION * np.ptp(t.values)), "known")
+        for t in seed.targets
+    )  # fmt: skip
+    experiment = ExperimentData(seed.session, seed.setup, seed.inputs, noisy, {}, seed.geometry,
+                                seed.ambient_c)  # fmt: skip
+    result = fit(Problem(device, (experiment,), start)).result
+    unseparated = [w for w in result.warnings if "cannot separate them" in w]
+    assert all("to separate them" in w for w in unseparated), unseparated
+
+
 def test_bipennate_force_and_angle_confound_h_and_ca(rng: np.random.Generator) -> None:
     # SEED_NOTES B 1.6, design D1: blocked F(t) + free angle(t) at 4 A over 0-10 s, every 0.1 s,
     # sigma_F = 1.5 N, sigma_angle = 1 deg, free A_f, C_A, h, G_A, G_M:

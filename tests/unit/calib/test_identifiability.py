@@ -6,7 +6,9 @@ from __future__ import annotations
 import numpy as np
 
 from calib.fit import fit
+from calib.identifiability import HINTS, correlation_warnings
 from calib.synthetic import TRUTH, problem, session
+from models.registry import DEVICES
 
 RECOVERY_SIGMAS = 3.0  # a correct fit lands within 3 standard errors of the truth
 DEAD_WEIGHT = {"kind": "dead_weight", "mass_kg": 0.3}
@@ -47,3 +49,20 @@ def test_three_stress_levels_separate_what_one_cannot(rng: np.random.Generator) 
     for name in free:
         p = result.parameters[name]
         assert abs(p.value - TRUTH[name]) <= RECOVERY_SIGMAS * p.stderr, name
+
+
+def test_the_wording_weighs_the_standard_errors() -> None:
+    # r = -0.993 with both parameters known to 0.01 %: correlated, but separated by the data
+    correlation = {"beta_H": {"beta_H": 1.0, "h": -0.993}, "h": {"beta_H": -0.993, "h": 1.0}}
+    values = {"beta_H": 60.0, "h": 40.0}
+    tight = correlation_warnings(correlation, {"beta_H": 0.006, "h": 0.004}, values)
+    assert len(tight) == 1 and "both are determined" in tight[0] and "cannot" not in tight[0]
+    loose = correlation_warnings(correlation, {"beta_H": 6.0, "h": 4.0}, values)
+    assert "cannot separate them" in loose[0] and "cooling with the power off" in loose[0]
+
+
+def test_every_hint_names_two_parameters_of_one_device() -> None:
+    # a hint keyed by names no device declares could never fire
+    declared = [{p.name for p in d.parameters} for d in DEVICES.values()]
+    for pair in HINTS:
+        assert any(pair <= names for names in declared), sorted(pair)
