@@ -42,7 +42,7 @@ def read_numeric_table(
     try:
         with open(path, encoding=encoding, newline="") as stream:
             head = "".join(islice(stream, head_count)).removeprefix("\ufeff")
-    except (OSError, UnicodeDecodeError, LookupError):
+    except (OSError, UnicodeError, LookupError):  # UnicodeError: UTF-16 without a BOM
         return None
     path_text = str(path)
     try:

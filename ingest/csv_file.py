@@ -234,6 +234,9 @@ def read_text(path: str | Path, encoding: str = "utf-8") -> str:
         ) from None
     except LookupError:
         raise DataFormatError(path, f"unknown text encoding '{encoding}'") from None
+    except UnicodeError as error:  # a codec's own check, e.g. a UTF-16 stream without a BOM
+        raise DataFormatError(path, f"cannot decode as {encoding} ({error}); expected a text "
+                              "table (binary file, or set the encoding)") from None  # fmt: skip
     text = text.removeprefix("\ufeff")  # byte-order mark written by spreadsheet exports
     nul = text.find("\x00")
     if nul >= 0:

@@ -16,6 +16,8 @@ PROTOCOL_KINDS: dict[str, str] = {
     for kind in ("current", "voltage", "duty", "temperature", "stress", "angle", "command")
 }
 """Protocol kind -> SI unit its values are converted to."""
+PROTOCOL_DECIMAL = "."
+"""The decimal mark of a protocol file (it takes a delimiter, not a decimal option)."""
 
 
 class ProtocolTime(Schema):
@@ -73,6 +75,9 @@ class ProtocolSpec(Schema):
             for key in ("column", "time"):
                 if getattr(self, key) is None:
                     raise invalid("required key is missing (protocol read from a file)", key)
+            if self.delimiter == PROTOCOL_DECIMAL:
+                raise invalid(f"'{PROTOCOL_DECIMAL}' is the decimal mark of a protocol file; "
+                              "expected another delimiter, e.g. ',' or ';'", "delimiter")  # fmt: skip
             return self
         for key in ("column", "time", "delimiter"):
             if getattr(self, key) is not None:

@@ -18,7 +18,7 @@ from typing import Literal
 import numpy as np
 
 from ingest.csv_file import Table, read_table_columns
-from ingest.errors import DataFormatError, ManifestError
+from ingest.errors import DataFormatError, ManifestError, TraceError
 from ingest.hashing import sha256_file
 from ingest.manifest import (
     PROTOCOL_KINDS,
@@ -75,14 +75,19 @@ class ProtocolData:
     source: str
 
     def __post_init__(self) -> None:
-        if PROTOCOL_KINDS.get(self.kind) != self.unit:
-            raise ValueError(
-                f"protocol '{self.kind}': unit must be "
-                f"'{PROTOCOL_KINDS.get(self.kind)}', found '{self.unit}'"
-            )
+        # load_session and the protocol readers build these from checked specs; a direct caller
+        # that passes inconsistent data gets a TraceError (an IngestError) naming the source
+        if self.kind not in PROTOCOL_KINDS:
+            raise TraceError(f"{self.source}: protocol kind '{self.kind}': expected one of "
+                             f"{', '.join(PROTOCOL_KINDS)}")  # fmt: skip
+        if PROTOCOL_KINDS[self.kind] != self.unit:
+            raise TraceError(f"{self.source}: protocol '{self.kind}': expected unit "
+                             f"'{PROTOCOL_KINDS[self.kind]}', found '{self.unit}'")  # fmt: skip
         time, values = _frozen(self.time), _frozen(self.values)
         if time.ndim != 1 or time.shape != values.shape or time.size == 0:
-            raise ValueError(f"protocol '{self.kind}': time and values must be 1-D, equal length")
+            raise TraceError(f"{self.source}: protocol '{self.kind}': expected time and values "
+                             f"1-D of one length > 0, found shapes {time.shape} and "
+                             f"{values.shape}")  # fmt: skip
         object.__setattr__(self, "time", time)
         object.__setattr__(self, "values", values)
 

@@ -58,7 +58,8 @@ def read_video_sensor(
     from vision.trigger import trigger_time
 
     if sensor.format != VIDEO:
-        raise ValueError(f"sensor '{name}' has format '{sensor.format}', not '{VIDEO}'")
+        raise DataFormatError(path, f"sensor '{name}' has format '{sensor.format}'; expected "
+                              f"'{VIDEO}' to track it")  # fmt: skip
     markers = sensor.markers or "shapes"
     try:
         options = {"dictionary": sensor.dictionary} if sensor.dictionary is not None else {}
