@@ -17,6 +17,8 @@ import math
 
 from numba import njit
 
+from models.errors import ProtocolError
+
 
 @njit(cache=True)
 def wire_resistance(
@@ -29,12 +31,13 @@ def wire_resistance(
 
 @njit(cache=True)
 def joule_power(kind: str, drive: float, resistance: float) -> float:
-    """Joule power [W]: I^2 R for ``kind == "current"``, V^2 / R for ``kind == "voltage"``."""
+    """Joule power [W]: I^2 R for ``kind == "current"``, V^2 / R for ``kind == "voltage"``;
+    ProtocolError for any other kind (compiled: the message cannot name it)."""
     if kind == "current":
         return drive * drive * resistance
     if kind == "voltage":
         return drive * drive / resistance
-    raise ValueError("joule_power: drive kind must be 'current' or 'voltage'")
+    raise ProtocolError("joule_power: expected a drive kind 'current' or 'voltage'")
 
 
 @njit(cache=True)

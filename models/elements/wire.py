@@ -39,7 +39,7 @@ from models.constitutive.liang_rogers import (
     heating_amplitude_through,
     heating_shape,
 )
-from models.errors import SetupError, SimulationError
+from models.errors import ProtocolError, SetupError, SimulationError
 from models.thermal import exponential_step, joule_power, time_constant, wire_resistance
 
 STANDARD_GRAVITY = 9.80665  # m/s^2, for dead weights given as a mass
@@ -194,8 +194,8 @@ def integrate_wire(
     fully martensite, at rest.
     """
     if drive_kind not in ("current", "voltage"):
-        raise ValueError(
-            f"sma wire: drive kind must be 'current' or 'voltage', found {drive_kind!r}"
+        raise ProtocolError(
+            f"sma wire: expected a drive kind 'current' or 'voltage', found {drive_kind!r}"
         )
     mech = WireMechanics(material, geometry, load)
     m = material
