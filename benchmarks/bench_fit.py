@@ -1,5 +1,7 @@
 """Benchmark: sma_wire fits — one session with 5 free parameters, a joint fit of three sessions,
-and an emcee run — wall time and model evaluations, with the recovery error of each.
+and an emcee run — wall time and model evaluations, with the recovery error of each; and, when
+the shared real data sit beside the checkout, the isobaric fits of the Flexinol and NiTiHf
+curves (the held-out Flexinol 172 MPa NRMSE, the NiTiHf NRMSE per curve).
 
 Sessions are synthetic (the device simulated at a 1 ms step plus white noise, from
 calib.synthetic), so the truth is known. Baseline measured in the same run: the same
@@ -23,8 +25,8 @@ from typing import TypeVar
 import lmfit
 import numpy as np
 
-from calib.fit import FitOptions, fit
-from calib.isobaric_curves import Curve, joint_problem
+from calib.fit import FitOptions, fit, reported_stderr
+from calib.isobaric_curves import Curve, held_out_problem, joint_problem
 from calib.parameter_map import ParameterMap
 from calib.problem import Problem
 from calib.result import FitResult
@@ -51,9 +53,7 @@ def timed(function: Callable[[], T]) -> tuple[T, float]:
 
 def unscaled_fit(p: Problem) -> tuple[int, float, float]:
     """The same least-squares fit with lmfit's default x_scale=1.0: (nfev, wall, max |z|)."""
-    pmap = ParameterMap(
-        p.params, p.nuisances, [e.session for e in p.experiments], p.initial_nuisances()
-    )
+    pmap = ParameterMap.for_problem(p)
 
     def residual(params: lmfit.Parameters) -> np.ndarray:
         shared, per_session = pmap.unpack(params)
@@ -63,24 +63,36 @@ def unscaled_fit(p: Problem) -> tuple[int, float, float]:
         lambda: lmfit.minimize(residual, pmap.lmfit_parameters(), method="least_squares")
     )
     shared, _ = pmap.unpack(out.params)
-    z = max(abs(shared[n] - TRUTH[n]) / out.params[n].stderr for n in p.params.free)
+    stderr = reported_stderr(out, pmap)
+    z = max(abs(shared[n] - TRUTH[n]) / stderr[n] for n in p.params.free)
     return int(out.nfev), wall, float(z)
 
 
-FLEXINOL = (
-    Path(__file__).resolve().parents[2]
-    / "shared/data/external/maestrolab_calibrating/data/NiTi_flexinol"
-)
+SHARED_EXTERNAL = Path(__file__).resolve().parents[2] / "shared/data/external"
+FLEXINOL = SHARED_EXTERNAL / "maestrolab_calibrating/data/NiTi_flexinol"
 FLEXINOL_MPA = (50, 100, 150, 172, 200)
+FLEXINOL_HELD_OUT_MPA = 172
+NITIHF = SHARED_EXTERNAL / "maestrolab_SMA-REACT/input/cal_sample_2"
+NITIHF_MPA = (7, 50, 100, 200, 300, 400)
+PREVIOUS_FREE = ("As", "Af", "Ms", "Mf", "CA", "CM", "eps_L")  # the model form before issue 11
+
+
+def flexinol_curve(mpa: int, strain_zero: str) -> Curve:
+    data = np.loadtxt(FLEXINOL / f"filtered_data_{mpa}MPa.txt", skiprows=1)
+    return Curve(f"{mpa}MPa", data[:, 0], data[:, 1], mpa * 1e6, strain_zero)
+
+
+def nitihf_curve(mpa: int) -> Curve:
+    data = np.loadtxt(NITIHF / f"{mpa} MPa.txt")
+    return Curve(f"{mpa}MPa", data[:, 0], data[:, 1] / 100.0, mpa * 1e6)  # strain in % -> 1
 
 
 def flexinol_figures() -> dict[str, float]:
-    """Real data: the five Flexinol isobaric curves fitted jointly with `isobaric` (SOURCES.md 1.5)."""
-    curves = []
-    for mpa in FLEXINOL_MPA:
-        data = np.loadtxt(FLEXINOL / f"filtered_data_{mpa}MPa.txt", skiprows=1)
-        curves.append(Curve(f"{mpa}MPa", data[:, 0], data[:, 1], mpa * 1e6))
-    result, wall = timed(lambda: fit(joint_problem(curves)).result)
+    """Real data: the five Flexinol isobaric curves fitted jointly with `isobaric` (SOURCES.md 1.5)
+    in the model form before issue 11 (constant eps_L, a fitted offset per curve): the baseline."""
+    curves = [flexinol_curve(mpa, "none") for mpa in FLEXINOL_MPA]
+    problem = joint_problem(curves, PREVIOUS_FREE, transformation_strain="constant")
+    result, wall = timed(lambda: fit(problem).result)
     figures = {
         f"flexinol_{k}": round(result.parameters[k].value, 4) for k in ("As", "Af", "Ms", "Mf")
     }
@@ -93,6 +105,43 @@ def flexinol_figures() -> dict[str, float]:
     }
     figures["flexinol_wall_s"] = round(wall, 2)
     return figures
+
+
+def held_out_figures() -> dict[str, float]:
+    """Real data in calib.isobaric_curves' model form: Flexinol fitted on 50-200 MPa predicts the
+    held-out 172 MPa curve (aligned by the export's hot-end zero, nothing fitted to it); the six
+    NiTiHf curves (SOURCES.md 1.6) fitted jointly, NRMSE per curve (7 MPa is not judged)."""
+    fitted = [
+        flexinol_curve(mpa, "hottest") for mpa in FLEXINOL_MPA if mpa != FLEXINOL_HELD_OUT_MPA
+    ]
+    problem = joint_problem(fitted)
+    held_out = held_out_problem([flexinol_curve(FLEXINOL_HELD_OUT_MPA, "hottest")], problem)
+    flexinol, flexinol_wall = timed(lambda: fit(problem, validation=held_out).result)
+    nitihf, nitihf_wall = timed(
+        lambda: fit(joint_problem([nitihf_curve(mpa) for mpa in NITIHF_MPA])).result
+    )
+    name = f"{FLEXINOL_HELD_OUT_MPA}MPa"
+    figures = {
+        f"flexinol_heldout_nrmse_{name}": round(flexinol.validation[name]["strain"].nrmse, 4),
+        "flexinol_heldout_fit_wall_s": round(flexinol_wall, 2),
+    }
+    figures |= {f"nitihf_nrmse_{s}": round(m["strain"].nrmse, 4) for s, m in nitihf.metrics.items()}
+    figures["nitihf_H_sat"] = round(nitihf.parameters["H_sat"].value, 5)
+    figures["nitihf_fit_wall_s"] = round(nitihf_wall, 2)
+    return figures
+
+
+def real_data_line(figures: dict[str, float]) -> str:
+    """The printed summary of the real-data figures."""
+    name = f"flexinol_heldout_nrmse_{FLEXINOL_HELD_OUT_MPA}MPa"
+    per_curve = ", ".join(
+        f"{mpa} MPa {figures[f'nitihf_nrmse_{mpa}MPa']:.4f}" for mpa in NITIHF_MPA
+    )
+    return (
+        f"real data: Flexinol held-out {FLEXINOL_HELD_OUT_MPA} MPa NRMSE {figures[name]:.4f} "
+        f"(previous form, all five fitted: {figures['flexinol_nrmse_172MPa']:.4f}); "
+        f"NiTiHf NRMSE {per_curve} (7 MPa not judged)"
+    )
 
 
 def main() -> None:
@@ -144,8 +193,9 @@ def main() -> None:
         "emcee_evaluations_per_s": round(walkers * steps / emcee_wall, 1),
         "emcee_acceptance_fraction": round(sampled.method_info["emcee"]["acceptance_fraction"], 3),
     }
-    if FLEXINOL.is_dir():  # the shared real data sit beside the checkout
-        figures |= flexinol_figures()
+    real = FLEXINOL.is_dir() and NITIHF.is_dir()  # the shared real data sit beside the checkout
+    if real:
+        figures |= flexinol_figures() | held_out_figures()
     units = {
         k: ("1/s" if k.endswith("per_s") else "s" if k.endswith("_s") else "1") for k in figures
     }
@@ -156,6 +206,8 @@ def main() -> None:
         f"{base_wall:.3f} s, {base_nfev}); three sessions: {joint_wall:.3f} s, {joint.nfev}; "
         f"emcee {walkers * steps} evaluations in {emcee_wall:.1f} s"
     )
+    if real:
+        print(real_data_line(figures))
     print(json.dumps({"benchmark": "fit", "figures": figures, "units": units}))
 
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import logging
 import math
 import time
 from collections.abc import Callable
@@ -269,7 +270,12 @@ def _sample(
     names = list(run.var_names)
     # tau per parameter on the kept chain (steps, walkers, parameters); quiet: an estimate
     # even when the chain is too short, which the check below then reports
-    tau = integrated_time(np.asarray(run.chain), quiet=True) if run.chain.ndim == 3 else None
+    autocorr_log = logging.getLogger("emcee.autocorr")  # its warning becomes our check below
+    level, autocorr_log.level = autocorr_log.level, logging.ERROR
+    try:
+        tau = integrated_time(np.asarray(run.chain), quiet=True) if run.chain.ndim == 3 else None
+    finally:
+        autocorr_log.setLevel(level)
     kept = options.emcee_steps - options.emcee_burn
     tau_max = None if tau is None else float(np.nanmax(tau))
     long_enough = tau_max is not None and kept >= EMCEE_MIN_TAU_MULTIPLE * tau_max
@@ -309,7 +315,7 @@ def _profile(
         intervals[name] = [float(min(values)), float(max(values))]
     shared, per_session = pmap.unpack(out.params)
     best = problem.params.with_values(shared)
-    stderr = _stderr_of(out, pmap)
+    stderr = reported_stderr(out, pmap)
     at_bound = []
     for r in reported:
         if r.direct:
@@ -340,7 +346,8 @@ def _profile(
     return {"profile_ci95": intervals} | ({"profile_ci95_at_bound": at_bound} if at_bound else {})
 
 
-def _stderr_of(out: Any, pmap: ParameterMap) -> dict[str, float]:
+def reported_stderr(out: Any, pmap: ParameterMap) -> dict[str, float]:
+    """Standard errors of the reported parameters from lmfit's covariance (J C J^T)."""
     if out.covar is None:
         return {}
     x = {n: float(out.params[n].value) for n in out.var_names}
