@@ -4,8 +4,8 @@ A device declares a default free set for one session. A campaign says more:
 - sessions at two or more stress levels (dead weights, preloads, imposed stresses) make the
   Clausius-Clapeyron slopes CA and CM observable (the transformation window shifts by
   sigma/C), so CA is freed with As/Af and CM with Ms/Mf (SEED_NOTES B 1.6);
-- strain recorded by an export that zeroes it at one end of the loop (the first, the last or the
-  smallest sample is exactly 0) has an unknown reference length: each session gets its own
+- strain recorded by an export that zeroes it at one end of the loop (the first, last, smallest
+  or hottest sample is exactly 0) has an unknown reference length: each session gets its own
   strain offset;
 - the tangent start (ASTM E3097) is taken where the sessions hold temperature-deformation loops.
 
@@ -71,12 +71,30 @@ def distinct_stress_levels(stresses: Sequence[float | None]) -> bool:
     return float(np.ptp(known) / max(float(np.max(np.abs(known))), 1.0)) >= DISTINCT_STRESS_SPREAD
 
 
-def zeroed_strain(experiment: ExperimentData) -> bool:
-    """Whether the session's strain is zeroed by its export (first, last or smallest sample 0)."""
+def _temperature_at(experiment: ExperimentData, time: np.ndarray) -> np.ndarray | None:
     for target in experiment.targets:
-        if target.channel == "strain" and target.values.size:
-            v = target.values
-            return bool(v[0] == 0.0 or v[-1] == 0.0 or np.min(v) == 0.0)
+        if target.channel == "temperature":
+            return np.interp(time, target.time, target.values)
+    if "temperature" in experiment.inputs:
+        return experiment.inputs["temperature"].value_at(time)
+    return None
+
+
+def zeroed_strain(experiment: ExperimentData) -> bool:
+    """Whether the session's strain was zeroed by its export (exactly 0 at the first, last,
+    smallest or hottest sample) and the model does not already zero its prediction the same
+    way (``geometry.strain_zero``)."""
+    if experiment.geometry.get("strain_zero", "none") != "none":
+        return False
+    for target in experiment.targets:
+        if target.channel != "strain" or not target.values.size:
+            continue
+        v = target.values
+        candidates = [v[0], v[-1], np.min(v)]
+        temperature = _temperature_at(experiment, target.time)
+        if temperature is not None:
+            candidates.append(v[int(np.argmax(temperature))])
+        return any(x == 0.0 for x in candidates)
     return False
 
 

@@ -76,7 +76,7 @@ def channel_settings(session: Session) -> dict[str, ChannelSettings]:
     return channels
 
 
-def _channel_key(session: Session, channel: str) -> str:
+def channel_key(session: Session, channel: str) -> str:
     """The manifest key of the sensor entry that records ``channel``."""
     for name, sensor in session.manifest.sensors.items():
         if channel in sensor.channel_names:
@@ -109,13 +109,18 @@ def _without_noise(
         if name in imposed or (fitted is not None and name not in fitted):
             skipped.add(name)
             continue
-        raise ManifestError(
-            session.manifest_path,
-            _channel_key(session, name),
-            f"{problem}, so its measurement noise cannot be estimated; give its 1-sigma noise "
-            "as sigma: (in the column's unit)",
-        )
+        raise no_noise_error(session, name, problem)
     return frozenset(skipped)
+
+
+def no_noise_error(session: Session, channel: str, problem: str) -> ManifestError:
+    """The error for a fitted channel whose noise cannot be estimated (e.g. a constant one)."""
+    return ManifestError(
+        session.manifest_path,
+        channel_key(session, channel),
+        f"{problem}, so its measurement noise cannot be estimated; give its 1-sigma noise "
+        "as sigma: (in the column's unit)",
+    )
 
 
 def clean_session(

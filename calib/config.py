@@ -17,7 +17,7 @@ import yaml
 from calib.errors import CalibError
 from calib.problem import Nuisance
 from ingest.channels import CHANNELS
-from ingest.yaml_loader import load_yaml
+from ingest.yaml_loader import describe_yaml_error, load_yaml
 from models.parameters import ParameterSet
 
 FIELDS = ("value", "min", "max", "vary")
@@ -38,8 +38,10 @@ def read_params_file(path: str | Path) -> dict[str, dict[str, Any]]:
         document = load_yaml(path.read_text(encoding="utf-8"))  # YAML 1.2 floats: 1e-6
     except FileNotFoundError:
         raise CalibError(f"{path}: parameter file not found") from None
-    except (yaml.YAMLError, UnicodeDecodeError) as error:
-        raise CalibError(f"{path}: not a valid YAML file: {str(error).splitlines()[0]}") from None
+    except UnicodeDecodeError as error:
+        raise CalibError(f"{path}: cannot read as UTF-8 text: {error}") from None
+    except yaml.YAMLError as error:
+        raise CalibError(f"{path}: {describe_yaml_error(error, 'not a valid YAML file')}") from None
     if not isinstance(document, Mapping):
         raise CalibError(
             f"{path}: expected a mapping NAME: VALUE or NAME: {{value, min, max, vary}}"

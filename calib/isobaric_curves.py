@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from calib.errors import CalibError
 from calib.problem import ExperimentData, Nuisance, Problem, Target
 from calib.tangent_method import (
     TangentError,
@@ -94,7 +95,10 @@ def curve_experiment(
         "temperature": Protocol("temperature", "degC", index, curve.temperature, "linear"),
         "stress": Protocol.steps("stress", "Pa", [[0.0, curve.stress]]),
     }
-    sigma = np.full(index.size, estimate_noise_sigma(curve.strain))
+    try:
+        sigma = np.full(index.size, estimate_noise_sigma(curve.strain))
+    except ValueError as error:
+        raise CalibError(f"curve '{curve.name}': strain: {error}") from None
     target = Target("strain", "1", index, curve.strain, sigma, "estimated from the data")
     meta = {"stress_pa": curve.stress, "samples": int(index.size), "strain_zero": curve.strain_zero}
     geometry = {

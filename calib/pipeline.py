@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from calib.campaign_defaults import CampaignDefaults, campaign_defaults
-from calib.cleaning_stage import CleaningChoice, clean_session
+from calib.cleaning_stage import CleaningChoice, clean_session, no_noise_error
 from calib.config import apply_overrides, read_nuisances
 from calib.data_start import tangent_start
 from calib.errors import CalibError
@@ -24,7 +24,7 @@ from calib.problem import ExperimentData, Nuisance, Problem, Target
 from calib.result import FitResult, InputFile
 from calib.versions import software_versions
 from ingest.cleaning import CleanedRecording
-from ingest.noise import estimate_noise_sigma
+from ingest.noise import estimate_noise_sigma, noise_problem
 from ingest.recording import Trace
 from ingest.session import ProtocolData, Session, load_session
 from models.base import Device, Inputs
@@ -114,6 +114,9 @@ def _target(session: Session, trace: Trace, cleaned: CleanedRecording | None) ->
     elif name in session.sigmas:
         sigma, method = session.sigmas[name], SIGMA_MANIFEST
     else:
+        problem = noise_problem(trace.values, trace.unit)
+        if problem is not None:  # a constant channel: the same error as the cleaning stage's
+            raise no_noise_error(session, name, problem)
         try:
             sigma, method = estimate_noise_sigma(trace.values), SIGMA_ESTIMATED
         except ValueError as error:
@@ -303,7 +306,8 @@ def fit_sessions(
         factor: float | None, options: FitOptions, progress: Progress | None = None
     ) -> tuple[FitResult, list]:
         everything = [*sessions, *held_out]
-        cleaned = [None if factor is None else clean_session(s, factor) for s in everything]
+        fitted = {o.name for o in device.outputs}  # other channels need no noise
+        cleaned = [None if factor is None else clean_session(s, factor, fitted) for s in everything]
         experiments = _experiments(device, everything, cleaned)
         problem = Problem(device, experiments[: len(sessions)], params, nuisances)
         validation = Problem(device, experiments[len(sessions) :], params) if held_out else None

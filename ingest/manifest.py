@@ -38,7 +38,7 @@ from ingest.sensor_schema import (
     TareSpec,
     TimeSpec,
 )
-from ingest.yaml_loader import load_yaml
+from ingest.yaml_loader import describe_yaml_error, load_yaml
 
 __all__ = [
     "FORMAT_OPTIONS", "PROTOCOL_KINDS", "SUPPORTED_FORMATS", "SYNC_MODES", "TIME_FROM_FILE",
@@ -176,10 +176,7 @@ def _load_yaml(path: Path) -> dict:
     try:
         data = load_yaml(text)  # libyaml; a refused file re-read in Python for its message
     except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-        problem = " ".join((getattr(error, "problem", None) or str(error)).split())
-        raise ManifestError(path, None, f"{where}invalid YAML: {problem}") from None
+        raise ManifestError(path, None, describe_yaml_error(error)) from None
     if not isinstance(data, dict):
         found = "an empty file" if data is None else _describe(data)
         raise ManifestError(path, None, f"expected a mapping of keys, found {found}")

@@ -80,3 +80,11 @@ def load_yaml(text: str) -> Any:
         return yaml.load(text, Loader=FastYamlLoader)  # SafeLoaders: no objects
     except yaml.YAMLError:
         return yaml.load(text, Loader=YamlLoader)  # its messages, with or without libyaml
+
+
+def describe_yaml_error(error: yaml.YAMLError, what: str = "invalid YAML") -> str:
+    """One line for a refused YAML text: ``line N, column M: <what>: <problem>``."""
+    mark = getattr(error, "problem_mark", None)
+    where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+    problem = " ".join((getattr(error, "problem", None) or str(error)).split())
+    return f"{where}{what}: {problem}"

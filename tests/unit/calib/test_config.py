@@ -96,3 +96,12 @@ def test_per_session_section_and_option(tmp_path: Path) -> None:
         parse_per_session_option("geometry.wire.diameter")
     with pytest.raises(CalibError, match="expected time_offset, ambient_c"):
         parse_per_session_option("humidity")
+
+
+def test_a_duplicate_key_in_a_parameter_file_names_its_line(tmp_path: Path) -> None:
+    path = tmp_path / "p.yaml"
+    path.write_text("As: 66.5\nh: 90.0\nAs: 67.0\n")
+    with pytest.raises(
+        CalibError, match=r"p\.yaml: line 3, column 1: not a valid YAML file: duplicate key 'As'"
+    ):
+        apply_overrides(defaults(), path, [], None)
