@@ -114,11 +114,16 @@ def _intervals(
     return intervals, sigmas, medians
 
 
+# below this R^2 on every channel the model explains none of the measured variation (a flat
+# prediction at the mean gives 0 up to rounding, which may be either side of 0)
+NOTHING_EXPLAINED_R2 = 1e-3
+
+
 def _nothing_reproduced(metrics: Metrics) -> bool:
-    """True when every fitted channel has R^2 <= 0: the model explains none of the variation."""
+    """True when every fitted channel has R^2 below NOTHING_EXPLAINED_R2."""
     r2 = [m.r2 for channels in metrics.values() for m in channels.values()]
     finite = [r for r in r2 if math.isfinite(r)]
-    return bool(finite) and all(r <= 0.0 for r in finite)
+    return bool(finite) and all(r < NOTHING_EXPLAINED_R2 for r in finite)
 
 
 def sampler_warnings(info: dict[str, Any]) -> list[str]:
@@ -172,8 +177,9 @@ def assemble_result(
     if status == "converged" and _nothing_reproduced(metrics):
         status = "failed"
         message = (
-            "the fitted model reproduces none of the measured variation (R^2 <= 0 on every "
-            "channel): check the model, the free parameters and the starting values"
+            f"the fitted model reproduces none of the measured variation (R^2 < "
+            f"{NOTHING_EXPLAINED_R2:g} on every channel): check the model, the free parameters "
+            "and the starting values"
         )
     sessions = {e.session: dict(e.meta) | {"role": "fit"} for e in problem.experiments}
     validation_metrics = {}

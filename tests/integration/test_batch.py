@@ -154,3 +154,19 @@ def test_an_unreachable_scheduler_exits_2_before_writing(root, tmp_path, capsys,
     assert main(["batch", str(root), "--out", str(out), "--scheduler", "tcp://127.0.0.1:9"]) == 2
     assert "cannot reach the Dask scheduler at tcp://127.0.0.1:9" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_a_constant_recorded_channel_is_a_one_line_error_not_an_internal_one(tmp_path):
+    # issue 11, item 5: a temperature column of exactly 23.0 degC, fitted, without a sigma:
+    # recorded with the manifest error that says to give sigma, and the batch goes on
+    root = tmp_path / "campaign"
+    shutil.copytree(EXAMPLES / GOOD[1], root / "flat")
+    data = root / "flat" / "loadcell.tsv"
+    lines = data.read_text().splitlines()
+    rows = [line.rsplit("\t", 1)[0] + "\t23.0" for line in lines[1:]]
+    data.write_text("\n".join([lines[0], *rows]) + "\n")
+    summary = run_batch(root, tmp_path / "out", SETTINGS)
+    (entry,) = summary.entries
+    assert entry.row.status == "error" and "internal error" not in entry.row.message
+    assert "sensors.logger.channels.temperature" in entry.row.message
+    assert "sigma:" in entry.row.message and "\n" not in entry.row.message

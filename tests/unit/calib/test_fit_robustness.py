@@ -6,6 +6,7 @@ Sessions are calib.synthetic's (sma_wire simulated with known truth plus white n
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 
 import lmfit
@@ -20,6 +21,7 @@ from calib.synthetic import DEVICE, TRUTH, problem, session
 from models.base import Simulation
 from models.errors import ParameterError, ProtocolError
 from models.parameters import ParameterSet, ParamSpec
+from models.protocol import Protocol
 
 BLOCKED = {"kind": "blocked", "preload_n": 2.0}
 DEAD_WEIGHT = {"kind": "dead_weight", "mass_kg": 0.3}
@@ -165,6 +167,20 @@ def test_a_parameter_without_effect_that_never_moves_is_not_identified(
     assert result.status == "not_identified" and not result.converged
     info = result.method_info["identification"]
     assert info["unmoved"] and "no free parameter moved" in result.message
+
+
+def test_a_flat_prediction_is_a_failed_fit_not_a_converged_one(rng: np.random.Generator) -> None:
+    # the model is told no current flowed (a wrong protocol): it predicts a constant, and the
+    # only free quantity, the displacement offset, settles at the mean of the stroke (R^2 = 0)
+    (recorded,) = [session(rng, "dw", DEAD_WEIGHT, ("displacement",), duration=15.0)]
+    no_current = {"drive": Protocol.steps("current", "A", [[0.0, 0.0]])}
+    wrong = dataclasses.replace(recorded, inputs=no_current)
+    offset = Nuisance("offset.displacement", "m", -1.0, 1.0)
+    result = fit(problem([wrong], (), (offset,))).result
+    assert (
+        result.status == "failed" and "reproduces none of the measured variation" in result.message
+    )
+    assert abs(result.metrics["dw"]["displacement"].r2) < 1e-3
 
 
 # -- item 6: per-session offsets only where the channel is --------------------------------
