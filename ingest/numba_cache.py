@@ -141,7 +141,7 @@ def configure() -> str | None:
         from numba.core import config
 
         config.reload_config()
-        guard_numba_cache()
+        _guard_or_warn()
     elif not any(getattr(f, "smacal_numba_guard", False) for f in sys.meta_path):
         sys.meta_path.insert(0, _GuardOnImport())
     return folder
@@ -210,8 +210,18 @@ def guard_numba_cache() -> None:
     Dispatcher.enable_caching = enable_caching  # type: ignore[method-assign]
 
 
+def _guard_or_warn() -> None:
+    """guard_numba_cache(), but a numba without those methods loses the guard, not the run."""
+    try:
+        guard_numba_cache()
+    except Exception as error:
+        warnings.warn(
+            f"numba's cache is not guarded ({type(error).__name__}: {error})", stacklevel=2
+        )
+
+
 class _GuardOnImport:
-    """An import hook: runs guard_numba_cache() as soon as ``import numba`` has run.
+    """An import hook: guards numba's cache as soon as ``import numba`` has run.
 
     The guard needs numba's classes, and importing numba here would cost every import of
     ``models`` or ``ingest`` half a second, also where no kernel runs.
@@ -238,7 +248,7 @@ class _GuardOnImport:
             run(module)
             if self in sys.meta_path:
                 sys.meta_path.remove(self)
-            guard_numba_cache()
+            _guard_or_warn()
 
         spec.loader.exec_module = exec_module  # type: ignore[method-assign]  # this spec's only
         return spec
