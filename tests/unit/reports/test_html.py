@@ -268,3 +268,23 @@ def test_method_details_are_listed(make_result) -> None:
     assert "<code>emcee.walkers</code>" in page and ">16<" in page
     assert "<code>emcee.posterior.h.ci95</code>" in page and "[95.5, 96.5]" in page
     assert "method-details" not in render_report(make_result(method_info={}))
+
+
+def test_the_banner_says_what_the_status_and_the_sampler_say(make_result) -> None:
+    short = {"emcee": {"walkers": 16, "steps": 120, "burn": 40, "acceptance_fraction": 0.41,
+                       "steps_per_autocorrelation": 4.2, "long_enough": False}}  # fmt: skip
+    page = render_report(make_result(method_info=short))
+    assert 'class="banner warning"' in page and "Posterior sampled, chain too short" in page
+    assert "acceptance fraction 0.41" in page and "4.2 autocorrelation times" in page
+    assert "values are posterior medians" in page and "termination condition" not in page
+    assert "percentile interval of the emcee chain" in page  # the caption follows the method
+    page = render_report(
+        make_result(method_info=short | {"emcee": short["emcee"] | {"long_enough": True}})
+    )
+    assert 'class="banner converged"' in page and ">Posterior sampled<" in page
+    blind = make_result(status="not_identified", message="not identified: Mf do(es) not change")
+    page = render_report(blind)
+    assert (
+        'class="banner failed" role="alert">NOT IDENTIFIED' in page
+        and "Mf do(es) not change" in page
+    )
