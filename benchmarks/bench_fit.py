@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -68,7 +69,11 @@ def unscaled_fit(p: Problem) -> tuple[int, float, float]:
     return int(out.nfev), wall, float(z)
 
 
-SHARED_EXTERNAL = Path(__file__).resolve().parents[2] / "shared/data/external"
+# the shared real data: beside the checkout, or where SMACAL_SHARED says (as for the tests)
+SHARED_EXTERNAL = (
+    Path(os.environ.get("SMACAL_SHARED", Path(__file__).resolve().parents[2] / "shared"))
+    / "data/external"
+)
 FLEXINOL = SHARED_EXTERNAL / "maestrolab_calibrating/data/NiTi_flexinol"
 FLEXINOL_MPA = (50, 100, 150, 172, 200)
 FLEXINOL_HELD_OUT_MPA = 172
@@ -196,6 +201,8 @@ def main() -> None:
     real = FLEXINOL.is_dir() and NITIHF.is_dir()  # the shared real data sit beside the checkout
     if real:
         figures |= flexinol_figures() | held_out_figures()
+    else:
+        print(f"real-data figures left out: {SHARED_EXTERNAL} not found (set SMACAL_SHARED)")
     units = {
         k: ("1/s" if k.endswith("per_s") else "s" if k.endswith("_s") else "1") for k in figures
     }
