@@ -18,12 +18,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ingest.csv_file import (
+from ingest.csv_table import (
     Table,
-    _check_last_row,
-    _column_positions,
-    _parse,
-    _significant_rows,
+    check_last_row,
+    column_positions,
+    significant_rows,
+    split_rows,
 )
 from ingest.errors import DataFormatError
 
@@ -46,21 +46,21 @@ def read_numeric_table(
         return None
     path_text = str(path)
     try:
-        rows = _significant_rows(head, path_text, header_rows, None)
+        rows = significant_rows(head, path_text, header_rows, None)
     except DataFormatError:
         return None  # the careful path says what is wrong with the whole file
     if len(rows) != 1 + int(units_row) or rows[0][0] != header_rows + 1:
         return None
-    frame_head = _parse(rows, path_text, delimiter, None)
+    frame_head = split_rows(rows, path_text, delimiter, None)
     names = [str(name).strip() for name in frame_head.iloc[0]]
-    positions = _column_positions(names, list(dict.fromkeys(columns)), path_text, rows[0][0])
+    positions = column_positions(names, list(dict.fromkeys(columns)), path_text, rows[0][0])
     frame = _read_floats(path, delimiter, head_count, len(names), encoding, na_values)
     if frame is None or len(frame) == 0:
         return None
     if _has_blank_row(frame):
         return None
     first = head_count + 1
-    _check_last_row((first + len(frame) - 1, last_line), delimiter, positions, path_text)
+    check_last_row((first + len(frame) - 1, last_line), delimiter, positions, path_text)
     values = _frozen_columns(frame, positions)
     units = {}
     if units_row:

@@ -7,75 +7,21 @@ start with the comment character are skipped wherever they are, and every data r
 
 from __future__ import annotations
 
-import csv
-import difflib
-import io
-import re
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Sequence
 from pathlib import Path
-from types import MappingProxyType
 
 import numpy as np
-import pandas as pd
 
+from ingest.csv_fast import read_numeric_table
+from ingest.csv_table import (
+    LINE_DTYPE,
+    Table,
+    check_last_row,
+    column_positions,
+    significant_rows,
+    split_rows,
+)
 from ingest.errors import DataFormatError
-
-LINE_DTYPE = np.int32  # line numbers up to 2**31: half the memory of int64 for a long file
-_PANDAS_FIELDS = re.compile(r"Expected (\d+) fields in line (\d+), saw (\d+)")
-
-
-@dataclass(frozen=True)
-class Table:
-    """Numeric columns read from one file.
-
-    Parameters
-    ----------
-    columns : mapping
-        Column name -> float64 values (read-only); NaN marks a missing value.
-    first_data_line : int
-        1-based line number, in the file, of the first data row.
-    path : str
-        The file the columns were read from.
-    lines : numpy.ndarray, optional
-        1-based file line of every data row (int32); consecutive from ``first_data_line`` if
-        omitted.
-    units : mapping, optional
-        Column name -> text of the units row, when the file has one.
-    text : mapping, optional
-        Column name -> the raw text cells (stripped) of columns read as text, e.g. clock times.
-    """
-
-    columns: Mapping[str, np.ndarray]
-    first_data_line: int
-    path: str
-    lines: np.ndarray | None = None
-    units: Mapping[str, str] = field(default_factory=dict)
-    text: Mapping[str, np.ndarray] = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        n_rows = len(next(iter(self.columns.values()))) if self.columns else 0
-        first = self.first_data_line
-        if self.lines is None:
-            lines = np.arange(first, first + n_rows, dtype=LINE_DTYPE)
-        else:
-            lines = np.array(self.lines, dtype=LINE_DTYPE)
-        lines.flags.writeable = False
-        object.__setattr__(self, "lines", lines)
-        object.__setattr__(self, "columns", MappingProxyType(dict(self.columns)))
-        object.__setattr__(self, "units", MappingProxyType(dict(self.units)))
-        object.__setattr__(self, "text", MappingProxyType(dict(self.text)))
-
-    def __getitem__(self, column: str) -> np.ndarray:
-        try:
-            return self.columns[column]
-        except KeyError:
-            raise KeyError(
-                f"{self.path}: column '{column}' was not read; read: {', '.join(self.columns)}"
-            ) from None
-
-    def __len__(self) -> int:
-        return len(self.lines)
 
 
 def read_table_columns(
@@ -129,8 +75,6 @@ def read_table_columns(
         has a row with too many fields, or holds text in a requested column.
     """
     if comment is None and not text_columns and names is None and decimal == ".":
-        from ingest.csv_fast import read_numeric_table  # imports this module's helpers
-
         _check_options(delimiter, decimal, header_rows, comment)
         table = read_numeric_table(path, columns, delimiter, header_rows, units_row, encoding,
                                    na_values)  # fmt: skip
@@ -167,18 +111,18 @@ def parse_table_columns(
         raise TypeError("columns must be a sequence of column names, not one string")
     _check_options(delimiter, decimal, header_rows, comment)
     path_text = str(path)
-    rows = _significant_rows(text, path_text, header_rows, comment)
+    rows = significant_rows(text, path_text, header_rows, comment)
     if names is not None:
         rows = [(0, delimiter.join(names)), *rows]
-    frame = _parse(rows, path_text, delimiter, comment)
+    frame = split_rows(rows, path_text, delimiter, comment)
     names = [str(name).strip() for name in frame.iloc[0]]
     first = 2 if units_row else 1
     if len(rows) <= first:
         what = "the column-name and units rows" if units_row else "the column-name row"
         raise DataFormatError(path_text, f"no data rows after {what}", line=rows[-1][0])
     wanted = list(dict.fromkeys([*columns, *text_columns]))
-    positions = _column_positions(names, wanted, path_text, rows[0][0])
-    _check_last_row(rows[-1], delimiter, positions, path_text)
+    positions = column_positions(names, wanted, path_text, rows[0][0])
+    check_last_row(rows[-1], delimiter, positions, path_text)
     lines = np.array([number for number, _ in rows[first:]], dtype=LINE_DTYPE)
     values = {}
     units = {}
@@ -245,109 +189,6 @@ def read_text(path: str | Path, encoding: str = "utf-8") -> str:
             path, "found a NUL character; expected a text table, found binary data", line=line
         )
     return text
-
-
-def _significant_rows(
-    text: str, path: str, header_rows: int, comment: str | None
-) -> list[tuple[int, str]]:
-    """Return ``(line number, text)`` of the names row and every data row after the preamble."""
-    physical = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
-    rows = []
-    for number, line in enumerate(physical[header_rows:], start=header_rows + 1):
-        stripped = line.strip()
-        if not stripped or (comment is not None and stripped.startswith(comment)):
-            continue
-        rows.append((number, line))
-    if not rows:
-        raise DataFormatError(
-            path,
-            f"file ends before the column-name row (expected after {header_rows} header lines)",
-        )
-    return rows
-
-
-def _parse(
-    rows: list[tuple[int, str]], path: str, delimiter: str, comment: str | None
-) -> pd.DataFrame:
-    """Split the rows into fields with pandas, every cell kept as text."""
-    buffer = io.StringIO("\n".join(line for _, line in rows))
-    try:
-        frame = pd.read_csv(
-            buffer,
-            sep=delimiter,
-            header=None,
-            dtype=str,
-            na_filter=False,
-            skip_blank_lines=False,
-            comment=comment,
-            skipinitialspace=True,
-            engine="c",
-        )
-    except pd.errors.ParserError as error:
-        match = _PANDAS_FIELDS.search(str(error))
-        if match is None:
-            raise DataFormatError(path, f"cannot split into fields: {error}") from None
-        expected, index, found = (int(g) for g in match.groups())
-        raise DataFormatError(
-            path,
-            f"row has {found} fields, but the column-name row (line {rows[0][0]}) has {expected}"
-            if rows[0][0]
-            else f"row has {found} fields, expected {expected} (two rows joined?)",
-            line=rows[index - 1][0],
-        ) from None
-    if len(frame) != len(rows):
-        # Only a quoted field spanning lines changes the row count; line numbers would be lost.
-        raise DataFormatError(
-            path, "a quoted field spans several lines; expected one table row per line"
-        )
-    return frame
-
-
-def _check_last_row(
-    row: tuple[int, str], delimiter: str, positions: dict[str, int], path: str
-) -> None:
-    """A last row that stops before a requested column is a truncated file, not missing data."""
-    fields = next(csv.reader([row[1]], delimiter=delimiter, skipinitialspace=True), [])
-    short = [name for name, position in positions.items() if position >= len(fields)]
-    if short:
-        raise DataFormatError(
-            path,
-            f"row ends after {len(fields)} fields, before column '{short[0]}'; expected a "
-            "complete row (truncated file?)",
-            line=row[0],
-        )
-
-
-def _column_positions(
-    names: list[str], wanted: list[str], path: str, names_line: int
-) -> dict[str, int]:
-    """Map each wanted column to its position in the names row, or raise naming what is there."""
-    missing = [name for name in wanted if name not in names]
-    if missing:
-        present = ", ".join(f"'{name}'" for name in names)
-        hint = difflib.get_close_matches(missing[0], names, n=1)
-        problem = (
-            f"column{'s' if len(missing) > 1 else ''} {', '.join(repr(m) for m in missing)} not "
-            f"found in the column-name row; columns present: {present}"
-        )
-        if hint:
-            problem += f" (did you mean '{hint[0]}'?)"
-        elif len(names) == 1 and any(mark in names[0] for mark in ",;\t|"):
-            problem += " (one field only: wrong delimiter?)"
-        raise DataFormatError(path, problem, line=names_line, field=missing[0])
-    positions = {}
-    for name in wanted:
-        found = [i for i, candidate in enumerate(names) if candidate == name]
-        if len(found) > 1:
-            places = ", ".join(str(i + 1) for i in found)
-            raise DataFormatError(
-                path,
-                f"column name appears {len(found)} times (fields {places}); expected once",
-                line=names_line,
-                field=name,
-            )
-        positions[name] = found[0]
-    return positions
 
 
 def _to_numbers(
