@@ -2,22 +2,31 @@
 
 The tracker (`vision.pipeline.track_video`) gives the cam angle [rad] and its 1-sigma per frame
 on the container's time stamps; frames it could not track (gaps, repeated frames) are dropped,
-not filled, and counted in the quality summary. ``vision`` is imported inside `read_video_sensor`
-only: it imports ``ingest.recording``, so a module-level import here could form a cycle.
+not filled, and counted in the quality summary. `angle_trace` makes the Trace of the tracked
+frames: vision returns its own arrays and types, and ingest turns them into a Trace.
+
+``vision`` is imported inside `read_video_sensor`, for import cost only (ingest may import
+vision; there is no cycle): its tracker pulls in scipy.optimize and cv2, about 0.7 s, which
+would double ``import ingest.session`` (0.8 s lazy, 1.5 s at module level: median of 10 runs on
+the development machine), paid by every session and by ``calib inspect`` and ``calib ingest``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ingest.errors import DataFormatError
 from ingest.readers.base import RawFile, frozen
-from ingest.recording import Provenance
+from ingest.recording import Provenance, Trace
 from ingest.sensor_schema import VIDEO, VIDEO_CHANNEL, Sensor
 from ingest.sensors import SensorData
+
+if TYPE_CHECKING:
+    from vision.config import TrackResult
 
 
 def read_video_sensor(
@@ -75,7 +84,7 @@ def read_video_sensor(
                               f"'{VIDEO_CHANNEL}', found {n_tracked}")  # fmt: skip
     sha = sha if isinstance(sha, str) else sha()
     provenance = Provenance(str(path), sha, f"cam angle (markers {markers})")
-    trace = result.to_trace(provenance)
+    trace = angle_trace(result, provenance)
     quality: dict[str, int | float | str] = {
         "frames": int(result.time.size),
         "tracked": n_tracked,
@@ -95,6 +104,14 @@ def read_video_sensor(
         | ({} if trigger_s is None else {"trigger_s": trigger_s}),
     )
     return SensorData({VIDEO_CHANNEL: trace}, {}, {VIDEO_CHANNEL: quality}, raw)
+
+
+def angle_trace(result: TrackResult, provenance: Provenance) -> Trace:
+    """The tracked frames of ``result`` as an ``angle`` Trace with sigma; gap frames are left out."""
+    keep = result.tracked
+    return Trace(
+        "angle", "rad", result.time[keep], result.angle[keep], provenance, result.sigma[keep]
+    )
 
 
 def _without_path(message: str, path: Path) -> str:

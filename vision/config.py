@@ -6,7 +6,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ingest.recording import Provenance, Trace
 from vision.errors import TrackConfigError
 from vision.geometry import PlaneMapping
 
@@ -95,10 +94,3 @@ class TrackResult:
         bad = ~self.tracked
         edges = np.flatnonzero(np.diff(np.r_[0, bad.astype(np.int8), 0]))
         return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2], strict=True)]
-
-    def to_trace(self, provenance: Provenance) -> Trace:
-        """The tracked frames as an ``angle`` Trace with sigma; gap frames are left out."""
-        keep = self.tracked
-        return Trace(
-            "angle", "rad", self.time[keep], self.angle[keep], provenance, self.sigma[keep]
-        )

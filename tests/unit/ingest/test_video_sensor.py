@@ -14,7 +14,10 @@ import yaml
 
 from ingest.errors import DataFormatError, ManifestError
 from ingest.manifest import load_manifest
+from ingest.recording import Provenance
 from ingest.session import load_session
+from ingest.video_sensor import angle_trace
+from vision.config import TrackResult
 from vision.errors import TrackingWarning
 from vision.render import (
     Degradations,
@@ -76,6 +79,28 @@ def test_video_sensor_gives_the_tracked_angle_with_sigma(tmp_path, clip):
     quality = session.recording.meta["quality"]["angle"]
     assert quality["frames"] == N_FRAMES and quality["fraction_tracked"] == 1.0
     assert quality["gaps"] == 0 and quality["missing"] == 0 and "warning" not in quality
+
+
+def test_angle_trace_has_the_tracked_frames_with_sigma():
+    n = 5
+    result = TrackResult(
+        path="v.mp4",
+        fps=30.0,
+        time=np.arange(n) / 30.0,
+        angle=np.array([0.1, np.nan, 0.3, np.nan, 0.5]),  # frames 1 and 3 are gaps
+        sigma=np.array([1e-4, np.nan, 2e-4, np.nan, 3e-4]),
+        confidence=np.array([0.9, 0.0, 1.0, 0.0, 0.8]),
+        duplicate=np.zeros(n, bool),
+        dropped_before=np.zeros(n, int),
+        names=("circle",),
+        positions=np.zeros((n, 1, 2)),
+    )
+    provenance = Provenance("v.mp4", "0" * 64, "markers shapes")
+    trace = angle_trace(result, provenance)
+    assert (trace.channel, trace.unit, trace.provenance) == ("angle", "rad", provenance)
+    np.testing.assert_array_equal(trace.time, result.time[[0, 2, 4]])
+    np.testing.assert_array_equal(trace.values, [0.1, 0.3, 0.5])
+    np.testing.assert_array_equal(trace.sigma, [1e-4, 2e-4, 3e-4])
 
 
 def test_sync_offset_shifts_the_video_time(tmp_path, clip):

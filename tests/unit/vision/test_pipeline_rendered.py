@@ -151,15 +151,12 @@ def test_fiducial_config_on_a_shapes_video_names_the_kind(render_clip) -> None:
         track_video(truth.path, TrackConfig(markers="aruco"))
 
 
-def test_trace_has_the_tracked_frames_with_sigma(render_clip) -> None:
-    from ingest.recording import Provenance
-
+def test_occluded_frames_are_gaps_and_tracked_ones_have_sigma(render_clip) -> None:
+    # the Trace of the tracked frames is ingest.video_sensor.angle_trace (tests/unit/ingest)
     truth = render_clip(Degradations(noise_sigma=2.0, occlusions=((5, 6, "circle"),)))
     result = _track(truth.path)
-    trace = result.to_trace(Provenance(str(truth.path), "0" * 64, "markers shapes"))
-    assert (trace.channel, trace.unit) == ("angle", "rad")
-    assert trace.values.size == result.tracked.sum() == result.time.size - 2
-    assert np.all(trace.sigma > 0)
+    assert result.tracked.sum() == result.time.size - 2
+    assert np.all(result.sigma[result.tracked] > 0)
 
 
 # Identity check: each named track sits on its own marker (markers are >= 30 px apart here, so
