@@ -361,7 +361,8 @@ def _batch(args: argparse.Namespace, command: str) -> int:
 def _track(args: argparse.Namespace, command: str) -> int:
     import warnings
 
-    from vision.angle_csv import write_angle_csv
+    from ingest.angle_csv import write_angle_csv
+    from ingest.atomic_file import atomic_output
     from vision.config import TrackConfig
     from vision.errors import TrackingWarning
     from vision.overlay_video import write_overlay
@@ -376,7 +377,10 @@ def _track(args: argparse.Namespace, command: str) -> int:
         result = track_video(args.video, config, progress=bar.update_frames)
         write_angle_csv(result, args.out)
         if args.overlay is not None:
-            write_overlay(args.video, result, args.overlay, progress=bar.update_frames)
+            # the temporary file keeps the extension: the encoder picks the container by it
+            suffix = args.overlay.suffix or ".mp4"
+            with atomic_output(args.overlay, suffix=suffix) as temporary:
+                write_overlay(args.video, result, temporary, progress=bar.update_frames)
     for warning in caught:
         if issubclass(warning.category, TrackingWarning):
             print(f"calib track: warning: {warning.message}", file=sys.stderr)

@@ -1,6 +1,7 @@
 """Overhead-camera videos -> marker tracks -> cam angle with its uncertainty.
 
 Entry points: ``vision.pipeline.track_video(path, TrackConfig(...), progress)`` returns a
-``TrackResult`` (per-frame angle, sigma, confidence, gaps); ``vision.angle_csv.write_angle_csv``
-writes the ``calib track`` CSV and ``vision.overlay_video.write_overlay`` the QA video.
+``TrackResult`` (per-frame angle, sigma, confidence, gaps); ``vision.overlay_video.write_overlay``
+draws the QA video. vision imports no other project package: the ``calib track`` CSV is written
+by ``ingest.angle_csv`` and the Trace made by ``ingest.video_sensor``.
 """

@@ -8,7 +8,6 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from ingest.atomic_file import atomic_output
 from vision.config import TrackResult
 from vision.errors import VideoError
 from vision.video import VideoWriter, iter_frames
@@ -90,26 +89,27 @@ def write_overlay(
 ) -> Path:
     """Decode ``video`` again and write the QA overlay of ``result`` to ``out`` (mp4v).
 
-    The video appears at ``out`` only once complete (ingest.atomic_file).
+    Writes ``out`` itself, in the container its extension names. To have the video appear only
+    once complete, pass a temporary path with the same extension and rename it after (``calib
+    track`` wraps this in ``ingest.atomic_file.atomic_output``).
     """
     total = result.time.size
-    with atomic_output(out, suffix=Path(out).suffix or ".mp4") as temporary:
-        writer = None
-        try:
-            for frame in iter_frames(video):
-                k = frame.index
-                if k >= total:
-                    raise VideoError(video, f"expected {total} frames as when tracked, found more")
-                if writer is None:
-                    size = (frame.image.shape[1], frame.image.shape[0])
-                    writer = VideoWriter(temporary, result.fps or 30.0, size)
-                writer.write(
-                    draw_overlay(frame.image, result.positions[k], result.names, result.angle[k],
-                                 result.sigma[k], result.confidence[k], result.time[k])
-                )  # fmt: skip
-                if progress is not None:
-                    progress(k + 1, total)
-        finally:
-            if writer is not None:
-                writer.close()
+    writer = None
+    try:
+        for frame in iter_frames(video):
+            k = frame.index
+            if k >= total:
+                raise VideoError(video, f"expected {total} frames as when tracked, found more")
+            if writer is None:
+                size = (frame.image.shape[1], frame.image.shape[0])
+                writer = VideoWriter(out, result.fps or 30.0, size)
+            writer.write(
+                draw_overlay(frame.image, result.positions[k], result.names, result.angle[k],
+                             result.sigma[k], result.confidence[k], result.time[k])
+            )  # fmt: skip
+            if progress is not None:
+                progress(k + 1, total)
+    finally:
+        if writer is not None:
+            writer.close()
     return Path(out)

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 from smacal_testing import run_calib
 
-from vision.angle_csv import HEADER
+from ingest.angle_csv import HEADER
 from vision.render import Degradations, Scene, render_video, smooth_angle_history
 
 ANGLE_RMS_RAD = np.radians(0.1)  # small clean clip: the vision tests measure 0.02 deg RMS
@@ -29,6 +29,8 @@ def test_track_writes_the_angle_csv_and_an_overlay(
     error = table[:, 1] - (clip.angle - clip.angle[0] + table[0, 1])
     assert np.sqrt(np.mean(error**2)) < ANGLE_RMS_RAD
     assert overlay.stat().st_size > 0
+    # both outputs were renamed into place: no temporary file is left beside them
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["angle.csv", "clip.mp4", "qa.mp4"]
 
 
 def test_unusable_videos_exit_2(tmp_path: Path) -> None:

@@ -1,7 +1,8 @@
 """Write a TrackResult as the ``calib track`` CSV, atomically (temp file, then os.replace).
 
 Columns (DESIGN.md): ``time [s], angle [rad], angle_sigma [rad], confidence [1]``. Gap frames
-keep their row with ``nan`` angle and sigma and confidence 0, so gaps stay visible.
+keep their row with ``nan`` angle and sigma and confidence 0, so gaps stay visible. A file
+format, so it lives in ingest (vision only tracks, and writes no files but the overlay video).
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vision.angle_csv import HEADER, read_angle_csv, write_angle_csv
+from ingest.angle_csv import HEADER, read_angle_csv, write_angle_csv
 from vision.config import TrackResult
 
 
