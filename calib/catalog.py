@@ -4,7 +4,7 @@ Only the coordinating process writes it. A fit row is keyed by the hash of its i
 settings, so a later run can skip a session whose inputs and settings are unchanged.
 
 Tables: ``runs`` (one per ``calib batch``), ``fits`` (one per session processed, with its
-status: converged, failed or error), ``parameters`` (value, standard error and unit of each
+status: converged, failed, not_identified or error), ``parameters`` (value, standard error and unit of each
 parameter of a fit) and ``inputs`` (path and sha256 of each raw file a fit read).
 """
 
@@ -17,7 +17,32 @@ from pathlib import Path
 
 from calib.errors import CalibError
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: status not_identified
+STATUSES = ("converged", "failed", "not_identified", "error")
+FITS_TABLE = """
+CREATE TABLE IF NOT EXISTS {name} (
+    fit_id INTEGER PRIMARY KEY AUTOINCREMENT,
+    run_id INTEGER NOT NULL REFERENCES runs(run_id),
+    session TEXT NOT NULL,
+    folder TEXT NOT NULL,
+    key TEXT NOT NULL,
+    status TEXT NOT NULL CHECK (status IN ({statuses})),
+    message TEXT NOT NULL,
+    model TEXT,
+    redchi REAL,
+    nfev INTEGER,
+    wall_s REAL NOT NULL,
+    fit_json TEXT,
+    report TEXT,
+    finished TEXT NOT NULL
+);
+"""
+
+
+def _fits_table(name: str) -> str:
+    return FITS_TABLE.format(name=name, statuses=", ".join(f"'{s}'" for s in STATUSES))
+
+
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS runs (
     run_id INTEGER PRIMARY KEY AUTOINCREMENT,
@@ -31,22 +56,7 @@ CREATE TABLE IF NOT EXISTS runs (
     skipped INTEGER,
     failed INTEGER
 );
-CREATE TABLE IF NOT EXISTS fits (
-    fit_id INTEGER PRIMARY KEY AUTOINCREMENT,
-    run_id INTEGER NOT NULL REFERENCES runs(run_id),
-    session TEXT NOT NULL,
-    folder TEXT NOT NULL,
-    key TEXT NOT NULL,
-    status TEXT NOT NULL CHECK (status IN ('converged', 'failed', 'error')),
-    message TEXT NOT NULL,
-    model TEXT,
-    redchi REAL,
-    nfev INTEGER,
-    wall_s REAL NOT NULL,
-    fit_json TEXT,
-    report TEXT,
-    finished TEXT NOT NULL
-);
+{fits}
 CREATE INDEX IF NOT EXISTS fits_by_key ON fits (key);
 CREATE TABLE IF NOT EXISTS parameters (
     fit_id INTEGER NOT NULL REFERENCES fits(fit_id),
@@ -62,8 +72,9 @@ CREATE TABLE IF NOT EXISTS inputs (
     path TEXT NOT NULL,
     sha256 TEXT NOT NULL
 );
-"""
-FINAL_STATUSES = ("converged", "failed")  # deterministic outcomes: an unchanged session is skipped
+""".replace("{fits}", _fits_table("fits"))
+# deterministic outcomes: an unchanged session is skipped (an error is tried again)
+FINAL_STATUSES = ("converged", "failed", "not_identified")
 
 
 @dataclass(frozen=True)
@@ -112,6 +123,9 @@ class Catalog:
             tables = self.db.execute("SELECT count(*) FROM sqlite_master").fetchone()[0]
         except (sqlite3.DatabaseError, OSError) as error:
             raise CalibError(f"{self.path}: not a usable SQLite catalog ({error})") from None
+        if tables and version == 1:
+            self._migrate_from_1()
+            version = SCHEMA_VERSION
         if tables and version != SCHEMA_VERSION:
             self.db.close()
             raise CalibError(
@@ -121,6 +135,19 @@ class Catalog:
         with self.db:
             self.db.executescript(SCHEMA)
             self.db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+
+    def _migrate_from_1(self) -> None:
+        """Version 1 refused the status not_identified: rebuild ``fits`` with the new check
+        (SQLite cannot alter a CHECK), rows and ids kept, in one transaction."""
+        with self.db:
+            self.db.executescript(
+                "BEGIN;"
+                + _fits_table("fits_v2")
+                + "INSERT INTO fits_v2 SELECT * FROM fits; DROP TABLE fits;"
+                "ALTER TABLE fits_v2 RENAME TO fits;"
+                "CREATE INDEX IF NOT EXISTS fits_by_key ON fits (key);"
+                f"PRAGMA user_version = {SCHEMA_VERSION}; COMMIT;"
+            )
 
     def __enter__(self) -> Catalog:
         return self
@@ -169,10 +196,10 @@ class Catalog:
         return fit_id
 
     def finished_fit(self, key: str) -> FitRow | None:
-        """The latest converged or failed fit recorded under ``key``, or None."""
+        """The latest converged, failed or not-identified fit recorded under ``key``, or None."""
         found = self.db.execute(
             "SELECT fit_id, session, folder, key, status, message, model, redchi, nfev, wall_s, "
-            "fit_json, report FROM fits WHERE key = ? AND status IN (?, ?) "
+            "fit_json, report FROM fits WHERE key = ? AND status IN (?, ?, ?) "
             "ORDER BY fit_id DESC LIMIT 1",
             (key, *FINAL_STATUSES),
         ).fetchone()

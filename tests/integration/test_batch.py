@@ -10,11 +10,12 @@ import pytest
 from smacal_testing import EXAMPLES, file_hashes, run_calib
 
 import calib.batch
+import calib.catalog
 from calib.batch import BatchSettings, run_batch
 from calib.catalog import Catalog
 from calib.cleaning_stage import CleaningChoice
 from calib.cli import main
-from calib.pipeline import fit_sessions
+from calib.pipeline import ParameterChoices, fit_sessions
 
 FAST = CleaningChoice(enabled=True, sensitivity=False)  # the refits add nothing to these checks
 SETTINGS = BatchSettings(cleaning=FAST)
@@ -170,3 +171,44 @@ def test_a_constant_recorded_channel_is_a_one_line_error_not_an_internal_one(tmp
     assert entry.row.status == "error" and "internal error" not in entry.row.message
     assert "sensors.logger.channels.temperature" in entry.row.message
     assert "sigma:" in entry.row.message and "\n" not in entry.row.message
+
+
+def test_a_version_1_catalog_is_migrated_and_takes_not_identified(tmp_path):
+    # version 1 refused the status not_identified (issue 11): its rows survive the migration
+    path = tmp_path / "old.sqlite"
+    v1 = calib.catalog.SCHEMA.replace("'not_identified', ", "")
+    db = sqlite3.connect(path)
+    db.executescript(v1 + "PRAGMA user_version = 1;")
+    db.execute("INSERT INTO runs (started, root, command, smacal_version, executor) "
+               "VALUES ('t', 'r', 'c', 'v', 'e')")  # fmt: skip
+    db.execute("INSERT INTO fits (run_id, session, folder, key, status, message, wall_s, finished) "
+               "VALUES (1, 's', 'f', 'k', 'converged', 'ok', 1.0, 't')")  # fmt: skip
+    db.commit()
+    with pytest.raises(sqlite3.IntegrityError):
+        db.execute("INSERT INTO fits (run_id, session, folder, key, status, message, wall_s, "
+                   "finished) VALUES (1, 's', 'f', 'k2', 'not_identified', 'x', 1.0, 't')")  # fmt: skip
+    db.close()
+    with Catalog(path) as catalog:
+        assert catalog.finished_fit("k").status == "converged"
+        run = catalog.start_run("r", "c", "v", "e")
+        row = calib.catalog.FitRow("s2", "f2", "k3", "not_identified", "Mf", None, None, None,
+                                   1.0, None, None)  # fmt: skip
+        catalog.add_fit(run, row)
+        assert catalog.finished_fit("k3").status == "not_identified"  # final: skipped next time
+    assert sqlite3.connect(path).execute("PRAGMA user_version").fetchone()[0] == 2
+
+
+def test_a_not_identified_session_is_recorded_and_skipped_when_unchanged(tmp_path):
+    # the model is told the current never switches off: Mf cannot change the force
+    root = tmp_path / "campaign"
+    shutil.copytree(EXAMPLES / GOOD[1], root / "heating-only")
+    manifest = root / "heating-only" / "session.yaml"
+    text = manifest.read_text().replace("  - - 9.0\n    - 0.0\n", "")
+    manifest.write_text(text)
+    settings = BatchSettings(choices=ParameterChoices(free=("Mf",)), cleaning=FAST)
+    first = run_batch(root, tmp_path / "out", settings)
+    (entry,) = first.entries
+    assert entry.row.status == "not_identified" and "Mf" in entry.row.message
+    assert first.failed == 1 and "not_identified" in (tmp_path / "out" / "index.html").read_text()
+    again = run_batch(root, tmp_path / "out", settings)
+    assert again.skipped == 1
