@@ -28,11 +28,11 @@ from calib.catalog import Catalog, FitRow, ParameterRow
 from calib.cleaning_stage import CleaningChoice
 from calib.errors import CalibError, bad_input_errors
 from calib.fit import FitOptions
+from calib.outputs import FitOutputs, write_fit_outputs, write_index
 from calib.pipeline import ParameterChoices, fit_sessions
 from ingest.hashing import sha256_file
 from ingest.manifest import load_manifest, manifest_files
-from reports.html import FittedValue, IndexEntry, render_report
-from reports.write import atomic_write_text, write_index
+from reports.document import FittedValue, IndexEntry
 
 MANIFEST = "session.yaml"
 DEFAULT_CATALOG = "catalog.sqlite"
@@ -85,8 +85,7 @@ class SessionOutcome:
     redchi: float | None = None
     nfev: int | None = None
     wall_s: float = 0.0
-    fit_json: str | None = None
-    report_html: str | None = None
+    outputs: FitOutputs | None = None  # the texts of fit.json and report.html
     parameters: tuple[ParameterRow, ...] = ()
     inputs: tuple[tuple[str, str], ...] = ()
     detail: str = ""  # the traceback of an unexpected error, for the terminal
@@ -162,7 +161,7 @@ def run_session(task: SessionTask) -> SessionOutcome:
         result = fit_sessions(
             [task.folder], s.model, s.choices, s.options, None, task.command, (), s.cleaning
         )
-        report = render_report(result)
+        outputs = FitOutputs.of(result)
     except bad_input_errors() as error:
         return SessionOutcome(task, "error", str(error), task.relative,
                               wall_s=time.perf_counter() - start)  # fmt: skip
@@ -176,8 +175,7 @@ def run_session(task: SessionTask) -> SessionOutcome:
     )
     return SessionOutcome(
         task, result.status, result.message, next(iter(result.sessions)), result.model,
-        result.redchi, result.nfev, time.perf_counter() - start, result.to_json(), report,
-        parameters, tuple((i.path, i.sha256) for i in result.inputs),
+        result.redchi, result.nfev, time.perf_counter() - start, outputs, parameters, tuple((i.path, i.sha256) for i in result.inputs),
     )  # fmt: skip
 
 
@@ -235,12 +233,10 @@ def executor_name(workers: int, scheduler: str | None) -> str:
 
 def _write_outputs(outcome: SessionOutcome, out: Path) -> tuple[str | None, str | None]:
     """Write fit.json and report.html of a computed session; returns their absolute paths."""
-    if outcome.fit_json is None or outcome.report_html is None:
+    if outcome.outputs is None:
         return None, None
-    folder = out / outcome.task.relative
-    fit_json = atomic_write_text(folder / "fit.json", outcome.fit_json)
-    report = atomic_write_text(folder / "report.html", outcome.report_html)
-    return str(fit_json.resolve()), str(report.resolve())
+    written = write_fit_outputs(outcome.outputs, out / outcome.task.relative)
+    return str(written.fit_json.resolve()), str(written.report.resolve())
 
 
 def _row(outcome: SessionOutcome, paths: tuple[str | None, str | None]) -> FitRow:

@@ -263,7 +263,7 @@ def _models(args: argparse.Namespace, command: str) -> int:
 def _simulate(args: argparse.Namespace, command: str) -> int:
     from calib.pipeline import initial_parameters, resolve_device
     from calib.simulate_run import run_simulation, simulation_table, summary_rows
-    from reports.write import atomic_write_text
+    from ingest.atomic_file import atomic_write_text
 
     params = initial_parameters(resolve_device(args.model), args.params, args.set)
     run = run_simulation(args.model, params, args.protocol, args.session, args.t_end, args.dt)
@@ -288,8 +288,8 @@ def _simulate(args: argparse.Namespace, command: str) -> int:
 def _fit(args: argparse.Namespace, command: str) -> int:
     from calib.cleaning_stage import CleaningChoice
     from calib.config import parse_free_option, parse_per_session_option
+    from calib.outputs import write_fit_outputs
     from calib.pipeline import ParameterChoices, fit_sessions
-    from reports.write import atomic_write_text, write_report
 
     choices = ParameterChoices(
         args.params, tuple(args.set), parse_free_option(args.free),
@@ -308,10 +308,9 @@ def _fit(args: argparse.Namespace, command: str) -> int:
             args.validate,
             cleaning,
         )
-    atomic_write_text(args.out / "fit.json", result.to_json())
-    write_report(result, args.out / "report.html")
+    written = write_fit_outputs(result, args.out)
     print_result(result)
-    print(f"wrote {args.out / 'fit.json'} and {args.out / 'report.html'}")
+    print(f"wrote {written.fit_json} and {written.report}")
     return EXIT_OK if result.converged else EXIT_FAILED
 
 
@@ -399,8 +398,8 @@ def _ingest(args: argparse.Namespace, command: str) -> int:
 
 
 def _report(args: argparse.Namespace, command: str) -> int:
+    from calib.outputs import write_report
     from calib.result import FitResult, ResultError
-    from reports.write import write_report
 
     try:
         text = args.fit_json.read_text(encoding="utf-8")

@@ -8,11 +8,11 @@ from functools import partial
 from pathlib import Path
 
 from calib.errors import CalibError
+from calib.outputs import write_fit_outputs, write_index
 from calib.pipeline import fit_sessions
 from calib.result import FitResult
 from ingest.yaml_loader import load_yaml
-from reports.html import FittedValue, IndexEntry
-from reports.write import atomic_write_text, write_index, write_report
+from reports.document import FittedValue, IndexEntry
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
@@ -70,9 +70,7 @@ def run_demo(
         callback = None if progress is None else partial(progress, folder.name)
         result = fit_sessions([folder], progress=callback, command=command)
         session = next(iter(result.sessions))
-        target = out / session
-        atomic_write_text(target / "fit.json", result.to_json())
-        report = write_report(result, target / "report.html")
+        report = write_fit_outputs(result, out / session).report
         fits.append(DemoFit(folder, result, report, read_truth(folder)))
     entries = [
         IndexEntry(

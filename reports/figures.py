@@ -20,7 +20,7 @@ from matplotlib import rc_context
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from calib.result import ChannelSeries
+from reports.document import ChannelSeries
 
 #: SI unit -> (displayed unit, factor); displayed value = factor * stored value.
 DISPLAY_UNITS: dict[str, tuple[str, float]] = {

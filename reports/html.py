@@ -1,8 +1,9 @@
 """Self-contained HTML pages: the validation report of one fit, and the index of a batch.
 
-Python turns a FitResult into rows of already formatted strings; the jinja2 templates in
-``reports/templates`` only lay them out (autoescaped). Figures are inlined as SVG, and the pages
-reference no external CSS, script, font or image, so a report can be mailed or archived alone.
+Python turns a ReportDocument (reports.document) into rows of already formatted strings; the
+jinja2 templates in ``reports/templates`` only lay them out (autoescaped). Figures are inlined as
+SVG, and the pages reference no external CSS, script, font or image, so a report can be mailed or
+archived alone. Rendering returns the page as a string; the caller writes it.
 """
 
 from __future__ import annotations
@@ -10,14 +11,26 @@ from __future__ import annotations
 import functools
 import math
 import statistics
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 from typing import Any
 
 import jinja2
 from markupsafe import Markup
 
-from calib.result import ChannelMetrics, FitResult, ParameterEstimate
+from reports.document import (
+    ChannelRow,
+    CleanedChannel,
+    Detail,
+    DetailValue,
+    FitStatistics,
+    IndexEntry,
+    Intervals,
+    ParameterRow,
+    ReportDocument,
+    Sensitivity,
+    SessionBlock,
+    Verdict,
+)
 from reports.figures import (
     display_unit,
     figure_channel,
@@ -31,30 +44,6 @@ MISSING = "—"
 #: Off-diagonal correlations at or above this magnitude are highlighted: such pairs are hard to
 #: tell apart from the data (lmfit's report flags 0.1 and up; we only mark the worrying ones).
 STRONG_CORRELATION = 0.9
-
-
-@dataclass(frozen=True)
-class FittedValue:
-    """A fitted parameter as the index lists it: name, unit, value and standard error."""
-
-    name: str
-    unit: str
-    value: float
-    stderr: float | None
-
-
-@dataclass(frozen=True)
-class IndexEntry:
-    """One row of a batch index: a session's fit and the relative link to its report."""
-
-    session: str
-    model: str
-    status: str
-    report_href: str  # empty when there is no report (a session that could not be fitted)
-    redchi: float | None
-    summary: str
-    skipped: bool = False  # unchanged since an earlier batch run, whose fit is shown
-    fitted: tuple[FittedValue, ...] = ()  # the free parameters, for the table across sessions
 
 
 def format_value(x: float | int | None, digits: int = 4) -> str:
@@ -83,6 +72,17 @@ def format_interval(interval: tuple[float, float] | None) -> str:
     return f"[{format_value(interval[0])}, {format_value(interval[1])}]"
 
 
+def format_detail(value: DetailValue) -> str:
+    """A listed value: numbers formatted, a list as ``[a, b]``, None as "—", text as it is."""
+    if value is None:
+        return MISSING
+    if isinstance(value, tuple):
+        return "[" + ", ".join(format_detail(v) for v in value) + "]"
+    if isinstance(value, int | float):
+        return format_value(value)
+    return value
+
+
 @functools.cache
 def _environment() -> jinja2.Environment:
     return jinja2.Environment(
@@ -99,7 +99,7 @@ def _origin_text(origin: str, detail: str) -> str:
     return origin if origin == "default" or not detail else f"{origin}: {detail}"
 
 
-def _parameter_row(p: ParameterEstimate) -> dict[str, str | bool]:
+def _parameter_row(p: ParameterRow) -> dict[str, str | bool]:
     return {
         "name": p.name,
         "description": p.description or MISSING,
@@ -110,8 +110,8 @@ def _parameter_row(p: ParameterEstimate) -> dict[str, str | bool]:
         "initial": format_value(p.initial),
         "min": format_value(p.min),
         "max": format_value(p.max),
-        "vary": "free" if p.vary else "fixed",
-        "free": p.vary,
+        "vary": "free" if p.free else "fixed",
+        "free": p.free,
         "reference": format_value(p.reference),
         "source": p.source or MISSING,
         "initial_origin": _origin_text(p.initial_origin, p.initial_source),
@@ -119,108 +119,76 @@ def _parameter_row(p: ParameterEstimate) -> dict[str, str | bool]:
     }
 
 
-def _banner(result: FitResult) -> dict[str, str]:
+def _banner(verdict: Verdict) -> dict[str, str]:
     """The verdict at the top of the report: its kind (a CSS class), title and message."""
-    if result.status == "failed":
+    if verdict.status == "failed":
         return {"kind": "failed", "title": "FIT FAILED: the values below are not a valid "
-                "calibration", "message": result.message}  # fmt: skip
-    if result.status == "not_identified":
+                "calibration", "message": verdict.message}  # fmt: skip
+    if verdict.status == "not_identified":
         return {"kind": "failed", "title": "NOT IDENTIFIED: the data do not determine the "
                 "free parameters; the values below are not a calibration",
-                "message": result.message}  # fmt: skip
-    emcee = result.method_info.get("emcee")
-    if emcee:
-        ratio, long_enough = emcee.get("steps_per_autocorrelation"), emcee.get("long_enough")
-        kept = emcee["steps"] - emcee["burn"] if {"steps", "burn"} <= set(emcee) else None
-        parts = [f"emcee, {emcee.get('walkers', '?')} walkers"]
-        if "acceptance_fraction" in emcee:
-            parts.append(f"acceptance fraction {emcee['acceptance_fraction']:.2f}")
-        if kept is not None:
-            parts.append(f"{kept} kept steps per walker")
-        if ratio is not None:
-            parts.append(f"{ratio:.1f} autocorrelation times")
+                "message": verdict.message}  # fmt: skip
+    sampler = verdict.sampler
+    if sampler is not None:
+        walkers = "?" if sampler.walkers is None else sampler.walkers
+        parts = [f"emcee, {walkers} walkers"]
+        if sampler.acceptance_fraction is not None:
+            parts.append(f"acceptance fraction {sampler.acceptance_fraction:.2f}")
+        if sampler.kept_steps is not None:
+            parts.append(f"{sampler.kept_steps} kept steps per walker")
+        if sampler.steps_per_autocorrelation is not None:
+            parts.append(f"{sampler.steps_per_autocorrelation:.1f} autocorrelation times")
         parts.append(
             "long enough (emcee asks for 50 autocorrelation times)"
-            if long_enough
+            if sampler.long_enough
             else "chain length not shown to be enough (emcee asks for 50 autocorrelation times)"
         )
         return {
-            "kind": "converged" if long_enough else "warning",
-            "title": "Posterior sampled" if long_enough else "Posterior sampled, chain too short",
+            "kind": "converged" if sampler.long_enough else "warning",
+            "title": "Posterior sampled"
+            if sampler.long_enough
+            else "Posterior sampled, chain too short",
             "message": "; ".join(parts) + "; values are posterior medians",
         }
-    return {"kind": "converged", "title": "Fit converged", "message": result.message}
+    return {"kind": "converged", "title": "Fit converged", "message": verdict.message}
 
 
-def interval_caption(result: FitResult) -> str:
+def interval_caption(intervals: Intervals) -> str:
     """What the value and interval columns mean for the method that produced them."""
-    if "emcee" in result.method_info:
+    if intervals == "posterior":
         return ("posterior median, standard error from the 16-84 % percentiles and the 2.5-97.5 % "
                 "percentile interval of the emcee chain")  # fmt: skip
-    if result.method_info.get("profile_ci95"):
+    if intervals == "profile":
         return ("least-squares estimate with its standard error and the 95 % profile-likelihood "
                 "interval (estimate ± 1.96 standard errors where no profile was found)")  # fmt: skip
     return "least-squares estimate with its standard error and 95 % interval (estimate ± 1.96 standard errors)"
 
 
-def _statistics(result: FitResult) -> list[tuple[str, str, str]]:
+def _statistics(s: FitStatistics) -> list[tuple[str, str, str]]:
     return [
-        ("chi-square", format_value(result.chisqr), "1"),
-        ("reduced chi-square", format_value(result.redchi), "1"),
-        ("AIC", format_value(result.aic), "1"),
-        ("BIC", format_value(result.bic), "1"),
-        ("data points (ndata)", format_value(result.ndata), "1"),
-        ("free parameters (nvarys)", format_value(result.nvarys), "1"),
-        ("model evaluations (nfev)", format_value(result.nfev), "1"),
-        ("wall time", format_value(result.wall_s), "s"),
+        ("chi-square", format_value(s.chisqr), "1"),
+        ("reduced chi-square", format_value(s.redchi), "1"),
+        ("AIC", format_value(s.aic), "1"),
+        ("BIC", format_value(s.bic), "1"),
+        ("data points (ndata)", format_value(s.ndata), "1"),
+        ("free parameters (nvarys)", format_value(s.nvarys), "1"),
+        ("model evaluations (nfev)", format_value(s.nfev), "1"),
+        ("wall time", format_value(s.wall_s), "s"),
     ]
 
 
-def _flatten(info: Mapping[str, Any], prefix: str = "") -> list[tuple[str, str]]:
-    """Nested method information as (dotted key, formatted value) rows."""
-    rows: list[tuple[str, str]] = []
-    for key, value in info.items():
-        name = f"{prefix}{key}"
-        if isinstance(value, Mapping):
-            rows += _flatten(value, f"{name}.")
-        elif isinstance(value, list | tuple):
-            rows.append(
-                (
-                    name,
-                    "["
-                    + ", ".join(
-                        format_value(v) if isinstance(v, int | float) else str(v) for v in value
-                    )
-                    + "]",
-                )
-            )
-        elif isinstance(value, int | float) and not isinstance(value, bool):
-            rows.append((name, format_value(value)))
-        else:
-            rows.append((name, MISSING if value is None else str(value)))
-    return rows
-
-
-def _channel_unit(result: FitResult, session: str, channel: str) -> str | None:
-    # ChannelMetrics carries no unit: take it from the stored series, else the noise setting.
-    series = result.series.get(session, {}).get(channel)
-    if series is not None:
-        return series.unit
-    noise = result.noise.get(session, {}).get(channel)
-    return None if noise is None else noise.unit
+def _details(details: Sequence[Detail]) -> list[tuple[str, str]]:
+    return [(d.key, format_detail(d.value)) for d in details]
 
 
 def _scaled(x: float, unit: str | None) -> str:
     return format_value(x * display_unit(unit)[1] if unit is not None else x)
 
 
-def _channel_row(
-    result: FitResult, session: str, channel: str, metric: ChannelMetrics | None
-) -> dict[str, str]:
-    unit = _channel_unit(result, session, channel)
-    noise = result.noise.get(session, {}).get(channel)
+def _channel_row(row: ChannelRow) -> dict[str, str]:
+    unit, metric, noise = row.unit, row.metrics, row.noise
     return {
-        "channel": channel,
+        "channel": row.channel,
         "unit": MISSING if unit is None else display_unit(unit)[0],
         "rmse": MISSING if metric is None else _scaled(metric.rmse, unit),
         "nrmse": MISSING if metric is None else format_value(100.0 * metric.nrmse, 3),
@@ -232,70 +200,50 @@ def _channel_row(
     }
 
 
-def _metadata(meta: Mapping[str, Any]) -> list[tuple[str, str]]:
-    rows = []
-    for key, value in meta.items():
-        number = isinstance(value, int | float) and not isinstance(value, bool)
-        rows.append((str(key), format_value(value) if number else str(value)))
-    return rows
-
-
-def _session_block(
-    result: FitResult, session: str, metrics: Mapping[str, ChannelMetrics]
-) -> dict[str, Any]:
+def _session_block(session: SessionBlock) -> dict[str, Any]:
     """Everything one session shows: metadata, a metrics row and a figure per channel."""
-    series = result.series.get(session, {})
-    noise = result.noise.get(session, {})
-    channels = list(dict.fromkeys([*metrics, *series, *noise]))
     figures = []
-    for channel in series:
-        figure = figure_channel(series[channel], f"{session}: {channel.replace('_', ' ')}")
-        figures.append({"channel": channel, "svg": Markup(figure_to_svg(figure))})
+    for series in session.series:
+        title = f"{session.name}: {series.channel.replace('_', ' ')}"
+        figures.append({"channel": series.channel,
+                        "svg": Markup(figure_to_svg(figure_channel(series, title)))})  # fmt: skip
     return {
-        "name": session,
-        "metadata": _metadata(result.sessions.get(session, {})),
-        "channels": [_channel_row(result, session, c, metrics.get(c)) for c in channels],
+        "name": session.name,
+        "metadata": _details(session.metadata),
+        "channels": [_channel_row(c) for c in session.channels],
         "figures": figures,
-        "cleaning": _cleaning_rows(result, session),
+        "cleaning": [_cleaning_row(c) for c in session.cleaning],
     }
 
 
-def _cleaning_rows(result: FitResult, session: str) -> list[dict[str, str]]:
-    """One row per channel the Kalman stage cleaned: model, noise settings, flag counts."""
-    channels = result.cleaning.get("sessions", {}).get(session, {}).get("channels", {})
-    rows = []
-    for channel, r in channels.items():
-        unit, factor = display_unit(r["unit"])
-        densities = ", ".join(f"{k} {format_value(v)}" for k, v in r["densities"].items())
-        rows.append({
-            "channel": channel, "model": f"{r['model']} ({', '.join(r['states'])})",
-            "sigma": format_value(factor * r["measurement_sigma"]), "unit": pretty_unit(unit),
-            "sigma_method": r["measurement_sigma_method"],
-            "densities": densities, "density_method": r["density_method"],
-            "outliers": format_value(r["outliers"]), "missing": format_value(r["missing"]),
-            "level_changes": format_value(r["level_changes"]),
-            "samples": format_value(r["samples"]), "path": r["path"],
-        })  # fmt: skip
-    return rows
+def _cleaning_row(c: CleanedChannel) -> dict[str, str]:
+    """One channel the Kalman stage cleaned: model, noise settings, flag counts."""
+    unit, factor = display_unit(c.unit)
+    densities = ", ".join(f"{k} {format_value(v)}" for k, v in c.densities)
+    return {
+        "channel": c.channel, "model": f"{c.model} ({', '.join(c.states)})",
+        "sigma": format_value(factor * c.measurement_sigma), "unit": pretty_unit(unit),
+        "sigma_method": c.measurement_sigma_method,
+        "densities": densities, "density_method": c.density_method,
+        "outliers": format_value(c.outliers), "missing": format_value(c.missing),
+        "level_changes": format_value(c.level_changes),
+        "samples": format_value(c.samples), "path": c.path,
+    }  # fmt: skip
 
 
-def _sensitivity(result: FitResult) -> list[dict[str, str]]:
+def _sensitivity(sensitivity: Sensitivity) -> list[dict[str, Any]]:
     """Fitted values with the cleaning off, and with its process noise halved and doubled."""
-    runs = result.cleaning.get("sensitivity", {})
     rows = []
-    for name, p in result.parameters.items():
-        if not p.vary or not runs:
-            continue
+    for p in sensitivity.rows:
         cells = []
-        for values in runs.values():
-            value = values.get(name)
+        for value in p.refits:
             shift = (
                 "" if value is None or not p.stderr else f" ({(value - p.value) / p.stderr:+.2f} σ)"
             )
             cells.append(format_value(value) + shift)
         rows.append(
             {
-                "name": name,
+                "name": p.name,
                 "unit": pretty_unit(p.unit),
                 "value": format_value(p.value),
                 "runs": cells,
@@ -304,34 +252,28 @@ def _sensitivity(result: FitResult) -> list[dict[str, str]]:
     return rows
 
 
-def _fitted_sessions(result: FitResult) -> list[str]:
-    # Sessions with fit metrics first, then any other session the result describes that was
-    # not held out for validation.
-    known = [*result.metrics, *result.sessions, *result.series, *result.noise]
-    return [s for s in dict.fromkeys(known) if s in result.metrics or s not in result.validation]
-
-
-def _correlation(result: FitResult) -> dict[str, Any]:
-    names = list(result.correlation)
+def _correlation(document: ReportDocument) -> dict[str, Any]:
+    correlation = document.correlation
+    names = list(correlation)
     rows = []
     for a in names:
         cells = []
         for b in names:
-            r = result.correlation[a].get(b)
+            r = correlation[a].get(b)
             strong = r is not None and a != b and abs(r) >= STRONG_CORRELATION
             cells.append((MISSING if r is None else f"{r:.3f}", strong))
         rows.append((a, cells))
-    figure = figure_correlation(result.correlation)
+    figure = figure_correlation(correlation)
     svg = None if figure is None else Markup(figure_to_svg(figure))
     return {"names": names, "rows": rows, "svg": svg, "strong": STRONG_CORRELATION}
 
 
-def render_report(result: FitResult) -> str:
-    """Render the validation report of ``result`` as one self-contained HTML page.
+def render_report(document: ReportDocument) -> str:
+    """Render the validation report of one fit as one self-contained HTML page.
 
     Parameters
     ----------
-    result : the fit to report; a failed fit is rendered too, under a red banner.
+    document : what the report shows; a failed fit is rendered too, under a red banner.
 
     Returns
     -------
@@ -339,30 +281,27 @@ def render_report(result: FitResult) -> str:
         The HTML document, with every figure inlined as SVG.
     """
     template = _environment().get_template("report.html")
+    provenance = document.provenance
     return template.render(
-        converged=result.converged,
-        banner=_banner(result),
-        interval_caption=interval_caption(result),
-        status=result.status,
-        message=result.message,
-        model=result.model,
-        model_version=result.model_version,
-        method=result.method,
-        warnings=list(result.warnings),
-        parameters=[_parameter_row(p) for p in result.parameters.values()],
-        statistics=_statistics(result),
-        method_details=_flatten(result.method_info),
-        sensitivity=_sensitivity(result),
-        sensitivity_runs=list(result.cleaning.get("sensitivity", {})),
-        cleaning_enabled=result.cleaning.get("enabled"),
-        sessions=[
-            _session_block(result, s, result.metrics.get(s, {})) for s in _fitted_sessions(result)
-        ],
-        validation=[_session_block(result, s, m) for s, m in result.validation.items()],
-        correlation=_correlation(result),
-        inputs=[(i.path, i.sha256) for i in result.inputs],
-        versions=sorted(result.versions.items()),
-        command=result.command,
+        banner=_banner(document.verdict),
+        interval_caption=interval_caption(document.intervals),
+        status=document.verdict.status,
+        model=document.model,
+        model_version=document.model_version,
+        method=document.method,
+        warnings=list(document.warnings),
+        parameters=[_parameter_row(p) for p in document.parameters],
+        statistics=_statistics(document.statistics),
+        method_details=_details(document.method_details),
+        sensitivity=_sensitivity(document.sensitivity),
+        sensitivity_runs=list(document.sensitivity.runs),
+        cleaning_enabled=document.cleaning_enabled,
+        sessions=[_session_block(s) for s in document.sessions],
+        validation=[_session_block(s) for s in document.validation],
+        correlation=_correlation(document),
+        inputs=[(i.path, i.sha256) for i in provenance.inputs],
+        versions=sorted(provenance.versions),
+        command=provenance.command,
     )
 
 

@@ -1,4 +1,4 @@
-"""Tiny FitResult fixtures for the report tests: one fitted and one held-out wire session."""
+"""Tiny report documents for the report tests: one fitted and one held-out wire session."""
 
 from __future__ import annotations
 
@@ -8,13 +8,20 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from calib.result import (
+from reports.document import (
     ChannelMetrics,
+    ChannelRow,
     ChannelSeries,
-    FitResult,
+    Detail,
+    FitStatistics,
     InputFile,
     NoiseSetting,
-    ParameterEstimate,
+    ParameterRow,
+    Provenance,
+    ReportDocument,
+    Sensitivity,
+    SessionBlock,
+    Verdict,
 )
 from reports.html import render_report
 
@@ -30,108 +37,144 @@ def make_series(channel: str, unit: str, scale: float, sigma: float) -> ChannelS
 
 
 def _parameter(
-    name: str, unit: str, value: float, stderr: float | None, vary: bool, description: str
-) -> ParameterEstimate:
+    name: str, unit: str, value: float, stderr: float | None, free: bool, description: str
+) -> ParameterRow:
     ci = None if stderr is None else (value - 1.96 * stderr, value + 1.96 * stderr)
-    return ParameterEstimate(
+    return ParameterRow(
         name=name,
-        unit=unit,
+        description=description,
         value=value,
         stderr=stderr,
         ci95=ci,
+        unit=unit,
+        initial=value * 0.9,
+        initial_origin="default",
+        initial_source="seed 000, Table 2",
         min=0.0,
         max=float("inf"),
-        vary=vary,
-        initial=value * 0.9,
+        free=free,
         reference=value * 1.1,
         source="seed 000, Table 2",
-        description=description,
+        origin="fitted" if free else "default",
     )
 
 
-def _build() -> FitResult:
-    parameters = [
+def _build() -> ReportDocument:
+    parameters = (
         _parameter("As", "degC", 45.12345, 0.1152, True, "austenite start temperature"),
         _parameter("Af", "degC", 62.5, 0.25, True, "austenite finish temperature"),
         _parameter("CA", "Pa/degC", 7.0e6, 3.0e5, True, "stress influence, austenite"),
         _parameter("h", "W/(m^2*K)", 55.0, None, False, "convection <coefficient>"),
-    ]
+    )
     correlation = {
         "As": {"As": 1.0, "Af": 0.97, "CA": -0.3},
         "Af": {"As": 0.97, "Af": 1.0, "CA": 0.1},
         "CA": {"As": -0.3, "Af": 0.1, "CA": 1.0},
     }
-    fit_series = {
-        "displacement": make_series("displacement", "m", 1e-3, 1e-5),
-        "temperature": make_series("temperature", "degC", 20.0, 0.5),
-    }
-    metrics = {
-        "wire-run01": {
-            "displacement": ChannelMetrics(rmse=2.0e-5, nrmse=0.05, r2=0.9876, n=N_SAMPLES),
-            "temperature": ChannelMetrics(rmse=0.4, nrmse=0.01, r2=0.99, n=N_SAMPLES),
-        }
-    }
-    validation = {"wire-run02": {"displacement": ChannelMetrics(3.0e-5, 0.07, 0.95, N_SAMPLES)}}
-    return FitResult(
-        status="converged",
-        message="Both actual and predicted reductions are small.",
+    fitted = SessionBlock(
+        name="wire-run01",
+        metadata=(
+            Detail("path", "examples/wire"),
+            Detail("device", "sma_wire"),
+            Detail("ambient_c", 23.0),
+        ),
+        channels=(
+            ChannelRow(
+                "displacement",
+                "m",
+                ChannelMetrics(rmse=2.0e-5, nrmse=0.05, r2=0.9876, n=N_SAMPLES),
+                NoiseSetting(1e-5, "m", "kalman innovation"),
+            ),
+            ChannelRow(
+                "temperature",
+                "degC",
+                ChannelMetrics(rmse=0.4, nrmse=0.01, r2=0.99, n=N_SAMPLES),
+                NoiseSetting(0.5, "degC", "sensor data sheet"),
+            ),
+        ),
+        series=(
+            make_series("displacement", "m", 1e-3, 1e-5),
+            make_series("temperature", "degC", 20.0, 0.5),
+        ),
+    )
+    held_out = SessionBlock(
+        name="wire-run02",
+        metadata=(
+            Detail("path", "examples/wire2"),
+            Detail("device", "sma_wire"),
+            Detail("ambient_c", 22.5),
+        ),
+        channels=(
+            ChannelRow(
+                "displacement",
+                "m",
+                ChannelMetrics(3.0e-5, 0.07, 0.95, N_SAMPLES),
+                NoiseSetting(1e-5, "m", "kalman innovation"),
+            ),
+        ),
+        series=(make_series("displacement", "m", 1e-3, 1e-5),),
+    )
+    return ReportDocument(
         model="sma_wire",
         model_version="0.1.0",
         method="least_squares",
-        parameters={p.name: p for p in parameters},
-        correlation=correlation,
-        metrics=metrics,
-        validation=validation,
-        chisqr=123.4567,
-        redchi=1.0234,
-        aic=-512.3,
-        bic=-498.7,
-        ndata=120,
-        nvarys=3,
-        nfev=87,
-        wall_s=3.25,
+        verdict=Verdict("converged", "Both actual and predicted reductions are small."),
+        intervals="standard_error",
         warnings=("As and Af are strongly correlated (r = 0.97 > 0.95)", "h is at its bound"),
-        inputs=(
-            InputFile("examples/wire/log.csv", "a" * 64),
-            InputFile("examples/wire/session.yaml", "0123456789abcdef" * 4),
+        parameters=parameters,
+        statistics=FitStatistics(
+            chisqr=123.4567,
+            redchi=1.0234,
+            aic=-512.3,
+            bic=-498.7,
+            ndata=120,
+            nvarys=3,
+            nfev=87,
+            wall_s=3.25,
         ),
-        versions={"smacal": "0.1.0", "numpy": "2.1.0", "lmfit": "1.3.2"},
-        command="calib fit examples/wire --model sma_wire --out out/wire",
-        noise={
-            "wire-run01": {
-                "displacement": NoiseSetting(1e-5, "m", "kalman innovation"),
-                "temperature": NoiseSetting(0.5, "degC", "sensor data sheet"),
-            },
-            "wire-run02": {"displacement": NoiseSetting(1e-5, "m", "kalman innovation")},
-        },
-        series={
-            "wire-run01": fit_series,
-            "wire-run02": {"displacement": make_series("displacement", "m", 1e-3, 1e-5)},
-        },
-        sessions={
-            "wire-run01": {"path": "examples/wire", "device": "sma_wire", "ambient_c": 23.0},
-            "wire-run02": {"path": "examples/wire2", "device": "sma_wire", "ambient_c": 22.5},
-        },
+        method_details=(),
+        cleaning_enabled=None,
+        sensitivity=Sensitivity(),
+        sessions=(fitted,),
+        validation=(held_out,),
+        correlation=correlation,
+        provenance=Provenance(
+            inputs=(
+                InputFile("examples/wire/log.csv", "a" * 64),
+                InputFile("examples/wire/session.yaml", "0123456789abcdef" * 4),
+            ),
+            versions=(("smacal", "0.1.0"), ("numpy", "2.1.0"), ("lmfit", "1.3.2")),
+            command="calib fit examples/wire --model sma_wire --out out/wire",
+        ),
     )
 
 
 @pytest.fixture(scope="session")
-def result() -> FitResult:
+def document() -> ReportDocument:
     """A converged fit of two sessions (one held out), three free parameters and one fixed."""
     return _build()
 
 
 @pytest.fixture(scope="session")
-def report_html(result: FitResult) -> str:
-    """The rendered report of ``result`` (rendered once: figures take a few tenths of a second)."""
-    return render_report(result)
+def report_html(document: ReportDocument) -> str:
+    """The rendered report of ``document`` (rendered once: figures take a few tenths of a second)."""
+    return render_report(document)
+
+
+def without_figures(document: ReportDocument) -> ReportDocument:
+    """``document`` with no stored series (no figures: quick to render)."""
+    return dataclasses.replace(
+        document,
+        sessions=tuple(dataclasses.replace(s, series=()) for s in document.sessions),
+        validation=tuple(dataclasses.replace(s, series=()) for s in document.validation),
+    )
 
 
 @pytest.fixture
-def make_result(result: FitResult) -> Callable[..., FitResult]:
-    """Return ``result`` with some fields replaced (``dataclasses.replace``)."""
+def make_document(document: ReportDocument) -> Callable[..., ReportDocument]:
+    """Return ``document`` without figures and with some fields replaced."""
 
-    def replace(**changes: object) -> FitResult:
-        return dataclasses.replace(result, **changes)
+    def replace(**changes: object) -> ReportDocument:
+        return dataclasses.replace(without_figures(document), **changes)
 
     return replace

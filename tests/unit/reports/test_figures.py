@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from calib.result import ChannelSeries
+from reports.document import ChannelSeries
 from reports.figures import (
     MAX_DISPLAY_POINTS,
     display_unit,

@@ -2,18 +2,30 @@
 
 from __future__ import annotations
 
+import dataclasses
 import html
 import re
 
 import pytest
 
-from calib.result import ChannelSeries, FitResult
-from reports.figures import pretty_unit
-from reports.html import (
+from reports.document import (
+    ChannelSeries,
+    CleanedChannel,
+    Detail,
     FittedValue,
     IndexEntry,
+    ReportDocument,
+    SamplerDiagnostics,
+    Sensitivity,
+    SensitivityRow,
+    Verdict,
+)
+from reports.figures import pretty_unit
+from reports.html import (
+    format_detail,
     format_interval,
     format_value,
+    interval_caption,
     render_index,
     render_report,
 )
@@ -60,12 +72,12 @@ def test_format_interval() -> None:
 
 
 def test_parameter_table_has_name_unit_value_stderr_interval(
-    result: FitResult, report_html: str
+    document: ReportDocument, report_html: str
 ) -> None:
-    for p in result.parameters.values():
+    for p in document.parameters:
         row = _row(report_html, f"param-{p.name}")
         cells = _cells(row)
-        if p.vary:  # fitted: name (with description), value, stderr, CI, unit, initial, bounds
+        if p.free:  # fitted: name (with description), value, stderr, CI, unit, initial, bounds
             assert cells[0] == p.name + html.escape(p.description)
             assert cells[1:5] == [
                 format_value(p.value),
@@ -104,8 +116,8 @@ def test_converged_result_has_no_failure_banner(report_html: str) -> None:
     assert "banner failed" not in report_html
 
 
-def test_failed_result_shows_red_banner_with_message(make_result) -> None:
-    failed = make_result(status="failed", message="max_nfev reached & no progress", series={})
+def test_failed_result_shows_red_banner_with_message(make_document) -> None:
+    failed = make_document(verdict=Verdict("failed", "max_nfev reached & no progress"))
     page = render_report(failed)
     banner = re.search(r'<div class="banner failed" role="alert">(.*?)</div>', page, re.DOTALL)
     assert banner, "a failed fit must show the red banner"
@@ -114,15 +126,15 @@ def test_failed_result_shows_red_banner_with_message(make_result) -> None:
     assert "--bad: #b3261e" in page  # the banner colour is defined in the page itself
 
 
-def test_every_warning_is_listed(result: FitResult, report_html: str) -> None:
+def test_every_warning_is_listed(document: ReportDocument, report_html: str) -> None:
     warnings = _section(report_html, "warnings")
-    for w in result.warnings:
+    for w in document.warnings:
         assert f"<li>{html.escape(w, quote=False)}</li>" in warnings
     assert "2 warnings" in warnings
 
 
-def test_no_warnings_says_so(make_result) -> None:
-    page = render_report(make_result(warnings=(), series={}))
+def test_no_warnings_says_so(make_document) -> None:
+    page = render_report(make_document(warnings=()))
     assert "No warnings." in _section(page, "warnings")
 
 
@@ -165,17 +177,20 @@ def test_metrics_and_noise_in_display_units(report_html: str) -> None:
     assert "<dt>ambient_c</dt><dd>23</dd>" in session.group(1)
 
 
-def test_one_inline_svg_per_channel_plus_correlation(result: FitResult, report_html: str) -> None:
-    channels = sum(len(series) for series in result.series.values())
+def test_one_inline_svg_per_channel_plus_correlation(
+    document: ReportDocument, report_html: str
+) -> None:
+    channels = sum(len(s.series) for s in (*document.sessions, *document.validation))
     assert report_html.count("<svg") == channels + 1
     sessions = _section(report_html, "sessions") + _section(report_html, "validation")
     assert sessions.count("<svg") == channels
     assert _section(report_html, "correlation").count("<svg") == 1
 
 
-def test_svg_count_follows_the_stored_series(make_result) -> None:
+def test_svg_count_follows_the_stored_series(document: ReportDocument, make_document) -> None:
     one = ChannelSeries("angle", "rad", [0.0, 1.0], [0.0, 0.1], [0.0, 0.12], [0.01, 0.01])
-    page = render_report(make_result(series={"wire-run01": {"angle": one}}, correlation={}))
+    fitted = dataclasses.replace(document.sessions[0], series=(one,))
+    page = render_report(make_document(sessions=(fitted,), correlation={}))
     assert page.count("<svg") == 1
     assert "Fewer than two free parameters" in page
 
@@ -187,11 +202,11 @@ def test_page_is_self_contained(report_html: str) -> None:
     assert re.findall(r'\b(?:src|href)="(?!#|data:)', report_html) == []
 
 
-def test_validation_section_only_when_present(make_result, report_html: str) -> None:
+def test_validation_section_only_when_present(make_document, report_html: str) -> None:
     validation = _section(report_html, "validation")
     assert 'id="validation-wire-run02"' in validation
     assert "wire-run01" not in validation
-    page = render_report(make_result(validation={}, series={}))
+    page = render_report(make_document(validation=()))
     assert 'id="validation"' not in page
 
 
@@ -201,12 +216,16 @@ def test_strong_correlation_is_highlighted(report_html: str) -> None:
     assert '<td class="num strong">0.970</td>' in table
 
 
-def test_provenance_lists_hashes_versions_and_command(result: FitResult, report_html: str) -> None:
+def test_provenance_lists_hashes_versions_and_command(
+    document: ReportDocument, report_html: str
+) -> None:
     provenance = _section(report_html, "provenance")
-    for item in result.inputs:
+    for item in document.provenance.inputs:
         assert item.sha256 in provenance
         assert item.path in provenance
-    for package, version in result.versions.items():
+    versions = re.findall(r"<tr><td>([^<]+)</td><td>([^<]+)</td></tr>", provenance)
+    assert versions[1:] == sorted(document.provenance.versions)  # after the model's own row
+    for package, version in document.provenance.versions:
         assert f"<td>{package}</td><td>{version}</td>" in provenance
     assert "<code>calib fit examples/wire --model sma_wire --out out/wire</code>" in provenance
 
@@ -256,15 +275,92 @@ def test_empty_index() -> None:
     assert "No sessions." in render_index([])
 
 
-def test_method_details_are_listed(make_result) -> None:
-    info = {
-        "emcee": {
-            "walkers": 16,
-            "acceptance_fraction": 0.3125,
-            "posterior": {"h": {"ci95": [95.5, 96.5]}},
-        }
-    }
-    page = render_report(make_result(method_info=info))
+def test_method_details_are_listed(make_document) -> None:
+    details = (
+        Detail("emcee.walkers", 16),
+        Detail("emcee.acceptance_fraction", 0.3125),
+        Detail("emcee.autocorrelation_steps", None),
+        Detail("emcee.posterior.h.ci95", (95.5, 96.5)),
+        Detail("start.notes", ("s1: no loop", "s2: As 70.5")),
+    )
+    page = render_report(make_document(method_details=details))
     assert "<code>emcee.walkers</code>" in page and ">16<" in page
     assert "<code>emcee.posterior.h.ci95</code>" in page and "[95.5, 96.5]" in page
-    assert "method-details" not in render_report(make_result(method_info={}))
+    assert '<code>emcee.autocorrelation_steps</code></td><td class="num">—<' in page
+    assert "[s1: no loop, s2: As 70.5]" in page
+    assert "method-details" not in render_report(make_document(method_details=()))
+
+
+@pytest.mark.parametrize(
+    ("value", "text"),
+    [(None, "—"), (16, "16"), (0.3125, "0.3125"), ("tangent", "tangent"), ((1, 2.5, "x"), "[1, 2.5, x]"), ((), "[]")],
+)  # fmt: skip
+def test_format_detail(value, text: str) -> None:
+    assert format_detail(value) == text
+
+
+def _banner(page: str) -> str:
+    match = re.search(r'<div class="banner ([a-z]+)"[^>]*>(.*?)</div>', page, re.DOTALL)
+    assert match, "no banner"
+    return match.group(1) + ": " + re.sub(r"<[^>]+>", " ", match.group(2)).strip()
+
+
+def test_sampler_banner_says_whether_the_chain_is_long_enough(make_document) -> None:
+    short = SamplerDiagnostics(16, 0.587, 200, 12.1, long_enough=False)
+    page = render_report(make_document(verdict=Verdict("converged", "ok", short)))
+    assert _banner(page) == (
+        "warning: Posterior sampled, chain too short emcee, 16 walkers; acceptance fraction 0.59; "
+        "200 kept steps per walker; 12.1 autocorrelation times; chain length not shown to be "
+        "enough (emcee asks for 50 autocorrelation times); values are posterior medians"
+    )
+    long = SamplerDiagnostics(None, None, None, None, long_enough=True)
+    page = render_report(make_document(verdict=Verdict("converged", "ok", long)))
+    assert _banner(page) == (
+        "converged: Posterior sampled emcee, ? walkers; long enough (emcee asks for 50 "
+        "autocorrelation times); values are posterior medians"
+    )
+    page = render_report(make_document(verdict=Verdict("not_identified", "h & CA", long)))
+    assert _banner(page).startswith("failed: NOT IDENTIFIED") and "h &amp; CA" in page
+
+
+def test_interval_caption_follows_the_method(make_document) -> None:
+    assert "emcee chain" in interval_caption("posterior")
+    assert "profile-likelihood" in interval_caption("profile")
+    assert "estimate ± 1.96 standard errors)" in interval_caption("standard_error")
+    page = render_report(make_document(intervals="profile"))
+    assert interval_caption("profile") in re.sub(r"\s+", " ", _section(page, "parameters"))
+
+
+def _table_rows(page: str, table_class: str) -> list[list[str]]:
+    match = re.search(rf'<table class="{table_class}">(.*?)</table>', page, flags=re.DOTALL)
+    assert match, f"no table {table_class!r}"
+    rows = re.findall(r"<tr>(.*?)</tr>", match.group(1).split("</thead>")[-1], flags=re.DOTALL)
+    return [_cells(r) for r in rows]
+
+
+def test_cleaning_rows_and_sensitivity(document: ReportDocument, make_document) -> None:
+    cleaned = CleanedChannel(
+        "displacement", "m", "random_walk", ("level", "rate"), 2.0e-5, "quiet segment",
+        (("level", 1e-6), ("rate", 2.5e-3)), "likelihood", 600, 3, 1, 0, "fast",
+    )  # fmt: skip
+    fitted = dataclasses.replace(document.sessions[0], series=(), cleaning=(cleaned,))
+    sensitivity = Sensitivity(
+        ("cleaning off", "process noise x2"),
+        (SensitivityRow("As", "degC", 45.0, 0.5, (45.25, None)),
+         SensitivityRow("h", "W/(m^2*K)", 55.0, None, (56.0, 54.0))),
+    )  # fmt: skip
+    page = render_report(
+        make_document(sessions=(fitted,), sensitivity=sensitivity, cleaning_enabled=True)
+    )
+    assert _table_rows(page, "metrics cleaning") == [
+        ["displacement", "random_walk (level, rate)", "0.02", "mm", "quiet segment",
+         "level 1e-06, rate 0.0025", "likelihood", "600", "3", "1", "0", "fast"],
+    ]  # fmt: skip
+    assert _table_rows(page, "statistics sensitivity") == [
+        ["As", "°C", "45", "45.25 (+0.50 σ)", "—"],
+        ["h", "W/(m²·K)", "55", "56", "54"],
+    ]
+    assert "<th>cleaning off</th><th>process noise x2</th>" in page
+    assert "--no-clean" not in page
+    assert "--no-clean" in render_report(make_document(cleaning_enabled=False))
+    assert "sensitivity" not in render_report(make_document())

@@ -1,0 +1,236 @@
+"""What the pages show: the typed input of a fit's report and of a batch index.
+
+Frozen records of plain values (numbers in their stored SI units, strings, numpy arrays for the
+figures), made by the caller (calib converts a FitResult); ``reports.html`` formats and lays
+them out. Nothing here depends on another package of the project.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+#: One listed value: a number (formatted by the page), a text, None (shown as "—"), or a list.
+DetailValue = str | int | float | None | tuple[str | int | float, ...]
+
+#: What the value and interval columns of the parameter table are.
+Intervals = Literal["standard_error", "profile", "posterior"]
+
+
+@dataclass(frozen=True)
+class Detail:
+    """A (name, value) row: a session's metadata, or an item of the method details."""
+
+    key: str
+    value: DetailValue
+
+
+@dataclass(frozen=True)
+class SamplerDiagnostics:
+    """What the banner says of an emcee run (None where the fit did not record it)."""
+
+    walkers: int | None
+    acceptance_fraction: float | None
+    kept_steps: int | None  # steps per walker after the burn-in
+    steps_per_autocorrelation: float | None
+    long_enough: bool  # kept_steps >= 50 autocorrelation times (emcee's guideline)
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The banner's inputs: the fit's status and message, and the sampler's diagnostics."""
+
+    status: str  # converged, failed or not_identified
+    message: str
+    sampler: SamplerDiagnostics | None = None  # an emcee fit
+
+
+@dataclass(frozen=True)
+class ParameterRow:
+    """A parameter after the fit, in its unit; ``free`` ones were fitted, the others held."""
+
+    name: str
+    description: str
+    value: float
+    stderr: float | None
+    ci95: tuple[float, float] | None
+    unit: str
+    initial: float
+    initial_origin: str  # where the starting value came from (models.parameters.ORIGINS)
+    initial_source: str  # its detail, e.g. "tangent method (s1, s2)"
+    min: float
+    max: float
+    free: bool
+    reference: float  # the model's default
+    source: str  # of the reference value
+    origin: str  # where the value came from ("fitted" for a free parameter)
+
+
+@dataclass(frozen=True)
+class FitStatistics:
+    """The fit's statistics [1], and its wall time [s]."""
+
+    chisqr: float
+    redchi: float
+    aic: float
+    bic: float
+    ndata: int
+    nvarys: int
+    nfev: int
+    wall_s: float
+
+
+@dataclass(frozen=True)
+class ChannelMetrics:
+    """Agreement of one channel: RMSE [channel unit], NRMSE [1], R^2 [1], samples."""
+
+    rmse: float
+    nrmse: float
+    r2: float
+    n: int
+
+
+@dataclass(frozen=True)
+class NoiseSetting:
+    """The measurement noise [unit] that weighted a channel, and how it was obtained."""
+
+    sigma: float
+    unit: str
+    method: str
+
+
+@dataclass(frozen=True)
+class ChannelRow:
+    """One row of a session's metrics table; ``unit`` is the channel's stored unit, if known."""
+
+    channel: str
+    unit: str | None
+    metrics: ChannelMetrics | None
+    noise: NoiseSetting | None
+
+
+@dataclass(frozen=True)
+class ChannelSeries:
+    """Measured and simulated samples of one channel [unit], with the noise used as weight."""
+
+    channel: str
+    unit: str
+    time: np.ndarray
+    measured: np.ndarray
+    simulated: np.ndarray
+    sigma: np.ndarray
+    clean: np.ndarray | None = None  # the Kalman-smoothed samples, where the cleaning stage ran
+
+
+@dataclass(frozen=True)
+class CleanedChannel:
+    """What the Kalman cleaning stage did to one channel (sigma in the channel's unit)."""
+
+    channel: str
+    unit: str
+    model: str
+    states: tuple[str, ...]
+    measurement_sigma: float
+    measurement_sigma_method: str
+    densities: tuple[tuple[str, float], ...]  # process noise densities by state
+    density_method: str
+    samples: int
+    outliers: int
+    missing: int
+    level_changes: int
+    path: str
+
+
+@dataclass(frozen=True)
+class SessionBlock:
+    """One fitted or held-out session: metadata, metrics per channel, cleaning and figures."""
+
+    name: str
+    metadata: tuple[Detail, ...]
+    channels: tuple[ChannelRow, ...]
+    series: tuple[ChannelSeries, ...]  # one figure each
+    cleaning: tuple[CleanedChannel, ...] = ()
+
+
+@dataclass(frozen=True)
+class SensitivityRow:
+    """A free parameter's fitted value and its value in each refit of the cleaning runs."""
+
+    name: str
+    unit: str
+    value: float
+    stderr: float | None
+    refits: tuple[float | None, ...]  # in the order of Sensitivity.runs; None: not in that run
+
+
+@dataclass(frozen=True)
+class Sensitivity:
+    """How the fitted values move with the cleaning settings (no runs: none were made)."""
+
+    runs: tuple[str, ...] = ()  # the labels of the refits
+    rows: tuple[SensitivityRow, ...] = ()
+
+
+@dataclass(frozen=True)
+class InputFile:
+    """A raw input file and its sha256 at the time of the fit."""
+
+    path: str
+    sha256: str
+
+
+@dataclass(frozen=True)
+class Provenance:
+    """Where the fit came from: its input files, the software versions and the command."""
+
+    inputs: tuple[InputFile, ...]
+    versions: tuple[tuple[str, str], ...]  # (package, version)
+    command: str
+
+
+@dataclass(frozen=True)
+class ReportDocument:
+    """Everything the report of one fit shows."""
+
+    model: str
+    model_version: str
+    method: str
+    verdict: Verdict
+    intervals: Intervals
+    warnings: tuple[str, ...]
+    parameters: tuple[ParameterRow, ...]
+    statistics: FitStatistics
+    method_details: tuple[Detail, ...]  # dotted keys, in the order the fit recorded them
+    cleaning_enabled: bool | None  # None: the fit does not say
+    sensitivity: Sensitivity
+    sessions: tuple[SessionBlock, ...]
+    validation: tuple[SessionBlock, ...]  # held-out sessions, predicted without refitting
+    correlation: Mapping[str, Mapping[str, float]]  # of the free parameters; pairs may be missing
+    provenance: Provenance
+
+
+@dataclass(frozen=True)
+class FittedValue:
+    """A fitted parameter as the index lists it: name, unit, value and standard error."""
+
+    name: str
+    unit: str
+    value: float
+    stderr: float | None
+
+
+@dataclass(frozen=True)
+class IndexEntry:
+    """One row of a batch index: a session's fit and the relative link to its report."""
+
+    session: str
+    model: str
+    status: str
+    report_href: str  # empty when there is no report (a session that could not be fitted)
+    redchi: float | None
+    summary: str
+    skipped: bool = False  # unchanged since an earlier batch run, whose fit is shown
+    fitted: tuple[FittedValue, ...] = ()  # the free parameters, for the table across sessions

@@ -1,0 +1,173 @@
+"""FitResult -> ReportDocument: what the report shows, read from a hand-made result."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from calib.report_document import report_document
+from calib.result import (
+    ChannelMetrics,
+    ChannelSeries,
+    FitResult,
+    InputFile,
+    NoiseSetting,
+    ParameterEstimate,
+)
+from reports import document as doc
+
+EMCEE = {
+    "walkers": 16, "steps": 300, "burn": 100, "seed": 0, "workers": 1, "samples_kept": 3200,
+    "acceptance_fraction": 0.594, "autocorrelation_steps": None,
+    "steps_per_autocorrelation": None, "long_enough": False,
+    "posterior": {"As": {"median": 70.5, "sigma68": 0.01, "ci95": [70.48, 70.52]}},
+}  # fmt: skip
+CHANNEL_REPORT = {
+    "channel": "displacement", "unit": "m", "model": "rate", "states": ["value", "rate"],
+    "measurement_sigma": 5.4e-06, "measurement_sigma_method": "quiet segment 0..1 s",
+    "densities": {"value": 1.03e-07}, "density_method": "maximum likelihood", "gate_chi2": 23.9,
+    "max_spike_run": 3, "samples": 3, "outliers": 1, "missing": 0, "level_changes": 1,
+    "log_likelihood": 17.5, "raw_minus_clean_rms": 4.7e-06, "path": "numba fast path",
+}  # fmt: skip
+
+
+def _estimate(name: str, vary: bool, stderr: float | None) -> ParameterEstimate:
+    return ParameterEstimate(
+        name, "degC", 70.5, stderr, None if stderr is None else (70.0, 71.0), -50.0, math.inf,
+        vary, 68.0, 69.0, "Dynalloy", "austenite start", "fitted" if vary else "default",
+        "data start", "tangent method (s1)",
+    )  # fmt: skip
+
+
+@pytest.fixture
+def result() -> FitResult:
+    series = ChannelSeries(
+        "displacement", "m", np.arange(3.0), np.ones(3), np.ones(3), np.full(3, 1e-5)
+    )
+    return FitResult(
+        status="converged", message="ok", model="sma_wire", model_version="1",
+        method="least_squares",
+        parameters={"As": _estimate("As", True, 0.25), "h": _estimate("h", False, None)},
+        correlation={"As": {"As": 1.0}},
+        metrics={"s1": {"displacement": ChannelMetrics(1e-5, 0.01, 0.99, 3)}},
+        validation={"s2": {"force": ChannelMetrics(0.1, 0.02, 0.9, 3)}},
+        chisqr=3.0, redchi=1.5, aic=-1.0, bic=2.0, ndata=3, nvarys=1, nfev=12, wall_s=0.5,
+        warnings=("h is at its bound",), inputs=(InputFile("s1/log.csv", "ab" * 32),),
+        versions={"numpy": "2.1", "lmfit": "1.3"}, command="calib fit s1 --out o",
+        noise={"s1": {"displacement": NoiseSetting(1e-5, "m", "estimated"),
+                      "temperature": NoiseSetting(0.5, "degC", "manifest")},
+               "s2": {"force": NoiseSetting(0.1, "N", "estimated")}},
+        series={"s1": {"displacement": series}},
+        sessions={
+            "s1": {"path": "s1", "ambient_c": 23.0, "geometry": {"wire": {"d": 1}}, "role": "fit"},
+            "s2": {"path": "s2", "description": None, "blocked": True, "role": "validation"},
+            "s3": {"path": "s3", "role": "fit"},
+        },
+        method_info={
+            "global_start": {"method": "differential_evolution", "nfev": 9180, "seed": 0,
+                             "chisqr": None},
+            "identification": {"identified": True, "unmoved": False, "insensitive": ["Ms"],
+                               "confounded": [], "rank": None, "nvarys": 1},
+            "start": {"requested": "auto", "method": "tangent", "values": {"As": 67.6}},
+        },
+        cleaning={
+            "enabled": True,
+            "sessions": {"s1": {"enabled": True, "resample_method": None,
+                                "channels": {"displacement": CHANNEL_REPORT}}},
+            "sensitivity_method": "least_squares",
+            "sensitivity": {"cleaning off": {"As": 71.0}, "process noise x2": {}},
+        },
+    )  # fmt: skip
+
+
+def test_parameters_statistics_and_provenance(result: FitResult) -> None:
+    document = report_document(result)
+    assert document.parameters[0] == doc.ParameterRow(
+        name="As", description="austenite start", value=70.5, stderr=0.25, ci95=(70.0, 71.0),
+        unit="degC", initial=68.0, initial_origin="data start",
+        initial_source="tangent method (s1)", min=-50.0, max=math.inf, free=True,
+        reference=69.0, source="Dynalloy", origin="fitted",
+    )  # fmt: skip
+    assert [p.free for p in document.parameters] == [True, False]
+    assert document.statistics == doc.FitStatistics(3.0, 1.5, -1.0, 2.0, 3, 1, 12, 0.5)
+    assert document.verdict == doc.Verdict("converged", "ok", None)
+    assert document.intervals == "standard_error"
+    assert document.warnings == ("h is at its bound",)
+    assert document.provenance == doc.Provenance(
+        (doc.InputFile("s1/log.csv", "ab" * 32),),
+        (("numpy", "2.1"), ("lmfit", "1.3")),
+        "calib fit s1 --out o",
+    )
+
+
+def test_method_details_are_dotted_rows_in_the_recorded_order(result: FitResult) -> None:
+    rows = [(d.key, d.value) for d in report_document(result).method_details]
+    assert rows == [
+        ("global_start.method", "differential_evolution"),
+        ("global_start.nfev", 9180),
+        ("global_start.seed", 0),
+        ("global_start.chisqr", None),
+        ("identification.identified", "True"),
+        ("identification.unmoved", "False"),
+        ("identification.insensitive", ("Ms",)),
+        ("identification.confounded", ()),
+        ("identification.rank", None),
+        ("identification.nvarys", 1),
+        ("start.requested", "auto"),
+        ("start.method", "tangent"),
+        ("start.values.As", 67.6),
+    ]
+
+
+def test_sessions_fitted_first_then_the_held_out_ones(result: FitResult) -> None:
+    document = report_document(result)
+    assert [s.name for s in document.sessions] == ["s1", "s3"]  # s2 is held out
+    assert [s.name for s in document.validation] == ["s2"]
+    s1 = document.sessions[0]
+    assert [(c.channel, c.unit) for c in s1.channels] == [
+        ("displacement", "m"), ("temperature", "degC")  # the unit of the noise setting
+    ]  # fmt: skip
+    assert s1.channels[1].metrics is None and s1.channels[1].noise.method == "manifest"
+    assert [s.channel for s in s1.series] == ["displacement"]
+    assert [(d.key, d.value) for d in s1.metadata] == [
+        ("path", "s1"), ("ambient_c", 23.0), ("geometry", "{'wire': {'d': 1}}"), ("role", "fit")
+    ]  # fmt: skip
+    s2 = document.validation[0]
+    assert [(d.key, d.value) for d in s2.metadata][1:3] == [("description", "None"),
+                                                            ("blocked", "True")]  # fmt: skip
+    assert s2.channels == (
+        doc.ChannelRow("force", "N", doc.ChannelMetrics(0.1, 0.02, 0.9, 3),
+                       doc.NoiseSetting(0.1, "N", "estimated")),
+    )  # fmt: skip
+
+
+def test_cleaning_and_its_sensitivity(result: FitResult) -> None:
+    document = report_document(result)
+    assert document.cleaning_enabled is True
+    (cleaned,) = document.sessions[0].cleaning
+    assert cleaned == doc.CleanedChannel(
+        "displacement", "m", "rate", ("value", "rate"), 5.4e-06, "quiet segment 0..1 s",
+        (("value", 1.03e-07),), "maximum likelihood", 3, 1, 0, 1, "numba fast path",
+    )  # fmt: skip
+    assert document.sessions[1].cleaning == ()
+    assert document.sensitivity == doc.Sensitivity(
+        ("cleaning off", "process noise x2"),
+        (doc.SensitivityRow("As", "degC", 70.5, 0.25, (71.0, None)),),  # free parameters only
+    )
+    bare = report_document(dataclasses.replace(result, cleaning={}))
+    assert bare.cleaning_enabled is None and bare.sensitivity == doc.Sensitivity()
+
+
+def test_sampler_and_profile_intervals(result: FitResult) -> None:
+    sampled = report_document(dataclasses.replace(result, method_info={"emcee": EMCEE}))
+    assert sampled.verdict.sampler == doc.SamplerDiagnostics(16, 0.594, 200, None, False)
+    assert sampled.intervals == "posterior"
+    profiled = {"profile_ci95": {"As": [70.1, 70.9]}}
+    assert report_document(dataclasses.replace(result, method_info=profiled)).intervals == "profile"
+    no_profile = {"profile_ci95": {}, "profile_ci95_error": "As: no minimum"}
+    document = report_document(dataclasses.replace(result, method_info=no_profile))
+    assert document.intervals == "standard_error"
+    assert [d.key for d in document.method_details] == ["profile_ci95_error"]  # {} lists nothing
