@@ -20,6 +20,7 @@ import traceback
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
+from functools import partial
 from multiprocessing import get_context
 from pathlib import Path
 
@@ -27,7 +28,7 @@ from calib import __version__
 from calib.catalog import Catalog, FitRow, ParameterRow
 from calib.cleaning_stage import CleaningChoice
 from calib.errors import CalibError, bad_input_errors
-from calib.fit import FitOptions
+from calib.fit import FitOptions, Progress
 from calib.outputs import FitOutputs, write_fit_outputs, write_index
 from calib.pipeline import ParameterChoices, fit_sessions
 from ingest.hashing import sha256_file
@@ -153,13 +154,16 @@ def session_key(folder: Path, settings: BatchSettings) -> str:
     return digest.hexdigest()
 
 
-def run_session(task: SessionTask) -> SessionOutcome:
-    """Ingest, clean, fit and render one session; every problem becomes an 'error' outcome."""
+def run_session(task: SessionTask, progress: Progress | None = None) -> SessionOutcome:
+    """Ingest, clean, fit and render one session; every problem becomes an 'error' outcome.
+
+    ``progress(nfev)`` is called after every model evaluation (in this process only).
+    """
     start = time.perf_counter()
     s = task.settings
     try:
         result = fit_sessions(
-            [task.folder], s.model, s.choices, s.options, None, task.command, (), s.cleaning
+            [task.folder], s.model, s.choices, s.options, progress, task.command, (), s.cleaning
         )
         outputs = FitOutputs.of(result)
     except bad_input_errors() as error:
@@ -179,9 +183,12 @@ def run_session(task: SessionTask) -> SessionOutcome:
     )  # fmt: skip
 
 
-def _in_process(tasks: Sequence[SessionTask]) -> Iterator[SessionOutcome]:
+def _in_process(
+    tasks: Sequence[SessionTask], on_evaluation: Callable[[str, int], None] | None
+) -> Iterator[SessionOutcome]:
     for task in tasks:
-        yield run_session(task)
+        progress = None if on_evaluation is None else partial(on_evaluation, task.relative)
+        yield run_session(task, progress)
 
 
 def _process_pool(tasks: Sequence[SessionTask], workers: int) -> Iterator[SessionOutcome]:
@@ -276,11 +283,14 @@ def run_batch(
     command: str = "calib batch",
     on_planned: Callable[[int, int], None] | None = None,
     on_done: Callable[[SessionOutcome], None] | None = None,
+    on_evaluation: Callable[[str, int], None] | None = None,
 ) -> BatchSummary:
     """Fit every session under ``root``; OUT/<relative folder>/{fit.json,report.html}, OUT/index.html.
 
     ``on_planned(to_run, skipped)`` is called once the unchanged sessions are known, and
     ``on_done(outcome)`` after each computed session. ``force`` recomputes unchanged ones.
+    ``on_evaluation(relative folder, nfev)`` is called after every model evaluation of a
+    session fitted in this process (one worker, no scheduler; workers elsewhere do not report).
     """
     if workers < 1:
         raise CalibError(f"--workers must be at least 1, found {workers}")
@@ -308,7 +318,7 @@ def run_batch(
         elif client is not None:
             outcomes = _dask(tasks, client)
         elif workers == 1 or len(tasks) == 1:
-            outcomes = _in_process(tasks)
+            outcomes = _in_process(tasks, on_evaluation)
         else:
             outcomes = _process_pool(tasks, min(workers, len(tasks)))
         for outcome in outcomes:

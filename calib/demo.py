@@ -1,18 +1,22 @@
-"""``calib demo``: fit every bundled example session and write its report and an index page."""
+"""``calib demo``: the batch (calib.batch) over the bundled example sessions, plus the truth.
+
+Each example is fitted with its device's defaults, in this process, into
+OUT/<example>/{fit.json,report.html} with OUT/index.html; each fit is then compared with the
+parameters the example was generated with (its ``truth.yaml``). The batch's catalog goes to a
+temporary folder: the demo always refits, and leaves no catalog in OUT.
+"""
 
 from __future__ import annotations
 
+import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import partial
 from pathlib import Path
 
+from calib.batch import DEFAULT_CATALOG, BatchSettings, run_batch
 from calib.errors import CalibError
-from calib.outputs import write_fit_outputs, write_index
-from calib.pipeline import fit_sessions
 from calib.result import FitResult
 from ingest.yaml_loader import load_yaml
-from reports.document import FittedValue, IndexEntry
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
@@ -48,43 +52,35 @@ def read_truth(folder: Path) -> dict[str, float]:
     return {str(k): float(v) for k, v in (document.get("parameters") or {}).items()}
 
 
-def fitted_values(result: FitResult) -> tuple[FittedValue, ...]:
-    """The free parameters of a fit, as the index's parameter table lists them."""
-    return tuple(
-        FittedValue(n, p.unit, p.value, p.stderr) for n, p in result.parameters.items() if p.vary
-    )
-
-
 def run_demo(
     out: Path,
     examples: Path = EXAMPLES,
     progress: Callable[[str, int], None] | None = None,
     command: str = "calib demo",
 ) -> list[DemoFit]:
-    """Fit each example with its device's defaults; write OUT/<session>/{fit.json,report.html}.
+    """Fit each example with its device's defaults; write OUT/<example>/{fit.json,report.html}
+    and OUT/index.html (calib.batch.run_batch, one worker).
 
     ``progress(example, nfev)`` is called after every model evaluation.
+
+    Raises
+    ------
+    CalibError
+        When there are no examples, or an example could not be fitted (after the index is
+        written, which lists its error).
     """
+    example_sessions(examples)  # the demo's own messages for a missing or empty folder
+    with tempfile.TemporaryDirectory(prefix="calib-demo-") as scratch:
+        summary = run_batch(
+            examples, out, BatchSettings(), workers=1, catalog_path=Path(scratch) / DEFAULT_CATALOG,
+            command=command, on_evaluation=progress,
+        )  # fmt: skip
     fits = []
-    for folder in example_sessions(examples):
-        callback = None if progress is None else partial(progress, folder.name)
-        result = fit_sessions([folder], progress=callback, command=command)
-        session = next(iter(result.sessions))
-        report = write_fit_outputs(result, out / session).report
-        fits.append(DemoFit(folder, result, report, read_truth(folder)))
-    entries = [
-        IndexEntry(
-            session=next(iter(f.result.sessions)),
-            model=f.result.model,
-            status=f.result.status,
-            report_href=f"{f.report.parent.name}/{f.report.name}",
-            redchi=f.result.redchi,
-            summary=", ".join(
-                f"{n} = {p.value:.4g} {p.unit}" for n, p in f.result.parameters.items() if p.vary
-            ),
-            fitted=fitted_values(f.result),
-        )
-        for f in fits
-    ]
-    write_index(entries, out / "index.html")
+    for entry in summary.entries:
+        row = entry.row
+        if row.fit_json is None or row.report is None:
+            raise CalibError(f"example {row.session}: {row.message}")
+        result = FitResult.from_json(Path(row.fit_json).read_text(encoding="utf-8"))
+        folder = Path(row.folder)
+        fits.append(DemoFit(folder, result, Path(row.report), read_truth(folder)))
     return fits
