@@ -30,12 +30,12 @@ class Detail:
 
 @dataclass(frozen=True)
 class SamplerDiagnostics:
-    """What the banner says of an emcee run (None where the fit did not record it)."""
+    """What the banner says of an emcee run."""
 
-    walkers: int | None
-    acceptance_fraction: float | None
-    kept_steps: int | None  # steps per walker after the burn-in
-    steps_per_autocorrelation: float | None
+    walkers: int
+    acceptance_fraction: float
+    kept_steps: int  # steps per walker after the burn-in
+    steps_per_autocorrelation: float | None  # None: no autocorrelation estimate
     long_enough: bool  # kept_steps >= 50 autocorrelation times (emcee's guideline)
 
 

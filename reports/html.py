@@ -130,12 +130,11 @@ def _banner(verdict: Verdict) -> dict[str, str]:
                 "message": verdict.message}  # fmt: skip
     sampler = verdict.sampler
     if sampler is not None:
-        walkers = "?" if sampler.walkers is None else sampler.walkers
-        parts = [f"emcee, {walkers} walkers"]
-        if sampler.acceptance_fraction is not None:
-            parts.append(f"acceptance fraction {sampler.acceptance_fraction:.2f}")
-        if sampler.kept_steps is not None:
-            parts.append(f"{sampler.kept_steps} kept steps per walker")
+        parts = [
+            f"emcee, {sampler.walkers} walkers",
+            f"acceptance fraction {sampler.acceptance_fraction:.2f}",
+            f"{sampler.kept_steps} kept steps per walker",
+        ]
         if sampler.steps_per_autocorrelation is not None:
             parts.append(f"{sampler.steps_per_autocorrelation:.1f} autocorrelation times")
         parts.append(

@@ -313,11 +313,12 @@ def test_sampler_banner_says_whether_the_chain_is_long_enough(make_document) -> 
         "200 kept steps per walker; 12.1 autocorrelation times; chain length not shown to be "
         "enough (emcee asks for 50 autocorrelation times); values are posterior medians"
     )
-    long = SamplerDiagnostics(None, None, None, None, long_enough=True)
+    long = SamplerDiagnostics(32, 0.3, 400, None, long_enough=True)  # no autocorrelation time
     page = render_report(make_document(verdict=Verdict("converged", "ok", long)))
     assert _banner(page) == (
-        "converged: Posterior sampled emcee, ? walkers; long enough (emcee asks for 50 "
-        "autocorrelation times); values are posterior medians"
+        "converged: Posterior sampled emcee, 32 walkers; acceptance fraction 0.30; 400 kept "
+        "steps per walker; long enough (emcee asks for 50 autocorrelation times); values are "
+        "posterior medians"
     )
     page = render_report(make_document(verdict=Verdict("not_identified", "h & CA", long)))
     assert _banner(page).startswith("failed: NOT IDENTIFIED") and "h &amp; CA" in page
