@@ -20,6 +20,7 @@ import traceback
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
+from functools import partial
 from multiprocessing import get_context
 from pathlib import Path
 
@@ -27,12 +28,12 @@ from calib import __version__
 from calib.catalog import Catalog, FitRow, ParameterRow
 from calib.cleaning_stage import CleaningChoice
 from calib.errors import CalibError, bad_input_errors
-from calib.fit import FitOptions
+from calib.fit import FitOptions, Progress
+from calib.outputs import FitOutputs, write_fit_outputs, write_index
 from calib.pipeline import ParameterChoices, fit_sessions
 from ingest.hashing import sha256_file
 from ingest.manifest import load_manifest, manifest_files
-from reports.html import FittedValue, IndexEntry, render_report
-from reports.write import atomic_write_text, write_index
+from reports.document import FittedValue, IndexEntry
 
 MANIFEST = "session.yaml"
 DEFAULT_CATALOG = "catalog.sqlite"
@@ -85,8 +86,7 @@ class SessionOutcome:
     redchi: float | None = None
     nfev: int | None = None
     wall_s: float = 0.0
-    fit_json: str | None = None
-    report_html: str | None = None
+    outputs: FitOutputs | None = None  # the texts of fit.json and report.html
     parameters: tuple[ParameterRow, ...] = ()
     inputs: tuple[tuple[str, str], ...] = ()
     detail: str = ""  # the traceback of an unexpected error, for the terminal
@@ -154,15 +154,18 @@ def session_key(folder: Path, settings: BatchSettings) -> str:
     return digest.hexdigest()
 
 
-def run_session(task: SessionTask) -> SessionOutcome:
-    """Ingest, clean, fit and render one session; every problem becomes an 'error' outcome."""
+def run_session(task: SessionTask, progress: Progress | None = None) -> SessionOutcome:
+    """Ingest, clean, fit and render one session; every problem becomes an 'error' outcome.
+
+    ``progress(nfev)`` is called after every model evaluation (in this process only).
+    """
     start = time.perf_counter()
     s = task.settings
     try:
         result = fit_sessions(
-            [task.folder], s.model, s.choices, s.options, None, task.command, (), s.cleaning
+            [task.folder], s.model, s.choices, s.options, progress, task.command, (), s.cleaning
         )
-        report = render_report(result)
+        outputs = FitOutputs.of(result)
     except bad_input_errors() as error:
         return SessionOutcome(task, "error", str(error), task.relative,
                               wall_s=time.perf_counter() - start)  # fmt: skip
@@ -176,14 +179,16 @@ def run_session(task: SessionTask) -> SessionOutcome:
     )
     return SessionOutcome(
         task, result.status, result.message, next(iter(result.sessions)), result.model,
-        result.redchi, result.nfev, time.perf_counter() - start, result.to_json(), report,
-        parameters, tuple((i.path, i.sha256) for i in result.inputs),
+        result.redchi, result.nfev, time.perf_counter() - start, outputs, parameters, tuple((i.path, i.sha256) for i in result.inputs),
     )  # fmt: skip
 
 
-def _in_process(tasks: Sequence[SessionTask]) -> Iterator[SessionOutcome]:
+def _in_process(
+    tasks: Sequence[SessionTask], on_evaluation: Callable[[str, int], None] | None
+) -> Iterator[SessionOutcome]:
     for task in tasks:
-        yield run_session(task)
+        progress = None if on_evaluation is None else partial(on_evaluation, task.relative)
+        yield run_session(task, progress)
 
 
 def _process_pool(tasks: Sequence[SessionTask], workers: int) -> Iterator[SessionOutcome]:
@@ -235,12 +240,10 @@ def executor_name(workers: int, scheduler: str | None) -> str:
 
 def _write_outputs(outcome: SessionOutcome, out: Path) -> tuple[str | None, str | None]:
     """Write fit.json and report.html of a computed session; returns their absolute paths."""
-    if outcome.fit_json is None or outcome.report_html is None:
+    if outcome.outputs is None:
         return None, None
-    folder = out / outcome.task.relative
-    fit_json = atomic_write_text(folder / "fit.json", outcome.fit_json)
-    report = atomic_write_text(folder / "report.html", outcome.report_html)
-    return str(fit_json.resolve()), str(report.resolve())
+    written = write_fit_outputs(outcome.outputs, out / outcome.task.relative)
+    return str(written.fit_json.resolve()), str(written.report.resolve())
 
 
 def _row(outcome: SessionOutcome, paths: tuple[str | None, str | None]) -> FitRow:
@@ -280,11 +283,14 @@ def run_batch(
     command: str = "calib batch",
     on_planned: Callable[[int, int], None] | None = None,
     on_done: Callable[[SessionOutcome], None] | None = None,
+    on_evaluation: Callable[[str, int], None] | None = None,
 ) -> BatchSummary:
     """Fit every session under ``root``; OUT/<relative folder>/{fit.json,report.html}, OUT/index.html.
 
     ``on_planned(to_run, skipped)`` is called once the unchanged sessions are known, and
     ``on_done(outcome)`` after each computed session. ``force`` recomputes unchanged ones.
+    ``on_evaluation(relative folder, nfev)`` is called after every model evaluation of a
+    session fitted in this process (one worker, no scheduler; workers elsewhere do not report).
     """
     if workers < 1:
         raise CalibError(f"--workers must be at least 1, found {workers}")
@@ -312,7 +318,7 @@ def run_batch(
         elif client is not None:
             outcomes = _dask(tasks, client)
         elif workers == 1 or len(tasks) == 1:
-            outcomes = _in_process(tasks)
+            outcomes = _in_process(tasks, on_evaluation)
         else:
             outcomes = _process_pool(tasks, min(workers, len(tasks)))
         for outcome in outcomes:

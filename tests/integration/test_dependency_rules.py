@@ -33,11 +33,6 @@ ALLOWED: Mapping[str, frozenset[str]] = {
     "reports": frozenset(),
     "calib": frozenset({"models", "ingest", "vision", "reports"}),
 }
-# The only edges known to break ALLOWED, for now: reports/ is rewritten on its own branch.
-PENDING = frozenset({
-    ("reports", "calib"),  # calib.result: the reports branch gives reports its own typed input
-    ("reports", "ingest"),  # reports/write.py uses ingest.atomic_file
-})  # fmt: skip
 PACKAGES = tuple(sorted(ALLOWED))
 
 
@@ -189,22 +184,21 @@ def _cycle_in(graph: Mapping[str, set[str]], part: set[str]) -> list[str]:
 
 
 def forbidden_edges(imports: list[Import]) -> list[str]:
-    """(a): each import along an edge that is not an allowed arrow (PENDING ones aside)."""
+    """(a): each import along an edge that is not an allowed arrow."""
     return [
         f"{imp}: {imp.edge[0]} may not import {imp.edge[1]}"
         for imp in imports
         if imp.edge[0] != imp.edge[1]
         and imp.edge[1] not in ALLOWED[imp.edge[0]]
-        and imp.edge not in PENDING
     ]
 
 
 def package_cycles(imports: list[Import]) -> list[list[str]]:
-    """(b): the imports along each cycle of the package graph (PENDING edges aside)."""
+    """(b): the imports along each cycle of the package graph."""
     graph: dict[str, set[str]] = {}
     first: dict[tuple[str, str], Import] = {}
     for imp in imports:
-        if imp.edge[0] != imp.edge[1] and imp.edge not in PENDING:
+        if imp.edge[0] != imp.edge[1]:
             graph.setdefault(imp.edge[0], set()).add(imp.edge[1])
             first.setdefault(imp.edge, imp)
     return [[str(first[edge]) for edge in pairwise(cycle)] for cycle in cycles(graph)]
@@ -244,11 +238,6 @@ def test_the_table_names_every_package_and_is_a_dag() -> None:
 def test_every_package_edge_is_an_allowed_arrow(imports: list[Import]) -> None:
     problems = forbidden_edges(imports)
     assert not problems, "imports against the dependency rules:\n" + "\n".join(problems)
-
-
-def test_pending_edges_still_exist(imports: list[Import]) -> None:
-    stale = PENDING - {imp.edge for imp in imports}
-    assert not stale, f"no longer imported, delete from PENDING: {sorted(stale)}"
 
 
 def test_the_package_graph_has_no_cycle(imports: list[Import]) -> None:
