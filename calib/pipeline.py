@@ -21,9 +21,10 @@ from calib.errors import CalibError
 from calib.fit import DEFAULT_OPTIONS, FitOptions, Progress, fit, start_residual
 from calib.parameter_map import ParameterMap
 from calib.problem import ExperimentData, Nuisance, Problem, Target
-from calib.result import FitResult, InputFile
+from calib.result import FitResult
 from calib.versions import software_versions
 from ingest.cleaning import CleanedRecording
+from ingest.manifest import MANIFEST_NAME
 from ingest.noise import estimate_noise_sigma, noise_problem
 from ingest.recording import Trace
 from ingest.session import ProtocolData, Session, load_session
@@ -34,7 +35,7 @@ from models.protocol import Protocol
 from models.registry import get_device
 
 SIGMA_ESTIMATED = "estimated from the data (MAD of second differences)"
-SIGMA_MANIFEST = "given in session.yaml"
+SIGMA_MANIFEST = f"given in {MANIFEST_NAME}"
 SIGMA_TRACE = "per-sample, from the recording"
 SIGMA_CLEANED = "measurement noise of the Kalman stage; its flagged samples left out"
 
@@ -332,7 +333,7 @@ def fit_sessions(
                 }
                 for label, factor in SENSITIVITY_RUNS
             }
-    inputs = tuple(InputFile(f.path, f.sha256) for s in [*sessions, *held_out] for f in s.inputs)
+    inputs = tuple(f for s in [*sessions, *held_out] for f in s.inputs)
     return dataclasses.replace(
         result, inputs=inputs, versions=software_versions(), command=command, cleaning=report
     )

@@ -15,6 +15,8 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ingest.hashing import InputFile
+
 SCHEMA_VERSION = 2  # 2: parameter origins, status not_identified
 READABLE_SCHEMAS = (1, 2)  # a version-1 file reads with origins inferred from its vary flags
 STATUSES = ("converged", "failed", "not_identified")
@@ -200,14 +202,6 @@ class NoiseSetting:
     @classmethod
     def from_dict(cls, d: Mapping[str, Any], where: str) -> NoiseSetting:
         return cls(_unnum(d["sigma"], f"{where}.sigma"), str(d["unit"]), str(d["method"]))
-
-
-@dataclass(frozen=True)
-class InputFile:
-    """A raw input file and its sha256 at the time of the fit."""
-
-    path: str
-    sha256: str
 
 
 Metrics = dict[str, dict[str, ChannelMetrics]]

@@ -3,9 +3,18 @@
 from __future__ import annotations
 
 import hashlib
+from dataclasses import dataclass
 from pathlib import Path
 
 _CHUNK_BYTES = 1 << 20  # 1 MiB: large recordings are hashed without loading them whole
+
+
+@dataclass(frozen=True)
+class InputFile:
+    """One file a result depends on: its resolved absolute path and SHA-256 (hex digest)."""
+
+    path: str
+    sha256: str
 
 
 def sha256_file(path: str | Path) -> str:

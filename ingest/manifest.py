@@ -41,11 +41,13 @@ from ingest.sensor_schema import (
 from ingest.yaml_loader import describe_yaml_error, load_yaml
 
 __all__ = [
-    "FORMAT_OPTIONS", "PROTOCOL_KINDS", "SUPPORTED_FORMATS", "SYNC_MODES", "TIME_FROM_FILE",
+    "FORMAT_OPTIONS", "MANIFEST_NAME", "PROTOCOL_KINDS", "SUPPORTED_FORMATS", "SYNC_MODES", "TIME_FROM_FILE",
     "BridgeSpec", "ChannelSpec", "Manifest", "ProtocolSpec", "ProtocolTime", "Sensor", "TareSpec",
     "TimeSpec", "load_manifest", "load_protocol_spec", "protocol_forms",
 ]  # fmt: skip
 
+MANIFEST_NAME = "session.yaml"
+"""The file name of a session's manifest inside its folder."""
 SYNC_MODES: tuple[str, ...] = ("auto", "start_time")
 
 SchemaT = TypeVar("SchemaT", bound=Schema)

@@ -19,8 +19,9 @@ import numpy as np
 
 from ingest.csv_file import Table, read_table_columns
 from ingest.errors import DataFormatError, ManifestError, TraceError
-from ingest.hashing import sha256_file
+from ingest.hashing import InputFile, sha256_file
 from ingest.manifest import (
+    MANIFEST_NAME,
     PROTOCOL_KINDS,
     Manifest,
     ProtocolSpec,
@@ -34,16 +35,6 @@ from ingest.sensors import SensorData, read_sensor
 from ingest.sync import sync_offsets
 from ingest.units import to_si
 from ingest.video_sensor import read_video_sensor
-
-MANIFEST_NAME = "session.yaml"
-
-
-@dataclass(frozen=True)
-class InputFile:
-    """One file a result depends on: its resolved absolute path and SHA-256."""
-
-    path: str
-    sha256: str
 
 
 def _frozen(values: np.ndarray) -> np.ndarray:
