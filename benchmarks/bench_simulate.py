@@ -68,7 +68,7 @@ def sma_wire_figures(seconds: float) -> dict[str, float]:
          "load": {"kind": "dead_weight", "mass_kg": LOAD_N / STANDARD_GRAVITY}},
         23.0,
     )  # fmt: skip
-    heating = {"drive": Protocol.steps("current", "A", [[0.0, CURRENT]])}
+    heating = {"drive": Protocol.steps("current", [[0.0, CURRENT]])}
     seed = device.seed_experiment()
     cycle_setup = device.setup(seed.geometry, seed.ambient_c)
 

@@ -92,8 +92,8 @@ def curve_experiment(
     """The curve as an experiment; samples are numbered (the files carry no time column)."""
     index = np.arange(curve.temperature.size, dtype=float)
     inputs = {
-        "temperature": Protocol("temperature", "degC", index, curve.temperature, "linear"),
-        "stress": Protocol.steps("stress", "Pa", [[0.0, curve.stress]]),
+        "temperature": Protocol("temperature", index, curve.temperature, "linear"),
+        "stress": Protocol.steps("stress", [[0.0, curve.stress]]),
     }
     try:
         sigma = np.full(index.size, estimate_noise_sigma(curve.strain))

@@ -37,7 +37,7 @@ def session(
     """
     geometry = {"wire": {"diameter_m": 2.54e-4, "length_m": 0.1}, "load": load}
     setup = DEVICE.setup(geometry, ambient_c)
-    inputs = {"drive": Protocol.steps("current", "A", steps)}
+    inputs = {"drive": Protocol.steps("current", steps)}
     truth = ParameterSet.from_specs(DEVICE.parameters).with_values(TRUTH)
     time = np.arange(0.0, duration, 0.05)
     sim = DEVICE.simulate(truth, inputs, time - time_offset, setup, max_step=GENERATOR_STEP)

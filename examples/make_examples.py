@@ -77,7 +77,7 @@ def simulate(manifest: dict, duration: float, rate_hz: float) -> tuple[np.ndarra
     device = SmaWire()
     setup = device.setup(manifest["geometry"], manifest["ambient_c"])
     p = manifest["protocol"]
-    protocol = Protocol.steps(p["kind"], p["unit"], p["steps"])
+    protocol = Protocol.steps(p["kind"], p["steps"])
     params = ParameterSet.from_specs(device.parameters).with_values(TRUTH)
     time = np.arange(0.0, duration, 1.0 / rate_hz)
     return time, device.simulate(params, {"drive": protocol}, time, setup, max_step=GENERATOR_STEP)

@@ -15,7 +15,9 @@ PROTOCOL_KINDS: dict[str, str] = {
     kind: CHANNELS[kind].unit
     for kind in ("current", "voltage", "duty", "temperature", "stress", "angle", "command")
 }
-"""Protocol kind -> SI unit its values are converted to."""
+"""Protocol kind -> SI unit its values are converted to (the channel's unit): the one table of
+the kinds a device input can be (models take the converted values as they are)."""
+ProtocolKind = Literal[tuple(PROTOCOL_KINDS)]  # type: ignore[valid-type]
 PROTOCOL_DECIMAL = "."
 """The decimal mark of a protocol file (it takes a delimiter, not a decimal option)."""
 
@@ -38,9 +40,7 @@ class ProtocolSpec(Schema):
     a file ``{kind, unit, file, column, time}``, a recorded channel ``{channel: temperature}``,
     or several named inputs ``{inputs: {NAME: <protocol>, ...}}``."""
 
-    kind: (
-        Literal["current", "voltage", "duty", "temperature", "stress", "angle", "command"] | None
-    ) = None
+    kind: ProtocolKind | None = None
     unit: Name | None = None
     steps: list[list[Number]] | None = None
     file: Name | None = None

@@ -1,6 +1,9 @@
 """Protocol: the input of a device over time (current, voltage, duty, temperature or stress).
 
-Values are in SI units (temperature in degC). Steps hold their value until the next break
+Values are in the SI unit of their kind (temperature in degC): a protocol read from a file or
+a manifest is converted where it is read (ingest, which declares the kinds and their units);
+calib hands the SI arrays over. Which kinds a device takes is declared by its ``InputSpec``
+and checked by ``models.base.check_inputs``. Steps hold their value until the next break
 point (zero-order hold); a sampled trace is interpolated linearly.
 """
 
@@ -13,47 +16,26 @@ import numpy as np
 
 from models.errors import ProtocolError
 
-PROTOCOL_UNITS: dict[str, str] = {
-    "current": "A",
-    "voltage": "V",
-    "duty": "1",
-    "temperature": "degC",
-    "stress": "Pa",
-    "angle": "rad",
-    "command": "1",
-}
-
 
 @dataclass(frozen=True)
 class Protocol:
-    """An input signal: its kind, SI unit, break points and how values between them are read.
+    """An input signal: its kind, break points and how values between them are read.
 
     Parameters
     ----------
-    kind : one of ``PROTOCOL_UNITS``.
-    unit : the SI unit of ``kind`` (conversions happen where the protocol is read).
+    kind : what the values are (``current``, ``voltage``, ``duty``, ...); the device's
+        ``InputSpec`` says which kinds it takes.
     time : break points [s], strictly increasing.
-    values : value from each break point on, in ``unit``.
+    values : value from each break point on, in the SI unit of ``kind`` (A, V, 1, degC, Pa, rad).
     interpolation : ``"hold"`` (steps) or ``"linear"`` (a sampled trace).
     """
 
     kind: str
-    unit: str
     time: np.ndarray
     values: np.ndarray
     interpolation: Literal["hold", "linear"] = "hold"
 
     def __post_init__(self) -> None:
-        expected = PROTOCOL_UNITS.get(self.kind)
-        if expected is None:
-            raise ProtocolError(
-                f"protocol kind '{self.kind}' is unknown; expected one of "
-                f"{', '.join(PROTOCOL_UNITS)}"
-            )
-        if self.unit != expected:
-            raise ProtocolError(
-                f"protocol '{self.kind}': unit must be '{expected}', found '{self.unit}'"
-            )
         if self.interpolation not in ("hold", "linear"):
             raise ProtocolError(
                 f"protocol '{self.kind}': interpolation must be 'hold' or 'linear', "
@@ -79,7 +61,7 @@ class Protocol:
         object.__setattr__(self, "values", values)
 
     @classmethod
-    def steps(cls, kind: str, unit: str, steps: list[list[float]] | np.ndarray) -> Protocol:
+    def steps(cls, kind: str, steps: list[list[float]] | np.ndarray) -> Protocol:
         """Piecewise-constant protocol from ``[[t0, v0], [t1, v1], ...]``."""
         array = np.asarray(steps, dtype=np.float64)
         if array.ndim != 2 or array.shape[1] != 2:
@@ -87,7 +69,7 @@ class Protocol:
                 f"protocol '{kind}': steps must be a list of [time, value] pairs, "
                 f"found shape {array.shape}"
             )
-        return cls(kind, unit, array[:, 0], array[:, 1], "hold")
+        return cls(kind, array[:, 0], array[:, 1], "hold")
 
     def value_at(self, t: np.ndarray | float) -> np.ndarray:
         """Input at times ``t``; before the first break point the first value holds."""

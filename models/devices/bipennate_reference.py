@@ -201,7 +201,7 @@ def benchmark_run(path: str, rtol: float = 1e-6, dt: float = 0.01) -> tuple[Simu
     experiment = device.seed_experiment()
     setup = device.setup(experiment.geometry, experiment.ambient_c)
     params = ParameterSet.from_specs(device.parameters)
-    inputs = {"current": Protocol.steps("current", "A", BENCHMARK_PROTOCOL)}
+    inputs = {"current": Protocol.steps("current", BENCHMARK_PROTOCOL)}
     time = np.arange(0.0, BENCHMARK_T_END + 0.5 * dt, dt)
     if path not in ("fast", "reference"):
         raise ValueError(f"benchmark path: expected 'fast' or 'reference', found {path!r}")

@@ -197,7 +197,7 @@ class BipennateRotary:
         return Experiment(
             description="seed 001 rig, 16 springs (4 x 4), 4 A per spring for 10 s: "
             "blocked force, free rotation against 5 N, torque F_blocked l(theta_free)",
-            inputs={"current": Protocol.steps("current", "A", [[0.0, 4.0], [HEADLINE_TIME, 0.0]])},
+            inputs={"current": Protocol.steps("current", [[0.0, 4.0], [HEADLINE_TIME, 0.0]])},
             geometry=dict(SEED001_GEOMETRY),
             ambient_c=25.0,  # T_inf, SEED_NOTES B 1.2 (ASSUMED)
             t_end=HEADLINE_TIME,

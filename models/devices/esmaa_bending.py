@@ -265,8 +265,8 @@ class EsmaaBending:
             description="actuating wire w1 at duty 0.141 (steady 85 degC) for 20 s, then air "
             "cooling; restoring wire w2 off",
             inputs={
-                "duty_1": Protocol.steps("duty", "1", [[0.0, 0.141], [20.0, 0.0]]),
-                "duty_2": Protocol.steps("duty", "1", [[0.0, 0.0]]),
+                "duty_1": Protocol.steps("duty", [[0.0, 0.141], [20.0, 0.0]]),
+                "duty_2": Protocol.steps("duty", [[0.0, 0.0]]),
             },
             geometry={"wire_modulus": "martensite"},
             ambient_c=AMBIENT_C,

@@ -325,12 +325,11 @@ class Isobaric:
             inputs={
                 "temperature": Protocol(
                     "temperature",
-                    "degC",
                     np.array([0.0, 100.0, 200.0]),
                     np.array([20.0, 120.0, 20.0]),
                     "linear",
                 ),
-                "stress": Protocol.steps("stress", "Pa", [[0.0, 100e6]]),
+                "stress": Protocol.steps("stress", [[0.0, 100e6]]),
             },  # fmt: skip
             geometry={"kinetics": "liang_rogers"},
             ambient_c=20.0,

@@ -299,10 +299,10 @@ class KneeOrthosis:
             "at its free length; "
             "3.0 A through A from 1 s to 61 s, then cooling; motor at 24 V, clutch disengaged",
             inputs={
-                "current_a": steps("current", "A", [[0.0, 0.0], [1.0, 3.0], [61.0, 0.0]]),
-                "current_b": steps("current", "A", [[0.0, 0.0]]),
-                "motor_voltage": steps("voltage", "V", [[0.0, seed004.VOLTAGE]]),
-                "clutch": steps("command", "1", [[0.0, 0.0]]),
+                "current_a": steps("current", [[0.0, 0.0], [1.0, 3.0], [61.0, 0.0]]),
+                "current_b": steps("current", [[0.0, 0.0]]),
+                "motor_voltage": steps("voltage", [[0.0, seed004.VOLTAGE]]),
+                "clutch": steps("command", [[0.0, 0.0]]),
             },
             geometry={
                 "spring": dict(seed004.SPRING_GEOMETRY),

@@ -152,11 +152,7 @@ class OrigamiMuscle:
             "bending plane at azimuth 0",
             inputs={
                 "bend": Protocol(
-                    "angle",
-                    "rad",
-                    np.arange(5.0),
-                    np.array([0.0, quarter, 0.0, quarter, 0.0]),
-                    "linear",
+                    "angle", np.arange(5.0), np.array([0.0, quarter, 0.0, quarter, 0.0]), "linear"
                 )  # fmt: skip
             },
             geometry={"n_modules": MODULES, "azimuth_rad": 0.0, "cable_model": "euler"},

@@ -197,7 +197,7 @@ class SmaWire:
         return Experiment(
             description="Flexinol 0.010 in wire, 100 mm, bias spring 1000 N/m at 3 N preload; "
             "0.65 A from 1 s to 9 s, then cooling",
-            inputs={"drive": Protocol.steps("current", "A", [[0.0, 0.0], [1.0, 0.65], [9.0, 0.0]])},
+            inputs={"drive": Protocol.steps("current", [[0.0, 0.0], [1.0, 0.65], [9.0, 0.0]])},
             geometry={
                 "wire": {"diameter_m": 2.54e-4, "length_m": 0.10},
                 "load": {"kind": "bias_spring", "stiffness_n_per_m": 1000.0, "preload_n": 3.0},

@@ -192,7 +192,7 @@ class SnakeWire:
 
     def seed_experiment(self) -> Experiment:
         """6 V on both wires from 0 to 20 s, then off to 50 s; K = 110 N m/rad, L_w = 0.7 m."""
-        pulse = Protocol.steps("voltage", "V", [[0.0, 6.0], [PULSE_END, 0.0]])
+        pulse = Protocol.steps("voltage", [[0.0, 6.0], [PULSE_END, 0.0]])
         return Experiment(
             description="seed 000 Fig. 7: 6 V on both wires 0-20 s, then cooling to 50 s; "
             "K = 110 N m/rad, L_w = 0.7 m, r_w = 0.25 mm",

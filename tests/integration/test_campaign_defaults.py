@@ -35,8 +35,8 @@ def write_session(root: Path, mpa: int, rng: np.random.Generator) -> Path:
     time = np.arange(0.0, 220.0, 0.5)
     temperature = 30.0 + 110.0 * (1.0 - np.abs(time - 110.0) / 110.0)  # 30 -> 140 -> 30 degC
     inputs = {
-        "temperature": Protocol("temperature", "degC", time, temperature, "linear"),
-        "stress": Protocol.steps("stress", "Pa", [[0.0, mpa * 1e6]]),
+        "temperature": Protocol("temperature", time, temperature, "linear"),
+        "stress": Protocol.steps("stress", [[0.0, mpa * 1e6]]),
     }
     truth = ParameterSet.from_specs(DEVICE.parameters).with_values(TRUTH)
     strain = DEVICE.simulate(truth, inputs, time, DEVICE.setup({}, 23.0))["strain"]

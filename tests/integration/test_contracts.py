@@ -3,14 +3,8 @@
 from __future__ import annotations
 
 from ingest.channels import CHANNELS
-from ingest.manifest import PROTOCOL_KINDS
-from models.protocol import PROTOCOL_UNITS
+from ingest.protocol_schema import PROTOCOL_KINDS
 from models.registry import DEVICES
-
-
-def test_protocol_kinds_agree_with_the_manifest_and_the_channel_units() -> None:
-    assert PROTOCOL_KINDS == PROTOCOL_UNITS
-    assert all(CHANNELS[kind].unit == unit for kind, unit in PROTOCOL_UNITS.items())
 
 
 def test_every_device_output_is_a_channel_with_its_unit() -> None:
@@ -23,9 +17,10 @@ def test_every_device_output_is_a_channel_with_its_unit() -> None:
 
 
 def test_every_device_input_kind_is_a_protocol_kind() -> None:
+    # ingest reads and converts exactly these kinds: a device taking another could never be driven
     for device in DEVICES.values():
         for spec in device.inputs:
-            assert set(spec.kinds) <= set(PROTOCOL_UNITS), f"{device.name}: input '{spec.name}'"
+            assert set(spec.kinds) <= set(PROTOCOL_KINDS), f"{device.name}: input '{spec.name}'"
 
 
 # DESIGN.md, "Parameter names (shared by every device, so one material can be fitted across rigs)"

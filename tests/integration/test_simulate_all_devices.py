@@ -9,6 +9,7 @@ import pytest
 import yaml
 
 from calib.cli import main
+from ingest.protocol_schema import PROTOCOL_KINDS
 from models.protocol import Protocol
 from models.registry import DEVICES
 
@@ -18,15 +19,17 @@ T_END, DT = 6.0, 0.1  # s
 
 
 def protocol_entry(protocol: Protocol, folder: Path, name: str) -> dict:
-    """A protocol YAML entry: steps for a held protocol, a CSV column for a sampled one."""
+    """A protocol YAML entry: steps for a held protocol, a CSV column for a sampled one, in the
+    SI unit of the kind (which a model's protocol is in)."""
+    unit = PROTOCOL_KINDS[protocol.kind]
     if protocol.interpolation == "hold":
         steps = [[float(t), float(v)] for t, v in zip(protocol.time, protocol.values, strict=True)]
-        return {"kind": protocol.kind, "unit": protocol.unit, "steps": steps}
+        return {"kind": protocol.kind, "unit": unit, "steps": steps}
     path = folder / f"{name}.csv"
     pairs = zip(protocol.time.tolist(), protocol.values.tolist(), strict=True)
     rows = "\n".join(f"{t!r},{v!r}" for t, v in pairs)
     path.write_text("t_s,value\n" + rows + "\n")
-    return {"kind": protocol.kind, "unit": protocol.unit, "file": path.name, "column": "value",
+    return {"kind": protocol.kind, "unit": unit, "file": path.name, "column": "value",
             "time": {"column": "t_s", "unit": "s"}}  # fmt: skip
 
 

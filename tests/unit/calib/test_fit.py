@@ -20,7 +20,7 @@ GEOMETRY = {
     "wire": {"diameter_m": 2.54e-4, "length_m": 0.1},
     "load": {"kind": "blocked", "preload_n": 2.0},
 }
-HEATING = Protocol.steps("current", "A", [[0.0, 0.0], [1.0, 0.65], [9.0, 0.0]])
+HEATING = Protocol.steps("current", [[0.0, 0.0], [1.0, 0.65], [9.0, 0.0]])
 
 
 def blocked_problem(
@@ -86,7 +86,7 @@ def test_starting_values_the_model_refuses_are_bad_input(rng: np.random.Generato
 
 def test_parameters_the_data_cannot_see_give_a_warning(rng: np.random.Generator) -> None:
     # a heating-only record never reaches the cooling window: Ms has no effect
-    heating_only = Protocol.steps("current", "A", [[0.0, 0.0], [1.0, 0.65]])
+    heating_only = Protocol.steps("current", [[0.0, 0.0], [1.0, 0.65]])
     result = fit(blocked_problem(rng, ("Ms", "h"), heating_only)).result
     assert result.status == "not_identified" and "Ms do(es) not change" in result.message
     assert result.method_info["identification"]["insensitive"] == ["Ms"]

@@ -173,7 +173,7 @@ def test_a_flat_prediction_is_a_failed_fit_not_a_converged_one(rng: np.random.Ge
     # the model is told no current flowed (a wrong protocol): it predicts a constant, and the
     # only free quantity, the displacement offset, settles at the mean of the stroke (R^2 = 0)
     (recorded,) = [session(rng, "dw", DEAD_WEIGHT, ("displacement",), duration=15.0)]
-    no_current = {"drive": Protocol.steps("current", "A", [[0.0, 0.0]])}
+    no_current = {"drive": Protocol.steps("current", [[0.0, 0.0]])}
     wrong = dataclasses.replace(recorded, inputs=no_current)
     offset = Nuisance("offset.displacement", "m", -1.0, 1.0)
     result = fit(problem([wrong], (), (offset,))).result

@@ -115,7 +115,7 @@ def test_steady_temperature_without_transformation() -> None:
     sim = run(
         "blocked",
         p,
-        {"current": Protocol.steps("current", "A", [[0.0, 2.0]])},
+        {"current": Protocol.steps("current", [[0.0, 2.0]])},
         np.linspace(0, 40, 81),
     )
     d = p["wire_diameter"]
@@ -135,7 +135,7 @@ def _agree(fast: Simulation, reference: Simulation) -> None:
 
 def test_fast_path_agrees_with_the_lsoda_reference_over_heating_and_cooling() -> None:
     # second implementation: the rate form of eq 13 under LSODA (models.devices.bipennate_reference)
-    inputs = {"current": Protocol.steps("current", "A", [[0.0, 4.0], [10.0, 0.0]])}
+    inputs = {"current": Protocol.steps("current", [[0.0, 4.0], [10.0, 0.0]])}
     time = np.arange(0.0, 30.0 + 0.005, 0.02)
     setup = DEVICE.setup(SEED.geometry, SEED.ambient_c)
     fast = DEVICE.simulate(defaults(), inputs, time, setup)
@@ -152,7 +152,7 @@ def test_fast_path_agrees_with_the_lsoda_reference_over_heating_and_cooling() ->
 )
 def test_partial_cycles_are_minor_loops_that_both_paths_agree_on(test: str, steps: list) -> None:
     # pulses that reverse inside the windows: each reversal continues from its turning point
-    inputs = {"current": Protocol.steps("current", "A", steps)}
+    inputs = {"current": Protocol.steps("current", steps)}
     time = np.arange(0.0, 12.0 + 0.005, 0.01)
     setup = DEVICE.setup({**SEED.geometry, "test": test}, SEED.ambient_c)
     fast = DEVICE.simulate(defaults(), inputs, time, setup)
@@ -172,7 +172,7 @@ def test_repeated_partial_cycles_settle_on_a_closed_minor_loop() -> None:
         steps += [[t, 0.0], [t + 0.8, 4.0]]
         t += 2.0
     time = np.arange(0.0, t + 0.005, 0.01)
-    sim = run("blocked", inputs={"current": Protocol.steps("current", "A", steps)}, time=time)
+    sim = run("blocked", inputs={"current": Protocol.steps("current", steps)}, time=time)
     xi = sim["martensite_fraction"]
     assert np.all((xi >= 0.0) & (xi <= 1.0))
     turns = xi[np.searchsorted(time, [step[0] for step in steps[1:]])]  # ends of each phase
@@ -254,6 +254,6 @@ def test_a_cam_shorter_than_the_stroke_is_refused() -> None:
 
 
 def test_only_a_current_protocol_drives_it() -> None:
-    volts = {"current": Protocol.steps("voltage", "V", [[0.0, 1.0]])}
+    volts = {"current": Protocol.steps("voltage", [[0.0, 1.0]])}
     with pytest.raises(ProtocolError, match="input 'current' must be a current protocol"):
         run(inputs=volts)

@@ -99,11 +99,11 @@ def test_random_paths_stay_bounded(rng: np.random.Generator) -> None:
 def run_isobaric(sigma: float, low: float, high: float, time: np.ndarray) -> tuple:
     device = Isobaric()
     p = ParameterSet.from_specs(device.parameters).with_values(B)
-    temperature = Protocol("temperature", "degC", np.array([0.0, 100.0, 200.0]),
+    temperature = Protocol("temperature", np.array([0.0, 100.0, 200.0]),
                            np.array([low, high, low]), "linear")  # fmt: skip
     sim = device.simulate(
         p,
-        {"temperature": temperature, "stress": Protocol.steps("stress", "Pa", [[0.0, sigma]])},
+        {"temperature": temperature, "stress": Protocol.steps("stress", [[0.0, sigma]])},
         time,
         device.setup({"kinetics": "brinson"}, 20.0),
     )

@@ -42,7 +42,7 @@ TS, KP = PPLUS["Ts"], PPLUS["Kp"]
 
 
 def duties(d1: list, d2: list) -> dict[str, Protocol]:
-    return {"duty_1": Protocol.steps("duty", "1", d1), "duty_2": Protocol.steps("duty", "1", d2)}
+    return {"duty_1": Protocol.steps("duty", d1), "duty_2": Protocol.steps("duty", d2)}
 
 
 def run_open(inputs, time, max_step: float = DEFAULT_MAX_STEP, params=PARAMS):
@@ -133,8 +133,8 @@ def test_held_duties_do_not_depend_on_the_step() -> None:
 
 
 def test_halving_the_step_of_a_duty_ramp_changes_little() -> None:
-    ramp = Protocol("duty", "1", np.array([0.0, 10.0]), np.array([0.0, 0.2]), "linear")
-    inputs = {"duty_1": ramp, "duty_2": Protocol.steps("duty", "1", [[0.0, 0.0]])}
+    ramp = Protocol("duty", np.array([0.0, 10.0]), np.array([0.0, 0.2]), "linear")
+    inputs = {"duty_1": ramp, "duty_2": Protocol.steps("duty", [[0.0, 0.0]])}
     time = np.linspace(0.0, 10.0, 101)
     coarse, fine = run_open(inputs, time), run_open(inputs, time, DEFAULT_MAX_STEP / 2)
     for channel in ("temperature_1", "martensite_fraction_1", "curvature"):
@@ -206,7 +206,7 @@ def test_bad_duty_setup_and_reference_raise() -> None:
     with pytest.raises(SetupError, match="geometry.curvature_reference"):
         CLOSED.setup({"curvature_reference": [0.0, 1.0]}, AMBIENT_C)
     with pytest.raises(ProtocolError, match="'duty_1' is missing"):
-        OPEN.simulate(PARAMS, {"duty_2": Protocol.steps("duty", "1", [[0.0, 0.0]])},
+        OPEN.simulate(PARAMS, {"duty_2": Protocol.steps("duty", [[0.0, 0.0]])},
                       np.array([0.0, 1.0]), OPEN.setup({}, AMBIENT_C))  # fmt: skip
 
 

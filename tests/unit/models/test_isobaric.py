@@ -29,7 +29,7 @@ def params(values: dict[str, float] | None = None) -> ParameterSet:
 
 
 def linear_path(times: list[float], temperatures: list[float]) -> Protocol:
-    return Protocol("temperature", "degC", np.array(times), np.array(temperatures), "linear")
+    return Protocol("temperature", np.array(times), np.array(temperatures), "linear")
 
 
 def run(
@@ -40,7 +40,7 @@ def run(
     kinetics: str = "liang_rogers",
     **setup: str,
 ) -> Simulation:
-    stress = stress or Protocol.steps("stress", "Pa", [[0.0, SIGMA]])
+    stress = stress or Protocol.steps("stress", [[0.0, SIGMA]])
     return DEVICE.simulate(
         p or params(),
         {"temperature": temperature, "stress": stress},
@@ -141,7 +141,7 @@ def test_partial_cycles_form_minor_loops_from_their_turning_points(kinetics: str
 
 def test_stress_step_moves_the_strain_elastically_while_martensitic() -> None:
     p = params()
-    stress = Protocol.steps("stress", "Pa", [[0.0, 100e6], [10.0, 200e6]])
+    stress = Protocol.steps("stress", [[0.0, 100e6], [10.0, 200e6]])
     sim = run(linear_path([0.0, 20.0], [20.0, 21.0]), np.array([9.0, 10.0]), p, stress)
     assert np.all(sim["martensite_fraction"] == 1.0)
     assert np.diff(sim["strain"])[0] == pytest.approx(100e6 / p["Em"], rel=IDENTITY_RTOL)
@@ -194,7 +194,7 @@ def test_setup_and_parameter_errors_name_the_key() -> None:
         DEVICE.simulate(
             params(),
             {"temperature": linear_path([0.0, 1.0], [20.0, 21.0]),
-             "stress": Protocol.steps("current", "A", [[0.0, 1.0]])},
+             "stress": Protocol.steps("current", [[0.0, 1.0]])},
             np.array([1.0]),
             DEVICE.setup({}, 20.0),
         )  # fmt: skip
@@ -302,7 +302,7 @@ def test_brinson_from_austenite_cools_into_fully_detwinned_martensite() -> None:
     p = params()
     sigma = 200e6  # above sigma_f^cr: cooling gives detwinned martensite only
     assert sigma > p["sigma_f_cr"]
-    stress = Protocol.steps("stress", "Pa", [[0.0, sigma]])
+    stress = Protocol.steps("stress", [[0.0, sigma]])
     sim = run(linear_path([0.0, 100.0], [120.0, 0.0]), np.array([0.0, 100.0]), p, stress,
               kinetics="brinson")  # fmt: skip
     assert sim.info["start"] == "austenite"
@@ -334,7 +334,7 @@ def test_the_saturating_transformation_strain_follows_lagoudas_form() -> None:
 def test_the_recovered_strain_grows_with_stress_as_h_sigma(sigma: float) -> None:
     p = params({"H_sat": 0.05, "k_H": 1.2e-8})
     a_f = p["Af"] + sigma / p["CA"]
-    stress = Protocol.steps("stress", "Pa", [[0.0, sigma]])
+    stress = Protocol.steps("stress", [[0.0, sigma]])
     sim = run(linear_path([0.0, 100.0], [p["Mf"] - 30.0, a_f + 10.0]), np.array([0.0, 100.0]),
               p, stress, transformation_strain="saturating")  # fmt: skip
     h = 0.05 * (1.0 - math.exp(-1.2e-8 * sigma))

@@ -42,10 +42,10 @@ def seed_run(params: ParameterSet | None = None, max_step: float = DEFAULT_MAX_S
 
 def inputs(current_a=None, current_b=None, voltage=None, clutch=None) -> dict[str, Protocol]:
     return {
-        "current_a": current_a or STEPS("current", "A", [[0.0, 0.0]]),
-        "current_b": current_b or STEPS("current", "A", [[0.0, 0.0]]),
-        "motor_voltage": voltage or STEPS("voltage", "V", [[0.0, 0.0]]),
-        "clutch": clutch or STEPS("command", "1", [[0.0, 0.0]]),
+        "current_a": current_a or STEPS("current", [[0.0, 0.0]]),
+        "current_b": current_b or STEPS("current", [[0.0, 0.0]]),
+        "motor_voltage": voltage or STEPS("voltage", [[0.0, 0.0]]),
+        "clutch": clutch or STEPS("command", [[0.0, 0.0]]),
     }
 
 
@@ -72,7 +72,7 @@ def test_disengaged_pulley_balances_the_two_springs() -> None:
 
 def test_heating_b_instead_turns_the_pulley_the_other_way() -> None:
     params = defaults()
-    heat_b = STEPS("current", "A", [[0.0, 0.0], [1.0, 3.0]])
+    heat_b = STEPS("current", [[0.0, 0.0], [1.0, 3.0]])
     sim = DEVICE.simulate(params, inputs(current_b=heat_b), np.linspace(0, 60, 61), SETUP)
     assert sim["martensite_fraction_b"][-1] == 0.0 and sim["martensite_fraction_a"][-1] == 1.0
     k_a, k_m = spring_rate(params["Ga"], SETUP.spring), spring_rate(params["Gm"], SETUP.spring)
@@ -117,8 +117,8 @@ def test_engaged_clutch_agrees_with_radau() -> None:
     # second implementation: (i, w, theta) as one ODE, springs cold (K = K_M), tension-only belt
     params = defaults().with_values({"K_f": 0.01})
     pieces = [(0.0, 0.4, 0.5), (0.4, 0.8, -0.3), (0.8, 1.5, 0.0)]  # (t0, t1, volts)
-    volts = STEPS("voltage", "V", [[t0, u] for t0, _, u in pieces])
-    clutch = STEPS("command", "1", [[0.0, 1.0]])
+    volts = STEPS("voltage", [[t0, u] for t0, _, u in pieces])
+    clutch = STEPS("command", [[0.0, 1.0]])
     time = np.linspace(0.0, 1.5, 301)
     sim = DEVICE.simulate(params, inputs(voltage=volts, clutch=clutch), time, SETUP)
 
@@ -152,8 +152,8 @@ def test_engaged_clutch_agrees_with_radau() -> None:
 
 
 def test_disengaging_returns_the_pulley_to_its_balance() -> None:
-    volts = STEPS("voltage", "V", [[0.0, 1.0]])
-    clutch = STEPS("command", "1", [[0.0, 1.0], [0.5, 0.0]])
+    volts = STEPS("voltage", [[0.0, 1.0]])
+    clutch = STEPS("command", [[0.0, 1.0], [0.5, 0.0]])
     sim = DEVICE.simulate(
         defaults(), inputs(voltage=volts, clutch=clutch), np.linspace(0, 1, 11), SETUP
     )
@@ -163,7 +163,7 @@ def test_disengaging_returns_the_pulley_to_its_balance() -> None:
 
 def test_fractions_stay_in_0_1_under_random_currents(rng: np.random.Generator) -> None:
     starts = np.arange(0.0, 300.0, 10.0)
-    currents = [STEPS("current", "A", np.column_stack([starts, rng.uniform(0, 4.5, starts.size)]))
+    currents = [STEPS("current", np.column_stack([starts, rng.uniform(0, 4.5, starts.size)]))
                 for _ in range(2)]  # fmt: skip
     sim = DEVICE.simulate(defaults(), inputs(*currents), np.linspace(0, 300, 601), SETUP)
     for name in ("martensite_fraction_a", "martensite_fraction_b"):
@@ -173,10 +173,10 @@ def test_fractions_stay_in_0_1_under_random_currents(rng: np.random.Generator) -
 
 
 def test_a_clutch_command_must_be_0_or_1() -> None:
-    clutch = STEPS("command", "1", [[0.0, 0.0], [1.0, 0.5]])
+    clutch = STEPS("command", [[0.0, 0.0], [1.0, 0.5]])
     with pytest.raises(ProtocolError, match="input 'clutch' must be 0 or 1, found 0.5"):
         DEVICE.simulate(defaults(), inputs(clutch=clutch), np.linspace(0, 2, 3), SETUP)
-    wrong = dict(inputs(), motor_voltage=STEPS("current", "A", [[0.0, 1.0]]))
+    wrong = dict(inputs(), motor_voltage=STEPS("current", [[0.0, 1.0]]))
     with pytest.raises(ProtocolError, match="input 'motor_voltage' must be a voltage protocol"):
         DEVICE.simulate(defaults(), wrong, np.linspace(0, 2, 3), SETUP)
 

@@ -62,7 +62,7 @@ def test_partial_cycle_stays_bounded_and_continues_from_its_turning_point() -> N
     )
     # 0.49 A settles inside the heating window; then cool; then heat fully
     protocol = Protocol.steps(
-        "current", "A", [[0.0, 0.0], [0.5, 0.49], [30.0, 0.0], [60.0, 0.7], [80.0, 0.0]]
+        "current", [[0.0, 0.0], [0.5, 0.49], [30.0, 0.0], [60.0, 0.7], [80.0, 0.0]]
     )
     time = np.arange(0.0, 100.0, 0.01)
     sim = device.simulate(p, {"drive": protocol}, time, setup)

@@ -31,7 +31,7 @@ def run(bend: Protocol, time: np.ndarray, geometry: dict | None = None):
 
 
 def ramp(values: list[float]) -> Protocol:
-    return Protocol("angle", "rad", np.arange(float(len(values))), np.array(values), "linear")
+    return Protocol("angle", np.arange(float(len(values))), np.array(values), "linear")
 
 
 def test_stroke_and_force_at_90_degrees() -> None:
@@ -71,7 +71,7 @@ def test_cyclic_run_shakes_down_to_the_stabilised_peak() -> None:
 
 def test_held_steps_between_output_times_are_followed_exactly() -> None:
     # break points at 0.3 and 0.7 s fall between coarse outputs; the jumps are monotone branches
-    steps = Protocol.steps("angle", "rad", [[0.0, 0.2], [0.3, 1.4], [0.7, -0.5], [1.3, 0.9]])
+    steps = Protocol.steps("angle", [[0.0, 0.2], [0.3, 1.4], [0.7, -0.5], [1.3, 0.9]])
     coarse_t = np.array([0.0, 0.5, 1.0, 1.5, 2.0])
     coarse, fine = run(steps, coarse_t), run(steps, np.linspace(0.0, 2.0, 401))
     for channel in ("force", "displacement", "cable_length_2"):
@@ -100,4 +100,4 @@ def test_bad_geometry_names_the_key(geometry: dict, key: str) -> None:
 
 def test_wrong_input_kind_is_rejected() -> None:
     with pytest.raises(ProtocolError, match="'bend' must be a angle"):
-        run(Protocol.steps("current", "A", [[0.0, 1.0]]), np.array([0.0, 1.0]))
+        run(Protocol.steps("current", [[0.0, 1.0]]), np.array([0.0, 1.0]))

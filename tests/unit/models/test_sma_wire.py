@@ -19,7 +19,7 @@ CLOSURE_RTOL = 1e-9  # algebraic identities of the load closure: rounding only
 
 DEVICE = SmaWire()
 WIRE = {"diameter_m": 2.54e-4, "length_m": 0.10}
-CYCLE = Protocol.steps("current", "A", [[0, 0], [1, 0.65], [9, 0], [16, 0.56], [21.5, 0]])
+CYCLE = Protocol.steps("current", [[0, 0], [1, 0.65], [9, 0], [16, 0.56], [21.5, 0]])
 LOADS = {
     "bias_spring": {"kind": "bias_spring", "stiffness_n_per_m": 1000.0, "preload_n": 3.0},
     "blocked": {"kind": "blocked", "preload_n": 2.0},
@@ -62,7 +62,7 @@ def test_heating_agrees_with_the_rate_form_under_lsoda() -> None:
         {"wire": WIRE, "load": {"kind": "dead_weight", "mass_kg": 3.0 / STANDARD_GRAVITY}}, 23.0
     )
     sim = DEVICE.simulate(
-        defaults(), {"drive": Protocol.steps("current", "A", [[0.0, 0.6]])}, time, setup
+        defaults(), {"drive": Protocol.steps("current", [[0.0, 0.6]])}, time, setup
     )
     assert xi_ref[-1] < 0.01, "the run must cross the whole window"
     np.testing.assert_allclose(sim["temperature"], T_ref, atol=RATE_FORM_ATOL_K)
@@ -131,7 +131,7 @@ def test_bad_setups_name_the_key(geometry: dict, message: str) -> None:
 
 def test_a_temperature_protocol_is_refused() -> None:
     setup = DEVICE.setup({"wire": WIRE, "load": LOADS["blocked"]}, 23.0)
-    heat = Protocol.steps("temperature", "degC", [[0, 80.0]])
+    heat = Protocol.steps("temperature", [[0, 80.0]])
     with pytest.raises(ProtocolError, match="input 'drive' must be a current or voltage protocol"):
         DEVICE.simulate(defaults(), {"drive": heat}, np.arange(3.0), setup)
     with pytest.raises(ProtocolError, match="unknown input 'current'; inputs: drive"):
@@ -152,7 +152,7 @@ def test_energy_balance_over_a_cycle() -> None:
     p = defaults()
     setup = DEVICE.setup({"wire": WIRE, "load": LOADS["bias_spring"]}, 23.0)
     time = np.arange(0.0, 60.0, 0.01)
-    drive = Protocol.steps("current", "A", [[0.0, 0.0], [1.0, 0.7], [9.0, 0.0]])
+    drive = Protocol.steps("current", [[0.0, 0.0], [1.0, 0.7], [9.0, 0.0]])
     sim = DEVICE.simulate(p, {"drive": drive}, time, setup, DEFAULT_MAX_STEP / 4)
     assert sim["martensite_fraction"].min() < 0.01, "the cycle must cross the whole window"
     d, length = WIRE["diameter_m"], WIRE["length_m"]

@@ -66,7 +66,7 @@ def run(
 ) -> Simulation:
     """Both wires at ``voltage`` from 0 to ``pulse_end`` s, then off (SEED_NOTES A 1.2)."""
     p = ParameterSet.from_specs(DEVICE.parameters).with_values(values or {})
-    pulse = Protocol.steps("voltage", "V", [[0.0, voltage], [pulse_end, 0.0]])
+    pulse = Protocol.steps("voltage", [[0.0, voltage], [pulse_end, 0.0]])
     setup = DEVICE.setup(geometry(length, stiffness, kinetics), 23.0)
     return DEVICE.simulate(p, {"wire_1": pulse, "wire_2": pulse}, time, setup, max_step)
 
