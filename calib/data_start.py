@@ -31,6 +31,7 @@ from calib.tangent_method import (
     tangent_temperatures,
 )
 from models.errors import SimulationError
+from models.material import ORDERINGS
 from models.parameters import ParameterSet
 
 TEMPERATURES = ("As", "Af", "Ms", "Mf")
@@ -39,6 +40,8 @@ DEFORMATION_CHANNELS = ("strain", "displacement")
 DISTINCT_STRESS_SPREAD = (
     0.2  # stress levels 20 % apart (of the largest) make a C-C line worth fitting
 )
+# the orderings among the transformation temperatures (As < Af, Mf < Ms) a data start must keep
+TEMPERATURE_ORDERINGS = tuple(pair for pair in ORDERINGS if set(pair) <= set(TEMPERATURES))
 USER_ORIGINS = ("file", "command line")  # values the user gave: a data start never replaces them
 
 
@@ -184,7 +187,7 @@ def tangent_start(problem: Problem) -> DataStart:
             )
             continue
         values[name] = value
-    for lo, hi in (("As", "Af"), ("Mf", "Ms")):
+    for lo, hi in TEMPERATURE_ORDERINGS:
         a, b = values.get(lo, params.get(lo)), values.get(hi, params.get(hi))
         if a is not None and b is not None and not a < b:
             notes.append(f"{lo}, {hi}: the data give {lo} >= {hi}; both starts are left out")

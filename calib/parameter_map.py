@@ -30,12 +30,9 @@ import numpy as np
 
 from calib.problem import Nuisance, Problem
 from models.errors import ParameterError
+from models.material import ORDERINGS
 from models.parameters import Parameter, ParameterSet
 
-# (lower, upper) pairs that physics orders, by the shared parameter names of DESIGN.md
-ORDERINGS: tuple[tuple[str, str], ...] = (
-    ("As", "Af"), ("Mf", "Ms"), ("Gm", "Ga"), ("Em", "Ea"), ("sigma_s_cr", "sigma_f_cr"),
-)  # fmt: skip
 GAP_FRACTION = 1e-9  # smallest hi - lo, relative to the pair's largest finite bound (keeps it > 0)
 
 

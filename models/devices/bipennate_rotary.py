@@ -44,6 +44,7 @@ from models.devices.bipennate_setup import (
 from models.elements.cam_follower import lever_arm
 from models.errors import SimulationError
 from models.grid import integration_grid
+from models.material import ParamRow, parameter_specs, shared, shared_rows
 from models.parameter_sets.seed001 import SEED001, SEED001_GEOMETRY
 from models.parameters import ParameterSet, ParamSpec
 from models.protocol import Protocol
@@ -54,34 +55,22 @@ HEADLINE_TIME = 10.0  # s, the end of the paper's 4 A pulse
 SEED = "seed 001 (SEED_NOTES B 1.4)"
 
 _DECLARED = [
-    # name, unit, lower, upper, description
-    ("As", "degC", -50.0, 250.0, "austenite start temperature at zero stress"),
-    ("Af", "degC", -50.0, 250.0, "austenite finish temperature at zero stress"),
-    ("Ms", "degC", -50.0, 250.0, "martensite start temperature at zero stress"),
-    ("Mf", "degC", -50.0, 250.0, "martensite finish temperature at zero stress"),
-    ("CA", "Pa/degC", 1e5, 1e8, "tensile stress influence on A_s, A_f (shear: CA/sqrt 3)"),
-    ("CM", "Pa/degC", 1e5, 1e8, "tensile stress influence on M_s, M_f (shear: CM/sqrt 3)"),
-    ("Ga", "Pa", 1e9, 1e11, "shear modulus of austenite"),
-    ("Gm", "Pa", 1e9, 1e11, "shear modulus of martensite"),
-    ("gamma_L", "1", 1e-4, 0.2, "maximum recoverable shear strain (sqrt 3 eps_L)"),
-    ("Theta", "Pa/degC", -5e6, 5e6, "tensile thermoelastic coefficient (eq 10: Theta/sqrt 3)"),
-    ("h", "W/(m^2*K)", 1.0, 5000.0, "effective heat transfer coefficient"),
-    ("c_p", "J/(kg*K)", 100.0, 2000.0, "specific heat"),
-    ("rho", "kg/m^3", 4000.0, 9000.0, "density"),
-    ("rho_eA", "ohm*m", 1e-7, 3e-6, "electrical resistivity of austenite"),
-    ("rho_eM", "ohm*m", 1e-7, 3e-6, "electrical resistivity of martensite"),
-    ("dH", "J/kg", 0.0, 1e5, "latent heat of transformation (0 switches it off)"),
-    ("nu", "1", 0.0, 0.5, "Poisson's ratio"),
-    ("wire_diameter", "m", 5e-5, 5e-3, "spring wire diameter d"),
-    ("coil_diameter", "m", 2e-4, 5e-2, "mean coil diameter D_0 of the memorised coil"),
-    ("pitch_angle", "rad", 0.0, 0.5, "pitch angle alpha_0 of the memorised coil"),
-    ("n_coils", "1", 1.0, 100.0, "number of active coils n"),
+    *shared_rows("As", "Af", "Ms", "Mf"),
+    shared("CA", "tensile stress influence on A_s, A_f (shear: CA/sqrt 3)"),
+    shared("CM", "tensile stress influence on M_s, M_f (shear: CM/sqrt 3)"),
+    *shared_rows("Ga", "Gm"),
+    ParamRow("gamma_L", "1", 1e-4, 0.2, "maximum recoverable shear strain (sqrt 3 eps_L)"),
+    shared("Theta", "tensile thermoelastic coefficient (eq 10: Theta/sqrt 3)"),
+    shared("h", "effective heat transfer coefficient"),
+    *shared_rows("c_p", "rho", "rho_eA", "rho_eM", "dH"),
+    ParamRow("nu", "1", 0.0, 0.5, "Poisson's ratio"),
+    ParamRow("wire_diameter", "m", 5e-5, 5e-3, "spring wire diameter d"),
+    ParamRow("coil_diameter", "m", 2e-4, 5e-2, "mean coil diameter D_0 of the memorised coil"),
+    ParamRow("pitch_angle", "rad", 0.0, 0.5, "pitch angle alpha_0 of the memorised coil"),
+    ParamRow("n_coils", "1", 1.0, 100.0, "number of active coils n"),
 ]
 
-PARAMETERS: tuple[ParamSpec, ...] = tuple(
-    ParamSpec(name, unit, SEED001[name][0], lo, hi, text, SEED001[name][1])
-    for name, unit, lo, hi, text in _DECLARED
-)
+PARAMETERS: tuple[ParamSpec, ...] = parameter_specs(_DECLARED, SEED001)
 
 OUTPUTS: tuple[OutputSpec, ...] = (
     OutputSpec("force", "N", "blocked test: follower force N_s F cos alpha_p"),

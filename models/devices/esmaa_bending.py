@@ -47,8 +47,9 @@ from models.elements.bending_rod import (
 )
 from models.errors import SetupError, SimulationError
 from models.grid import integration_grid
+from models.material import ParamRow, parameter_specs, shared
 from models.parameter_sets.seed003 import AMBIENT_C, PAPER_AIR_RESTORING, PAPER_K_MAX, SEED_003
-from models.parameters import ParameterSet, ParamSpec
+from models.parameters import ParameterSet
 from models.protocol import Protocol
 from models.thermal_pwm import (
     check_duty,
@@ -64,40 +65,31 @@ DEFAULT_MAX_STEP = 0.01  # s; held duties are exact at any step, ramps converge 
 STRAIGHT_FRACTION = 0.98  # R_m1 at which the rod counts as straight (SEED_NOTES A 2.3)
 
 _DECLARED = [
-    # name, unit, lower, upper, description
-    ("E_rod", "Pa", 1e3, 1e11, "Young's modulus of the rod"),
-    ("R_r", "m", 1e-4, 0.1, "rod radius"),
-    ("Ea", "Pa", 1e9, 2e11, "Young's modulus of the wire, austenite"),
-    ("Em", "Pa", 1e9, 2e11, "Young's modulus of the wire, martensite"),
-    ("d_1", "m", 0.0, 0.05, "offset of the restoring wire w2 from the rod axis"),
-    ("r_s", "m", 1e-5, 5e-3, "wire radius"),
-    ("k_r", "1/m", 0.1, 1e4, "recoverable curvature of the actuating wire, k'_max"),
-    ("L", "m", 1e-3, 1.0, "actuator (rod and wire) length"),
-    ("k_H", "1/degC", 1e-3, 100.0, "exponential-law constant, heating (eq 1)"),
-    ("beta_H", "degC", -50.0, 250.0, "exponential-law mid temperature, heating (eq 1)"),
-    ("k_C", "1/degC", 1e-3, 100.0, "exponential-law constant, cooling (eq 1)"),
-    ("beta_C", "degC", -50.0, 250.0, "exponential-law mid temperature, cooling (eq 1)"),
-    ("rho", "kg/m^3", 1000.0, 20000.0, "wire density"),
-    ("c_p", "J/(kg*K)", 50.0, 5000.0, "wire specific heat"),
-    ("rho_e", "ohm*m", 1e-8, 1e-5, "wire electrical resistivity"),
-    ("I_max", "A", 1e-3, 100.0, "current at duty 1"),
-    ("h", "W/(m^2*K)", 1.0, 5000.0, "effective heat transfer coefficient, wire -> rod -> air"),
+    ParamRow("E_rod", "Pa", 1e3, 1e11, "Young's modulus of the rod"),
+    ParamRow("R_r", "m", 1e-4, 0.1, "rod radius"),
+    shared("Ea", "Young's modulus of the wire, austenite"),
+    shared("Em", "Young's modulus of the wire, martensite"),
+    ParamRow("d_1", "m", 0.0, 0.05, "offset of the restoring wire w2 from the rod axis"),
+    ParamRow("r_s", "m", 1e-5, 5e-3, "wire radius"),
+    ParamRow("k_r", "1/m", 0.1, 1e4, "recoverable curvature of the actuating wire, k'_max"),
+    ParamRow("L", "m", 1e-3, 1.0, "actuator (rod and wire) length"),
+    ParamRow("k_H", "1/degC", 1e-3, 100.0, "exponential-law constant, heating (eq 1)"),
+    ParamRow("beta_H", "degC", -50.0, 250.0, "exponential-law mid temperature, heating (eq 1)"),
+    ParamRow("k_C", "1/degC", 1e-3, 100.0, "exponential-law constant, cooling (eq 1)"),
+    ParamRow("beta_C", "degC", -50.0, 250.0, "exponential-law mid temperature, cooling (eq 1)"),
+    shared("rho", "wire density", 1000.0, 20000.0),
+    shared("c_p", "wire specific heat", 50.0, 5000.0),
+    ParamRow("rho_e", "ohm*m", 1e-8, 1e-5, "wire electrical resistivity"),
+    ParamRow("I_max", "A", 1e-3, 100.0, "current at duty 1"),
+    shared("h", "effective heat transfer coefficient, wire -> rod -> air"),
 ]
 _CONTROLLER = [
-    ("Kp", "m", 1e-6, 10.0, "P+ gain: duty per 1/m of curvature error"),
-    ("Ts", "s", 1e-5, 10.0, "P+ sampling period (zero-order hold)"),
+    ParamRow("Kp", "m", 1e-6, 10.0, "P+ gain: duty per 1/m of curvature error"),
+    ParamRow("Ts", "s", 1e-5, 10.0, "P+ sampling period (zero-order hold)"),
 ]
 
-
-def _specs(declared: list) -> tuple[ParamSpec, ...]:
-    return tuple(
-        ParamSpec(name, unit, SEED_003[name][0], lo, hi, text, SEED_003[name][1])
-        for name, unit, lo, hi, text in declared
-    )
-
-
-PARAMETERS = _specs(_DECLARED)
-PPLUS_PARAMETERS = PARAMETERS + _specs(_CONTROLLER)
+PARAMETERS = parameter_specs(_DECLARED, SEED_003)
+PPLUS_PARAMETERS = PARAMETERS + parameter_specs(_CONTROLLER, SEED_003)
 
 OUTPUTS: tuple[OutputSpec, ...] = (
     OutputSpec("curvature", "1/m", "rod curvature (eq 26)"),

@@ -75,6 +75,7 @@ from models.constitutive.tanaka import cooling_shape as exponential_cooling
 from models.constitutive.tanaka import heating_shape as exponential_heating
 from models.errors import ParameterError, SetupError
 from models.grid import integration_grid
+from models.material import ParamRow, parameter_specs, shared, shared_rows
 from models.parameter_sets.flexinol import FLEXINOL_WIRE
 from models.parameters import ParameterSet, ParamSpec
 from models.protocol import Protocol
@@ -87,37 +88,28 @@ START_THRESHOLD = 1e-15  # a branch must move xi by more than this to count as t
 START_MOVE_FRACTION = 0.05
 
 _DECLARED = [
-    # name, unit, lower, upper, description, (default, source)
-    ("As", "degC", -50.0, 250.0, "austenite start temperature at zero stress", FLEXINOL_WIRE["As"]),
-    ("Af", "degC", -50.0, 250.0, "austenite finish temperature at zero stress", FLEXINOL_WIRE["Af"]),
-    ("Ms", "degC", -50.0, 250.0, "martensite start temperature at zero stress", FLEXINOL_WIRE["Ms"]),
-    ("Mf", "degC", -50.0, 250.0, "martensite finish temperature at zero stress", FLEXINOL_WIRE["Mf"]),
-    ("CA", "Pa/degC", 1e5, 1e8, "stress influence on the austenite temperatures", FLEXINOL_WIRE["CA"]),
-    ("CM", "Pa/degC", 1e5, 1e8, "stress influence on the martensite temperatures", FLEXINOL_WIRE["CM"]),
-    ("Ea", "Pa", 1e9, 2e11, "Young's modulus of austenite", FLEXINOL_WIRE["Ea"]),
-    ("Em", "Pa", 1e9, 2e11, "Young's modulus of martensite", FLEXINOL_WIRE["Em"]),
-    ("eps_L", "1", 0.0, 0.1, "maximum recoverable (transformation) strain "
-     "(transformation_strain: constant)", FLEXINOL_WIRE["eps_L"]),
-    ("H_sat", "1", 0.0, 0.1, "saturated transformation strain at high stress "
-     "(transformation_strain: saturating)",
-     (FLEXINOL_WIRE["eps_L"][0], "ASSUMED equal to the default eps_L (Flexinol recoverable "
-                                 "strain); fit it from curves at several stresses")),
-    ("k_H", "1/Pa", 1e-9, 1e-6, "rate at which the transformation strain saturates with "
-     "stress (transformation_strain: saturating)",
-     (2e-8, "ASSUMED: 0.02 /MPa, H at 100 MPa is 86 % of H_sat; a placeholder, fit it from "
-            "curves at several stresses (Lagoudas et al. 2012 form)")),
-    ("alpha", "1/degC", -1e-4, 1e-4, "thermal expansion coefficient",
-     (0.0, "ASSUMED 0: no thermal strain unless fitted to the loop's linear parts")),
-    ("sigma_s_cr", "Pa", 0.0, 1e9, "detwinning start stress (Brinson kinetics only)",
-     brinson.BRINSON_1993["sigma_s_cr"]),
-    ("sigma_f_cr", "Pa", 0.0, 1e9, "detwinning finish stress (Brinson kinetics only)",
-     brinson.BRINSON_1993["sigma_f_cr"]),
+    *shared_rows("As", "Af", "Ms", "Mf", "CA", "CM", "Ea", "Em"),
+    shared("eps_L", "maximum recoverable (transformation) strain (transformation_strain: constant)"),
+    ParamRow("H_sat", "1", 0.0, 0.1, "saturated transformation strain at high stress "
+             "(transformation_strain: saturating)"),
+    ParamRow("k_H", "1/Pa", 1e-9, 1e-6, "rate at which the transformation strain saturates "
+             "with stress (transformation_strain: saturating)"),
+    ParamRow("alpha", "1/degC", -1e-4, 1e-4, "thermal expansion coefficient"),
+    ParamRow("sigma_s_cr", "Pa", 0.0, 1e9, "detwinning start stress (Brinson kinetics only)"),
+    ParamRow("sigma_f_cr", "Pa", 0.0, 1e9, "detwinning finish stress (Brinson kinetics only)"),
 ]  # fmt: skip
+_DEFAULTS = {
+    **FLEXINOL_WIRE,
+    "H_sat": (FLEXINOL_WIRE["eps_L"][0], "ASSUMED equal to the default eps_L (Flexinol "
+              "recoverable strain); fit it from curves at several stresses"),
+    "k_H": (2e-8, "ASSUMED: 0.02 /MPa, H at 100 MPa is 86 % of H_sat; a placeholder, fit it "
+            "from curves at several stresses (Lagoudas et al. 2012 form)"),
+    "alpha": (0.0, "ASSUMED 0: no thermal strain unless fitted to the loop's linear parts"),
+    "sigma_s_cr": brinson.BRINSON_1993["sigma_s_cr"],
+    "sigma_f_cr": brinson.BRINSON_1993["sigma_f_cr"],
+}  # fmt: skip
 
-PARAMETERS: tuple[ParamSpec, ...] = tuple(
-    ParamSpec(name, unit, default, lo, hi, text, source)
-    for name, unit, lo, hi, text, (default, source) in _DECLARED
-)
+PARAMETERS: tuple[ParamSpec, ...] = parameter_specs(_DECLARED, _DEFAULTS)
 
 OUTPUTS: tuple[OutputSpec, ...] = (
     OutputSpec("strain", "1", "axial strain of the specimen from its austenite length"),

@@ -43,6 +43,7 @@ from models.elements.spring_small import (
 )
 from models.errors import ProtocolError, SetupError, SimulationError
 from models.grid import integration_grid
+from models.material import ParamRow, parameter_specs, shared, shared_rows
 from models.parameter_sets import seed004
 from models.parameter_sets.seed004 import SEED_004
 from models.parameters import ParameterSet, ParamSpec
@@ -53,31 +54,23 @@ DEFAULT_MAX_STEP = 0.01  # s; halving it changes every output by < 1e-6 of its r
 RPM = 60.0 / (2.0 * math.pi)  # rpm per rad/s
 
 _DECLARED = [
-    # name, unit, lower, upper, description
-    ("As", "degC", -50.0, 250.0, "austenite start temperature"),
-    ("Af", "degC", -50.0, 250.0, "austenite finish temperature"),
-    ("Ms", "degC", -50.0, 250.0, "martensite start temperature"),
-    ("Mf", "degC", -50.0, 250.0, "martensite finish temperature"),
-    ("Ga", "Pa", 1e9, 1e11, "shear modulus of austenite"),
-    ("Gm", "Pa", 1e9, 1e11, "shear modulus of martensite"),
-    ("h", "W/(m^2*K)", 1.0, 5000.0, "convection coefficient of the spring wire"),
-    ("c_p", "J/(kg*K)", 100.0, 2000.0, "specific heat"),
-    ("rho", "kg/m^3", 4000.0, 9000.0, "density"),
-    ("rho_eA", "ohm*m", 1e-7, 3e-6, "electrical resistivity of austenite"),
-    ("rho_eM", "ohm*m", 1e-7, 3e-6, "electrical resistivity of martensite"),
-    ("R_m", "ohm", 1e-3, 10.0, "motor phase resistance"),
-    ("L_m", "H", 1e-7, 1e-1, "motor phase inductance"),
-    ("K_b", "V*s/rad", 1e-3, 10.0, "back-EMF constant, referred to the gear output shaft"),
-    ("K_t", "N*m/A", 1e-3, 10.0, "torque constant, referred to the gear output shaft"),
-    ("J_m", "kg*m^2", 1e-8, 1e-2, "rotor inertia on the motor shaft"),
-    ("K_f", "N*m*s/rad", 0.0, 1.0, "viscous friction (eq 14), output shaft"),
-    ("tau_c", "N*m", 0.0, 10.0, "break-away friction torque (eq 14), output shaft"),
+    shared("As", "austenite start temperature"),
+    shared("Af", "austenite finish temperature"),
+    shared("Ms", "martensite start temperature"),
+    shared("Mf", "martensite finish temperature"),
+    *shared_rows("Ga", "Gm"),
+    shared("h", "convection coefficient of the spring wire"),
+    *shared_rows("c_p", "rho", "rho_eA", "rho_eM"),
+    ParamRow("R_m", "ohm", 1e-3, 10.0, "motor phase resistance"),
+    ParamRow("L_m", "H", 1e-7, 1e-1, "motor phase inductance"),
+    ParamRow("K_b", "V*s/rad", 1e-3, 10.0, "back-EMF constant, referred to the gear output shaft"),
+    ParamRow("K_t", "N*m/A", 1e-3, 10.0, "torque constant, referred to the gear output shaft"),
+    ParamRow("J_m", "kg*m^2", 1e-8, 1e-2, "rotor inertia on the motor shaft"),
+    ParamRow("K_f", "N*m*s/rad", 0.0, 1.0, "viscous friction (eq 14), output shaft"),
+    ParamRow("tau_c", "N*m", 0.0, 10.0, "break-away friction torque (eq 14), output shaft"),
 ]
 
-PARAMETERS: tuple[ParamSpec, ...] = tuple(
-    ParamSpec(name, unit, SEED_004[name][0], lo, hi, text, SEED_004[name][1])
-    for name, unit, lo, hi, text in _DECLARED
-)
+PARAMETERS: tuple[ParamSpec, ...] = parameter_specs(_DECLARED, SEED_004)
 _SPRING_NAMES = ("As", "Af", "Ms", "Mf", "Ga", "Gm", "h", "c_p", "rho", "rho_eA", "rho_eM")
 
 INPUTS: tuple[InputSpec, ...] = (

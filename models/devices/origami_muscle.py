@@ -33,6 +33,7 @@ from models.constitutive.bouc_wen import muscle_force
 from models.elements.stewart_cables import cable_lengths, check_cable_model
 from models.errors import SetupError
 from models.grid import integration_grid
+from models.material import ParamRow, parameter_specs
 from models.parameter_sets.seed002 import MODULES, PAPER_FORCE, PAPER_STROKE, SEED_002
 from models.parameters import ParameterSet, ParamSpec
 from models.protocol import Protocol
@@ -40,19 +41,19 @@ from models.protocol import Protocol
 VERSION = "1"
 
 _DECLARED = [
-    # name, unit, lower, upper, description
-    ("A0", "N/m", 0.0, 1e6, "Bouc hardening stiffness A0 = C2 - B2^2/D2 (eq 12)"),
-    ("A", "N/m", 1e-6, 1e6, "Bouc hysteretic stiffness A = B2^2/D2 (eq 12)"),
-    ("beta", "1/m", 1e-3, 1e6, "Bouc decay rate along the intrinsic time, beta = D2/b2 (eq 13)"),
-    ("r_m", "m", 1e-5, 0.1, "muscle lever: displacement per bending angle, u = r_m Phi"),
-    ("r", "m", 1e-5, 0.1, "radius of the cable-node circle of a module"),
-    ("h_column", "m", 1e-5, 0.1, "arc length h of a module's central column (h in eqs 1-2)"),
+    ParamRow("A0", "N/m", 0.0, 1e6, "Bouc hardening stiffness A0 = C2 - B2^2/D2 (eq 12)"),
+    ParamRow("A", "N/m", 1e-6, 1e6, "Bouc hysteretic stiffness A = B2^2/D2 (eq 12)"),
+    ParamRow(
+        "beta", "1/m", 1e-3, 1e6, "Bouc decay rate along the intrinsic time, beta = D2/b2 (eq 13)"
+    ),
+    ParamRow("r_m", "m", 1e-5, 0.1, "muscle lever: displacement per bending angle, u = r_m Phi"),
+    ParamRow("r", "m", 1e-5, 0.1, "radius of the cable-node circle of a module"),
+    ParamRow(
+        "h_column", "m", 1e-5, 0.1, "arc length h of a module's central column (h in eqs 1-2)"
+    ),
 ]
 
-PARAMETERS: tuple[ParamSpec, ...] = tuple(
-    ParamSpec(name, unit, SEED_002[name][0], lo, hi, text, SEED_002[name][1])
-    for name, unit, lo, hi, text in _DECLARED
-)
+PARAMETERS: tuple[ParamSpec, ...] = parameter_specs(_DECLARED, SEED_002)
 
 OUTPUTS: tuple[OutputSpec, ...] = (
     OutputSpec("force", "N", "muscle force w = A0 u + z (Bouc, eq 12)"),

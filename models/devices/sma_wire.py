@@ -32,6 +32,7 @@ from models.elements.wire import (
 )
 from models.errors import SetupError
 from models.grid import integration_grid
+from models.material import parameter_specs, shared_rows
 from models.parameter_sets.flexinol import FLEXINOL_WIRE
 from models.parameters import ParameterSet, ParamSpec
 from models.protocol import Protocol
@@ -42,30 +43,11 @@ DEFAULT_MAX_STEP = (
     0.02  # s; halving it changes every output by < 1e-5 of its range (tests/unit/models)
 )
 
-_DECLARED = [
-    # name, unit, lower, upper, description
-    ("As", "degC", -50.0, 250.0, "austenite start temperature at zero stress"),
-    ("Af", "degC", -50.0, 250.0, "austenite finish temperature at zero stress"),
-    ("Ms", "degC", -50.0, 250.0, "martensite start temperature at zero stress"),
-    ("Mf", "degC", -50.0, 250.0, "martensite finish temperature at zero stress"),
-    ("CA", "Pa/degC", 1e5, 1e8, "stress influence on the austenite temperatures"),
-    ("CM", "Pa/degC", 1e5, 1e8, "stress influence on the martensite temperatures"),
-    ("Ea", "Pa", 1e9, 2e11, "Young's modulus of austenite"),
-    ("Em", "Pa", 1e9, 2e11, "Young's modulus of martensite"),
-    ("eps_L", "1", 0.0, 0.1, "maximum recoverable (transformation) strain"),
-    ("Theta", "Pa/degC", -5e6, 5e6, "thermoelastic coefficient"),
-    ("h", "W/(m^2*K)", 1.0, 5000.0, "convection coefficient (effective)"),
-    ("c_p", "J/(kg*K)", 100.0, 2000.0, "specific heat"),
-    ("rho", "kg/m^3", 4000.0, 9000.0, "density"),
-    ("rho_eA", "ohm*m", 1e-7, 3e-6, "electrical resistivity of austenite"),
-    ("rho_eM", "ohm*m", 1e-7, 3e-6, "electrical resistivity of martensite"),
-    ("dH", "J/kg", 0.0, 1e5, "latent heat of transformation (0 switches it off)"),
-]
-
-PARAMETERS: tuple[ParamSpec, ...] = tuple(
-    ParamSpec(name, unit, FLEXINOL_WIRE[name][0], lo, hi, text, FLEXINOL_WIRE[name][1])
-    for name, unit, lo, hi, text in _DECLARED
-)
+PARAMETERS: tuple[ParamSpec, ...] = parameter_specs(
+    shared_rows("As", "Af", "Ms", "Mf", "CA", "CM", "Ea", "Em", "eps_L", "Theta", "h", "c_p",
+                "rho", "rho_eA", "rho_eM", "dH"),
+    FLEXINOL_WIRE,
+)  # fmt: skip
 
 OUTPUTS: tuple[OutputSpec, ...] = (
     OutputSpec("temperature", "degC", "wire temperature"),

@@ -37,6 +37,7 @@ from models.elements.snake_joint import (
 )
 from models.errors import SetupError
 from models.grid import integration_grid
+from models.material import ParamRow, parameter_specs, shared, shared_rows
 from models.parameter_sets.seed000 import SEED000, SEED000_GEOMETRY, XI_M
 from models.parameters import ParameterSet, ParamSpec
 from models.protocol import Protocol
@@ -50,28 +51,21 @@ PULSE_END = 20.0  # s, end of the seed experiment's pulse (SEED_NOTES A 1.2, ASS
 PLATEAU_WINDOW = 2.0  # s; the plateau rotation is the mean over the pulse's last 2 s (A 1.4)
 
 _DECLARED = [
-    # name, unit, lower, upper, description
-    ("As", "degC", -50.0, 250.0, "austenite start temperature at zero stress"),
-    ("Af", "degC", -50.0, 250.0, "austenite finish temperature at zero stress"),
-    ("CA", "Pa/degC", 1e5, 1e8, "stress influence on the austenite temperatures"),
-    ("Ms", "degC", -50.0, 250.0, "martensite start temperature (windowed law only)"),
-    ("Mf", "degC", -50.0, 250.0, "martensite finish temperature (windowed law only)"),
-    ("CM", "Pa/degC", 1e5, 1e8, "stress influence on Ms, Mf (windowed law only)"),
-    ("D", "Pa", 1e9, 2e11, "Young's modulus of the Liang-Rogers law (eq 6)"),
-    ("Omega", "Pa", -2e10, 0.0, "transformation tensor, Omega = -eps_L D (eq 6)"),
-    ("Theta", "Pa/degC", -5e6, 5e6, "thermoelastic coefficient (eq 6)"),
-    ("h", "W/(m^2*K)", 1.0, 5000.0, "convection coefficient (eq 5)"),
-    ("c_p", "J/(kg*K)", 100.0, 2000.0, "specific heat (eq 5)"),
-    ("rho", "kg/m^3", 4000.0, 9000.0, "density (wire mass of eq 5)"),
-    ("rho_eA", "ohm*m", 1e-7, 3e-6, "electrical resistivity of austenite"),
-    ("rho_eM", "ohm*m", 1e-7, 3e-6, "electrical resistivity of martensite"),
-    ("c_d", "N*m*s/rad", 0.0, 10.0, "viscous damping of each joint (eq 4)"),
+    *shared_rows("As", "Af", "CA"),
+    shared("Ms", "martensite start temperature (windowed law only)"),
+    shared("Mf", "martensite finish temperature (windowed law only)"),
+    shared("CM", "stress influence on Ms, Mf (windowed law only)"),
+    ParamRow("D", "Pa", 1e9, 2e11, "Young's modulus of the Liang-Rogers law (eq 6)"),
+    ParamRow("Omega", "Pa", -2e10, 0.0, "transformation tensor, Omega = -eps_L D (eq 6)"),
+    shared("Theta", "thermoelastic coefficient (eq 6)"),
+    shared("h", "convection coefficient (eq 5)"),
+    shared("c_p", "specific heat (eq 5)"),
+    shared("rho", "density (wire mass of eq 5)"),
+    *shared_rows("rho_eA", "rho_eM"),
+    ParamRow("c_d", "N*m*s/rad", 0.0, 10.0, "viscous damping of each joint (eq 4)"),
 ]
 
-PARAMETERS: tuple[ParamSpec, ...] = tuple(
-    ParamSpec(name, unit, SEED000[name][0], lo, hi, text, SEED000[name][1])
-    for name, unit, lo, hi, text in _DECLARED
-)
+PARAMETERS: tuple[ParamSpec, ...] = parameter_specs(_DECLARED, SEED000)
 
 OUTPUTS: tuple[OutputSpec, ...] = tuple(
     OutputSpec(f"{name}_{j}", unit, f"{text} {j}")

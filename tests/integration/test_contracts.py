@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from ingest.channels import CHANNELS
 from ingest.protocol_schema import PROTOCOL_KINDS
+from models.material import MATERIAL
 from models.registry import DEVICES
 
 
@@ -23,20 +24,12 @@ def test_every_device_input_kind_is_a_protocol_kind() -> None:
             assert set(spec.kinds) <= set(PROTOCOL_KINDS), f"{device.name}: input '{spec.name}'"
 
 
-# DESIGN.md, "Parameter names (shared by every device, so one material can be fitted across rigs)"
-SHARED_PARAMETER_UNITS = {
-    "As": "degC", "Af": "degC", "Ms": "degC", "Mf": "degC", "CA": "Pa/degC", "CM": "Pa/degC",
-    "Ea": "Pa", "Em": "Pa", "Ga": "Pa", "Gm": "Pa", "eps_L": "1", "Theta": "Pa/degC",
-    "h": "W/(m^2*K)", "c_p": "J/(kg*K)", "rho": "kg/m^3", "rho_eA": "ohm*m", "rho_eM": "ohm*m",
-    "dH": "J/kg",
-}  # fmt: skip
-
-
-def test_shared_parameter_names_have_the_design_units() -> None:
+def test_shared_parameter_names_have_the_shared_units() -> None:
+    # a device may word a shared row its own way, or narrow its bounds, never change its unit
     for device in DEVICES.values():
         for p in device.parameters:
-            if p.name in SHARED_PARAMETER_UNITS:
-                assert p.unit == SHARED_PARAMETER_UNITS[p.name], f"{device.name}: {p.name}"
+            if p.name in MATERIAL:
+                assert p.unit == MATERIAL[p.name].unit, f"{device.name}: {p.name}"
             assert p.source, f"{device.name}: parameter '{p.name}' has no source"
 
 

@@ -15,11 +15,12 @@ import pytest
 
 from calib.errors import CalibError
 from calib.fit import FitOptions, fit
-from calib.parameter_map import ORDERINGS, ParameterMap
+from calib.parameter_map import ParameterMap
 from calib.problem import Nuisance, Problem
 from calib.synthetic import DEVICE, TRUTH, problem, session
 from models.base import Simulation
 from models.errors import ParameterError, ProtocolError
+from models.material import ORDERINGS
 from models.parameters import ParameterSet, ParamSpec
 from models.protocol import Protocol
 
