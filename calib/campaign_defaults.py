@@ -21,13 +21,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from calib.data_start import DISTINCT_STRESS_SPREAD
-from calib.problem import ExperimentData, Nuisance
+from calib.problem import ChannelOffset, ExperimentData, Nuisance
 from models.base import Device
 from models.errors import ParameterError, ProtocolError, SetupError, SimulationError
 from models.parameters import ParameterSet
 
 # 10 % strain: more than any SMA's transformation strain, so the bound never binds a real fit
-STRAIN_OFFSET = Nuisance("offset.strain", "1", -0.1, 0.1)
+STRAIN_OFFSET = Nuisance(ChannelOffset("strain"), -0.1, 0.1)
 SLOPES = (("CA", ("As", "Af")), ("CM", ("Ms", "Mf")))
 
 

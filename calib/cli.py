@@ -261,7 +261,8 @@ def _models(args: argparse.Namespace, command: str) -> int:
 
 
 def _simulate(args: argparse.Namespace, command: str) -> int:
-    from calib.pipeline import initial_parameters, resolve_device
+    from calib.experiments import resolve_device
+    from calib.pipeline import initial_parameters
     from calib.simulate_run import run_simulation, simulation_table, summary_rows
     from reports.write import atomic_write_text
 

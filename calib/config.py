@@ -2,30 +2,38 @@
 
 P.yaml is ``{NAME: VALUE}`` or ``{NAME: {value, min, max, vary}}``; unknown names are errors
 (raised by the ParameterSet, which names the parameter and lists the known ones). An optional
-``per_session: {NUISANCE: {min, max}}`` section frees a parameter per session (calib.problem.Nuisance):
-``time_offset``, ``ambient_c``, ``offset.<channel>`` or ``geometry.<key>.<key>``.
+``per_session: {NAME: {min, max}}`` section frees a parameter per session, as does
+``--per-session NAME,NAME``: ``time_offset``, ``ambient_c``, ``offset.<channel>`` or
+``geometry.<key>.<key>``. Each name is parsed once, with the device, into its type
+(calib.problem: TimeOffset, Ambient, ChannelOffset, GeometryValue); a geometry number takes the
+unit its device declares for the key (``Device.geometry_units``).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 from calib.errors import CalibError
-from calib.problem import Nuisance
-from ingest.channels import CHANNELS
+from calib.problem import (
+    Ambient,
+    ChannelOffset,
+    GeometryValue,
+    Nuisance,
+    PerSessionQuantity,
+    TimeOffset,
+)
 from ingest.yaml_loader import describe_yaml_error, load_yaml
+from models.base import Device
 from models.parameters import ParameterSet
 
 FIELDS = ("value", "min", "max", "vary")
 PER_SESSION = "per_session"
-# default bounds of per-session parameters (shared by all sessions; finite for global methods)
-NUISANCE_BOUNDS = {"time_offset": (-10.0, 10.0), "ambient_c": (-30.0, 80.0)}
-OFFSET_BOUND = 1e6  # |offset| of a channel, in its unit: effectively unbounded
-GEOMETRY_UNITS = {"_n_per_m": "N/m", "_n": "N", "_kg": "kg", "_m": "m", "_s": "s", "_c": "degC"}
+PER_SESSION_KINDS = "expected time_offset, ambient_c, offset.<channel> or geometry.<key>"
 
 
 def read_params_file(path: str | Path) -> dict[str, dict[str, Any]]:
@@ -98,67 +106,103 @@ def parse_free_option(text: str | None) -> tuple[str, ...] | None:
     return names
 
 
-def nuisance_spec(name: str, fields: Mapping[str, Any], where: str) -> Nuisance:
-    """A Nuisance from its name and optional ``{min, max}``, with the unit its name implies."""
+@dataclass(frozen=True)
+class ParameterFile:
+    """A parameter file read once: its overrides ``{NAME: {field: value}}`` and its
+    ``per_session`` section ``{NAME: {min, max} | None}``."""
+
+    path: str | Path
+    overrides: Mapping[str, Mapping[str, Any]]
+    per_session: Mapping[str, Any]
+
+
+def read_parameter_file(path: str | Path | None) -> ParameterFile | None:
+    """The parameter file at ``path`` (None without one); CalibError names file and key."""
+    if path is None:
+        return None
+    document = read_params_file(path)
+    section = document.pop(PER_SESSION, {})
+    return ParameterFile(path, document, section)
+
+
+def per_session_quantity(name: str, device: Device, where: str) -> PerSessionQuantity:
+    """What the per-session parameter ``name`` moves; geometry units from ``device``."""
+    kind, _, rest = name.partition(".")
+    if name == TimeOffset.name:
+        return TimeOffset()
+    if name == Ambient.name:
+        return Ambient()
+    if kind == "offset" and rest:
+        try:
+            return ChannelOffset(rest)
+        except CalibError as error:
+            raise CalibError(f"{where}: {error}") from None
+    if kind == "geometry" and rest:
+        unit = device.geometry_units.get(rest)
+        if unit is None:
+            declared = ", ".join(f"{k} [{u}]" for k, u in device.geometry_units.items())
+            raise CalibError(
+                f"{where}: {name}: model '{device.name}' declares no unit for the geometry key "
+                f"'{rest}'; its geometry numbers: {declared or 'none'}"
+            )
+        return GeometryValue(tuple(rest.split(".")), unit)
+    raise CalibError(f"{where}: per-session parameter '{name}': {PER_SESSION_KINDS}")
+
+
+def nuisance_of(name: str, fields: Any, device: Device, where: str) -> Nuisance:
+    """The Nuisance ``name`` with its optional ``{min, max}`` (else its kind's default bounds)."""
+    fields = {} if fields is None else fields
+    if not isinstance(fields, Mapping):
+        raise CalibError(f"{where}: {name}: expected a mapping {{min, max}}, found {fields!r}")
     unknown = set(fields) - {"min", "max"}
     if unknown:
         raise CalibError(f"{where}: {name}.{sorted(unknown)[0]}: unknown field; expected min, max")
-    if name in NUISANCE_BOUNDS:
-        unit, (lower, upper) = ("s" if name == "time_offset" else "degC"), NUISANCE_BOUNDS[name]
-    elif name.startswith("offset."):
-        channel_name = name[len("offset.") :]
-        if channel_name not in CHANNELS:
-            raise CalibError(f"{where}: {name}: '{channel_name}' is not a channel")
-        unit, lower, upper = CHANNELS[channel_name].unit, -OFFSET_BOUND, OFFSET_BOUND
-    elif name.startswith("geometry."):
-        suffix = next((s for s in GEOMETRY_UNITS if name.endswith(s)), None)
-        if suffix is None:
-            raise CalibError(
-                f"{where}: {name}: cannot tell the unit from the key; expected it to end in "
-                f"{', '.join(GEOMETRY_UNITS)}"
-            )
-        unit, lower, upper = GEOMETRY_UNITS[suffix], 0.0, OFFSET_BOUND
-    else:
-        raise CalibError(
-            f"{where}: per-session parameter '{name}': expected time_offset, ambient_c, "
-            "offset.<channel> or geometry.<key>"
-        )
-    for field in ("min", "max"):
-        value = fields.get(field)
-        if field in fields and (isinstance(value, bool) or not isinstance(value, int | float)):
-            raise CalibError(f"{where}: {name}.{field}: expected a number, found {value!r}")
-    return Nuisance(name, unit, float(fields.get("min", lower)), float(fields.get("max", upper)))
+    quantity = per_session_quantity(name, device, where)
+    for key in ("min", "max"):
+        value = fields.get(key)
+        if key in fields and (isinstance(value, bool) or not isinstance(value, int | float)):
+            raise CalibError(f"{where}: {name}.{key}: expected a number, found {value!r}")
+    lower, upper = quantity.default_bounds
+    return Nuisance(quantity, float(fields.get("min", lower)), float(fields.get("max", upper)))
 
 
-def parse_per_session_option(text: str | None) -> tuple[Nuisance, ...]:
-    """Nuisances from ``--per-session ambient_c,offset.force`` (default bounds)."""
+def parse_per_session_option(text: str | None) -> tuple[str, ...]:
+    """The names of ``--per-session ambient_c,offset.force`` (parsed with the device, by
+    `per_session_nuisances`)."""
     if text is None:
         return ()
-    names = [n.strip() for n in text.split(",") if n.strip()]
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
     if not names:
         raise CalibError("--per-session: expected a comma-separated list of names")
-    return tuple(nuisance_spec(n, {}, "--per-session") for n in names)
+    return names
 
 
-def read_nuisances(params_file: str | Path | None) -> tuple[Nuisance, ...]:
-    """The ``per_session`` section of a parameter file as Nuisances (empty without one)."""
-    if params_file is None:
-        return ()
-    section = read_params_file(params_file).get(PER_SESSION, {})
-    return tuple(nuisance_spec(str(n), f or {}, str(params_file)) for n, f in section.items())
+def per_session_nuisances(
+    device: Device, params_file: ParameterFile | None, option: Sequence[str]
+) -> tuple[Nuisance, ...]:
+    """The file's ``per_session`` section, then ``--per-session`` (default bounds; a name given
+    in both keeps the file's place and takes the option's bounds)."""
+    chosen: dict[str, Nuisance] = {}
+    if params_file is not None:
+        for name, fields in params_file.per_session.items():
+            chosen[str(name)] = nuisance_of(str(name), fields, device, str(params_file.path))
+    for name in option:
+        chosen[name] = nuisance_of(name, {}, device, "--per-session")
+    return tuple(chosen.values())
 
 
 def apply_overrides(
     params: ParameterSet,
-    params_file: str | Path | None,
+    params_file: ParameterFile | None,
     set_items: Sequence[str],
     free: tuple[str, ...] | None,
 ) -> ParameterSet:
-    """Parameters after P.yaml, then ``--set``, then ``--free`` (which fixes all others)."""
+    """Parameters after P.yaml (`read_parameter_file`), then ``--set``, then ``--free`` (which
+    fixes all others)."""
     if params_file is not None:
-        overrides = read_params_file(params_file)
-        overrides.pop(PER_SESSION, None)
-        params = params.with_overrides(overrides, source=str(params_file), origin="file")
+        params = params.with_overrides(
+            params_file.overrides, source=str(params_file.path), origin="file"
+        )
     if set_items:
         params = params.with_overrides(
             parse_set_options(set_items), source="--set", origin="command line"

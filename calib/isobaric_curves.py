@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from calib.errors import CalibError
-from calib.problem import ExperimentData, Nuisance, Problem, Target
+from calib.problem import ChannelOffset, ExperimentData, Nuisance, Problem, Target
 from calib.tangent_method import (
     TangentError,
     Tangents,
@@ -54,7 +54,7 @@ FREE_BY_LAW = {
     "constant": (*TEMPERATURES, "eps_L", "alpha"),
 }
 FREE = FREE_BY_LAW[TRANSFORMATION_STRAIN]
-STRAIN_OFFSET = Nuisance("offset.strain", "1", -0.05, 0.05)
+STRAIN_OFFSET = Nuisance(ChannelOffset("strain"), -0.05, 0.05)
 # the plateaus are read one window width beyond the tangent As and Af, past the ramp's rounded ends
 PLATEAU_REACH = 1.0
 K_H_GRID = 400  # log-spaced k_H values searched for the start (H_sat is linear given k_H)

@@ -13,11 +13,12 @@ from __future__ import annotations
 import copy
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 from calib.errors import CalibError
+from ingest.channels import CHANNELS
 from models.base import Device, Inputs, Simulation
 from models.parameters import ParameterSet
 
@@ -59,46 +60,103 @@ class ExperimentData:
         return np.unique(np.concatenate([t.time for t in self.targets]))
 
 
+OFFSET_BOUND = 1e6  # |offset| of a channel, in its unit: effectively unbounded
+
+
+@dataclass(frozen=True)
+class TimeOffset:
+    """The session's clock offset: measured time = model time + offset [s]."""
+
+    name: ClassVar[str] = "time_offset"
+    unit: ClassVar[str] = "s"
+    default_bounds: ClassVar[tuple[float, float]] = (-10.0, 10.0)
+
+
+@dataclass(frozen=True)
+class Ambient:
+    """The session's ambient temperature [degC], starting at its manifest's ``ambient_c``."""
+
+    name: ClassVar[str] = "ambient_c"
+    unit: ClassVar[str] = "degC"
+    default_bounds: ClassVar[tuple[float, float]] = (-30.0, 80.0)
+
+
+@dataclass(frozen=True)
+class ChannelOffset:
+    """A measurement offset of a fitted channel: measured = simulated + offset [channel unit]."""
+
+    channel: str
+    default_bounds: ClassVar[tuple[float, float]] = (-OFFSET_BOUND, OFFSET_BOUND)
+
+    def __post_init__(self) -> None:
+        if self.channel not in CHANNELS:
+            raise CalibError(f"offset.{self.channel}: '{self.channel}' is not a channel")
+
+    @property
+    def name(self) -> str:
+        return f"offset.{self.channel}"
+
+    @property
+    def unit(self) -> str:
+        return CHANNELS[self.channel].unit
+
+
+@dataclass(frozen=True)
+class GeometryValue:
+    """A number of the manifest's geometry at ``path`` (e.g. ``("load", "preload_n")``), in the
+    ``unit`` its device declares for that key (``Device.geometry_units``)."""
+
+    path: tuple[str, ...]
+    unit: str
+    default_bounds: ClassVar[tuple[float, float]] = (0.0, OFFSET_BOUND)
+
+    @property
+    def name(self) -> str:
+        return ".".join(("geometry", *self.path))
+
+
+PerSessionQuantity = TimeOffset | Ambient | ChannelOffset | GeometryValue
+
+
 @dataclass(frozen=True)
 class Nuisance:
-    """A parameter with one value per experiment.
+    """A quantity with one value per experiment, within ``[lower, upper]`` (in its unit).
 
-    ``name`` is ``time_offset`` [s] (measured time = model time + offset), ``ambient_c`` [degC],
-    ``offset.<channel>`` (measured = simulated + offset, in the channel's unit), or
-    ``geometry.<key>.<key>`` (a number of the manifest's geometry, in its manifest unit).
+    Results name it ``<name>[<session>]``: ``time_offset``, ``ambient_c``, ``offset.<channel>``
+    or ``geometry.<key>.<key>``.
     """
 
-    name: str
-    unit: str
+    quantity: PerSessionQuantity
     lower: float
     upper: float
 
     def __post_init__(self) -> None:
-        kind = self.name.split(".")[0]
-        if kind not in ("time_offset", "ambient_c", "offset", "geometry"):
-            raise CalibError(
-                f"per-session parameter '{self.name}': expected time_offset, ambient_c, "
-                "offset.<channel> or geometry.<key>"
-            )
         if not self.lower < self.upper:
             raise CalibError(
                 f"per-session parameter '{self.name}': lower bound ({self.lower!r}) must be "
                 f"less than upper bound ({self.upper!r})"
             )
 
+    @property
+    def name(self) -> str:
+        return self.quantity.name
+
+    @property
+    def unit(self) -> str:
+        return self.quantity.unit
+
     def applies_to(self, experiment: ExperimentData) -> bool:
         """Whether the session has what this nuisance moves (an offset needs its channel)."""
-        if self.name.startswith("offset."):
-            channel = self.name[len("offset.") :]
-            return any(t.channel == channel for t in experiment.targets)
+        if isinstance(self.quantity, ChannelOffset):
+            return any(t.channel == self.quantity.channel for t in experiment.targets)
         return True
 
     def initial(self, experiment: ExperimentData) -> float:
         """The value the session's manifest implies (offsets start at zero)."""
-        if self.name == "ambient_c":
+        if isinstance(self.quantity, Ambient):
             return float(experiment.ambient_c)
-        if self.name.startswith("geometry."):
-            return float(_lookup(experiment.geometry, self.name.split(".")[1:], self.name))
+        if isinstance(self.quantity, GeometryValue):
+            return float(_lookup(experiment.geometry, self.quantity.path, self.name))
         return 0.0
 
 
@@ -132,12 +190,16 @@ class Problem:
             [np.searchsorted(times, t.time) for t in e.targets]
             for e, times in zip(experiments, self._times, strict=True)
         ]
+        # channel -> the name of its offset's per-session value
+        self._offsets = {
+            n.quantity.channel: n.name for n in nuisances if isinstance(n.quantity, ChannelOffset)
+        }
         channels = {t.channel for e in experiments for t in e.targets}
         for n in nuisances:
-            if n.name.startswith("offset.") and n.name[len("offset.") :] not in channels:
+            if isinstance(n.quantity, ChannelOffset) and n.quantity.channel not in channels:
                 raise CalibError(
                     f"per-session parameter '{n.name}': no fitted channel "
-                    f"'{n.name[len('offset.') :]}'; fitted channels: {', '.join(sorted(channels))}"
+                    f"'{n.quantity.channel}'; fitted channels: {', '.join(sorted(channels))}"
                 )
             for e in experiments:
                 if n.applies_to(e):
@@ -159,18 +221,26 @@ class Problem:
         ]
 
     def _setup(self, experiment: ExperimentData, values: Mapping[str, float]) -> Any:
-        changes = {k: v for k, v in values.items() if k == "ambient_c" or k.startswith("geometry.")}
-        if not changes:
+        """The experiment's setup, rebuilt where a nuisance moves its ambient or geometry."""
+        moved = [
+            (n.quantity, values[n.name])
+            for n in self.nuisances
+            if n.name in values and isinstance(n.quantity, Ambient | GeometryValue)
+        ]
+        if not moved:
             return experiment.setup
         geometry = copy.deepcopy(dict(experiment.geometry))
-        for name, value in changes.items():
-            if name.startswith("geometry."):
-                *path, last = name.split(".")[1:]
-                node = geometry
-                for key in path:
-                    node = node[key]
-                node[last] = value
-        return self.device.setup(geometry, changes.get("ambient_c", experiment.ambient_c))
+        ambient_c = experiment.ambient_c
+        for quantity, value in moved:
+            if isinstance(quantity, Ambient):
+                ambient_c = value
+                continue
+            *path, last = quantity.path
+            node = geometry
+            for key in path:
+                node = node[key]
+            node[last] = value
+        return self.device.setup(geometry, ambient_c)
 
     def simulate(
         self, params: ParameterSet, per_session: Sequence[Mapping[str, float]] | None = None
@@ -196,7 +266,7 @@ class Problem:
         ):
             result.append(
                 [
-                    sim[t.channel][i] + values.get(f"offset.{t.channel}", 0.0)
+                    sim[t.channel][i] + values.get(self._offsets.get(t.channel, ""), 0.0)
                     for t, i in zip(e.targets, index, strict=True)
                 ]
             )

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 from calib.errors import CalibError
-from calib.pipeline import resolve_device, setup_of, to_inputs
+from calib.experiments import resolve_device, setup_of, to_inputs
 from ingest.session import load_protocol_inputs, load_session
 from models.base import Headline, Simulation
 from models.errors import SetupError

@@ -111,6 +111,7 @@ class Device(TypingProtocol):
     default_free: tuple[str, ...]
     inputs: tuple[InputSpec, ...]
     outputs: tuple[OutputSpec, ...]
+    geometry_units: Mapping[str, str]  # numbers of the geometry -> unit (models.setup_keys)
 
     def setup(self, geometry: Mapping[str, Any], ambient_c: float) -> Any:
         """Validate the manifest's geometry/load description; SetupError names the key."""

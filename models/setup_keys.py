@@ -1,4 +1,5 @@
-"""Checks for a device's setup mapping (the manifest's ``geometry``): numbers and allowed keys.
+"""A device's setup mapping (the manifest's ``geometry``): its declared numbers with their
+units, and checks for numbers and allowed keys.
 
 Errors are SetupErrors whose message starts with the dotted key, e.g.
 ``geometry.load.stiffness_n_per_m: expected a number, found 'stiff'``.
@@ -11,6 +12,17 @@ from collections.abc import Mapping
 from typing import Any
 
 from models.errors import SetupError
+
+GeometryUnits = Mapping[str, str]
+"""The numbers a device reads from ``geometry``: dotted key below it (``"load.preload_n"``) ->
+unit of the number (``"N"``). These are what a per-session ``geometry.<key>`` parameter may
+move, in that unit; the key's name is not read for a unit."""
+
+
+def keys_of(units: GeometryUnits, section: str) -> tuple[str, ...]:
+    """The keys declared below ``geometry.<section>``, in declaration order."""
+    prefix = f"{section}."
+    return tuple(key[len(prefix) :] for key in units if key.startswith(prefix))
 
 
 def number(mapping: Mapping[str, Any], key: str, where: str) -> float:

@@ -35,6 +35,7 @@ from models.base import (
 )
 from models.devices import bipennate_stepper as stepper
 from models.devices.bipennate_setup import (
+    GEOMETRY_UNITS,
     BipennateSetup,
     SpringModel,
     follower_force,
@@ -145,6 +146,7 @@ class BipennateRotary:
     default_free = ("As", "Af", "CA", "h", "Ga", "Gm")  # DESIGN.md; see SEED_NOTES B 1.6
     inputs = (InputSpec("current", ("current",), "current through each spring [A]"),)
     outputs = OUTPUTS
+    geometry_units = GEOMETRY_UNITS
 
     def setup(self, geometry: Mapping[str, Any], ambient_c: float) -> BipennateSetup:
         """BipennateSetup from the manifest's geometry (models.devices.bipennate_setup)."""

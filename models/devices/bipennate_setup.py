@@ -32,12 +32,20 @@ from models.elements.spring_large import (
 from models.errors import ParameterError, SetupError
 from models.parameter_sets.seed001 import SEED001_GEOMETRY
 from models.parameters import ParameterSet
+from models.setup_keys import GeometryUnits, keys_of
 from models.thermal import time_constant
 
 TESTS = ("blocked", "free", "paper")
 _KEYS = {"test", "n_springs", "springs_in_series", "groups_parallel", "pennation_deg",
          "preload_n", "wahl", "cam"}  # fmt: skip
-_CAM_KEYS = {"a_m", "b_m", "r_m"}
+GEOMETRY_UNITS: GeometryUnits = {
+    "pennation_deg": "deg",
+    "preload_n": "N",
+    "cam.a_m": "m",
+    "cam.b_m": "m",
+    "cam.r_m": "m",
+}
+_CAM_KEYS = set(keys_of(GEOMETRY_UNITS, "cam"))
 
 
 @dataclass(frozen=True)

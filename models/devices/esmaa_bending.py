@@ -51,6 +51,7 @@ from models.material import ParamRow, parameter_specs, shared
 from models.parameter_sets.seed003 import AMBIENT_C, PAPER_AIR_RESTORING, PAPER_K_MAX, SEED_003
 from models.parameters import ParameterSet
 from models.protocol import Protocol
+from models.setup_keys import GeometryUnits
 from models.thermal_pwm import (
     check_duty,
     full_duty_rise,
@@ -225,6 +226,7 @@ class EsmaaBending:
         InputSpec("duty_2", ("duty",), "PWM duty of the restoring wire w2, 0..1"),
     )
     outputs = OUTPUTS
+    geometry_units: GeometryUnits = {}  # no number of the geometry can be a per-session parameter
 
     def setup(self, geometry: Mapping[str, Any], ambient_c: float) -> EsmaaSetup:
         """EsmaaSetup from ``geometry: {wire_modulus: martensite | austenite}`` (optional)."""
@@ -290,6 +292,7 @@ class EsmaaBendingPPlus:
     default_free = ("k_H", "beta_H", "k_C", "beta_C", "h")
     inputs: tuple[InputSpec, ...] = ()
     outputs = OUTPUTS
+    geometry_units: GeometryUnits = {}  # no number of the geometry can be a per-session parameter
 
     def setup(self, geometry: Mapping[str, Any], ambient_c: float) -> EsmaaSetup:
         """EsmaaSetup from ``geometry: {curvature_reference: [[t, k_ref], ...], wire_modulus}``."""

@@ -79,7 +79,7 @@ from models.material import ParamRow, parameter_specs, shared, shared_rows
 from models.parameter_sets.flexinol import FLEXINOL_WIRE
 from models.parameters import ParameterSet, ParamSpec
 from models.protocol import Protocol
-from models.setup_keys import only_keys
+from models.setup_keys import GeometryUnits, only_keys
 
 VERSION = "2"
 START_THRESHOLD = 1e-15  # a branch must move xi by more than this to count as transforming
@@ -257,6 +257,7 @@ class Isobaric:
         InputSpec("stress", ("stress",), "applied axial stress [Pa], constant or stepped"),
     )
     outputs = OUTPUTS
+    geometry_units: GeometryUnits = {}  # no number of the geometry can be a per-session parameter
 
     def setup(self, geometry: Mapping[str, Any], ambient_c: float) -> IsobaricSetup:
         """IsobaricSetup from ``geometry: {kinetics: liang_rogers | tanaka | brinson,

@@ -48,6 +48,7 @@ from models.parameter_sets import seed004
 from models.parameter_sets.seed004 import SEED_004
 from models.parameters import ParameterSet, ParamSpec
 from models.protocol import Protocol
+from models.setup_keys import GeometryUnits, keys_of
 
 VERSION = "1"
 DEFAULT_MAX_STEP = 0.01  # s; halving it changes every output by < 1e-6 of its range (tests)
@@ -92,11 +93,17 @@ OUTPUTS: tuple[OutputSpec, ...] = (
     OutputSpec("martensite_fraction_b", "1", "martensite fraction of spring B"),
 )
 
-_KEYS = {
-    "spring": ("coil_radius_m", "wire_radius_m", "turns"),
-    "pulley": ("radius_m", "prestretch_a_m", "prestretch_b_m"),
-    "motor": ("gear_ratio", "belt_ratio"),
+GEOMETRY_UNITS: GeometryUnits = {
+    "spring.coil_radius_m": "m",
+    "spring.wire_radius_m": "m",
+    "spring.turns": "1",
+    "pulley.radius_m": "m",
+    "pulley.prestretch_a_m": "m",
+    "pulley.prestretch_b_m": "m",
+    "motor.gear_ratio": "1",
+    "motor.belt_ratio": "1",
 }
+_KEYS = {section: keys_of(GEOMETRY_UNITS, section) for section in ("spring", "pulley", "motor")}
 
 
 @dataclass(frozen=True)
@@ -205,6 +212,7 @@ class KneeOrthosis:
     default_free = ("As", "Af", "Ms", "Mf", "Ga", "Gm")
     inputs = INPUTS
     outputs = OUTPUTS
+    geometry_units = GEOMETRY_UNITS
 
     def setup(self, geometry: Mapping[str, Any], ambient_c: float) -> KneeSetup:
         """KneeSetup from ``geometry: {spring: {...}, pulley: {...}, motor: {...}}``."""

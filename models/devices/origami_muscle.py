@@ -37,6 +37,7 @@ from models.material import ParamRow, parameter_specs
 from models.parameter_sets.seed002 import MODULES, PAPER_FORCE, PAPER_STROKE, SEED_002
 from models.parameters import ParameterSet, ParamSpec
 from models.protocol import Protocol
+from models.setup_keys import GeometryUnits
 
 VERSION = "1"
 
@@ -54,6 +55,8 @@ _DECLARED = [
 ]
 
 PARAMETERS: tuple[ParamSpec, ...] = parameter_specs(_DECLARED, SEED_002)
+
+GEOMETRY_UNITS: GeometryUnits = {"azimuth_rad": "rad"}
 
 OUTPUTS: tuple[OutputSpec, ...] = (
     OutputSpec("force", "N", "muscle force w = A0 u + z (Bouc, eq 12)"),
@@ -87,6 +90,7 @@ class OrigamiMuscle:
     default_free = ("A0", "A", "beta")
     inputs = (InputSpec("bend", ("angle",), "bending angle Phi of the whole robot [rad]"),)
     outputs = OUTPUTS
+    geometry_units = GEOMETRY_UNITS
 
     def setup(self, geometry: Mapping[str, Any], ambient_c: float) -> OrigamiSetup:
         """OrigamiSetup from ``geometry: {n_modules: 15, azimuth_rad: 0.0, cable_model: euler}``.

@@ -36,12 +36,20 @@ from models.material import parameter_specs, shared_rows
 from models.parameter_sets.flexinol import FLEXINOL_WIRE
 from models.parameters import ParameterSet, ParamSpec
 from models.protocol import Protocol
-from models.setup_keys import number, only_keys
+from models.setup_keys import GeometryUnits, keys_of, number, only_keys
 
 VERSION = "1"
 DEFAULT_MAX_STEP = (
     0.02  # s; halving it changes every output by < 1e-5 of its range (tests/unit/models)
 )
+
+GEOMETRY_UNITS: GeometryUnits = {
+    "wire.diameter_m": "m",
+    "wire.length_m": "m",
+    "load.mass_kg": "kg",  # dead_weight
+    "load.stiffness_n_per_m": "N/m",  # bias_spring
+    "load.preload_n": "N",  # bias_spring, blocked
+}
 
 PARAMETERS: tuple[ParamSpec, ...] = parameter_specs(
     shared_rows("As", "Af", "Ms", "Mf", "CA", "CM", "Ea", "Em", "eps_L", "Theta", "h", "c_p",
@@ -109,6 +117,7 @@ class SmaWire:
     default_free = ("As", "Af", "CA", "h")
     inputs = (InputSpec("drive", ("current", "voltage"), "heating current [A] or voltage [V]"),)
     outputs = OUTPUTS
+    geometry_units = GEOMETRY_UNITS
 
     def setup(self, geometry: Mapping[str, Any], ambient_c: float) -> WireSetup:
         """WireSetup from the manifest's ``geometry: {wire: {diameter_m, length_m}, load: {...}}``."""
@@ -116,7 +125,7 @@ class SmaWire:
         wire = geometry.get("wire")
         if not isinstance(wire, Mapping):
             raise SetupError("geometry.wire: expected {diameter_m, length_m}")
-        only_keys(wire, {"diameter_m", "length_m"}, "geometry.wire")
+        only_keys(wire, set(keys_of(GEOMETRY_UNITS, "wire")), "geometry.wire")
         if "load" not in geometry:
             raise SetupError("geometry.load: required (dead_weight, bias_spring or blocked)")
         if not math.isfinite(ambient_c):

@@ -41,7 +41,7 @@ from models.material import ParamRow, parameter_specs, shared, shared_rows
 from models.parameter_sets.seed000 import SEED000, SEED000_GEOMETRY, XI_M
 from models.parameters import ParameterSet, ParamSpec
 from models.protocol import Protocol
-from models.setup_keys import number, only_keys
+from models.setup_keys import GeometryUnits, keys_of, number, only_keys
 
 VERSION = "1"
 # s; 1/140 of the shortest mechanical period (0.07 s). Halving it changes the angles by
@@ -67,6 +67,14 @@ _DECLARED = [
 
 PARAMETERS: tuple[ParamSpec, ...] = parameter_specs(_DECLARED, SEED000)
 
+GEOMETRY_UNITS: GeometryUnits = {
+    "links.half_length_m": "m",
+    "links.mass_kg": "kg",
+    "wire.radius_m": "m",
+    "wire.length_m": "m",
+    "spring.stiffness_n_m_per_rad": "N*m/rad",
+}
+
 OUTPUTS: tuple[OutputSpec, ...] = tuple(
     OutputSpec(f"{name}_{j}", unit, f"{text} {j}")
     for j in (1, 2)
@@ -87,7 +95,8 @@ class SnakeSetup:
     ambient_c: float
 
 
-def _section(geometry: Mapping[str, Any], key: str, keys: set[str]) -> Mapping[str, Any]:
+def _section(geometry: Mapping[str, Any], key: str) -> Mapping[str, Any]:
+    keys = set(keys_of(GEOMETRY_UNITS, key))
     section = geometry.get(key)
     if not isinstance(section, Mapping):
         raise SetupError(f"geometry.{key}: expected a mapping with {', '.join(sorted(keys))}")
@@ -116,14 +125,13 @@ class SnakeWire:
         InputSpec("wire_2", ("voltage",), "voltage across the wire of joint 2 [V]"),
     )
     outputs = OUTPUTS
+    geometry_units = GEOMETRY_UNITS
 
     def setup(self, geometry: Mapping[str, Any], ambient_c: float) -> SnakeSetup:
         """SnakeSetup from ``geometry: {links: {half_length_m, mass_kg}, wire: {radius_m,
         length_m}, spring: {stiffness_n_m_per_rad}, kinetics: windowed | paper}``."""
         only_keys(geometry, {"links", "wire", "spring", "kinetics"}, "geometry")
-        links = _section(geometry, "links", {"half_length_m", "mass_kg"})
-        wire = _section(geometry, "wire", {"radius_m", "length_m"})
-        spring = _section(geometry, "spring", {"stiffness_n_m_per_rad"})
+        links, wire, spring = (_section(geometry, key) for key in ("links", "wire", "spring"))
         kinetics = geometry.get("kinetics", "windowed")
         if kinetics not in KERNELS:
             raise SetupError(

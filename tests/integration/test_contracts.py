@@ -46,3 +46,31 @@ def test_every_device_runs_its_seed_experiment() -> None:
         assert set(sim.outputs) == {o.name for o in device.outputs}, device.name
         assert all(np.all(np.isfinite(v)) for v in sim.outputs.values()), device.name
         assert device.headlines(sim), device.name
+
+
+def _numbers(geometry: dict, prefix: str = "") -> dict[str, float]:
+    """Dotted key -> value of every non-integer number of a geometry (counts are not moved)."""
+    out: dict[str, float] = {}
+    for key, value in geometry.items():
+        if isinstance(value, dict):
+            out |= _numbers(value, f"{prefix}{key}.")
+        elif isinstance(value, float):
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def test_every_number_of_a_seed_geometry_has_a_declared_unit_and_can_be_moved() -> None:
+    import copy
+
+    for device in DEVICES.values():
+        seed = device.seed_experiment()
+        numbers = _numbers(dict(seed.geometry))
+        assert set(numbers) <= set(device.geometry_units), device.name
+        for key, value in numbers.items():  # what a per-session geometry parameter does
+            moved = copy.deepcopy(dict(seed.geometry))
+            *path, last = key.split(".")
+            node = moved
+            for part in path:
+                node = node[part]
+            node[last] = value * 1.01
+            device.setup(moved, seed.ambient_c)

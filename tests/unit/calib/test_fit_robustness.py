@@ -16,7 +16,7 @@ import pytest
 from calib.errors import CalibError
 from calib.fit import FitOptions, fit
 from calib.parameter_map import ParameterMap
-from calib.problem import Nuisance, Problem
+from calib.problem import ChannelOffset, Nuisance, Problem
 from calib.synthetic import DEVICE, TRUTH, problem, session
 from models.base import Simulation
 from models.errors import ParameterError, ProtocolError
@@ -176,7 +176,7 @@ def test_a_flat_prediction_is_a_failed_fit_not_a_converged_one(rng: np.random.Ge
     (recorded,) = [session(rng, "dw", DEAD_WEIGHT, ("displacement",), duration=15.0)]
     no_current = {"drive": Protocol.steps("current", [[0.0, 0.0]])}
     wrong = dataclasses.replace(recorded, inputs=no_current)
-    offset = Nuisance("offset.displacement", "m", -1.0, 1.0)
+    offset = Nuisance(ChannelOffset("displacement"), -1.0, 1.0)
     result = fit(problem([wrong], (), (offset,))).result
     assert (
         result.status == "failed" and "reproduces none of the measured variation" in result.message
@@ -195,7 +195,7 @@ def test_a_channel_offset_applies_only_to_sessions_with_that_channel(
                 offsets={"force": 0.3}),
         session(rng, "weight", DEAD_WEIGHT, ("displacement", "temperature"), duration=15.0),
     ]  # fmt: skip
-    offset = Nuisance("offset.force", "N", -5.0, 5.0)
+    offset = Nuisance(ChannelOffset("force"), -5.0, 5.0)
     result = fit(problem(sessions, ("As", "Af", "CA", "h"), (offset,))).result
     assert result.status == "converged", result.message
     assert "offset.force[blocked]" in result.parameters
