@@ -24,11 +24,11 @@ from calib.data_start import DISTINCT_STRESS_SPREAD
 from calib.problem import ChannelOffset, ExperimentData, Nuisance
 from models.base import Device
 from models.errors import ParameterError, ProtocolError, SetupError, SimulationError
+from models.material import STRESS_SLOPES
 from models.parameters import ParameterSet
 
 # 10 % strain: more than any SMA's transformation strain, so the bound never binds a real fit
 STRAIN_OFFSET = Nuisance(ChannelOffset("strain"), -0.1, 0.1)
-SLOPES = (("CA", ("As", "Af")), ("CM", ("Ms", "Mf")))
 
 
 @dataclass(frozen=True)
@@ -115,7 +115,7 @@ def campaign_defaults(
         stresses = [session_stress(device, e, params) for e in experiments]
         levels = sorted({round(s / 1e6, 1) for s in stresses if s is not None})
         if distinct_stress_levels(stresses):
-            for slope, temperatures in SLOPES:
+            for slope, temperatures in STRESS_SLOPES:
                 if slope in params and slope not in free and set(temperatures) & set(free):
                     free += (slope,)
                     notes.append(
@@ -123,7 +123,7 @@ def campaign_defaults(
                         f"({', '.join(f'{x:g}' for x in levels)} MPa), which separate it from "
                         f"{'/'.join(temperatures)} (Clausius-Clapeyron)"
                     )
-        elif any(slope in params for slope, _ in SLOPES):
+        elif any(slope in params for slope, _ in STRESS_SLOPES):
             if not levels:
                 reason = "the device reports no stress"
             elif len(levels) == 1:

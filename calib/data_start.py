@@ -31,11 +31,11 @@ from calib.tangent_method import (
     tangent_temperatures,
 )
 from models.errors import SimulationError
-from models.material import ORDERINGS
+from models.material import ORDERINGS, STRESS_SLOPES
 from models.parameters import ParameterSet
 
-TEMPERATURES = ("As", "Af", "Ms", "Mf")
-COEFFICIENTS = ("CA", "CM")
+TEMPERATURES = tuple(t for _, pair in STRESS_SLOPES for t in pair)  # As, Af, Ms, Mf
+COEFFICIENTS = tuple(slope for slope, _ in STRESS_SLOPES)  # CA, CM
 DEFORMATION_CHANNELS = ("strain", "displacement")
 DISTINCT_STRESS_SPREAD = (
     0.2  # stress levels 20 % apart (of the largest) make a C-C line worth fitting
@@ -138,15 +138,13 @@ def _stress_free(loops: Sequence[Loop], params: ParameterSet) -> tuple[StressFre
             return clausius_clapeyron(stresses, [loop.tangents for loop in loops]), "fitted"
         except TangentError:
             pass
-    CA, CM = params.get("CA", np.inf), params.get("CM", np.inf)
+    slopes = {slope: params.get(slope, np.inf) for slope, _ in STRESS_SLOPES}
 
     def mean(name: str, C: float) -> float:
         return float(np.mean([getattr(loop.tangents, name) - loop.stress / C for loop in loops]))
 
-    shifted = StressFree(
-        As=mean("As", CA), Af=mean("Af", CA), Ms=mean("Ms", CM), Mf=mean("Mf", CM), CA=CA, CM=CM
-    )
-    return shifted, "current"
+    temperatures = {t: mean(t, slopes[slope]) for slope, pair in STRESS_SLOPES for t in pair}
+    return StressFree(**temperatures, **slopes), "current"
 
 
 def tangent_start(problem: Problem) -> DataStart:

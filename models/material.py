@@ -53,6 +53,11 @@ MATERIAL: Mapping[str, ParamRow] = {row.name: row for row in _ROWS}
 ORDERINGS: tuple[tuple[str, str], ...] = (
     ("As", "Af"), ("Mf", "Ms"), ("Gm", "Ga"), ("Em", "Ea"), ("sigma_s_cr", "sigma_f_cr"),
 )  # fmt: skip
+# stress-influence coefficient -> the temperatures it shifts (Clausius-Clapeyron: T = T0 + sigma/C)
+STRESS_SLOPES: tuple[tuple[str, tuple[str, str]], ...] = (
+    ("CA", ("As", "Af")),
+    ("CM", ("Ms", "Mf")),
+)
 
 
 def shared(

@@ -54,7 +54,7 @@ VERSION = "1"
 DEFAULT_MAX_STEP = 0.01  # s; halving it changes every output by < 1e-6 of its range (tests)
 RPM = 60.0 / (2.0 * math.pi)  # rpm per rad/s
 
-_DECLARED = [
+_SPRING_ROWS = [  # the SMA springs' material (models.elements.spring_small.SpringMaterial)
     shared("As", "austenite start temperature"),
     shared("Af", "austenite finish temperature"),
     shared("Ms", "martensite start temperature"),
@@ -62,6 +62,8 @@ _DECLARED = [
     *shared_rows("Ga", "Gm"),
     shared("h", "convection coefficient of the spring wire"),
     *shared_rows("c_p", "rho", "rho_eA", "rho_eM"),
+]
+_MOTOR_ROWS = [
     ParamRow("R_m", "ohm", 1e-3, 10.0, "motor phase resistance"),
     ParamRow("L_m", "H", 1e-7, 1e-1, "motor phase inductance"),
     ParamRow("K_b", "V*s/rad", 1e-3, 10.0, "back-EMF constant, referred to the gear output shaft"),
@@ -71,8 +73,8 @@ _DECLARED = [
     ParamRow("tau_c", "N*m", 0.0, 10.0, "break-away friction torque (eq 14), output shaft"),
 ]
 
-PARAMETERS: tuple[ParamSpec, ...] = parameter_specs(_DECLARED, SEED_004)
-_SPRING_NAMES = ("As", "Af", "Ms", "Mf", "Ga", "Gm", "h", "c_p", "rho", "rho_eA", "rho_eM")
+PARAMETERS: tuple[ParamSpec, ...] = parameter_specs(_SPRING_ROWS + _MOTOR_ROWS, SEED_004)
+_SPRING_NAMES = tuple(row.name for row in _SPRING_ROWS)
 
 INPUTS: tuple[InputSpec, ...] = (
     InputSpec("current_a", ("current",), "heating current of spring A [A]"),
