@@ -22,6 +22,7 @@ import numpy as np
 from ingest.cleaning import CleanedRecording, CleaningSettings, clean_recording
 from ingest.errors import ManifestError
 from ingest.kalman import MODEL_OF_CHANNEL, ChannelSettings
+from ingest.manifest import MANIFEST_NAME
 from ingest.noise import noise_problem
 from ingest.noise_tuning import NoiseTuningError, quiet_samples
 from ingest.sensor_schema import VIDEO
@@ -29,7 +30,7 @@ from ingest.session import ProtocolData, Session
 
 MIN_QUIET_SAMPLES = 10  # fewer samples before the first step: no quiet segment
 DEFAULT_CHANNELS = {"force": ChannelSettings("force", drift=False)}
-MANIFEST_SOURCE = "session.yaml"  # a sigma from the manifest is reported "given in session.yaml"
+MANIFEST_SOURCE = MANIFEST_NAME  # a sigma from the manifest is reported "given in session.yaml"
 
 
 @dataclass(frozen=True)
