@@ -127,17 +127,17 @@ def read_parameter_file(path: str | Path | None) -> ParameterFile | None:
 
 def per_session_quantity(name: str, device: Device, where: str) -> PerSessionQuantity:
     """What the per-session parameter ``name`` moves; geometry units from ``device``."""
-    kind, _, rest = name.partition(".")
+    rest = name.partition(".")[2]
     if name == TimeOffset.name:
         return TimeOffset()
     if name == Ambient.name:
         return Ambient()
-    if kind == "offset" and rest:
+    if name.startswith("offset."):
         try:
             return ChannelOffset(rest)
         except CalibError as error:
             raise CalibError(f"{where}: {error}") from None
-    if kind == "geometry" and rest:
+    if name.startswith("geometry."):
         unit = device.geometry_units.get(rest)
         if unit is None:
             declared = ", ".join(f"{k} [{u}]" for k, u in device.geometry_units.items())
