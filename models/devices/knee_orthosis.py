@@ -43,42 +43,38 @@ from models.elements.spring_small import (
 )
 from models.errors import ProtocolError, SetupError, SimulationError
 from models.grid import integration_grid
+from models.material import ParamRow, parameter_specs, shared, shared_rows
 from models.parameter_sets import seed004
 from models.parameter_sets.seed004 import SEED_004
 from models.parameters import ParameterSet, ParamSpec
 from models.protocol import Protocol
+from models.setup_keys import GeometryUnits, keys_of
 
 VERSION = "1"
 DEFAULT_MAX_STEP = 0.01  # s; halving it changes every output by < 1e-6 of its range (tests)
 RPM = 60.0 / (2.0 * math.pi)  # rpm per rad/s
 
-_DECLARED = [
-    # name, unit, lower, upper, description
-    ("As", "degC", -50.0, 250.0, "austenite start temperature"),
-    ("Af", "degC", -50.0, 250.0, "austenite finish temperature"),
-    ("Ms", "degC", -50.0, 250.0, "martensite start temperature"),
-    ("Mf", "degC", -50.0, 250.0, "martensite finish temperature"),
-    ("Ga", "Pa", 1e9, 1e11, "shear modulus of austenite"),
-    ("Gm", "Pa", 1e9, 1e11, "shear modulus of martensite"),
-    ("h", "W/(m^2*K)", 1.0, 5000.0, "convection coefficient of the spring wire"),
-    ("c_p", "J/(kg*K)", 100.0, 2000.0, "specific heat"),
-    ("rho", "kg/m^3", 4000.0, 9000.0, "density"),
-    ("rho_eA", "ohm*m", 1e-7, 3e-6, "electrical resistivity of austenite"),
-    ("rho_eM", "ohm*m", 1e-7, 3e-6, "electrical resistivity of martensite"),
-    ("R_m", "ohm", 1e-3, 10.0, "motor phase resistance"),
-    ("L_m", "H", 1e-7, 1e-1, "motor phase inductance"),
-    ("K_b", "V*s/rad", 1e-3, 10.0, "back-EMF constant, referred to the gear output shaft"),
-    ("K_t", "N*m/A", 1e-3, 10.0, "torque constant, referred to the gear output shaft"),
-    ("J_m", "kg*m^2", 1e-8, 1e-2, "rotor inertia on the motor shaft"),
-    ("K_f", "N*m*s/rad", 0.0, 1.0, "viscous friction (eq 14), output shaft"),
-    ("tau_c", "N*m", 0.0, 10.0, "break-away friction torque (eq 14), output shaft"),
+_SPRING_ROWS = [  # the SMA springs' material (models.elements.spring_small.SpringMaterial)
+    shared("As", "austenite start temperature"),
+    shared("Af", "austenite finish temperature"),
+    shared("Ms", "martensite start temperature"),
+    shared("Mf", "martensite finish temperature"),
+    *shared_rows("Ga", "Gm"),
+    shared("h", "convection coefficient of the spring wire"),
+    *shared_rows("c_p", "rho", "rho_eA", "rho_eM"),
+]
+_MOTOR_ROWS = [
+    ParamRow("R_m", "ohm", 1e-3, 10.0, "motor phase resistance"),
+    ParamRow("L_m", "H", 1e-7, 1e-1, "motor phase inductance"),
+    ParamRow("K_b", "V*s/rad", 1e-3, 10.0, "back-EMF constant, referred to the gear output shaft"),
+    ParamRow("K_t", "N*m/A", 1e-3, 10.0, "torque constant, referred to the gear output shaft"),
+    ParamRow("J_m", "kg*m^2", 1e-8, 1e-2, "rotor inertia on the motor shaft"),
+    ParamRow("K_f", "N*m*s/rad", 0.0, 1.0, "viscous friction (eq 14), output shaft"),
+    ParamRow("tau_c", "N*m", 0.0, 10.0, "break-away friction torque (eq 14), output shaft"),
 ]
 
-PARAMETERS: tuple[ParamSpec, ...] = tuple(
-    ParamSpec(name, unit, SEED_004[name][0], lo, hi, text, SEED_004[name][1])
-    for name, unit, lo, hi, text in _DECLARED
-)
-_SPRING_NAMES = ("As", "Af", "Ms", "Mf", "Ga", "Gm", "h", "c_p", "rho", "rho_eA", "rho_eM")
+PARAMETERS: tuple[ParamSpec, ...] = parameter_specs(_SPRING_ROWS + _MOTOR_ROWS, SEED_004)
+_SPRING_NAMES = tuple(row.name for row in _SPRING_ROWS)
 
 INPUTS: tuple[InputSpec, ...] = (
     InputSpec("current_a", ("current",), "heating current of spring A [A]"),
@@ -99,11 +95,17 @@ OUTPUTS: tuple[OutputSpec, ...] = (
     OutputSpec("martensite_fraction_b", "1", "martensite fraction of spring B"),
 )
 
-_KEYS = {
-    "spring": ("coil_radius_m", "wire_radius_m", "turns"),
-    "pulley": ("radius_m", "prestretch_a_m", "prestretch_b_m"),
-    "motor": ("gear_ratio", "belt_ratio"),
+GEOMETRY_UNITS: GeometryUnits = {
+    "spring.coil_radius_m": "m",
+    "spring.wire_radius_m": "m",
+    "spring.turns": "1",
+    "pulley.radius_m": "m",
+    "pulley.prestretch_a_m": "m",
+    "pulley.prestretch_b_m": "m",
+    "motor.gear_ratio": "1",
+    "motor.belt_ratio": "1",
 }
+_KEYS = {section: keys_of(GEOMETRY_UNITS, section) for section in ("spring", "pulley", "motor")}
 
 
 @dataclass(frozen=True)
@@ -212,6 +214,7 @@ class KneeOrthosis:
     default_free = ("As", "Af", "Ms", "Mf", "Ga", "Gm")
     inputs = INPUTS
     outputs = OUTPUTS
+    geometry_units = GEOMETRY_UNITS
 
     def setup(self, geometry: Mapping[str, Any], ambient_c: float) -> KneeSetup:
         """KneeSetup from ``geometry: {spring: {...}, pulley: {...}, motor: {...}}``."""
@@ -299,10 +302,10 @@ class KneeOrthosis:
             "at its free length; "
             "3.0 A through A from 1 s to 61 s, then cooling; motor at 24 V, clutch disengaged",
             inputs={
-                "current_a": steps("current", "A", [[0.0, 0.0], [1.0, 3.0], [61.0, 0.0]]),
-                "current_b": steps("current", "A", [[0.0, 0.0]]),
-                "motor_voltage": steps("voltage", "V", [[0.0, seed004.VOLTAGE]]),
-                "clutch": steps("command", "1", [[0.0, 0.0]]),
+                "current_a": steps("current", [[0.0, 0.0], [1.0, 3.0], [61.0, 0.0]]),
+                "current_b": steps("current", [[0.0, 0.0]]),
+                "motor_voltage": steps("voltage", [[0.0, seed004.VOLTAGE]]),
+                "clutch": steps("command", [[0.0, 0.0]]),
             },
             geometry={
                 "spring": dict(seed004.SPRING_GEOMETRY),

@@ -32,40 +32,30 @@ from models.elements.wire import (
 )
 from models.errors import SetupError
 from models.grid import integration_grid
+from models.material import parameter_specs, shared_rows
 from models.parameter_sets.flexinol import FLEXINOL_WIRE
 from models.parameters import ParameterSet, ParamSpec
 from models.protocol import Protocol
-from models.setup_keys import number, only_keys
+from models.setup_keys import GeometryUnits, keys_of, number, only_keys
 
 VERSION = "1"
 DEFAULT_MAX_STEP = (
     0.02  # s; halving it changes every output by < 1e-5 of its range (tests/unit/models)
 )
 
-_DECLARED = [
-    # name, unit, lower, upper, description
-    ("As", "degC", -50.0, 250.0, "austenite start temperature at zero stress"),
-    ("Af", "degC", -50.0, 250.0, "austenite finish temperature at zero stress"),
-    ("Ms", "degC", -50.0, 250.0, "martensite start temperature at zero stress"),
-    ("Mf", "degC", -50.0, 250.0, "martensite finish temperature at zero stress"),
-    ("CA", "Pa/degC", 1e5, 1e8, "stress influence on the austenite temperatures"),
-    ("CM", "Pa/degC", 1e5, 1e8, "stress influence on the martensite temperatures"),
-    ("Ea", "Pa", 1e9, 2e11, "Young's modulus of austenite"),
-    ("Em", "Pa", 1e9, 2e11, "Young's modulus of martensite"),
-    ("eps_L", "1", 0.0, 0.1, "maximum recoverable (transformation) strain"),
-    ("Theta", "Pa/degC", -5e6, 5e6, "thermoelastic coefficient"),
-    ("h", "W/(m^2*K)", 1.0, 5000.0, "convection coefficient (effective)"),
-    ("c_p", "J/(kg*K)", 100.0, 2000.0, "specific heat"),
-    ("rho", "kg/m^3", 4000.0, 9000.0, "density"),
-    ("rho_eA", "ohm*m", 1e-7, 3e-6, "electrical resistivity of austenite"),
-    ("rho_eM", "ohm*m", 1e-7, 3e-6, "electrical resistivity of martensite"),
-    ("dH", "J/kg", 0.0, 1e5, "latent heat of transformation (0 switches it off)"),
-]
+GEOMETRY_UNITS: GeometryUnits = {
+    "wire.diameter_m": "m",
+    "wire.length_m": "m",
+    "load.mass_kg": "kg",  # dead_weight
+    "load.stiffness_n_per_m": "N/m",  # bias_spring
+    "load.preload_n": "N",  # bias_spring, blocked
+}
 
-PARAMETERS: tuple[ParamSpec, ...] = tuple(
-    ParamSpec(name, unit, FLEXINOL_WIRE[name][0], lo, hi, text, FLEXINOL_WIRE[name][1])
-    for name, unit, lo, hi, text in _DECLARED
-)
+PARAMETERS: tuple[ParamSpec, ...] = parameter_specs(
+    shared_rows("As", "Af", "Ms", "Mf", "CA", "CM", "Ea", "Em", "eps_L", "Theta", "h", "c_p",
+                "rho", "rho_eA", "rho_eM", "dH"),
+    FLEXINOL_WIRE,
+)  # fmt: skip
 
 OUTPUTS: tuple[OutputSpec, ...] = (
     OutputSpec("temperature", "degC", "wire temperature"),
@@ -127,6 +117,7 @@ class SmaWire:
     default_free = ("As", "Af", "CA", "h")
     inputs = (InputSpec("drive", ("current", "voltage"), "heating current [A] or voltage [V]"),)
     outputs = OUTPUTS
+    geometry_units = GEOMETRY_UNITS
 
     def setup(self, geometry: Mapping[str, Any], ambient_c: float) -> WireSetup:
         """WireSetup from the manifest's ``geometry: {wire: {diameter_m, length_m}, load: {...}}``."""
@@ -134,7 +125,7 @@ class SmaWire:
         wire = geometry.get("wire")
         if not isinstance(wire, Mapping):
             raise SetupError("geometry.wire: expected {diameter_m, length_m}")
-        only_keys(wire, {"diameter_m", "length_m"}, "geometry.wire")
+        only_keys(wire, set(keys_of(GEOMETRY_UNITS, "wire")), "geometry.wire")
         if "load" not in geometry:
             raise SetupError("geometry.load: required (dead_weight, bias_spring or blocked)")
         if not math.isfinite(ambient_c):
@@ -197,7 +188,7 @@ class SmaWire:
         return Experiment(
             description="Flexinol 0.010 in wire, 100 mm, bias spring 1000 N/m at 3 N preload; "
             "0.65 A from 1 s to 9 s, then cooling",
-            inputs={"drive": Protocol.steps("current", "A", [[0.0, 0.0], [1.0, 0.65], [9.0, 0.0]])},
+            inputs={"drive": Protocol.steps("current", [[0.0, 0.0], [1.0, 0.65], [9.0, 0.0]])},
             geometry={
                 "wire": {"diameter_m": 2.54e-4, "length_m": 0.10},
                 "load": {"kind": "bias_spring", "stiffness_n_per_m": 1000.0, "preload_n": 3.0},

@@ -3,14 +3,9 @@
 from __future__ import annotations
 
 from ingest.channels import CHANNELS
-from ingest.manifest import PROTOCOL_KINDS
-from models.protocol import PROTOCOL_UNITS
+from ingest.protocol_schema import PROTOCOL_KINDS
+from models.material import MATERIAL
 from models.registry import DEVICES
-
-
-def test_protocol_kinds_agree_with_the_manifest_and_the_channel_units() -> None:
-    assert PROTOCOL_KINDS == PROTOCOL_UNITS
-    assert all(CHANNELS[kind].unit == unit for kind, unit in PROTOCOL_UNITS.items())
 
 
 def test_every_device_output_is_a_channel_with_its_unit() -> None:
@@ -23,25 +18,18 @@ def test_every_device_output_is_a_channel_with_its_unit() -> None:
 
 
 def test_every_device_input_kind_is_a_protocol_kind() -> None:
+    # ingest reads and converts exactly these kinds: a device taking another could never be driven
     for device in DEVICES.values():
         for spec in device.inputs:
-            assert set(spec.kinds) <= set(PROTOCOL_UNITS), f"{device.name}: input '{spec.name}'"
+            assert set(spec.kinds) <= set(PROTOCOL_KINDS), f"{device.name}: input '{spec.name}'"
 
 
-# DESIGN.md, "Parameter names (shared by every device, so one material can be fitted across rigs)"
-SHARED_PARAMETER_UNITS = {
-    "As": "degC", "Af": "degC", "Ms": "degC", "Mf": "degC", "CA": "Pa/degC", "CM": "Pa/degC",
-    "Ea": "Pa", "Em": "Pa", "Ga": "Pa", "Gm": "Pa", "eps_L": "1", "Theta": "Pa/degC",
-    "h": "W/(m^2*K)", "c_p": "J/(kg*K)", "rho": "kg/m^3", "rho_eA": "ohm*m", "rho_eM": "ohm*m",
-    "dH": "J/kg",
-}  # fmt: skip
-
-
-def test_shared_parameter_names_have_the_design_units() -> None:
+def test_shared_parameter_names_have_the_shared_units() -> None:
+    # a device may word a shared row its own way, or narrow its bounds, never change its unit
     for device in DEVICES.values():
         for p in device.parameters:
-            if p.name in SHARED_PARAMETER_UNITS:
-                assert p.unit == SHARED_PARAMETER_UNITS[p.name], f"{device.name}: {p.name}"
+            if p.name in MATERIAL:
+                assert p.unit == MATERIAL[p.name].unit, f"{device.name}: {p.name}"
             assert p.source, f"{device.name}: parameter '{p.name}' has no source"
 
 
@@ -58,3 +46,31 @@ def test_every_device_runs_its_seed_experiment() -> None:
         assert set(sim.outputs) == {o.name for o in device.outputs}, device.name
         assert all(np.all(np.isfinite(v)) for v in sim.outputs.values()), device.name
         assert device.headlines(sim), device.name
+
+
+def _numbers(geometry: dict, prefix: str = "") -> dict[str, float]:
+    """Dotted key -> value of every non-integer number of a geometry (counts are not moved)."""
+    out: dict[str, float] = {}
+    for key, value in geometry.items():
+        if isinstance(value, dict):
+            out |= _numbers(value, f"{prefix}{key}.")
+        elif isinstance(value, float):
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def test_every_number_of_a_seed_geometry_has_a_declared_unit_and_can_be_moved() -> None:
+    import copy
+
+    for device in DEVICES.values():
+        seed = device.seed_experiment()
+        numbers = _numbers(dict(seed.geometry))
+        assert set(numbers) <= set(device.geometry_units), device.name
+        for key, value in numbers.items():  # what a per-session geometry parameter does
+            moved = copy.deepcopy(dict(seed.geometry))
+            *path, last = key.split(".")
+            node = moved
+            for part in path:
+                node = node[part]
+            node[last] = value * 1.01
+            device.setup(moved, seed.ambient_c)
