@@ -32,10 +32,9 @@ from calib.fit import FitOptions, Progress
 from calib.outputs import FitOutputs, write_fit_outputs, write_index
 from calib.pipeline import ParameterChoices, fit_sessions
 from ingest.hashing import sha256_file
-from ingest.manifest import load_manifest, manifest_files
+from ingest.manifest import MANIFEST_NAME, load_manifest, manifest_files
 from reports.document import FittedValue, IndexEntry
 
-MANIFEST = "session.yaml"
 DEFAULT_CATALOG = "catalog.sqlite"
 CONNECT_TIMEOUT = "10s"  # to reach an existing Dask scheduler
 
@@ -124,7 +123,7 @@ def find_sessions(root: Path, exclude: Sequence[Path] = ()) -> list[Path]:
         raise CalibError(f"{root}: not a folder")
     excluded = [e.resolve() for e in exclude]
     found = []
-    for manifest in sorted(root.rglob(MANIFEST)):
+    for manifest in sorted(root.rglob(MANIFEST_NAME)):
         folder = manifest.parent.resolve()
         relative = manifest.parent.relative_to(root)
         if any(part.startswith(".") for part in relative.parts):
@@ -133,7 +132,7 @@ def find_sessions(root: Path, exclude: Sequence[Path] = ()) -> list[Path]:
             continue
         found.append(manifest.parent)
     if not found:
-        raise CalibError(f"{root}: no sessions found (no */{MANIFEST} below it)")
+        raise CalibError(f"{root}: no sessions found (no */{MANIFEST_NAME} below it)")
     return found
 
 
@@ -142,7 +141,7 @@ def session_key(folder: Path, settings: BatchSettings) -> str:
 
     A manifest that does not load is keyed by its own bytes; its error is recorded by the fit.
     """
-    manifest = folder / MANIFEST
+    manifest = folder / MANIFEST_NAME
     try:
         files = manifest_files(manifest, load_manifest(manifest))
     except bad_input_errors():

@@ -16,6 +16,7 @@ from pathlib import Path
 from calib.batch import DEFAULT_CATALOG, BatchSettings, run_batch
 from calib.errors import CalibError
 from calib.result import FitResult
+from ingest.manifest import MANIFEST_NAME
 from ingest.yaml_loader import load_yaml
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
@@ -37,9 +38,9 @@ def example_sessions(root: Path = EXAMPLES) -> list[Path]:
         raise CalibError(
             f"{root}: examples folder not found (run from a source checkout, or give --examples)"
         )
-    folders = sorted(p.parent for p in root.glob("*/session.yaml"))
+    folders = sorted(p.parent for p in root.glob(f"*/{MANIFEST_NAME}"))
     if not folders:
-        raise CalibError(f"{root}: no example sessions (*/session.yaml)")
+        raise CalibError(f"{root}: no example sessions (*/{MANIFEST_NAME})")
     return folders
 
 

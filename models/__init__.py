@@ -1,9 +1,5 @@
 """SMA physics: parameters, protocols, constitutive laws, thermal models, elements and devices.
 
-Pure functions of parameters and inputs; nothing here opens a file or imports ingest or calib.
-The one exception runs on import: numba's on-disk cache is set up (``models.numba_cache``).
+Pure functions of parameters and inputs; nothing here opens a file or imports another project
+package. numba's on-disk cache is the application's to set up (``calib.numba_cache``).
 """
-
-from models import numba_cache
-
-numba_cache.configure()  # before any kernel module imports numba

@@ -7,6 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import calib  # noqa: F401  (sets up numba's cache, as every application path does, first)
+
 SEED = 20261213
 REPO = Path(__file__).resolve().parent.parent
 

@@ -260,7 +260,7 @@ def test_the_scan_sees_every_kind_of_import(imports: list[Import]) -> None:
     found = {(imp.importer, imp.module, imp.module_level) for imp in imports}
     assert ("ingest.video_sensor", "vision.pipeline", False) in found  # in a function
     assert ("ingest.video_sensor", "vision.config", True) in found  # under if TYPE_CHECKING:
-    assert ("ingest", "ingest.numba_cache", True) in found  # from ingest import numba_cache
+    assert ("calib", "calib.numba_cache", True) in found  # from calib import numba_cache
 
 
 def _tree(root: Path, files: Mapping[str, str]) -> Path:

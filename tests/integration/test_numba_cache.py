@@ -1,4 +1,4 @@
-"""Numba's on-disk cache (models/numba_cache.py): one folder per environment, never a failed run.
+"""Numba's on-disk cache (calib/numba_cache.py): one folder per environment, never a failed run.
 
 Every run is a fresh interpreter in a subprocess with HOME and XDG_CACHE_HOME under tmp_path, so
 no test reads or writes the user's cache. Environment B is a second interpreter environment over
@@ -20,13 +20,14 @@ from pathlib import Path
 import pytest
 from smacal_testing import REPO
 
-from models import numba_cache
+from calib import numba_cache
 
 MARK = numba_cache.MARK
 
 # The isobaric seed experiment on a coarse grid; prints where numba cached and what it loaded.
 SIMULATE = """
 import json, sys
+import calib  # the application sets up the cache before models import numba
 import numba, numpy as np
 from models.parameters import ParameterSet
 from models.registry import get_device
@@ -113,14 +114,8 @@ def kernels(tmp_path: Path) -> Path:
     return work
 
 
-def probe(work: Path, env: dict[str, str], first: str = "import models") -> dict:
+def probe(work: Path, env: dict[str, str], first: str = "import calib") -> dict:
     return run(sys.executable, PROBE.format(first=first), work, {**env, "PYTHONPATH": str(REPO)})
-
-
-def test_the_two_copies_are_one_text() -> None:
-    assert (REPO / "models" / "numba_cache.py").read_bytes() == (
-        REPO / "ingest" / "numba_cache.py"
-    ).read_bytes()
 
 
 def test_the_key_is_stable_in_an_environment_and_changes_with_each_field() -> None:
@@ -128,7 +123,7 @@ def test_the_key_is_stable_in_an_environment_and_changes_with_each_field() -> No
     key = numba_cache.environment_key(fields)
     assert numba_cache.environment_key() == key
     again = subprocess.run(
-        [sys.executable, "-c", "from models import numba_cache as c; print(c.environment_key())"],
+        [sys.executable, "-c", "from calib import numba_cache as c; print(c.environment_key())"],
         cwd=REPO, capture_output=True, text=True, check=True,
     )  # fmt: skip
     assert again.stdout.strip() == key  # the same in another process (no salted hash)
@@ -156,7 +151,8 @@ def test_two_environments_sharing_one_tree_each_use_their_own_cache(
     tmp_path: Path, environment_b: Path
 ) -> None:
     tree = tmp_path / "tree"  # the source tree both environments run
-    shutil.copytree(REPO / "models", tree / "models", ignore=shutil.ignore_patterns("__pycache__"))
+    for package in ("calib", "models"):  # calib/__init__ imports only its numba_cache
+        shutil.copytree(REPO / package, tree / package, ignore=shutil.ignore_patterns("__pycache__"))
     env = clean_env(tmp_path)
     first_a = run(sys.executable, SIMULATE, tree, env)
     then_b = run(environment_b, SIMULATE, tree, env)
@@ -263,7 +259,9 @@ def test_the_users_numba_cache_dir_is_kept_and_an_inherited_one_is_not(
     assert Path(result["cache_dir"]).parent == tmp_path / "xdg" / "smacal" / "numba"
 
 
-def test_ingest_alone_sets_up_the_cache(tmp_path: Path, kernels: Path) -> None:
-    result = probe(kernels, clean_env(tmp_path), first="import ingest")
-    assert result["ingest"] and not result["models"] and result["guarded"]
+def test_calib_sets_up_the_cache_without_importing_models_or_ingest(
+    tmp_path: Path, kernels: Path
+) -> None:
+    result = probe(kernels, clean_env(tmp_path), first="import calib")
+    assert not result["ingest"] and not result["models"] and result["guarded"]
     assert Path(result["cache_dir"]).parent == tmp_path / "xdg" / "smacal" / "numba"

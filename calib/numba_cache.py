@@ -1,7 +1,8 @@
 """Numba's on-disk cache, kept per environment and outside the source tree; never a failed run.
 
-What. ``configure()`` runs from ``models/__init__.py`` and ``ingest/__init__.py`` (the two
-packages with ``numba.njit(cache=True)`` kernels), so before their first ``import numba``
+What. ``configure()`` runs from ``calib/__init__.py``: every application path (the ``calib``
+command, batch workers on a pool or a Dask cluster, the tests' conftest) imports calib before
+``models`` and ``ingest`` (the packages with ``numba.njit(cache=True)`` kernels) import numba
 (numba reads ``NUMBA_CACHE_DIR`` when it is imported, and a kernel's cache folder is fixed when
 its module is imported):
 
@@ -30,9 +31,9 @@ EACCES into a miss: on POSIX every load or save error (``UnpicklingError``, ``EO
 ``ReferenceError``, ``OSError``) propagates out of the call, and a function with no writable
 cache folder anywhere is a ``RuntimeError`` when its module is imported.
 
-``models/numba_cache.py`` and ``ingest/numba_cache.py`` are one text (a test keeps them
-identical): ``models`` and ``ingest`` may not import each other, and each must do this before
-its kernels compile. The first copy imported configures the process; the second sees that.
+Where. Setting a process-wide environment variable and guarding numba is the application's
+decision, not a library's: ``models`` and ``ingest`` (which may not import each other) stay
+free of it, and a program that imports them alone keeps numba's own defaults.
 """
 
 from __future__ import annotations
