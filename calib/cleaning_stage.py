@@ -20,10 +20,10 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ingest.cleaning import CleanedRecording, CleaningSettings, clean_recording
-from ingest.errors import ManifestError
+from ingest.errors import ManifestError, NoiseTuningError
 from ingest.kalman import MODEL_OF_CHANNEL, ChannelSettings
 from ingest.noise import noise_problem
-from ingest.noise_tuning import NoiseTuningError, quiet_samples
+from ingest.noise_tuning import quiet_samples
 from ingest.sensor_schema import VIDEO
 from ingest.session import ProtocolData, Session
 

@@ -399,7 +399,8 @@ def _ingest(args: argparse.Namespace, command: str) -> int:
 
 
 def _report(args: argparse.Namespace, command: str) -> int:
-    from calib.result import FitResult, ResultError
+    from calib.errors import ResultError
+    from calib.result import FitResult
     from reports.write import write_report
 
     try:

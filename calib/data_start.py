@@ -20,11 +20,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from calib.errors import TangentError
 from calib.problem import ExperimentData, Problem
 from calib.tangent_method import (
     RAMP_WINDOW,
     StressFree,
-    TangentError,
     Tangents,
     clausius_clapeyron,
     largest_cycle,

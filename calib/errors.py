@@ -5,9 +5,16 @@ class CalibError(ValueError):
     """Bad input to a calibration: unknown model, channel mismatch, bad parameter file."""
 
 
+class ResultError(CalibError):
+    """A fit.json document does not have the expected structure."""
+
+
+class TangentError(CalibError):
+    """The loop does not have the plateaus and ramp the tangent method needs."""
+
+
 def bad_input_errors() -> tuple[type[BaseException], ...]:
     """The exceptions that mean bad input (exit 2, one line), as opposed to a bug."""
-    from calib.result import ResultError
     from ingest.errors import IngestError
     from models.errors import ParameterError, ProtocolError, SetupError
     from vision.errors import VisionError

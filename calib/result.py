@@ -15,13 +15,11 @@ from typing import Any, Literal
 
 import numpy as np
 
+from calib.errors import ResultError
+
 SCHEMA_VERSION = 2  # 2: parameter origins, status not_identified
 READABLE_SCHEMAS = (1, 2)  # a version-1 file reads with origins inferred from its vary flags
 STATUSES = ("converged", "failed", "not_identified")
-
-
-class ResultError(ValueError):
-    """A fit.json document does not have the expected structure."""
 
 
 def _num(x: float | None) -> float | str | None:

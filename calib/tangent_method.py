@@ -16,15 +16,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from calib.errors import TangentError
+
 PLATEAU_FRACTION = 0.1  # a plateau is the outer 10 % of the branch's strain range
 RAMP_WINDOW = (0.3, 0.7)  # the transformation line is fitted where 30-70 % has transformed
 MIN_POINTS = 3  # per fitted line
 SMOOTHING_SAMPLES = 9  # moving average of temperature before splitting heating from cooling
 CYCLE_HYSTERESIS = 0.2  # a temperature reversal counts when it is 20 % of the record's range
-
-
-class TangentError(ValueError):
-    """The loop does not have the plateaus and ramp the tangent method needs."""
 
 
 @dataclass(frozen=True)

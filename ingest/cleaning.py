@@ -15,6 +15,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from ingest.errors import FilterSettingError
 from ingest.kalman import (
     BIAS_RATE_PRIOR_SIGMAS,
     MODEL_OF_CHANNEL,
@@ -22,7 +23,6 @@ from ingest.kalman import (
     ChannelSettings,
     FilterModel,
     FilterRun,
-    FilterSettingError,
     angle_model,
     filter_values,
     force_model,

@@ -58,3 +58,11 @@ class NoiseEstimateError(IngestError):
 
 class TraceError(IngestError):
     """A Trace or Recording was built from inconsistent arrays or metadata."""
+
+
+class FilterSettingError(IngestError):
+    """A filter model or noise setting is invalid (names the setting, expected vs found)."""
+
+
+class NoiseTuningError(IngestError):
+    """Noise could not be estimated (names the channel or segment, expected vs found)."""

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from filterpy.kalman import KalmanFilter
 
-from ingest.errors import IngestError
+from ingest.errors import FilterSettingError
 from ingest.kalman_fast import RUN_WAIT_FACTOR, run_fast
 
 UNIFORM_STEP_RTOL = 1e-9  # steps this close to their mean are one clock tick (float jitter)
@@ -38,10 +38,6 @@ MAX_SPIKE_RUN = 3  # samples: HX711 glitches last one, a mis-tracked video frame
 JUMP_SCALE = 10.0  # a level change adds 10 y^2 to the level variance (next y^2/S < 0.1)
 INITIAL_LEVEL_SIGMAS = 10.0  # prior sigma of the first value, in measurement sigmas
 BIAS_PRIOR_SIGMAS = 0.1  # tared at the first sample; 1e-6 made P ill-conditioned (5e-7 path gap)
-
-
-class FilterSettingError(IngestError):
-    """A filter model or noise setting is invalid (names the setting, expected vs found)."""
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from ingest.errors import IngestError
+from ingest.errors import NoiseTuningError
 
 MIN_QUIET_SAMPLES = 10  # fewer samples than this give a sigma uncertain by more than ~25 %
 # The quiet segment ends one sample period before the first change of the input: the last
@@ -22,10 +22,6 @@ QUIET_GUARD_RTOL = 1e-6  # of a period: stamps k * dt off by rounding still coun
 ML_SEARCH_DECADES = (-12.0, 3.0)  # log10 range of q / q_equal searched (see maximize_likelihood)
 ML_XATOL_DECADES = 0.005  # log10 resolution of the optimum: 1.2 % in q
 ML_GRID_DECADES = 0.5  # coarse grid first: gating and level changes make the curve multimodal
-
-
-class NoiseTuningError(IngestError):
-    """Noise could not be estimated (names the channel or segment, expected vs found)."""
 
 
 @dataclass(frozen=True)

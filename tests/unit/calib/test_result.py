@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from calib.errors import ResultError
 from calib.result import (
     ChannelMetrics,
     ChannelSeries,
@@ -15,7 +16,6 @@ from calib.result import (
     InputFile,
     NoiseSetting,
     ParameterEstimate,
-    ResultError,
 )
 
 

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from smacal_testing import SHARED
 
-from calib.tangent_method import TangentError, clausius_clapeyron, tangent_temperatures
+from calib.errors import TangentError
+from calib.tangent_method import clausius_clapeyron, tangent_temperatures
 
 EXACT = 1e-9  # straight-line loop: the construction is exact up to rounding [degC]
 NOISY_K = 0.5  # with 1e-4 strain noise on a 4 % loop, corners move by a fraction of a kelvin

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from ingest.cleaning import CleaningSettings, clean_recording, clean_trace
-from ingest.kalman import ChannelSettings, FilterSettingError, kinematic_block
+from ingest.errors import FilterSettingError
+from ingest.kalman import ChannelSettings, kinematic_block
 from ingest.recording import Provenance, Recording, Trace
 
 SOURCE = Provenance("synthetic", "0" * 64, "known truth")

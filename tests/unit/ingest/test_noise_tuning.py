@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from ingest.cleaning import clean_trace
+from ingest.errors import NoiseTuningError
 from ingest.kalman import ChannelSettings
-from ingest.noise_tuning import NoiseTuningError, maximize_likelihood, quiet_segment_sigma
+from ingest.noise_tuning import maximize_likelihood, quiet_segment_sigma
 from ingest.recording import Provenance, Trace
 
 SOURCE = Provenance("synthetic", "0" * 64, "known truth")
