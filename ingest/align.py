@@ -9,8 +9,6 @@ from collections.abc import Mapping
 
 import numpy as np
 
-SECONDS_PER_DAY = 86400.0
-
 
 def offsets_from_starts(starts: Mapping[str, dt.datetime | dt.time]) -> dict[str, float]:
     """Offset [s] of each stream so that all share the earliest start as t = 0.

@@ -90,15 +90,6 @@ class FilterModel:
         h[np.cumsum((0,) + self.blocks[:-1])] = 1.0
         return h
 
-    @property
-    def derivative_state(self) -> int | None:
-        """Index of the first derivative of the value (None when the value block has order 1)."""
-        return 1 if self.blocks[0] >= 2 else None
-
-    def with_density(self, density: tuple[float, ...]) -> FilterModel:
-        return FilterModel(self.name, self.blocks, tuple(density), self.measurement_sigma,
-                           self.initial_sigma, self.state_names)  # fmt: skip
-
 
 def force_model(sigma: float, force_density: float, bias_density: float,
                 bias_rate_sigma: float, drift: bool = True) -> FilterModel:  # fmt: skip

@@ -14,7 +14,6 @@ import numpy as np
 from vision.errors import TrackConfigError
 
 CIRCLE, CROSS, SQUARE = "circle", "cross", "square"
-SHAPE_KINDS = (CIRCLE, CROSS, SQUARE)
 
 # Area / min-area-rectangle area ("rect fill"): square 1, disc pi/4, cross with arms a third of
 # its span 5/9. Area / min-enclosing-circle area ("disc fill"): disc 1, square and cross 2/pi.
