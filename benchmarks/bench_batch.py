@@ -22,6 +22,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import _support  # noqa: F401  (this checkout and tests/ on sys.path: see _support.py)
+
 from calib.batch import BatchSettings, run_batch
 from calib.cleaning_stage import CleaningChoice
 

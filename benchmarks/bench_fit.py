@@ -4,7 +4,7 @@ the shared real data sit beside the checkout, the isobaric fits of the Flexinol 
 curves (the held-out Flexinol 172 MPa NRMSE, the NiTiHf NRMSE per curve).
 
 Sessions are synthetic (the device simulated at a 1 ms step plus white noise, from
-calib.synthetic), so the truth is known. Baseline measured in the same run: the same
+support.synthetic), so the truth is known. Baseline measured in the same run: the same
 one-session fit with lmfit's default x_scale (no Jacobian scaling) — the ratio shows what the
 scaling buys.
 
@@ -22,15 +22,16 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TypeVar
 
+import _support  # noqa: F401  (this checkout and tests/ on sys.path: see _support.py)
 import lmfit
 import numpy as np
+from support.isobaric_curves import Curve, held_out_problem, joint_problem
+from support.synthetic import TRUTH, problem, session
 
 from calib.fit import FitOptions, fit, reported_stderr
-from calib.isobaric_curves import Curve, held_out_problem, joint_problem
 from calib.parameter_map import ParameterMap
 from calib.problem import Problem
 from calib.result import FitResult
-from calib.synthetic import TRUTH, problem, session
 
 BIAS = {"kind": "bias_spring", "stiffness_n_per_m": 1000.0, "preload_n": 3.0}
 CHANNELS = ("displacement", "temperature")
@@ -108,7 +109,7 @@ def flexinol_figures() -> dict[str, float]:
 
 
 def held_out_figures() -> dict[str, float]:
-    """Real data in calib.isobaric_curves' model form: Flexinol fitted on 50-200 MPa predicts the
+    """Real data in support.isobaric_curves' model form: Flexinol fitted on 50-200 MPa predicts the
     held-out 172 MPa curve (aligned by the export's hot-end zero, nothing fitted to it); the six
     NiTiHf curves (SOURCES.md 1.6) fitted jointly, NRMSE per curve (7 MPa is not judged)."""
     fitted = [

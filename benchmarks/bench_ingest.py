@@ -24,6 +24,7 @@ import time
 import tracemalloc
 from pathlib import Path
 
+import _support  # noqa: F401  (this checkout and tests/ on sys.path: see _support.py)
 import numpy as np
 import pandas as pd
 import yaml

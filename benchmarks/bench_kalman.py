@@ -26,6 +26,7 @@ import statistics
 import time
 import tracemalloc
 
+import _support  # noqa: F401  (this checkout and tests/ on sys.path: see _support.py)
 import numpy as np
 
 from ingest.cleaning import build_model, clean_series

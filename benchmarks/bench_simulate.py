@@ -7,7 +7,8 @@ scipy's LSODA with a Python right-hand side, measured in the same run.
   under LSODA (rtol 1e-6). Both heating runs are scored against LSODA at rtol 1e-11.
 - bipennate_rotary: the compiled stepper against its LSODA reference
   (models.devices.bipennate_reference, rtol 1e-6) on the paper's 30 s run (4 A for 10 s, then
-  cooling); the stepper is scored against the reference at rtol 1e-9.
+  cooling; tests/support/bipennate_run.py times it); the stepper is scored against the
+  reference at rtol 1e-9.
 Outputs every 10 ms. One core; the figure is the median over repeated batches.
 
     python benchmarks/bench_simulate.py [--quick]
@@ -23,9 +24,10 @@ import statistics
 import time
 from collections.abc import Callable
 
+import _support  # noqa: F401  (this checkout and tests/ on sys.path: see _support.py)
 import numpy as np
+from support.bipennate_run import benchmark_run
 
-from models.devices.bipennate_reference import benchmark_run
 from models.devices.sma_wire import PARAMETERS, SmaWire
 from models.elements.wire import STANDARD_GRAVITY, WireGeometry, WireMaterial
 from models.elements.wire_rate_form import solve_heating

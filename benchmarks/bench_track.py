@@ -1,6 +1,6 @@
 """Benchmark: cam-angle accuracy, tracking throughput and memory on rendered 720p clips.
 
-Clips come from vision.render with every degradation of the Vision issue at once: blur,
+Clips come from support.render with every degradation of the Vision issue at once: blur,
 sensor noise, JPEG then MPEG-4 compression, changing and uneven light, occlusions and a small
 perspective tilt (undone by the plane homography from the render's reference points). The
 baseline is measured in the same run on the same file: decode-only frames per second with a
@@ -28,20 +28,21 @@ import time
 import warnings
 from pathlib import Path
 
+import _support  # noqa: F401  (this checkout and tests/ on sys.path: see _support.py)
 import cv2
 import numpy as np
-
-from vision.config import TrackConfig
-from vision.errors import TrackingWarning
-from vision.geometry import PlaneMapping, homography_from_points
-from vision.pipeline import track_video
-from vision.render import (
+from support.render import (
     Degradations,
     Scene,
     render_fiducial_video,
     render_video,
     smooth_angle_history,
 )
+
+from vision.config import TrackConfig
+from vision.errors import TrackingWarning
+from vision.geometry import PlaneMapping, homography_from_points
+from vision.pipeline import track_video
 
 SEED = 20261213
 SCENE = Scene(

@@ -15,12 +15,10 @@ transforming segment, which matches the stepper's per-step re-anchoring whenever
 and cooling windows do not overlap (true for every parameter set of SEED_NOTES B 1.2).
 
 This is the test oracle of the stepper (``models.devices.bipennate_stepper``) and the
-LSODA baseline of ``benchmarks/bench_simulate.py``.
+LSODA baseline of ``benchmarks/bench_simulate.py`` (timed by ``tests/support/bipennate_run.py``).
 """
 
 from __future__ import annotations
-
-import time as clock
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -40,7 +38,6 @@ from models.devices.bipennate_setup import BipennateSetup, SpringModel, spring_m
 from models.elements.spring_large import surface_shear_strain
 from models.errors import ProtocolError, SimulationError
 from models.parameters import ParameterSet
-from models.protocol import Protocol
 
 ON_BRANCH = 1e-6  # xi within this of the branch value counts as on it (integration drift ~rtol)
 XI_STEP = 1e-6  # central-difference step in xi for tau_xi: truncation ~1e-12 relative
@@ -184,30 +181,3 @@ def simulate_reference(
     states = {code: integrate_test(code, model, protocol, time, rtol) for code in codes}
     return assemble(device.name, setup, model, time, states.get(st.BLOCKED), states.get(st.FREE),
                     {"method": "LSODA", "rtol": rtol})  # fmt: skip
-
-
-BENCHMARK_PROTOCOL = [[0.0, 4.0], [10.0, 0.0]]  # A per spring: the paper's pulse, then cooling
-BENCHMARK_T_END = 30.0  # s
-
-
-def benchmark_run(path: str, rtol: float = 1e-6, dt: float = 0.01) -> tuple[Simulation, float]:
-    """One 30 s paper-mode simulation (4 A for 10 s, 20 s cooling, outputs every ``dt``).
-
-    ``path`` is ``"fast"`` (the compiled stepper at its default step) or ``"reference"``
-    (LSODA at ``rtol``). Returns the simulation and its wall time [s]; call it once first so
-    that numba's compilation (or cache load) is not timed.
-    """
-    device = BipennateRotary()
-    experiment = device.seed_experiment()
-    setup = device.setup(experiment.geometry, experiment.ambient_c)
-    params = ParameterSet.from_specs(device.parameters)
-    inputs = {"current": Protocol.steps("current", "A", BENCHMARK_PROTOCOL)}
-    time = np.arange(0.0, BENCHMARK_T_END + 0.5 * dt, dt)
-    if path not in ("fast", "reference"):
-        raise ValueError(f"benchmark path: expected 'fast' or 'reference', found {path!r}")
-    start = clock.perf_counter()
-    if path == "fast":
-        simulation = device.simulate(params, inputs, time, setup)
-    else:
-        simulation = simulate_reference(params, inputs, time, setup, rtol)
-    return simulation, clock.perf_counter() - start

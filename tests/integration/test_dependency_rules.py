@@ -17,7 +17,7 @@ FORBIDDEN = {
 MODULES = {
     "models": ["models.registry", "models.elements.wire_rate_form"],
     "ingest": ["ingest.session", "ingest.noise"],
-    "vision": ["vision.pipeline", "vision.overlay_video", "vision.render"],
+    "vision": ["vision.pipeline", "vision.overlay_video"],
 }
 
 

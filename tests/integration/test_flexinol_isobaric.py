@@ -1,7 +1,7 @@
 """Real data: Flexinol isobaric curves, four stress levels fitted jointly, the fifth predicted.
 
 Data: maestrolab/calibrating NiTi_flexinol (SOURCES.md 1.5), strain against temperature under
-50-200 MPa. The model form of calib.isobaric_curves (Liang-Rogers kinetics, the saturating
+50-200 MPa. The model form of support.isobaric_curves (Liang-Rogers kinetics, the saturating
 transformation strain H(sigma), a fitted alpha) starts from the data (tangent method +
 Clausius-Clapeyron). The exports zero the strain at the hot end of each loop (the strain is 0
 where the temperature peaks), so every curve, fitted or held out, is compared with the model's
@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 from smacal_testing import SHARED
+from support.isobaric_curves import Curve, held_out_problem, joint_problem
 
 from calib.fit import fit
-from calib.isobaric_curves import Curve, held_out_problem, joint_problem
 
 FOLDER = SHARED / "data/external/maestrolab_calibrating/data/NiTi_flexinol"
 FITTED_MPA = (50, 100, 150, 200)

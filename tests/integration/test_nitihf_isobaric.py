@@ -4,7 +4,7 @@ Data: maestrolab/SMA-REACT cal_sample_2 (SOURCES.md 1.6; BSD-3-Clause, Copyright
 Mingear and Patrick Walgren), the curves behind Bigelow et al., Materialia 21 (2022) 101297,
 Fig. 2a, filtered and resampled by the repository's script. The transformation strain grows from
 about 0.15 % at 7 MPa to 3 % at 400 MPa, so one eps_L cannot serve them all; the saturating
-H(sigma) of calib.isobaric_curves' model form (the same form and start as for Flexinol) can.
+H(sigma) of support.isobaric_curves' model form (the same form and start as for Flexinol) can.
 The strain zero of these files is not documented: each curve gets a fitted strain offset.
 """
 
@@ -14,9 +14,9 @@ import math
 
 import numpy as np
 from smacal_testing import SHARED
+from support.isobaric_curves import Curve, joint_problem
 
 from calib.fit import fit
-from calib.isobaric_curves import Curve, joint_problem
 
 FOLDER = SHARED / "data/external/maestrolab_SMA-REACT/input/cal_sample_2"
 STRESSES_MPA = (7, 50, 100, 200, 300, 400)

@@ -6,9 +6,9 @@ from pathlib import Path
 
 import numpy as np
 from smacal_testing import run_calib
+from support.render import Degradations, Scene, render_video, smooth_angle_history
 
 from vision.angle_csv import HEADER
-from vision.render import Degradations, Scene, render_video, smooth_angle_history
 
 ANGLE_RMS_RAD = np.radians(0.1)  # small clean clip: the vision tests measure 0.02 deg RMS
 

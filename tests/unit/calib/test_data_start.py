@@ -5,17 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from smacal_testing import EXAMPLES
+from support.synthetic import DEVICE, TRUTH, session
 
 from calib.data_start import tangent_start
 from calib.errors import CalibError
 from calib.pipeline import ParameterChoices, fit_sessions
 from calib.problem import Problem
-from calib.synthetic import DEVICE, TRUTH, session
 from calib.tangent_method import largest_cycle, split_branches, turning_points
 from models.elements.wire import STANDARD_GRAVITY
 from models.parameters import ParameterSet
 
-AREA = np.pi / 4 * 2.54e-4**2  # m^2, the synthetic wire (calib.synthetic)
+AREA = np.pi / 4 * 2.54e-4**2  # m^2, the synthetic wire (support.synthetic)
 CHANNELS = ("temperature", "displacement")
 # a Liang-Rogers cosine branch has its tangent corners 0.18 (Af - As) inside the window
 # (1/2 - 1/pi of the width, SEED_NOTES' cosine law), i.e. 1.9 K for the synthetic wire, plus

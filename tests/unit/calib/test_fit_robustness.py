@@ -1,7 +1,7 @@
 """Issue 11: a fit always ends with a result; bounds and orderings hold at every trial point;
 "converged" means identified; nuisances only where they apply; provenance and emcee values.
 
-Sessions are calib.synthetic's (sma_wire simulated with known truth plus white noise).
+Sessions are support.synthetic's (sma_wire simulated with known truth plus white noise).
 """
 
 from __future__ import annotations
@@ -12,12 +12,12 @@ import itertools
 import lmfit
 import numpy as np
 import pytest
+from support.synthetic import DEVICE, TRUTH, problem, session
 
 from calib.errors import CalibError
 from calib.fit import FitOptions, fit
 from calib.parameter_map import ORDERINGS, ParameterMap
 from calib.problem import Nuisance, Problem
-from calib.synthetic import DEVICE, TRUTH, problem, session
 from models.base import Simulation
 from models.errors import ParameterError, ProtocolError
 from models.parameters import ParameterSet, ParamSpec

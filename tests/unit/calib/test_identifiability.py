@@ -4,10 +4,10 @@ on a well-posed fit; a joint fit separates what one session cannot."""
 from __future__ import annotations
 
 import numpy as np
+from support.synthetic import TRUTH, problem, session
 
 from calib.fit import fit
 from calib.identifiability import HINTS, correlation_warnings
-from calib.synthetic import TRUTH, problem, session
 from models.registry import DEVICES
 
 RECOVERY_SIGMAS = 3.0  # a correct fit lands within 3 standard errors of the truth

@@ -7,10 +7,10 @@ import json
 import numpy as np
 import pytest
 from scipy.stats import f as f_distribution
+from support.synthetic import DEVICE, TRUTH, problem, session
 
 from calib.fit import FitOptions, fit
 from calib.problem import Problem
-from calib.synthetic import DEVICE, TRUTH, problem, session
 
 RECOVERY_SIGMAS = 3.0  # a correct fit lands within 3 standard errors of the truth
 BLOCKED = {"kind": "blocked", "preload_n": 2.0}

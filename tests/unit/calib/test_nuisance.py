@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from support.synthetic import TRUTH, problem, session
 
 from calib.errors import CalibError
 from calib.fit import fit
 from calib.problem import Nuisance
-from calib.synthetic import TRUTH, problem, session
 
 RECOVERY_SIGMAS = 3.0  # a correct fit lands within 3 standard errors of the truth
 BLOCKED = {"kind": "blocked", "preload_n": 2.0}

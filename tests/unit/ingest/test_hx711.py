@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 from smacal_testing import SHARED
+from support.hx711_csv import read_hx711_log
 
 from ingest.cleaning import clean_series
 from ingest.errors import DataFormatError
-from ingest.hx711_csv import read_hx711_log
 from ingest.kalman import ChannelSettings
 
 LOG = (

@@ -1,6 +1,6 @@
 """A ``format: video`` sensor in session.yaml: the tracked cam angle as the ``angle`` channel.
 
-Clips are rendered into tmp_path from a known angle history (vision.render), the independent
+Clips are rendered into tmp_path from a known angle history (support.render), the independent
 truth; the tracker's own accuracy is tested in tests/unit/vision.
 """
 
@@ -11,18 +11,18 @@ import hashlib
 import numpy as np
 import pytest
 import yaml
-
-from ingest.errors import DataFormatError, ManifestError
-from ingest.manifest import load_manifest
-from ingest.session import load_session
-from vision.errors import TrackingWarning
-from vision.render import (
+from support.render import (
     Degradations,
     Scene,
     render_fiducial_video,
     render_video,
     smooth_angle_history,
 )
+
+from ingest.errors import DataFormatError, ManifestError
+from ingest.manifest import load_manifest
+from ingest.session import load_session
+from vision.errors import TrackingWarning
 
 # Angle error allowed after removing the constant datum offset: the vision tests measure
 # 0.02-0.03 deg RMS on such 320x240 clips; 0.1 deg leaves room for another noise draw.

@@ -6,9 +6,10 @@ import math
 
 import numpy as np
 import pytest
+from support.bipennate_run import benchmark_run
 
 from models.base import Simulation
-from models.devices.bipennate_reference import benchmark_run, simulate_reference
+from models.devices.bipennate_reference import simulate_reference
 from models.devices.bipennate_rotary import DEFAULT_MAX_STEP, HEADLINE_TIME, BipennateRotary
 from models.errors import ProtocolError, SetupError, SimulationError
 from models.parameters import ParameterSet

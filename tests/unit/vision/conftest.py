@@ -8,8 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from smacal_testing import SHARED
-
-from vision.render import Degradations, RenderedVideo, Scene, render_video, smooth_angle_history
+from support.render import Degradations, RenderedVideo, Scene, render_video, smooth_angle_history
 
 # Real clips: read from the shared data folder next to the repo, never copied in (SOURCES.md §4).
 EXTERNAL = (SHARED / "data" / "external").resolve()

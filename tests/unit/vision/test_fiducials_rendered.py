@@ -7,12 +7,12 @@ import warnings
 import cv2
 import numpy as np
 import pytest
+from support.render import Degradations, Scene, render_fiducial_video, smooth_angle_history
 
 from vision.cam_angle import FiducialAngleEstimator
 from vision.config import TrackConfig
 from vision.errors import MarkerKindError, TrackingWarning
 from vision.pipeline import track_video
-from vision.render import Degradations, Scene, render_fiducial_video, smooth_angle_history
 from vision.video import VideoWriter
 
 # A 56 px tag (4 x 14 px modules) at 320x240: contour-refined corners give the in-plane angle to

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from support.render import Scene, _project, tilt_homography
 
 from vision.errors import TrackConfigError
 from vision.geometry import PlaneMapping, homography_from_points
-from vision.render import Scene, _project, tilt_homography
 
 # A homography fitted to exact points reproduces them to rounding.
 EXACT_PX = 1e-6

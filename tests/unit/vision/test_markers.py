@@ -6,6 +6,7 @@ import cv2
 import numpy as np
 import pytest
 import yaml
+from support.render import _composite, _rotated, marker_polygons
 
 from vision.errors import TrackConfigError
 from vision.markers import (
@@ -14,7 +15,6 @@ from vision.markers import (
     fiducial_angle,
     make_fiducial_detector,
 )
-from vision.render import _composite, _rotated, marker_polygons
 
 # Centroid error of a 14-18 px marker drawn with coverage at 32x, no noise: the render is exact
 # to ~0.02 px there (its error halves with each doubling of the supersampling, measured), so

@@ -5,12 +5,12 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
+from support.render import Degradations
 
 from vision.config import TrackConfig
 from vision.errors import TrackingWarning
 from vision.overlay_video import GAP_COLOUR, draw_overlay, write_overlay
 from vision.pipeline import track_video
-from vision.render import Degradations
 from vision.video import iter_frames
 
 

@@ -6,12 +6,12 @@ import warnings
 
 import numpy as np
 import pytest
+from support.render import Degradations, Scene, render_video
 
 from vision.config import TrackConfig
 from vision.errors import MarkerKindError, NoMarkersError, TrackingWarning
 from vision.geometry import PlaneMapping, homography_from_points
 from vision.pipeline import track_video
-from vision.render import Degradations, Scene, render_video
 
 # Angle error allowed on a 320x240 clip (cam line 114 px long): 0.1 deg is 0.2 px of centroid
 # error across the cam line; the measured RMS is 0.02-0.03 deg for every degradation below.

@@ -6,9 +6,9 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from support.render import Degradations, Scene, render_video
 
 from vision.errors import TriggerError
-from vision.render import Degradations, Scene, render_video
 from vision.trigger import BEFORE_FRAMES, edge_time, region_levels, trigger_time
 
 EXACT = 1e-12  # s: the lit-fraction formula inverts the exposure model exactly

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from support.render import Degradations
 
 from vision.errors import VideoError
-from vision.render import Degradations
 from vision.video import VideoWriter, dropped_frames, iter_frames, probe_video
 
 

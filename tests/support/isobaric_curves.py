@@ -32,10 +32,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from calib.errors import CalibError
+from calib.errors import CalibError, TangentError
 from calib.problem import ExperimentData, Nuisance, Problem, Target
 from calib.tangent_method import (
-    TangentError,
     Tangents,
     clausius_clapeyron,
     split_branches,
