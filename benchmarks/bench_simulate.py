@@ -6,7 +6,7 @@ scipy's LSODA with a Python right-hand side, measured in the same run.
   weight, the scenario its smooth rate form (models.elements.wire_rate_form) can integrate
   under LSODA (rtol 1e-6). Both heating runs are scored against LSODA at rtol 1e-11.
 - bipennate_rotary: the compiled stepper against its LSODA reference
-  (models.devices.bipennate_reference, rtol 1e-6) on the paper's 30 s run (4 A for 10 s, then
+  (models.devices.bipennate.reference, rtol 1e-6) on the paper's 30 s run (4 A for 10 s, then
   cooling; tests/support/bipennate_run.py times it); the stepper is scored against the
   reference at rtol 1e-9.
 Outputs every 10 ms. One core; the figure is the median over repeated batches.

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from models.base import Device
-from models.devices.bipennate_rotary import BipennateRotary
+from models.devices.bipennate.rotary import BipennateRotary
 from models.devices.esmaa_bending import EsmaaBending, EsmaaBendingPPlus
 from models.devices.isobaric import Isobaric
 from models.devices.knee_orthosis import KneeOrthosis

@@ -1,5 +1,5 @@
 """The timed bipennate_rotary run of ``benchmarks/bench_simulate.py``: the paper's 30 s run on
-the compiled stepper or on its LSODA reference (``models.devices.bipennate_reference``)."""
+the compiled stepper or on its LSODA reference (``models.devices.bipennate.reference``)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import time as clock
 import numpy as np
 
 from models.base import Simulation
-from models.devices.bipennate_reference import simulate_reference
-from models.devices.bipennate_rotary import BipennateRotary
+from models.devices.bipennate.reference import simulate_reference
+from models.devices.bipennate.rotary import BipennateRotary
 from models.parameters import ParameterSet
 from models.protocol import Protocol
 

@@ -9,8 +9,8 @@ import pytest
 from support.bipennate_run import benchmark_run
 
 from models.base import Simulation
-from models.devices.bipennate_reference import simulate_reference
-from models.devices.bipennate_rotary import DEFAULT_MAX_STEP, HEADLINE_TIME, BipennateRotary
+from models.devices.bipennate.reference import simulate_reference
+from models.devices.bipennate.rotary import DEFAULT_MAX_STEP, HEADLINE_TIME, BipennateRotary
 from models.errors import ProtocolError, SetupError, SimulationError
 from models.parameters import ParameterSet
 from models.protocol import Protocol
@@ -135,7 +135,7 @@ def _agree(fast: Simulation, reference: Simulation) -> None:
 
 
 def test_fast_path_agrees_with_the_lsoda_reference_over_heating_and_cooling() -> None:
-    # second implementation: the rate form of eq 13 under LSODA (models.devices.bipennate_reference)
+    # second implementation: the rate form of eq 13 under LSODA (models.devices.bipennate.reference)
     inputs = {"current": Protocol.steps("current", "A", [[0.0, 4.0], [10.0, 0.0]])}
     time = np.arange(0.0, 30.0 + 0.005, 0.02)
     setup = DEVICE.setup(SEED.geometry, SEED.ambient_c)

@@ -21,7 +21,7 @@ import numpy as np
 
 from models.constitutive.liang_rogers import check_temperatures
 from models.constitutive.shear_law import von_mises_shear
-from models.devices import bipennate_stepper as st
+from models.devices.bipennate import stepper as st
 from models.elements.spring_large import (
     coil_diameter,
     cos_pennation,

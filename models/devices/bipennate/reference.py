@@ -14,7 +14,7 @@ solve_ivp call; the turning-point memory is re-anchored between segments after a
 transforming segment, which matches the stepper's per-step re-anchoring whenever the heating
 and cooling windows do not overlap (true for every parameter set of SEED_NOTES B 1.2).
 
-This is the test oracle of the stepper (``models.devices.bipennate_stepper``) and the
+This is the test oracle of the stepper (``models.devices.bipennate.stepper``) and the
 LSODA baseline of ``benchmarks/bench_simulate.py`` (timed by ``tests/support/bipennate_run.py``).
 """
 
@@ -32,9 +32,9 @@ from models.constitutive.elahinia_ahmadian import (
     reanchor,
 )
 from models.constitutive.shear_law import shear_stress
-from models.devices import bipennate_stepper as st
-from models.devices.bipennate_rotary import BipennateRotary, assemble
-from models.devices.bipennate_setup import BipennateSetup, SpringModel, spring_model
+from models.devices.bipennate import stepper as st
+from models.devices.bipennate.rotary import BipennateRotary, assemble
+from models.devices.bipennate.setup import BipennateSetup, SpringModel, spring_model
 from models.elements.spring_large import surface_shear_strain
 from models.errors import ProtocolError, SimulationError
 from models.parameters import ParameterSet

@@ -12,8 +12,8 @@ Two tests of the paper (SEED_NOTES B 1.1), picked by the manifest's ``geometry.t
 
 The input ``current`` is the current through each spring [A]. With the current on the kinetics
 follow the heating branch, with it off the cooling branch (the Elahinia-Ahmadian ratchet).
-Integration: ``models.devices.bipennate_stepper``; a second implementation under LSODA is
-``models.devices.bipennate_reference``.
+Integration: ``models.devices.bipennate.stepper``; a second implementation under LSODA is
+``models.devices.bipennate.reference``.
 """
 
 from __future__ import annotations
@@ -33,8 +33,8 @@ from models.base import (
     Simulation,
     check_inputs,
 )
-from models.devices import bipennate_stepper as stepper
-from models.devices.bipennate_setup import (
+from models.devices.bipennate import stepper as stepper
+from models.devices.bipennate.setup import (
     BipennateSetup,
     SpringModel,
     follower_force,
@@ -158,7 +158,7 @@ class BipennateRotary:
     outputs = OUTPUTS
 
     def setup(self, geometry: Mapping[str, Any], ambient_c: float) -> BipennateSetup:
-        """BipennateSetup from the manifest's geometry (models.devices.bipennate_setup)."""
+        """BipennateSetup from the manifest's geometry (models.devices.bipennate.setup)."""
         return parse_setup(geometry, ambient_c)
 
     def simulate(
