@@ -11,7 +11,7 @@ spectral density q [unit^2 / s^(2m-1)]. The blocks' first states add up to the m
 - ``rate``: value and its rate (order 2, white acceleration): curvature, strain, temperature,
   displacement, stress, torque.
 
-Gating (shared with ``ingest.kalman_fast``): a sample whose innovation y has y^2 / S above the
+Gating (shared with the fast path, ``ingest.kalman_gating``): a sample whose innovation y has y^2 / S above the
 chi-square threshold ``gate_chi2`` (1 degree of freedom) is flagged and bridged (prediction
 only). A run of more than ``max_spike_run`` gated samples whose last two agree (within the
 gate) is a real level change, not a spike (a run that never settles is resolved after
@@ -30,7 +30,8 @@ import numpy as np
 from filterpy.kalman import KalmanFilter
 
 from ingest.errors import FilterSettingError
-from ingest.kalman_fast import RUN_WAIT_FACTOR, run_fast
+from ingest.kalman_fast import run_fast
+from ingest.kalman_gating import RUN_WAIT_FACTOR
 
 UNIFORM_STEP_RTOL = 1e-9  # steps this close to their mean are one clock tick (float jitter)
 GATE_CHI2 = 23.928  # chi-square(1) quantile at p = 1e-6 (4.9 sigma): ~0.6 false flags in 600 000
