@@ -17,10 +17,10 @@ in xi), so stress feedback and latent heat never overshoot. A step that transfor
 with the power at the mean fraction (Heun), and the latent heat of a step relaxes like the
 rest of the temperature, which makes the scheme second order in the step.
 
-The scalar equation is solved by Halley's method from the last step's change of xi (the
-corrector from the predictor's root): 1-3 residual evaluations per solve on the seed cycle.
-Steps where no branch can move xi (outside the windows, or against the ratchet) skip the
-solve. The loop is compiled with numba (``cache=True``: compiled once, then loaded from __pycache__).
+The scalar equation is solved by Halley's method (``models.elements.wire_kinetics``). Steps
+where no branch can move xi (outside the windows, or against the ratchet) skip the solve. The
+loop is compiled with numba (``cache=True``: compiled once, then loaded from the cache that
+``models.numba_cache`` sets up).
 """
 
 from __future__ import annotations
@@ -32,12 +32,19 @@ from typing import Literal
 import numpy as np
 from numba import njit
 
-from models.constitutive.liang_rogers import (
-    check_temperatures,
-    cooling_base_through,
-    cooling_shape,
-    heating_amplitude_through,
-    heating_shape,
+from models.constitutive.liang_rogers import check_temperatures
+from models.elements.wire_kinetics import (
+    AMBIENT,
+    EA,
+    EM,
+    EPS_INST,
+    EPS_L,
+    LOAD_CODES,
+    THETA,
+    moving_branch,
+    solve_kinetics,
+    solve_transformation,
+    wire_stress,
 )
 from models.errors import ProtocolError, SetupError, SimulationError
 from models.thermal import exponential_step, joule_power, time_constant, wire_resistance
@@ -47,11 +54,6 @@ XI_TOLERANCE = 1e-13  # |residual| bound of the kinetics solve; the residual's s
 # the Heun predictor's xi only sets the mean resistance of the step: an error of 1e-10 in it
 # moves T by < 1e-12 K (dT/dxi_pred ~ (1 - exp(-dt/tau)) dR/R (T_target - T_amb) / 2)
 PREDICTOR_TOLERANCE = 1e-10
-START_THRESHOLD = 1e-15  # a branch must move xi by more than this to count as transforming
-MAX_ITERATIONS = 200  # of the kinetics solve; Halley takes 1-3, bisection ~45
-LOAD_CODES = {"dead_weight": 0, "bias_spring": 1, "blocked": 2}
-# positions in the constants array the compiled kernel receives
-(AS, AF, MS, MF, CA, CM, EA, EM, EPS_L, THETA, SIGMA0, EPS_INST, KAPPA, AMBIENT) = range(14)
 
 
 @dataclass(frozen=True)
@@ -149,34 +151,12 @@ class WireMechanics:
         self.code = LOAD_CODES[load.kind]
 
     def constants(self, ambient_c: float) -> np.ndarray:
-        """The constants array of the compiled kernel (positions AS ... AMBIENT)."""
+        """The constants array of the compiled kernels (positions AS ... AMBIENT, wire_kinetics)."""
         m = self.material
         return np.array(
             [m.As, m.Af, m.Ms, m.Mf, m.CA, m.CM, m.Ea, m.Em, m.eps_L, m.Theta,
              self.sigma0, self.eps_inst, self.kappa, ambient_c]
         )  # fmt: skip
-
-
-@njit(cache=True)
-def _stress(code: int, xi: float, dT: float, c: np.ndarray) -> float:
-    return _stress_and_slope(code, xi, dT, 0.0, c)[0]
-
-
-@njit(cache=True)
-def _stress_and_slope(code, xi, dT, latent, c):
-    """Stress [Pa] at (xi, T - T_amb) and its derivative in xi when T moves by latent per xi."""
-    if code == 0:  # dead weight
-        return c[SIGMA0], 0.0
-    de = c[EM] - c[EA]
-    e = c[EA] + xi * de
-    if code == 1:
-        # sigma = E(eps - eps_L xi) + Theta dT  and  sigma = sigma0 + kappa (eps_inst - eps)
-        s = c[SIGMA0] + c[KAPPA] * c[EPS_INST]
-        sigma = (e * (s - c[KAPPA] * c[EPS_L] * xi) + c[KAPPA] * c[THETA] * dT) / (e + c[KAPPA])
-        d_num = de * (s - c[KAPPA] * c[EPS_L] * xi) - e * c[KAPPA] * c[EPS_L]
-        return sigma, (d_num + c[KAPPA] * c[THETA] * latent - sigma * de) / (e + c[KAPPA])
-    strain = c[EPS_INST] - c[EPS_L] * xi  # blocked
-    return e * strain + c[THETA] * dT, de * strain - e * c[EPS_L] + c[THETA] * latent
 
 
 def integrate_wire(
@@ -269,14 +249,14 @@ def _integrate(
     ambient = c[AMBIENT]
     T, xi, xi_h, xi_a = ambient, 1.0, 1.0, 1.0
     dz = 0.0  # change of xi over the last step: the next kinetics solve starts at xi + dz
-    T_out[0], xi_out[0], sigma_out[0] = T, xi, _stress(code, xi, 0.0, c)
+    T_out[0], xi_out[0], sigma_out[0] = T, xi, wire_stress(code, xi, 0.0, c)
     for k in range(time.size - 1):
         dt = time[k + 1] - time[k]
         decay = math.exp(-dt / tau)
         target = _target(current_drive, drive[k], xi, r_austenite, r_martensite, h_area, ambient)
         T_pred = exponential_step(T, target, decay)
-        sigma_pred = _stress(code, xi, T_pred - ambient, c)
-        branch, candidate = _branch(xi, T_pred, sigma_pred, xi_h, xi_a, c)
+        sigma_pred = wire_stress(code, xi, T_pred - ambient, c)
+        branch, candidate = moving_branch(xi, T_pred, sigma_pred, xi_h, xi_a, c)
         if branch == 0:
             # no branch moves xi (outside the windows, or the ratchet holds): no solve
             T, sigma, dz = T_pred, sigma_pred, 0.0
@@ -284,7 +264,7 @@ def _integrate(
             # latent heat released at a constant rate over the step relaxes like the rest:
             # its share left at the end of the step is tau/dt (1 - exp(-dt/tau))
             latent_step = latent * (1.0 - decay) * tau / dt
-            step = _transform(
+            step = solve_transformation(
                 branch, candidate, xi, T_pred, latent_step, xi_h, xi_a, xi + dz,
                 PREDICTOR_TOLERANCE, c, code,
             )  # fmt: skip
@@ -295,7 +275,7 @@ def _integrate(
                     current_drive, drive[k], x_mean, r_austenite, r_martensite, h_area, ambient
                 )
                 T_pred = exponential_step(T, target, decay)
-                step = _kinetics(
+                step = solve_kinetics(
                     xi, T_pred, latent_step, xi_h, xi_a, step[0], XI_TOLERANCE, c, code
                 )
             dz = step[0] - xi
@@ -311,125 +291,3 @@ def _target(current_drive, drive, xi, r_austenite, r_martensite, h_area, ambient
     if current_drive:
         return ambient + joule_power("current", drive, r) / h_area
     return ambient + joule_power("voltage", drive, r) / h_area
-
-
-@njit(cache=True, inline="always")
-def _branch(xi, T_pred, sigma_pred, xi_h, xi_a, c):
-    """(1, candidate) heating, (-1, candidate) cooling or (0, xi): which branch moves xi.
-
-    The candidate is the branch value at the frozen (xi, sigma_pred); with xi it brackets the
-    root, as stress feedback and latent heat only hold the transformation back.
-    """
-    heating_candidate = xi_h * heating_shape(T_pred - sigma_pred / c[CA], c[AS], c[AF])
-    if heating_candidate < xi - START_THRESHOLD:
-        return 1, heating_candidate
-    cooling_candidate = xi_a + (1.0 - xi_a) * cooling_shape(
-        T_pred - sigma_pred / c[CM], c[MS], c[MF]
-    )
-    if cooling_candidate > xi + START_THRESHOLD:
-        return -1, cooling_candidate
-    return 0, xi
-
-
-@njit(cache=True)
-def _kinetics(xi, T_pred, latent, xi_h, xi_a, guess, tolerance, c, code):
-    """(xi, T, sigma, xi_h, xi_A) after a step whose thermal prediction (frozen xi) is T_pred.
-
-    ``latent`` [K] is the temperature change per unit change of xi within the step; xi_h and
-    xi_A are the branch memory (models.constitutive.liang_rogers); ``guess`` starts the solve.
-    """
-    sigma_pred = _stress(code, xi, T_pred - c[AMBIENT], c)
-    branch, candidate = _branch(xi, T_pred, sigma_pred, xi_h, xi_a, c)
-    if branch == 0:
-        return xi, T_pred, sigma_pred, xi_h, xi_a
-    return _transform(branch, candidate, xi, T_pred, latent, xi_h, xi_a, guess, tolerance, c, code)
-
-
-@njit(cache=True)
-def _transform(branch, candidate, xi, T_pred, latent, xi_h, xi_a, guess, tolerance, c, code):
-    """_kinetics on a branch that moves xi (``branch`` and ``candidate`` from _branch)."""
-    if branch == 1:  # heating: the residual is increasing in z on [candidate, xi]
-        z = _solve(True, candidate, xi, guess, tolerance, xi, T_pred, latent, xi_h, c, code)
-    else:
-        z = _solve(False, xi, candidate, guess, tolerance, xi, T_pred, latent, xi_a, c, code)
-    T = T_pred + latent * (z - xi)
-    sigma = _stress(code, z, T - c[AMBIENT], c)
-    if branch == 1:  # re-anchor the other branch through the new state
-        return z, T, sigma, xi_h, cooling_base_through(z, T - sigma / c[CM], c[MS], c[MF])
-    return z, T, sigma, heating_amplitude_through(z, T - sigma / c[CA], c[AS], c[AF]), xi_a
-
-
-@njit(cache=True)
-def _cosine_step(x, start, finish):
-    """(f, df/dx, d2f/dx2) of f = 1 at or below start, 0 at or above finish, cosine between.
-
-    heating_shape(x, As, Af) is f(x, As, Af) and cooling_shape(x, Ms, Mf) is f(x, Mf, Ms).
-    """
-    if x <= start:
-        return 1.0, 0.0, 0.0
-    if x >= finish:
-        return 0.0, 0.0, 0.0
-    rate = math.pi / (finish - start)
-    phase = math.pi * (x - start) / (finish - start)
-    cos = math.cos(phase)
-    return 0.5 * (cos + 1.0), -0.5 * rate * math.sin(phase), -0.5 * rate * rate * cos
-
-
-@njit(cache=True)
-def _residual(z, heating, xi, T_pred, latent, memory, c, code):
-    """(r, dr/dz, ~d2r/dz2): r = z - branch(T(z) - sigma(z)/C), T(z) = T_pred + latent (z - xi).
-
-    The branch falls (heating) or rises (cooling) with T - sigma/C, which rises with z, so
-    dr/dz >= 1. The curvature leaves out the stress's own (exact for a dead weight): it only
-    steers Halley's step.
-    """
-    t = T_pred + latent * (z - xi)
-    s, ds = _stress_and_slope(code, z, t - c[AMBIENT], latent, c)
-    if heating:
-        f, df, d2f = _cosine_step(t - s / c[CA], c[AS], c[AF])
-        dx = latent - ds / c[CA]
-        return z - memory * f, 1.0 - memory * df * dx, -memory * d2f * dx * dx
-    f, df, d2f = _cosine_step(t - s / c[CM], c[MF], c[MS])
-    dx = latent - ds / c[CM]
-    amplitude = 1.0 - memory
-    return z - (memory + amplitude * f), 1.0 - amplitude * df * dx, -amplitude * d2f * dx * dx
-
-
-@njit(cache=True)
-def _solve(heating, lo, hi, guess, tolerance, xi, T_pred, latent, memory, c, code):
-    """Root of the monotone residual on [lo, hi] (residual(lo) <= 0 <= residual(hi)).
-
-    Halley from ``guess`` (clamped to the bracket), bisecting whenever a step leaves the
-    bracket, which every evaluation narrows. The residual's slope is at least 1, so
-    |residual(z)| <= ``tolerance`` bounds the error in z by the same amount; a root on the
-    candidate's end is returned exactly.
-    """
-    end = lo if heating else hi  # the candidate's end, where the root may sit exactly
-    z = min(max(guess, lo), hi)
-    for _ in range(MAX_ITERATIONS):
-        f, slope, curvature = _residual(z, heating, xi, T_pred, latent, memory, c, code)
-        if abs(f) <= tolerance:
-            if abs(z - end) <= tolerance and _root_at(
-                end, heating, xi, T_pred, latent, memory, c, code
-            ):
-                return end
-            return z
-        if f < 0.0:
-            lo = z
-        else:
-            hi = z
-        z -= 2.0 * f * slope / (2.0 * slope * slope - f * curvature)  # Halley's step
-        if not lo < z < hi:
-            z = 0.5 * (lo + hi)
-    return z
-
-
-@njit(cache=True)
-def _root_at(end, heating, xi, T_pred, latent, memory, c, code):
-    """Whether the root is exactly the candidate's end (a saturated branch, or no feedback).
-
-    Landing on it exactly matters: the next step compares xi with the branch exactly, and a
-    sliver left to transform would re-anchor the memory at another state.
-    """
-    f = _residual(end, heating, xi, T_pred, latent, memory, c, code)[0]
-    return f >= 0.0 if heating else f <= 0.0
