@@ -37,6 +37,7 @@ from models.constitutive.liang_rogers import (
 )
 from models.constitutive.liang_rogers_rate import SINGULAR_DENOMINATOR, rates
 from models.errors import SimulationError
+from models.roots import illinois
 
 XI_TOLERANCE = 1e-13  # |residual| bound of the windowed kinetics solve (slope >= 1)
 START_THRESHOLD = 1e-15  # a branch must move xi by more than this to count as transforming
@@ -150,8 +151,10 @@ def _integrate_paper(time, drive, c, states):
 
 
 @njit(cache=True)
-def _residual(z, heating, T, base, memory, c):
-    """z - branch(T - sigma(z)/C), sigma(z) = base + Omega z: slope >= 1 for Omega <= 0."""
+def _residual(z, heating, p, c, code):
+    """z - branch(T - sigma(z)/C), sigma(z) = base + Omega z: slope >= 1 for Omega <= 0;
+    p = (T, base, memory) (``code`` unused: models.roots' residual signature)."""
+    T, base, memory = p
     sigma = base + c[OMEGA] * z
     if heating:
         return z - memory * heating_shape(T - sigma / c[CA], c[AS], c[AF])
@@ -160,32 +163,10 @@ def _residual(z, heating, T, base, memory, c):
 
 @njit(cache=True)
 def _solve(heating, lo, hi, T, base, memory, c):
-    """Root of the monotone residual on [lo, hi] by Illinois (regula falsi, stale end halved)."""
-    f_lo = _residual(lo, heating, T, base, memory, c)
-    f_hi = _residual(hi, heating, T, base, memory, c)
-    if f_lo >= 0.0:
-        return lo
-    if f_hi <= 0.0:
-        return hi
-    side, z = 0, lo
-    for _ in range(MAX_ITERATIONS):
-        z = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
-        if not lo < z < hi:
-            z = 0.5 * (lo + hi)
-        f = _residual(z, heating, T, base, memory, c)
-        if abs(f) <= XI_TOLERANCE:
-            return z
-        if f < 0.0:
-            lo, f_lo = z, f
-            if side == -1:
-                f_hi *= 0.5
-            side = -1
-        else:
-            hi, f_hi = z, f
-            if side == 1:
-                f_lo *= 0.5
-            side = 1
-    return z
+    """Root of the monotone residual on [lo, hi] (Illinois: models.roots)."""
+    return illinois(
+        _residual, lo, hi, heating, (T, base, memory), c, 0, XI_TOLERANCE, MAX_ITERATIONS
+    )
 
 
 @njit(cache=True)

@@ -39,6 +39,7 @@ from models.elements.spring_large import (
     stress_factor,
     surface_shear_strain,
 )
+from models.roots import illinois
 from models.thermal import exponential_step
 
 XI_TOLERANCE = 1e-13  # |residual| bound of the kinetics solve; its slope in xi is >= 1
@@ -102,8 +103,10 @@ def closure(test, xi, dT, c):
 
 
 @njit(cache=True)
-def _residual(z, heating, xi, T_pred, latent, memory, c, test):
-    """z - xi_eq(T(z), tau(z)), T(z) = T_pred + latent (z - xi): slope >= 1 in z."""
+def _residual(z, heating, p, c, test):
+    """z - xi_eq(T(z), tau(z)), T(z) = T_pred + latent (z - xi): slope >= 1 in z;
+    p = (xi, T_pred, latent, memory)."""
+    xi, T_pred, latent, memory = p
     T = T_pred + latent * (z - xi)
     tau = closure(test, z, T - c[AMBIENT], c)[0]
     eq = branch_fraction(heating, T, tau, memory, c[AS], c[AF], c[MS], c[MF], c[CA_T], c[CM_T])
@@ -112,33 +115,9 @@ def _residual(z, heating, xi, T_pred, latent, memory, c, test):
 
 @njit(cache=True)
 def _solve(heating, lo, hi, xi, T_pred, latent, memory, c, test):
-    """Root of the monotone kinetics residual on [lo, hi] (Illinois; models.elements.wire)."""
-    f_lo = _residual(lo, heating, xi, T_pred, latent, memory, c, test)
-    f_hi = _residual(hi, heating, xi, T_pred, latent, memory, c, test)
-    if f_lo >= 0.0:
-        return lo
-    if f_hi <= 0.0:
-        return hi
-    side = 0
-    z = lo
-    for _ in range(MAX_ITERATIONS):
-        z = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
-        if not lo < z < hi:
-            z = 0.5 * (lo + hi)
-        f = _residual(z, heating, xi, T_pred, latent, memory, c, test)
-        if abs(f) <= XI_TOLERANCE:
-            return z
-        if f < 0.0:
-            lo, f_lo = z, f
-            if side == -1:
-                f_hi *= 0.5
-            side = -1
-        else:
-            hi, f_hi = z, f
-            if side == 1:
-                f_lo *= 0.5
-            side = 1
-    return z
+    """Root of the monotone kinetics residual on [lo, hi] (Illinois: models.roots)."""
+    p = (xi, T_pred, latent, memory)
+    return illinois(_residual, lo, hi, heating, p, c, test, XI_TOLERANCE, MAX_ITERATIONS)
 
 
 @njit(cache=True)
