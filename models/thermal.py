@@ -8,12 +8,14 @@ with m = rho pi d^2 L / 4, A_s = pi d L, and P = I^2 R(xi) (current drive) or V^
 (voltage drive), R(xi) = 4 L / (pi d^2) [xi rho_eM + (1 - xi) rho_eA]. With P and xi constant the
 solution is exponential with time constant tau = rho c_p d / (4 h) towards
 T_amb + P / (h A_s); the integrator uses that exact step. The functions are compiled with
-numba so the wire stepper's compiled loop can call them.
+numba so the steppers' compiled loops can call them; they are the one place each formula is
+written (the wire, spring, bipennate and snake steppers and the PWM heating use them).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 from numba import njit
 
@@ -21,23 +23,49 @@ from models.errors import ProtocolError
 
 
 @njit(cache=True)
+def cross_section(diameter: float) -> float:
+    """Cross-section pi d^2 / 4 [m^2] of a wire of diameter ``diameter`` [m]."""
+    return math.pi * diameter * diameter / 4.0
+
+
+@njit(cache=True)
 def wire_resistance(
     xi: float, rho_eA: float, rho_eM: float, length: float, diameter: float
 ) -> float:
     """Electrical resistance [ohm] of a wire at martensite fraction ``xi`` (rule of mixtures)."""
-    area = math.pi * diameter * diameter / 4.0
-    return length / area * (xi * rho_eM + (1.0 - xi) * rho_eA)
+    return length / cross_section(diameter) * (xi * rho_eM + (1.0 - xi) * rho_eA)
 
 
 @njit(cache=True)
-def joule_power(kind: str, drive: float, resistance: float) -> float:
-    """Joule power [W]: I^2 R for ``kind == "current"``, V^2 / R for ``kind == "voltage"``;
-    ProtocolError for any other kind (compiled: the message cannot name it)."""
-    if kind == "current":
-        return drive * drive * resistance
-    if kind == "voltage":
-        return drive * drive / resistance
-    raise ProtocolError("joule_power: expected a drive kind 'current' or 'voltage'")
+def current_power(current: float, resistance: float) -> float:
+    """Joule power I^2 R [W] of a current drive."""
+    return current * current * resistance
+
+
+@njit(cache=True)
+def voltage_power(voltage: float, resistance: float) -> float:
+    """Joule power V^2 / R [W] of a voltage drive."""
+    return voltage * voltage / resistance
+
+
+JOULE_POWER = {"current": current_power, "voltage": voltage_power}
+
+
+def joule_power_of(kind: str) -> Callable[[float, float], float]:
+    """The Joule power (drive, resistance) -> [W] of a drive ``kind``, "current" or "voltage";
+    ProtocolError names any other kind."""
+    try:
+        return JOULE_POWER[kind]
+    except KeyError:
+        raise ProtocolError(
+            f"joule power: expected a drive kind 'current' or 'voltage', found {kind!r}"
+        ) from None
+
+
+@njit(cache=True)
+def convective_conductance(h: float, diameter: float, length: float) -> float:
+    """h A_s = h pi d L [W/K]: the heat a wire's lateral surface loses per kelvin above ambient."""
+    return h * math.pi * diameter * length
 
 
 @njit(cache=True)
@@ -51,7 +79,7 @@ def steady_state_temperature(
     power: float, ambient_c: float, h: float, diameter: float, length: float
 ) -> float:
     """T_amb + P / (h pi d L) [degC]: where a wire settles at constant power ``power`` [W]."""
-    return ambient_c + power / (h * math.pi * diameter * length)
+    return ambient_c + power / convective_conductance(h, diameter, length)
 
 
 @njit(cache=True)

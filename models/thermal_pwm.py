@@ -20,11 +20,7 @@ import numpy as np
 from numba import njit
 
 from models.errors import ProtocolError
-
-
-def electrical_resistance(rho_e: float, length: float, radius: float) -> float:
-    """R_el = rho_e L / (pi r_s^2) [ohm] of a wire of radius ``radius`` [m]."""
-    return rho_e * length / (math.pi * radius * radius)
+from models.thermal import time_constant
 
 
 def full_duty_rise(current_max: float, rho_e: float, h: float, radius: float) -> float:
@@ -34,8 +30,9 @@ def full_duty_rise(current_max: float, rho_e: float, h: float, radius: float) ->
 
 
 def wire_time_constant(rho: float, c_p: float, radius: float, h: float) -> float:
-    """tau = m c / (h A) = rho c r_s / (2 h) [s] of a wire of radius ``radius`` [m]."""
-    return rho * c_p * radius / (2.0 * h)
+    """tau = m c / (h A) = rho c r_s / (2 h) [s] of a wire of radius ``radius`` [m]
+    (``models.thermal.time_constant`` at d = 2 r_s: the same bits)."""
+    return time_constant(rho, c_p, 2.0 * radius, h)
 
 
 @njit(cache=True)

@@ -38,6 +38,7 @@ from models.constitutive.liang_rogers import (
 from models.constitutive.liang_rogers_rate import SINGULAR_DENOMINATOR, rates
 from models.errors import SimulationError
 from models.roots import illinois
+from models.thermal import convective_conductance, voltage_power
 
 XI_TOLERANCE = 1e-13  # |residual| bound of the windowed kinetics solve (slope >= 1)
 START_THRESHOLD = 1e-15  # a branch must move xi by more than this to count as transforming
@@ -110,7 +111,7 @@ def joint_constants(
     return np.array(
         [m.As, m.Af, m.CA, m.Ms, m.Mf, m.CM, m.D, m.Omega, m.Theta, xi_M, area, g.arm,
          g.wire_length, g.stiffness, g.inertia, m.c_d, mass * m.c_p,
-         m.h * 2.0 * math.pi * g.wire_radius * g.wire_length,
+         convective_conductance(m.h, 2.0 * g.wire_radius, g.wire_length),
          m.rho_eA * g.wire_length / area, m.rho_eM * g.wire_length / area, ambient_c]
     )  # fmt: skip
 
@@ -120,7 +121,7 @@ def paper_rhs(y: np.ndarray, voltage: float, c: np.ndarray) -> tuple[np.ndarray,
     """(dy/dt, denominator) of the paper-mode state y = [theta, omega, T, sigma, xi] (eqs 1-9)."""
     theta, omega, T, sigma, xi = y[0], y[1], y[2], y[3], y[4]
     resistance = c[R_MARTENSITE] * xi + c[R_AUSTENITE] * (1.0 - xi)
-    dT = (voltage * voltage / resistance - c[H_AREA] * (T - c[AMBIENT])) / c[HEAT_CAPACITY]
+    dT = (voltage_power(voltage, resistance) - c[H_AREA] * (T - c[AMBIENT])) / c[HEAT_CAPACITY]
     deps = -c[ARM] / c[WIRE_LENGTH] * omega  # eq 2
     dsigma, dxi, den = rates(
         T, sigma, dT, deps, c[AS], c[AF], c[CA], c[D], c[OMEGA], c[THETA], c[XI_M]
@@ -198,7 +199,7 @@ def _integrate_windowed(time, drive, c, states):
     for k in range(time.size - 1):
         dt = time[k + 1] - time[k]
         resistance = c[R_MARTENSITE] * xi + c[R_AUSTENITE] * (1.0 - xi)
-        target = c[AMBIENT] + drive[k] * drive[k] / resistance / c[H_AREA]
+        target = c[AMBIENT] + voltage_power(drive[k], resistance) / c[H_AREA]
         T = target + (T - target) * math.exp(-dt / tau)  # eq 5, exact at frozen R
         theta = theta + dt * omega + 0.5 * dt * dt * accel
         xi, sigma, xi_h, xi_a = _windowed_kinetics(theta, T, xi, xi_h, xi_a, c)

@@ -41,7 +41,13 @@ from models.constitutive.liang_rogers import (
     heating_shape,
 )
 from models.errors import SetupError, SimulationError
-from models.thermal import exponential_step, joule_power, time_constant, wire_resistance
+from models.thermal import (
+    convective_conductance,
+    current_power,
+    exponential_step,
+    time_constant,
+    wire_resistance,
+)
 
 SQRT3 = math.sqrt(3.0)
 START_THRESHOLD = 1e-15  # a branch must move xi by more than this to count as transforming
@@ -174,13 +180,13 @@ def _integrate(time, current, ambient, c, T_out, xi_out):
     T_out[0], xi_out[0] = T, xi
     for k in range(time.size - 1):
         decay = math.exp(-(time[k + 1] - time[k]) / tau)
-        target = ambient + joule_power("current", current[k], r_m * xi + r_a * (1.0 - xi)) / h_area
+        target = ambient + current_power(current[k], r_m * xi + r_a * (1.0 - xi)) / h_area
         T_new = exponential_step(T, target, decay)
         step = kinetics_step(T_new, xi, xi_h, xi_a, As, Af, Ms, Mf)
         if step[0] != xi:
             # transforming: redo the thermal step with the resistance at the mean fraction (Heun)
             x_mean = 0.5 * (xi + step[0])
-            power = joule_power("current", current[k], r_m * x_mean + r_a * (1.0 - x_mean))
+            power = current_power(current[k], r_m * x_mean + r_a * (1.0 - x_mean))
             T_new = exponential_step(T, ambient + power / h_area, decay)
             step = kinetics_step(T_new, xi, xi_h, xi_a, As, Af, Ms, Mf)
         T = T_new
@@ -202,8 +208,8 @@ def integrate_spring(
     r_a = wire_resistance(0.0, m.rho_eA, m.rho_eM, length, d)
     r_m = wire_resistance(1.0, m.rho_eA, m.rho_eM, length, d)
     constants = np.array(
-        [m.As, m.Af, m.Ms, m.Mf, time_constant(m.rho, m.c_p, d, m.h), m.h * math.pi * d * length,
-         r_a, r_m]
+        [m.As, m.Af, m.Ms, m.Mf, time_constant(m.rho, m.c_p, d, m.h),
+         convective_conductance(m.h, d, length), r_a, r_m]
     )  # fmt: skip
     n = time.size
     temperature, xi = np.empty(n), np.empty(n)

@@ -47,7 +47,14 @@ from models.elements.wire_kinetics import (
     wire_stress,
 )
 from models.errors import ProtocolError, SetupError, SimulationError
-from models.thermal import exponential_step, joule_power, time_constant, wire_resistance
+from models.thermal import (
+    convective_conductance,
+    current_power,
+    exponential_step,
+    time_constant,
+    voltage_power,
+    wire_resistance,
+)
 
 STANDARD_GRAVITY = 9.80665  # m/s^2, for dead weights given as a mass
 XI_TOLERANCE = 1e-13  # |residual| bound of the kinetics solve; the residual's slope is >= 1
@@ -192,7 +199,7 @@ def integrate_wire(
         c,
         mech.code,
         time_constant(m.rho, m.c_p, d, m.h),
-        m.h * math.pi * d * length,
+        convective_conductance(m.h, d, length),
         m.dH / m.c_p,  # temperature change per unit change of xi [K]
         r_austenite,
         r_martensite,
@@ -287,7 +294,6 @@ def _integrate(
 def _target(current_drive, drive, xi, r_austenite, r_martensite, h_area, ambient):
     """Temperature [degC] the wire relaxes to at fraction xi (drive kind fixed per call)."""
     r = r_martensite * xi + r_austenite * (1.0 - xi)
-    # literal kinds: numba folds joule_power's kind test away
     if current_drive:
-        return ambient + joule_power("current", drive, r) / h_area
-    return ambient + joule_power("voltage", drive, r) / h_area
+        return ambient + current_power(drive, r) / h_area
+    return ambient + voltage_power(drive, r) / h_area

@@ -20,7 +20,7 @@ from scipy.integrate import solve_ivp
 
 from models.elements.wire import WireGeometry, WireMaterial
 from models.errors import SimulationError
-from models.thermal import joule_power, wire_resistance
+from models.thermal import convective_conductance, joule_power_of, wire_resistance
 
 
 def heating_rhs(
@@ -35,7 +35,8 @@ def heating_rhs(
     m = material
     d, length = geometry.diameter, geometry.length
     mass = m.rho * geometry.area * length
-    h_area = m.h * math.pi * d * length
+    h_area = convective_conductance(m.h, d, length)
+    joule_power = joule_power_of(drive_kind)
     a_A = math.pi / (m.Af - m.As)
 
     def rhs(t: float, y: np.ndarray) -> list[float]:
@@ -48,7 +49,7 @@ def heating_rhs(
         else:
             xi = 0.5 * (math.cos(a_A * (x - m.As)) + 1.0)
             slope = -0.5 * a_A * math.sin(a_A * (x - m.As))
-        power = joule_power(drive_kind, drive, wire_resistance(xi, m.rho_eA, m.rho_eM, length, d))
+        power = joule_power(drive, wire_resistance(xi, m.rho_eA, m.rho_eM, length, d))
         return [(power - h_area * (T - ambient_c)) / (mass * (m.c_p - m.dH * slope))]
 
     return rhs

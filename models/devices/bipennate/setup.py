@@ -32,7 +32,7 @@ from models.elements.spring_large import (
 from models.errors import ParameterError, SetupError
 from models.parameter_sets.seed001 import SEED001_GEOMETRY
 from models.parameters import ParameterSet
-from models.thermal import time_constant
+from models.thermal import convective_conductance, cross_section, time_constant
 
 TESTS = ("blocked", "free", "paper")
 _KEYS = {"test", "n_springs", "springs_in_series", "groups_parallel", "pennation_deg",
@@ -183,8 +183,10 @@ def spring_model(params: ParameterSet, setup: BipennateSetup) -> SpringModel:
     )
     c[[st.L_INST, st.ALPHA_P_INST, st.W_OFFSET]] = L_inst, setup.pennation, w
     c[st.WAHL] = 1.0 if setup.wahl else 0.0
-    area = math.pi * d * d / 4.0
-    thermal = (setup.ambient_c, p["rho_eA"] / area, p["rho_eM"] / area, p["h"] * math.pi * d)
+    # eq 14 per unit length of wire: resistances rho_e / A [ohm/m], h pi d [W/(m K)]
+    area = cross_section(d)
+    h_perimeter = convective_conductance(p["h"], d, 1.0)
+    thermal = (setup.ambient_c, p["rho_eA"] / area, p["rho_eM"] / area, h_perimeter)
     return SpringModel(
         c, thermal, time_constant(p["rho"], p["c_p"], d, p["h"]), p["dH"] / p["c_p"], L_inst, L_0
     )

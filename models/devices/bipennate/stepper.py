@@ -40,7 +40,7 @@ from models.elements.spring_large import (
     surface_shear_strain,
 )
 from models.roots import illinois
-from models.thermal import exponential_step
+from models.thermal import current_power, exponential_step
 
 XI_TOLERANCE = 1e-13  # |residual| bound of the kinetics solve; its slope in xi is >= 1
 SINE_TOLERANCE = 1e-15  # width at which the free-test equilibrium solve in sin(alpha) stops
@@ -148,7 +148,7 @@ def _target(current, xi, c_thermal):
     """Steady temperature [degC] at frozen xi: T_inf + I^2 rho_e(xi) / (A h pi d) (eq 14)."""
     ambient, r_austenite, r_martensite, h_perimeter = c_thermal
     r = r_martensite * xi + r_austenite * (1.0 - xi)  # ohm/m, rule of mixtures
-    return ambient + current * current * r / h_perimeter
+    return ambient + current_power(current, r) / h_perimeter
 
 
 @njit(cache=True)

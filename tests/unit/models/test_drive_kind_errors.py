@@ -9,14 +9,18 @@ import pytest
 from models.devices.sma_wire import PARAMETERS
 from models.elements.wire import WireGeometry, WireLoad, WireMaterial, integrate_wire
 from models.errors import ProtocolError
-from models.thermal import joule_power
+from models.thermal import current_power, joule_power_of, voltage_power
 
 
 def test_joule_power_refuses_another_drive_kind() -> None:
-    assert joule_power("current", 2.0, 3.0) == 12.0  # I^2 R
-    assert joule_power("voltage", 6.0, 3.0) == 12.0  # V^2 / R
-    with pytest.raises(ProtocolError, match="expected a drive kind 'current' or 'voltage'"):
-        joule_power("duty", 0.5, 3.0)
+    assert current_power(2.0, 3.0) == 12.0  # I^2 R
+    assert voltage_power(6.0, 3.0) == 12.0  # V^2 / R
+    assert joule_power_of("current") is current_power
+    assert joule_power_of("voltage") is voltage_power
+    with pytest.raises(
+        ProtocolError, match="expected a drive kind 'current' or 'voltage', found 'duty'"
+    ):
+        joule_power_of("duty")
 
 
 def test_the_wire_stepper_names_the_drive_kind_it_refuses() -> None:

@@ -25,7 +25,8 @@ from models.errors import ProtocolError, SetupError
 from models.parameter_sets.seed003 import AMBIENT_C, PAPER_K_MAX
 from models.parameters import ParameterSet
 from models.protocol import Protocol
-from models.thermal_pwm import electrical_resistance, full_duty_rise, wire_time_constant
+from models.thermal import wire_resistance
+from models.thermal_pwm import full_duty_rise, wire_time_constant
 
 CLOSED_FORM = 1e-12  # exact exponential steps at held duty: rounding only
 LOOP_RTOL = 1e-6  # check 003-4: P+ identities
@@ -56,7 +57,7 @@ def run_pplus(reference: float, time: np.ndarray, max_step: float = DEFAULT_MAX_
 
 def test_heat_balance_constants_and_step_response() -> None:
     # SEED_NOTES A 2.2: R_el = 0.2445 ohm for 60 mm
-    r_el = electrical_resistance(PARAMS["rho_e"], PARAMS["L"], PARAMS["r_s"])
+    r_el = wire_resistance(0.0, PARAMS["rho_e"], PARAMS["rho_e"], PARAMS["L"], 2.0 * PARAMS["r_s"])
     assert abs(r_el - 0.2445) <= PRINTED_4
     area = 2.0 * math.pi * PARAMS["r_s"] * PARAMS["L"]
     rise = full_duty_rise(PARAMS["I_max"], PARAMS["rho_e"], PARAMS["h"], PARAMS["r_s"])
