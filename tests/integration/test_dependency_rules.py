@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 
@@ -33,3 +34,18 @@ def test_package_imports_only_what_it_may(package: str) -> None:
     )
     loaded = set(json.loads(done.stdout))
     assert not (loaded & FORBIDDEN[package]), f"{package} pulls in {loaded & FORBIDDEN[package]}"
+
+
+LIBRARY = ("calib", "ingest", "models", "reports", "vision")
+
+
+def test_the_library_never_imports_the_test_support() -> None:
+    # tests/support (synthetic sessions, the renderer, ...) is on the tests' path only
+    pattern = re.compile(r"^\s*(from|import)\s+(support|smacal_testing)\b", re.MULTILINE)
+    users = [
+        str(path.relative_to(REPO))
+        for package in LIBRARY
+        for path in sorted((REPO / package).rglob("*.py"))
+        if pattern.search(path.read_text(encoding="utf-8"))
+    ]
+    assert not users, f"library modules import the test support: {users}"
