@@ -8,8 +8,8 @@ with m = rho pi d^2 L / 4, A_s = pi d L, and P = I^2 R(xi) (current drive) or V^
 (voltage drive), R(xi) = 4 L / (pi d^2) [xi rho_eM + (1 - xi) rho_eA]. With P and xi constant the
 solution is exponential with time constant tau = rho c_p d / (4 h) towards
 T_amb + P / (h A_s); the integrator uses that exact step. The functions are compiled with
-numba so the steppers' compiled loops can call them; they are the one place each formula is
-written (the wire, spring, bipennate and snake steppers and the PWM heating use them).
+numba so the steppers' compiled loops can call them (the wire, spring, bipennate and snake
+steppers and ``models.thermal_pwm``).
 """
 
 from __future__ import annotations
