@@ -403,8 +403,9 @@ def _ingest(args: argparse.Namespace, command: str) -> int:
 
 
 def _report(args: argparse.Namespace, command: str) -> int:
+    from calib.errors import ResultError
     from calib.outputs import write_report
-    from calib.result import FitResult, ResultError
+    from calib.result import FitResult
 
     try:
         text = args.fit_json.read_text(encoding="utf-8")

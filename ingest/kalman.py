@@ -11,7 +11,7 @@ spectral density q [unit^2 / s^(2m-1)]. The blocks' first states add up to the m
 - ``rate``: value and its rate (order 2, white acceleration): curvature, strain, temperature,
   displacement, stress, torque.
 
-Gating (shared with ``ingest.kalman_fast``): a sample whose innovation y has y^2 / S above the
+Gating (shared with the fast path, ``ingest.kalman_gating``): a sample whose innovation y has y^2 / S above the
 chi-square threshold ``gate_chi2`` (1 degree of freedom) is flagged and bridged (prediction
 only). A run of more than ``max_spike_run`` gated samples whose last two agree (within the
 gate) is a real level change, not a spike (a run that never settles is resolved after
@@ -29,8 +29,9 @@ from dataclasses import dataclass
 import numpy as np
 from filterpy.kalman import KalmanFilter
 
-from ingest.errors import IngestError
-from ingest.kalman_fast import RUN_WAIT_FACTOR, run_fast
+from ingest.errors import FilterSettingError
+from ingest.kalman_fast import run_fast
+from ingest.kalman_gating import RUN_WAIT_FACTOR
 
 UNIFORM_STEP_RTOL = 1e-9  # steps this close to their mean are one clock tick (float jitter)
 GATE_CHI2 = 23.928  # chi-square(1) quantile at p = 1e-6 (4.9 sigma): ~0.6 false flags in 600 000
@@ -38,10 +39,6 @@ MAX_SPIKE_RUN = 3  # samples: HX711 glitches last one, a mis-tracked video frame
 JUMP_SCALE = 10.0  # a level change adds 10 y^2 to the level variance (next y^2/S < 0.1)
 INITIAL_LEVEL_SIGMAS = 10.0  # prior sigma of the first value, in measurement sigmas
 BIAS_PRIOR_SIGMAS = 0.1  # tared at the first sample; 1e-6 made P ill-conditioned (5e-7 path gap)
-
-
-class FilterSettingError(IngestError):
-    """A filter model or noise setting is invalid (names the setting, expected vs found)."""
 
 
 @dataclass(frozen=True)
@@ -93,15 +90,6 @@ class FilterModel:
         h = np.zeros(self.dim)
         h[np.cumsum((0,) + self.blocks[:-1])] = 1.0
         return h
-
-    @property
-    def derivative_state(self) -> int | None:
-        """Index of the first derivative of the value (None when the value block has order 1)."""
-        return 1 if self.blocks[0] >= 2 else None
-
-    def with_density(self, density: tuple[float, ...]) -> FilterModel:
-        return FilterModel(self.name, self.blocks, tuple(density), self.measurement_sigma,
-                           self.initial_sigma, self.state_names)  # fmt: skip
 
 
 def force_model(sigma: float, force_density: float, bias_density: float,

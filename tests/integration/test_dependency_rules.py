@@ -17,6 +17,7 @@ a package is a failure too; with none, importing the packages at run time would 
 from __future__ import annotations
 
 import ast
+import re
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from itertools import pairwise
@@ -188,8 +189,7 @@ def forbidden_edges(imports: list[Import]) -> list[str]:
     return [
         f"{imp}: {imp.edge[0]} may not import {imp.edge[1]}"
         for imp in imports
-        if imp.edge[0] != imp.edge[1]
-        and imp.edge[1] not in ALLOWED[imp.edge[0]]
+        if imp.edge[0] != imp.edge[1] and imp.edge[1] not in ALLOWED[imp.edge[0]]
     ]
 
 
@@ -300,3 +300,18 @@ def test_the_checker_reports_file_line_and_module(tmp_path: Path) -> None:
     assert module_cycles(imports) == [
         ["ingest/b.py:1 imports ingest.c", "ingest/c.py:1 imports ingest.b"]
     ]
+
+
+LIBRARY = ("calib", "ingest", "models", "reports", "vision")
+
+
+def test_the_library_never_imports_the_test_support() -> None:
+    # tests/support (synthetic sessions, the renderer, ...) is on the tests' path only
+    pattern = re.compile(r"^\s*(from|import)\s+(support|smacal_testing)\b", re.MULTILINE)
+    users = [
+        str(path.relative_to(REPO))
+        for package in LIBRARY
+        for path in sorted((REPO / package).rglob("*.py"))
+        if pattern.search(path.read_text(encoding="utf-8"))
+    ]
+    assert not users, f"library modules import the test support: {users}"

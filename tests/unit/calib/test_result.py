@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from calib.errors import ResultError
 from calib.result import (
     ChannelMetrics,
     ChannelSeries,
@@ -18,7 +19,6 @@ from calib.result import (
     MethodInfo,
     NoiseSetting,
     ParameterEstimate,
-    ResultError,
 )
 
 
