@@ -35,7 +35,7 @@ from ingest.kalman import ChannelSettings, FilterRun, filter_values
 N_SAMPLES = 600_000
 RATE_HZ = 1000.0
 SIGMA = 0.05  # N
-SETTINGS = ChannelSettings("force")
+SETTINGS = ChannelSettings(model="force")
 
 
 def force_log(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -78,10 +78,10 @@ def main() -> None:
 
     rng = np.random.default_rng(20261213)
     t, z = force_log(rng, N_SAMPLES)
-    model = build_model("force", t, z, SIGMA, 1e-6, None)
+    model = build_model("force", t, z, sigma=SIGMA, density=1e-6, bias_density=None)
 
     def fast() -> FilterRun:
-        return filter_values(model, t, z, SETTINGS, path="fast")
+        return filter_values(model, t, z, settings=SETTINGS, path="fast")
 
     fast_s = best_seconds(fast, repeats)
     tracemalloc.start()
@@ -95,24 +95,27 @@ def main() -> None:
     )
 
     def reference(n: int) -> FilterRun:
-        return filter_values(model, t[:n], z[:n], SETTINGS, path="reference")
+        return filter_values(model, t[:n], z[:n], settings=SETTINGS, path="reference")
 
     ref_repeats = 2 if args.quick else 3
     ref_half_s = best_seconds(lambda: reference(n_ref // 2), ref_repeats)
     ref_s = best_seconds(lambda: reference(n_ref), ref_repeats)
     dx, dP = max_relative_difference(
-        filter_values(model, t[:n_ref], z[:n_ref], SETTINGS), reference(n_ref)
+        filter_values(model, t[:n_ref], z[:n_ref], settings=SETTINGS), reference(n_ref)
     )
 
     # a 2-state model (strain, temperature), on the same scalar kernels as the force model
     strain = np.sin(t) + rng.normal(0.0, 0.01, t.size)
-    rate_model = build_model("rate", t, strain, 0.01, 1.0, None)
+    rate_model = build_model("rate", t, strain, sigma=0.01, density=1.0, bias_density=None)
     rate_s = best_seconds(
-        lambda: filter_values(rate_model, t, strain, ChannelSettings("rate")), repeats
+        lambda: filter_values(rate_model, t, strain, settings=ChannelSettings(model="rate")),
+        repeats,
     )
 
     start = time.perf_counter()
-    _, report = clean_series("force", "N", t, z, ChannelSettings("force", measurement_sigma=SIGMA))
+    _, report = clean_series(
+        "force", "N", t, values=z, settings=ChannelSettings(model="force", measurement_sigma=SIGMA)
+    )
     tuning_s = time.perf_counter() - start
 
     fast_rate = N_SAMPLES / fast_s

@@ -75,18 +75,34 @@ def sma_wire_figures(seconds: float) -> dict[str, float]:
     cycle_setup = device.setup(seed.geometry, seed.ambient_c)
 
     def stepper_heating() -> np.ndarray:
-        return device.simulate(params, heating, TIME, heating_setup)["temperature"]
+        return device.simulate(params, heating, TIME, setup=heating_setup)["temperature"]
 
     def lsoda_heating() -> np.ndarray:
         return solve_heating(
-            material, geometry, stress, 23.0, "current", CURRENT, TIME, "LSODA", 1e-6
+            material,
+            geometry,
+            stress,
+            ambient_c=23.0,
+            drive_kind="current",
+            drive=CURRENT,
+            time=TIME,
+            method="LSODA",
+            rtol=1e-6,
         )[0]
 
     def stepper_cycle() -> object:
-        return device.simulate(params, seed.inputs, TIME, cycle_setup)
+        return device.simulate(params, seed.inputs, TIME, setup=cycle_setup)
 
     reference = solve_heating(
-        material, geometry, stress, 23.0, "current", CURRENT, TIME, "LSODA", 1e-11
+        material,
+        geometry,
+        stress,
+        ambient_c=23.0,
+        drive_kind="current",
+        drive=CURRENT,
+        time=TIME,
+        method="LSODA",
+        rtol=1e-11,
     )[0]
     span = float(np.ptp(reference))
     stepper_rate, lsoda_rate = rate(stepper_heating, seconds), rate(lsoda_heating, seconds)

@@ -29,7 +29,7 @@ from ingest.sensor_schema import VIDEO
 from ingest.session import ProtocolData, Session
 
 MIN_QUIET_SAMPLES = 10  # fewer samples before the first step: no quiet segment
-DEFAULT_CHANNELS = {"force": ChannelSettings("force", drift=False)}
+DEFAULT_CHANNELS = {"force": ChannelSettings(model="force", drift=False)}
 MANIFEST_SOURCE = MANIFEST_NAME  # a sigma from the manifest is reported "given in session.yaml"
 
 
@@ -70,7 +70,7 @@ def channel_settings(session: Session) -> dict[str, ChannelSettings]:
         base = channels.get(name)
         if base is None and name not in MODEL_OF_CHANNEL:
             continue  # not cleaned (a drive, a derived channel): its sigma is calib's business
-        base = base or ChannelSettings(MODEL_OF_CHANNEL[name])
+        base = base or ChannelSettings(model=MODEL_OF_CHANNEL[name])
         channels[name] = replace(
             base, measurement_sigma=float(sigma), measurement_sigma_source=MANIFEST_SOURCE
         )

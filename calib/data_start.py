@@ -112,7 +112,7 @@ def _stress_during_ramp(
         return float(np.median(experiment.inputs["stress"].value_at(time[ramp])))
     if "stress" not in {o.name for o in problem.device.outputs}:
         raise TangentError(f"the device '{problem.device.name}' has no stress output or input")
-    sim = problem.device.simulate(params, experiment.inputs, time, experiment.setup)
+    sim = problem.device.simulate(params, experiment.inputs, time, setup=experiment.setup)
     return float(np.median(sim["stress"][ramp]))
 
 

@@ -66,7 +66,7 @@ def run_simulation(
     if not end > 0:
         raise CalibError(f"--t-end: must be > 0 s, found {end!r}")
     time = np.arange(0.0, end + 0.5 * dt, dt)
-    simulation = device.simulate(params, inputs, time, setup)
+    simulation = device.simulate(params, inputs, time, setup=setup)
     seed_run = session is None and protocol_file is None and t_end is None
     return SimulationRun(simulation, what, device.headlines(simulation) if seed_run else ())
 

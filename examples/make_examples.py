@@ -80,7 +80,9 @@ def simulate(manifest: dict, duration: float, rate_hz: float) -> tuple[np.ndarra
     protocol = Protocol.steps(p["kind"], p["steps"])
     params = ParameterSet.from_specs(device.parameters).with_values(TRUTH)
     time = np.arange(0.0, duration, 1.0 / rate_hz)
-    return time, device.simulate(params, {"drive": protocol}, time, setup, max_step=GENERATOR_STEP)
+    return time, device.simulate(
+        params, {"drive": protocol}, time, setup=setup, max_step=GENERATOR_STEP
+    )
 
 
 def bias_spring_session(rng: np.random.Generator) -> None:

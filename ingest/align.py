@@ -25,8 +25,9 @@ def offsets_from_starts(starts: Mapping[str, dt.datetime | dt.time]) -> dict[str
     for name, start in starts.items():
         if only_clock:
             clock = start.time() if isinstance(start, dt.datetime) else start
-            seconds[name] = (clock.hour * 3600 + clock.minute * 60 + clock.second
-                             + clock.microsecond * 1e-6)  # fmt: skip
+            seconds[name] = (
+                clock.hour * 3600 + clock.minute * 60 + clock.second + clock.microsecond * 1e-6
+            )
         else:
             aware = start if start.tzinfo else start.replace(tzinfo=dt.UTC)
             seconds[name] = aware.timestamp()
@@ -34,7 +35,9 @@ def offsets_from_starts(starts: Mapping[str, dt.datetime | dt.time]) -> dict[str
     return {name: value - first for name, value in seconds.items()}
 
 
-def trigger_time(time: np.ndarray, values: np.ndarray, level: float, rising: bool = True) -> float:
+def trigger_time(
+    time: np.ndarray, values: np.ndarray, level: float, *, rising: bool = True
+) -> float:
     """Time [s] of the first crossing of ``level``, linearly interpolated between samples.
 
     Raises
@@ -51,9 +54,14 @@ def trigger_time(time: np.ndarray, values: np.ndarray, level: float, rising: boo
 
 
 def xcorr_offset(
-    time: np.ndarray, values: np.ndarray, ref_time: np.ndarray, ref_values: np.ndarray,
-    dt_s: float, max_lag_s: float,
-) -> float:  # fmt: skip
+    time: np.ndarray,
+    values: np.ndarray,
+    ref_time: np.ndarray,
+    *,
+    ref_values: np.ndarray,
+    dt_s: float,
+    max_lag_s: float,
+) -> float:
     """Offset [s] to add to ``time`` so that ``values`` best matches the reference.
 
     Both are resampled on a grid of step ``dt_s`` (linear interpolation), mean-removed, and the

@@ -17,9 +17,13 @@ BRIDGE_FACTORS: dict[str, float] = {"quarter": 4.0, "half": 2.0, "full": 1.0}
 
 
 def bridge_to_strain(
-    v_amplified: np.ndarray, *, bridge: str, gauge_factor: float, excitation_v: float,
+    v_amplified: np.ndarray,
+    *,
+    bridge: str,
+    gauge_factor: float,
+    excitation_v: float,
     gain: float = 1.0,
-) -> np.ndarray:  # fmt: skip
+) -> np.ndarray:
     """Strain [1] from the amplified bridge output [V] of a linearised Wheatstone bridge.
 
     Raises
@@ -29,8 +33,11 @@ def bridge_to_strain(
     """
     if bridge not in BRIDGE_FACTORS:
         raise ValueError(f"bridge type '{bridge}': expected one of {', '.join(BRIDGE_FACTORS)}")
-    for name, value in (("gauge_factor", gauge_factor), ("excitation_v", excitation_v),
-                        ("gain", gain)):  # fmt: skip
+    for name, value in (
+        ("gauge_factor", gauge_factor),
+        ("excitation_v", excitation_v),
+        ("gain", gain),
+    ):
         if not value > 0:
             raise ValueError(f"{name} must be > 0, found {value!r}")
     ratio = np.asarray(v_amplified, dtype=np.float64) / gain / excitation_v

@@ -37,7 +37,7 @@ BLOCK_NAMES = {"force": ("force", "bias"), "angle": ("angle",), "rate": ("value"
 PATH_NAMES = {"fast": "numba fast path (ingest.kalman_fast)", "reference": "filterpy KalmanFilter + rts_smoother"}  # fmt: skip
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class CleaningSettings:
     """Settings of the whole stage.
 
@@ -79,7 +79,7 @@ class CleaningSettings:
         object.__setattr__(self, "passthrough", frozenset(self.passthrough))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ChannelReport:
     """What was done to one channel, for the report (all plain values)."""
 
@@ -107,7 +107,7 @@ class ChannelReport:
         return out
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ChannelCleaning:
     """Report and arrays of one cleaned channel: raw Trace, flags, smoothed states and sigmas."""
 
@@ -118,7 +118,7 @@ class ChannelCleaning:
     state_sigma: np.ndarray
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class CleanedRecording:
     """The clean Recording, the raw one, and per channel what was done."""
 
@@ -137,23 +137,44 @@ class CleanedRecording:
         }
 
 
-def _measurement_noise(name: str, time: np.ndarray, values: np.ndarray, sigma: np.ndarray | None,
-                       given: float | None, quiet: tuple[float, float] | None,
-                       source: str = "the settings") -> tuple[float, np.ndarray | None, str]:  # fmt: skip
+def _measurement_noise(
+    name: str,
+    time: np.ndarray,
+    values: np.ndarray,
+    *,
+    sigma: np.ndarray | None,
+    given: float | None,
+    quiet: tuple[float, float] | None,
+    source: str = "the settings",
+) -> tuple[float, np.ndarray | None, str]:
     """(sigma, per-sample variance or None, method) of a series' measurement noise."""
     if given is not None:
         return float(given), None, f"given in {source}"
     if sigma is not None:
         return float(np.median(sigma)), np.square(sigma), "per-sample, from the recording"
     if quiet is not None:
-        found = quiet_segment_sigma(time, values, quiet[0], quiet[1], name)
-        return found, None, (f"quiet segment {quiet[0]:g}..{quiet[1]:g} s, up to one sample "
-                             "before the change (residual of a line fit)")  # fmt: skip
+        found = quiet_segment_sigma(time, values, start_s=quiet[0], end_s=quiet[1], what=name)
+        return (
+            found,
+            None,
+            (
+                f"quiet segment {quiet[0]:g}..{quiet[1]:g} s, up to one sample "
+                "before the change (residual of a line fit)"
+            ),
+        )
     return estimate_noise_sigma(values), None, "MAD of second differences (ingest.noise)"
 
 
-def build_model(name: str, time: np.ndarray, values: np.ndarray, sigma: float,
-                density: float, bias_density: float | None, drift: bool = True) -> FilterModel:  # fmt: skip
+def build_model(
+    name: str,
+    time: np.ndarray,
+    values: np.ndarray,
+    *,
+    sigma: float,
+    density: float,
+    bias_density: float | None,
+    drift: bool = True,
+) -> FilterModel:
     """The named model with its data-scaled priors (RATE_PRIOR_SAMPLES, BIAS_RATE_PRIOR_SIGMAS)."""
     dt = float(np.median(np.diff(time)))
     span = float(time[-1] - time[0])
@@ -161,16 +182,28 @@ def build_model(name: str, time: np.ndarray, values: np.ndarray, sigma: float,
     rate = max(float(finite.max() - finite.min()), sigma) / (RATE_PRIOR_SAMPLES * dt)
     if name == "force":
         bias = sigma**2 / span**3 if bias_density is None else bias_density
-        return force_model(sigma, density, bias, BIAS_RATE_PRIOR_SIGMAS * sigma / span, drift)
+        return force_model(
+            sigma, density, bias, bias_rate_sigma=BIAS_RATE_PRIOR_SIGMAS * sigma / span, drift=drift
+        )
     if name == "angle":
-        return angle_model(sigma, density, rate, rate / (RATE_PRIOR_SAMPLES * dt))
+        return angle_model(
+            sigma, density, rate, acceleration_sigma=rate / (RATE_PRIOR_SAMPLES * dt)
+        )
     return rate_model(sigma, density, rate)
 
 
-def clean_series(name: str, unit: str, time: np.ndarray, values: np.ndarray,
-                 settings: ChannelSettings, sigma: np.ndarray | None = None,
-                 quiet: tuple[float, float] | None = None, factor: float = 1.0,
-                 path: str = "fast") -> tuple[FilterRun, ChannelReport]:  # fmt: skip
+def clean_series(
+    name: str,
+    unit: str,
+    time: np.ndarray,
+    *,
+    values: np.ndarray,
+    settings: ChannelSettings,
+    sigma: np.ndarray | None = None,
+    quiet: tuple[float, float] | None = None,
+    factor: float = 1.0,
+    path: str = "fast",
+) -> tuple[FilterRun, ChannelReport]:
     """Filter, gate and smooth one series ``values`` [unit] at ``time`` [s].
 
     ``sigma`` is an optional per-sample 1-sigma; ``quiet`` a quiet segment [s] for the
@@ -178,8 +211,14 @@ def clean_series(name: str, unit: str, time: np.ndarray, values: np.ndarray,
     """
     time, values = np.asarray(time, dtype=float), np.asarray(values, dtype=float)
     r_sigma, variance, sigma_method = _measurement_noise(
-        name, time, values, sigma, settings.measurement_sigma, quiet, settings.measurement_sigma_source
-    )  # fmt: skip
+        name,
+        time,
+        values,
+        sigma=sigma,
+        given=settings.measurement_sigma,
+        quiet=quiet,
+        source=settings.measurement_sigma_source,
+    )
     order = {"force": 1, "angle": 3, "rate": 2}[settings.model]
     dt = float(np.median(np.diff(time)))
     if settings.density is not None:
@@ -188,9 +227,17 @@ def clean_series(name: str, unit: str, time: np.ndarray, values: np.ndarray,
 
         def log_likelihood(q: float) -> float:
             model = build_model(
-                settings.model, time, values, r_sigma, q, settings.bias_density, settings.drift
+                settings.model,
+                time,
+                values,
+                sigma=r_sigma,
+                density=q,
+                bias_density=settings.bias_density,
+                drift=settings.drift,
             )
-            run = filter_values(model, time, values, settings, variance, "fast", False)
+            run = filter_values(
+                model, time, values, settings=settings, variance=variance, path="fast", smooth=False
+            )
             return run.log_likelihood
 
         found = maximize_likelihood(log_likelihood, r_sigma**2 / dt ** (2 * order - 1))
@@ -202,36 +249,78 @@ def clean_series(name: str, unit: str, time: np.ndarray, values: np.ndarray,
         density_method += f"; then x{factor:g}"
     bias = None if settings.bias_density is None else settings.bias_density * factor
     model = build_model(
-        settings.model, time, values, r_sigma, density * factor, bias, settings.drift
+        settings.model,
+        time,
+        values,
+        sigma=r_sigma,
+        density=density * factor,
+        bias_density=bias,
+        drift=settings.drift,
     )
-    run = filter_values(model, time, values, settings, variance, path, True)
+    run = filter_values(
+        model, time, values, settings=settings, variance=variance, path=path, smooth=True
+    )
     clean = run.flags == 0
     residual = values[clean] - run.states[clean] @ model.H
     report = ChannelReport(
-        name, unit, model.name, model.state_names, r_sigma, sigma_method,
-        dict(zip(BLOCK_NAMES[model.name][: len(model.blocks)], model.density, strict=True)),
-        density_method, settings.gate_chi2, settings.max_spike_run, values.size,
-        int(np.sum(run.flags == 1)), int(np.sum(run.flags == 2)), int(np.sum(run.jumps > 0)),
-        run.log_likelihood, float(np.sqrt(np.mean(residual**2))) if residual.size else math.nan,
-        PATH_NAMES[path],
-    )  # fmt: skip
+        channel=name,
+        unit=unit,
+        model=model.name,
+        states=model.state_names,
+        measurement_sigma=r_sigma,
+        measurement_sigma_method=sigma_method,
+        densities=dict(
+            zip(BLOCK_NAMES[model.name][: len(model.blocks)], model.density, strict=True)
+        ),
+        density_method=density_method,
+        gate_chi2=settings.gate_chi2,
+        max_spike_run=settings.max_spike_run,
+        samples=values.size,
+        outliers=int(np.sum(run.flags == 1)),
+        missing=int(np.sum(run.flags == 2)),
+        level_changes=int(np.sum(run.jumps > 0)),
+        log_likelihood=run.log_likelihood,
+        raw_minus_clean_rms=float(np.sqrt(np.mean(residual**2))) if residual.size else math.nan,
+        path=PATH_NAMES[path],
+    )
     return run, report
 
 
-def clean_trace(trace: Trace, settings: ChannelSettings, quiet: tuple[float, float] | None = None,
-                factor: float = 1.0, path: str = "fast") -> tuple[FilterRun, ChannelReport]:  # fmt: skip
+def clean_trace(
+    trace: Trace,
+    settings: ChannelSettings,
+    quiet: tuple[float, float] | None = None,
+    *,
+    factor: float = 1.0,
+    path: str = "fast",
+) -> tuple[FilterRun, ChannelReport]:
     """``clean_series`` of a Trace (its own sigma, if any, is the measurement noise)."""
-    return clean_series(trace.channel, trace.unit, trace.time, trace.values, settings,
-                        trace.sigma, quiet, factor, path)  # fmt: skip
+    return clean_series(
+        trace.channel,
+        trace.unit,
+        trace.time,
+        values=trace.values,
+        settings=settings,
+        sigma=trace.sigma,
+        quiet=quiet,
+        factor=factor,
+        path=path,
+    )
 
 
-def _clean_trace_of(trace: Trace, run: FilterRun, state: int, channel: str, unit: str) -> Trace:
+def _clean_trace_of(trace: Trace, run: FilterRun, state: int, *, channel: str, unit: str) -> Trace:
     """A Trace of one smoothed state, its sigma from the smoother covariance."""
     sigma = np.sqrt(run.covariances[:, state, state])
     source = trace.provenance
     locator = f"{source.locator}, Kalman-smoothed {run.model.state_names[state]}"
-    return Trace(channel, unit, trace.time, run.states[:, state],
-                 Provenance(source.path, source.sha256, locator), sigma)  # fmt: skip
+    return Trace(
+        channel=channel,
+        unit=unit,
+        time=trace.time,
+        values=run.states[:, state],
+        provenance=Provenance(source.path, source.sha256, locator),
+        sigma=sigma,
+    )
 
 
 def clean_recording(recording: Recording, settings: CleaningSettings) -> CleanedRecording:
@@ -243,23 +332,40 @@ def clean_recording(recording: Recording, settings: CleaningSettings) -> Cleaned
     in ``channels[c].flags``. With ``settings.enabled`` False the raw Recording is returned.
     """
     if not settings.enabled:
-        return CleanedRecording(recording, recording, {}, None, False)
+        return CleanedRecording(
+            recording=recording, raw=recording, channels={}, resample_method=None, enabled=False
+        )
     traces: dict[str, Trace] = dict(recording.traces)
     channels: dict[str, ChannelCleaning] = {}
     for name, trace in recording.traces.items():
         chosen = settings.channels.get(name)
         if name in settings.passthrough or (chosen is None and name not in MODEL_OF_CHANNEL):
             continue
-        chosen = chosen or ChannelSettings(MODEL_OF_CHANNEL[name])
-        run, report = clean_trace(trace, chosen, settings.quiet_segment,
-                                  settings.process_noise_factor, settings.path)  # fmt: skip
-        traces[name] = _clean_trace_of(trace, run, 0, name, trace.unit)
+        chosen = chosen or ChannelSettings(model=MODEL_OF_CHANNEL[name])
+        run, report = clean_trace(
+            trace,
+            chosen,
+            settings.quiet_segment,
+            factor=settings.process_noise_factor,
+            path=settings.path,
+        )
+        traces[name] = _clean_trace_of(trace, run, 0, channel=name, unit=trace.unit)
         if chosen.model == "angle" and "angular_velocity" not in recording.traces:
-            traces["angular_velocity"] = _clean_trace_of(trace, run, 1, "angular_velocity", "rad/s")
+            traces["angular_velocity"] = _clean_trace_of(
+                trace, run, 1, channel="angular_velocity", unit="rad/s"
+            )
         sigmas = np.sqrt(np.stack([run.covariances[:, i, i] for i in range(run.model.dim)], axis=1))
-        channels[name] = ChannelCleaning(report, trace, run.flags, run.states, sigmas)
+        channels[name] = ChannelCleaning(
+            report=report, raw=trace, flags=run.flags, states=run.states, state_sigma=sigmas
+        )
     clean = Recording(recording.session, traces, recording.meta)
     method = None
     if settings.resample_step_s is not None:
         clean, method = resample_recording(clean, settings.resample_step_s)
-    return CleanedRecording(clean, recording, MappingProxyType(channels), method, True)
+    return CleanedRecording(
+        recording=clean,
+        raw=recording,
+        channels=MappingProxyType(channels),
+        resample_method=method,
+        enabled=True,
+    )

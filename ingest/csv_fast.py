@@ -31,9 +31,15 @@ _TAIL_BYTES = 1 << 16  # the last line of a table is far shorter than 64 KiB
 
 
 def read_numeric_table(
-    path: str | Path, columns: Sequence[str], delimiter: str, header_rows: int,
-    units_row: bool, encoding: str, na_values: Sequence[str],
-) -> Table | None:  # fmt: skip
+    path: str | Path,
+    columns: Sequence[str],
+    delimiter: str,
+    *,
+    header_rows: int,
+    units_row: bool,
+    encoding: str,
+    na_values: Sequence[str],
+) -> Table | None:
     """The table read by pandas' C parser, or None when the careful path must read it."""
     head_count = header_rows + 1 + int(units_row)
     last_line = _last_line_if_clean(path)
@@ -46,26 +52,30 @@ def read_numeric_table(
         return None
     path_text = str(path)
     try:
-        rows = significant_rows(head, path_text, header_rows, None)
+        rows = significant_rows(head, path_text, header_rows, comment=None)
     except DataFormatError:
         return None  # the careful path says what is wrong with the whole file
     if len(rows) != 1 + int(units_row) or rows[0][0] != header_rows + 1:
         return None
-    frame_head = split_rows(rows, path_text, delimiter, None)
+    frame_head = split_rows(rows, path_text, delimiter, comment=None)
     names = [str(name).strip() for name in frame_head.iloc[0]]
-    positions = column_positions(names, list(dict.fromkeys(columns)), path_text, rows[0][0])
-    frame = _read_floats(path, delimiter, head_count, len(names), encoding, na_values)
+    positions = column_positions(
+        names, list(dict.fromkeys(columns)), path_text, names_line=rows[0][0]
+    )
+    frame = _read_floats(
+        path, delimiter, head_count, n_columns=len(names), encoding=encoding, na_values=na_values
+    )
     if frame is None or len(frame) == 0:
         return None
     if _has_blank_row(frame):
         return None
     first = head_count + 1
-    check_last_row((first + len(frame) - 1, last_line), delimiter, positions, path_text)
+    check_last_row((first + len(frame) - 1, last_line), delimiter, positions, path=path_text)
     values = _frozen_columns(frame, positions)
     units = {}
     if units_row:
         units = {name: str(frame_head.iat[1, p]).strip() for name, p in positions.items()}
-    return Table(values, first, path_text, None, units)
+    return Table(columns=values, first_data_line=first, path=path_text, lines=None, units=units)
 
 
 def _has_blank_row(frame: pd.DataFrame) -> bool:
@@ -116,15 +126,27 @@ def _last_line_if_clean(path: str | Path) -> str | None:
 
 
 def _read_floats(
-    path: str | Path, delimiter: str, skip: int, n_columns: int, encoding: str,
+    path: str | Path,
+    delimiter: str,
+    skip: int,
+    *,
+    n_columns: int,
+    encoding: str,
     na_values: Sequence[str],
-) -> pd.DataFrame | None:  # fmt: skip
+) -> pd.DataFrame | None:
     try:
         frame = pd.read_csv(
-            path, sep=delimiter, header=None, skiprows=skip, dtype=np.float64, engine="c",
-            na_values=["", *[t.strip() for t in na_values]], keep_default_na=False,
-            encoding=encoding, skip_blank_lines=False,
-        )  # fmt: skip
+            path,
+            sep=delimiter,
+            header=None,
+            skiprows=skip,
+            dtype=np.float64,
+            engine="c",
+            na_values=["", *[t.strip() for t in na_values]],
+            keep_default_na=False,
+            encoding=encoding,
+            skip_blank_lines=False,
+        )
     except (
         ValueError,
         pd.errors.ParserError,

@@ -75,18 +75,33 @@ def read_table_columns(
         has a row with too many fields, or holds text in a requested column.
     """
     if comment is None and not text_columns and names is None and decimal == ".":
-        _check_options(delimiter, decimal, header_rows, comment)
-        table = read_numeric_table(path, columns, delimiter, header_rows, units_row, encoding,
-                                   na_values)  # fmt: skip
+        _check_options(delimiter, decimal, header_rows, comment=comment)
+        table = read_numeric_table(
+            path,
+            columns,
+            delimiter,
+            header_rows=header_rows,
+            units_row=units_row,
+            encoding=encoding,
+            na_values=na_values,
+        )
         if table is not None:
             return table
     # Anything the fast path does not take, or any problem it met, is parsed (and reported
     # with its line) here.
     return parse_table_columns(
-        read_text(path, encoding), str(path), columns, delimiter=delimiter, decimal=decimal,
-        header_rows=header_rows, units_row=units_row, na_values=na_values, comment=comment,
-        text_columns=text_columns, names=names,
-    )  # fmt: skip
+        read_text(path, encoding),
+        str(path),
+        columns,
+        delimiter=delimiter,
+        decimal=decimal,
+        header_rows=header_rows,
+        units_row=units_row,
+        na_values=na_values,
+        comment=comment,
+        text_columns=text_columns,
+        names=names,
+    )
 
 
 def parse_table_columns(
@@ -109,20 +124,20 @@ def parse_table_columns(
     """
     if isinstance(columns, str):
         raise TypeError("columns must be a sequence of column names, not one string")
-    _check_options(delimiter, decimal, header_rows, comment)
+    _check_options(delimiter, decimal, header_rows, comment=comment)
     path_text = str(path)
-    rows = significant_rows(text, path_text, header_rows, comment)
+    rows = significant_rows(text, path_text, header_rows, comment=comment)
     if names is not None:
         rows = [(0, delimiter.join(names)), *rows]
-    frame = split_rows(rows, path_text, delimiter, comment)
+    frame = split_rows(rows, path_text, delimiter, comment=comment)
     names = [str(name).strip() for name in frame.iloc[0]]
     first = 2 if units_row else 1
     if len(rows) <= first:
         what = "the column-name and units rows" if units_row else "the column-name row"
         raise DataFormatError(path_text, f"no data rows after {what}", line=rows[-1][0])
     wanted = list(dict.fromkeys([*columns, *text_columns]))
-    positions = column_positions(names, wanted, path_text, rows[0][0])
-    check_last_row(rows[-1], delimiter, positions, path_text)
+    positions = column_positions(names, wanted, path_text, names_line=rows[0][0])
+    check_last_row(rows[-1], delimiter, positions, path=path_text)
     lines = np.array([number for number, _ in rows[first:]], dtype=LINE_DTYPE)
     values = {}
     units = {}
@@ -132,13 +147,22 @@ def parse_table_columns(
         if name in text_columns:
             text[name] = np.char.strip(np.asarray(tokens, dtype=str))
         else:
-            values[name] = _to_numbers(tokens, lines, path_text, name, decimal, na_values)
+            values[name] = _to_numbers(
+                tokens, lines, path_text, column=name, decimal=decimal, na_values=na_values
+            )
         if units_row:
             units[name] = str(frame.iat[1, position]).strip()
-    return Table(values, int(lines[0]), path_text, lines, units, text)
+    return Table(
+        columns=values,
+        first_data_line=int(lines[0]),
+        path=path_text,
+        lines=lines,
+        units=units,
+        text=text,
+    )
 
 
-def _check_options(delimiter: str, decimal: str, header_rows: int, comment: str | None) -> None:
+def _check_options(delimiter: str, decimal: str, header_rows: int, *, comment: str | None) -> None:
     """Reject option values no file could satisfy (programming or manifest errors)."""
     if len(delimiter) != 1 or len(decimal) != 1:
         raise ValueError(
@@ -179,8 +203,11 @@ def read_text(path: str | Path, encoding: str = "utf-8") -> str:
     except LookupError:
         raise DataFormatError(path, f"unknown text encoding '{encoding}'") from None
     except UnicodeError as error:  # a codec's own check, e.g. a UTF-16 stream without a BOM
-        raise DataFormatError(path, f"cannot decode as {encoding} ({error}); expected a text "
-                              "table (binary file, or set the encoding)") from None  # fmt: skip
+        raise DataFormatError(
+            path,
+            f"cannot decode as {encoding} ({error}); expected a text "
+            "table (binary file, or set the encoding)",
+        ) from None
     text = text.removeprefix("\ufeff")  # byte-order mark written by spreadsheet exports
     nul = text.find("\x00")
     if nul >= 0:
@@ -195,6 +222,7 @@ def _to_numbers(
     tokens: np.ndarray,
     lines: np.ndarray,
     path: str,
+    *,
     column: str,
     decimal: str,
     na_values: Sequence[str],

@@ -24,7 +24,7 @@ LINE_DTYPE = np.int32  # line numbers up to 2**31: half the memory of int64 for 
 _PANDAS_FIELDS = re.compile(r"Expected (\d+) fields in line (\d+), saw (\d+)")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Table:
     """Numeric columns read from one file.
 
@@ -78,7 +78,7 @@ class Table:
 
 
 def significant_rows(
-    text: str, path: str, header_rows: int, comment: str | None
+    text: str, path: str, header_rows: int, *, comment: str | None
 ) -> list[tuple[int, str]]:
     """Return ``(line number, text)`` of the names row and every data row after the preamble."""
     physical = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
@@ -97,7 +97,7 @@ def significant_rows(
 
 
 def split_rows(
-    rows: list[tuple[int, str]], path: str, delimiter: str, comment: str | None
+    rows: list[tuple[int, str]], path: str, delimiter: str, *, comment: str | None
 ) -> pd.DataFrame:
     """Split the rows into fields with pandas, every cell kept as text."""
     buffer = io.StringIO("\n".join(line for _, line in rows))
@@ -134,7 +134,7 @@ def split_rows(
 
 
 def check_last_row(
-    row: tuple[int, str], delimiter: str, positions: dict[str, int], path: str
+    row: tuple[int, str], delimiter: str, positions: dict[str, int], *, path: str
 ) -> None:
     """A last row that stops before a requested column is a truncated file, not missing data."""
     fields = next(csv.reader([row[1]], delimiter=delimiter, skipinitialspace=True), [])
@@ -149,7 +149,7 @@ def check_last_row(
 
 
 def column_positions(
-    names: list[str], wanted: list[str], path: str, names_line: int
+    names: list[str], wanted: list[str], path: str, *, names_line: int
 ) -> dict[str, int]:
     """Map each wanted column to its position in the names row, or raise naming what is there."""
     missing = [name for name in wanted if name not in names]

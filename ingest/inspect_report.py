@@ -34,8 +34,11 @@ def inspect_report(target: str | Path) -> str:
     if path.suffix.lower() == ".tdms":
         return _tdms_report(path)
     if path.is_file() and path.suffix.lower() not in (".yaml", ".yml"):
-        raise DataFormatError(path, "expected a session folder, a session.yaml, an .mcap or a "
-                              ".tdms file (other raw files are inspected through their session)")  # fmt: skip
+        raise DataFormatError(
+            path,
+            "expected a session folder, a session.yaml, an .mcap or a "
+            ".tdms file (other raw files are inspected through their session)",
+        )
     return _session_report(load_session(path))
 
 
@@ -45,27 +48,38 @@ def recording_table(recording: Recording, quality: dict | None = None) -> list[s
     for name, trace in recording.traces.items():
         report = check_timestamps(trace.time)
         flags = (quality or {}).get(name, {})
-        extra = "".join(f", {count} {what}" for what, count in flags.items()
-                        if isinstance(count, int) and count)  # fmt: skip
-        lines.append(f"{name:<20} {trace.unit:<6} {report.n_samples:>8} {report.rate_hz:>9.4g} "
-                     f"{trace.time[0]:>10.4g} {report.duration_s:>11.4g}  "
-                     f"{report.summary()}{extra}")  # fmt: skip
+        extra = "".join(
+            f", {count} {what}" for what, count in flags.items() if isinstance(count, int) and count
+        )
+        lines.append(
+            f"{name:<20} {trace.unit:<6} {report.n_samples:>8} {report.rate_hz:>9.4g} "
+            f"{trace.time[0]:>10.4g} {report.duration_s:>11.4g}  "
+            f"{report.summary()}{extra}"
+        )
     return lines
 
 
 def _session_report(session: Session) -> str:
     rec = session.recording
-    lines = [f"session {rec.session}  device {session.manifest.device}  "
-             f"manifest {session.manifest_path}", ""]  # fmt: skip
+    lines = [
+        f"session {rec.session}  device {session.manifest.device}  "
+        f"manifest {session.manifest_path}",
+        "",
+    ]
     lines += recording_table(rec, dict(rec.meta.get("quality", {})))
-    lines += ["", "sync offsets [s]: " + ", ".join(
-        f"{name} {offset:+.6g}" for name, offset in rec.meta.get("sync_s", {}).items())]  # fmt: skip
+    lines += [
+        "",
+        "sync offsets [s]: "
+        + ", ".join(f"{name} {offset:+.6g}" for name, offset in rec.meta.get("sync_s", {}).items()),
+    ]
     for name, start in rec.meta.get("starts", {}).items():
         lines.append(f"start time of {name}: {start}")
     lines += ["", "inputs:"]
     for name, data in session.inputs_protocols.items():
-        lines.append(f"  {name:<12} {data.kind} [{data.unit}], {data.time.size} points, "
-                     f"{data.interpolation}, from {data.source}")  # fmt: skip
+        lines.append(
+            f"  {name:<12} {data.kind} [{data.unit}], {data.time.size} points, "
+            f"{data.interpolation}, from {data.source}"
+        )
     lines += ["", "provenance:"]
     for name, trace in rec.traces.items():
         p = trace.provenance
@@ -84,9 +98,11 @@ def _tdms_report(path: Path) -> str:
         for channel in group.channels():
             props = channel.properties
             step = props.get("wf_increment")
-            lines.append(f"{group.name + '/' + channel.name:<48} {len(channel):>8} "
-                         f"{format(step, '.6g') if step is not None else '-':>10} "
-                         f"{props.get('unit_string', '-') or '-'}  {props.get('wf_start_time', '-')}")  # fmt: skip
+            lines.append(
+                f"{group.name + '/' + channel.name:<48} {len(channel):>8} "
+                f"{format(step, '.6g') if step is not None else '-':>10} "
+                f"{props.get('unit_string', '-') or '-'}  {props.get('wf_start_time', '-')}"
+            )
     return "\n".join(lines)
 
 
@@ -114,6 +130,8 @@ def _mcap_report(path: Path) -> str:
         times = np.array(stamps.get(channel.topic, []), dtype=np.int64)
         report = check_timestamps((times - times.min()) / 1e9) if times.size else None
         state = report.summary() if report else "no messages"
-        lines.append(f"{channel.topic:<32} {channel.message_encoding:<12} "
-                     f"{schema.name if schema else '-':<36} {times.size:>8}  {state}")  # fmt: skip
+        lines.append(
+            f"{channel.topic:<32} {channel.message_encoding:<12} "
+            f"{schema.name if schema else '-':<36} {times.size:>8}  {state}"
+        )
     return "\n".join(lines)

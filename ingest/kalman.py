@@ -41,7 +41,7 @@ INITIAL_LEVEL_SIGMAS = 10.0  # prior sigma of the first value, in measurement si
 BIAS_PRIOR_SIGMAS = 0.1  # tared at the first sample; 1e-6 made P ill-conditioned (5e-7 path gap)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class FilterModel:
     """A linear Gaussian model of one measured quantity.
 
@@ -73,8 +73,11 @@ class FilterModel:
             raise FilterSettingError(
                 f"filter model '{self.name}': expected {n} initial sigmas, found {len(self.initial_sigma)}"
             )
-        for what, values in (("density", self.density), ("initial_sigma", self.initial_sigma),
-                             ("measurement_sigma", (self.measurement_sigma,))):  # fmt: skip
+        for what, values in (
+            ("density", self.density),
+            ("initial_sigma", self.initial_sigma),
+            ("measurement_sigma", (self.measurement_sigma,)),
+        ):
             if not all(math.isfinite(v) and v > 0 for v in values):
                 raise FilterSettingError(
                     f"filter model '{self.name}': {what} must be positive and finite, found {values}"
@@ -92,8 +95,14 @@ class FilterModel:
         return h
 
 
-def force_model(sigma: float, force_density: float, bias_density: float,
-                bias_rate_sigma: float, drift: bool = True) -> FilterModel:  # fmt: skip
+def force_model(
+    sigma: float,
+    force_density: float,
+    bias_density: float,
+    *,
+    bias_rate_sigma: float,
+    drift: bool = True,
+) -> FilterModel:
     """Force [N] random walk + bias [N] with a random-walk rate; ``bias_rate_sigma`` [N/s] prior.
 
     The bias is zero at the first sample (prior sigma BIAS_PRIOR_SIGMAS measurement sigmas):
@@ -101,25 +110,48 @@ def force_model(sigma: float, force_density: float, bias_density: float,
     ``drift`` False (a strain-gauge cell, which leaks no charge) the model is the force alone.
     """
     if not drift:
-        return FilterModel("force", (1,), (force_density,), sigma,
-                           (INITIAL_LEVEL_SIGMAS * sigma,), ("force",))  # fmt: skip
-    return FilterModel("force", (1, 2), (force_density, bias_density), sigma,
-                       (INITIAL_LEVEL_SIGMAS * sigma, BIAS_PRIOR_SIGMAS * sigma, bias_rate_sigma),
-                       ("force", "bias", "bias_rate"))  # fmt: skip
+        return FilterModel(
+            name="force",
+            blocks=(1,),
+            density=(force_density,),
+            measurement_sigma=sigma,
+            initial_sigma=(INITIAL_LEVEL_SIGMAS * sigma,),
+            state_names=("force",),
+        )
+    return FilterModel(
+        name="force",
+        blocks=(1, 2),
+        density=(force_density, bias_density),
+        measurement_sigma=sigma,
+        initial_sigma=(INITIAL_LEVEL_SIGMAS * sigma, BIAS_PRIOR_SIGMAS * sigma, bias_rate_sigma),
+        state_names=("force", "bias", "bias_rate"),
+    )
 
 
-def angle_model(sigma: float, jerk_density: float, rate_sigma: float,
-                acceleration_sigma: float) -> FilterModel:  # fmt: skip
+def angle_model(
+    sigma: float, jerk_density: float, rate_sigma: float, *, acceleration_sigma: float
+) -> FilterModel:
     """Angle [rad], angular velocity [rad/s], acceleration [rad/s^2] driven by white jerk."""
-    return FilterModel("angle", (3,), (jerk_density,), sigma,
-                       (INITIAL_LEVEL_SIGMAS * sigma, rate_sigma, acceleration_sigma),
-                       ("angle", "angular_velocity", "angular_acceleration"))  # fmt: skip
+    return FilterModel(
+        name="angle",
+        blocks=(3,),
+        density=(jerk_density,),
+        measurement_sigma=sigma,
+        initial_sigma=(INITIAL_LEVEL_SIGMAS * sigma, rate_sigma, acceleration_sigma),
+        state_names=("angle", "angular_velocity", "angular_acceleration"),
+    )
 
 
 def rate_model(sigma: float, acceleration_density: float, rate_sigma: float) -> FilterModel:
     """Value and rate driven by white acceleration (curvature, strain, temperature, ...)."""
-    return FilterModel("rate", (2,), (acceleration_density,), sigma,
-                       (INITIAL_LEVEL_SIGMAS * sigma, rate_sigma), ("value", "rate"))  # fmt: skip
+    return FilterModel(
+        name="rate",
+        blocks=(2,),
+        density=(acceleration_density,),
+        measurement_sigma=sigma,
+        initial_sigma=(INITIAL_LEVEL_SIGMAS * sigma, rate_sigma),
+        state_names=("value", "rate"),
+    )
 
 
 def kinematic_block(order: int, dt: float, q: float) -> tuple[np.ndarray, np.ndarray]:
@@ -176,7 +208,7 @@ def step_tables(model: FilterModel, time: np.ndarray) -> tuple[np.ndarray, np.nd
 
 
 def _resolve_run(
-    z: np.ndarray, start: int, end: int, old: float, new: float, margin: float, spike: np.ndarray
+    z: np.ndarray, start: int, end: int, *, old: float, new: float, margin: float, spike: np.ndarray
 ) -> int:
     """Spikes of a gated run start..end and the sample of its level change (as the fast path).
 
@@ -248,7 +280,15 @@ def run_reference(
                 run_last = float(z[k])
                 if run_len > max_run and (settled or run_len > RUN_WAIT_FACTOR * (max_run + 1)):
                     new = float(z[k]) if settled else float(np.nanmedian(z[run_start : k + 1]))
-                    j = _resolve_run(z, run_start, k, run_old, new, math.sqrt(gate * run_S), spike)
+                    j = _resolve_run(
+                        z,
+                        run_start,
+                        k,
+                        old=run_old,
+                        new=new,
+                        margin=math.sqrt(gate * run_S),
+                        spike=spike,
+                    )
                     jumps[j] = jump_scale * (z[j] - run_old) ** 2 / float(H[jump_state]) ** 2
                     k, run_len = run_start, 0
                     continue
@@ -278,7 +318,7 @@ RATE_PRIOR_SAMPLES = 10.0  # prior rate sigma: the channel may cross its range i
 BIAS_RATE_PRIOR_SIGMAS = 10.0  # prior bias rate: up to ~10 measurement sigmas over the record
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ChannelSettings:
     """Named filter settings of one channel; None means "estimate from the data".
 
@@ -319,7 +359,7 @@ class ChannelSettings:
             )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class FilterRun:
     """The smoothed result of one channel (arrays) and the settings that produced it."""
 
@@ -331,9 +371,16 @@ class FilterRun:
     log_likelihood: float
 
 
-def filter_values(model: FilterModel, time: np.ndarray, values: np.ndarray,
-                  settings: ChannelSettings, variance: np.ndarray | None = None,
-                  path: str = "fast", smooth: bool = True) -> FilterRun:  # fmt: skip
+def filter_values(
+    model: FilterModel,
+    time: np.ndarray,
+    values: np.ndarray,
+    *,
+    settings: ChannelSettings,
+    variance: np.ndarray | None = None,
+    path: str = "fast",
+    smooth: bool = True,
+) -> FilterRun:
     """Filter and smooth ``values`` sampled at ``time`` [s] with ``model``.
 
     ``variance`` (N,) overrides the model's constant measurement variance per sample;
@@ -354,7 +401,20 @@ def filter_values(model: FilterModel, time: np.ndarray, values: np.ndarray,
     x0[0] = z[finite[0]]
     P0 = np.diag(np.square(model.initial_sigma))
     x, P, flags, jumps, loglik = runners[path](
-        z, index, F_table, Q_table, model.H, r, x0, P0, 0, settings.gate_chi2,
-        settings.max_spike_run, settings.jump_scale, smooth,
-    )  # fmt: skip
-    return FilterRun(model, x, P, flags, jumps, loglik)
+        z,
+        index,
+        F_table,
+        Q_table,
+        model.H,
+        r,
+        x0,
+        P0,
+        0,
+        settings.gate_chi2,
+        settings.max_spike_run,
+        settings.jump_scale,
+        smooth,
+    )
+    return FilterRun(
+        model=model, states=x, covariances=P, flags=flags, jumps=jumps, log_likelihood=loglik
+    )

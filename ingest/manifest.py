@@ -71,8 +71,11 @@ class Manifest(Schema):
         if isinstance(sync, dict):
             for name, offset in sync.items():
                 if isinstance(offset, str) and offset not in SYNC_MODES:
-                    raise invalid(f"expected an offset in s, or one of: {', '.join(SYNC_MODES)}; "
-                                   f"found '{offset}'", name)  # fmt: skip
+                    raise invalid(
+                        f"expected an offset in s, or one of: {', '.join(SYNC_MODES)}; "
+                        f"found '{offset}'",
+                        name,
+                    )
         return sync
 
     @model_validator(mode="after")
@@ -101,13 +104,16 @@ class Manifest(Schema):
                 if sensor.format == VIDEO and sensor.trigger is not None:
                     continue  # aligned by its trigger light
                 if not any(k in sensor.channel_names for k in kinds):
-                    video = (" (a video records the angle only); give the offset in s, or a "
-                             f"trigger light: sensors.{name}.trigger.roi")  # fmt: skip
+                    video = (
+                        " (a video records the angle only); give the offset in s, or a "
+                        f"trigger light: sensors.{name}.trigger.roi"
+                    )
                     raise invalid(
                         f"auto alignment cross-correlates a recorded protocol channel "
                         f"({', '.join(kinds) or 'none'}) with the protocol; sensor '{name}' "
-                        f"records none{video if sensor.format == VIDEO else ''}", f"sync.{name}",
-                    )  # fmt: skip
+                        f"records none{video if sensor.format == VIDEO else ''}",
+                        f"sync.{name}",
+                    )
         return self
 
 
@@ -133,8 +139,11 @@ def manifest_files(path: str | Path, manifest: Manifest) -> list[Path]:
     """The manifest itself, then every sensor and protocol file it names (resolved, each once)."""
     path = Path(path)
     named = [path.parent / s.file for s in manifest.sensors.values()]
-    named += [path.parent / spec.file for _, spec in protocol_forms(manifest.protocol, "protocol")
-              if spec.file is not None]  # fmt: skip
+    named += [
+        path.parent / spec.file
+        for _, spec in protocol_forms(manifest.protocol, "protocol")
+        if spec.file is not None
+    ]
     return list(dict.fromkeys(p.resolve() for p in [path, *named]))
 
 

@@ -32,8 +32,10 @@ SCHEMA_NAME = "smacal.Sample"
 
 
 def _schema(with_sigma: bool) -> bytes:
-    properties = {"t": {"type": "number", "description": "time since session start [s]"},
-                  "value": {"type": ["number", "null"]}}  # fmt: skip
+    properties = {
+        "t": {"type": "number", "description": "time since session start [s]"},
+        "value": {"type": ["number", "null"]},
+    }
     if with_sigma:
         properties["sigma"] = {"type": "number"}
     return json.dumps({"type": "object", "properties": properties}).encode()
@@ -52,21 +54,26 @@ def write_recording_mcap(recording: Recording, path: str | Path, *, start_ns: in
     with atomic_output(target, suffix=".part") as temporary, open(temporary, "wb") as stream:
         writer = Writer(stream, compression=CompressionType.ZSTD)
         writer.start(profile=PROFILE, library="smacal ingest.mcap_export")
-        schemas = {flag: writer.register_schema(SCHEMA_NAME, "jsonschema", _schema(flag))
-                   for flag in (False, True)}  # fmt: skip
+        schemas = {
+            flag: writer.register_schema(SCHEMA_NAME, "jsonschema", _schema(flag))
+            for flag in (False, True)
+        }
         for trace in recording.traces.values():
-            _write_trace(writer, schemas[trace.sigma is not None], trace, start_ns)
-        writer.add_metadata(SESSION_METADATA, {
-            "session": recording.session,
-            "meta_json": json.dumps(dict(recording.meta), default=_jsonable),
-        })  # fmt: skip
+            _write_trace(writer, schemas[trace.sigma is not None], trace, start_ns=start_ns)
+        writer.add_metadata(
+            SESSION_METADATA,
+            {
+                "session": recording.session,
+                "meta_json": json.dumps(dict(recording.meta), default=_jsonable),
+            },
+        )
         inputs = recording.meta.get("inputs", [])
         writer.add_metadata(INPUTS_METADATA, {i["path"]: i["sha256"] for i in inputs})
         writer.finish()
     return target
 
 
-def _write_trace(writer: Writer, schema_id: int, trace: Trace, start_ns: int) -> None:
+def _write_trace(writer: Writer, schema_id: int, trace: Trace, *, start_ns: int) -> None:
     metadata = {"channel": trace.channel, "unit": trace.unit, **trace.provenance.to_dict()}
     channel_id = writer.register_channel(TOPIC_PREFIX + trace.channel, "json", schema_id, metadata)
     sigma = trace.sigma
@@ -99,10 +106,14 @@ def read_recording_mcap(path: str | Path) -> Recording:
         with open(path, "rb") as stream:
             reader = make_reader(stream)
             if reader.get_header().profile != PROFILE:
-                raise DataFormatError(path_text, f"MCAP profile is '{reader.get_header().profile}'"
-                                      f"; expected '{PROFILE}' (a file written by calib ingest)")  # fmt: skip
-            session_meta = next((m.metadata for m in reader.iter_metadata()
-                                 if m.name == SESSION_METADATA), None)  # fmt: skip
+                raise DataFormatError(
+                    path_text,
+                    f"MCAP profile is '{reader.get_header().profile}'"
+                    f"; expected '{PROFILE}' (a file written by calib ingest)",
+                )
+            session_meta = next(
+                (m.metadata for m in reader.iter_metadata() if m.name == SESSION_METADATA), None
+            )
             channels, payloads = {}, {}
             # file order (no time-ordered merge of the chunks): each trace is sorted by time below
             for _, channel, message in reader.iter_messages(log_time_order=False):
@@ -134,7 +145,14 @@ def _trace(meta: dict, rows: list[dict]) -> Trace:
     sigma = np.array([r["sigma"] for r in rows])[order] if rows and "sigma" in rows[0] else None
     time = time[order]
     provenance = Provenance(meta["path"], meta["sha256"], meta["locator"])
-    return Trace(meta["channel"], meta["unit"], time, values, provenance, sigma)
+    return Trace(
+        channel=meta["channel"],
+        unit=meta["unit"],
+        time=time,
+        values=values,
+        provenance=provenance,
+        sigma=sigma,
+    )
 
 
 def ingest_to_mcap(session: str | Path, out: str | Path) -> Path:

@@ -24,7 +24,7 @@ ML_XATOL_DECADES = 0.005  # log10 resolution of the optimum: 1.2 % in q
 ML_GRID_DECADES = 0.5  # coarse grid first: gating and level changes make the curve multimodal
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class LikelihoodResult:
     """The maximum-likelihood value of one process-noise density and how it was found.
 
@@ -57,7 +57,7 @@ def quiet_samples(time: np.ndarray, start_s: float, end_s: float) -> np.ndarray:
 
 
 def quiet_segment_sigma(
-    time: np.ndarray, values: np.ndarray, start_s: float, end_s: float, what: str = "channel"
+    time: np.ndarray, values: np.ndarray, *, start_s: float, end_s: float, what: str = "channel"
 ) -> float:
     """1-sigma white noise of ``values`` in the quiet segment before a change at ``end_s`` [s].
 
@@ -117,4 +117,11 @@ def maximize_likelihood(
     )
     log_q = float(found.x)
     at_bound = min(log_q - lo, hi - log_q) < 2 * ML_XATOL_DECADES
-    return LikelihoodResult(10.0**log_q, -float(found.fun), calls[0], 10.0**lo, 10.0**hi, at_bound)
+    return LikelihoodResult(
+        value=10.0**log_q,
+        log_likelihood=-float(found.fun),
+        evaluations=calls[0],
+        lower=10.0**lo,
+        upper=10.0**hi,
+        at_bound=at_bound,
+    )

@@ -52,16 +52,18 @@ class ProtocolSpec(Schema):
 
     @model_validator(mode="after")
     def _one_form(self) -> ProtocolSpec:
-        others = [k for k in ("kind", "unit", "steps", "file", "column", "time", "delimiter",
-                              "channel") if getattr(self, k) is not None]  # fmt: skip
+        others = [
+            k
+            for k in ("kind", "unit", "steps", "file", "column", "time", "delimiter", "channel")
+            if getattr(self, k) is not None
+        ]
         if self.inputs is not None:
             if others:
                 raise invalid("only inputs: {NAME: <protocol>} with several inputs", others[0])
             return self
         if self.channel is not None:
             if self.channel not in CHANNELS:
-                raise invalid(f"unknown channel; expected one of: {', '.join(CHANNELS)}",
-                               "channel")  # fmt: skip
+                raise invalid(f"unknown channel; expected one of: {', '.join(CHANNELS)}", "channel")
             if others != ["channel"]:
                 raise invalid("a recorded input takes only channel:", others[0])
             return self
@@ -76,8 +78,11 @@ class ProtocolSpec(Schema):
                 if getattr(self, key) is None:
                     raise invalid("required key is missing (protocol read from a file)", key)
             if self.delimiter == PROTOCOL_DECIMAL:
-                raise invalid(f"'{PROTOCOL_DECIMAL}' is the decimal mark of a protocol file; "
-                              "expected another delimiter, e.g. ',' or ';'", "delimiter")  # fmt: skip
+                raise invalid(
+                    f"'{PROTOCOL_DECIMAL}' is the decimal mark of a protocol file; "
+                    "expected another delimiter, e.g. ',' or ';'",
+                    "delimiter",
+                )
             return self
         for key in ("column", "time", "delimiter"):
             if getattr(self, key) is not None:
@@ -121,8 +126,10 @@ def check_protocol_channels(spec: ProtocolSpec, source: dict[str, str], key: str
         for name, sub in spec.inputs.items():
             check_protocol_channels(sub, source, f"{key}.inputs.{name}")
     elif spec.channel is not None and spec.channel not in source:
-        raise invalid(f"no sensor records channel '{spec.channel}'; recorded: "
-                       f"{', '.join(source) or 'none'}", f"{key}.channel")  # fmt: skip
+        raise invalid(
+            f"no sensor records channel '{spec.channel}'; recorded: {', '.join(source) or 'none'}",
+            f"{key}.channel",
+        )
 
 
 def protocol_kinds(spec: ProtocolSpec) -> list[str]:

@@ -86,7 +86,7 @@ def _check_time(time: np.ndarray, channel: str) -> None:
     )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Trace:
     """One sampled signal of a canonical channel, in that channel's SI unit.
 
@@ -148,13 +148,27 @@ class Trace:
     def with_sigma(self, sigma: np.ndarray | float) -> Trace:
         """Return a copy with per-sample noise ``sigma`` (a scalar is broadcast)."""
         sigma_array = np.broadcast_to(np.asarray(sigma, dtype=np.float64), self.values.shape)
-        return Trace(self.channel, self.unit, self.time, self.values, self.provenance, sigma_array)
+        return Trace(
+            channel=self.channel,
+            unit=self.unit,
+            time=self.time,
+            values=self.values,
+            provenance=self.provenance,
+            sigma=sigma_array,
+        )
 
     def shifted(self, offset_s: float) -> Trace:
         """Return a copy with ``offset_s`` [s] added to every time stamp."""
         time = self.time + offset_s
         time.flags.writeable = False  # a new array no one else holds: the Trace keeps it
-        return Trace(self.channel, self.unit, time, self.values, self.provenance, self.sigma)
+        return Trace(
+            channel=self.channel,
+            unit=self.unit,
+            time=time,
+            values=self.values,
+            provenance=self.provenance,
+            sigma=self.sigma,
+        )
 
 
 @dataclass(frozen=True)

@@ -59,7 +59,14 @@ def resample_trace(trace: Trace, grid: np.ndarray) -> Trace:
     else:
         new_values = np.interp(grid, time, values)
         new_sigma = None if sigma is None else np.interp(grid, time, sigma)
-    return Trace(trace.channel, trace.unit, grid, new_values, trace.provenance, new_sigma)
+    return Trace(
+        channel=trace.channel,
+        unit=trace.unit,
+        time=grid,
+        values=new_values,
+        provenance=trace.provenance,
+        sigma=new_sigma,
+    )
 
 
 def resample_recording(recording: Recording, step_s: float) -> tuple[Recording, str]:

@@ -41,7 +41,7 @@ Number = Annotated[float, BeforeValidator(exponent_as_number), Field(allow_inf_n
 Positive = Annotated[float, BeforeValidator(exponent_as_number), Field(gt=0, allow_inf_nan=False)]
 
 
-def check_unit(unit: str, si_unit: str, key: str | None, hint: str = "") -> None:
+def check_unit(unit: str, si_unit: str, key: str | None, *, hint: str = "") -> None:
     problem = conversion_problem(unit, si_unit)
     if problem is not None:
         raise invalid(problem + hint, key)

@@ -73,8 +73,9 @@ class TriggerSpec(Schema):
     @classmethod
     def _region(cls, roi: list[int]) -> list[int]:
         if len(roi) != 4 or roi[2] <= 0 or roi[3] <= 0:
-            raise invalid(f"expected [x, y, width, height] in pixels with width, height > 0, "
-                          f"found {roi}")  # fmt: skip
+            raise invalid(
+                f"expected [x, y, width, height] in pixels with width, height > 0, found {roi}"
+            )
         return roi
 
 
@@ -99,10 +100,11 @@ class TimeSpec(Schema):
                 raise invalid("required key is missing (unit of the time column, e.g. s)", "unit")
             if self.unit == DATETIME:
                 if self.format is None:
-                    raise invalid("required key is missing (strptime format of the clock time)",
-                                  "format")  # fmt: skip
+                    raise invalid(
+                        "required key is missing (strptime format of the clock time)", "format"
+                    )
                 return self
-            check_unit(self.unit, "s", "unit", f"; or {DATETIME} with a format")
+            check_unit(self.unit, "s", "unit", hint=f"; or {DATETIME} with a format")
         elif self.unit is not None:
             raise invalid("a unit goes with a time column; rate_hz is always in Hz", "unit")
         if self.format is not None:
@@ -162,8 +164,9 @@ class ChannelSpec(Schema):
             raise invalid("offset needs a scale (value = scale * raw + offset)", "offset")
         given = [k for k in ("scale", "calibration", "bridge") if getattr(self, k) is not None]
         if len(given) > 1:
-            raise invalid(f"give one of scale, calibration or bridge, not {' and '.join(given)}",
-                           given[1])  # fmt: skip
+            raise invalid(
+                f"give one of scale, calibration or bridge, not {' and '.join(given)}", given[1]
+            )
         if self.calibration is not None:
             points = self.calibration
             if len(points) < 2 or any(len(p) != 2 for p in points):
@@ -171,7 +174,7 @@ class ChannelSpec(Schema):
             if len({p[0] for p in points}) < 2:
                 raise invalid("expected at least 2 distinct raw readings", "calibration")
         if self.bridge is not None:
-            check_unit(self.unit, "V", "unit", " (a bridge reads volts)")
+            check_unit(self.unit, "V", "unit", hint=" (a bridge reads volts)")
         return self
 
     @property
@@ -251,16 +254,21 @@ class Sensor(Schema):
                 raise invalid(f"unknown channel; expected one of: {', '.join(CHANNELS)}", name)
             if spec.direct_si:
                 hint = "; or give a scale (value = scale * raw + offset)"
-                check_unit(spec.unit, CHANNELS[name].unit, f"{name}.unit", hint)
+                check_unit(spec.unit, CHANNELS[name].unit, f"{name}.unit", hint=hint)
             if spec.bridge is not None:
                 if name not in ("strain", "curvature"):
                     raise invalid("a bridge gives strain or curvature", f"{name}.bridge")
                 if name == "curvature" and spec.bridge.distance_m is None:
-                    raise invalid("required key is missing (distance from the neutral axis)",
-                                   f"{name}.bridge.distance_m")  # fmt: skip
+                    raise invalid(
+                        "required key is missing (distance from the neutral axis)",
+                        f"{name}.bridge.distance_m",
+                    )
             if spec.tare is not None and spec.tare.of is not None and spec.tare.of not in channels:
-                raise invalid(f"'{spec.tare.of}' is not a channel of this sensor; channels: "
-                               f"{', '.join(channels)}", f"{name}.tare.of")  # fmt: skip
+                raise invalid(
+                    f"'{spec.tare.of}' is not a channel of this sensor; channels: "
+                    f"{', '.join(channels)}",
+                    f"{name}.tare.of",
+                )
         return channels
 
     @model_validator(mode="after")
@@ -315,5 +323,6 @@ def _check_dictionary(name: str) -> None:
 
     if not (name.startswith("DICT_") and isinstance(getattr(cv2.aruco, name, None), int)):
         known = sorted(n for n in dir(cv2.aruco) if n.startswith("DICT_"))
-        raise invalid(f"unknown marker dictionary '{name}'; known: {', '.join(known)}",
-                      "dictionary")  # fmt: skip
+        raise invalid(
+            f"unknown marker dictionary '{name}'; known: {', '.join(known)}", "dictionary"
+        )

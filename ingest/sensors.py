@@ -23,7 +23,7 @@ from ingest.tare import tare_at_extreme, tare_window
 from ingest.units import same_quantity_and_scale, to_si, to_si_difference
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class SensorData:
     """What one sensor gave: Traces (on the file's own time), sigmas, flags, the raw file."""
 
@@ -33,7 +33,9 @@ class SensorData:
     raw: RawFile
 
 
-def read_sensor(name: str, sensor: Sensor, path: Path, sha: str | Callable[[], str]) -> SensorData:
+def read_sensor(
+    name: str, sensor: Sensor, path: Path, *, sha: str | Callable[[], str]
+) -> SensorData:
     """Read one sensor file and convert its channels; NaN samples are dropped, and counted.
 
     Channels are converted one at a time, each released once its Trace holds a copy, so the
@@ -51,7 +53,7 @@ def read_sensor(name: str, sensor: Sensor, path: Path, sha: str | Callable[[], s
         what = f"sensors.{name}.channels.{channel}"
         _check_file_unit(raw, spec, what)
         if shared_time is None or raw.times:
-            shared_time = _time_of(name, sensor, raw, spec.column)
+            shared_time = _time_of(name, sensor, raw, column=spec.column)
         times[channel] = shared_time
         sigma = _sigma_si(spec, channel, what)
         if sigma is not None:
@@ -59,42 +61,57 @@ def read_sensor(name: str, sensor: Sensor, path: Path, sha: str | Callable[[], s
     sha = sha if isinstance(sha, str) else sha()
     traces, quality = {}, {}
     for channel, spec in sensor.channels.items():
-        values = _si_values(name, sensor, channel, raw)
+        values = _si_values(name, sensor, channel, raw=raw)
         if spec.tare is not None:
-            values = values - _tare_value(name, sensor, channel, times, values, raw)
-        traces[channel], quality[channel] = _trace(channel, spec, times[channel], values, raw, sha)
-    return SensorData(traces, sigmas, quality, raw)
+            values = values - _tare_value(
+                name, sensor, channel, times=times, values=values, raw=raw
+            )
+        traces[channel], quality[channel] = _trace(
+            channel, spec, times[channel], values=values, raw=raw, sha=sha
+        )
+    return SensorData(traces=traces, sigmas=sigmas, quality=quality, raw=raw)
 
 
-def _si_values(name: str, sensor: Sensor, channel: str, raw: RawFile) -> np.ndarray:
+def _si_values(name: str, sensor: Sensor, channel: str, *, raw: RawFile) -> np.ndarray:
     spec = sensor.channels[channel]
     column = raw.column(spec.column)
-    values = _to_si(column, spec, channel, f"sensors.{name}.channels.{channel}")
+    values = _to_si(column, spec, channel, what=f"sensors.{name}.channels.{channel}")
     if values is not column:
         values.flags.writeable = False  # a new array only this channel holds: its Trace keeps it
     return values
 
 
 def _trace(
-    channel: str, spec: ChannelSpec, time: np.ndarray, values: np.ndarray, raw: RawFile, sha: str
+    channel: str, spec: ChannelSpec, time: np.ndarray, *, values: np.ndarray, raw: RawFile, sha: str
 ) -> tuple[Trace, dict[str, int]]:
     """The Trace of one channel (missing samples dropped, not filled) and its quality counts."""
     missing = np.isnan(values)
     n_missing = int(np.count_nonzero(missing))
     if values.size - n_missing < 2:
-        raise DataFormatError(raw.path, f"expected at least 2 values for channel '{channel}', "
-                              f"found {values.size - n_missing}", field=spec.column)  # fmt: skip
+        raise DataFormatError(
+            raw.path,
+            f"expected at least 2 values for channel '{channel}', found {values.size - n_missing}",
+            field=spec.column,
+        )
     flags = raw.flags.get(spec.column)
-    quality = {"missing": n_missing,
-               "flagged": int(np.count_nonzero(flags)) if flags is not None else 0}  # fmt: skip
+    quality = {
+        "missing": n_missing,
+        "flagged": int(np.count_nonzero(flags)) if flags is not None else 0,
+    }
     if n_missing:
         time, values = time[~missing], values[~missing]
         time.flags.writeable = values.flags.writeable = False  # new, held by this Trace only
     provenance = Provenance(raw.path, sha, f"column '{spec.column}'")
-    return Trace(channel, CHANNELS[channel].unit, time, values, provenance), quality
+    return Trace(
+        channel=channel,
+        unit=CHANNELS[channel].unit,
+        time=time,
+        values=values,
+        provenance=provenance,
+    ), quality
 
 
-def _time_of(name: str, sensor: Sensor, raw: RawFile, column: str) -> np.ndarray:
+def _time_of(name: str, sensor: Sensor, raw: RawFile, *, column: str) -> np.ndarray:
     """Time [s] of every row of ``column``: its own axis, the time column, or index / rate."""
     if sensor.time is None:
         return raw.times[column]
@@ -114,8 +131,12 @@ def check_time(time: np.ndarray, raw: RawFile, field: str) -> None:
     bad = ~np.isfinite(time)
     if np.any(bad):
         i = int(np.argmax(bad))
-        raise DataFormatError(raw.path, "time is missing or not finite; expected a number",
-                              line=raw.line_of(i), field=field)  # fmt: skip
+        raise DataFormatError(
+            raw.path,
+            "time is missing or not finite; expected a number",
+            line=raw.line_of(i),
+            field=field,
+        )
     steps = np.diff(time)
     if np.any(steps <= 0):
         i = int(np.argmax(steps <= 0)) + 1
@@ -127,16 +148,23 @@ def check_time(time: np.ndarray, raw: RawFile, field: str) -> None:
             else ""
         )
         raise DataFormatError(
-            raw.path, f"time must be strictly increasing; found {float(time[i])!r} s after "
-            f"{float(time[i - 1])!r} s{previous}{repeated}", line=raw.line_of(i), field=field,
-        )  # fmt: skip
+            raw.path,
+            f"time must be strictly increasing; found {float(time[i])!r} s after "
+            f"{float(time[i - 1])!r} s{previous}{repeated}",
+            line=raw.line_of(i),
+            field=field,
+        )
 
 
 def _check_file_unit(raw: RawFile, spec: ChannelSpec, what: str) -> None:
     found = raw.units.get(spec.column)
     if found and not same_quantity_and_scale(found, spec.unit):
-        raise DataFormatError(raw.path, f"the file gives unit '{found}' but {what}.unit is "
-                              f"'{spec.unit}'; expected them to agree", field=spec.column)  # fmt: skip
+        raise DataFormatError(
+            raw.path,
+            f"the file gives unit '{found}' but {what}.unit is "
+            f"'{spec.unit}'; expected them to agree",
+            field=spec.column,
+        )
 
 
 def _sigma_si(spec: ChannelSpec, channel: str, what: str) -> float | None:
@@ -144,7 +172,7 @@ def _sigma_si(spec: ChannelSpec, channel: str, what: str) -> float | None:
     if spec.sigma is None:
         return None
     if spec.bridge is not None:
-        return abs(float(_bridge(np.array([1.0]), spec, channel, what)[0])) * spec.sigma
+        return abs(float(_bridge(np.array([1.0]), spec, channel, what=what)[0])) * spec.sigma
     if spec.calibration is not None or spec.scale is not None:
         return abs(_calibration(spec)[0]) * spec.sigma
     return float(to_si_difference(spec.sigma, spec.unit, CHANNELS[channel].unit, what=what))
@@ -158,19 +186,20 @@ def _calibration(spec: ChannelSpec) -> tuple[float, float]:
     return float(spec.scale), float(spec.offset or 0.0)
 
 
-def _bridge(raw: np.ndarray, spec: ChannelSpec, channel: str, what: str) -> np.ndarray:
+def _bridge(raw: np.ndarray, spec: ChannelSpec, channel: str, *, what: str) -> np.ndarray:
     b = spec.bridge
     volts = raw * to_si(1.0, spec.unit, "V", what=what)
-    strain = bridge_to_strain(volts, bridge=b.type, gauge_factor=b.gauge_factor,
-                              excitation_v=b.excitation_v, gain=b.gain)  # fmt: skip
+    strain = bridge_to_strain(
+        volts, bridge=b.type, gauge_factor=b.gauge_factor, excitation_v=b.excitation_v, gain=b.gain
+    )
     return strain_to_curvature(strain, b.distance_m) if channel == "curvature" else strain
 
 
-def _to_si(raw: np.ndarray, spec: ChannelSpec, channel: str, what: str) -> np.ndarray:
+def _to_si(raw: np.ndarray, spec: ChannelSpec, channel: str, *, what: str) -> np.ndarray:
     """Values in the channel's SI unit: bridge, calibration, or the unit table."""
     si_unit = CHANNELS[channel].unit
     if spec.bridge is not None:
-        return _bridge(raw, spec, channel, what)
+        return _bridge(raw, spec, channel, what=what)
     if spec.scale is not None or spec.calibration is not None:
         # The sensor's calibration goes straight to SI: value = scale * raw + offset.
         scale, offset = _calibration(spec)
@@ -183,16 +212,19 @@ def _to_si(raw: np.ndarray, spec: ChannelSpec, channel: str, what: str) -> np.nd
 
 
 def _tare_value(
-    name: str, sensor: Sensor, channel: str, times: dict, values: np.ndarray, raw: RawFile
+    name: str, sensor: Sensor, channel: str, *, times: dict, values: np.ndarray, raw: RawFile
 ) -> float:
     """The reference value subtracted by the channel's ``tare`` (on the file's own time)."""
     spec = sensor.channels[channel]
     tare = spec.tare
     try:
         if tare.window is not None:
-            return tare_window(times[channel], values, *tare.window)
-        reference = _si_values(name, sensor, tare.of, raw)
-        return tare_at_extreme(times[channel], values, times[tare.of], reference, tare.at)
+            start_s, end_s = tare.window
+            return tare_window(times[channel], values, start_s=start_s, end_s=end_s)
+        reference = _si_values(name, sensor, tare.of, raw=raw)
+        return tare_at_extreme(
+            times[channel], values, times[tare.of], ref_values=reference, which=tare.at
+        )
     except ValueError as error:
         raise DataFormatError(
             raw.path, f"tare of '{channel}': {error}", field=spec.column

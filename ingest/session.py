@@ -43,7 +43,7 @@ def _frozen(values: np.ndarray) -> np.ndarray:
     return array
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ProtocolData:
     """The device input as arrays in SI units.
 
@@ -69,21 +69,27 @@ class ProtocolData:
         # load_session and the protocol readers build these from checked specs; a direct caller
         # that passes inconsistent data gets a TraceError (an IngestError) naming the source
         if self.kind not in PROTOCOL_KINDS:
-            raise TraceError(f"{self.source}: protocol kind '{self.kind}': expected one of "
-                             f"{', '.join(PROTOCOL_KINDS)}")  # fmt: skip
+            raise TraceError(
+                f"{self.source}: protocol kind '{self.kind}': expected one of "
+                f"{', '.join(PROTOCOL_KINDS)}"
+            )
         if PROTOCOL_KINDS[self.kind] != self.unit:
-            raise TraceError(f"{self.source}: protocol '{self.kind}': expected unit "
-                             f"'{PROTOCOL_KINDS[self.kind]}', found '{self.unit}'")  # fmt: skip
+            raise TraceError(
+                f"{self.source}: protocol '{self.kind}': expected unit "
+                f"'{PROTOCOL_KINDS[self.kind]}', found '{self.unit}'"
+            )
         time, values = _frozen(self.time), _frozen(self.values)
         if time.ndim != 1 or time.shape != values.shape or time.size == 0:
-            raise TraceError(f"{self.source}: protocol '{self.kind}': expected time and values "
-                             f"1-D of one length > 0, found shapes {time.shape} and "
-                             f"{values.shape}")  # fmt: skip
+            raise TraceError(
+                f"{self.source}: protocol '{self.kind}': expected time and values "
+                f"1-D of one length > 0, found shapes {time.shape} and "
+                f"{values.shape}"
+            )
         object.__setattr__(self, "time", time)
         object.__setattr__(self, "values", values)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Session:
     """A loaded session: the manifest, the Recording in SI units, the protocol and the inputs.
 
@@ -158,12 +164,13 @@ def load_session(folder_or_manifest: str | Path) -> Session:
         for name, sensor in manifest.sensors.items():
             path = (folder / sensor.file).resolve()
             reader = read_video_sensor if sensor.format == VIDEO else read_sensor
-            read[name] = reader(name, sensor, path, hashes.start(path))
+            read[name] = reader(name, sensor, path, sha=hashes.start(path))
         hashes.pool = None  # protocol files are hashed in this thread
     step_inputs = {
-        key: _protocol_data(spec, manifest_path, key, hashes)
-        for key, spec in protocol_forms(manifest.protocol, "protocol") if spec.channel is None
-    }  # fmt: skip
+        key: _protocol_data(spec, manifest_path, key, hashes=hashes)
+        for key, spec in protocol_forms(manifest.protocol, "protocol")
+        if spec.channel is None
+    }
     offsets = sync_offsets(manifest, read, step_inputs)
     traces: dict[str, Trace] = {}
     sigmas: dict[str, float] = {}
@@ -175,7 +182,7 @@ def load_session(folder_or_manifest: str | Path) -> Session:
         quality.update(data.quality)
     named = {}
     for key, spec in protocol_forms(manifest.protocol, "protocol"):
-        data = step_inputs.get(key) or _recorded_input(spec.channel, traces, manifest_path, key)
+        data = step_inputs.get(key) or _recorded_input(spec.channel, traces, manifest_path, key=key)
         named[key.rpartition(".")[2] if "inputs." in key else data.kind] = data
     protocol = None if manifest.protocol.inputs is not None else next(iter(named.values()))
     inputs = hashes.inputs()
@@ -191,19 +198,38 @@ def load_session(folder_or_manifest: str | Path) -> Session:
         "starts": {n: d.raw.start.isoformat() for n, d in read.items() if d.raw.start is not None},
     }
     recording = Recording(manifest.session, traces, meta)
-    return Session(folder, manifest_path, manifest, recording, protocol, inputs, sigmas, named)
+    return Session(
+        folder=folder,
+        manifest_path=manifest_path,
+        manifest=manifest,
+        recording=recording,
+        protocol=protocol,
+        inputs=inputs,
+        sigmas=sigmas,
+        inputs_protocols=named,
+    )
 
 
 def _recorded_input(
-    channel: str, traces: Mapping[str, Trace], manifest_path: Path, key: str
+    channel: str, traces: Mapping[str, Trace], manifest_path: Path, *, key: str
 ) -> ProtocolData:
     """An input measured by a sensor (e.g. the temperature history of an isobaric test)."""
     trace = traces[channel]
     if channel not in PROTOCOL_KINDS:
-        raise ManifestError(manifest_path, f"{key}.channel", "a recorded input must be one of: "
-                            f"{', '.join(PROTOCOL_KINDS)}")  # fmt: skip
+        raise ManifestError(
+            manifest_path,
+            f"{key}.channel",
+            f"a recorded input must be one of: {', '.join(PROTOCOL_KINDS)}",
+        )
     source = f"{manifest_path}: {key}.channel ({trace.provenance.path}, {trace.provenance.locator})"
-    return ProtocolData(channel, trace.unit, trace.time, trace.values, "linear", source)
+    return ProtocolData(
+        kind=channel,
+        unit=trace.unit,
+        time=trace.time,
+        values=trace.values,
+        interpolation="linear",
+        source=source,
+    )
 
 
 def load_protocol_inputs(path: str | Path) -> dict[str, ProtocolData]:
@@ -220,7 +246,7 @@ def load_protocol_inputs(path: str | Path) -> dict[str, ProtocolData]:
     hashes = _Hashes()
     out = {}
     for key, single in protocol_forms(spec):
-        data = _protocol_data(single, yaml_path, key, hashes)
+        data = _protocol_data(single, yaml_path, key, hashes=hashes)
         out[key.rpartition(".")[2] if key else data.kind] = data
     return out
 
@@ -238,9 +264,10 @@ def load_protocol_file(path: str | Path) -> ProtocolData:
     yaml_path = Path(path).resolve()
     spec = load_protocol_spec(yaml_path)
     if spec.inputs is not None:
-        raise ManifestError(yaml_path, "inputs", "several inputs; read them with "
-                            "load_protocol_inputs")  # fmt: skip
-    return _protocol_data(spec, yaml_path, "", _Hashes())
+        raise ManifestError(
+            yaml_path, "inputs", "several inputs; read them with load_protocol_inputs"
+        )
+    return _protocol_data(spec, yaml_path, "", hashes=_Hashes())
 
 
 def _manifest_path(path: Path) -> Path:
@@ -280,7 +307,9 @@ def _check_time(time: np.ndarray, table: Table, field: str) -> None:
         )
 
 
-def _protocol_data(spec: ProtocolSpec, yaml_path: Path, key: str, hashes: _Hashes) -> ProtocolData:
+def _protocol_data(
+    spec: ProtocolSpec, yaml_path: Path, key: str, *, hashes: _Hashes
+) -> ProtocolData:
     """Turn a checked protocol spec into SI arrays; a file form is read and hashed."""
     si_unit = PROTOCOL_KINDS[spec.kind]
     prefix = f"{key}." if key else ""
@@ -288,7 +317,14 @@ def _protocol_data(spec: ProtocolSpec, yaml_path: Path, key: str, hashes: _Hashe
         steps = np.array(spec.steps, dtype=np.float64)
         values = to_si(steps[:, 1], spec.unit, si_unit, what=f"{prefix}unit")
         source = f"{yaml_path}: {prefix}steps"
-        return ProtocolData(spec.kind, si_unit, steps[:, 0], values, "hold", source)
+        return ProtocolData(
+            kind=spec.kind,
+            unit=si_unit,
+            time=steps[:, 0],
+            values=values,
+            interpolation="hold",
+            source=source,
+        )
     path = (yaml_path.parent / spec.file).resolve()
     hashes.add(path)
     table = read_table_columns(
@@ -309,4 +345,11 @@ def _protocol_data(spec: ProtocolSpec, yaml_path: Path, key: str, hashes: _Hashe
             field=spec.column,
         )
     source = f"{path}: column '{spec.column}'"
-    return ProtocolData(spec.kind, si_unit, time[present], values[present], "linear", source)
+    return ProtocolData(
+        kind=spec.kind,
+        unit=si_unit,
+        time=time[present],
+        values=values[present],
+        interpolation="linear",
+        source=source,
+    )

@@ -29,8 +29,11 @@ def sync_offsets(manifest: Manifest, read: Mapping, protocols: Mapping) -> dict[
     for name in by_start:
         start = read[name].raw.start
         if start is None:
-            raise DataFormatError(read[name].raw.path, f"sync.{name} is start_time, but the file "
-                                  "records no start time; give the offset in s")  # fmt: skip
+            raise DataFormatError(
+                read[name].raw.path,
+                f"sync.{name} is start_time, but the file "
+                "records no start time; give the offset in s",
+            )
         starts[name] = start
     offsets.update(offsets_from_starts(starts))
     for name, mode in manifest.sync.items():
@@ -56,9 +59,17 @@ def _auto(name: str, data, protocols: Mapping) -> float:
             ref = protocol.values[index]
         else:
             ref = np.interp(grid, protocol.time, protocol.values)
-        return xcorr_offset(trace.time, trace.values, grid, ref, dt_s, 0.5 * trace.duration)
-    raise DataFormatError(data.raw.path, f"sync.{name} is auto, but the sensor records no "
-                          "protocol channel")  # fmt: skip
+        return xcorr_offset(
+            trace.time,
+            trace.values,
+            grid,
+            ref_values=ref,
+            dt_s=dt_s,
+            max_lag_s=0.5 * trace.duration,
+        )
+    raise DataFormatError(
+        data.raw.path, f"sync.{name} is auto, but the sensor records no protocol channel"
+    )
 
 
 def _first_step_time(name: str, data, protocols: Mapping) -> float:
@@ -69,6 +80,9 @@ def _first_step_time(name: str, data, protocols: Mapping) -> float:
         if np.any(p.values != p.values[0])
     ]
     if not times:
-        raise DataFormatError(data.raw.path, f"sync.{name} is auto by its trigger light, but "
-                              "the protocol never changes, so nothing switches the light")  # fmt: skip
+        raise DataFormatError(
+            data.raw.path,
+            f"sync.{name} is auto by its trigger light, but "
+            "the protocol never changes, so nothing switches the light",
+        )
     return min(times)

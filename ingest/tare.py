@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 
-def tare_window(time: np.ndarray, values: np.ndarray, start_s: float, end_s: float) -> float:
+def tare_window(time: np.ndarray, values: np.ndarray, *, start_s: float, end_s: float) -> float:
     """Median of the finite ``values`` with ``start_s <= time <= end_s``.
 
     Raises
@@ -25,9 +25,13 @@ def tare_window(time: np.ndarray, values: np.ndarray, start_s: float, end_s: flo
 
 
 def tare_at_extreme(
-    time: np.ndarray, values: np.ndarray, ref_time: np.ndarray, ref_values: np.ndarray,
+    time: np.ndarray,
+    values: np.ndarray,
+    ref_time: np.ndarray,
+    *,
+    ref_values: np.ndarray,
     which: str,
-) -> float:  # fmt: skip
+) -> float:
     """Value of the channel at the time where the reference channel is at its ``max``/``min``."""
     if which not in ("max", "min"):
         raise ValueError(f"expected 'max' or 'min', found '{which}'")

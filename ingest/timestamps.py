@@ -13,7 +13,7 @@ import numpy as np
 GAP_FACTOR = 1.5  # a step 1.5x the median is at least one dropped sample at a steady rate
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class TimestampReport:
     """Problems of one time column; indices are 0-based rows, ``rate_hz`` is 1 / median step."""
 
@@ -33,8 +33,10 @@ class TimestampReport:
         if self.ok:
             return "ok"
         dropped = sum(g[2] for g in self.gaps)
-        return (f"{len(self.backwards)} backwards, {len(self.duplicates)} duplicated, "
-                f"{len(self.gaps)} gaps ({dropped} samples dropped)")  # fmt: skip
+        return (
+            f"{len(self.backwards)} backwards, {len(self.duplicates)} duplicated, "
+            f"{len(self.gaps)} gaps ({dropped} samples dropped)"
+        )
 
 
 def check_timestamps(time: np.ndarray) -> TimestampReport:
@@ -42,15 +44,32 @@ def check_timestamps(time: np.ndarray) -> TimestampReport:
     t = np.asarray(time, dtype=np.float64)
     t = t[np.isfinite(t)]
     if t.size < 2:
-        return TimestampReport(int(t.size), float("nan"), 0.0, (), (), ())
+        return TimestampReport(
+            n_samples=int(t.size),
+            rate_hz=float("nan"),
+            duration_s=0.0,
+            backwards=(),
+            duplicates=(),
+            gaps=(),
+        )
     steps = np.diff(t)
     forward = steps[steps > 0]
     median = float(np.median(forward)) if forward.size else float("nan")
     backwards = tuple(int(i) + 1 for i in np.flatnonzero(steps < 0))
     duplicates = tuple(int(i) + 1 for i in np.flatnonzero(steps == 0))
-    gaps = tuple(
-        (int(i) + 1, float(steps[i]), int(round(steps[i] / median)) - 1)
-        for i in np.flatnonzero(steps > GAP_FACTOR * median)
-    ) if forward.size else ()  # fmt: skip
-    return TimestampReport(int(t.size), 1.0 / median if median > 0 else float("nan"),
-                           float(t.max() - t.min()), backwards, duplicates, gaps)  # fmt: skip
+    gaps = (
+        tuple(
+            (int(i) + 1, float(steps[i]), int(round(steps[i] / median)) - 1)
+            for i in np.flatnonzero(steps > GAP_FACTOR * median)
+        )
+        if forward.size
+        else ()
+    )
+    return TimestampReport(
+        n_samples=int(t.size),
+        rate_hz=1.0 / median if median > 0 else float("nan"),
+        duration_s=float(t.max() - t.min()),
+        backwards=backwards,
+        duplicates=duplicates,
+        gaps=gaps,
+    )

@@ -16,7 +16,7 @@ import numpy as np
 from ingest.errors import UnitError
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Unit:
     """One unit: its symbol, the SI unit it converts to, and ``si = factor * value + offset``."""
 
@@ -32,54 +32,54 @@ _POUND_FORCE_N = 4.4482216152605
 
 _ROWS: tuple[Unit, ...] = (
     # length -> m
-    Unit("m", "m", 1.0),
-    Unit("cm", "m", 1e-2),
-    Unit("mm", "m", 1e-3),
-    Unit("um", "m", 1e-6),
-    Unit("in", "m", _INCH_M),
+    Unit(symbol="m", si_unit="m", factor=1.0),
+    Unit(symbol="cm", si_unit="m", factor=1e-2),
+    Unit(symbol="mm", si_unit="m", factor=1e-3),
+    Unit(symbol="um", si_unit="m", factor=1e-6),
+    Unit(symbol="in", si_unit="m", factor=_INCH_M),
     # force -> N
-    Unit("N", "N", 1.0),
-    Unit("kN", "N", 1e3),
-    Unit("mN", "N", 1e-3),
-    Unit("lbf", "N", _POUND_FORCE_N),
+    Unit(symbol="N", si_unit="N", factor=1.0),
+    Unit(symbol="kN", si_unit="N", factor=1e3),
+    Unit(symbol="mN", si_unit="N", factor=1e-3),
+    Unit(symbol="lbf", si_unit="N", factor=_POUND_FORCE_N),
     # voltage -> V
-    Unit("V", "V", 1.0),
-    Unit("mV", "V", 1e-3),
-    Unit("uV", "V", 1e-6),
+    Unit(symbol="V", si_unit="V", factor=1.0),
+    Unit(symbol="mV", si_unit="V", factor=1e-3),
+    Unit(symbol="uV", si_unit="V", factor=1e-6),
     # current -> A
-    Unit("A", "A", 1.0),
-    Unit("mA", "A", 1e-3),
+    Unit(symbol="A", si_unit="A", factor=1.0),
+    Unit(symbol="mA", si_unit="A", factor=1e-3),
     # time -> s
-    Unit("s", "s", 1.0),
-    Unit("ms", "s", 1e-3),
-    Unit("min", "s", 60.0),
-    Unit("h", "s", 3600.0),
+    Unit(symbol="s", si_unit="s", factor=1.0),
+    Unit(symbol="ms", si_unit="s", factor=1e-3),
+    Unit(symbol="min", si_unit="s", factor=60.0),
+    Unit(symbol="h", si_unit="s", factor=3600.0),
     # temperature -> degC (affine): degC = K - 273.15 ; degC = (degF - 32) * 5/9
-    Unit("degC", "degC", 1.0),
-    Unit("K", "degC", 1.0, -273.15),
-    Unit("degF", "degC", 5.0 / 9.0, -32.0 * 5.0 / 9.0),
+    Unit(symbol="degC", si_unit="degC", factor=1.0),
+    Unit(symbol="K", si_unit="degC", factor=1.0, offset=-273.15),
+    Unit(symbol="degF", si_unit="degC", factor=5.0 / 9.0, offset=-32.0 * 5.0 / 9.0),
     # dimensionless (duty, strain, martensite fraction) -> 1
-    Unit("1", "1", 1.0),
-    Unit("%", "1", 1e-2),
-    Unit("ustrain", "1", 1e-6),
+    Unit(symbol="1", si_unit="1", factor=1.0),
+    Unit(symbol="%", si_unit="1", factor=1e-2),
+    Unit(symbol="ustrain", si_unit="1", factor=1e-6),
     # pressure and stress -> Pa
-    Unit("Pa", "Pa", 1.0),
-    Unit("kPa", "Pa", 1e3),
-    Unit("MPa", "Pa", 1e6),
-    Unit("GPa", "Pa", 1e9),
+    Unit(symbol="Pa", si_unit="Pa", factor=1.0),
+    Unit(symbol="kPa", si_unit="Pa", factor=1e3),
+    Unit(symbol="MPa", si_unit="Pa", factor=1e6),
+    Unit(symbol="GPa", si_unit="Pa", factor=1e9),
     # angle -> rad
-    Unit("rad", "rad", 1.0),
-    Unit("deg", "rad", math.pi / 180.0),
+    Unit(symbol="rad", si_unit="rad", factor=1.0),
+    Unit(symbol="deg", si_unit="rad", factor=math.pi / 180.0),
     # angular velocity -> rad/s
-    Unit("rad/s", "rad/s", 1.0),
-    Unit("deg/s", "rad/s", math.pi / 180.0),
-    Unit("rpm", "rad/s", 2.0 * math.pi / 60.0),
+    Unit(symbol="rad/s", si_unit="rad/s", factor=1.0),
+    Unit(symbol="deg/s", si_unit="rad/s", factor=math.pi / 180.0),
+    Unit(symbol="rpm", si_unit="rad/s", factor=2.0 * math.pi / 60.0),
     # torque -> N*m
-    Unit("N*m", "N*m", 1.0),
-    Unit("N*mm", "N*m", 1e-3),
+    Unit(symbol="N*m", si_unit="N*m", factor=1.0),
+    Unit(symbol="N*mm", si_unit="N*m", factor=1e-3),
     # curvature -> 1/m
-    Unit("1/m", "1/m", 1.0),
-    Unit("1/mm", "1/m", 1e3),
+    Unit(symbol="1/m", si_unit="1/m", factor=1.0),
+    Unit(symbol="1/mm", si_unit="1/m", factor=1e3),
 )
 
 UNITS: dict[tuple[str, str], Unit] = {(u.symbol, u.si_unit): u for u in _ROWS}
@@ -147,7 +147,7 @@ def _lookup(unit: str, si_unit: str, what: str) -> Unit:
     if problem is not None:
         raise UnitError(f"{what}: {problem}")
     # An SI unit converts to itself even when the table has no row for it.
-    return UNITS.get((unit, si_unit), Unit(unit, si_unit, 1.0))
+    return UNITS.get((unit, si_unit), Unit(symbol=unit, si_unit=si_unit, factor=1.0))
 
 
 def to_si(values: np.ndarray, unit: str, si_unit: str, *, what: str) -> np.ndarray:

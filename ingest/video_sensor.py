@@ -30,7 +30,7 @@ if TYPE_CHECKING:
 
 
 def read_video_sensor(
-    name: str, sensor: Sensor, path: Path, sha: str | Callable[[], str]
+    name: str, sensor: Sensor, path: Path, *, sha: str | Callable[[], str]
 ) -> SensorData:
     """Track a video sensor's markers and return its ``angle`` Trace with per-sample sigma.
 
@@ -67,8 +67,9 @@ def read_video_sensor(
     from vision.trigger import trigger_time
 
     if sensor.format != VIDEO:
-        raise DataFormatError(path, f"sensor '{name}' has format '{sensor.format}'; expected "
-                              f"'{VIDEO}' to track it")  # fmt: skip
+        raise DataFormatError(
+            path, f"sensor '{name}' has format '{sensor.format}'; expected '{VIDEO}' to track it"
+        )
     markers = sensor.markers or "shapes"
     try:
         options = {"dictionary": sensor.dictionary} if sensor.dictionary is not None else {}
@@ -80,8 +81,10 @@ def read_video_sensor(
         raise DataFormatError(path, _without_path(str(error), path)) from None
     n_tracked = int(np.count_nonzero(result.tracked))
     if n_tracked < 2:
-        raise DataFormatError(path, f"expected at least 2 tracked frames for channel "
-                              f"'{VIDEO_CHANNEL}', found {n_tracked}")  # fmt: skip
+        raise DataFormatError(
+            path,
+            f"expected at least 2 tracked frames for channel '{VIDEO_CHANNEL}', found {n_tracked}",
+        )
     sha = sha if isinstance(sha, str) else sha()
     provenance = Provenance(str(path), sha, f"cam angle (markers {markers})")
     trace = angle_trace(result, provenance)
@@ -97,20 +100,27 @@ def read_video_sensor(
     if n_tracked < result.time.size and result.warnings:
         quality["warning"] = result.warnings[-1]
     raw = RawFile(
-        str(path),
-        {VIDEO_CHANNEL: frozen(result.angle)},
+        path=str(path),
+        columns={VIDEO_CHANNEL: frozen(result.angle)},
         times={VIDEO_CHANNEL: frozen(result.time)},
         meta={"fps": float(result.fps), "markers": markers, "names": list(result.names)}
         | ({} if trigger_s is None else {"trigger_s": trigger_s}),
     )
-    return SensorData({VIDEO_CHANNEL: trace}, {}, {VIDEO_CHANNEL: quality}, raw)
+    return SensorData(
+        traces={VIDEO_CHANNEL: trace}, sigmas={}, quality={VIDEO_CHANNEL: quality}, raw=raw
+    )
 
 
 def angle_trace(result: TrackResult, provenance: Provenance) -> Trace:
     """The tracked frames of ``result`` as an ``angle`` Trace with sigma; gap frames are left out."""
     keep = result.tracked
     return Trace(
-        "angle", "rad", result.time[keep], result.angle[keep], provenance, result.sigma[keep]
+        channel="angle",
+        unit="rad",
+        time=result.time[keep],
+        values=result.angle[keep],
+        provenance=provenance,
+        sigma=result.sigma[keep],
     )
 
 

@@ -1,7 +1,7 @@
 """What every device model declares, and the Simulation it returns.
 
 A device is an object with declared parameters, inputs and outputs and a
-``simulate(params, inputs, time, setup)`` method, where ``inputs`` maps each declared input name
+``simulate(params, inputs, time, setup=setup)`` method, where ``inputs`` maps each declared input name
 to a Protocol; calib and the CLI rely on nothing else.
 """
 
@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any
+from typing import Any, TypeVar
 from typing import Protocol as TypingProtocol
 
 import numpy as np
@@ -40,7 +40,7 @@ class OutputSpec:
     description: str
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Experiment:
     """A device's reference experiment: inputs, setup description and duration."""
 
@@ -51,7 +51,7 @@ class Experiment:
     t_end: float
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Headline:
     """A number of a seed experiment, next to the paper's value where it has one."""
 
@@ -62,7 +62,7 @@ class Headline:
     source: str
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Simulation:
     """Simulated outputs of a device at the requested times.
 
@@ -100,8 +100,15 @@ class Simulation:
             ) from None
 
 
-class Device(TypingProtocol):
-    """The interface of a device model (structural: any object with these members)."""
+SetupT = TypeVar("SetupT")  # a device's validated setup (e.g. WireSetup), opaque to calib
+
+
+class Device(TypingProtocol[SetupT]):
+    """The interface of a device model (structural: any object with these members).
+
+    ``Device[S]``: ``setup`` returns an ``S`` and ``simulate`` takes that ``S`` back; a bare
+    ``Device`` is ``Device[Any]``.
+    """
 
     name: str
     version: str
@@ -113,12 +120,12 @@ class Device(TypingProtocol):
     outputs: tuple[OutputSpec, ...]
     geometry_units: Mapping[str, str]  # numbers of the geometry -> unit (models.setup_keys)
 
-    def setup(self, geometry: Mapping[str, Any], ambient_c: float) -> Any:
+    def setup(self, geometry: Mapping[str, Any], ambient_c: float) -> SetupT:
         """Validate the manifest's geometry/load description; SetupError names the key."""
         ...
 
     def simulate(
-        self, params: ParameterSet, inputs: Inputs, time: np.ndarray, setup: Any
+        self, params: ParameterSet, inputs: Inputs, time: np.ndarray, *, setup: SetupT
     ) -> Simulation:
         """Outputs at ``time`` [s] for ``inputs``; raises SimulationError on failure."""
         ...

@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 from models.parameters import ParamSpec
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ParamRow:
     """A parameter as a device declares it, without its default: name, unit, bounds, text."""
 
@@ -26,24 +26,98 @@ class ParamRow:
 
 
 _ROWS = (
-    ParamRow("As", "degC", -50.0, 250.0, "austenite start temperature at zero stress"),
-    ParamRow("Af", "degC", -50.0, 250.0, "austenite finish temperature at zero stress"),
-    ParamRow("Ms", "degC", -50.0, 250.0, "martensite start temperature at zero stress"),
-    ParamRow("Mf", "degC", -50.0, 250.0, "martensite finish temperature at zero stress"),
-    ParamRow("CA", "Pa/degC", 1e5, 1e8, "stress influence on the austenite temperatures"),
-    ParamRow("CM", "Pa/degC", 1e5, 1e8, "stress influence on the martensite temperatures"),
-    ParamRow("Ea", "Pa", 1e9, 2e11, "Young's modulus of austenite"),
-    ParamRow("Em", "Pa", 1e9, 2e11, "Young's modulus of martensite"),
-    ParamRow("Ga", "Pa", 1e9, 1e11, "shear modulus of austenite"),
-    ParamRow("Gm", "Pa", 1e9, 1e11, "shear modulus of martensite"),
-    ParamRow("eps_L", "1", 0.0, 0.1, "maximum recoverable (transformation) strain"),
-    ParamRow("Theta", "Pa/degC", -5e6, 5e6, "thermoelastic coefficient"),
-    ParamRow("h", "W/(m^2*K)", 1.0, 5000.0, "convection coefficient (effective)"),
-    ParamRow("c_p", "J/(kg*K)", 100.0, 2000.0, "specific heat"),
-    ParamRow("rho", "kg/m^3", 4000.0, 9000.0, "density"),
-    ParamRow("rho_eA", "ohm*m", 1e-7, 3e-6, "electrical resistivity of austenite"),
-    ParamRow("rho_eM", "ohm*m", 1e-7, 3e-6, "electrical resistivity of martensite"),
-    ParamRow("dH", "J/kg", 0.0, 1e5, "latent heat of transformation (0 switches it off)"),
+    ParamRow(
+        name="As",
+        unit="degC",
+        lower=-50.0,
+        upper=250.0,
+        description="austenite start temperature at zero stress",
+    ),
+    ParamRow(
+        name="Af",
+        unit="degC",
+        lower=-50.0,
+        upper=250.0,
+        description="austenite finish temperature at zero stress",
+    ),
+    ParamRow(
+        name="Ms",
+        unit="degC",
+        lower=-50.0,
+        upper=250.0,
+        description="martensite start temperature at zero stress",
+    ),
+    ParamRow(
+        name="Mf",
+        unit="degC",
+        lower=-50.0,
+        upper=250.0,
+        description="martensite finish temperature at zero stress",
+    ),
+    ParamRow(
+        name="CA",
+        unit="Pa/degC",
+        lower=1e5,
+        upper=1e8,
+        description="stress influence on the austenite temperatures",
+    ),
+    ParamRow(
+        name="CM",
+        unit="Pa/degC",
+        lower=1e5,
+        upper=1e8,
+        description="stress influence on the martensite temperatures",
+    ),
+    ParamRow(
+        name="Ea", unit="Pa", lower=1e9, upper=2e11, description="Young's modulus of austenite"
+    ),
+    ParamRow(
+        name="Em", unit="Pa", lower=1e9, upper=2e11, description="Young's modulus of martensite"
+    ),
+    ParamRow(name="Ga", unit="Pa", lower=1e9, upper=1e11, description="shear modulus of austenite"),
+    ParamRow(
+        name="Gm", unit="Pa", lower=1e9, upper=1e11, description="shear modulus of martensite"
+    ),
+    ParamRow(
+        name="eps_L",
+        unit="1",
+        lower=0.0,
+        upper=0.1,
+        description="maximum recoverable (transformation) strain",
+    ),
+    ParamRow(
+        name="Theta", unit="Pa/degC", lower=-5e6, upper=5e6, description="thermoelastic coefficient"
+    ),
+    ParamRow(
+        name="h",
+        unit="W/(m^2*K)",
+        lower=1.0,
+        upper=5000.0,
+        description="convection coefficient (effective)",
+    ),
+    ParamRow(name="c_p", unit="J/(kg*K)", lower=100.0, upper=2000.0, description="specific heat"),
+    ParamRow(name="rho", unit="kg/m^3", lower=4000.0, upper=9000.0, description="density"),
+    ParamRow(
+        name="rho_eA",
+        unit="ohm*m",
+        lower=1e-7,
+        upper=3e-6,
+        description="electrical resistivity of austenite",
+    ),
+    ParamRow(
+        name="rho_eM",
+        unit="ohm*m",
+        lower=1e-7,
+        upper=3e-6,
+        description="electrical resistivity of martensite",
+    ),
+    ParamRow(
+        name="dH",
+        unit="J/kg",
+        lower=0.0,
+        upper=1e5,
+        description="latent heat of transformation (0 switches it off)",
+    ),
 )
 MATERIAL: Mapping[str, ParamRow] = {row.name: row for row in _ROWS}
 """The shared parameter names with their unit, physical bounds and default description."""
@@ -64,6 +138,7 @@ def shared(
     name: str,
     description: str | None = None,
     lower: float | None = None,
+    *,
     upper: float | None = None,
 ) -> ParamRow:
     """The shared row ``name``, with the device's own description or bounds where given."""
@@ -86,7 +161,14 @@ def parameter_specs(
 ) -> tuple[ParamSpec, ...]:
     """ParamSpecs of ``rows`` in order, each with its ``(default, source)`` from ``defaults``."""
     return tuple(
-        ParamSpec(r.name, r.unit, defaults[r.name][0], r.lower, r.upper, r.description,
-                  defaults[r.name][1])
+        ParamSpec(
+            name=r.name,
+            unit=r.unit,
+            default=defaults[r.name][0],
+            lower=r.lower,
+            upper=r.upper,
+            description=r.description,
+            source=defaults[r.name][1],
+        )
         for r in rows
-    )  # fmt: skip
+    )

@@ -17,7 +17,7 @@ from models.errors import ParameterError
 ORIGINS = ("default", "file", "command line", "data start", "fitted")
 
 
-def _check_bounds(name: str, value: float, lower: float, upper: float) -> None:
+def _check_bounds(name: str, value: float, lower: float, *, upper: float) -> None:
     if not math.isfinite(value):
         raise ParameterError(f"parameter '{name}': value must be finite, found {value!r}")
     if math.isnan(lower) or math.isnan(upper):
@@ -32,7 +32,7 @@ def _check_bounds(name: str, value: float, lower: float, upper: float) -> None:
         )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ParamSpec:
     """A parameter as a model declares it: unit, default with its source, physical bounds.
 
@@ -55,10 +55,10 @@ class ParamSpec:
     source: str
 
     def __post_init__(self) -> None:
-        _check_bounds(self.name, self.default, self.lower, self.upper)
+        _check_bounds(self.name, self.default, self.lower, upper=self.upper)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Parameter:
     """One parameter's current value, bounds, vary flag, and where its value came from.
 
@@ -75,7 +75,7 @@ class Parameter:
     origin: str = "default"
 
     def __post_init__(self) -> None:
-        _check_bounds(self.spec.name, self.value, self.lower, self.upper)
+        _check_bounds(self.spec.name, self.value, self.lower, upper=self.upper)
         if self.origin not in ORIGINS:
             raise ParameterError(
                 f"parameter '{self.spec.name}': origin must be one of {', '.join(ORIGINS)}, "
@@ -120,7 +120,15 @@ class ParameterSet(Mapping[str, float]):
                 f"known: {', '.join(s.name for s in specs)}"
             )
         return cls(
-            Parameter(s, s.default, s.lower, s.upper, s.name in free_set, s.source) for s in specs
+            Parameter(
+                spec=s,
+                value=s.default,
+                lower=s.lower,
+                upper=s.upper,
+                vary=s.name in free_set,
+                source=s.source,
+            )
+            for s in specs
         )
 
     def __getitem__(self, name: str) -> float:

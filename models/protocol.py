@@ -17,7 +17,7 @@ import numpy as np
 from models.errors import ProtocolError
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Protocol:
     """An input signal: its kind, break points and how values between them are read.
 
@@ -69,7 +69,7 @@ class Protocol:
                 f"protocol '{kind}': steps must be a list of [time, value] pairs, "
                 f"found shape {array.shape}"
             )
-        return cls(kind, array[:, 0], array[:, 1], "hold")
+        return cls(kind=kind, time=array[:, 0], values=array[:, 1], interpolation="hold")
 
     def value_at(self, t: np.ndarray | float) -> np.ndarray:
         """Input at times ``t``; before the first break point the first value holds."""

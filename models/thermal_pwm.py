@@ -23,13 +23,13 @@ from models.errors import ProtocolError
 from models.thermal import time_constant
 
 
-def full_duty_rise(current_max: float, rho_e: float, h: float, radius: float) -> float:
+def full_duty_rise(current_max: float, rho_e: float, h: float, *, radius: float) -> float:
     """Steady temperature rise [K] at duty 1: I_max^2 R_el / (h A); independent of the length."""
     # I^2 rho_e L / (pi r^2) / (h 2 pi r L)
     return current_max * current_max * rho_e / (2.0 * math.pi**2 * radius**3 * h)
 
 
-def wire_time_constant(rho: float, c_p: float, radius: float, h: float) -> float:
+def wire_time_constant(rho: float, c_p: float, radius: float, *, h: float) -> float:
     """tau = m c / (h A) = rho c r_s / (2 h) [s] of a wire of radius ``radius`` [m]
     (``models.thermal.time_constant`` at d = 2 r_s: the same bits)."""
     return time_constant(rho, c_p, 2.0 * radius, h)

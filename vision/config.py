@@ -15,7 +15,7 @@ MARKER_KINDS = ("shapes", "aruco")
 AUTO_MARKER_SIZES = (6.0, 9.0, 13.0, 19.0, 27.0, 38.0, 54.0, 76.0, 108.0)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class TrackConfig:
     """How to track a video.
 
@@ -58,7 +58,7 @@ class TrackConfig:
             raise TrackConfigError(f"max_misses must be >= 0, found {self.max_misses}")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class TrackResult:
     """Per-frame cam angle of one video; gaps have NaN angle and sigma and zero confidence.
 

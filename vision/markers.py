@@ -41,7 +41,7 @@ CENTROID_PAD = 2
 _CENTROID_KERNEL = np.ones((2 * CENTROID_PAD + 1,) * 2, np.uint8)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Detection:
     """One marker candidate in one frame."""
 
@@ -73,7 +73,7 @@ def _unit(value: float) -> float:
 
 
 def _classify(
-    contour: np.ndarray, area: float, size: float, sides: tuple[float, float]
+    contour: np.ndarray, area: float, size: float, *, sides: tuple[float, float]
 ) -> tuple[str | None, float]:
     """Return (kind, quality in 0..1) of a contour from its fills, solidity, notches and aspect.
 
@@ -187,14 +187,14 @@ def detect_shapes(
         if _touches_border(box, gray.shape):
             continue
         sides = cv2.minAreaRect(contour)[1]
-        kind, quality = _classify(contour, area, marker_size, sides)
+        kind, quality = _classify(contour, area, marker_size, sides=sides)
         if kind is None:
             continue
         centre = _weighted_centroid(gray, contour, box)
         if centre is None:
             continue
         x, y, side = centre[0] + offset[0], centre[1] + offset[1], 0.5 * (sides[0] + sides[1])
-        found.append(Detection(kind, x, y, area, side, quality))
+        found.append(Detection(kind=kind, x=x, y=y, area=area, size=side, quality=quality))
     return found
 
 
@@ -235,14 +235,14 @@ def detect_fiducials(
         side = float(np.sqrt(max(area, 0.0)))
         found.append(
             Detection(
-                "fiducial",
-                float(centre[0]),
-                float(centre[1]),
-                area,
-                side,
-                1.0,
-                int(marker_id),
-                points,
+                kind="fiducial",
+                x=float(centre[0]),
+                y=float(centre[1]),
+                area=area,
+                size=side,
+                quality=1.0,
+                marker_id=int(marker_id),
+                corners=points,
             )
         )
     return found

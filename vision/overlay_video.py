@@ -21,6 +21,7 @@ def draw_overlay(
     image: np.ndarray,
     positions: np.ndarray,
     names: tuple[str, ...],
+    *,
     angle: float,
     sigma: float,
     confidence: float,
@@ -85,6 +86,7 @@ def write_overlay(
     video: str | Path,
     result: TrackResult,
     out: str | Path,
+    *,
     progress: Callable[[int, int | None], None] | None = None,
 ) -> Path:
     """Decode ``video`` again and write the QA overlay of ``result`` to ``out`` (mp4v).
@@ -104,9 +106,16 @@ def write_overlay(
                 size = (frame.image.shape[1], frame.image.shape[0])
                 writer = VideoWriter(out, result.fps or 30.0, size)
             writer.write(
-                draw_overlay(frame.image, result.positions[k], result.names, result.angle[k],
-                             result.sigma[k], result.confidence[k], result.time[k])
-            )  # fmt: skip
+                draw_overlay(
+                    frame.image,
+                    result.positions[k],
+                    result.names,
+                    angle=result.angle[k],
+                    sigma=result.sigma[k],
+                    confidence=result.confidence[k],
+                    time=result.time[k],
+                )
+            )
             if progress is not None:
                 progress(k + 1, total)
     finally:

@@ -44,7 +44,9 @@ def _gray(image: np.ndarray, box: tuple[int, int, int, int]) -> np.ndarray:
     return cv2.cvtColor(image[y : y + h, x : x + w], cv2.COLOR_BGR2GRAY)
 
 
-def _clip_box(x: float, y: float, half: float, roi: tuple[int, int, int, int]) -> tuple[int, ...]:
+def _clip_box(
+    x: float, y: float, half: float, *, roi: tuple[int, int, int, int]
+) -> tuple[int, ...]:
     rx, ry, rw, rh = roi
     x0, y0 = max(int(x - half), rx), max(int(y - half), ry)
     x1, y1 = min(int(x + half) + 1, rx + rw), min(int(y + half) + 1, ry + rh)
@@ -73,12 +75,13 @@ def _search_windows(
     image: np.ndarray,
     windows: list[tuple[float, float, float]],
     size: float,
+    *,
     roi: tuple[int, int, int, int],
 ) -> list[Detection]:
     """Shapes in the (x, y, half-width) windows, clipped to the ROI; overlaps found once."""
     found = []
     for x, y, half in windows:
-        box = _clip_box(x, y, half, roi)
+        box = _clip_box(x, y, half, roi=roi)
         if box[2] > 2 and box[3] > 2:
             found.extend(detect_shapes(_gray(image, box), size, box[:2]))
     return dedupe(found)
@@ -98,13 +101,13 @@ class _ShapeStep:
     def _match_in_windows(self, image: np.ndarray) -> dict[str, Detection | None]:
         """Look near the predictions, then in the gate windows of the markers missed there."""
         tracker, size = self.tracker, self.size
-        found = _search_windows(image, tracker.windows(near=True), size, self.roi)
+        found = _search_windows(image, tracker.windows(near=True), size, roi=self.roi)
         matched = tracker.match(found)
         if all(d is not None for d in matched.values()):
             return matched
         gates = zip(tracker.windows(), matched.values(), strict=True)  # both in track order
         missed = [window for window, d in gates if d is None]
-        found = dedupe(found + _search_windows(image, missed, size, self.roi))
+        found = dedupe(found + _search_windows(image, missed, size, roi=self.roi))
         return tracker.match(found)
 
     def _match(self, image: np.ndarray) -> dict[str, Detection | None] | None:
@@ -163,7 +166,7 @@ def _probe_other_kinds(image: np.ndarray, config: TrackConfig) -> str | None:
 
 
 def _check_outcome(
-    path: str, config: TrackConfig, result: TrackResult, first: np.ndarray | None
+    path: str, config: TrackConfig, result: TrackResult, *, first: np.ndarray | None
 ) -> None:
     """Raise for unusable results (wrong kind, no markers); warn when some frames are gaps."""
     fraction = result.fraction_tracked if result.time.size else 0.0
@@ -228,13 +231,13 @@ def track_video(
         positions.append(pos)
         if progress is not None:
             progress(frame.index + 1, info.frame_count)
-    result = _assemble(str(path), info.fps, rows, positions, step.names)
-    _check_outcome(str(path), config, result, first)
+    result = _assemble(str(path), info.fps, rows, positions=positions, names=step.names)
+    _check_outcome(str(path), config, result, first=first)
     return result
 
 
 def _assemble(
-    path: str, fps: float, rows: list[tuple], positions: list[np.ndarray], names: tuple[str, ...]
+    path: str, fps: float, rows: list[tuple], *, positions: list[np.ndarray], names: tuple[str, ...]
 ) -> TrackResult:
     """Per-frame rows -> TrackResult, with dropped frames counted from the time stamps."""
     table = np.array(rows, dtype=np.float64).reshape(-1, 6)

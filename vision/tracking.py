@@ -46,7 +46,7 @@ AREA_GAIN = 0.1
 REACQUIRE_SIZES = 4.0
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Track:
     """State of one marker identity."""
 
@@ -137,7 +137,12 @@ class ShapeTracker:
         chosen = {"circle": best[CIRCLE], "cross": best[CROSS], "square_0": left, "square_1": right}
         self.tracks = {
             name: Track(
-                name, kind, chosen[name].x, chosen[name].y, chosen[name].area, chosen[name].size
+                name=name,
+                kind=kind,
+                x=chosen[name].x,
+                y=chosen[name].y,
+                area=chosen[name].area,
+                size=chosen[name].size,
             )
             for name, kind in SHAPE_LAYOUT
         }

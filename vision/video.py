@@ -34,7 +34,7 @@ DUPLICATE_MEMORY = 31
 PREFETCH = 4
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class VideoInfo:
     """What the container says about a video."""
 
@@ -45,7 +45,7 @@ class VideoInfo:
     frame_count: int | None  # None when the container does not say
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Frame:
     """One decoded frame with its time stamp and timing flags."""
 
@@ -180,7 +180,7 @@ def iter_frames(path: str | Path) -> Iterator[Frame]:
             )
             if np.isfinite(difference) and not duplicate:
                 recent.append(difference)
-            yield Frame(index, stamp, image, bool(duplicate))
+            yield Frame(index=index, time=stamp, image=image, duplicate=bool(duplicate))
             previous, previous_time = image, max(stamp, previous_time)
             index += 1
     finally:
@@ -195,7 +195,7 @@ class VideoWriter:
     Use as a context manager; frames must all have the size given here.
     """
 
-    def __init__(self, path: str | Path, fps: float, size: tuple[int, int], codec: str = "mp4v"):
+    def __init__(self, path: str | Path, fps: float, size: tuple[int, int], *, codec: str = "mp4v"):
         self.path = Path(path)
         self._writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*codec), fps, size)
         if not self._writer.isOpened():

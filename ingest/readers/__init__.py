@@ -25,17 +25,30 @@ from ingest.sensor_schema import DATETIME
 def _csv(path: Path, s: Sensor, columns: Sequence[str]) -> RawFile:
     clock = s.time.column if s.time is not None and s.time.unit == DATETIME else None
     table = read_table_columns(
-        path, [c for c in columns if c != clock], delimiter=s.delimiter or ",",
-        decimal=s.decimal, header_rows=s.header_rows, units_row=s.units_row,
-        encoding=s.encoding, na_values=s.na_values, comment=s.comment,
+        path,
+        [c for c in columns if c != clock],
+        delimiter=s.delimiter or ",",
+        decimal=s.decimal,
+        header_rows=s.header_rows,
+        units_row=s.units_row,
+        encoding=s.encoding,
+        na_values=s.na_values,
+        comment=s.comment,
         text_columns=[clock] if clock else (),
-    )  # fmt: skip
+    )
     if clock is None:
         return from_table(table)
-    seconds, start = parse_clock(table.text[clock], table.lines, str(path), clock, s.time.format)
+    seconds, start = parse_clock(
+        table.text[clock], table.lines, str(path), column=clock, fmt=s.time.format
+    )
     raw = from_table(table, start=start)
-    return RawFile(raw.path, {**raw.columns, clock: seconds}, raw.lines, raw.units,
-                   start=start)  # fmt: skip
+    return RawFile(
+        path=raw.path,
+        columns={**raw.columns, clock: seconds},
+        lines=raw.lines,
+        units=raw.units,
+        start=start,
+    )
 
 
 READERS: dict[str, Callable[[Path, Sensor, Sequence[str]], RawFile]] = {
@@ -45,13 +58,13 @@ READERS: dict[str, Callable[[Path, Sensor, Sequence[str]], RawFile]] = {
     "mts": lambda p, s, c: read_mts(p, c, encoding=s.encoding, na_values=s.na_values),
     "lvm": lambda p, s, c: read_lvm(
         p, c, encoding=s.encoding, delimiter=s.delimiter or "\t", decimal=s.decimal
-    ),  # fmt: skip
+    ),
     "fluke": lambda p, s, c: read_fluke(
         p, c, encoding=s.encoding if "encoding" in s.model_fields_set else "iso-8859-1"
     ),
     "xlsx": lambda p, s, c: read_xlsx(
         p, c, sheet=s.sheet if s.sheet is not None else 0, header_rows=s.header_rows
-    ),  # fmt: skip
+    ),
     "tdms": lambda p, s, c: read_tdms(p, c),
     "mcap": lambda p, s, c: read_mcap(p, c),
 }

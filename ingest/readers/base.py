@@ -27,7 +27,7 @@ def frozen(values: object, dtype: type = np.float64) -> np.ndarray:
     return array
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class RawFile:
     """The series read from one file, keyed by their locator (column name, topic field, ...).
 
@@ -76,11 +76,18 @@ class RawFile:
 def from_table(table: Table, start: dt.datetime | dt.time | None = None, **extra) -> RawFile:
     """Wrap a `ingest.csv_file.Table` as a RawFile (units rows stripped of brackets)."""
     units = {name: text.strip().strip("()[]").strip() for name, text in table.units.items()}
-    return RawFile(table.path, dict(table.columns), table.lines, units, start=start, **extra)
+    return RawFile(
+        path=table.path,
+        columns=dict(table.columns),
+        lines=table.lines,
+        units=units,
+        start=start,
+        **extra,
+    )
 
 
 def parse_clock(
-    text: np.ndarray, lines: np.ndarray, path: str, column: str, fmt: str
+    text: np.ndarray, lines: np.ndarray, path: str, *, column: str, fmt: str
 ) -> tuple[np.ndarray, dt.datetime]:
     """Clock-time cells -> seconds since the first row, and the first row's clock time.
 
@@ -93,8 +100,12 @@ def parse_clock(
     bad = stamps.isna().to_numpy()
     if np.any(bad):
         i = int(np.argmax(bad))
-        raise DataFormatError(path, f"expected a clock time in format '{fmt}', found '{text[i]}'",
-                              line=int(lines[i]), field=column)  # fmt: skip
+        raise DataFormatError(
+            path,
+            f"expected a clock time in format '{fmt}', found '{text[i]}'",
+            line=int(lines[i]),
+            field=column,
+        )
     clock = stamps.to_numpy(dtype="datetime64[ns]")
     seconds = frozen((clock - clock[0]) / np.timedelta64(1, "s"))
     return seconds, pd.Timestamp(clock[0]).to_pydatetime()

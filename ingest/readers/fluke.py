@@ -47,8 +47,9 @@ def parse_fluke(text: str, path: str, columns: Sequence[str] = (VALUE_COLUMN,)) 
     table = parse_table_columns(
         "\n".join(lines[:end]), path, wanted, header_rows=names_at, text_columns=[TIME_COLUMN]
     )
-    seconds, start = parse_clock(table.text[TIME_COLUMN], table.lines, path, TIME_COLUMN,
-                                 CLOCK_FORMAT)  # fmt: skip
+    seconds, start = parse_clock(
+        table.text[TIME_COLUMN], table.lines, path, column=TIME_COLUMN, fmt=CLOCK_FORMAT
+    )
     columns_out = {**table.columns, TIME_COLUMN: seconds}
     header = lines[names_at].split(",")
     units = {TIME_COLUMN: "s"}
@@ -57,5 +58,11 @@ def parse_fluke(text: str, path: str, columns: Sequence[str] = (VALUE_COLUMN,)) 
         position = header.index(name)
         if position + 1 < len(header) and not header[position + 1].strip():
             units[name] = first_row[position + 1].strip()  # the unnamed unit column after it
-    return RawFile(path, columns_out, table.lines, units, start=start,
-                   meta={"instrument": lines[0].strip()})  # fmt: skip
+    return RawFile(
+        path=path,
+        columns=columns_out,
+        lines=table.lines,
+        units=units,
+        start=start,
+        meta={"instrument": lines[0].strip()},
+    )

@@ -54,19 +54,33 @@ def parse_graphtec(text: str, path: str, columns: Sequence[str]) -> RawFile:
     wanted = [c for c in columns if c not in (TIME_COLUMN, MS_COLUMN)]
     # Every cell is kept as text: logger tokens are mapped below, with their line numbers.
     table = parse_table_columns(
-        text, path, [], header_rows=names_at, units_row=True,
+        text,
+        path,
+        [],
+        header_rows=names_at,
+        units_row=True,
         text_columns=[TIME_COLUMN, MS_COLUMN, *wanted],
-    )  # fmt: skip
-    clock = _clock(table.text[TIME_COLUMN], table.text[MS_COLUMN], table.lines, path)
+    )
+    clock = _clock(table.text[TIME_COLUMN], table.text[MS_COLUMN], table.lines, path=path)
     values, flags, units = {}, {}, {}
     for column in wanted:
-        values[column], flags[column] = _numbers(table.text[column], table.lines, path, column)
+        values[column], flags[column] = _numbers(
+            table.text[column], table.lines, path, column=column
+        )
         units[column] = table.units[column].strip('"')
     values[TIME_COLUMN] = frozen((clock - clock[0]) / np.timedelta64(1, "s"))
     units[TIME_COLUMN] = "s"
     start = pd.Timestamp(clock[0]).to_pydatetime()
     meta = {"names_line": names_at + 1, "marker": lines[names_at - 1].strip() if names_at else ""}
-    return RawFile(path, values, table.lines, units, flags, start=start, meta=meta)
+    return RawFile(
+        path=path,
+        columns=values,
+        lines=table.lines,
+        units=units,
+        flags=flags,
+        start=start,
+        meta=meta,
+    )
 
 
 def _names_row(lines: list[str], path: str) -> int:
@@ -82,7 +96,7 @@ def _names_row(lines: list[str], path: str) -> int:
     )
 
 
-def _clock(time: np.ndarray, ms: np.ndarray, lines: np.ndarray, path: str) -> np.ndarray:
+def _clock(time: np.ndarray, ms: np.ndarray, lines: np.ndarray, *, path: str) -> np.ndarray:
     """Absolute sample times: the clock column plus the ``ms`` column."""
     stamps = pd.to_datetime(pd.Series(time), format=CLOCK_FORMAT, errors="coerce")
     millis = pd.to_numeric(pd.Series(ms), errors="coerce")
@@ -100,7 +114,7 @@ def _clock(time: np.ndarray, ms: np.ndarray, lines: np.ndarray, path: str) -> np
 
 
 def _numbers(
-    tokens: np.ndarray, lines: np.ndarray, path: str, column: str
+    tokens: np.ndarray, lines: np.ndarray, path: str, *, column: str
 ) -> tuple[np.ndarray, np.ndarray]:
     """Numbers of one channel column; logger tokens become NaN and are flagged."""
     text = np.char.strip(np.asarray(tokens, dtype=str))

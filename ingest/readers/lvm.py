@@ -22,9 +22,13 @@ SEPARATORS = {"Tab": "\t", "Comma": ",", "Semicolon": ";", "Space": " "}
 
 
 def read_lvm(
-    path: str | Path, columns: Sequence[str], *, encoding: str = "utf-8",
-    delimiter: str = "\t", decimal: str = ".",
-) -> RawFile:  # fmt: skip
+    path: str | Path,
+    columns: Sequence[str],
+    *,
+    encoding: str = "utf-8",
+    delimiter: str = "\t",
+    decimal: str = ".",
+) -> RawFile:
     """Read the named columns of an LVM file.
 
     Parameters
@@ -37,8 +41,9 @@ def read_lvm(
     DataFormatError
         Naming the file and line: header without end marker, missing column, bad number.
     """
-    return parse_lvm(read_text(path, encoding), str(path), columns, delimiter=delimiter,
-                     decimal=decimal)  # fmt: skip
+    return parse_lvm(
+        read_text(path, encoding), str(path), columns, delimiter=delimiter, decimal=decimal
+    )
 
 
 def parse_lvm(
@@ -47,7 +52,7 @@ def parse_lvm(
     """Parse the text of an LVM file; see `read_lvm`."""
     lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
     if not lines[0].startswith(MAGIC):
-        return _data_only(text, lines, path, columns, delimiter, decimal)
+        return _data_only(text, lines, path, columns=columns, delimiter=delimiter, decimal=decimal)
     header = _key_values(lines, path)
     separator = SEPARATORS.get(str(header.get("Separator", "Tab")), "\t")
     mark = str(header.get("Decimal_Separator", "."))
@@ -56,9 +61,14 @@ def parse_lvm(
     while names_at < len(lines) and not lines[names_at].strip():
         names_at += 1
     table = parse_table_columns(
-        text, path, columns, delimiter=separator, decimal=mark, header_rows=names_at,
+        text,
+        path,
+        columns,
+        delimiter=separator,
+        decimal=mark,
+        header_rows=names_at,
         na_values=("NaN",),
-    )  # fmt: skip
+    )
     labels = _channel_units(lines[ends[0] + 1 : ends[-1]], lines[names_at], separator)
     meta = {k: v for k, v in header.items() if k != "Separator"}
     # LabVIEW writes its default Y_Unit_Label "Volts" even for a temperature channel, so the
@@ -68,7 +78,7 @@ def parse_lvm(
 
 
 def _data_only(
-    text: str, lines: list[str], path: str, columns: Sequence[str], delimiter: str, decimal: str
+    text: str, lines: list[str], path: str, *, columns: Sequence[str], delimiter: str, decimal: str
 ) -> RawFile:
     first = next((line for line in lines if line.strip()), "")
     count = len(first.rstrip(delimiter).split(delimiter))
@@ -80,8 +90,9 @@ def _data_only(
             raise DataFormatError(
                 path, f"expected a column position 1..{count} (file has no header)", field=column
             )
-    table = parse_table_columns(text, path, columns, delimiter=delimiter, decimal=decimal,
-                                names=names, na_values=("NaN",))  # fmt: skip
+    table = parse_table_columns(
+        text, path, columns, delimiter=delimiter, decimal=decimal, names=names, na_values=("NaN",)
+    )
     return from_table(table)
 
 

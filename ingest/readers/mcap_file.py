@@ -87,18 +87,19 @@ def read_mcap(path: str | Path, columns: Sequence[str]) -> RawFile:
             _check_topics(reader, wanted, path_text)
             for _, channel, message, decoded in reader.iter_decoded_messages(topics=list(wanted)):
                 for locator, field in wanted[channel.topic]:
-                    samples[locator].append(_number(decoded, field, path_text, locator))
+                    samples[locator].append(_number(decoded, field, path_text, locator=locator))
                     stamps[locator].append(message.log_time)
     except DataFormatError:
         raise
     except DecoderNotFoundError as error:
         raise DataFormatError(
-            path_text, f"cannot decode: {str(error).split(', schema')[0]}; expected one of: "
+            path_text,
+            f"cannot decode: {str(error).split(', schema')[0]}; expected one of: "
             f"{', '.join(SUPPORTED_ENCODINGS)}",
-        ) from None  # fmt: skip
+        ) from None
     except (McapError, struct.error, EOFError, ValueError) as error:
         raise DataFormatError(path_text, f"not a readable MCAP file: {error}") from None
-    return _raw(path_text, columns, stamps, samples)
+    return _raw(path_text, columns, stamps, samples=samples)
 
 
 def _check_topics(reader: Any, wanted: dict, path: str) -> None:
@@ -114,12 +115,14 @@ def _check_topics(reader: Any, wanted: dict, path: str) -> None:
         encoding = topics[topic].message_encoding
         if encoding not in SUPPORTED_ENCODINGS:
             raise DataFormatError(
-                path, f"topic '{topic}' has message encoding '{encoding}'; expected one of: "
-                f"{', '.join(SUPPORTED_ENCODINGS)}", field=fields[0][0],
-            )  # fmt: skip
+                path,
+                f"topic '{topic}' has message encoding '{encoding}'; expected one of: "
+                f"{', '.join(SUPPORTED_ENCODINGS)}",
+                field=fields[0][0],
+            )
 
 
-def _number(decoded: Any, field: str, path: str, locator: str) -> float:
+def _number(decoded: Any, field: str, path: str, *, locator: str) -> float:
     try:
         value = field_value(decoded, field)
     except (AttributeError, KeyError, IndexError, TypeError):
@@ -133,7 +136,7 @@ def _number(decoded: Any, field: str, path: str, locator: str) -> float:
     )
 
 
-def _raw(path: str, columns: Sequence[str], stamps: dict, samples: dict) -> RawFile:
+def _raw(path: str, columns: Sequence[str], stamps: dict, *, samples: dict) -> RawFile:
     empty = [c for c in columns if not stamps[c]]
     if empty:
         raise DataFormatError(path, "topic has no messages", field=empty[0])
@@ -144,4 +147,12 @@ def _raw(path: str, columns: Sequence[str], stamps: dict, samples: dict) -> RawF
     start = dt.datetime.fromtimestamp(t0 // 1_000_000_000, tz=dt.UTC).replace(
         microsecond=(t0 % 1_000_000_000) // 1000
     )
-    return RawFile(path, values, None, {}, times=times, start=start, meta={"t0_ns": t0})
+    return RawFile(
+        path=path,
+        columns=values,
+        lines=None,
+        units={},
+        times=times,
+        start=start,
+        meta={"t0_ns": t0},
+    )

@@ -25,9 +25,12 @@ _UNIT = re.compile(r"\(([^()]*)\)\s*$")
 
 
 def read_mts(
-    path: str | Path, columns: Sequence[str], *, encoding: str = "utf-8",
+    path: str | Path,
+    columns: Sequence[str],
+    *,
+    encoding: str = "utf-8",
     na_values: Sequence[str] = (),
-) -> RawFile:  # fmt: skip
+) -> RawFile:
     """Read the named columns (full header text, e.g. ``"Load (N)"``) of an MTS export.
 
     Raises
@@ -45,9 +48,12 @@ def parse_mts(
     lines = [_unwrap(line) for line in text.replace("\r\n", "\n").replace("\r", "\n").split("\n")]
     names_at = _names_row(lines, columns, path)
     table = parse_table_columns(
-        "\n".join(lines), path, columns, header_rows=names_at,
+        "\n".join(lines),
+        path,
+        columns,
+        header_rows=names_at,
         na_values=(*MISSING_TOKENS, *na_values),
-    )  # fmt: skip
+    )
     start = None
     for line in lines[:names_at]:
         match = _START.search(line)
@@ -55,7 +61,9 @@ def parse_mts(
             start = dt.time(*(int(g) for g in match.groups()))
     raw = from_table(table, start=start, meta={"header": [ln for ln in lines[:names_at] if ln]})
     units = {name: m.group(1) for name in columns if (m := _UNIT.search(name))}
-    return RawFile(raw.path, raw.columns, raw.lines, units, start=start, meta=raw.meta)
+    return RawFile(
+        path=raw.path, columns=raw.columns, lines=raw.lines, units=units, start=start, meta=raw.meta
+    )
 
 
 def _unwrap(line: str) -> str:

@@ -64,7 +64,9 @@ def read_tdms(path: str | Path, columns: Sequence[str]) -> RawFile:
         raise DataFormatError(path_text, f"channels start at different times: {sorted(starts)}")
     start = starts.pop().astype(dt.datetime) if starts else None
     meta = {k: str(v) for k, v in tdms.properties.items()}
-    return RawFile(path_text, values, None, units, times=times, start=start, meta=meta)
+    return RawFile(
+        path=path_text, columns=values, lines=None, units=units, times=times, start=start, meta=meta
+    )
 
 
 def _channel(tdms: TdmsFile, column: str, path: str):
@@ -77,7 +79,8 @@ def _channel(tdms: TdmsFile, column: str, path: str):
     names = [c.name for c in groups[group_name].channels()]
     if channel_name not in names:
         raise DataFormatError(
-            path, f"group '{group_name}' has no such channel; channels: {', '.join(names)}",
+            path,
+            f"group '{group_name}' has no such channel; channels: {', '.join(names)}",
             field=column,
-        )  # fmt: skip
+        )
     return groups[group_name][channel_name]

@@ -64,23 +64,31 @@ def read_xlsx(
     excel_rows = body.index.to_numpy(dtype=np.int64) + 1
     values, units = {}, {}
     for column in columns:
-        position = _position(column, names, path_text, sheet, header_rows + 1)
+        position = _position(column, names, path_text, sheet=sheet, row=header_rows + 1)
         cells = body.iloc[:, position]
         numbers = pd.to_numeric(cells, errors="coerce").to_numpy(dtype=np.float64)
         bad = np.isnan(numbers) & ~cells.isna().to_numpy()
         if np.any(bad):
             i = int(np.argmax(bad))
             raise DataFormatError(
-                path_text, f"sheet '{sheet}': expected a number, found '{cells.iloc[i]}'",
-                line=int(excel_rows[i]), field=column,
-            )  # fmt: skip
+                path_text,
+                f"sheet '{sheet}': expected a number, found '{cells.iloc[i]}'",
+                line=int(excel_rows[i]),
+                field=column,
+            )
         values[column] = frozen(numbers)
         if match := _UNIT.search(names[position]):
             units[column] = match.group(1)
-    return RawFile(path_text, values, frozen(excel_rows, np.int64), units, meta={"sheet": sheet})
+    return RawFile(
+        path=path_text,
+        columns=values,
+        lines=frozen(excel_rows, np.int64),
+        units=units,
+        meta={"sheet": sheet},
+    )
 
 
-def _position(column: str, names: list[str], path: str, sheet: object, row: int) -> int:
+def _position(column: str, names: list[str], path: str, *, sheet: object, row: int) -> int:
     if column in names:
         return names.index(column)
     if _LETTERS.fullmatch(column):
@@ -91,9 +99,11 @@ def _position(column: str, names: list[str], path: str, sheet: object, row: int)
             return index - 1
     present = ", ".join(f"'{n}'" for n in names if n)
     raise DataFormatError(
-        path, f"sheet '{sheet}': column not found in row {row}; expected a header "
-        f"({present}) or a column letter", field=column,
-    )  # fmt: skip
+        path,
+        f"sheet '{sheet}': column not found in row {row}; expected a header "
+        f"({present}) or a column letter",
+        field=column,
+    )
 
 
 def _safe_sheets(path: str | Path) -> list[str]:

@@ -57,7 +57,7 @@ def hysteretic_path(u: np.ndarray, z0: float, A: float, beta: float) -> np.ndarr
     return z
 
 
-def muscle_force(u: np.ndarray, A0: float, A: float, beta: float, z0: float = 0.0) -> np.ndarray:
+def muscle_force(u: np.ndarray, A0: float, A: float, *, beta: float, z0: float = 0.0) -> np.ndarray:
     """Force w = A0 u + z [N] along the displacement history ``u`` [m] (eq 12).
 
     Parameters
@@ -73,13 +73,13 @@ def muscle_force(u: np.ndarray, A0: float, A: float, beta: float, z0: float = 0.
     return A0 * u + hysteretic_path(u, float(z0), A, beta)
 
 
-def first_loading_force(u: np.ndarray, A0: float, A: float, beta: float) -> np.ndarray:
+def first_loading_force(u: np.ndarray, A0: float, A: float, *, beta: float) -> np.ndarray:
     """Virgin loading from u = 0, z = 0 to u >= 0 [m]: w = A0 u + (A/beta)(1 - exp(-beta u))."""
     u = np.asarray(u, dtype=np.float64)
     return A0 * u - (A / beta) * np.expm1(-beta * u)
 
 
-def calibrate_A(force: float, u: float, A0: float, beta: float) -> float:
+def calibrate_A(force: float, u: float, A0: float, *, beta: float) -> float:
     """A [N/m] such that virgin loading to ``u`` [m] gives ``force`` [N] (SEED_NOTES B 2.2, CAL)."""
     A = -beta * (force - A0 * u) / math.expm1(-beta * u)
     if not A > 0.0:
@@ -100,6 +100,6 @@ def loop_area(delta: float, A: float, beta: float) -> float:
     return 2.0 * A / beta * delta + 2.0 * (tip + A / beta) * math.expm1(-beta * delta) / beta
 
 
-def tangent_stiffness(z: float, direction: float, A0: float, A: float, beta: float) -> float:
+def tangent_stiffness(z: float, direction: float, A0: float, *, A: float, beta: float) -> float:
     """dw/du [N/m] at state ``z`` when u moves in ``direction`` (+1 or -1): A0 + A - s beta z."""
     return A0 + A - math.copysign(1.0, direction) * beta * z

@@ -110,7 +110,7 @@ def _path(T, R0, kH, betaH, kC, betaC, out):
         out[i] = R
 
 
-def check_exponential_law(kH: float, betaH: float, kC: float, betaC: float) -> None:
+def check_exponential_law(*, kH: float, betaH: float, kC: float, betaC: float) -> None:
     """Raise ParameterError unless k_H, k_C > 0 (seed 003: 'in any physical SMA') and all finite."""
     for name, value in (("k_H", kH), ("beta_H", betaH), ("k_C", kC), ("beta_C", betaC)):
         if not math.isfinite(value):
@@ -121,14 +121,14 @@ def check_exponential_law(kH: float, betaH: float, kC: float, betaC: float) -> N
 
 
 def fraction_path(
-    temperature: np.ndarray, R0: float, kH: float, betaH: float, kC: float, betaC: float
+    temperature: np.ndarray, R0: float, *, kH: float, betaH: float, kC: float, betaC: float
 ) -> np.ndarray:
     """R_m [1] along a temperature history [degC], starting at R0 on a cooling branch.
 
     The start (T_0, R0) is the first branch origin: a wire that rests at ambient after cooling.
     The history is taken as monotone between consecutive samples.
     """
-    check_exponential_law(kH, betaH, kC, betaC)
+    check_exponential_law(kH=kH, betaH=betaH, kC=kC, betaC=betaC)
     if not 0.0 <= R0 <= 1.0:
         raise ParameterError(f"initial martensite fraction: expected 0..1, found {R0!r}")
     T = np.ascontiguousarray(temperature, dtype=np.float64)

@@ -66,27 +66,85 @@ DEFAULT_MAX_STEP = 0.01  # s; held duties are exact at any step, ramps converge 
 STRAIGHT_FRACTION = 0.98  # R_m1 at which the rod counts as straight (SEED_NOTES A 2.3)
 
 _DECLARED = [
-    ParamRow("E_rod", "Pa", 1e3, 1e11, "Young's modulus of the rod"),
-    ParamRow("R_r", "m", 1e-4, 0.1, "rod radius"),
+    ParamRow(
+        name="E_rod", unit="Pa", lower=1e3, upper=1e11, description="Young's modulus of the rod"
+    ),
+    ParamRow(name="R_r", unit="m", lower=1e-4, upper=0.1, description="rod radius"),
     shared("Ea", "Young's modulus of the wire, austenite"),
     shared("Em", "Young's modulus of the wire, martensite"),
-    ParamRow("d_1", "m", 0.0, 0.05, "offset of the restoring wire w2 from the rod axis"),
-    ParamRow("r_s", "m", 1e-5, 5e-3, "wire radius"),
-    ParamRow("k_r", "1/m", 0.1, 1e4, "recoverable curvature of the actuating wire, k'_max"),
-    ParamRow("L", "m", 1e-3, 1.0, "actuator (rod and wire) length"),
-    ParamRow("k_H", "1/degC", 1e-3, 100.0, "exponential-law constant, heating (eq 1)"),
-    ParamRow("beta_H", "degC", -50.0, 250.0, "exponential-law mid temperature, heating (eq 1)"),
-    ParamRow("k_C", "1/degC", 1e-3, 100.0, "exponential-law constant, cooling (eq 1)"),
-    ParamRow("beta_C", "degC", -50.0, 250.0, "exponential-law mid temperature, cooling (eq 1)"),
-    shared("rho", "wire density", 1000.0, 20000.0),
-    shared("c_p", "wire specific heat", 50.0, 5000.0),
-    ParamRow("rho_e", "ohm*m", 1e-8, 1e-5, "wire electrical resistivity"),
-    ParamRow("I_max", "A", 1e-3, 100.0, "current at duty 1"),
+    ParamRow(
+        name="d_1",
+        unit="m",
+        lower=0.0,
+        upper=0.05,
+        description="offset of the restoring wire w2 from the rod axis",
+    ),
+    ParamRow(name="r_s", unit="m", lower=1e-5, upper=5e-3, description="wire radius"),
+    ParamRow(
+        name="k_r",
+        unit="1/m",
+        lower=0.1,
+        upper=1e4,
+        description="recoverable curvature of the actuating wire, k'_max",
+    ),
+    ParamRow(
+        name="L", unit="m", lower=1e-3, upper=1.0, description="actuator (rod and wire) length"
+    ),
+    ParamRow(
+        name="k_H",
+        unit="1/degC",
+        lower=1e-3,
+        upper=100.0,
+        description="exponential-law constant, heating (eq 1)",
+    ),
+    ParamRow(
+        name="beta_H",
+        unit="degC",
+        lower=-50.0,
+        upper=250.0,
+        description="exponential-law mid temperature, heating (eq 1)",
+    ),
+    ParamRow(
+        name="k_C",
+        unit="1/degC",
+        lower=1e-3,
+        upper=100.0,
+        description="exponential-law constant, cooling (eq 1)",
+    ),
+    ParamRow(
+        name="beta_C",
+        unit="degC",
+        lower=-50.0,
+        upper=250.0,
+        description="exponential-law mid temperature, cooling (eq 1)",
+    ),
+    shared("rho", "wire density", 1000.0, upper=20000.0),
+    shared("c_p", "wire specific heat", 50.0, upper=5000.0),
+    ParamRow(
+        name="rho_e",
+        unit="ohm*m",
+        lower=1e-8,
+        upper=1e-5,
+        description="wire electrical resistivity",
+    ),
+    ParamRow(name="I_max", unit="A", lower=1e-3, upper=100.0, description="current at duty 1"),
     shared("h", "effective heat transfer coefficient, wire -> rod -> air"),
 ]
 _CONTROLLER = [
-    ParamRow("Kp", "m", 1e-6, 10.0, "P+ gain: duty per 1/m of curvature error"),
-    ParamRow("Ts", "s", 1e-5, 10.0, "P+ sampling period (zero-order hold)"),
+    ParamRow(
+        name="Kp",
+        unit="m",
+        lower=1e-6,
+        upper=10.0,
+        description="P+ gain: duty per 1/m of curvature error",
+    ),
+    ParamRow(
+        name="Ts",
+        unit="s",
+        lower=1e-5,
+        upper=10.0,
+        description="P+ sampling period (zero-order hold)",
+    ),
 ]
 
 PARAMETERS = parameter_specs(_DECLARED, SEED_003)
@@ -106,7 +164,7 @@ OUTPUTS: tuple[OutputSpec, ...] = (
 (AMB, RISE, TAU, KH, BH, KC, BC, KR, KMAX2, ALPHA, D1, KP) = range(12)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class EsmaaSetup:
     """Ambient temperature [degC], the wire modulus used in alpha, and the P+ reference."""
 
@@ -131,7 +189,7 @@ def _parse_setup(geometry: Mapping[str, Any], ambient_c: float, closed: bool) ->
             f"geometry.wire_modulus: expected martensite or austenite, found {modulus!r}"
         )
     if not closed:
-        return EsmaaSetup(float(ambient_c), modulus)
+        return EsmaaSetup(ambient_c=float(ambient_c), wire_modulus=modulus)
     steps = np.asarray(geometry.get("curvature_reference", []), dtype=float)
     if steps.ndim != 2 or steps.shape[1] != 2 or steps.shape[0] == 0:
         raise SetupError(
@@ -139,22 +197,38 @@ def _parse_setup(geometry: Mapping[str, Any], ambient_c: float, closed: bool) ->
         )
     if not np.all(np.isfinite(steps)) or np.any(np.diff(steps[:, 0]) <= 0):
         raise SetupError("geometry.curvature_reference: times must be finite and increasing")
-    return EsmaaSetup(float(ambient_c), modulus, steps[:, 0].copy(), steps[:, 1].copy())
+    return EsmaaSetup(
+        ambient_c=float(ambient_c),
+        wire_modulus=modulus,
+        reference_time=steps[:, 0].copy(),
+        reference_value=steps[:, 1].copy(),
+    )
 
 
 def plant_constants(params: ParameterSet, setup: EsmaaSetup) -> np.ndarray:
     """The constants array of the compiled kernel (positions AMB ... KP) from ``params``."""
     p = params
-    check_exponential_law(p["k_H"], p["beta_H"], p["k_C"], p["beta_C"])
+    check_exponential_law(kH=p["k_H"], betaH=p["beta_H"], kC=p["k_C"], betaC=p["beta_C"])
     e_wire = p["Em"] if setup.wire_modulus == "martensite" else p["Ea"]
-    alpha = stiffness_ratio(p["E_rod"], p["R_r"], e_wire, p["r_s"])
+    alpha = stiffness_ratio(p["E_rod"], p["R_r"], e_wire, wire_radius=p["r_s"])
     k_max2 = restoring_wire_curvature(max_curvature(p["k_r"], alpha), alpha, p["d_1"])
     gain = p["Kp"] if "Kp" in tuple(p) else 0.0  # ParameterSet.__contains__ raises
     return np.array(
-        [setup.ambient_c, full_duty_rise(p["I_max"], p["rho_e"], p["h"], p["r_s"]),
-         wire_time_constant(p["rho"], p["c_p"], p["r_s"], p["h"]),
-         p["k_H"], p["beta_H"], p["k_C"], p["beta_C"], p["k_r"], k_max2, alpha, p["d_1"], gain]
-    )  # fmt: skip
+        [
+            setup.ambient_c,
+            full_duty_rise(p["I_max"], p["rho_e"], p["h"], radius=p["r_s"]),
+            wire_time_constant(p["rho"], p["c_p"], p["r_s"], h=p["h"]),
+            p["k_H"],
+            p["beta_H"],
+            p["k_C"],
+            p["beta_C"],
+            p["k_r"],
+            k_max2,
+            alpha,
+            p["d_1"],
+            gain,
+        ]
+    )
 
 
 @njit(cache=True)
@@ -184,16 +258,26 @@ def _integrate(time, duty1, duty2, closed, sampled, reference, c, out):
         T1, T2 = T1n, T2n
         k = rod_curvature(R1, R2, c[KR], c[KMAX2], c[ALPHA], c[D1])
         out[0, i + 1], out[1, i + 1], out[2, i + 1], out[3, i + 1], out[4, i + 1] = (
-            k, T1, T2, R1, R2,
-        )  # fmt: skip
+            k,
+            T1,
+            T2,
+            R1,
+            R2,
+        )
     if closed and sampled[n - 1]:  # the last node is a sample instant: its own duty
         d1 = hold_duty(c[KP] * (reference[n - 1] - k))
     out[5, n - 1], out[6, n - 1] = d1, d2
 
 
-def _simulation(name: str, grid, index, out, info) -> Simulation:
+def _simulation(name: str, grid, index, *, out, info) -> Simulation:
     outputs = {spec.name: out[row][index] for row, spec in enumerate(OUTPUTS)}
-    return Simulation(name, grid[index], outputs, {o.name: o.unit for o in OUTPUTS}, info)
+    return Simulation(
+        device=name,
+        time=grid[index],
+        outputs=outputs,
+        units={o.name: o.unit for o in OUTPUTS},
+        info=info,
+    )
 
 
 def restoring_time(simulation: Simulation, switch_off: float) -> float:
@@ -237,6 +321,7 @@ class EsmaaBending:
         params: ParameterSet,
         inputs: Inputs,
         time: np.ndarray,
+        *,
         setup: EsmaaSetup,
         max_step: float = DEFAULT_MAX_STEP,
     ) -> Simulation:
@@ -249,9 +334,17 @@ class EsmaaBending:
         mid = 0.5 * (grid[:-1] + grid[1:])
         duties = [np.append(inputs[n].value_at(mid), 0.0) for n in ("duty_1", "duty_2")]
         out = np.empty((7, grid.size))
-        _integrate(grid, duties[0], duties[1], False, np.zeros(grid.size, np.bool_),
-                   np.zeros(grid.size), plant_constants(params, setup), out)  # fmt: skip
-        return _simulation(self.name, grid, index, out, {"steps": grid.size - 1})
+        _integrate(
+            grid,
+            duties[0],
+            duties[1],
+            False,
+            np.zeros(grid.size, np.bool_),
+            np.zeros(grid.size),
+            plant_constants(params, setup),
+            out,
+        )
+        return _simulation(self.name, grid, index, out=out, info={"steps": grid.size - 1})
 
     def seed_experiment(self) -> Experiment:
         """w1 at duty 0.141 (about 85 degC) for 20 s, then air cooling for 10 s."""
@@ -273,12 +366,21 @@ class EsmaaBending:
         on = np.flatnonzero(duty > 0.0)
         off = float(simulation.time[on[-1] + 1]) if on.size and on[-1] + 1 < duty.size else 0.0
         return (
-            Headline("maximum curvature", float(simulation["curvature"].max()), "1/m",
-                     PAPER_K_MAX, "seed 003 V.A (measured); SEED_NOTES A 2.3: 27.63 1/m"),
-            Headline("air restoring time (R_m1 back to 0.98)", restoring_time(simulation, off),
-                     "s", PAPER_AIR_RESTORING,
-                     "seed 003 Table 2; h is DERIVED from it (SEED_NOTES A 2.3), not a check"),
-        )  # fmt: skip
+            Headline(
+                name="maximum curvature",
+                value=float(simulation["curvature"].max()),
+                unit="1/m",
+                paper=PAPER_K_MAX,
+                source="seed 003 V.A (measured); SEED_NOTES A 2.3: 27.63 1/m",
+            ),
+            Headline(
+                name="air restoring time (R_m1 back to 0.98)",
+                value=restoring_time(simulation, off),
+                unit="s",
+                paper=PAPER_AIR_RESTORING,
+                source="seed 003 Table 2; h is DERIVED from it (SEED_NOTES A 2.3), not a check",
+            ),
+        )
 
 
 class EsmaaBendingPPlus:
@@ -303,6 +405,7 @@ class EsmaaBendingPPlus:
         params: ParameterSet,
         inputs: Inputs,
         time: np.ndarray,
+        *,
         setup: EsmaaSetup,
         max_step: float = DEFAULT_MAX_STEP,
     ) -> Simulation:
@@ -320,10 +423,18 @@ class EsmaaBendingPPlus:
         at = np.clip(np.searchsorted(setup.reference_time, grid, side="right") - 1, 0, None)
         reference = setup.reference_value[at]  # steps: hold from each break point on
         out = np.empty((7, grid.size))
-        _integrate(grid, np.zeros(grid.size), np.zeros(grid.size), True, sampled, reference,
-                   plant_constants(params, setup), out)  # fmt: skip
+        _integrate(
+            grid,
+            np.zeros(grid.size),
+            np.zeros(grid.size),
+            True,
+            sampled,
+            reference,
+            plant_constants(params, setup),
+            out,
+        )
         info = {"steps": grid.size - 1, "samples": int(sampled.sum()), "Kp": params["Kp"]}
-        return _simulation(self.name, grid, index, out, info)
+        return _simulation(self.name, grid, index, out=out, info=info)
 
     def seed_experiment(self) -> Experiment:
         """A 10 1/m curvature step at t = 0, held for 5 s."""
@@ -340,8 +451,25 @@ class EsmaaBendingPPlus:
         kp = float(simulation.info["Kp"])
         note = "SEED_NOTES A 2.3: e_ss = duty_ss / Kp, 2.2-2.3 1/m for k_ref 5-20 (assumed plant)"
         return (
-            Headline("final curvature", float(simulation["curvature"][-1]), "1/m", None, note),
-            Headline("final duty", float(simulation["duty_1"][-1]), "1", None, note),
-            Headline("steady-state error duty/Kp", float(simulation["duty_1"][-1]) / kp,
-                     "1/m", None, note),
-        )  # fmt: skip
+            Headline(
+                name="final curvature",
+                value=float(simulation["curvature"][-1]),
+                unit="1/m",
+                paper=None,
+                source=note,
+            ),
+            Headline(
+                name="final duty",
+                value=float(simulation["duty_1"][-1]),
+                unit="1",
+                paper=None,
+                source=note,
+            ),
+            Headline(
+                name="steady-state error duty/Kp",
+                value=float(simulation["duty_1"][-1]) / kp,
+                unit="1/m",
+                paper=None,
+                source=note,
+            ),
+        )

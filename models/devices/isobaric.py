@@ -89,15 +89,47 @@ START_MOVE_FRACTION = 0.05
 
 _DECLARED = [
     *shared_rows("As", "Af", "Ms", "Mf", "CA", "CM", "Ea", "Em"),
-    shared("eps_L", "maximum recoverable (transformation) strain (transformation_strain: constant)"),
-    ParamRow("H_sat", "1", 0.0, 0.1, "saturated transformation strain at high stress "
-             "(transformation_strain: saturating)"),
-    ParamRow("k_H", "1/Pa", 1e-9, 1e-6, "rate at which the transformation strain saturates "
-             "with stress (transformation_strain: saturating)"),
-    ParamRow("alpha", "1/degC", -1e-4, 1e-4, "thermal expansion coefficient"),
-    ParamRow("sigma_s_cr", "Pa", 0.0, 1e9, "detwinning start stress (Brinson kinetics only)"),
-    ParamRow("sigma_f_cr", "Pa", 0.0, 1e9, "detwinning finish stress (Brinson kinetics only)"),
-]  # fmt: skip
+    shared(
+        "eps_L", "maximum recoverable (transformation) strain (transformation_strain: constant)"
+    ),
+    ParamRow(
+        name="H_sat",
+        unit="1",
+        lower=0.0,
+        upper=0.1,
+        description="saturated transformation strain at high stress "
+        "(transformation_strain: saturating)",
+    ),
+    ParamRow(
+        name="k_H",
+        unit="1/Pa",
+        lower=1e-9,
+        upper=1e-6,
+        description="rate at which the transformation strain saturates "
+        "with stress (transformation_strain: saturating)",
+    ),
+    ParamRow(
+        name="alpha",
+        unit="1/degC",
+        lower=-1e-4,
+        upper=1e-4,
+        description="thermal expansion coefficient",
+    ),
+    ParamRow(
+        name="sigma_s_cr",
+        unit="Pa",
+        lower=0.0,
+        upper=1e9,
+        description="detwinning start stress (Brinson kinetics only)",
+    ),
+    ParamRow(
+        name="sigma_f_cr",
+        unit="Pa",
+        lower=0.0,
+        upper=1e9,
+        description="detwinning finish stress (Brinson kinetics only)",
+    ),
+]
 _DEFAULTS = {
     **FLEXINOL_WIRE,
     "H_sat": (FLEXINOL_WIRE["eps_L"][0], "ASSUMED equal to the default eps_L (Flexinol "
@@ -234,7 +266,9 @@ def heats_first(temperature: np.ndarray) -> bool:
     return bool(temperature[int(np.argmax(moved))] > temperature[0])
 
 
-def _choice(geometry: Mapping[str, Any], key: str, allowed: tuple[str, ...], default: str) -> str:
+def _choice(
+    geometry: Mapping[str, Any], key: str, allowed: tuple[str, ...], *, default: str
+) -> str:
     value = geometry.get(key, default)
     if value not in allowed:
         raise SetupError(f"geometry.{key}: expected one of {', '.join(allowed)}, found {value!r}")
@@ -264,13 +298,13 @@ class Isobaric:
         transformation_strain: constant | saturating, strain_zero: none | hottest}``."""
         only_keys(geometry, {"kinetics", "transformation_strain", "strain_zero"}, "geometry")
         return IsobaricSetup(
-            _choice(geometry, "kinetics", tuple(KINETICS), "liang_rogers"),
-            _choice(geometry, "transformation_strain", TRANSFORMATION_STRAINS, "constant"),
-            _choice(geometry, "strain_zero", STRAIN_ZEROS, "none"),
+            _choice(geometry, "kinetics", tuple(KINETICS), default="liang_rogers"),
+            _choice(geometry, "transformation_strain", TRANSFORMATION_STRAINS, default="constant"),
+            _choice(geometry, "strain_zero", STRAIN_ZEROS, default="none"),
         )
 
     def simulate(
-        self, params: ParameterSet, inputs: Inputs, time: np.ndarray, setup: IsobaricSetup
+        self, params: ParameterSet, inputs: Inputs, time: np.ndarray, *, setup: IsobaricSetup
     ) -> Simulation:
         """Strain and martensite fraction at ``time`` [s] along the imposed path."""
         check_inputs(self.name, self.inputs, inputs)
@@ -290,8 +324,9 @@ class Isobaric:
             index = positions[np.searchsorted(wanted, time)]
             hot = positions[np.searchsorted(wanted, t_hot)]
         temperature, stress = t_in.value_at(grid), s_in.value_at(grid)
-        c = np.array([params[n] for n in ("As", "Af", "Ms", "Mf", "CA", "CM",
-                                          "sigma_s_cr", "sigma_f_cr")])  # fmt: skip
+        c = np.array(
+            [params[n] for n in ("As", "Af", "Ms", "Mf", "CA", "CM", "sigma_s_cr", "sigma_f_cr")]
+        )
         xi, xi_s = KINETICS[setup.kinetics](temperature, stress, c, start)
         modulus = params["Ea"] + xi * (params["Em"] - params["Ea"])
         h = transformation_strain(params, stress, setup.transformation_strain)
@@ -300,11 +335,11 @@ class Isobaric:
         if hot is not None:
             strain = strain - strain[hot]
         return Simulation(
-            self.name,
-            grid[index],
-            {"strain": strain[index], "martensite_fraction": xi[index]},
-            {o.name: o.unit for o in OUTPUTS},
-            {
+            device=self.name,
+            time=grid[index],
+            outputs={"strain": strain[index], "martensite_fraction": xi[index]},
+            units={o.name: o.unit for o in OUTPUTS},
+            info={
                 "kinetics": setup.kinetics,
                 "points": grid.size,
                 "start": "martensite" if start == 1.0 else "austenite",
@@ -317,13 +352,13 @@ class Isobaric:
             description="isobaric thermal cycle, 20 -> 120 -> 20 degC at 1 K/s, 100 MPa",
             inputs={
                 "temperature": Protocol(
-                    "temperature",
-                    np.array([0.0, 100.0, 200.0]),
-                    np.array([20.0, 120.0, 20.0]),
-                    "linear",
+                    kind="temperature",
+                    time=np.array([0.0, 100.0, 200.0]),
+                    values=np.array([20.0, 120.0, 20.0]),
+                    interpolation="linear",
                 ),
                 "stress": Protocol.steps("stress", [[0.0, 100e6]]),
-            },  # fmt: skip
+            },
             geometry={"kinetics": "liang_rogers"},
             ambient_c=20.0,
             t_end=200.0,
@@ -333,13 +368,19 @@ class Isobaric:
         """Recovered strain and lowest martensite fraction of the cycle (no paper numbers)."""
         note = f"isobaric cycle with {simulation.info.get('kinetics', 'liang_rogers')} kinetics"
         return (
-            Headline("recovered strain", float(np.ptp(simulation["strain"])), "1", None, note),
             Headline(
-                "lowest martensite fraction",
-                float(np.min(simulation["martensite_fraction"])),
-                "1",
-                None,
-                note,
+                name="recovered strain",
+                value=float(np.ptp(simulation["strain"])),
+                unit="1",
+                paper=None,
+                source=note,
+            ),
+            Headline(
+                name="lowest martensite fraction",
+                value=float(np.min(simulation["martensite_fraction"])),
+                unit="1",
+                paper=None,
+                source=note,
             ),
         )
 

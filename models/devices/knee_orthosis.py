@@ -64,13 +64,43 @@ _SPRING_ROWS = [  # the SMA springs' material (models.elements.spring_small.Spri
     *shared_rows("c_p", "rho", "rho_eA", "rho_eM"),
 ]
 _MOTOR_ROWS = [
-    ParamRow("R_m", "ohm", 1e-3, 10.0, "motor phase resistance"),
-    ParamRow("L_m", "H", 1e-7, 1e-1, "motor phase inductance"),
-    ParamRow("K_b", "V*s/rad", 1e-3, 10.0, "back-EMF constant, referred to the gear output shaft"),
-    ParamRow("K_t", "N*m/A", 1e-3, 10.0, "torque constant, referred to the gear output shaft"),
-    ParamRow("J_m", "kg*m^2", 1e-8, 1e-2, "rotor inertia on the motor shaft"),
-    ParamRow("K_f", "N*m*s/rad", 0.0, 1.0, "viscous friction (eq 14), output shaft"),
-    ParamRow("tau_c", "N*m", 0.0, 10.0, "break-away friction torque (eq 14), output shaft"),
+    ParamRow(name="R_m", unit="ohm", lower=1e-3, upper=10.0, description="motor phase resistance"),
+    ParamRow(name="L_m", unit="H", lower=1e-7, upper=1e-1, description="motor phase inductance"),
+    ParamRow(
+        name="K_b",
+        unit="V*s/rad",
+        lower=1e-3,
+        upper=10.0,
+        description="back-EMF constant, referred to the gear output shaft",
+    ),
+    ParamRow(
+        name="K_t",
+        unit="N*m/A",
+        lower=1e-3,
+        upper=10.0,
+        description="torque constant, referred to the gear output shaft",
+    ),
+    ParamRow(
+        name="J_m",
+        unit="kg*m^2",
+        lower=1e-8,
+        upper=1e-2,
+        description="rotor inertia on the motor shaft",
+    ),
+    ParamRow(
+        name="K_f",
+        unit="N*m*s/rad",
+        lower=0.0,
+        upper=1.0,
+        description="viscous friction (eq 14), output shaft",
+    ),
+    ParamRow(
+        name="tau_c",
+        unit="N*m",
+        lower=0.0,
+        upper=10.0,
+        description="break-away friction torque (eq 14), output shaft",
+    ),
 ]
 
 PARAMETERS: tuple[ParamSpec, ...] = parameter_specs(_SPRING_ROWS + _MOTOR_ROWS, SEED_004)
@@ -108,7 +138,7 @@ GEOMETRY_UNITS: GeometryUnits = {
 _KEYS = {section: keys_of(GEOMETRY_UNITS, section) for section in ("spring", "pulley", "motor")}
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class KneeSetup:
     """Validated spring geometry, pulley, transmission and ambient temperature."""
 
@@ -187,9 +217,14 @@ def _couple(time, voltage, engaged, k_a, k_b, geo, motor, theta_out, i_out, w_ou
 def motor_constants(params: ParameterSet, gear_ratio: float) -> MotorConstants:
     """Output-referred motor constants; the rotor inertia is reflected by N_m^2."""
     return MotorConstants(
-        params["R_m"], params["L_m"], params["K_b"], params["K_t"],
-        params["J_m"] * gear_ratio**2, params["K_f"], params["tau_c"],
-    )  # fmt: skip
+        resistance=params["R_m"],
+        inductance=params["L_m"],
+        back_emf=params["K_b"],
+        torque_constant=params["K_t"],
+        inertia=params["J_m"] * gear_ratio**2,
+        viscous=params["K_f"],
+        breakaway=params["tau_c"],
+    )
 
 
 def _clutch_values(protocol: Protocol) -> None:
@@ -247,6 +282,7 @@ class KneeOrthosis:
         params: ParameterSet,
         inputs: Inputs,
         time: np.ndarray,
+        *,
         setup: KneeSetup,
         max_step: float = DEFAULT_MAX_STEP,
     ) -> Simulation:
@@ -260,17 +296,27 @@ class KneeOrthosis:
         mid = 0.5 * (grid[:-1] + grid[1:])
         springs = [
             integrate_spring(
-                material, setup.spring, setup.ambient_c, grid, inputs[name].value_at(mid)
+                material,
+                setup.spring,
+                setup.ambient_c,
+                time=grid,
+                current=inputs[name].value_at(mid),
             )
             for name in ("current_a", "current_b")
         ]
         theta, current, speed = np.empty(grid.size), np.empty(grid.size), np.empty(grid.size)
         _couple(
-            grid, inputs["motor_voltage"].value_at(mid), inputs["clutch"].value_at(mid) > 0.5,
-            springs[0].stiffness, springs[1].stiffness,
+            grid,
+            inputs["motor_voltage"].value_at(mid),
+            inputs["clutch"].value_at(mid) > 0.5,
+            springs[0].stiffness,
+            springs[1].stiffness,
             (setup.prestretch_a, setup.prestretch_b, setup.pulley_radius, setup.belt_ratio),
-            motor.args(), theta, current, speed,
-        )  # fmt: skip
+            motor.args(),
+            theta,
+            current,
+            speed,
+        )
         if not np.all(np.isfinite(theta) & np.isfinite(speed)):
             raise SimulationError("knee_orthosis: angle or speed became non-finite")
         h_a = setup.prestretch_a + setup.pulley_radius * theta
@@ -287,11 +333,11 @@ class KneeOrthosis:
             "martensite_fraction_b": springs[1].martensite_fraction,
         }
         return Simulation(
-            self.name,
-            grid[index],
-            {name: values[index] for name, values in outputs.items()},
-            {o.name: o.unit for o in OUTPUTS},
-            _info(material, motor, setup, grid.size - 1, max_step),
+            device=self.name,
+            time=grid[index],
+            outputs={name: values[index] for name, values in outputs.items()},
+            units={o.name: o.unit for o in OUTPUTS},
+            info=_info(material, motor, setup, steps=grid.size - 1, max_step=max_step),
         )
 
     def seed_experiment(self) -> Experiment:
@@ -321,27 +367,63 @@ class KneeOrthosis:
         info, notes = simulation.info, "SEED_NOTES A 3.3"
         angle = simulation["angle"]
         return (
-            Headline("spring rate, austenite (eq 7)", info["spring_rate_austenite"], "N/m", 9.105,
-                     f"{notes}: eq 7 with nu = 0.33 (the paper plots Fig. 6 only)"),
-            Headline("spring rate, martensite (eq 7)", info["spring_rate_martensite"], "N/m", 3.642,
-                     f"{notes}: eq 7 with nu = 0.33 (the paper plots Fig. 6 only)"),
-            Headline("max single-spring force", float(simulation["force"].max()), "N", 0.25,
-                     f"paper text; {notes}: 0.260 N under the ASSUMED 100 mm pre-stretch"),
-            Headline("pulley rotation on heating", float(angle.min() - angle[0]), "rad", None,
-                     f"{notes}: -61 deg, with the ASSUMED r_p = 20 mm"),
-            Headline("final motor speed", float(simulation["angular_velocity"][-1] * RPM), "rpm",
-                     589.0, "paper Table III no-load speed (clutch disengaged here)"),
-            Headline("speed at rated torque 4.6 N m", info["speed_at_rated_torque"] * RPM, "rpm",
-                     469.0, f"Table III rated speed (manufacturer); {notes}: eq 13 gives 514.2"),
-            Headline("efficiency at rated torque", info["efficiency_at_rated_torque"], "1", 0.67,
-                     f"paper Fig. 9 maximum ~67 %; {notes}: 65.7 % at T_N with R only"),
-        )  # fmt: skip
+            Headline(
+                name="spring rate, austenite (eq 7)",
+                value=info["spring_rate_austenite"],
+                unit="N/m",
+                paper=9.105,
+                source=f"{notes}: eq 7 with nu = 0.33 (the paper plots Fig. 6 only)",
+            ),
+            Headline(
+                name="spring rate, martensite (eq 7)",
+                value=info["spring_rate_martensite"],
+                unit="N/m",
+                paper=3.642,
+                source=f"{notes}: eq 7 with nu = 0.33 (the paper plots Fig. 6 only)",
+            ),
+            Headline(
+                name="max single-spring force",
+                value=float(simulation["force"].max()),
+                unit="N",
+                paper=0.25,
+                source=f"paper text; {notes}: 0.260 N under the ASSUMED 100 mm pre-stretch",
+            ),
+            Headline(
+                name="pulley rotation on heating",
+                value=float(angle.min() - angle[0]),
+                unit="rad",
+                paper=None,
+                source=f"{notes}: -61 deg, with the ASSUMED r_p = 20 mm",
+            ),
+            Headline(
+                name="final motor speed",
+                value=float(simulation["angular_velocity"][-1] * RPM),
+                unit="rpm",
+                paper=589.0,
+                source="paper Table III no-load speed (clutch disengaged here)",
+            ),
+            Headline(
+                name="speed at rated torque 4.6 N m",
+                value=info["speed_at_rated_torque"] * RPM,
+                unit="rpm",
+                paper=469.0,
+                source=f"Table III rated speed (manufacturer); {notes}: eq 13 gives 514.2",
+            ),
+            Headline(
+                name="efficiency at rated torque",
+                value=info["efficiency_at_rated_torque"],
+                unit="1",
+                paper=0.67,
+                source=f"paper Fig. 9 maximum ~67 %; {notes}: 65.7 % at T_N with R only",
+            ),
+        )
 
 
 def _info(
     material: SpringMaterial,
     motor: MotorConstants,
     setup: KneeSetup,
+    *,
     steps: int,
     max_step: float,
 ) -> dict[str, float]:

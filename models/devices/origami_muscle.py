@@ -42,15 +42,47 @@ from models.setup_keys import GeometryUnits
 VERSION = "1"
 
 _DECLARED = [
-    ParamRow("A0", "N/m", 0.0, 1e6, "Bouc hardening stiffness A0 = C2 - B2^2/D2 (eq 12)"),
-    ParamRow("A", "N/m", 1e-6, 1e6, "Bouc hysteretic stiffness A = B2^2/D2 (eq 12)"),
     ParamRow(
-        "beta", "1/m", 1e-3, 1e6, "Bouc decay rate along the intrinsic time, beta = D2/b2 (eq 13)"
+        name="A0",
+        unit="N/m",
+        lower=0.0,
+        upper=1e6,
+        description="Bouc hardening stiffness A0 = C2 - B2^2/D2 (eq 12)",
     ),
-    ParamRow("r_m", "m", 1e-5, 0.1, "muscle lever: displacement per bending angle, u = r_m Phi"),
-    ParamRow("r", "m", 1e-5, 0.1, "radius of the cable-node circle of a module"),
     ParamRow(
-        "h_column", "m", 1e-5, 0.1, "arc length h of a module's central column (h in eqs 1-2)"
+        name="A",
+        unit="N/m",
+        lower=1e-6,
+        upper=1e6,
+        description="Bouc hysteretic stiffness A = B2^2/D2 (eq 12)",
+    ),
+    ParamRow(
+        name="beta",
+        unit="1/m",
+        lower=1e-3,
+        upper=1e6,
+        description="Bouc decay rate along the intrinsic time, beta = D2/b2 (eq 13)",
+    ),
+    ParamRow(
+        name="r_m",
+        unit="m",
+        lower=1e-5,
+        upper=0.1,
+        description="muscle lever: displacement per bending angle, u = r_m Phi",
+    ),
+    ParamRow(
+        name="r",
+        unit="m",
+        lower=1e-5,
+        upper=0.1,
+        description="radius of the cable-node circle of a module",
+    ),
+    ParamRow(
+        name="h_column",
+        unit="m",
+        lower=1e-5,
+        upper=0.1,
+        description="arc length h of a module's central column (h in eqs 1-2)",
     ),
 ]
 
@@ -119,7 +151,7 @@ class OrigamiMuscle:
         return OrigamiSetup(n_modules, float(azimuth), model)
 
     def simulate(
-        self, params: ParameterSet, inputs: Inputs, time: np.ndarray, setup: OrigamiSetup
+        self, params: ParameterSet, inputs: Inputs, time: np.ndarray, *, setup: OrigamiSetup
     ) -> Simulation:
         """Outputs at ``time`` [s] for the bending angle ``inputs["bend"]`` [rad]."""
         check_inputs(self.name, self.inputs, inputs)
@@ -129,11 +161,14 @@ class OrigamiMuscle:
         bend = protocol.value_at(grid)
         u = params["r_m"] * bend
         # prepend the virgin straight state, so a first non-zero angle is one monotone branch
-        force = muscle_force(np.append(0.0, u), params["A0"], params["A"], params["beta"])[1:]
+        force = muscle_force(np.append(0.0, u), params["A0"], params["A"], beta=params["beta"])[1:]
         lengths = cable_lengths(
-            bend[index] / setup.n_modules, setup.azimuth, params["h_column"], params["r"],
-            setup.cable_model,
-        )  # fmt: skip
+            bend[index] / setup.n_modules,
+            setup.azimuth,
+            params["h_column"],
+            radius=params["r"],
+            model=setup.cable_model,
+        )
         outputs = {
             "force": force[index],
             "displacement": u[index],
@@ -142,11 +177,11 @@ class OrigamiMuscle:
             "cable_length_3": lengths[:, 2],
         }
         return Simulation(
-            self.name,
-            grid[index],
-            outputs,
-            {o.name: o.unit for o in OUTPUTS},
-            {"nodes": grid.size, "cable_model": setup.cable_model},
+            device=self.name,
+            time=grid[index],
+            outputs=outputs,
+            units={o.name: o.unit for o in OUTPUTS},
+            info={"nodes": grid.size, "cable_model": setup.cable_model},
         )
 
     def seed_experiment(self) -> Experiment:
@@ -157,8 +192,11 @@ class OrigamiMuscle:
             "bending plane at azimuth 0",
             inputs={
                 "bend": Protocol(
-                    "angle", np.arange(5.0), np.array([0.0, quarter, 0.0, quarter, 0.0]), "linear"
-                )  # fmt: skip
+                    kind="angle",
+                    time=np.arange(5.0),
+                    values=np.array([0.0, quarter, 0.0, quarter, 0.0]),
+                    interpolation="linear",
+                )
             },
             geometry={"n_modules": MODULES, "azimuth_rad": 0.0, "cable_model": "euler"},
             ambient_c=23.0,
@@ -172,13 +210,25 @@ class OrigamiMuscle:
         last = u.size - 1 - int(np.argmax(u[::-1]))  # the last one
         note = "seed 002 Results; SEED_NOTES B 2.3 (r_m DERIVED, A CAL: definitional)"
         return (
-            Headline("stroke at peak bending", float(u.max()), "m", PAPER_STROKE, note),
-            Headline("first-loading peak force", float(force[first]), "N", PAPER_FORCE, note),
             Headline(
-                "last-cycle peak force (9.81 N stabilised, SEED_NOTES B 2.3)",
-                float(force[last]),
-                "N",
-                PAPER_FORCE,
-                note,
-            ),  # fmt: skip
+                name="stroke at peak bending",
+                value=float(u.max()),
+                unit="m",
+                paper=PAPER_STROKE,
+                source=note,
+            ),
+            Headline(
+                name="first-loading peak force",
+                value=float(force[first]),
+                unit="N",
+                paper=PAPER_FORCE,
+                source=note,
+            ),
+            Headline(
+                name="last-cycle peak force (9.81 N stabilised, SEED_NOTES B 2.3)",
+                value=float(force[last]),
+                unit="N",
+                paper=PAPER_FORCE,
+                source=note,
+            ),
         )

@@ -144,6 +144,7 @@ class SmaWire:
         params: ParameterSet,
         inputs: Inputs,
         time: np.ndarray,
+        *,
         setup: WireSetup,
         max_step: float = DEFAULT_MAX_STEP,
     ) -> Simulation:
@@ -155,7 +156,13 @@ class SmaWire:
         midpoints = 0.5 * (grid[:-1] + grid[1:])
         drive = protocol.value_at(midpoints)
         history = integrate_wire(
-            material, setup.geometry, setup.load, setup.ambient_c, protocol.kind, grid, drive
+            material,
+            setup.geometry,
+            setup.load,
+            ambient_c=setup.ambient_c,
+            drive_kind=protocol.kind,
+            time=grid,
+            drive=drive,
         )
         # every node an output time (index is then 0..n-1): views instead of copies
         at = slice(None) if index.size == grid.size else index
@@ -176,11 +183,11 @@ class SmaWire:
             "voltage": voltage,
         }
         return Simulation(
-            self.name,
-            grid[at],
-            outputs,
-            {o.name: o.unit for o in OUTPUTS},
-            {"steps": grid.size - 1, "max_step_s": max_step},
+            device=self.name,
+            time=grid[at],
+            outputs=outputs,
+            units={o.name: o.unit for o in OUTPUTS},
+            info={"steps": grid.size - 1, "max_step_s": max_step},
         )
 
     def seed_experiment(self) -> Experiment:
@@ -202,15 +209,31 @@ class SmaWire:
         note = "sma_wire reference rig (Flexinol data sheet defaults)"
         return (
             Headline(
-                "peak temperature", float(simulation["temperature"].max()), "degC", None, note
+                name="peak temperature",
+                value=float(simulation["temperature"].max()),
+                unit="degC",
+                paper=None,
+                source=note,
             ),
-            Headline("stroke", float(simulation["displacement"].max()), "m", None, note),
-            Headline("peak force", float(simulation["force"].max()), "N", None, note),
             Headline(
-                "lowest martensite fraction",
-                float(simulation["martensite_fraction"].min()),
-                "1",
-                None,
-                note,
+                name="stroke",
+                value=float(simulation["displacement"].max()),
+                unit="m",
+                paper=None,
+                source=note,
+            ),
+            Headline(
+                name="peak force",
+                value=float(simulation["force"].max()),
+                unit="N",
+                paper=None,
+                source=note,
+            ),
+            Headline(
+                name="lowest martensite fraction",
+                value=float(simulation["martensite_fraction"].min()),
+                unit="1",
+                paper=None,
+                source=note,
             ),
         )

@@ -55,14 +55,32 @@ _DECLARED = [
     shared("Ms", "martensite start temperature (windowed law only)"),
     shared("Mf", "martensite finish temperature (windowed law only)"),
     shared("CM", "stress influence on Ms, Mf (windowed law only)"),
-    ParamRow("D", "Pa", 1e9, 2e11, "Young's modulus of the Liang-Rogers law (eq 6)"),
-    ParamRow("Omega", "Pa", -2e10, 0.0, "transformation tensor, Omega = -eps_L D (eq 6)"),
+    ParamRow(
+        name="D",
+        unit="Pa",
+        lower=1e9,
+        upper=2e11,
+        description="Young's modulus of the Liang-Rogers law (eq 6)",
+    ),
+    ParamRow(
+        name="Omega",
+        unit="Pa",
+        lower=-2e10,
+        upper=0.0,
+        description="transformation tensor, Omega = -eps_L D (eq 6)",
+    ),
     shared("Theta", "thermoelastic coefficient (eq 6)"),
     shared("h", "convection coefficient (eq 5)"),
     shared("c_p", "specific heat (eq 5)"),
     shared("rho", "density (wire mass of eq 5)"),
     *shared_rows("rho_eA", "rho_eM"),
-    ParamRow("c_d", "N*m*s/rad", 0.0, 10.0, "viscous damping of each joint (eq 4)"),
+    ParamRow(
+        name="c_d",
+        unit="N*m*s/rad",
+        lower=0.0,
+        upper=10.0,
+        description="viscous damping of each joint (eq 4)",
+    ),
 ]
 
 PARAMETERS: tuple[ParamSpec, ...] = parameter_specs(_DECLARED, SEED000)
@@ -143,11 +161,11 @@ class SnakeWire:
         inertias = link_inertias(arm, _positive(links, "mass_kg", "geometry.links"))
         joints = tuple(
             JointGeometry(
-                arm,
-                _positive(wire, "radius_m", "geometry.wire"),
-                _positive(wire, "length_m", "geometry.wire"),
-                _positive(spring, "stiffness_n_m_per_rad", "geometry.spring"),
-                inertia,
+                arm=arm,
+                wire_radius=_positive(wire, "radius_m", "geometry.wire"),
+                wire_length=_positive(wire, "length_m", "geometry.wire"),
+                stiffness=_positive(spring, "stiffness_n_m_per_rad", "geometry.spring"),
+                inertia=inertia,
             )
             for inertia in inertias
         )
@@ -158,6 +176,7 @@ class SnakeWire:
         params: ParameterSet,
         inputs: Inputs,
         time: np.ndarray,
+        *,
         setup: SnakeSetup,
         max_step: float = DEFAULT_MAX_STEP,
     ) -> Simulation:
@@ -165,8 +184,9 @@ class SnakeWire:
         check_inputs(self.name, self.inputs, inputs)
         material = JointMaterial(**{spec.name: params[spec.name] for spec in PARAMETERS})
         if not material.As < material.Af:
-            raise SetupError(f"parameters 'As' ({material.As!r}) and 'Af' ({material.Af!r}): "
-                             "As must be below Af")  # fmt: skip
+            raise SetupError(
+                f"parameters 'As' ({material.As!r}) and 'Af' ({material.Af!r}): As must be below Af"
+            )
         breaks = np.concatenate([inputs["wire_1"].time, inputs["wire_2"].time])
         grid, index = integration_grid(np.asarray(time, dtype=float), breaks, max_step)
         midpoints = 0.5 * (grid[:-1] + grid[1:])
@@ -176,20 +196,20 @@ class SnakeWire:
                 material,
                 joint,
                 setup.ambient_c,
-                setup.kinetics,
-                grid,
-                inputs[f"wire_{j}"].value_at(midpoints),
-                XI_M,
+                kinetics=setup.kinetics,
+                time=grid,
+                voltage=inputs[f"wire_{j}"].value_at(midpoints),
+                xi_M=XI_M,
             )
             outputs[f"angle_{j}"] = history.angle[index]
             outputs[f"temperature_{j}"] = history.temperature[index]
             outputs[f"martensite_fraction_{j}"] = history.martensite_fraction[index]
         return Simulation(
-            self.name,
-            grid[index],
-            outputs,
-            {o.name: o.unit for o in OUTPUTS},
-            {"steps": grid.size - 1, "max_step_s": max_step, "kinetics": setup.kinetics},
+            device=self.name,
+            time=grid[index],
+            outputs=outputs,
+            units={o.name: o.unit for o in OUTPUTS},
+            info={"steps": grid.size - 1, "max_step_s": max_step, "kinetics": setup.kinetics},
         )
 
     def seed_experiment(self) -> Experiment:
@@ -214,16 +234,27 @@ class SnakeWire:
         plateau = (simulation.time >= PULSE_END - PLATEAU_WINDOW) & (simulation.time <= PULSE_END)
         lines = []
         for j in (1, 2):
-            lines.append(Headline(
-                f"peak temperature, wire {j}", float(np.max(simulation[f"temperature_{j}"])),
-                "degC", 80.0, source,
-            ))  # fmt: skip
+            lines.append(
+                Headline(
+                    name=f"peak temperature, wire {j}",
+                    value=float(np.max(simulation[f"temperature_{j}"])),
+                    unit="degC",
+                    paper=80.0,
+                    source=source,
+                )
+            )
             rotation = (
                 np.degrees(np.mean(simulation[f"angle_{j}"][plateau]))
                 if plateau.any()
                 else math.nan
             )
             lines.append(
-                Headline(f"plateau rotation, joint {j}", float(rotation), "deg", 5.5, source)
+                Headline(
+                    name=f"plateau rotation, joint {j}",
+                    value=float(rotation),
+                    unit="deg",
+                    paper=5.5,
+                    source=source,
+                )
             )
         return tuple(lines)

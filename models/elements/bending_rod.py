@@ -30,7 +30,7 @@ def second_moment(radius: float) -> float:
     return math.pi * radius**4 / 4.0
 
 
-def stiffness_ratio(E_rod: float, rod_radius: float, E_wire: float, wire_radius: float) -> float:
+def stiffness_ratio(E_rod: float, rod_radius: float, E_wire: float, *, wire_radius: float) -> float:
     """alpha = E I / (E^a I^a) [1] (definition after eq 18)."""
     return E_rod * second_moment(rod_radius) / (E_wire * second_moment(wire_radius))
 

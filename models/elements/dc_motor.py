@@ -37,7 +37,7 @@ from models.errors import SimulationError
 SERIES_SWITCH = 1e-4  # below this |lambda_1 - lambda_2| dt the exponential uses its series
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class MotorConstants:
     """Output-referred motor constants: R [ohm], L [H], K_b [V s/rad], K_t [N m/A],
     J [kg m^2] (= N_m^2 J_m), K_f [N m s/rad], tau_c [N m]."""
@@ -72,12 +72,17 @@ class MotorConstants:
     def args(self) -> tuple[float, ...]:
         """(R, L, K_b, K_t, J, K_f, tau_c): the constants as ``motor_step`` takes them."""
         return (
-            self.resistance, self.inductance, self.back_emf, self.torque_constant, self.inertia,
-            self.viscous, self.breakaway,
-        )  # fmt: skip
+            self.resistance,
+            self.inductance,
+            self.back_emf,
+            self.torque_constant,
+            self.inertia,
+            self.viscous,
+            self.breakaway,
+        )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class MotorHistory:
     """Motor states on the integration grid: current [A], output speed [rad/s], angle [rad]."""
 
@@ -107,6 +112,7 @@ def calibrate_viscous_friction(
     voltage: float,
     no_load_speed: float,
     rated_torque: float,
+    *,
     rated_current: float,
     resistance: float,
 ) -> tuple[float, float]:
@@ -197,6 +203,7 @@ def integrate_motor(
     motor: MotorConstants,
     time: np.ndarray,
     voltage: np.ndarray,
+    *,
     load_torque: np.ndarray,
     clutch: np.ndarray,
 ) -> MotorHistory:

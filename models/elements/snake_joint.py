@@ -58,7 +58,7 @@ def link_inertias(half_length: float, mass: float) -> tuple[float, float]:
     return rod / 3.0 + rod / 12.0 + mass * (4.0 + 1.0) * half_length**2, rod / 3.0
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class JointMaterial:
     """Wire material, kinetics and heat transfer of a joint (units of models.devices.snake_wire)."""
 
@@ -79,7 +79,7 @@ class JointMaterial:
     c_d: float
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class JointGeometry:
     """Moment arm L [m], wire radius r_w [m] and length L_w [m], spring K [N m/rad], inertia [kg m^2]."""
 
@@ -90,7 +90,7 @@ class JointGeometry:
     inertia: float
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class JointHistory:
     """States of one joint on the integration grid (arrays of equal length)."""
 
@@ -102,18 +102,37 @@ class JointHistory:
 
 
 def joint_constants(
-    material: JointMaterial, geometry: JointGeometry, ambient_c: float, xi_M: float
+    material: JointMaterial, geometry: JointGeometry, ambient_c: float, *, xi_M: float
 ) -> np.ndarray:
     """The constants array of the compiled kernels (positions AS ... AMBIENT)."""
     m, g = material, geometry
     area = math.pi * g.wire_radius**2
     mass = m.rho * area * g.wire_length
     return np.array(
-        [m.As, m.Af, m.CA, m.Ms, m.Mf, m.CM, m.D, m.Omega, m.Theta, xi_M, area, g.arm,
-         g.wire_length, g.stiffness, g.inertia, m.c_d, mass * m.c_p,
-         convective_conductance(m.h, 2.0 * g.wire_radius, g.wire_length),
-         m.rho_eA * g.wire_length / area, m.rho_eM * g.wire_length / area, ambient_c]
-    )  # fmt: skip
+        [
+            m.As,
+            m.Af,
+            m.CA,
+            m.Ms,
+            m.Mf,
+            m.CM,
+            m.D,
+            m.Omega,
+            m.Theta,
+            xi_M,
+            area,
+            g.arm,
+            g.wire_length,
+            g.stiffness,
+            g.inertia,
+            m.c_d,
+            mass * m.c_p,
+            convective_conductance(m.h, 2.0 * g.wire_radius, g.wire_length),
+            m.rho_eA * g.wire_length / area,
+            m.rho_eM * g.wire_length / area,
+            ambient_c,
+        ]
+    )
 
 
 @njit(cache=True)
@@ -220,6 +239,7 @@ def integrate_joint(
     material: JointMaterial,
     geometry: JointGeometry,
     ambient_c: float,
+    *,
     kinetics: str,
     time: np.ndarray,
     voltage: np.ndarray,
@@ -232,7 +252,7 @@ def integrate_joint(
     """
     if kinetics not in KERNELS:
         raise SimulationError(f"kinetics: expected one of {', '.join(KERNELS)}, found {kinetics!r}")
-    c = joint_constants(material, geometry, ambient_c, xi_M)
+    c = joint_constants(material, geometry, ambient_c, xi_M=xi_M)
     states = np.full((time.size, 5), np.nan)
     failed = KERNELS[kinetics](
         np.ascontiguousarray(time, dtype=np.float64),
@@ -248,4 +268,10 @@ def integrate_joint(
         )
     if not np.all(np.isfinite(states)):
         raise SimulationError("snake joint: a state became non-finite; check the parameters")
-    return JointHistory(time, states[:, 0], states[:, 2], states[:, 3], states[:, 4])
+    return JointHistory(
+        time=time,
+        angle=states[:, 0],
+        temperature=states[:, 2],
+        stress=states[:, 3],
+        martensite_fraction=states[:, 4],
+    )

@@ -86,7 +86,7 @@ class SpringGeometry:
         return 2.0 * self.wire_radius
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class SpringMaterial:
     """Transformation temperatures [degC], shear moduli [Pa] and the wire's thermal constants."""
 
@@ -106,7 +106,7 @@ class SpringMaterial:
         check_temperatures(self.As, self.Af, self.Ms, self.Mf)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class SpringHistory:
     """States of one spring on the integration grid (arrays of equal length)."""
 
@@ -129,7 +129,7 @@ def stiffness(xi: float, rate_austenite: float, rate_martensite: float) -> float
     return rate_austenite + xi * (rate_martensite - rate_austenite)
 
 
-def shear_stress(gamma: float, xi: float, shear_modulus: float, omega: float) -> float:
+def shear_stress(gamma: float, xi: float, shear_modulus: float, *, omega: float) -> float:
     """tau = G gamma + (Omega / sqrt 3) xi [Pa], eq 8 (Omega = -eps_L E, eq 3)."""
     return shear_modulus * gamma + omega / SQRT3 * xi
 
@@ -140,23 +140,34 @@ def surface_shear_stress(force: float, geometry: SpringGeometry) -> float:
 
 
 def extension(
-    force: float, xi: float, shear_modulus: float, omega: float, geometry: SpringGeometry
+    force: float, xi: float, shear_modulus: float, *, omega: float, geometry: SpringGeometry
 ) -> float:
     """Axial extension H [m] of eq 9: elastic part (eq 7) plus the transformation term."""
     g = geometry
     elastic = 4.0 * g.coil_radius**3 * g.turns * force / (shear_modulus * g.wire_radius**4)
     transformation = (
-        2.0 * math.pi * omega * g.turns * g.coil_radius**2 * xi
+        2.0
+        * math.pi
+        * omega
+        * g.turns
+        * g.coil_radius**2
+        * xi
         / (SQRT3 * shear_modulus * g.wire_radius)
-    )  # fmt: skip
+    )
     return elastic - transformation
 
 
 @njit(cache=True)
 def kinetics_step(
-    temperature: float, xi: float, xi_h: float, xi_a: float, As: float, Af: float, Ms: float,
+    temperature: float,
+    xi: float,
+    xi_h: float,
+    xi_a: float,
+    As: float,
+    Af: float,
+    Ms: float,
     Mf: float,
-) -> tuple[float, float, float]:  # fmt: skip
+) -> tuple[float, float, float]:
     """(xi, xi_h, xi_A) at ``temperature`` [degC] from the state (xi, xi_h, xi_A), eqs 4-6.
 
     xi only falls on the heating branch xi_h f_H(T) and only rises on the cooling branch
@@ -198,6 +209,7 @@ def integrate_spring(
     material: SpringMaterial,
     geometry: SpringGeometry,
     ambient_c: float,
+    *,
     time: np.ndarray,
     current: np.ndarray,
 ) -> SpringHistory:
@@ -208,9 +220,17 @@ def integrate_spring(
     r_a = wire_resistance(0.0, m.rho_eA, m.rho_eM, length, d)
     r_m = wire_resistance(1.0, m.rho_eA, m.rho_eM, length, d)
     constants = np.array(
-        [m.As, m.Af, m.Ms, m.Mf, time_constant(m.rho, m.c_p, d, m.h),
-         convective_conductance(m.h, d, length), r_a, r_m]
-    )  # fmt: skip
+        [
+            m.As,
+            m.Af,
+            m.Ms,
+            m.Mf,
+            time_constant(m.rho, m.c_p, d, m.h),
+            convective_conductance(m.h, d, length),
+            r_a,
+            r_m,
+        ]
+    )
     n = time.size
     temperature, xi = np.empty(n), np.empty(n)
     _integrate(

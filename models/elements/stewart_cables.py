@@ -87,27 +87,39 @@ def rotation(phi: np.ndarray, theta: np.ndarray, model: str = "euler") -> np.nda
         kx, ky = -np.sin(theta), np.cos(theta)
         zero = np.zeros_like(phi)
         K = np.stack(
-            [np.stack([zero, zero, ky], -1), np.stack([zero, zero, -kx], -1),
-             np.stack([-ky, kx, zero], -1)], -2,
-        )  # fmt: skip
+            [
+                np.stack([zero, zero, ky], -1),
+                np.stack([zero, zero, -kx], -1),
+                np.stack([-ky, kx, zero], -1),
+            ],
+            -2,
+        )
         s, c = np.sin(phi)[..., None, None], np.cos(phi)[..., None, None]
         return np.eye(3) + s * K + (1.0 - c) * (K @ K)
     alpha, beta = euler_angles(phi, theta, model)
     ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
     one, zero = np.ones_like(ca), np.zeros_like(ca)
     r_y = np.stack(
-        [np.stack([cb, zero, sb], -1), np.stack([zero, one, zero], -1),
-         np.stack([-sb, zero, cb], -1)], -2,
-    )  # fmt: skip
+        [
+            np.stack([cb, zero, sb], -1),
+            np.stack([zero, one, zero], -1),
+            np.stack([-sb, zero, cb], -1),
+        ],
+        -2,
+    )
     r_x = np.stack(
-        [np.stack([one, zero, zero], -1), np.stack([zero, ca, -sa], -1),
-         np.stack([zero, sa, ca], -1)], -2,
-    )  # fmt: skip
+        [
+            np.stack([one, zero, zero], -1),
+            np.stack([zero, ca, -sa], -1),
+            np.stack([zero, sa, ca], -1),
+        ],
+        -2,
+    )
     return r_y @ r_x
 
 
 def cable_lengths(
-    phi: np.ndarray, theta: np.ndarray, height: float, radius: float, model: str = "euler"
+    phi: np.ndarray, theta: np.ndarray, height: float, *, radius: float, model: str = "euler"
 ) -> np.ndarray:
     """Cable lengths l_1..l_3 [m], shape (..., 3), at bending ``phi`` and azimuth ``theta`` [rad].
 
@@ -129,7 +141,7 @@ def cable_lengths(
 
 
 def printed_cable_lengths(
-    phi: float, theta: float, height: float, radius: float
+    phi: float, theta: float, height: float, *, radius: float
 ) -> tuple[float, float, float]:
     """Paper eq 2 as printed, with the fixes of SEED_NOTES B 2.1 (sqrt 3 / 2; l_3 mirrors l_2)."""
     alpha, beta = (float(a) for a in euler_angles(phi, theta, "euler"))
@@ -159,7 +171,7 @@ def guided_inverse(lengths: np.ndarray, radius: float) -> tuple[float, float]:
 
 
 def bending_from_lengths(
-    lengths: np.ndarray, height: float, radius: float, model: str = "euler"
+    lengths: np.ndarray, height: float, radius: float, *, model: str = "euler"
 ) -> tuple[float, float]:
     """Forward kinematics: (phi, theta) [rad] whose cable lengths are ``lengths`` [m].
 
@@ -177,7 +189,7 @@ def bending_from_lengths(
 
     def residual(x: np.ndarray) -> np.ndarray:
         phi, theta = math.hypot(x[0], x[1]), math.atan2(x[1], x[0])
-        return (cable_lengths(phi, theta, height, radius, model) - lengths) / height
+        return (cable_lengths(phi, theta, height, radius=radius, model=model) - lengths) / height
 
     start = np.array([phi0 * math.cos(theta0), phi0 * math.sin(theta0)])
     fit = least_squares(

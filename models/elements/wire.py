@@ -106,7 +106,7 @@ class WireLoad:
             )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class WireMaterial:
     """The material and thermal parameters the wire needs (units as in models.devices.sma_wire)."""
 
@@ -131,7 +131,7 @@ class WireMaterial:
         check_temperatures(self.As, self.Af, self.Ms, self.Mf)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class WireHistory:
     """States of the wire on the integration grid (arrays of equal length)."""
 
@@ -161,15 +161,30 @@ class WireMechanics:
         """The constants array of the compiled kernels (positions AS ... AMBIENT, wire_kinetics)."""
         m = self.material
         return np.array(
-            [m.As, m.Af, m.Ms, m.Mf, m.CA, m.CM, m.Ea, m.Em, m.eps_L, m.Theta,
-             self.sigma0, self.eps_inst, self.kappa, ambient_c]
-        )  # fmt: skip
+            [
+                m.As,
+                m.Af,
+                m.Ms,
+                m.Mf,
+                m.CA,
+                m.CM,
+                m.Ea,
+                m.Em,
+                m.eps_L,
+                m.Theta,
+                self.sigma0,
+                self.eps_inst,
+                self.kappa,
+                ambient_c,
+            ]
+        )
 
 
 def integrate_wire(
     material: WireMaterial,
     geometry: WireGeometry,
     load: WireLoad,
+    *,
     ambient_c: float,
     drive_kind: str,
     time: np.ndarray,
@@ -211,7 +226,17 @@ def integrate_wire(
         states, mech.code, c, r_austenite, r_martensite, mech.parent_length, geometry.area
     ):
         raise SimulationError("sma wire: temperature became non-finite; check h, c_p and the drive")
-    return WireHistory(time, *states)
+    temperature, xi, stress, strain, displacement, force, resistance = states
+    return WireHistory(
+        time=time,
+        temperature=temperature,
+        martensite_fraction=xi,
+        stress=stress,
+        strain=strain,
+        displacement=displacement,
+        force=force,
+        resistance=resistance,
+    )
 
 
 @njit(cache=True)
@@ -272,9 +297,18 @@ def _integrate(
             # its share left at the end of the step is tau/dt (1 - exp(-dt/tau))
             latent_step = latent * (1.0 - decay) * tau / dt
             step = solve_transformation(
-                branch, candidate, xi, T_pred, latent_step, xi_h, xi_a, xi + dz,
-                PREDICTOR_TOLERANCE, c, code,
-            )  # fmt: skip
+                branch,
+                candidate,
+                xi,
+                T_pred,
+                latent_step,
+                xi_h,
+                xi_a,
+                xi + dz,
+                PREDICTOR_TOLERANCE,
+                c,
+                code,
+            )
             if step[0] != xi:
                 # transforming: redo the thermal step with the power at the mean fraction (Heun)
                 x_mean = 0.5 * (xi + step[0])

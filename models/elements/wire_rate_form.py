@@ -27,6 +27,7 @@ def heating_rhs(
     material: WireMaterial,
     geometry: WireGeometry,
     stress: float,
+    *,
     ambient_c: float,
     drive_kind: str,
     drive: float,
@@ -59,6 +60,7 @@ def solve_heating(
     material: WireMaterial,
     geometry: WireGeometry,
     stress: float,
+    *,
     ambient_c: float,
     drive_kind: str,
     drive: float,
@@ -67,7 +69,9 @@ def solve_heating(
     rtol: float = 1e-9,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Temperature [degC] and martensite fraction [1] at ``time`` for a constant drive from t=0."""
-    rhs = heating_rhs(material, geometry, stress, ambient_c, drive_kind, drive)
+    rhs = heating_rhs(
+        material, geometry, stress, ambient_c=ambient_c, drive_kind=drive_kind, drive=drive
+    )
     sol = solve_ivp(
         rhs,
         (0.0, float(time[-1])),

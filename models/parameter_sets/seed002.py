@@ -33,7 +33,7 @@ SEED_002: dict[str, tuple[float, str]] = {
     "A0": (_A0, f"{NOTES}, ASSUMED: 2 N/mm"),
     "beta": (_BETA, f"{NOTES}, ASSUMED: 1 mm^-1"),
     "A": (
-        calibrate_A(PAPER_FORCE, PAPER_STROKE, _A0, _BETA),
+        calibrate_A(PAPER_FORCE, PAPER_STROKE, _A0, beta=_BETA),
         f"{NOTES}, CAL: 10 N at u = 3 mm on first loading (4.21 N/mm)",
     ),
 }

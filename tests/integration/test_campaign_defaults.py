@@ -35,11 +35,13 @@ def write_session(root: Path, mpa: int, rng: np.random.Generator) -> Path:
     time = np.arange(0.0, 220.0, 0.5)
     temperature = 30.0 + 110.0 * (1.0 - np.abs(time - 110.0) / 110.0)  # 30 -> 140 -> 30 degC
     inputs = {
-        "temperature": Protocol("temperature", time, temperature, "linear"),
+        "temperature": Protocol(
+            kind="temperature", time=time, values=temperature, interpolation="linear"
+        ),
         "stress": Protocol.steps("stress", [[0.0, mpa * 1e6]]),
     }
     truth = ParameterSet.from_specs(DEVICE.parameters).with_values(TRUTH)
-    strain = DEVICE.simulate(truth, inputs, time, DEVICE.setup({}, 23.0))["strain"]
+    strain = DEVICE.simulate(truth, inputs, time, setup=DEVICE.setup({}, 23.0))["strain"]
     strain = strain + rng.normal(0.0, NOISE, time.size)
     strain = strain - strain[np.argmax(temperature)]  # the export zeroes the hot end
     rows = "\n".join(

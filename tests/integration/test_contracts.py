@@ -42,7 +42,9 @@ def test_every_device_runs_its_seed_experiment() -> None:
         seed = device.seed_experiment()
         setup = device.setup(seed.geometry, seed.ambient_c)
         time = np.linspace(0.0, seed.t_end, 200)
-        sim = device.simulate(ParameterSet.from_specs(device.parameters), seed.inputs, time, setup)
+        sim = device.simulate(
+            ParameterSet.from_specs(device.parameters), seed.inputs, time, setup=setup
+        )
         assert set(sim.outputs) == {o.name for o in device.outputs}, device.name
         assert all(np.all(np.isfinite(v)) for v in sim.outputs.values()), device.name
         assert device.headlines(sim), device.name

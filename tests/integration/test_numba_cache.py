@@ -35,7 +35,7 @@ device = get_device("isobaric")
 seed = device.seed_experiment()
 setup = device.setup(seed.geometry, seed.ambient_c)
 sim = device.simulate(ParameterSet.from_specs(device.parameters), seed.inputs,
-                      np.linspace(0.0, seed.t_end, 200), setup)
+                      np.linspace(0.0, seed.t_end, 200), setup=setup)
 jitted = {id(v): v for n, m in list(sys.modules.items()) if n.startswith("models.")
           for v in vars(m).values() if isinstance(v, numba.core.dispatcher.Dispatcher)}
 print(json.dumps({

@@ -26,7 +26,7 @@ def synthetic(device: Device, params: ParameterSet, rng: np.random.Generator, sa
     seed = device.seed_experiment()
     setup = device.setup(seed.geometry, seed.ambient_c)
     time = np.linspace(0.0, seed.t_end, samples)
-    sim = device.simulate(params, seed.inputs, time, setup)
+    sim = device.simulate(params, seed.inputs, time, setup=setup)
     imposed = {p.kind for p in seed.inputs.values()}
     targets = []
     for o in device.outputs:

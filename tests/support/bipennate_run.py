@@ -34,7 +34,7 @@ def benchmark_run(path: str, rtol: float = 1e-6, dt: float = 0.01) -> tuple[Simu
         raise ValueError(f"benchmark path: expected 'fast' or 'reference', found {path!r}")
     start = clock.perf_counter()
     if path == "fast":
-        simulation = device.simulate(params, inputs, time, setup)
+        simulation = device.simulate(params, inputs, time, setup=setup)
     else:
-        simulation = simulate_reference(params, inputs, time, setup, rtol)
+        simulation = simulate_reference(params, inputs, time, setup=setup, rtol=rtol)
     return simulation, clock.perf_counter() - start

@@ -91,7 +91,9 @@ def curve_experiment(
     """The curve as an experiment; samples are numbered (the files carry no time column)."""
     index = np.arange(curve.temperature.size, dtype=float)
     inputs = {
-        "temperature": Protocol("temperature", index, curve.temperature, "linear"),
+        "temperature": Protocol(
+            kind="temperature", time=index, values=curve.temperature, interpolation="linear"
+        ),
         "stress": Protocol.steps("stress", [[0.0, curve.stress]]),
     }
     try:

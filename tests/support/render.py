@@ -280,7 +280,7 @@ def render_video(
         for k in range(first, last + 1):
             occluded_frames.setdefault(k, []).append(name)
     rows, centres_all = [], {n: [] for n in ("circle", "cross", "square_0", "square_1")}
-    with VideoWriter(path, scene.fps, (scene.width, scene.height), scene.codec) as writer:
+    with VideoWriter(path, scene.fps, (scene.width, scene.height), codec=scene.codec) as writer:
         for k, angle in enumerate(np.asarray(angles, dtype=np.float64)):
             image = base.copy()
             centres = _draw_rig(image, scene, float(angle), h)
@@ -335,7 +335,7 @@ def render_fiducial_video(
     centre = np.array([scene.width / 2.0, scene.height / 2.0])
     half = fine.shape[0] / 2.0
     gain_map, noise = _light_and_noise(scene, degradations, rng)
-    with VideoWriter(path, scene.fps, (scene.width, scene.height), scene.codec) as writer:
+    with VideoWriter(path, scene.fps, (scene.width, scene.height), codec=scene.codec) as writer:
         for k, angle in enumerate(np.asarray(angles, dtype=np.float64)):
             # image = centre + R(angle) (p - half) / ss, R counter-clockwise as seen (y down)
             c, s_ = np.cos(angle), np.sin(angle)

@@ -40,7 +40,7 @@ def session(
     inputs = {"drive": Protocol.steps("current", steps)}
     truth = ParameterSet.from_specs(DEVICE.parameters).with_values(TRUTH)
     time = np.arange(0.0, duration, 0.05)
-    sim = DEVICE.simulate(truth, inputs, time - time_offset, setup, max_step=GENERATOR_STEP)
+    sim = DEVICE.simulate(truth, inputs, time - time_offset, setup=setup, max_step=GENERATOR_STEP)
     offsets = offsets or {}
     targets = tuple(
         Target(c, sim.units[c], time,

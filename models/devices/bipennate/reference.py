@@ -71,16 +71,19 @@ class Closure:
         if self._eq10(stop, xi, dT) >= st.load_stress(stop, c):  # on the solid stop
             return self._eq10(stop, xi, dT), stop
         s = brentq(
-            lambda s: self._eq10(s, xi, dT) - st.load_stress(s, c), stop, st.SINE_MAX,
-            xtol=1e-15, maxiter=200,
-        )  # fmt: skip
+            lambda s: self._eq10(s, xi, dT) - st.load_stress(s, c),
+            stop,
+            st.SINE_MAX,
+            xtol=1e-15,
+            maxiter=200,
+        )
         return st.load_stress(s, c), s
 
     def __call__(self, xi: float, T: float) -> float:
         return self.solve(xi, T)[0]
 
 
-def _rhs(closure: Closure, model: SpringModel, current: float, memory: float):
+def _rhs(closure: Closure, model: SpringModel, current: float, *, memory: float):
     """f(t, [T, xi]) on the branch picked by the current (on: heating, off: cooling)."""
     c = model.constants
     ambient, r_a, r_m, h_perimeter = model.thermal
@@ -122,7 +125,7 @@ def _segments(protocol_time: np.ndarray, start: float, end: float) -> np.ndarray
 
 
 def integrate_test(
-    test: int, model: SpringModel, protocol, time: np.ndarray, rtol: float
+    test: int, model: SpringModel, protocol, *, time: np.ndarray, rtol: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(T, xi, tau or sin alpha) at ``time`` for one test, segment by segment under LSODA."""
     closure = Closure(test, model)
@@ -140,9 +143,15 @@ def integrate_test(
         sample = np.union1d(time[inside], [t1])  # the segment end is always sampled
         kept = np.isin(sample, time[inside])
         sol = solve_ivp(
-            _rhs(closure, model, current, memory[heating]), (t0, t1), y, method="LSODA",
-            t_eval=sample, rtol=rtol, atol=[rtol * 1e-2, rtol * 1e-3], max_step=MAX_STEP_S,
-        )  # fmt: skip
+            _rhs(closure, model, current, memory=memory[heating]),
+            (t0, t1),
+            y,
+            method="LSODA",
+            t_eval=sample,
+            rtol=rtol,
+            atol=[rtol * 1e-2, rtol * 1e-3],
+            max_step=MAX_STEP_S,
+        )
         if not sol.success:
             raise SimulationError(
                 f"bipennate reference: LSODA failed at t = {t0!r} s: {sol.message}"
@@ -161,6 +170,7 @@ def simulate_reference(
     params: ParameterSet,
     inputs: Inputs,
     time: np.ndarray,
+    *,
     setup: BipennateSetup,
     rtol: float = DEFAULT_RTOL,
 ) -> Simulation:
@@ -178,6 +188,13 @@ def simulate_reference(
     time = np.asarray(time, dtype=float)
     model = spring_model(params, setup)
     codes = {"blocked": (st.BLOCKED,), "free": (st.FREE,)}.get(setup.test, (st.BLOCKED, st.FREE))
-    states = {code: integrate_test(code, model, protocol, time, rtol) for code in codes}
-    return assemble(device.name, setup, model, time, states.get(st.BLOCKED), states.get(st.FREE),
-                    {"method": "LSODA", "rtol": rtol})  # fmt: skip
+    states = {code: integrate_test(code, model, protocol, time=time, rtol=rtol) for code in codes}
+    return assemble(
+        device.name,
+        setup,
+        model,
+        time=time,
+        blocked=states.get(st.BLOCKED),
+        free=states.get(st.FREE),
+        info={"method": "LSODA", "rtol": rtol},
+    )

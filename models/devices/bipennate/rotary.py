@@ -60,15 +60,37 @@ _DECLARED = [
     shared("CA", "tensile stress influence on A_s, A_f (shear: CA/sqrt 3)"),
     shared("CM", "tensile stress influence on M_s, M_f (shear: CM/sqrt 3)"),
     *shared_rows("Ga", "Gm"),
-    ParamRow("gamma_L", "1", 1e-4, 0.2, "maximum recoverable shear strain (sqrt 3 eps_L)"),
+    ParamRow(
+        name="gamma_L",
+        unit="1",
+        lower=1e-4,
+        upper=0.2,
+        description="maximum recoverable shear strain (sqrt 3 eps_L)",
+    ),
     shared("Theta", "tensile thermoelastic coefficient (eq 10: Theta/sqrt 3)"),
     shared("h", "effective heat transfer coefficient"),
     *shared_rows("c_p", "rho", "rho_eA", "rho_eM", "dH"),
-    ParamRow("nu", "1", 0.0, 0.5, "Poisson's ratio"),
-    ParamRow("wire_diameter", "m", 5e-5, 5e-3, "spring wire diameter d"),
-    ParamRow("coil_diameter", "m", 2e-4, 5e-2, "mean coil diameter D_0 of the memorised coil"),
-    ParamRow("pitch_angle", "rad", 0.0, 0.5, "pitch angle alpha_0 of the memorised coil"),
-    ParamRow("n_coils", "1", 1.0, 100.0, "number of active coils n"),
+    ParamRow(name="nu", unit="1", lower=0.0, upper=0.5, description="Poisson's ratio"),
+    ParamRow(
+        name="wire_diameter", unit="m", lower=5e-5, upper=5e-3, description="spring wire diameter d"
+    ),
+    ParamRow(
+        name="coil_diameter",
+        unit="m",
+        lower=2e-4,
+        upper=5e-2,
+        description="mean coil diameter D_0 of the memorised coil",
+    ),
+    ParamRow(
+        name="pitch_angle",
+        unit="rad",
+        lower=0.0,
+        upper=0.5,
+        description="pitch angle alpha_0 of the memorised coil",
+    ),
+    ParamRow(
+        name="n_coils", unit="1", lower=1.0, upper=100.0, description="number of active coils n"
+    ),
 ]
 
 PARAMETERS: tuple[ParamSpec, ...] = parameter_specs(_DECLARED, SEED001)
@@ -94,6 +116,7 @@ def assemble(
     name: str,
     setup: BipennateSetup,
     model: SpringModel,
+    *,
     time: np.ndarray,
     blocked: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
     free: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
@@ -129,7 +152,9 @@ def assemble(
             extra.update(free_temperature_c=T, free_martensite_fraction=xi)
             lever = np.array([lever_arm(t, cam.a, cam.b) for t in theta])
             outputs["torque"] = outputs["force"] * lever  # eq 19 with F = F_blocked
-    return Simulation(name, time, outputs, {k: UNITS[k] for k in outputs}, extra)
+    return Simulation(
+        device=name, time=time, outputs=outputs, units={k: UNITS[k] for k in outputs}, info=extra
+    )
 
 
 class BipennateRotary:
@@ -157,6 +182,7 @@ class BipennateRotary:
         params: ParameterSet,
         inputs: Inputs,
         time: np.ndarray,
+        *,
         setup: BipennateSetup,
         max_step: float = DEFAULT_MAX_STEP,
     ) -> Simulation:
@@ -170,7 +196,13 @@ class BipennateRotary:
         tests = {"blocked": (stepper.BLOCKED,), "free": (stepper.FREE,)}
         for code in tests.get(setup.test, (stepper.BLOCKED, stepper.FREE)):
             T, xi, tau, s = stepper.run(
-                code, grid, current, model.constants, model.thermal, model.tau_th, model.latent
+                code,
+                grid,
+                current,
+                constants=model.constants,
+                thermal=model.thermal,
+                tau_th=model.tau_th,
+                latent=model.latent,
             )
             if not np.all(np.isfinite(T)):
                 raise SimulationError(
@@ -178,10 +210,14 @@ class BipennateRotary:
                 )
             states[code] = (T[index], xi[index], (tau if code == stepper.BLOCKED else s)[index])
         return assemble(
-            self.name, setup, model, grid[index],
-            states.get(stepper.BLOCKED), states.get(stepper.FREE),
-            {"steps": grid.size - 1, "max_step_s": max_step},
-        )  # fmt: skip
+            self.name,
+            setup,
+            model,
+            time=grid[index],
+            blocked=states.get(stepper.BLOCKED),
+            free=states.get(stepper.FREE),
+            info={"steps": grid.size - 1, "max_step_s": max_step},
+        )
 
     def seed_experiment(self) -> Experiment:
         """4 A per spring for 10 s, blocked and free tests and the paper's torque."""
@@ -203,19 +239,57 @@ class BipennateRotary:
 
         rows = []
         if "force" in out:
-            rows.append(Headline("blocked force at 10 s", at(out["force"]), "N", 136.0, SEED))
+            rows.append(
+                Headline(
+                    name="blocked force at 10 s",
+                    value=at(out["force"]),
+                    unit="N",
+                    paper=136.0,
+                    source=SEED,
+                )
+            )
         if "angle" in out:
             rows += [
-                Headline("theta + beta at 10 s (paper: 62 analytical, 64 measured)",
-                         math.degrees(at(out["angle"])), "deg", 62.0, SEED),
-                Headline("theta at 10 s", math.degrees(at(info["theta_rad"])), "deg", 61.0, SEED),
-                Headline("beta max", math.degrees(float(np.max(info["beta_rad"]))), "deg", 4.0, SEED),
-            ]  # fmt: skip
+                Headline(
+                    name="theta + beta at 10 s (paper: 62 analytical, 64 measured)",
+                    value=math.degrees(at(out["angle"])),
+                    unit="deg",
+                    paper=62.0,
+                    source=SEED,
+                ),
+                Headline(
+                    name="theta at 10 s",
+                    value=math.degrees(at(info["theta_rad"])),
+                    unit="deg",
+                    paper=61.0,
+                    source=SEED,
+                ),
+                Headline(
+                    name="beta max",
+                    value=math.degrees(float(np.max(info["beta_rad"]))),
+                    unit="deg",
+                    paper=4.0,
+                    source=SEED,
+                ),
+            ]
         if "torque" in out:
-            rows.append(Headline("torque at 10 s", at(out["torque"]), "N*m", 2.1, SEED))
+            rows.append(
+                Headline(
+                    name="torque at 10 s",
+                    value=at(out["torque"]),
+                    unit="N*m",
+                    paper=2.1,
+                    source=SEED,
+                )
+            )
         if "force" in out:
             rows.append(
-                Headline("blocked spring temperature at 10 s", at(out["temperature"]), "degC", None,
-                         "not reported by seed 001; SEED_NOTES B 1.3 reconstruction: 167.1")
-            )  # fmt: skip
+                Headline(
+                    name="blocked spring temperature at 10 s",
+                    value=at(out["temperature"]),
+                    unit="degC",
+                    paper=None,
+                    source="not reported by seed 001; SEED_NOTES B 1.3 reconstruction: 167.1",
+                )
+            )
         return tuple(rows)

@@ -57,7 +57,7 @@ class CamGeometry:
     r: float
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class BipennateSetup:
     """Validated test, wiring, installation and cam of one bipennate rig."""
 
@@ -72,7 +72,7 @@ class BipennateSetup:
     ambient_c: float
 
 
-def _number(mapping: Mapping[str, Any], key: str, where: str, positive: bool = True) -> float:
+def _number(mapping: Mapping[str, Any], key: str, where: str, *, positive: bool = True) -> float:
     value = mapping[key]
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
         raise SetupError(f"{where}.{key}: expected a finite number, found {value!r}")
@@ -131,12 +131,19 @@ def parse_setup(geometry: Mapping[str, Any], ambient_c: float) -> BipennateSetup
     if isinstance(ambient_c, bool) or not math.isfinite(ambient_c):
         raise SetupError(f"ambient_c: expected a finite temperature in degC, found {ambient_c!r}")
     return BipennateSetup(
-        full["test"], n, series, parallel, math.radians(pennation),
-        _number(full, "preload_n", "geometry"), full["wahl"], _cam(full["cam"]), float(ambient_c),
-    )  # fmt: skip
+        test=full["test"],
+        n_springs=n,
+        springs_in_series=series,
+        groups_parallel=parallel,
+        pennation=math.radians(pennation),
+        preload=_number(full, "preload_n", "geometry"),
+        wahl=full["wahl"],
+        cam=_cam(full["cam"]),
+        ambient_c=float(ambient_c),
+    )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class SpringModel:
     """What the stepper needs: constants array, thermal constants, installed lengths."""
 
@@ -196,7 +203,12 @@ def spring_model(params: ParameterSet, setup: BipennateSetup) -> SpringModel:
     h_perimeter = convective_conductance(p["h"], d, 1.0)
     thermal = (setup.ambient_c, p["rho_eA"] / area, p["rho_eM"] / area, h_perimeter)
     return SpringModel(
-        c, thermal, time_constant(p["rho"], p["c_p"], d, p["h"]), p["dH"] / p["c_p"], L_inst, L_0
+        constants=c,
+        thermal=thermal,
+        tau_th=time_constant(p["rho"], p["c_p"], d, p["h"]),
+        latent=p["dH"] / p["c_p"],
+        length_inst=L_inst,
+        length_memorised=L_0,
     )
 
 

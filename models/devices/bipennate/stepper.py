@@ -182,6 +182,7 @@ def run(
     test: int,
     time: np.ndarray,
     current: np.ndarray,
+    *,
     constants: np.ndarray,
     thermal: tuple[float, float, float, float],
     tau_th: float,

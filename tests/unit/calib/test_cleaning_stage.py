@@ -97,7 +97,7 @@ def test_quiet_segment_sigma_leaves_out_the_sample_before_the_change(
         x = rng.normal(0.0, T_SIGMA_C, t.size)
         x[t >= change_s - 1.0 / RATE_HZ] += 30.0  # the response starts one period early
         low, high = sigma_bounds(39)
-        assert low < quiet_segment_sigma(t, x, 0.0, change_s) / T_SIGMA_C < high
+        assert low < quiet_segment_sigma(t, x, start_s=0.0, end_s=change_s) / T_SIGMA_C < high
         assert np.count_nonzero(quiet_samples(t, 0.0, change_s)) == 39  # 0.0 .. 3.8 s
 
 

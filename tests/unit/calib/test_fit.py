@@ -33,7 +33,7 @@ def blocked_problem(
     setup = DEVICE.setup(GEOMETRY, 23.0)
     truth = ParameterSet.from_specs(DEVICE.parameters).with_values(TRUTH)
     time = np.arange(0.0, 18.0, 0.04)
-    sim = DEVICE.simulate(truth, {"drive": protocol}, time, setup, max_step=1e-3)
+    sim = DEVICE.simulate(truth, {"drive": protocol}, time, setup=setup, max_step=1e-3)
     targets = tuple(
         Target(
             c,

@@ -54,7 +54,7 @@ class RefusesLowAs:
     def simulate(self, params, inputs, time, setup, **kws) -> Simulation:
         if params["As"] < self.limit:
             raise ProtocolError(f"As must stay above {self.limit} here, found {params['As']!r}")
-        return DEVICE.simulate(params, inputs, time, setup, **kws)
+        return DEVICE.simulate(params, inputs, time, setup=setup, **kws)
 
 
 # -- item 1: a model error at a trial point is a failed evaluation, not an abort -------------
@@ -82,7 +82,10 @@ def _specs(rng: np.random.Generator, lo: str, hi: str) -> list[ParamSpec]:
     """Random overlapping bounds for an ordered pair (lo's range may reach past hi's)."""
     a, b = sorted(rng.uniform(-100.0, 100.0, 2))
     c, d = sorted(rng.uniform(a, b + 50.0, 2))
-    return [ParamSpec(lo, "1", a, a, b, "lo", "test"), ParamSpec(hi, "1", d, c, d, "hi", "test")]
+    return [
+        ParamSpec(name=lo, unit="1", default=a, lower=a, upper=b, description="lo", source="test"),
+        ParamSpec(name=hi, unit="1", default=d, lower=c, upper=d, description="hi", source="test"),
+    ]
 
 
 @pytest.mark.parametrize(("lo", "hi"), ORDERINGS)

@@ -62,7 +62,7 @@ def test_a_geometry_value_moves_that_number_of_the_setup_only(rng: np.random.Gen
     assert p.initial_nuisances() == [{"geometry.load.preload_n": 2.0}]
     (moved,) = p.simulate(p.params, [{"geometry.load.preload_n": 3.5}])
     geometry = {"wire": dict(one.geometry["wire"]), "load": BLOCKED | {"preload_n": 3.5}}
-    expected = DEVICE.simulate(p.params, one.inputs, one.times, DEVICE.setup(geometry, 23.0))
+    expected = DEVICE.simulate(p.params, one.inputs, one.times, setup=DEVICE.setup(geometry, 23.0))
     np.testing.assert_array_equal(moved["force"], expected["force"])
     assert one.geometry["load"]["preload_n"] == 2.0  # the experiment's own geometry is kept
     assert (preload.name, preload.unit) == ("geometry.load.preload_n", "N")

@@ -56,9 +56,9 @@ def test_calibration_from_known_weights_recovers_line():
 def test_tare_window_is_the_median_and_ignores_a_spike():
     time = np.arange(6) * 0.1
     values = np.array([1.0, 1.2, 9.0, 1.1, 5.0, 6.0])
-    assert tare_window(time, values, 0.0, 0.35) == pytest.approx(1.15, rel=RTOL)
+    assert tare_window(time, values, start_s=0.0, end_s=0.35) == pytest.approx(1.15, rel=RTOL)
     with pytest.raises(ValueError, match="holds no finite sample"):
-        tare_window(time, values, 2.0, 3.0)
+        tare_window(time, values, start_s=2.0, end_s=3.0)
 
 
 def test_tare_at_hot_end_interpolates_at_the_reference_extreme():
@@ -66,8 +66,12 @@ def test_tare_at_hot_end_interpolates_at_the_reference_extreme():
     strain = np.array([0.04, 0.03, 0.01, 0.02])
     ref_time = np.array([0.0, 1.5, 3.0])
     temperature = np.array([30.0, 140.0, 40.0])  # hottest at 1.5 s, between samples 1 and 2
-    assert tare_at_extreme(time, strain, ref_time, temperature, "max") == pytest.approx(0.02)
-    assert tare_at_extreme(time, strain, ref_time, temperature, "min") == pytest.approx(0.04)
+    assert tare_at_extreme(
+        time, strain, ref_time, ref_values=temperature, which="max"
+    ) == pytest.approx(0.02)
+    assert tare_at_extreme(
+        time, strain, ref_time, ref_values=temperature, which="min"
+    ) == pytest.approx(0.04)
 
 
 def test_offsets_from_two_logger_start_times():
@@ -91,7 +95,7 @@ def test_xcorr_finds_a_known_shift(rng):
     reference = np.where((time > 5.0) & (time < 12.0), 1.0, 0.0)
     delay = 0.734
     recorded = np.interp(time - delay, time, reference) + 0.01 * rng.standard_normal(time.size)
-    offset = xcorr_offset(time, recorded, time, reference, 0.01, 3.0)
+    offset = xcorr_offset(time, recorded, time, ref_values=reference, dt_s=0.01, max_lag_s=3.0)
     assert offset == pytest.approx(-delay, abs=XCORR_ATOL_S)
 
 

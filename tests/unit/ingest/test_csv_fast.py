@@ -22,7 +22,15 @@ def write_table(path, rng, n=2000, newline="\n", missing=()):
 
 def both(path):
     options = {"header_rows": 1, "units_row": True, "na_values": ("NA",)}
-    fast = read_numeric_table(path, ["t_s", "F_V", "x_mm"], ",", 1, True, "utf-8", ("NA",))
+    fast = read_numeric_table(
+        path,
+        ["t_s", "F_V", "x_mm"],
+        ",",
+        header_rows=1,
+        units_row=True,
+        encoding="utf-8",
+        na_values=("NA",),
+    )
     slow = parse_table_columns(read_text(path), str(path), ["t_s", "F_V", "x_mm"], **options)
     return fast, slow
 
@@ -50,7 +58,12 @@ def test_fast_path_declines_what_it_cannot_number(tmp_path, rng, change, why):
     path = tmp_path / "log.csv"
     write_table(path, rng, n=20)
     path.write_text(change(path.read_text()), encoding="utf-8", newline="")
-    assert read_numeric_table(path, ["t_s"], ",", 1, True, "utf-8", ()) is None, why
+    assert (
+        read_numeric_table(
+            path, ["t_s"], ",", header_rows=1, units_row=True, encoding="utf-8", na_values=()
+        )
+        is None
+    ), why
 
 
 def test_text_cell_is_still_reported_with_its_line(tmp_path, rng):
@@ -80,8 +93,18 @@ def _owner(array):
 def test_columns_are_read_only_down_to_their_memory(tmp_path, rng):
     path = tmp_path / "log.csv"
     write_table(path, rng, n=50)
-    every = read_numeric_table(path, ["t_s", "F_V", "T_C", "x_mm"], ",", 1, True, "utf-8", ())
-    some = read_numeric_table(path, ["t_s", "x_mm"], ",", 1, True, "utf-8", ())
+    every = read_numeric_table(
+        path,
+        ["t_s", "F_V", "T_C", "x_mm"],
+        ",",
+        header_rows=1,
+        units_row=True,
+        encoding="utf-8",
+        na_values=(),
+    )
+    some = read_numeric_table(
+        path, ["t_s", "x_mm"], ",", header_rows=1, units_row=True, encoding="utf-8", na_values=()
+    )
     for table in (every, some):
         for column in table.columns.values():
             assert not column.flags.writeable and not _owner(column).flags.writeable

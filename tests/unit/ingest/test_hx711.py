@@ -34,7 +34,7 @@ GLITCH_BELOW = -(2**22)  # HX711 glitches read about -2^23 counts (SOURCES.md 3.
 TRANSITION_GAP = 20  # samples (2 s): level changes closer than this are one weight change
 SETTLE = 30  # samples (3 s) after a weight change before the plateau counts (weights swing)
 # strain-gauge cells leak no charge: the force model without its drifting bias
-SETTINGS = ChannelSettings("force", drift=False)
+SETTINGS = ChannelSettings(model="force", drift=False)
 
 
 def plateaus(jumps: np.ndarray, n: int) -> list[tuple[int, int]]:
@@ -54,7 +54,7 @@ def counts_per_lb(levels: np.ndarray) -> float:
 def cleaned() -> dict[str, tuple]:
     log = read_hx711_log(LOG, {"cell_a": 11, "cell_b": 12})
     return {
-        name: (counts, clean_series(name, "count", log.time, counts, SETTINGS)[0])
+        name: (counts, clean_series(name, "count", log.time, values=counts, settings=SETTINGS)[0])
         for name, counts in log.counts.items()
     }
 

@@ -66,16 +66,37 @@ def test_a_utf16_encoding_on_a_file_without_bom_names_the_file(tmp_path: Path) -
 def test_protocol_data_with_the_wrong_unit_names_its_source() -> None:
     source = "/abs/session.yaml: protocol.steps"
     with pytest.raises(TraceError) as caught:
-        ProtocolData("current", "mA", np.array([0.0, 1.0]), np.array([0.0, 0.5]), "hold", source)
+        ProtocolData(
+            kind="current",
+            unit="mA",
+            time=np.array([0.0, 1.0]),
+            values=np.array([0.0, 0.5]),
+            interpolation="hold",
+            source=source,
+        )
     assert str(caught.value) == f"{source}: protocol 'current': expected unit 'A', found 'mA'"
     with pytest.raises(TraceError, match=r"^/abs/session.yaml: protocol.steps: protocol kind"):
-        ProtocolData("heat", "W", np.array([0.0]), np.array([0.0]), "hold", source)
+        ProtocolData(
+            kind="heat",
+            unit="W",
+            time=np.array([0.0]),
+            values=np.array([0.0]),
+            interpolation="hold",
+            source=source,
+        )
 
 
 def test_protocol_data_of_unequal_lengths_names_its_source() -> None:
     source = "/abs/supply.csv: column 'I_A'"
     with pytest.raises(TraceError) as caught:
-        ProtocolData("current", "A", np.array([0.0, 1.0]), np.array([0.5]), "linear", source)
+        ProtocolData(
+            kind="current",
+            unit="A",
+            time=np.array([0.0, 1.0]),
+            values=np.array([0.5]),
+            interpolation="linear",
+            source=source,
+        )
     assert str(caught.value) == (
         f"{source}: protocol 'current': expected time and values 1-D of one length > 0, "
         "found shapes (2,) and (1,)"
@@ -93,7 +114,7 @@ def test_a_video_reader_given_another_format_names_the_file(tmp_path: Path) -> N
         }  # fmt: skip
     )
     with pytest.raises(DataFormatError) as caught:
-        read_video_sensor("logger", sensor, tmp_path / "log.csv", "0" * 64)
+        read_video_sensor("logger", sensor, tmp_path / "log.csv", sha="0" * 64)
     assert str(caught.value) == (
         f"{tmp_path / 'log.csv'}: sensor 'logger' has format 'csv'; expected 'video' to track it"
     )

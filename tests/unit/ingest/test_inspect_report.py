@@ -37,7 +37,13 @@ def test_session_report_lists_channels_rates_sync_and_provenance(tmp_path):
 
 def test_gaps_are_reported_per_channel(tmp_path):
     time = np.concatenate([np.arange(10) * 0.1, 1.5 + np.arange(5) * 0.1])  # 0.9 -> 1.5 s
-    trace = Trace("force", "N", time, np.zeros(time.size), Provenance("f", "0" * 64, "c"))
+    trace = Trace(
+        channel="force",
+        unit="N",
+        time=time,
+        values=np.zeros(time.size),
+        provenance=Provenance("f", "0" * 64, "c"),
+    )
     path = write_recording_mcap(Recording("gappy", {"force": trace}), tmp_path / "g.mcap")
     report = inspect_report(path)
     assert "smacal recording gappy" in report

@@ -47,7 +47,10 @@ def rmse(a: np.ndarray, b: np.ndarray) -> float:
 
 def test_force_steps_drift_and_spikes(rng: np.random.Generator) -> None:
     t, truth, drift, z, where = force_case(rng)
-    run, report = clean_trace(Trace("force", "N", t, z, SOURCE), ChannelSettings("force"))
+    run, report = clean_trace(
+        Trace(channel="force", unit="N", time=t, values=z, provenance=SOURCE),
+        ChannelSettings(model="force"),
+    )
     force, bias = run.states[:, 0], run.states[:, 1]
     raw_error = rmse(z, truth)
     assert rmse(force, truth) * RMSE_FACTOR_FORCE < raw_error
@@ -67,7 +70,10 @@ def test_angle_sine_with_velocity_and_mis_tracked_frames(rng: np.random.Generato
     z = truth + rng.normal(0.0, 0.01, t.size)
     where, size = spikes_at(rng, t.size, 12, 0.01)
     z[where] += size
-    run, report = clean_trace(Trace("angle", "rad", t, z, SOURCE), ChannelSettings("angle"))
+    run, report = clean_trace(
+        Trace(channel="angle", unit="rad", time=t, values=z, provenance=SOURCE),
+        ChannelSettings(model="angle"),
+    )
     clean = np.ones(t.size, dtype=bool)
     clean[where] = False
     assert rmse(run.states[:, 0], truth) * RMSE_FACTOR_ANGLE < rmse(z[clean], truth[clean])
@@ -82,7 +88,10 @@ def test_temperature_rise_with_missing_samples(rng: np.random.Generator) -> None
     z = truth + rng.normal(0.0, 0.2, t.size)
     gaps = np.array([300, 301, 302, 1200])
     z[gaps] = np.nan
-    run, report = clean_trace(Trace("temperature", "degC", t, z, SOURCE), ChannelSettings("rate"))
+    run, report = clean_trace(
+        Trace(channel="temperature", unit="degC", time=t, values=z, provenance=SOURCE),
+        ChannelSettings(model="rate"),
+    )
     finite = np.isfinite(z)
     assert rmse(run.states[:, 0], truth) * RMSE_FACTOR_TEMPERATURE < rmse(z[finite], truth[finite])
     np.testing.assert_array_equal(np.flatnonzero(run.flags == 2), gaps)
@@ -103,8 +112,10 @@ def test_smoother_sigma_matches_the_actual_error(rng: np.random.Generator) -> No
         truth[k] = x[0]
     t = np.arange(truth.size) * dt
     z = truth + rng.normal(0.0, sigma, t.size)
-    settings = ChannelSettings("rate", measurement_sigma=sigma, density=q)
-    run, _ = clean_trace(Trace("strain", "1", t, z, SOURCE), settings)
+    settings = ChannelSettings(model="rate", measurement_sigma=sigma, density=q)
+    run, _ = clean_trace(
+        Trace(channel="strain", unit="1", time=t, values=z, provenance=SOURCE), settings
+    )
     normalised = (run.states[:, 0] - truth) / np.sqrt(run.covariances[:, 0, 0])
     assert float(np.sqrt(np.mean(normalised**2))) == pytest.approx(
         1.0, abs=0.1
@@ -115,11 +126,16 @@ def test_clean_recording_gives_sigma_velocity_and_a_report(rng: np.random.Genera
     t, truth, _, z, where = force_case(rng)
     angle = np.sin(t) + rng.normal(0.0, 0.01, t.size)
     current = np.where(t > 1.0, 0.45, 0.0)
-    recording = Recording("synthetic", {
-        "force": Trace("force", "N", t, z, SOURCE),
-        "angle": Trace("angle", "rad", t, angle, SOURCE),
-        "current": Trace("current", "A", t, current, SOURCE),
-    })  # fmt: skip
+    recording = Recording(
+        "synthetic",
+        {
+            "force": Trace(channel="force", unit="N", time=t, values=z, provenance=SOURCE),
+            "angle": Trace(channel="angle", unit="rad", time=t, values=angle, provenance=SOURCE),
+            "current": Trace(
+                channel="current", unit="A", time=t, values=current, provenance=SOURCE
+            ),
+        },
+    )
     cleaned = clean_recording(recording, CleaningSettings(quiet_segment=(0.0, 1.0)))
     clean = cleaned.recording
     assert set(clean.channels) == {"force", "angle", "current", "angular_velocity"}
@@ -136,7 +152,9 @@ def test_clean_recording_gives_sigma_velocity_and_a_report(rng: np.random.Genera
 def test_halving_the_process_noise_smooths_more(rng: np.random.Generator) -> None:
     t = np.arange(5_000) * 1e-3
     z = np.sin(2.0 * np.pi * t) + rng.normal(0.0, 0.01, t.size)
-    recording = Recording("s", {"angle": Trace("angle", "rad", t, z, SOURCE)})
+    recording = Recording(
+        "s", {"angle": Trace(channel="angle", unit="rad", time=t, values=z, provenance=SOURCE)}
+    )
     base = clean_recording(recording, CleaningSettings())
     half = clean_recording(recording, CleaningSettings(process_noise_factor=0.5))
     ratio = (
@@ -149,6 +167,6 @@ def test_halving_the_process_noise_smooths_more(rng: np.random.Generator) -> Non
 
 def test_bad_settings_name_the_setting() -> None:
     with pytest.raises(FilterSettingError, match="expected force, angle or rate, found 'spline'"):
-        ChannelSettings("spline")
+        ChannelSettings(model="spline")
     with pytest.raises(FilterSettingError, match="process_noise_factor"):
         CleaningSettings(process_noise_factor=0.0)

@@ -77,14 +77,20 @@ def test_transient_from_a_wide_prior_is_not_a_steady_state_gain(rng: np.random.G
     model = rate_model(0.01, 1.0, 1.0)
     t = np.arange(400) * 1e-3
     z = np.sin(3.0 * t) + rng.normal(0.0, 0.01, t.size)
-    settings = ChannelSettings("rate")
-    reference = filter_values(model, t, z, settings, path="reference", smooth=False)
-    fast = filter_values(model, t, z, settings, path="fast", smooth=False)
+    settings = ChannelSettings(model="rate")
+    reference = filter_values(model, t, z, settings=settings, path="reference", smooth=False)
+    fast = filter_values(model, t, z, settings=settings, path="fast", smooth=False)
     assert reference.covariances[1, 1, 1] > 10.0 * reference.covariances[-1, 1, 1]
     assert_same_numbers(
-        (reference.states, reference.covariances, reference.flags, reference.jumps, reference.log_likelihood),
+        (
+            reference.states,
+            reference.covariances,
+            reference.flags,
+            reference.jumps,
+            reference.log_likelihood,
+        ),
         (fast.states, fast.covariances, fast.flags, fast.jumps, fast.log_likelihood),
-    )  # fmt: skip
+    )
 
 
 @pytest.mark.parametrize("name", ["force", "angle", "rate"])
@@ -96,13 +102,13 @@ def test_quantity_models_with_steps_spikes_and_jittered_clock(
     z = truth + rng.normal(0.0, 0.02, t.size)
     z[[400, 1200, 2500]] += 1.0  # spikes of 50 sigma
     model = {
-        "force": force_model(0.02, 1e-2, 1e-6, 0.01),
-        "angle": angle_model(0.02, 1e3, 10.0, 1e3),
+        "force": force_model(0.02, 1e-2, 1e-6, bias_rate_sigma=0.01),
+        "angle": angle_model(0.02, 1e3, 10.0, acceleration_sigma=1e3),
         "rate": rate_model(0.02, 10.0, 10.0),
     }[name]
-    settings = ChannelSettings(name)
-    reference = filter_values(model, t, z, settings, path="reference")
-    fast = filter_values(model, t, z, settings, path="fast")
+    settings = ChannelSettings(model=name)
+    reference = filter_values(model, t, z, settings=settings, path="reference")
+    fast = filter_values(model, t, z, settings=settings, path="fast")
     assert set(np.flatnonzero(reference.flags == 1)) >= {400, 1200, 2500}
     assert np.any(reference.jumps > 0)  # the step at 1.5 s is a level change
     assert_same_numbers(

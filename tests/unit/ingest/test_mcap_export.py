@@ -25,10 +25,15 @@ def random_recording(rng) -> Recording:
     force[17] = np.nan  # a missing sample survives as NaN
     angle = rng.standard_normal(200)
     traces = {
-        "force": Trace("force", "N", time, force, PROVENANCE),
+        "force": Trace(channel="force", unit="N", time=time, values=force, provenance=PROVENANCE),
         "angle": Trace(
-            "angle", "rad", time[:200], angle, PROVENANCE, sigma=rng.uniform(0.01, 0.02, 200)
-        ),  # fmt: skip
+            channel="angle",
+            unit="rad",
+            time=time[:200],
+            values=angle,
+            provenance=PROVENANCE,
+            sigma=rng.uniform(0.01, 0.02, 200),
+        ),
     }
     meta = {"device": "sma_wire", "ambient_c": 23.0, "geometry": {"wire": {"length_m": 0.1}},
             "inputs": [{"path": "/raw/log.csv", "sha256": "ab" * 32}]}  # fmt: skip

@@ -20,7 +20,9 @@ def test_quiet_segment_sigma_with_a_slow_drift(rng: np.random.Generator) -> None
     t = np.arange(30_000) * 1e-3
     values = 5.0 + 0.01 * t + rng.normal(0.0, 0.03, t.size)  # an offset and a slow drift
     values[20_000:] += 4.0 * np.sin(t[20_000:])  # the stimulus starts after the quiet segment
-    assert quiet_segment_sigma(t, values, 0.0, 19.999) == pytest.approx(0.03, rel=NOISE_RTOL)
+    assert quiet_segment_sigma(t, values, start_s=0.0, end_s=19.999) == pytest.approx(
+        0.03, rel=NOISE_RTOL
+    )
 
 
 def test_quiet_segment_needs_samples() -> None:
@@ -28,7 +30,7 @@ def test_quiet_segment_needs_samples() -> None:
     with pytest.raises(
         NoiseTuningError, match=r"force: quiet segment 20.0..30.0 s: expected at least 10"
     ):
-        quiet_segment_sigma(t, np.zeros(100), 20.0, 30.0, "force")
+        quiet_segment_sigma(t, np.zeros(100), start_s=20.0, end_s=30.0, what="force")
 
 
 def test_maximum_likelihood_recovers_the_process_noise(rng: np.random.Generator) -> None:
@@ -37,8 +39,10 @@ def test_maximum_likelihood_recovers_the_process_noise(rng: np.random.Generator)
     steps = rng.normal(0.0, np.sqrt(q * dt), 20_000)
     t = np.arange(steps.size) * dt
     z = np.cumsum(steps) + rng.normal(0.0, sigma, t.size)
-    settings = ChannelSettings("force", measurement_sigma=sigma, bias_density=1e-12)
-    _, report = clean_trace(Trace("force", "N", t, z, SOURCE), settings)
+    settings = ChannelSettings(model="force", measurement_sigma=sigma, bias_density=1e-12)
+    _, report = clean_trace(
+        Trace(channel="force", unit="N", time=t, values=z, provenance=SOURCE), settings
+    )
     assert report.densities["force"] == pytest.approx(q, rel=ML_DENSITY_RTOL)
     assert report.density_method.startswith("maximum likelihood")
 
@@ -56,7 +60,9 @@ def test_measurement_noise_in_the_report_comes_from_the_quiet_segment(
     t = np.arange(40_000) * 1e-3
     z = np.where(t > 10.0, 2.0 * np.sin(t - 10.0), 0.0) + rng.normal(0.0, 0.004, t.size)
     _, report = clean_trace(
-        Trace("curvature", "1/m", t, z, SOURCE), ChannelSettings("rate"), quiet=(0.0, 10.0)
+        Trace(channel="curvature", unit="1/m", time=t, values=z, provenance=SOURCE),
+        ChannelSettings(model="rate"),
+        quiet=(0.0, 10.0),
     )
     assert report.measurement_sigma == pytest.approx(0.004, rel=NOISE_RTOL)
     assert report.measurement_sigma_method == (

@@ -18,7 +18,11 @@ def trace(
     channel: str = "displacement",
 ) -> Trace:
     return Trace(
-        channel, unit, np.array(time), np.array(values if values is not None else time), SOURCE
+        channel=channel,
+        unit=unit,
+        time=np.array(time),
+        values=np.array(values if values is not None else time),
+        provenance=SOURCE,
     )
 
 
@@ -45,7 +49,7 @@ def test_unknown_channel_and_length_mismatch() -> None:
 
 def test_arrays_are_copied_and_read_only() -> None:
     time = np.array([0.0, 1.0, 2.0])
-    t = Trace("force", "N", time, time * 2.0, SOURCE)
+    t = Trace(channel="force", unit="N", time=time, values=time * 2.0, provenance=SOURCE)
     time[0] = -5.0
     assert t.time[0] == 0.0
     with pytest.raises(ValueError, match="read-only"):
@@ -65,19 +69,27 @@ def test_recording_names_missing_channels_and_keys_must_match() -> None:
         rec["force"]
     with pytest.raises(TraceError, match="key 'force' holds a trace of channel 'displacement'"):
         Recording("run-1", {"force": trace([0.0, 1.0])})
-    added = rec.with_trace(Trace("force", "N", np.array([0.0, 1.0]), np.array([1.0, 2.0]), SOURCE))
+    added = rec.with_trace(
+        Trace(
+            channel="force",
+            unit="N",
+            time=np.array([0.0, 1.0]),
+            values=np.array([1.0, 2.0]),
+            provenance=SOURCE,
+        )
+    )
     assert added.channels == ("displacement", "force") and rec.channels == ("displacement",)
 
 
 def test_an_array_read_only_throughout_is_shared_and_a_read_only_view_is_copied() -> None:
     frozen = np.array([0.0, 1.0, 2.0])
     frozen.flags.writeable = False
-    shared = Trace("force", "N", frozen, frozen, SOURCE)
+    shared = Trace(channel="force", unit="N", time=frozen, values=frozen, provenance=SOURCE)
     assert shared.time is frozen and shared.values is frozen
     writeable = np.array([0.0, 1.0, 2.0])
     view = writeable.view()
     view.flags.writeable = False  # read-only, but its memory can still change
-    copied = Trace("force", "N", view, view, SOURCE)
+    copied = Trace(channel="force", unit="N", time=view, values=view, provenance=SOURCE)
     writeable[0] = -5.0
     assert copied.time[0] == 0.0 and copied.values[0] == 0.0
 

@@ -16,8 +16,17 @@ EXACT = 1e-12  # linear interpolation of a straight line is exact up to rounding
 def test_grid_spans_the_overlap_and_lines_stay_exact() -> None:
     t_fast = np.arange(0.0, 10.0, 1e-3)
     t_slow = np.arange(0.5, 9.0, 0.04) + 0.013  # another logger, shifted and slower
-    line = Trace("strain", "1", t_fast, 2.0 + 3.0 * t_fast, SOURCE, np.full(t_fast.size, 0.1))
-    other = Trace("temperature", "degC", t_slow, 20.0 + t_slow, SOURCE)
+    line = Trace(
+        channel="strain",
+        unit="1",
+        time=t_fast,
+        values=2.0 + 3.0 * t_fast,
+        provenance=SOURCE,
+        sigma=np.full(t_fast.size, 0.1),
+    )
+    other = Trace(
+        channel="temperature", unit="degC", time=t_slow, values=20.0 + t_slow, provenance=SOURCE
+    )
     recording = Recording("s", {"strain": line, "temperature": other})
     resampled, method = resample_recording(recording, 0.01)
     grid = resampled["strain"].time
@@ -33,7 +42,10 @@ def test_grid_spans_the_overlap_and_lines_stay_exact() -> None:
 def test_drive_channels_hold_their_previous_sample() -> None:
     t = np.arange(0.0, 4.0, 0.5)
     current = np.where(t >= 1.0, 0.45, 0.0)
-    recording = Recording("s", {"current": Trace("current", "A", t, current, SOURCE)})
+    recording = Recording(
+        "s",
+        {"current": Trace(channel="current", unit="A", time=t, values=current, provenance=SOURCE)},
+    )
     resampled, _ = resample_recording(recording, 0.1)
     grid = resampled["current"].time
     np.testing.assert_array_equal(
@@ -42,8 +54,16 @@ def test_drive_channels_hold_their_previous_sample() -> None:
 
 
 def test_channels_that_do_not_overlap_raise() -> None:
-    a = Trace("strain", "1", np.array([0.0, 1.0]), np.zeros(2), SOURCE)
-    b = Trace("temperature", "degC", np.array([2.0, 3.0]), np.zeros(2), SOURCE)
+    a = Trace(
+        channel="strain", unit="1", time=np.array([0.0, 1.0]), values=np.zeros(2), provenance=SOURCE
+    )
+    b = Trace(
+        channel="temperature",
+        unit="degC",
+        time=np.array([2.0, 3.0]),
+        values=np.zeros(2),
+        provenance=SOURCE,
+    )
     with pytest.raises(TraceError, match="do not overlap"):
         common_time_base([a, b], 0.1)
     with pytest.raises(TraceError, match="step_s: expected a positive time in s, found 0.0"):

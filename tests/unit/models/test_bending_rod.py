@@ -26,8 +26,8 @@ PRINTED_2 = 5e-3  # half a unit of the 2nd decimal printed in SEED_NOTES A 2.3
 PRINTED_3 = 5e-4  # half a unit of the 3rd decimal printed in SEED_NOTES A 2.3
 
 P = {name: value for name, (value, _) in SEED_003.items()}
-ALPHA_M = stiffness_ratio(P["E_rod"], P["R_r"], P["Em"], P["r_s"])
-ALPHA_A = stiffness_ratio(P["E_rod"], P["R_r"], P["Ea"], P["r_s"])
+ALPHA_M = stiffness_ratio(P["E_rod"], P["R_r"], P["Em"], wire_radius=P["r_s"])
+ALPHA_A = stiffness_ratio(P["E_rod"], P["R_r"], P["Ea"], wire_radius=P["r_s"])
 K_MAX = max_curvature(P["k_r"], ALPHA_M)
 K_MAX2 = restoring_wire_curvature(K_MAX, ALPHA_M, P["d_1"])
 

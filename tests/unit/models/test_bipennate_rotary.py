@@ -42,7 +42,7 @@ def defaults(**values: float) -> ParameterSet:
 def run(test: str = "paper", params: ParameterSet | None = None, inputs=PULSE, time=TIME,
         max_step: float = DEFAULT_MAX_STEP, **geometry) -> Simulation:  # fmt: skip
     setup = DEVICE.setup({**SEED.geometry, "test": test, **geometry}, SEED.ambient_c)
-    return DEVICE.simulate(params or defaults(), inputs, time, setup, max_step)
+    return DEVICE.simulate(params or defaults(), inputs, time, setup=setup, max_step=max_step)
 
 
 @pytest.fixture(scope="module")
@@ -139,8 +139,8 @@ def test_fast_path_agrees_with_the_lsoda_reference_over_heating_and_cooling() ->
     inputs = {"current": Protocol.steps("current", [[0.0, 4.0], [10.0, 0.0]])}
     time = np.arange(0.0, 30.0 + 0.005, 0.02)
     setup = DEVICE.setup(SEED.geometry, SEED.ambient_c)
-    fast = DEVICE.simulate(defaults(), inputs, time, setup)
-    _agree(fast, simulate_reference(defaults(), inputs, time, setup, LSODA_RTOL))
+    fast = DEVICE.simulate(defaults(), inputs, time, setup=setup)
+    _agree(fast, simulate_reference(defaults(), inputs, time, setup=setup, rtol=LSODA_RTOL))
     assert fast["martensite_fraction"][-1] == pytest.approx(1.0), "cooling completes the reverse"
 
 
@@ -156,13 +156,13 @@ def test_partial_cycles_are_minor_loops_that_both_paths_agree_on(test: str, step
     inputs = {"current": Protocol.steps("current", steps)}
     time = np.arange(0.0, 12.0 + 0.005, 0.01)
     setup = DEVICE.setup({**SEED.geometry, "test": test}, SEED.ambient_c)
-    fast = DEVICE.simulate(defaults(), inputs, time, setup)
+    fast = DEVICE.simulate(defaults(), inputs, time, setup=setup)
     xi = fast["martensite_fraction"]
     assert np.all((xi >= 0.0) & (xi <= 1.0))
     turns = xi[np.searchsorted(time, [0.0] + [t for t, _ in steps[1:5]])]
     assert np.all((turns[1:] > 0.05) & (turns[1:] < 0.95)), f"not a partial cycle: {turns}"
     assert np.all(np.abs(np.diff(turns)) > 1e-3), f"a segment did not transform: {turns}"
-    _agree(fast, simulate_reference(defaults(), inputs, time, setup, LSODA_RTOL))
+    _agree(fast, simulate_reference(defaults(), inputs, time, setup=setup, rtol=LSODA_RTOL))
 
 
 def test_repeated_partial_cycles_settle_on_a_closed_minor_loop() -> None:

@@ -47,13 +47,13 @@ def test_ode_agrees_with_the_closed_form() -> None:
     t = np.linspace(0.0, 3.0, 3001)  # contains every extremum, so u is monotone between samples
     ode = solve_ivp(rhs, (0.0, 3.0), [0.0], t_eval=t, rtol=1e-11, atol=1e-13, max_step=1e-3)
     assert ode.success
-    closed = muscle_force(sinusoid(t), A0, A, BETA)
+    closed = muscle_force(sinusoid(t), A0, A, beta=BETA)
     np.testing.assert_allclose(A0 * sinusoid(t) + ode.y[0], closed, rtol=0, atol=ODE_ATOL_N)
 
 
 def test_loop_area_agrees_with_numerical_integration_and_the_seed_notes() -> None:
     t = np.linspace(0.0, 5.0, 100001)
-    u, w = sinusoid(t), muscle_force(sinusoid(t), A0, A, BETA)
+    u, w = sinusoid(t), muscle_force(sinusoid(t), A0, A, beta=BETA)
     last = t >= 4.0  # the fifth cycle: stabilised (contraction e^-6 per cycle)
     numeric = np.trapezoid(w[last], u[last])  # loading runs above unloading: w du > 0
     closed = loop_area(DELTA, A, BETA)
@@ -78,24 +78,24 @@ def test_stabilised_tip_and_shakedown_rate() -> None:
 
 def test_first_loading_matches_the_calibration_and_the_force_table() -> None:
     # check 002-4: A is calibrated so that virgin loading to 3 mm gives 10 N (definitional)
-    assert first_loading_force(DELTA, A0, A, BETA) == pytest.approx(10.0, rel=EXACT_RTOL)
-    assert A == pytest.approx(calibrate_A(10.0, DELTA, A0, BETA), rel=EXACT_RTOL)
+    assert first_loading_force(DELTA, A0, A, beta=BETA) == pytest.approx(10.0, rel=EXACT_RTOL)
+    assert A == pytest.approx(calibrate_A(10.0, DELTA, A0, beta=BETA), rel=EXACT_RTOL)
     assert abs(A / N_PER_MM - 4.21) <= PRINTED_2  # SEED_NOTES B 2.2: A = 4.21 N/mm
     # SEED_NOTES B 2.3: force vs bending angle 0, 15, ..., 90 deg on virgin loading
     r_m = SEED_002["r_m"][0]
     u = r_m * np.deg2rad(np.arange(0.0, 91.0, 15.0))
     expected = [0.0, 2.66, 4.66, 6.27, 7.64, 8.86, 10.0]
-    np.testing.assert_allclose(first_loading_force(u, A0, A, BETA), expected, atol=PRINTED_2)
+    np.testing.assert_allclose(first_loading_force(u, A0, A, beta=BETA), expected, atol=PRINTED_2)
     # the recursion on a monotone ramp is the same closed form
     np.testing.assert_allclose(
-        muscle_force(u, A0, A, BETA), first_loading_force(u, A0, A, BETA), rtol=EXACT_RTOL
+        muscle_force(u, A0, A, beta=BETA), first_loading_force(u, A0, A, beta=BETA), rtol=EXACT_RTOL
     )
 
 
 def test_tangent_stiffness_on_first_loading_and_reloading() -> None:
     # SEED_NOTES B 2.3: 6.21 N/mm on first loading, 10.02 N/mm on reloading (A0 + A + beta z*)
-    first = tangent_stiffness(0.0, 1.0, A0, A, BETA) / N_PER_MM
-    reload = tangent_stiffness(-stabilised_tip(DELTA, A, BETA), 1.0, A0, A, BETA) / N_PER_MM
+    first = tangent_stiffness(0.0, 1.0, A0, A=A, beta=BETA) / N_PER_MM
+    reload = tangent_stiffness(-stabilised_tip(DELTA, A, BETA), 1.0, A0, A=A, beta=BETA) / N_PER_MM
     assert abs(first - 6.21) <= PRINTED_2
     assert abs(reload - 10.02) <= PRINTED_2
     # second implementation: central difference of the closed-form branch
@@ -117,4 +117,5 @@ def test_branch_limits_and_a_zero_step() -> None:
                                               ("beta", (A0, A, -2.0))])  # fmt: skip
 def test_invalid_constants_raise(name: str, values: tuple[float, float, float]) -> None:
     with pytest.raises(ParameterError, match=f"'{name}'"):
-        muscle_force(np.zeros(3), *values)
+        A0_, A_, beta_ = values
+        muscle_force(np.zeros(3), A0_, A_, beta=beta_)

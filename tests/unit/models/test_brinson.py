@@ -99,13 +99,17 @@ def test_random_paths_stay_bounded(rng: np.random.Generator) -> None:
 def run_isobaric(sigma: float, low: float, high: float, time: np.ndarray) -> tuple:
     device = Isobaric()
     p = ParameterSet.from_specs(device.parameters).with_values(B)
-    temperature = Protocol("temperature", np.array([0.0, 100.0, 200.0]),
-                           np.array([low, high, low]), "linear")  # fmt: skip
+    temperature = Protocol(
+        kind="temperature",
+        time=np.array([0.0, 100.0, 200.0]),
+        values=np.array([low, high, low]),
+        interpolation="linear",
+    )
     sim = device.simulate(
         p,
         {"temperature": temperature, "stress": Protocol.steps("stress", [[0.0, sigma]])},
         time,
-        device.setup({"kinetics": "brinson"}, 20.0),
+        setup=device.setup({"kinetics": "brinson"}, 20.0),
     )
     return sim, p
 

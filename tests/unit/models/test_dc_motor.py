@@ -50,7 +50,9 @@ def motor(**overrides: float) -> MotorConstants:
 def run(m: MotorConstants, t_end: float, voltage: float, load: float, clutch: float = 1.0):
     time = np.linspace(0.0, t_end, 1001)
     n = time.size - 1
-    return integrate_motor(m, time, np.full(n, voltage), np.full(n, load), np.full(n, clutch))
+    return integrate_motor(
+        m, time, np.full(n, voltage), load_torque=np.full(n, load), clutch=np.full(n, clutch)
+    )
 
 
 def test_no_load_and_rated_torque_speeds() -> None:
@@ -92,7 +94,7 @@ def test_efficiency_at_the_rated_point() -> None:
 
 def test_maximum_efficiency_with_calibrated_viscous_friction() -> None:
     # SEED_NOTES A 4, check 004-5: eq 14's viscous friction calibrated to w_0 and I_N (K_b = K_t)
-    k, k_f = calibrate_viscous_friction(U, W0, T_N, I_N, R_M)
+    k, k_f = calibrate_viscous_friction(U, W0, T_N, rated_current=I_N, resistance=R_M)
     assert k_f == pytest.approx(0.0237, abs=PRINTED_KF)  # SEED_NOTES A 3.3
     m = motor(back_emf=k, torque_constant=k, viscous=k_f)
     # the calibration holds: 589 rpm unloaded, 15.7 A at 4.6 N m (here through the integrator)
@@ -135,7 +137,7 @@ def test_exact_step_agrees_with_radau(dt: float) -> None:
     which = np.searchsorted(starts, time[:-1], side="right") - 1
     volts = np.array([p[2] for p in pieces])[which]
     loads = np.array([p[3] for p in pieces])[which]
-    history = integrate_motor(m, time, volts, loads, np.ones(time.size - 1))
+    history = integrate_motor(m, time, volts, load_torque=loads, clutch=np.ones(time.size - 1))
     ref = reference(m, pieces, time)
     for column, values in enumerate((history.current, history.speed, history.angle)):
         err = np.max(np.abs(values - ref[:, column]))
@@ -164,7 +166,9 @@ def test_a_reversed_shaft_sticks_at_rest() -> None:
     u_back = -0.5 * tau_c * R_M / m.torque_constant
     time = np.linspace(0.0, 2.0, 2001)
     volts = np.where(time[:-1] < 0.5, U, u_back)
-    history = integrate_motor(m, time, volts, np.zeros(time.size - 1), np.ones(time.size - 1))
+    history = integrate_motor(
+        m, time, volts, load_torque=np.zeros(time.size - 1), clutch=np.ones(time.size - 1)
+    )
     assert history.speed[500] > 50.0
     assert np.all(history.speed >= 0.0), "it stops at rest instead of reversing"
     assert history.speed[-1] == 0.0

@@ -27,8 +27,15 @@ def test_the_wire_stepper_names_the_drive_kind_it_refuses() -> None:
     material = WireMaterial(**{p.name: p.default for p in PARAMETERS})
     time = np.linspace(0.0, 1.0, 11)
     with pytest.raises(ProtocolError) as caught:
-        integrate_wire(material, WireGeometry(2.54e-4, 0.1), WireLoad("dead_weight", 3.0), 23.0,
-                       "duty", time, np.full(time.size, 0.5))  # fmt: skip
+        integrate_wire(
+            material,
+            WireGeometry(2.54e-4, 0.1),
+            WireLoad("dead_weight", 3.0),
+            ambient_c=23.0,
+            drive_kind="duty",
+            time=time,
+            drive=np.full(time.size, 0.5),
+        )
     assert str(caught.value) == (
         "sma wire: expected a drive kind 'current' or 'voltage', found 'duty'"
     )

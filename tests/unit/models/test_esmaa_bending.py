@@ -47,12 +47,12 @@ def duties(d1: list, d2: list) -> dict[str, Protocol]:
 
 
 def run_open(inputs, time, max_step: float = DEFAULT_MAX_STEP, params=PARAMS):
-    return OPEN.simulate(params, inputs, time, OPEN.setup({}, AMBIENT_C), max_step)
+    return OPEN.simulate(params, inputs, time, setup=OPEN.setup({}, AMBIENT_C), max_step=max_step)
 
 
 def run_pplus(reference: float, time: np.ndarray, max_step: float = DEFAULT_MAX_STEP):
     setup = CLOSED.setup({"curvature_reference": [[0.0, reference]]}, AMBIENT_C)
-    return CLOSED.simulate(PPLUS, {}, time, setup, max_step)
+    return CLOSED.simulate(PPLUS, {}, time, setup=setup, max_step=max_step)
 
 
 def test_heat_balance_constants_and_step_response() -> None:
@@ -60,10 +60,10 @@ def test_heat_balance_constants_and_step_response() -> None:
     r_el = wire_resistance(0.0, PARAMS["rho_e"], PARAMS["rho_e"], PARAMS["L"], 2.0 * PARAMS["r_s"])
     assert abs(r_el - 0.2445) <= PRINTED_4
     area = 2.0 * math.pi * PARAMS["r_s"] * PARAMS["L"]
-    rise = full_duty_rise(PARAMS["I_max"], PARAMS["rho_e"], PARAMS["h"], PARAMS["r_s"])
+    rise = full_duty_rise(PARAMS["I_max"], PARAMS["rho_e"], PARAMS["h"], radius=PARAMS["r_s"])
     assert rise == pytest.approx(PARAMS["I_max"] ** 2 * r_el / (PARAMS["h"] * area), rel=1e-12)
     mass = PARAMS["rho"] * math.pi * PARAMS["r_s"] ** 2 * PARAMS["L"]
-    tau = wire_time_constant(PARAMS["rho"], PARAMS["c_p"], PARAMS["r_s"], PARAMS["h"])
+    tau = wire_time_constant(PARAMS["rho"], PARAMS["c_p"], PARAMS["r_s"], h=PARAMS["h"])
     assert tau == pytest.approx(mass * PARAMS["c_p"] / (PARAMS["h"] * area), rel=1e-12)
     # closed form: T = T_amb + duty rise (1 - exp(-t/tau)) at constant duty
     time = np.linspace(0.0, 6.0, 61)
@@ -77,7 +77,7 @@ def test_seed_experiment_reaches_the_maximum_curvature() -> None:
     # check 003-2 through the device: w1 held at about 85 degC gives 27.63 1/m (paper 28.5)
     experiment = OPEN.seed_experiment()
     setup = OPEN.setup(experiment.geometry, experiment.ambient_c)
-    sim = OPEN.simulate(PARAMS, experiment.inputs, np.linspace(0.0, 30.0, 3001), setup)
+    sim = OPEN.simulate(PARAMS, experiment.inputs, np.linspace(0.0, 30.0, 3001), setup=setup)
     k_max = sim["curvature"].max()
     assert abs(k_max - 27.63) <= PRINTED_2
     assert abs(k_max / PAPER_K_MAX - 1.0) <= PAPER_BAND
@@ -92,7 +92,7 @@ def test_seed_experiment_reaches_the_maximum_curvature() -> None:
 def test_p_plus_seed_experiment_headlines() -> None:
     experiment = CLOSED.seed_experiment()
     setup = CLOSED.setup(experiment.geometry, experiment.ambient_c)
-    sim = CLOSED.simulate(PPLUS, experiment.inputs, np.linspace(0.0, 5.0, 501), setup)
+    sim = CLOSED.simulate(PPLUS, experiment.inputs, np.linspace(0.0, 5.0, 501), setup=setup)
     heads = {h.name: h.value for h in CLOSED.headlines(sim)}
     error = heads["steady-state error duty/Kp"]
     assert error == pytest.approx(10.0 - heads["final curvature"], rel=LOOP_RTOL)
@@ -102,7 +102,7 @@ def test_p_plus_seed_experiment_headlines() -> None:
 def test_air_restoring_time_regression() -> None:
     # SEED_NOTES A 2.3: 3.03 s from T_hot = 85 degC to R_m1 = 0.98 with h = 90 (h is DERIVED
     # from the paper's 3 s, so this is a regression of that derivation, not a check)
-    rise = full_duty_rise(PARAMS["I_max"], PARAMS["rho_e"], PARAMS["h"], PARAMS["r_s"])
+    rise = full_duty_rise(PARAMS["I_max"], PARAMS["rho_e"], PARAMS["h"], radius=PARAMS["r_s"])
     duty = (85.0 - AMBIENT_C) / rise
     time = np.linspace(0.0, 60.0, 60001)
     sim = run_open(duties([[0.0, duty], [50.0, 0.0]], [[0.0, 0.0]]), time)
@@ -134,7 +134,9 @@ def test_held_duties_do_not_depend_on_the_step() -> None:
 
 
 def test_halving_the_step_of_a_duty_ramp_changes_little() -> None:
-    ramp = Protocol("duty", np.array([0.0, 10.0]), np.array([0.0, 0.2]), "linear")
+    ramp = Protocol(
+        kind="duty", time=np.array([0.0, 10.0]), values=np.array([0.0, 0.2]), interpolation="linear"
+    )
     inputs = {"duty_1": ramp, "duty_2": Protocol.steps("duty", [[0.0, 0.0]])}
     time = np.linspace(0.0, 10.0, 101)
     coarse, fine = run_open(inputs, time), run_open(inputs, time, DEFAULT_MAX_STEP / 2)
@@ -161,7 +163,7 @@ def test_p_plus_duty_is_clipped_to_0_1() -> None:
     # check 003-4: 30 1/m asks for duty 1.5 (clipped to 1); a drop to 0 asks for < 0 (diode: 0)
     setup = CLOSED.setup({"curvature_reference": [[0.0, 30.0], [3.0, 0.0]]}, AMBIENT_C)
     time = np.arange(0, 400) * TS
-    sim = CLOSED.simulate(PPLUS, {}, time, setup)
+    sim = CLOSED.simulate(PPLUS, {}, time, setup=setup)
     duty, k = sim["duty_1"], sim["curvature"]
     assert np.all((duty >= 0.0) & (duty <= 1.0))
     before, after = time < 3.0 - TS / 2, time > 3.0 + TS / 2
@@ -207,12 +209,18 @@ def test_bad_duty_setup_and_reference_raise() -> None:
     with pytest.raises(SetupError, match="geometry.curvature_reference"):
         CLOSED.setup({"curvature_reference": [0.0, 1.0]}, AMBIENT_C)
     with pytest.raises(ProtocolError, match="'duty_1' is missing"):
-        OPEN.simulate(PARAMS, {"duty_2": Protocol.steps("duty", [[0.0, 0.0]])},
-                      np.array([0.0, 1.0]), OPEN.setup({}, AMBIENT_C))  # fmt: skip
+        OPEN.simulate(
+            PARAMS,
+            {"duty_2": Protocol.steps("duty", [[0.0, 0.0]])},
+            np.array([0.0, 1.0]),
+            setup=OPEN.setup({}, AMBIENT_C),
+        )
 
 
 def test_austenite_modulus_reading_gives_38_05() -> None:
     # SEED_NOTES A 2.3: eq 25 with E_A gives 38.05 1/m (+33.5 % against 28.5)
     setup = OPEN.setup({"wire_modulus": "austenite"}, AMBIENT_C)
-    sim = OPEN.simulate(PARAMS, duties([[0.0, 0.2]], [[0.0, 0.0]]), np.array([0.0, 20.0]), setup)
+    sim = OPEN.simulate(
+        PARAMS, duties([[0.0, 0.2]], [[0.0, 0.0]]), np.array([0.0, 20.0]), setup=setup
+    )
     assert abs(sim["curvature"][-1] - 38.05) <= PRINTED_2

@@ -25,7 +25,8 @@ PRINTED_3 = 5e-4  # half a unit of the 3rd decimal printed in SEED_NOTES A 2.3
 
 K_H, B_H = SEED_003["k_H"][0], SEED_003["beta_H"][0]
 K_C, B_C = SEED_003["k_C"][0], SEED_003["beta_C"][0]
-LAW = (K_H, B_H, K_C, B_C)
+LAW = (K_H, B_H, K_C, B_C)  # the numba kernels take the four constants in this order
+LAW_KW = {"kH": K_H, "betaH": B_H, "kC": K_C, "betaC": B_C}
 
 
 def random_history(rng: np.random.Generator, n: int = 4000) -> np.ndarray:
@@ -43,7 +44,7 @@ def test_minor_loop_20_72_50_reproduces_the_seed_notes() -> None:
     up = np.round(np.arange(20.0, 72.0 + 1e-9, 0.1), 10)
     down = np.round(np.arange(71.9, 50.0 - 1e-9, -0.1), 10)
     T = np.concatenate([up, down])
-    R = fraction_path(T, 1.0, *LAW)
+    R = fraction_path(T, 1.0, **LAW_KW)
     assert abs(R[up.size - 1] - 0.715) <= PRINTED_3
     assert abs(R[-1] - 0.732) <= PRINTED_3
     assert abs(major_fraction(50.0, K_C, B_C) - 0.060) <= PRINTED_3  # major cooling at 50 degC
@@ -56,7 +57,7 @@ def test_minor_loop_20_72_50_reproduces_the_seed_notes() -> None:
 def test_fraction_stays_in_0_1_and_inside_the_major_loop(rng: np.random.Generator) -> None:
     # check 003-3; bounds proved in the module docstring's terms (equal k, beta_C < beta_H)
     T = random_history(rng)
-    R = fraction_path(T, 1.0, *LAW)
+    R = fraction_path(T, 1.0, **LAW_KW)
     assert np.all((R >= 0.0) & (R <= 1.0))
     lower = np.array([major_fraction(t, K_C, B_C) for t in T])
     upper = np.array([heating_branch(t, AMBIENT_C, 1.0, K_H, B_H) for t in T])
@@ -67,7 +68,7 @@ def test_fraction_stays_in_0_1_and_inside_the_major_loop(rng: np.random.Generato
 def test_no_jump_at_reversals_and_slope_bounds(rng: np.random.Generator) -> None:
     # check 003-3: |dR/dT| <= k on every branch, hence no jump; k/4 on the major curves
     T = random_history(rng)
-    R = fraction_path(T, 1.0, *LAW)
+    R = fraction_path(T, 1.0, **LAW_KW)
     assert np.all(np.abs(np.diff(R)) <= K_H * np.abs(np.diff(T)) + ROUNDING)
     grid = np.linspace(0.0, 150.0, 15001)
     major_h = np.array([major_fraction(t, K_H, B_H) for t in grid])
@@ -111,9 +112,8 @@ def test_advance_switches_branch_only_on_a_reversal() -> None:
     assert (cooled[1], cooled[2], cooled[3]) == (COOLING, 60.0, R)
 
 
-@pytest.mark.parametrize(("index", "name"), [(0, "k_H"), (2, "k_C")])
-def test_non_positive_constants_raise(index: int, name: str) -> None:
-    law = list(LAW)
-    law[index] = 0.0
+@pytest.mark.parametrize(("key", "name"), [("kH", "k_H"), ("kC", "k_C")])
+def test_non_positive_constants_raise(key: str, name: str) -> None:
+    law = LAW_KW | {key: 0.0}
     with pytest.raises(ParameterError, match=f"'{name}'"):
-        fraction_path(np.array([20.0, 30.0]), 1.0, *law)
+        fraction_path(np.array([20.0, 30.0]), 1.0, **law)

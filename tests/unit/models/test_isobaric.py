@@ -29,7 +29,12 @@ def params(values: dict[str, float] | None = None) -> ParameterSet:
 
 
 def linear_path(times: list[float], temperatures: list[float]) -> Protocol:
-    return Protocol("temperature", np.array(times), np.array(temperatures), "linear")
+    return Protocol(
+        kind="temperature",
+        time=np.array(times),
+        values=np.array(temperatures),
+        interpolation="linear",
+    )
 
 
 def run(
@@ -45,7 +50,7 @@ def run(
         p or params(),
         {"temperature": temperature, "stress": stress},
         time,
-        DEVICE.setup({"kinetics": kinetics, **setup}, 20.0),
+        setup=DEVICE.setup({"kinetics": kinetics, **setup}, 20.0),
     )
 
 
@@ -169,7 +174,7 @@ def test_output_times_are_the_requested_ones() -> None:
 def test_seed_experiment_runs_and_recovers_the_transformation() -> None:
     experiment = DEVICE.seed_experiment()
     setup = DEVICE.setup(experiment.geometry, experiment.ambient_c)
-    sim = DEVICE.simulate(params(), experiment.inputs, np.linspace(0.0, 200.0, 201), setup)
+    sim = DEVICE.simulate(params(), experiment.inputs, np.linspace(0.0, 200.0, 201), setup=setup)
     by_name = {line.name: line for line in DEVICE.headlines(sim)}
     p = params()
     expected = p["eps_L"] + 100e6 / p["Em"] - 100e6 / p["Ea"]
@@ -193,11 +198,13 @@ def test_setup_and_parameter_errors_name_the_key() -> None:
     with pytest.raises(ProtocolError, match="input 'stress'"):
         DEVICE.simulate(
             params(),
-            {"temperature": linear_path([0.0, 1.0], [20.0, 21.0]),
-             "stress": Protocol.steps("current", [[0.0, 1.0]])},
+            {
+                "temperature": linear_path([0.0, 1.0], [20.0, 21.0]),
+                "stress": Protocol.steps("current", [[0.0, 1.0]]),
+            },
             np.array([1.0]),
-            DEVICE.setup({}, 20.0),
-        )  # fmt: skip
+            setup=DEVICE.setup({}, 20.0),
+        )
 
 
 # --- the start: from either phase, never rejected ---------------------------------------------

@@ -37,7 +37,9 @@ def defaults() -> ParameterSet:
 
 def seed_run(params: ParameterSet | None = None, max_step: float = DEFAULT_MAX_STEP) -> Simulation:
     time = np.arange(0.0, EXPERIMENT.t_end + 1e-9, 0.1)
-    return DEVICE.simulate(params or defaults(), EXPERIMENT.inputs, time, SETUP, max_step)
+    return DEVICE.simulate(
+        params or defaults(), EXPERIMENT.inputs, time, setup=SETUP, max_step=max_step
+    )
 
 
 def inputs(current_a=None, current_b=None, voltage=None, clutch=None) -> dict[str, Protocol]:
@@ -73,7 +75,7 @@ def test_disengaged_pulley_balances_the_two_springs() -> None:
 def test_heating_b_instead_turns_the_pulley_the_other_way() -> None:
     params = defaults()
     heat_b = STEPS("current", [[0.0, 0.0], [1.0, 3.0]])
-    sim = DEVICE.simulate(params, inputs(current_b=heat_b), np.linspace(0, 60, 61), SETUP)
+    sim = DEVICE.simulate(params, inputs(current_b=heat_b), np.linspace(0, 60, 61), setup=SETUP)
     assert sim["martensite_fraction_b"][-1] == 0.0 and sim["martensite_fraction_a"][-1] == 1.0
     k_a, k_m = spring_rate(params["Ga"], SETUP.spring), spring_rate(params["Gm"], SETUP.spring)
     # eq 11 with K_B = K_A (hot), K_A = K_M (cold), h_B0 = 0
@@ -120,7 +122,7 @@ def test_engaged_clutch_agrees_with_radau() -> None:
     volts = STEPS("voltage", [[t0, u] for t0, _, u in pieces])
     clutch = STEPS("command", [[0.0, 1.0]])
     time = np.linspace(0.0, 1.5, 301)
-    sim = DEVICE.simulate(params, inputs(voltage=volts, clutch=clutch), time, SETUP)
+    sim = DEVICE.simulate(params, inputs(voltage=volts, clutch=clutch), time, setup=SETUP)
 
     R, L, K_b, K_t, J, K_f, _ = motor_constants(params, SETUP.gear_ratio).args()
     k, r_p = spring_rate(params["Gm"], SETUP.spring), SETUP.pulley_radius
@@ -155,7 +157,7 @@ def test_disengaging_returns_the_pulley_to_its_balance() -> None:
     volts = STEPS("voltage", [[0.0, 1.0]])
     clutch = STEPS("command", [[0.0, 1.0], [0.5, 0.0]])
     sim = DEVICE.simulate(
-        defaults(), inputs(voltage=volts, clutch=clutch), np.linspace(0, 1, 11), SETUP
+        defaults(), inputs(voltage=volts, clutch=clutch), np.linspace(0, 1, 11), setup=SETUP
     )
     assert sim["angle"][5] > sim["angle"][0] + 0.3
     assert sim["angle"][-1] == pytest.approx(sim["angle"][0], rel=CLOSED_FORM_RTOL)
@@ -165,7 +167,7 @@ def test_fractions_stay_in_0_1_under_random_currents(rng: np.random.Generator) -
     starts = np.arange(0.0, 300.0, 10.0)
     currents = [STEPS("current", np.column_stack([starts, rng.uniform(0, 4.5, starts.size)]))
                 for _ in range(2)]  # fmt: skip
-    sim = DEVICE.simulate(defaults(), inputs(*currents), np.linspace(0, 300, 601), SETUP)
+    sim = DEVICE.simulate(defaults(), inputs(*currents), np.linspace(0, 300, 601), setup=SETUP)
     for name in ("martensite_fraction_a", "martensite_fraction_b"):
         xi = sim[name]
         assert np.all((xi >= 0.0) & (xi <= 1.0)) and xi.min() < 0.5, name
@@ -175,10 +177,10 @@ def test_fractions_stay_in_0_1_under_random_currents(rng: np.random.Generator) -
 def test_a_clutch_command_must_be_0_or_1() -> None:
     clutch = STEPS("command", [[0.0, 0.0], [1.0, 0.5]])
     with pytest.raises(ProtocolError, match="input 'clutch' must be 0 or 1, found 0.5"):
-        DEVICE.simulate(defaults(), inputs(clutch=clutch), np.linspace(0, 2, 3), SETUP)
+        DEVICE.simulate(defaults(), inputs(clutch=clutch), np.linspace(0, 2, 3), setup=SETUP)
     wrong = dict(inputs(), motor_voltage=STEPS("current", [[0.0, 1.0]]))
     with pytest.raises(ProtocolError, match="input 'motor_voltage' must be a voltage protocol"):
-        DEVICE.simulate(defaults(), wrong, np.linspace(0, 2, 3), SETUP)
+        DEVICE.simulate(defaults(), wrong, np.linspace(0, 2, 3), setup=SETUP)
 
 
 def geometry_with(section: str, key: str, value: object) -> dict:

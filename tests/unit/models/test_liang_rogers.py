@@ -65,7 +65,7 @@ def test_partial_cycle_stays_bounded_and_continues_from_its_turning_point() -> N
         "current", [[0.0, 0.0], [0.5, 0.49], [30.0, 0.0], [60.0, 0.7], [80.0, 0.0]]
     )
     time = np.arange(0.0, 100.0, 0.01)
-    sim = device.simulate(p, {"drive": protocol}, time, setup)
+    sim = device.simulate(p, {"drive": protocol}, time, setup=setup)
     xi, T = sim["martensite_fraction"], sim["temperature"]
     sigma = sim["stress"][0]
     assert np.all((xi >= 0.0) & (xi <= 1.0))

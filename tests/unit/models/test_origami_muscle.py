@@ -27,11 +27,16 @@ QUARTER = math.pi / 2.0
 
 def run(bend: Protocol, time: np.ndarray, geometry: dict | None = None):
     setup = DEVICE.setup(geometry or {}, 23.0)
-    return DEVICE.simulate(PARAMS, {"bend": bend}, time, setup)
+    return DEVICE.simulate(PARAMS, {"bend": bend}, time, setup=setup)
 
 
 def ramp(values: list[float]) -> Protocol:
-    return Protocol("angle", np.arange(float(len(values))), np.array(values), "linear")
+    return Protocol(
+        kind="angle",
+        time=np.arange(float(len(values))),
+        values=np.array(values),
+        interpolation="linear",
+    )
 
 
 def test_stroke_and_force_at_90_degrees() -> None:
@@ -54,7 +59,9 @@ def test_module_cables_at_90_degrees_match_the_6_degree_row() -> None:
 def test_geometry_options_reach_the_kinematics() -> None:
     geometry = {"n_modules": 3, "azimuth_rad": 1.0, "cable_model": "torsion_free"}
     sim = run(ramp([0.0, QUARTER]), np.array([0.0, 1.0]), geometry)
-    expected = cable_lengths(QUARTER / 3, 1.0, PARAMS["h_column"], PARAMS["r"], "torsion_free")
+    expected = cable_lengths(
+        QUARTER / 3, 1.0, PARAMS["h_column"], radius=PARAMS["r"], model="torsion_free"
+    )
     got = np.array([sim[f"cable_length_{i}"][-1] for i in (1, 2, 3)])
     np.testing.assert_allclose(got, expected, rtol=EXACT)
 
@@ -62,7 +69,7 @@ def test_geometry_options_reach_the_kinematics() -> None:
 def test_cyclic_run_shakes_down_to_the_stabilised_peak() -> None:
     experiment = DEVICE.seed_experiment()
     setup = DEVICE.setup(experiment.geometry, experiment.ambient_c)
-    sim = DEVICE.simulate(PARAMS, experiment.inputs, np.linspace(0.0, 4.0, 401), setup)
+    sim = DEVICE.simulate(PARAMS, experiment.inputs, np.linspace(0.0, 4.0, 401), setup=setup)
     heads = {h.name.split(" (")[0]: h.value for h in DEVICE.headlines(sim)}
     assert heads["first-loading peak force"] == pytest.approx(10.0, rel=DEFINITIONAL)
     # SEED_NOTES B 2.3: stabilised cyclic peak 9.81 N (reached after one cycle)
@@ -78,7 +85,7 @@ def test_held_steps_between_output_times_are_followed_exactly() -> None:
         np.testing.assert_allclose(coarse[channel], fine[channel][::100], rtol=EXACT, atol=0)
     # second implementation: the path of angles the protocol takes, straight from the virgin state
     u = PARAMS["r_m"] * np.array([0.0, 0.2, 1.4, -0.5, 0.9])
-    expected = muscle_force(u, PARAMS["A0"], PARAMS["A"], PARAMS["beta"])
+    expected = muscle_force(u, PARAMS["A0"], PARAMS["A"], beta=PARAMS["beta"])
     np.testing.assert_allclose(coarse["force"][[1, 2, 4]], expected[[2, 3, 4]], rtol=EXACT)
 
 

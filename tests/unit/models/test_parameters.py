@@ -13,7 +13,15 @@ from models.parameters import ParameterSet, ParamSpec
 def spec(
     name: str = "As", default: float = 68.0, lower: float = 0.0, upper: float = 200.0
 ) -> ParamSpec:
-    return ParamSpec(name, "degC", default, lower, upper, "austenite start", "test")
+    return ParamSpec(
+        name=name,
+        unit="degC",
+        default=default,
+        lower=lower,
+        upper=upper,
+        description="austenite start",
+        source="test",
+    )
 
 
 def test_inverted_bounds_raise_naming_the_parameter() -> None:

@@ -21,5 +21,10 @@ def test_non_increasing_times_name_the_step() -> None:
 
 
 def test_linear_trace_interpolates() -> None:
-    p = Protocol("voltage", np.array([0.0, 2.0]), np.array([0.0, 4.0]), "linear")
+    p = Protocol(
+        kind="voltage",
+        time=np.array([0.0, 2.0]),
+        values=np.array([0.0, 4.0]),
+        interpolation="linear",
+    )
     assert p.value_at(0.5) == pytest.approx(1.0, rel=1e-15)

@@ -36,7 +36,11 @@ def run(
 ) -> Simulation:
     setup = DEVICE.setup({"wire": WIRE, "load": LOADS[load]}, 23.0)
     return DEVICE.simulate(
-        params or defaults(), {"drive": CYCLE}, np.arange(0.0, 32.0, 0.02), setup, max_step
+        params or defaults(),
+        {"drive": CYCLE},
+        np.arange(0.0, 32.0, 0.02),
+        setup=setup,
+        max_step=max_step,
     )
 
 
@@ -57,12 +61,14 @@ def test_heating_agrees_with_the_rate_form_under_lsoda() -> None:
     geometry = WireGeometry(WIRE["diameter_m"], WIRE["length_m"])
     time = np.linspace(0.0, 15.0, 751)
     stress = 3.0 / geometry.area
-    T_ref, xi_ref = solve_heating(material, geometry, stress, 23.0, "current", 0.6, time)
+    T_ref, xi_ref = solve_heating(
+        material, geometry, stress, ambient_c=23.0, drive_kind="current", drive=0.6, time=time
+    )
     setup = DEVICE.setup(
         {"wire": WIRE, "load": {"kind": "dead_weight", "mass_kg": 3.0 / STANDARD_GRAVITY}}, 23.0
     )
     sim = DEVICE.simulate(
-        defaults(), {"drive": Protocol.steps("current", [[0.0, 0.6]])}, time, setup
+        defaults(), {"drive": Protocol.steps("current", [[0.0, 0.6]])}, time, setup=setup
     )
     assert xi_ref[-1] < 0.01, "the run must cross the whole window"
     np.testing.assert_allclose(sim["temperature"], T_ref, atol=RATE_FORM_ATOL_K)
@@ -133,9 +139,9 @@ def test_a_temperature_protocol_is_refused() -> None:
     setup = DEVICE.setup({"wire": WIRE, "load": LOADS["blocked"]}, 23.0)
     heat = Protocol.steps("temperature", [[0, 80.0]])
     with pytest.raises(ProtocolError, match="input 'drive' must be a current or voltage protocol"):
-        DEVICE.simulate(defaults(), {"drive": heat}, np.arange(3.0), setup)
+        DEVICE.simulate(defaults(), {"drive": heat}, np.arange(3.0), setup=setup)
     with pytest.raises(ProtocolError, match="unknown input 'current'; inputs: drive"):
-        DEVICE.simulate(defaults(), {"current": heat}, np.arange(3.0), setup)
+        DEVICE.simulate(defaults(), {"current": heat}, np.arange(3.0), setup=setup)
 
 
 def test_inverted_windows_are_refused() -> None:
@@ -153,7 +159,7 @@ def test_energy_balance_over_a_cycle() -> None:
     setup = DEVICE.setup({"wire": WIRE, "load": LOADS["bias_spring"]}, 23.0)
     time = np.arange(0.0, 60.0, 0.01)
     drive = Protocol.steps("current", [[0.0, 0.0], [1.0, 0.7], [9.0, 0.0]])
-    sim = DEVICE.simulate(p, {"drive": drive}, time, setup, DEFAULT_MAX_STEP / 4)
+    sim = DEVICE.simulate(p, {"drive": drive}, time, setup=setup, max_step=DEFAULT_MAX_STEP / 4)
     assert sim["martensite_fraction"].min() < 0.01, "the cycle must cross the whole window"
     d, length = WIRE["diameter_m"], WIRE["length_m"]
     mass = p["rho"] * np.pi * d**2 / 4 * length

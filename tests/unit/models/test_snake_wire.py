@@ -68,7 +68,9 @@ def run(
     p = ParameterSet.from_specs(DEVICE.parameters).with_values(values or {})
     pulse = Protocol.steps("voltage", [[0.0, voltage], [pulse_end, 0.0]])
     setup = DEVICE.setup(geometry(length, stiffness, kinetics), 23.0)
-    return DEVICE.simulate(p, {"wire_1": pulse, "wire_2": pulse}, time, setup, max_step)
+    return DEVICE.simulate(
+        p, {"wire_1": pulse, "wire_2": pulse}, time, setup=setup, max_step=max_step
+    )
 
 
 def plateau_deg(sim: Simulation, joint: int = 1) -> float:
@@ -215,7 +217,7 @@ def test_paper_mode_agrees_with_lsoda() -> None:
     time = np.arange(0.0, 25.0 + 1e-9, 0.05)
     sim = run(6.0, time=time)
     for j, joint in enumerate(setup.joints, start=1):
-        c = joint_constants(material, joint, 23.0, 1.0)
+        c = joint_constants(material, joint, 23.0, xi_M=1.0)
         y0, pieces = np.array([0.0, 0.0, 23.0, 0.0, 1.0]), []
         for start, end, voltage in ((0.0, 20.0, 6.0), (20.0, 25.0, 0.0)):
             sol = solve_ivp(
@@ -239,7 +241,7 @@ def test_paper_mode_keeps_the_exact_differentials_of_eqs_6_and_7() -> None:
     joint = DEVICE.setup(geometry(), 23.0).joints[1]
     grid = np.arange(0.0, 30.0 + 1e-9, DEFAULT_MAX_STEP)
     drive = np.where(grid[:-1] < 20.0, 6.0, 0.0)
-    h = integrate_joint(material, joint, 23.0, "paper", grid, drive, 1.0)
+    h = integrate_joint(material, joint, 23.0, kinetics="paper", time=grid, voltage=drive, xi_M=1.0)
     a_A = math.pi / (material.Af - material.As)
     phi = a_A * (h.temperature - material.As) - a_A / material.CA * h.stress
     phi0 = a_A * (23.0 - material.As)
@@ -265,7 +267,7 @@ def test_seed_experiment_and_headlines_name_their_kinetics() -> None:
     p = ParameterSet.from_specs(DEVICE.parameters)
     for kinetics in ("windowed", "paper"):
         setup = DEVICE.setup(dict(experiment.geometry) | {"kinetics": kinetics}, 23.0)
-        lines = DEVICE.headlines(DEVICE.simulate(p, experiment.inputs, time, setup))
+        lines = DEVICE.headlines(DEVICE.simulate(p, experiment.inputs, time, setup=setup))
         by_name = {line.name: line for line in lines}
         peak = by_name["peak temperature, wire 1"]
         assert (peak.paper, peak.unit) == (80.0, "degC")

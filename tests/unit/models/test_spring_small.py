@@ -72,12 +72,14 @@ def test_eq_9_is_eq_8_integrated_along_the_wire() -> None:
     tau = surface_shear_stress(force, GEOMETRY)
     # eq 8 solved for the shear strain, then H = R * (2 pi R N) * gamma / r (eq 9's integral)
     gamma = (tau - omega / math.sqrt(3.0) * xi) / G
-    assert shear_stress(gamma, xi, G, omega) == pytest.approx(tau, rel=IDENTITY_RTOL)
+    assert shear_stress(gamma, xi, G, omega=omega) == pytest.approx(tau, rel=IDENTITY_RTOL)
     wire = 2 * math.pi * GEOMETRY.coil_radius * GEOMETRY.turns
     integrated = GEOMETRY.coil_radius * wire * gamma / GEOMETRY.wire_radius
-    assert extension(force, xi, G, omega, GEOMETRY) == pytest.approx(integrated, rel=IDENTITY_RTOL)
+    assert extension(force, xi, G, omega=omega, geometry=GEOMETRY) == pytest.approx(
+        integrated, rel=IDENTITY_RTOL
+    )
     # without transformation eq 9 is eq 7: H = F / k
-    assert extension(force, xi, G, 0.0, GEOMETRY) == pytest.approx(
+    assert extension(force, xi, G, omega=0.0, geometry=GEOMETRY) == pytest.approx(
         force / spring_rate(G, GEOMETRY), rel=IDENTITY_RTOL
     )
 
@@ -89,7 +91,9 @@ def test_eq_9_transformation_stroke_is_metres_long(eps_l: float, stroke: float) 
     omega = (
         -eps_l * 30e9
     )  # eq 3, with the E of the G used (only Omega/G = -2 (1 + nu) eps_L matters)
-    assert extension(0.0, 1.0, G, omega, GEOMETRY) == pytest.approx(stroke, abs=PRINTED_2SIG_M)
+    assert extension(0.0, 1.0, G, omega=omega, geometry=GEOMETRY) == pytest.approx(
+        stroke, abs=PRINTED_2SIG_M
+    )
 
 
 def test_a_100_mm_extension_is_a_small_shear_strain() -> None:
@@ -129,7 +133,7 @@ def test_martensite_fraction_stays_in_0_1_under_random_currents(rng: np.random.G
     time = np.linspace(0.0, 400.0, 20001)
     levels = rng.uniform(0.0, 4.5, size=40)  # A; up to ~100 degC
     current = np.repeat(levels, time.size // 40 + 1)[: time.size]
-    history = integrate_spring(material(), GEOMETRY, 23.0, time, current)
+    history = integrate_spring(material(), GEOMETRY, 23.0, time=time, current=current)
     xi = history.martensite_fraction
     assert np.all((xi >= 0.0) & (xi <= 1.0))
     assert xi.min() < 0.01 and xi.max() == 1.0, "the run must cross both windows"
@@ -140,7 +144,7 @@ def test_martensite_fraction_stays_in_0_1_under_random_currents(rng: np.random.G
 def test_heating_without_transformation_is_the_exponential_solution() -> None:
     m = material(As=240.0, Af=250.0, Ms=-40.0, Mf=-50.0)  # windows out of reach
     time, current = np.linspace(0.0, 60.0, 601), 2.0
-    history = integrate_spring(m, GEOMETRY, 21.0, time, np.full(time.size, current))
+    history = integrate_spring(m, GEOMETRY, 21.0, time=time, current=np.full(time.size, current))
     d, length = 2 * 0.5e-3, 2 * math.pi * 12e-3 * 28  # wire of the coil: 2 r, 2 pi R N
     power = current**2 * wire_resistance(1.0, m.rho_eA, m.rho_eM, length, d)
     t_ss = 21.0 + power / (m.h * math.pi * d * length)
@@ -164,7 +168,7 @@ def test_heating_through_the_window_agrees_with_radau() -> None:
     time = np.linspace(0.0, 80.0, 8001)
     ref = solve_ivp(rhs, (0.0, 80.0), [ambient], "Radau", t_eval=time, rtol=1e-10, atol=1e-10)
     xi_ref = np.array([heating_shape(T, m.As, m.Af) for T in ref.y[0]])
-    history = integrate_spring(m, GEOMETRY, ambient, time, np.full(time.size, current))
+    history = integrate_spring(m, GEOMETRY, ambient, time=time, current=np.full(time.size, current))
     assert xi_ref[-1] == 0.0 and xi_ref[0] == 1.0, "the run must cross the whole window"
     np.testing.assert_allclose(history.temperature, ref.y[0], atol=ODE_ATOL_K)
     np.testing.assert_allclose(history.martensite_fraction, xi_ref, atol=ODE_XI_ATOL)
@@ -174,7 +178,7 @@ def test_halving_the_step_changes_little() -> None:
     def run(dt: float) -> tuple[np.ndarray, np.ndarray]:
         time = np.arange(0.0, 160.0 + dt / 2, dt)
         current = np.where((time >= 1.0) & (time < 61.0), 3.0, 0.0)
-        history = integrate_spring(material(), GEOMETRY, 23.0, time, current)
+        history = integrate_spring(material(), GEOMETRY, 23.0, time=time, current=current)
         every = round(0.04 / dt)
         return history.temperature[::every], history.martensite_fraction[::every]
 

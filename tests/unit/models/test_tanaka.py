@@ -86,14 +86,18 @@ def test_minor_loop_in_the_isobaric_device_returns_along_its_own_branches() -> N
     m_f = p["Mf"] + SIGMA / CM
     # heat into the heating window and back to the start temperature: xi returns along the
     # cooling branch from the turning point and ends below 1 (partial reverse transformation)
-    temperature = Protocol("temperature", np.array([0.0, 50.0, 100.0]),
-                           np.array([m_f - 5.0, 0.5 * (a_s + a_f), m_f - 5.0]), "linear")  # fmt: skip
+    temperature = Protocol(
+        kind="temperature",
+        time=np.array([0.0, 50.0, 100.0]),
+        values=np.array([m_f - 5.0, 0.5 * (a_s + a_f), m_f - 5.0]),
+        interpolation="linear",
+    )
     time = np.linspace(0.0, 100.0, 1001)
     sim = device.simulate(
         p,
         {"temperature": temperature, "stress": Protocol.steps("stress", [[0.0, SIGMA]])},
         time,
-        device.setup({"kinetics": "tanaka"}, 20.0),
+        setup=device.setup({"kinetics": "tanaka"}, 20.0),
     )
     xi, T = sim["martensite_fraction"], temperature.value_at(time)
     turn = xi[500]

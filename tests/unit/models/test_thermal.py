@@ -32,7 +32,7 @@ def test_current_step_follows_the_exponential_solution() -> None:
     t_on, current = 0.7, 0.35
     protocol = Protocol.steps("current", [[0.0, 0.0], [t_on, current]])
     time = np.linspace(0.0, 40.0, 801)
-    sim = DEVICE.simulate(p, {"drive": protocol}, time, setup)
+    sim = DEVICE.simulate(p, {"drive": protocol}, time, setup=setup)
 
     d, L = WIRE["diameter_m"], WIRE["length_m"]
     power = current**2 * wire_resistance(1.0, p["rho_eA"], p["rho_eM"], L, d)
@@ -52,7 +52,7 @@ def test_voltage_step_settles_at_v_squared_over_r() -> None:
     p = params(NO_TRANSFORMATION)
     setup = DEVICE.setup({"wire": WIRE, "load": {"kind": "blocked"}}, 23.0)
     protocol = Protocol.steps("voltage", [[0.0, 1.2]])
-    sim = DEVICE.simulate(p, {"drive": protocol}, np.linspace(0.0, 200.0, 201), setup)
+    sim = DEVICE.simulate(p, {"drive": protocol}, np.linspace(0.0, 200.0, 201), setup=setup)
     resistance = wire_resistance(
         1.0, p["rho_eA"], p["rho_eM"], WIRE["length_m"], WIRE["diameter_m"]
     )
@@ -90,7 +90,9 @@ def seed000_peak(voltage: float, wire_length: float, h: float) -> float:
         23.0,
     )
     protocol = Protocol.steps("voltage", [[0.0, voltage], [20.0, 0.0]])
-    return float(DEVICE.simulate(p, {"drive": protocol}, np.array([20.0]), setup)["temperature"][0])
+    return float(
+        DEVICE.simulate(p, {"drive": protocol}, np.array([20.0]), setup=setup)["temperature"][0]
+    )
 
 
 def test_seed000_table_i_as_read_gives_87_1_degc() -> None:

@@ -50,7 +50,7 @@ def _three_tags(quarter_turns: int) -> np.ndarray:
 
 def test_tag_angle_against_the_datum_tags(tmp_path, rng) -> None:
     path = tmp_path / "three.avi"
-    with VideoWriter(path, 10.0, (320, 240), "MJPG") as writer:
+    with VideoWriter(path, 10.0, (320, 240), codec="MJPG") as writer:
         for k in range(4):
             noisy = _three_tags(k).astype(float) + rng.normal(0, 2.0, (240, 320, 3))
             writer.write(np.clip(noisy, 0, 255).astype(np.uint8))

@@ -29,7 +29,13 @@ def test_overlay_has_every_frame(render_clip, tmp_path) -> None:
 def test_gap_frames_are_marked_in_red() -> None:
     image = np.zeros((240, 320, 3), np.uint8)
     drawn = draw_overlay(
-        image, np.full((4, 2), np.nan), ("a", "b", "c", "d"), np.nan, np.nan, 0.0, 1.0
+        image,
+        np.full((4, 2), np.nan),
+        ("a", "b", "c", "d"),
+        angle=np.nan,
+        sigma=np.nan,
+        confidence=0.0,
+        time=1.0,
     )
     # anti-aliased text: count pixels clearly of the gap colour (BGR red), not exact matches
     b, g, r = (drawn[..., i].astype(int) for i in range(3))

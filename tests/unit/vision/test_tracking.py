@@ -12,7 +12,7 @@ AREA = 196.0
 
 
 def _det(kind: str, x: float, y: float, area: float = AREA) -> Detection:
-    return Detection(kind, x, y, area, 14.0, 1.0)
+    return Detection(kind=kind, x=x, y=y, area=area, size=14.0, quality=1.0)
 
 
 def _layout(sq0=(50.0, 100.0), sq1=(150.0, 100.0)) -> list[Detection]:
