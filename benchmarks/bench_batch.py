@@ -56,10 +56,14 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp) / "campaign"
         n = campaign(root, copies)
-        serial_s, serial = timed(lambda: run_batch(root, Path(tmp) / "serial", settings))
+        serial_s, serial = timed(lambda: run_batch(root, Path(tmp) / "serial", settings=settings))
         pool_out = Path(tmp) / "pool"
-        pool_s, pooled = timed(lambda: run_batch(root, pool_out, settings, workers=args.workers))
-        rerun_s, rerun = timed(lambda: run_batch(root, pool_out, settings, workers=args.workers))
+        pool_s, pooled = timed(
+            lambda: run_batch(root, pool_out, settings=settings, workers=args.workers)
+        )
+        rerun_s, rerun = timed(
+            lambda: run_batch(root, pool_out, settings=settings, workers=args.workers)
+        )
     assert serial.failed == pooled.failed == 0, "a bundled example did not converge"
     assert rerun.skipped == n
     figures = {

@@ -169,7 +169,7 @@ def main() -> None:
 
     walkers, steps = (32, 500) if quick else (64, 1000)
     options = FitOptions(
-        "emcee",
+        method="emcee",
         seed=1,
         emcee_walkers=walkers,
         emcee_steps=steps,
@@ -180,7 +180,7 @@ def main() -> None:
         [session(rng, "b", {"kind": "blocked", "preload_n": 2.0}, ("force", "temperature"))],
         ("CA", "h"),
     )
-    sampled, emcee_wall = timed(lambda: fit(blocked, options).result)
+    sampled, emcee_wall = timed(lambda: fit(blocked, options=options).result)
 
     figures = {
         "single_fit_wall_s": round(single_wall, 3),

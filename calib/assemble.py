@@ -23,19 +23,48 @@ from models.parameters import ParameterSet
 Z95 = 1.959963984540054  # two-sided 95 % quantile of the normal distribution
 
 
-def _estimate(name: str, unit: str, value: float, stderr: float | None, lower: float,
-              upper: float, vary: bool, initial: float, reference: float, source: str,
-              description: str, origin: str, initial_origin: str, initial_source: str,
-              ci: tuple[float, float] | None = None) -> ParameterEstimate:  # fmt: skip
+def _estimate(
+    name: str,
+    *,
+    unit: str,
+    value: float,
+    stderr: float | None,
+    lower: float,
+    upper: float,
+    vary: bool,
+    initial: float,
+    reference: float,
+    source: str,
+    description: str,
+    origin: str,
+    initial_origin: str,
+    initial_source: str,
+    ci: tuple[float, float] | None = None,
+) -> ParameterEstimate:
     if ci is None and stderr is not None:
         ci = (value - Z95 * stderr, value + Z95 * stderr)
-    return ParameterEstimate(name, unit, value, stderr, ci, lower, upper, vary, initial,
-                             reference, source, description, origin, initial_origin,
-                             initial_source)  # fmt: skip
+    return ParameterEstimate(
+        name=name,
+        unit=unit,
+        value=value,
+        stderr=stderr,
+        ci95=ci,
+        min=lower,
+        max=upper,
+        vary=vary,
+        initial=initial,
+        reference=reference,
+        source=source,
+        description=description,
+        origin=origin,
+        initial_origin=initial_origin,
+        initial_source=initial_source,
+    )
 
 
 def _estimates(
     problem: Problem,
+    *,
     fitted: ParameterSet,
     per_session: list[dict[str, float]],
     stderr: dict[str, float],
@@ -47,10 +76,22 @@ def _estimates(
     for p in fitted.entries:
         initial = problem.params.parameter(p.name)
         rows[p.name] = _estimate(
-            p.name, p.unit, medians.get(p.name, p.value), stderr.get(p.name) if p.vary else None,
-            p.lower, p.upper, p.vary, initial.value, p.spec.default, p.spec.source,
-            p.spec.description, p.origin, initial.origin, initial.source, intervals.get(p.name),
-        )  # fmt: skip
+            p.name,
+            unit=p.unit,
+            value=medians.get(p.name, p.value),
+            stderr=stderr.get(p.name) if p.vary else None,
+            lower=p.lower,
+            upper=p.upper,
+            vary=p.vary,
+            initial=initial.value,
+            reference=p.spec.default,
+            source=p.spec.source,
+            description=p.spec.description,
+            origin=p.origin,
+            initial_origin=initial.origin,
+            initial_source=initial.source,
+            ci=intervals.get(p.name),
+        )
     starts = problem.initial_nuisances()
     for i, e in enumerate(problem.experiments):
         for n in problem.session_nuisances()[i]:
@@ -59,11 +100,22 @@ def _estimates(
             value = per_session[i][n.name] if per_session else start
             origin = "fitted" if per_session else "default"
             rows[name] = _estimate(
-                name, n.unit, medians.get(name, value), stderr.get(name), n.lower, n.upper, True,
-                start, start, "session manifest (per-session parameter)",
-                f"per-session {n.name} of {e.session}", origin, "default",
-                "the session's manifest (offsets start at zero)", intervals.get(name),
-            )  # fmt: skip
+                name,
+                unit=n.unit,
+                value=medians.get(name, value),
+                stderr=stderr.get(name),
+                lower=n.lower,
+                upper=n.upper,
+                vary=True,
+                initial=start,
+                reference=start,
+                source="session manifest (per-session parameter)",
+                description=f"per-session {n.name} of {e.session}",
+                origin=origin,
+                initial_origin="default",
+                initial_source="the session's manifest (offsets start at zero)",
+                ci=intervals.get(name),
+            )
     return rows
 
 
@@ -74,7 +126,15 @@ def series_and_metrics(
     series, metrics, noise = {}, {}, {}
     for e, preds in zip(problem.experiments, problem.predictions(params, per_session), strict=True):
         series[e.session] = {
-            t.channel: ChannelSeries(t.channel, t.unit, t.time, t.values, p, t.sigma, t.clean)
+            t.channel: ChannelSeries(
+                channel=t.channel,
+                unit=t.unit,
+                time=t.time,
+                measured=t.values,
+                simulated=p,
+                sigma=t.sigma,
+                clean=t.clean,
+            )
             for t, p in zip(e.targets, preds, strict=True)
         }
         metrics[e.session] = {
@@ -144,16 +204,33 @@ def sampler_warnings(info: dict[str, Any]) -> list[str]:
 
 
 def assemble_result(
-    problem: Problem, out: Any, pmap: ParameterMap, fitted: ParameterSet,
-    per_session: list[dict[str, float]], status: str, message: str, wall: float,
-    method: str, nfev: int, info: dict[str, Any], validation: Problem | None,
+    problem: Problem,
+    *,
+    out: Any,
+    pmap: ParameterMap,
+    fitted: ParameterSet,
+    per_session: list[dict[str, float]],
+    status: str,
+    message: str,
+    wall: float,
+    method: str,
+    nfev: int,
+    info: dict[str, Any],
+    validation: Problem | None,
     identified: Identification,
-) -> FitResult:  # fmt: skip
+) -> FitResult:
     """The FitResult of a completed minimisation (converged, failed or not identified)."""
     stderr, correlation = _uncertainty(out, pmap) if identified.ok else ({}, {})
     intervals, sigmas, medians = _intervals(info)
     stderr |= sigmas
-    estimates = _estimates(problem, fitted, per_session, stderr, intervals, medians)
+    estimates = _estimates(
+        problem,
+        fitted=fitted,
+        per_session=per_session,
+        stderr=stderr,
+        intervals=intervals,
+        medians=medians,
+    )
     warnings = []
     if not identified.ok:
         warnings.append(identified.message)
@@ -192,29 +269,69 @@ def assemble_result(
         }
     info = info | {"identification": identified.to_dict()}
     return FitResult(
-        status=status, message=message, model=problem.device.name,
-        model_version=problem.device.version, method=method, parameters=estimates,
-        correlation=correlation, metrics=metrics, validation=validation_metrics,
-        chisqr=float(out.chisqr), redchi=float(out.redchi), aic=float(out.aic), bic=float(out.bic),
-        ndata=int(out.ndata), nvarys=int(out.nvarys), nfev=nfev, wall_s=wall,
-        warnings=tuple(warnings), inputs=(), versions={}, command="", noise=noise, series=series,
-        sessions=sessions, method_info=info,
-    )  # fmt: skip
+        status=status,
+        message=message,
+        model=problem.device.name,
+        model_version=problem.device.version,
+        method=method,
+        parameters=estimates,
+        correlation=correlation,
+        metrics=metrics,
+        validation=validation_metrics,
+        chisqr=float(out.chisqr),
+        redchi=float(out.redchi),
+        aic=float(out.aic),
+        bic=float(out.bic),
+        ndata=int(out.ndata),
+        nvarys=int(out.nvarys),
+        nfev=nfev,
+        wall_s=wall,
+        warnings=tuple(warnings),
+        inputs=(),
+        versions={},
+        command="",
+        noise=noise,
+        series=series,
+        sessions=sessions,
+        method_info=info,
+    )
 
 
 def failed_result(
-    problem: Problem, message: str, wall: float, method: str, nfev: int,
+    problem: Problem,
+    *,
+    message: str,
+    wall: float,
+    method: str,
+    nfev: int,
     info: dict[str, Any] | None = None,
-) -> FitResult:  # fmt: skip
+) -> FitResult:
     """The FitResult of a fit that stopped on a model error: the starting values, no statistics."""
     nan = float("nan")
     return FitResult(
-        status="failed", message=message, model=problem.device.name,
-        model_version=problem.device.version, method=method,
-        parameters=_estimates(problem, problem.params, [], {}, {}, {}), correlation={},
-        metrics={}, validation={}, chisqr=nan, redchi=nan, aic=nan, bic=nan, ndata=problem.ndata,
-        nvarys=len(problem.params.free), nfev=nfev, wall_s=wall, warnings=(), inputs=(),
-        versions={}, command="",
+        status="failed",
+        message=message,
+        model=problem.device.name,
+        model_version=problem.device.version,
+        method=method,
+        parameters=_estimates(
+            problem, fitted=problem.params, per_session=[], stderr={}, intervals={}, medians={}
+        ),
+        correlation={},
+        metrics={},
+        validation={},
+        chisqr=nan,
+        redchi=nan,
+        aic=nan,
+        bic=nan,
+        ndata=problem.ndata,
+        nvarys=len(problem.params.free),
+        nfev=nfev,
+        wall_s=wall,
+        warnings=(),
+        inputs=(),
+        versions={},
+        command="",
         sessions={e.session: dict(e.meta) | {"role": "fit"} for e in problem.experiments},
         method_info=dict(info or {}),
-    )  # fmt: skip
+    )

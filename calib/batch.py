@@ -39,7 +39,7 @@ DEFAULT_CATALOG = "catalog.sqlite"
 CONNECT_TIMEOUT = "10s"  # to reach an existing Dask scheduler
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class BatchSettings:
     """The fit settings every session of a batch gets (a session's device unless ``model``)."""
 
@@ -62,7 +62,7 @@ class BatchSettings:
         }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class SessionTask:
     """One session to fit: its folder, its output subfolder (relative), its key, the settings."""
 
@@ -73,7 +73,7 @@ class SessionTask:
     command: str
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class SessionOutcome:
     """What a worker returns for one session (texts, not files: the coordinator writes)."""
 
@@ -99,7 +99,7 @@ class BatchEntry:
     skipped: bool
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class BatchSummary:
     """The whole batch: every session's entry, the run id and where the index went."""
 
@@ -162,24 +162,50 @@ def run_session(task: SessionTask, progress: Progress | None = None) -> SessionO
     s = task.settings
     try:
         result = fit_sessions(
-            [task.folder], s.model, s.choices, s.options, progress, task.command, (), s.cleaning
+            [task.folder],
+            model=s.model,
+            choices=s.choices,
+            options=s.options,
+            progress=progress,
+            command=task.command,
+            validate_paths=(),
+            cleaning=s.cleaning,
         )
         outputs = FitOutputs.of(result)
     except bad_input_errors() as error:
-        return SessionOutcome(task, "error", str(error), task.relative,
-                              wall_s=time.perf_counter() - start)  # fmt: skip
+        return SessionOutcome(
+            task=task,
+            status="error",
+            message=str(error),
+            session=task.relative,
+            wall_s=time.perf_counter() - start,
+        )
     except Exception as error:  # a bug must not stop the batch; its traceback is kept
         return SessionOutcome(
-            task, "error", f"internal error ({type(error).__name__}): {error}", task.relative,
-            wall_s=time.perf_counter() - start, detail=traceback.format_exc(),
-        )  # fmt: skip
+            task=task,
+            status="error",
+            message=f"internal error ({type(error).__name__}): {error}",
+            session=task.relative,
+            wall_s=time.perf_counter() - start,
+            detail=traceback.format_exc(),
+        )
     parameters = tuple(
-        ParameterRow(n, p.unit, p.value, p.stderr, p.vary) for n, p in result.parameters.items()
+        ParameterRow(name=n, unit=p.unit, value=p.value, stderr=p.stderr, vary=p.vary)
+        for n, p in result.parameters.items()
     )
     return SessionOutcome(
-        task, result.status, result.message, next(iter(result.sessions)), result.model,
-        result.redchi, result.nfev, time.perf_counter() - start, outputs, parameters, tuple((i.path, i.sha256) for i in result.inputs),
-    )  # fmt: skip
+        task=task,
+        status=result.status,
+        message=result.message,
+        session=next(iter(result.sessions)),
+        model=result.model,
+        redchi=result.redchi,
+        nfev=result.nfev,
+        wall_s=time.perf_counter() - start,
+        outputs=outputs,
+        parameters=parameters,
+        inputs=tuple((i.path, i.sha256) for i in result.inputs),
+    )
 
 
 def _in_process(
@@ -227,7 +253,10 @@ def _outcome(future, task: SessionTask) -> SessionOutcome:
         return future.result()
     except Exception as error:
         return SessionOutcome(
-            task, "error", f"worker failed ({type(error).__name__}): {error}", task.relative
+            task=task,
+            status="error",
+            message=f"worker failed ({type(error).__name__}): {error}",
+            session=task.relative,
         )
 
 
@@ -248,10 +277,20 @@ def _write_outputs(outcome: SessionOutcome, out: Path) -> tuple[str | None, str 
 def _row(outcome: SessionOutcome, paths: tuple[str | None, str | None]) -> FitRow:
     task = outcome.task
     return FitRow(
-        outcome.session, str(task.folder.resolve()), task.key, outcome.status, outcome.message,
-        outcome.model, outcome.redchi, outcome.nfev, outcome.wall_s, paths[0], paths[1],
-        outcome.parameters, outcome.inputs,
-    )  # fmt: skip
+        session=outcome.session,
+        folder=str(task.folder.resolve()),
+        key=task.key,
+        status=outcome.status,
+        message=outcome.message,
+        model=outcome.model,
+        redchi=outcome.redchi,
+        nfev=outcome.nfev,
+        wall_s=outcome.wall_s,
+        fit_json=paths[0],
+        report=paths[1],
+        parameters=outcome.parameters,
+        inputs=outcome.inputs,
+    )
 
 
 def index_entries(entries: Iterable[BatchEntry], index: Path) -> list[IndexEntry]:
@@ -264,16 +303,30 @@ def index_entries(entries: Iterable[BatchEntry], index: Path) -> list[IndexEntry
             ", ".join(f"{p.name} = {p.value:.4g} {p.unit}" for p in row.parameters if p.vary)
             or row.message
         )
-        fitted = tuple(FittedValue(p.name, p.unit, p.value, p.stderr)
-                       for p in row.parameters if p.vary)  # fmt: skip
-        rows.append(IndexEntry(row.session, row.model or "—", row.status, href, row.redchi,
-                               summary, entry.skipped, fitted))  # fmt: skip
+        fitted = tuple(
+            FittedValue(name=p.name, unit=p.unit, value=p.value, stderr=p.stderr)
+            for p in row.parameters
+            if p.vary
+        )
+        rows.append(
+            IndexEntry(
+                session=row.session,
+                model=row.model or "—",
+                status=row.status,
+                report_href=href,
+                redchi=row.redchi,
+                summary=summary,
+                skipped=entry.skipped,
+                fitted=fitted,
+            )
+        )
     return rows
 
 
 def run_batch(
     root: Path,
     out: Path,
+    *,
     settings: BatchSettings = BatchSettings(),
     workers: int = 1,
     scheduler: str | None = None,
@@ -298,7 +351,10 @@ def run_batch(
     client = connect_dask(scheduler) if scheduler else None  # before anything is written
     with Catalog(catalog_path) as catalog, client or contextlib.nullcontext():
         run_id = catalog.start_run(
-            str(root.resolve()), command, __version__, executor_name(workers, scheduler)
+            str(root.resolve()),
+            command=command,
+            version=__version__,
+            executor=executor_name(workers, scheduler),
         )
         relatives = [folder.relative_to(root).as_posix() for folder in folders]
         entries: dict[str, BatchEntry] = {}
@@ -309,7 +365,15 @@ def run_batch(
             if previous is not None and previous.fit_json and Path(previous.fit_json).is_file():
                 entries[relative] = BatchEntry(previous, skipped=True)
             else:
-                tasks.append(SessionTask(folder, relative, key, settings, command))
+                tasks.append(
+                    SessionTask(
+                        folder=folder,
+                        relative=relative,
+                        key=key,
+                        settings=settings,
+                        command=command,
+                    )
+                )
         if on_planned is not None:
             on_planned(len(tasks), len(entries))
         if not tasks:
@@ -328,6 +392,8 @@ def run_batch(
                 on_done(outcome)
         ordered = tuple(entries[relative] for relative in relatives)
         index = write_index(index_entries(ordered, out / "index.html"), out / "index.html")
-        summary = BatchSummary(run_id, ordered, index, catalog_path)
-        catalog.finish_run(run_id, len(ordered), summary.skipped, summary.failed)
+        summary = BatchSummary(run_id=run_id, entries=ordered, index=index, catalog=catalog_path)
+        catalog.finish_run(
+            run_id, sessions=len(ordered), skipped=summary.skipped, failed=summary.failed
+        )
     return summary

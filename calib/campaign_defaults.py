@@ -101,6 +101,7 @@ def zeroed_strain(experiment: ExperimentData) -> bool:
 def campaign_defaults(
     device: Device,
     experiments: Sequence[ExperimentData],
+    *,
     params: ParameterSet,
     free_given: bool,
     per_session_given: bool,

@@ -77,7 +77,7 @@ CREATE TABLE IF NOT EXISTS inputs (
 FINAL_STATUSES = ("converged", "failed", "not_identified")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ParameterRow:
     """One fitted (or fixed) parameter of a fit, in its unit."""
 
@@ -88,7 +88,7 @@ class ParameterRow:
     vary: bool
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class FitRow:
     """What the catalog keeps of one session's fit (paths relative to the batch output)."""
 
@@ -105,6 +105,22 @@ class FitRow:
     report: str | None
     parameters: tuple[ParameterRow, ...] = ()
     inputs: tuple[tuple[str, str], ...] = ()
+
+
+# the columns of the fits table that FitRow reads back, in FitRow's field names
+_FIT_ROW_COLUMNS = (
+    "session",
+    "folder",
+    "key",
+    "status",
+    "message",
+    "model",
+    "redchi",
+    "nfev",
+    "wall_s",
+    "fit_json",
+    "report",
+)
 
 
 def _now() -> str:
@@ -155,7 +171,7 @@ class Catalog:
     def __exit__(self, *exc: object) -> None:
         self.db.close()
 
-    def start_run(self, root: str, command: str, version: str, executor: str) -> int:
+    def start_run(self, root: str, *, command: str, version: str, executor: str) -> int:
         """A new run row; returns its id."""
         with self.db:
             cursor = self.db.execute(
@@ -165,7 +181,7 @@ class Catalog:
             )
         return int(cursor.lastrowid)
 
-    def finish_run(self, run_id: int, sessions: int, skipped: int, failed: int) -> None:
+    def finish_run(self, run_id: int, *, sessions: int, skipped: int, failed: int) -> None:
         with self.db:
             self.db.execute(
                 "UPDATE runs SET finished = ?, sessions = ?, skipped = ?, failed = ? "
@@ -180,9 +196,22 @@ class Catalog:
                 "INSERT INTO fits (run_id, session, folder, key, status, message, model, redchi, "
                 "nfev, wall_s, fit_json, report, finished) "
                 "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (run_id, row.session, row.folder, row.key, row.status, row.message, row.model,
-                 row.redchi, row.nfev, row.wall_s, row.fit_json, row.report, _now()),
-            )  # fmt: skip
+                (
+                    run_id,
+                    row.session,
+                    row.folder,
+                    row.key,
+                    row.status,
+                    row.message,
+                    row.model,
+                    row.redchi,
+                    row.nfev,
+                    row.wall_s,
+                    row.fit_json,
+                    row.report,
+                    _now(),
+                ),
+            )
             fit_id = int(cursor.lastrowid)
             self.db.executemany(
                 "INSERT INTO parameters (fit_id, name, unit, value, stderr, vary) "
@@ -198,15 +227,16 @@ class Catalog:
     def finished_fit(self, key: str) -> FitRow | None:
         """The latest converged, failed or not-identified fit recorded under ``key``, or None."""
         found = self.db.execute(
-            "SELECT fit_id, session, folder, key, status, message, model, redchi, nfev, wall_s, "
-            "fit_json, report FROM fits WHERE key = ? AND status IN (?, ?, ?) "
-            "ORDER BY fit_id DESC LIMIT 1",
+            f"SELECT fit_id, {', '.join(_FIT_ROW_COLUMNS)} FROM fits "
+            "WHERE key = ? AND status IN (?, ?, ?) ORDER BY fit_id DESC LIMIT 1",
             (key, *FINAL_STATUSES),
         ).fetchone()
         if found is None:
             return None
         fit_id, *fields = found
-        return FitRow(*fields, parameters=self._parameters(fit_id))
+        return FitRow(
+            **dict(zip(_FIT_ROW_COLUMNS, fields, strict=True)), parameters=self._parameters(fit_id)
+        )
 
     def _parameters(self, fit_id: int) -> tuple[ParameterRow, ...]:
         rows = self.db.execute(
@@ -214,7 +244,10 @@ class Catalog:
             "ORDER BY rowid",
             (fit_id,),
         ).fetchall()
-        return tuple(ParameterRow(n, u, v, s, bool(vary)) for n, u, v, s, vary in rows)
+        return tuple(
+            ParameterRow(name=n, unit=u, value=v, stderr=s, vary=bool(vary))
+            for n, u, v, s, vary in rows
+        )
 
     def runs(self) -> list[tuple]:
         """All runs: (run_id, started, finished, sessions, skipped, failed), oldest first."""

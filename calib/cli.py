@@ -266,8 +266,17 @@ def _simulate(args: argparse.Namespace, command: str) -> int:
     from calib.simulate_run import run_simulation, simulation_table, summary_rows
     from ingest.atomic_file import atomic_write_text
 
-    params = initial_parameters(resolve_device(args.model), args.params, args.set)
-    run = run_simulation(args.model, params, args.protocol, args.session, args.t_end, args.dt)
+    params = initial_parameters(
+        resolve_device(args.model), params_file=args.params, set_items=args.set
+    )
+    run = run_simulation(
+        args.model,
+        params=params,
+        protocol_file=args.protocol,
+        session=args.session,
+        t_end=args.t_end,
+        dt=args.dt,
+    )
     order = [o.name for o in resolve_device(args.model).outputs]
     atomic_write_text(args.out, simulation_table(run.simulation, order))
     table = Table(
@@ -293,21 +302,24 @@ def _fit(args: argparse.Namespace, command: str) -> int:
     from calib.pipeline import ParameterChoices, fit_sessions
 
     choices = ParameterChoices(
-        args.params, tuple(args.set), parse_free_option(args.free),
-        parse_per_session_option(args.per_session), args.start,
-    )  # fmt: skip
+        params_file=args.params,
+        set_items=tuple(args.set),
+        free=parse_free_option(args.free),
+        per_session=parse_per_session_option(args.per_session),
+        start=args.start,
+    )
     options = _fit_options(args)
     with Progress(f"fitting {len(args.sessions)} session(s)") as progress:
         cleaning = CleaningChoice(not args.no_clean, not args.no_sensitivity)
         result = fit_sessions(
             args.sessions,
-            args.model,
-            choices,
-            options,
-            progress.update,
-            command,
-            args.validate,
-            cleaning,
+            model=args.model,
+            choices=choices,
+            options=options,
+            progress=progress.update,
+            command=command,
+            validate_paths=args.validate,
+            cleaning=cleaning,
         )
     written = write_fit_outputs(result, args.out)
     print_result(result)
@@ -328,9 +340,12 @@ def _fit_options(args: argparse.Namespace) -> FitOptions:
         print(f"calib fit: warning: {names} apply only to --method emcee; ignored", file=sys.stderr)
         given = {}
     return FitOptions(
-        args.method, args.max_nfev, args.seed, profile_ci=args.profile_ci,
+        method=args.method,
+        max_nfev=args.max_nfev,
+        seed=args.seed,
+        profile_ci=args.profile_ci,
         **(EMCEE_OPTIONS | given),
-    )  # fmt: skip
+    )
 
 
 def _batch(args: argparse.Namespace, command: str) -> int:
@@ -342,18 +357,29 @@ def _batch(args: argparse.Namespace, command: str) -> int:
     from calib.terminal import BatchProgress, print_batch
 
     settings = BatchSettings(
-        args.model,
-        ParameterChoices(
-            args.params, tuple(args.set), parse_free_option(args.free), start=args.start
-        ),  # fmt: skip
-        FitOptions(args.method, seed=args.seed),
-        CleaningChoice(not args.no_clean, not args.no_sensitivity),
+        model=args.model,
+        choices=ParameterChoices(
+            params_file=args.params,
+            set_items=tuple(args.set),
+            free=parse_free_option(args.free),
+            start=args.start,
+        ),
+        options=FitOptions(method=args.method, seed=args.seed),
+        cleaning=CleaningChoice(not args.no_clean, not args.no_sensitivity),
     )
     with BatchProgress(executor_name(args.workers, args.scheduler)) as progress:
         summary = run_batch(
-            args.root, args.out, settings, args.workers, args.scheduler, args.catalog,
-            args.force, command, progress.planned, progress.done,
-        )  # fmt: skip
+            args.root,
+            args.out,
+            settings=settings,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            catalog_path=args.catalog,
+            force=args.force,
+            command=command,
+            on_planned=progress.planned,
+            on_done=progress.done,
+        )
     print_batch(summary)
     return EXIT_OK if summary.failed == 0 else EXIT_FAILED
 
@@ -420,7 +446,12 @@ def _demo(args: argparse.Namespace, command: str) -> int:
     from calib.demo import EXAMPLES, run_demo
 
     with Progress("fitting the examples") as progress:
-        fits = run_demo(args.out, args.examples or EXAMPLES, progress.update_example, command)
+        fits = run_demo(
+            args.out,
+            examples=args.examples or EXAMPLES,
+            progress=progress.update_example,
+            command=command,
+        )
     for fit in fits:
         print_result(fit.result, fit.truth)
     print(f"wrote {args.out / 'index.html'}")

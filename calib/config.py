@@ -149,7 +149,7 @@ def per_session_quantity(name: str, device: Device, where: str) -> PerSessionQua
     raise CalibError(f"{where}: per-session parameter '{name}': {PER_SESSION_KINDS}")
 
 
-def nuisance_of(name: str, fields: Any, device: Device, where: str) -> Nuisance:
+def nuisance_of(name: str, fields: Any, *, device: Device, where: str) -> Nuisance:
     """The Nuisance ``name`` with its optional ``{min, max}`` (else its kind's default bounds)."""
     fields = {} if fields is None else fields
     if not isinstance(fields, Mapping):
@@ -185,14 +185,17 @@ def per_session_nuisances(
     chosen: dict[str, Nuisance] = {}
     if params_file is not None:
         for name, fields in params_file.per_session.items():
-            chosen[str(name)] = nuisance_of(str(name), fields, device, str(params_file.path))
+            chosen[str(name)] = nuisance_of(
+                str(name), fields, device=device, where=str(params_file.path)
+            )
     for name in option:
-        chosen[name] = nuisance_of(name, {}, device, "--per-session")
+        chosen[name] = nuisance_of(name, {}, device=device, where="--per-session")
     return tuple(chosen.values())
 
 
 def apply_overrides(
     params: ParameterSet,
+    *,
     params_file: ParameterFile | None,
     set_items: Sequence[str],
     free: tuple[str, ...] | None,

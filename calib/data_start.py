@@ -99,9 +99,13 @@ def _oriented(temperature: np.ndarray, deformation: np.ndarray) -> np.ndarray:
 
 
 def _stress_during_ramp(
-    problem: Problem, experiment: ExperimentData, params: ParameterSet, time: np.ndarray,
+    problem: Problem,
+    experiment: ExperimentData,
+    *,
+    params: ParameterSet,
+    time: np.ndarray,
     signal: np.ndarray,
-) -> float:  # fmt: skip
+) -> float:
     """Median stress [Pa] over the samples where 30-70 % of the deformation has changed."""
     span = np.ptp(signal)
     fraction = (signal - np.min(signal)) / span if span > 0 else np.zeros_like(signal)
@@ -124,7 +128,7 @@ def experiment_loop(problem: Problem, experiment: ExperimentData, params: Parame
     signal = _oriented(temperature, deformation)
     tangents = tangent_temperatures(temperature, signal)
     try:
-        stress = _stress_during_ramp(problem, experiment, params, time, signal)
+        stress = _stress_during_ramp(problem, experiment, params=params, time=time, signal=signal)
     except SimulationError as exc:
         raise TangentError(f"the stress could not be simulated ({exc})") from exc
     return Loop(experiment.session, tangents, stress)

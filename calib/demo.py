@@ -22,7 +22,7 @@ from ingest.yaml_loader import load_yaml
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class DemoFit:
     """One example: its session folder, the fit, where the report went, the known truth."""
 
@@ -55,6 +55,7 @@ def read_truth(folder: Path) -> dict[str, float]:
 
 def run_demo(
     out: Path,
+    *,
     examples: Path = EXAMPLES,
     progress: Callable[[str, int], None] | None = None,
     command: str = "calib demo",
@@ -73,9 +74,14 @@ def run_demo(
     example_sessions(examples)  # the demo's own messages for a missing or empty folder
     with tempfile.TemporaryDirectory(prefix="calib-demo-") as scratch:
         summary = run_batch(
-            examples, out, BatchSettings(), workers=1, catalog_path=Path(scratch) / DEFAULT_CATALOG,
-            command=command, on_evaluation=progress,
-        )  # fmt: skip
+            examples,
+            out,
+            settings=BatchSettings(),
+            workers=1,
+            catalog_path=Path(scratch) / DEFAULT_CATALOG,
+            command=command,
+            on_evaluation=progress,
+        )
     fits = []
     for entry in summary.entries:
         row = entry.row
@@ -83,5 +89,7 @@ def run_demo(
             raise CalibError(f"example {row.session}: {row.message}")
         result = FitResult.from_json(Path(row.fit_json).read_text(encoding="utf-8"))
         folder = Path(row.folder)
-        fits.append(DemoFit(folder, result, Path(row.report), read_truth(folder)))
+        fits.append(
+            DemoFit(folder=folder, result=result, report=Path(row.report), truth=read_truth(folder))
+        )
     return fits

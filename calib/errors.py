@@ -20,5 +20,11 @@ def bad_input_errors() -> tuple[type[BaseException], ...]:
     from vision.errors import VisionError
 
     return (
-        CalibError, ResultError, IngestError, ParameterError, ProtocolError, SetupError, VisionError,
-    )  # fmt: skip
+        CalibError,
+        ResultError,
+        IngestError,
+        ParameterError,
+        ProtocolError,
+        SetupError,
+        VisionError,
+    )

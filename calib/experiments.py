@@ -113,7 +113,14 @@ def _recorded_target(session: Session, trace: Trace) -> Target:
         except ValueError as error:
             raise CalibError(f"{session.manifest_path}: channel '{name}': {error}") from None
     sigma_array = np.broadcast_to(np.asarray(sigma, dtype=float), trace.values.shape)
-    return Target(name, trace.unit, trace.time, trace.values, sigma_array, method)
+    return Target(
+        channel=name,
+        unit=trace.unit,
+        time=trace.time,
+        values=trace.values,
+        sigma=sigma_array,
+        sigma_method=method,
+    )
 
 
 @dataclass(frozen=True)
@@ -155,8 +162,15 @@ class CleanedTargets:
         sigma = np.full(int(keep.sum()), channel.report.measurement_sigma)
         method = f"{SIGMA_CLEANED} ({channel.report.measurement_sigma_method})"
         raw = self.cleaned.raw[name]
-        return Target(name, trace.unit, raw.time[keep], raw.values[keep], sigma, method,
-                      trace.values[keep])  # fmt: skip
+        return Target(
+            channel=name,
+            unit=trace.unit,
+            time=raw.time[keep],
+            values=raw.values[keep],
+            sigma=sigma,
+            sigma_method=method,
+            clean=trace.values[keep],
+        )
 
 
 Targets = RecordedTargets | CleanedTargets
@@ -174,13 +188,13 @@ def experiment_of(session: Session, device: Device, targets: Targets) -> Experim
         "geometry": manifest.geometry,
     }
     return ExperimentData(
-        manifest.session,
-        setup,
-        to_inputs(device, session.inputs_protocols, str(session.manifest_path)),
-        targets.targets(session, device),
-        meta,
-        manifest.geometry,
-        manifest.ambient_c,
+        session=manifest.session,
+        setup=setup,
+        inputs=to_inputs(device, session.inputs_protocols, str(session.manifest_path)),
+        targets=targets.targets(session, device),
+        meta=meta,
+        geometry=manifest.geometry,
+        ambient_c=manifest.ambient_c,
     )
 
 

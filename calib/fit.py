@@ -50,7 +50,7 @@ PENALTY_FACTOR = 1e3  # a failed evaluation costs (1e3)^2 times the start's mean
 EMCEE_MIN_TAU_MULTIPLE = 50.0
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class FitOptions:
     """How to fit: method, evaluation budget, seed, sampler size, profile intervals."""
 
@@ -166,6 +166,7 @@ def _origins(params: ParameterSet) -> str:
 
 def fit(
     problem: Problem,
+    *,
     options: FitOptions | None = None,
     progress: Progress | None = None,
     validation: Problem | None = None,
@@ -186,16 +187,17 @@ def fit(
     if options.method == "emcee" and out.success and identified.ok:
         # the sampler's worker processes get a minimizer without the progress callback
         sampler = minimizer if options.workers == 1 else lmfit.Minimizer(residual, out.params)
-        info |= _sample(sampler, out, pmap, options)
+        info |= _sample(sampler, out=out, pmap=pmap, options=options)
     elif options.profile_ci and out.success and identified.ok and out.errorbars:
-        info |= _profile(problem, minimizer, out, pmap, penalty)
+        info |= _profile(problem, minimizer=minimizer, out=out, pmap=pmap, penalty=penalty)
     if residual.failed:
         info["failed_evaluations"] = {"count": residual.failed, "first": residual.first_error}
     shared, per_session = pmap.unpack(out.params)
     fitted = problem.params.with_values(
-        {n: shared[n] for n in problem.params.free}, source=f"fitted ({options.method})",
+        {n: shared[n] for n in problem.params.free},
+        source=f"fitted ({options.method})",
         origin="fitted",
-    )  # fmt: skip
+    )
     if not (out.success and not getattr(out, "aborted", False)):
         status, message = "failed", f"did not converge: {out.message}"
     elif not identified.ok:
@@ -204,14 +206,29 @@ def fit(
         status, message = "converged", str(out.message)
     try:
         result = assemble_result(
-            problem, out, pmap, fitted, per_session, status, message,
-            time.perf_counter() - started, options.method, counter.nfev, info, validation,
-            identified,
-        )  # fmt: skip
+            problem,
+            out=out,
+            pmap=pmap,
+            fitted=fitted,
+            per_session=per_session,
+            status=status,
+            message=message,
+            wall=time.perf_counter() - started,
+            method=options.method,
+            nfev=counter.nfev,
+            info=info,
+            validation=validation,
+            identified=identified,
+        )
     except MODEL_ERRORS as error:  # the optimum itself cannot be simulated again
         message = f"the model failed at the fitted values: {error}"
         result = failed_result(
-            problem, message, time.perf_counter() - started, options.method, counter.nfev, info
+            problem,
+            message=message,
+            wall=time.perf_counter() - started,
+            method=options.method,
+            nfev=counter.nfev,
+            info=info,
         )
     return FitOutcome(result, fitted, per_session)
 
@@ -228,13 +245,22 @@ def _minimise(minimizer: lmfit.Minimizer, options: FitOptions) -> tuple[Any, dic
                 f"--method differential_evolution needs finite bounds; parameter "
                 f"'{unbounded[0]}' has none (give min and max in the parameter file)"
             )
-        start = minimizer.minimize(method="differential_evolution", seed=options.seed, polish=False,
-                                   max_nfev=options.max_nfev)  # fmt: skip
-        info["global_start"] = {"method": "differential_evolution", "nfev": int(start.nfev),
-                                "seed": options.seed, "chisqr": _finite(start.chisqr)}  # fmt: skip
+        start = minimizer.minimize(
+            method="differential_evolution",
+            seed=options.seed,
+            polish=False,
+            max_nfev=options.max_nfev,
+        )
+        info["global_start"] = {
+            "method": "differential_evolution",
+            "nfev": int(start.nfev),
+            "seed": options.seed,
+            "chisqr": _finite(start.chisqr),
+        }
         params = start.params
-    out = minimizer.minimize(method="least_squares", params=params, max_nfev=options.max_nfev,
-                             x_scale="jac")  # fmt: skip
+    out = minimizer.minimize(
+        method="least_squares", params=params, max_nfev=options.max_nfev, x_scale="jac"
+    )
     if options.method == "emcee":
         info["optimum"] = {name: float(out.params[name].value) for name in out.var_names}
     return out, info
@@ -246,7 +272,7 @@ def _finite(x: float) -> float | None:
 
 
 def _sample(
-    minimizer: lmfit.Minimizer, out: Any, pmap: ParameterMap, options: FitOptions
+    minimizer: lmfit.Minimizer, *, out: Any, pmap: ParameterMap, options: FitOptions
 ) -> dict[str, Any]:
     """Posterior by emcee around the optimum: medians, 68 % and 95 % intervals, autocorrelation."""
     nvarys = len(out.var_names)
@@ -256,17 +282,26 @@ def _sample(
             f"varied parameters ({2 * nvarys})"
         )
     with contextlib.redirect_stdout(io.StringIO()):  # lmfit prints emcee's short-chain error
-        run = minimizer.emcee(params=out.params.copy(), steps=options.emcee_steps,
-                              nwalkers=options.emcee_walkers, burn=options.emcee_burn,
-                              seed=options.seed, is_weighted=True, workers=options.workers,
-                              progress=False)  # fmt: skip
+        run = minimizer.emcee(
+            params=out.params.copy(),
+            steps=options.emcee_steps,
+            nwalkers=options.emcee_walkers,
+            burn=options.emcee_burn,
+            seed=options.seed,
+            is_weighted=True,
+            workers=options.workers,
+            progress=False,
+        )
     chain = run.flatchain
     samples = pmap.reported_values({n: chain[n].to_numpy() for n in chain.columns})
     posterior = {}
     for name, values in samples.items():
         q = np.percentile(values, [2.5, 15.865, 50.0, 84.135, 97.5])
-        posterior[name] = {"median": float(q[2]), "sigma68": float((q[3] - q[1]) / 2),
-                           "ci95": [float(q[0]), float(q[4])]}  # fmt: skip
+        posterior[name] = {
+            "median": float(q[2]),
+            "sigma68": float((q[3] - q[1]) / 2),
+            "ci95": [float(q[0]), float(q[4])],
+        }
     names = list(run.var_names)
     # tau per parameter on the kept chain (steps, walkers, parameters); quiet: an estimate
     # even when the chain is too short, which the check below then reports
@@ -299,7 +334,7 @@ def _sample(
 
 
 def _profile(
-    problem: Problem, minimizer: lmfit.Minimizer, out: Any, pmap: ParameterMap, penalty: float
+    problem: Problem, *, minimizer: lmfit.Minimizer, out: Any, pmap: ParameterMap, penalty: float
 ) -> dict[str, Any]:
     """95 % profile-likelihood intervals: lmfit.conf_interval for the directly varied parameters,
     calib.profile_derived for the upper ends of ordered pairs (fitted through their position)."""
@@ -323,10 +358,12 @@ def _profile(
         lo, hi = pmap.upper_ends[r.name].lo, r.name
 
         def refit(value: float, lo: str = lo, hi: str = hi) -> Any:
-            start = best.with_overrides({
-                hi: {"value": value, "vary": False},
-                lo: {"value": min(best[lo], value - 2 * pmap.upper_ends[hi].gap)},
-            })  # fmt: skip
+            start = best.with_overrides(
+                {
+                    hi: {"value": value, "vary": False},
+                    lo: {"value": min(best[lo], value - 2 * pmap.upper_ends[hi].gap)},
+                }
+            )
             trial = ParameterMap.for_problem(problem, start, per_session)
             fixed = lmfit.Minimizer(_Residual(problem, trial, penalty), trial.lmfit_parameters())
             return fixed.minimize(method="least_squares", x_scale="jac")
@@ -336,7 +373,12 @@ def _profile(
         low_end = max(spec.lower, problem.params.parameter(lo).lower + 3 * pmap.upper_ends[hi].gap)
         try:
             interval, stopped = profile_interval(
-                refit, out, best[hi], stderr.get(hi), (low_end, spec.upper), hi
+                refit,
+                best=out,
+                centre=best[hi],
+                sigma=stderr.get(hi),
+                bounds=(low_end, spec.upper),
+                name=hi,
             )
         except (ValueError, RuntimeError, *MODEL_ERRORS) as error:
             return {"profile_ci95": intervals, "profile_ci95_error": f"{hi}: {error}"}

@@ -27,7 +27,7 @@ RANK_TOLERANCE = 1e-6
 NULL_COMPONENT = 0.1  # a parameter with this share of a null direction is part of the confound
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Identification:
     """What the fit determined: ``ok``, or the parameters it could not and why (``message``)."""
 
@@ -68,20 +68,25 @@ def identification(out: Any, pmap: ParameterMap) -> Identification:
     if n and x0.shape == x.shape and np.array_equal(x, x0):
         listed = ", ".join(names.get(v, v) for v in var_names)
         return Identification(
-            False,
-            f"not identified: no free parameter moved from its start ({listed}); the measured "
+            ok=False,
+            message=f"not identified: no free parameter moved from its start ({listed}); the measured "
             "channels do not depend on them near the start",
             unmoved=True,
             nvarys=n,
         )
     jac = getattr(out, "jac", None)
     if jac is None or np.ndim(jac) != 2 or np.shape(jac)[1] != n:
-        return Identification(True, "", nvarys=n)  # no Jacobian kept (aborted): nothing to judge
+        return Identification(
+            ok=True, message="", nvarys=n
+        )  # no Jacobian kept (aborted): nothing to judge
     jac = np.asarray(jac, dtype=float)
     columns = np.linalg.norm(jac, axis=0)
     scale = np.where(x != 0, np.abs(x), np.where(x0 != 0, np.abs(x0), 1.0))
-    insensitive = tuple(names.get(v, v) for v, c, s in zip(var_names, columns, scale, strict=True)
-                        if not c * s > INSENSITIVE_EFFECT)  # fmt: skip
+    insensitive = tuple(
+        names.get(v, v)
+        for v, c, s in zip(var_names, columns, scale, strict=True)
+        if not c * s > INSENSITIVE_EFFECT
+    )
     sensitive = columns * scale > INSENSITIVE_EFFECT
     confounded: tuple[str, ...] = ()
     rank = int(np.count_nonzero(sensitive))
@@ -93,22 +98,27 @@ def identification(out: Any, pmap: ParameterMap) -> Identification:
         if small.any():
             share = np.max(np.abs(vt[small]), axis=0)
             kept = [v for v, ok in zip(var_names, sensitive, strict=True) if ok]
-            confounded = tuple(names.get(v, v) for v, c in zip(kept, share, strict=True)
-                               if c > NULL_COMPONENT)  # fmt: skip
+            confounded = tuple(
+                names.get(v, v) for v, c in zip(kept, share, strict=True) if c > NULL_COMPONENT
+            )
     if not insensitive and not confounded:
-        return Identification(True, "", rank=rank, nvarys=n)
+        return Identification(ok=True, message="", rank=rank, nvarys=n)
     parts = []
     if insensitive:
         parts.append(f"{', '.join(insensitive)} do(es) not change the simulated channels")
     if confounded:
         parts.append(f"the data cannot separate {', '.join(confounded)}")
         bases = [c.split("[")[0] for c in confounded]
-        hints = {HINTS[k] for i, a in enumerate(bases) for b in bases[i + 1 :]
-                 if (k := frozenset({a, b})) in HINTS}  # fmt: skip
+        hints = {
+            HINTS[k]
+            for i, a in enumerate(bases)
+            for b in bases[i + 1 :]
+            if (k := frozenset({a, b})) in HINTS
+        }
         parts += [f"to separate them, {h}" for h in sorted(hints)]
     return Identification(
-        False,
-        f"not identified (Jacobian rank {rank} of {n}): {'; '.join(parts)}",
+        ok=False,
+        message=f"not identified (Jacobian rank {rank} of {n}): {'; '.join(parts)}",
         insensitive=insensitive,
         confounded=confounded,
         rank=rank,

@@ -36,7 +36,7 @@ from models.parameters import Parameter, ParameterSet
 GAP_FRACTION = 1e-9  # smallest hi - lo, relative to the pair's largest finite bound (keeps it > 0)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Reported:
     """A free physical parameter as results name it, with the lmfit parameters it depends on."""
 
@@ -51,7 +51,7 @@ class Reported:
         return self.lmfit_terms == (self.name,)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class UpperEnd:
     """The upper parameter of an ordered pair whose ends are both free: hi from (lo, position)."""
 
@@ -107,6 +107,7 @@ class ParameterMap:
     def __init__(
         self,
         params: ParameterSet,
+        *,
         sessions: Sequence[str],
         nuisances: Sequence[Sequence[Nuisance]],
         initial_nuisances: Sequence[Mapping[str, float]],
@@ -132,9 +133,11 @@ class ParameterMap:
         """The map of ``problem`` (optionally other starting values of its parameters)."""
         return cls(
             problem.params if params is None else params,
-            [e.session for e in problem.experiments],
-            problem.session_nuisances(),
-            problem.initial_nuisances() if initial_nuisances is None else initial_nuisances,
+            sessions=[e.session for e in problem.experiments],
+            nuisances=problem.session_nuisances(),
+            initial_nuisances=problem.initial_nuisances()
+            if initial_nuisances is None
+            else initial_nuisances,
         )
 
     def _order(self, lo: Parameter, hi: Parameter) -> None:
@@ -155,7 +158,9 @@ class ParameterMap:
                     f"[{hi.lower!r}, {hi.upper!r}]: no {lo.name} < {hi.name} within the bounds"
                 )
             self.bounds[lo.name] = (lo.lower, lo_upper)
-            self.upper_ends[hi.name] = UpperEnd(lo.name, hi.name, hi.lower, hi.upper, gap)
+            self.upper_ends[hi.name] = UpperEnd(
+                lo=lo.name, hi=hi.name, lower=hi.lower, upper=hi.upper, gap=gap
+            )
         elif hi.vary:
             self.bounds[hi.name] = (max(hi.lower, lo.value + gap), hi.upper)
         else:
@@ -204,11 +209,23 @@ class ParameterMap:
         for name in self.params.free:
             end = self.upper_ends.get(name)
             terms = (end.lo, end.term) if end else (name,)
-            rows.append(Reported(name, terms, self.params.parameter(name).unit, None))
+            rows.append(
+                Reported(
+                    name=name,
+                    lmfit_terms=terms,
+                    unit=self.params.parameter(name).unit,
+                    session=None,
+                )
+            )
         for i, session in enumerate(self.sessions):
             for n in self.nuisances[i]:
                 rows.append(
-                    Reported(f"{n.name}[{session}]", (self.nuisance_name(n, i),), n.unit, i)
+                    Reported(
+                        name=f"{n.name}[{session}]",
+                        lmfit_terms=(self.nuisance_name(n, i),),
+                        unit=n.unit,
+                        session=i,
+                    )
                 )
         return rows
 

@@ -42,19 +42,22 @@ from models.parameters import ParameterSet
 
 def initial_parameters(
     device: Device,
+    *,
     params_file: str | Path | None = None,
     set_items: Sequence[str] = (),
     free: tuple[str, ...] | None = None,
 ) -> ParameterSet:
     """The device's defaults with its default free set, then the user's overrides."""
     params = ParameterSet.from_specs(device.parameters, device.default_free)
-    return apply_overrides(params, read_parameter_file(params_file), set_items, free)
+    return apply_overrides(
+        params, params_file=read_parameter_file(params_file), set_items=set_items, free=free
+    )
 
 
 STARTS = ("auto", "defaults", "tangent")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ParameterChoices:
     """The user's parameter options: a P.yaml, ``--set`` items, ``--free`` names, and the names
     of ``--per-session`` parameters (parsed with the device, with P.yaml's ``per_session``).
@@ -97,7 +100,7 @@ SENSITIVITY_RUNS: tuple[tuple[str, Treatment], ...] = (
 )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Campaign:
     """What the fits of a campaign start from: parameters, nuisances, and why."""
 
@@ -117,31 +120,45 @@ def campaign_parameters(
     nuisances = per_session_nuisances(device, params_file, choices.per_session)
     experiments = experiments_of(device, sessions, [RecordedTargets()] * len(sessions))
     defaults = campaign_defaults(
-        device, experiments, params, choices.free is not None, bool(nuisances)
+        device,
+        experiments,
+        params=params,
+        free_given=choices.free is not None,
+        per_session_given=bool(nuisances),
     )
     if set(defaults.free) != set(params.free):  # P.yaml's vary flags and --set still win
         params = _user_parameters(base.with_free(defaults.free), params_file, choices)
     nuisances += defaults.nuisances
-    params, start = starting_values(device, experiments, params, nuisances, choices.start)
-    return Campaign(params, nuisances, defaults, start)
+    params, start = starting_values(
+        device, experiments=experiments, params=params, nuisances=nuisances, start=choices.start
+    )
+    return Campaign(params=params, nuisances=nuisances, defaults=defaults, start=start)
 
 
 def _user_parameters(
     params: ParameterSet, params_file: ParameterFile | None, choices: ParameterChoices
 ) -> ParameterSet:
-    return apply_overrides(params, params_file, choices.set_items, choices.free)
+    return apply_overrides(
+        params, params_file=params_file, set_items=choices.set_items, free=choices.free
+    )
 
 
 def starting_values(
-    device: Device, experiments: tuple[ExperimentData, ...], params: ParameterSet,
-    nuisances: tuple[Nuisance, ...], start: str,
-) -> tuple[ParameterSet, dict[str, object]]:  # fmt: skip
+    device: Device,
+    *,
+    experiments: tuple[ExperimentData, ...],
+    params: ParameterSet,
+    nuisances: tuple[Nuisance, ...],
+    start: str,
+) -> tuple[ParameterSet, dict[str, object]]:
     """The starting values: the tangent start where asked (or, with ``auto``, where the data
     allow it and the model accepts it), else the defaults; with what was done and why."""
     info: dict[str, object] = {"requested": start, "method": "defaults"}
     if start == "defaults":
         return params, info
-    found = tangent_start(Problem(device, experiments, params, nuisances))
+    found = tangent_start(
+        Problem(device, experiments=experiments, params=params, nuisances=nuisances)
+    )
     info["notes"] = list(found.notes)
     if not found.values:
         info["why"] = "no session gave a tangent start; the defaults are used"
@@ -150,7 +167,7 @@ def starting_values(
         return params, info
     candidate = params.with_values(found.values, source=found.source, origin="data start")
     try:
-        problem = Problem(device, experiments, candidate, nuisances)
+        problem = Problem(device, experiments=experiments, params=candidate, nuisances=nuisances)
         start_residual(problem, ParameterMap.for_problem(problem))
     except CalibError as error:
         if start == "tangent":
@@ -159,9 +176,10 @@ def starting_values(
         return params, info
     info |= {"method": "tangent", "values": found.values}
     info["why"] = (
-        "asked for by --start tangent" if start == "tangent"
+        "asked for by --start tangent"
+        if start == "tangent"
         else "the sessions hold temperature-deformation loops (--start auto)"
-    )  # fmt: skip
+    )
     return candidate, info
 
 
@@ -175,7 +193,11 @@ class Prepared:
 
 
 def prepare(
-    device: Device, sessions: Sequence[Session], held_out: Sequence[Session], treatment: Treatment
+    device: Device,
+    *,
+    sessions: Sequence[Session],
+    held_out: Sequence[Session],
+    treatment: Treatment,
 ) -> Prepared:
     """The experiments of all sessions under ``treatment``."""
     everything = [*sessions, *held_out]
@@ -193,33 +215,52 @@ def prepare(
 
 
 def fit_prepared(
-    device: Device, prepared: Prepared, campaign: Campaign, options: FitOptions,
+    device: Device,
+    *,
+    prepared: Prepared,
+    campaign: Campaign,
+    options: FitOptions,
     progress: Progress | None = None,
-) -> FitResult:  # fmt: skip
+) -> FitResult:
     """Fit the campaign's parameters to the fitted experiments; predict the held-out ones."""
-    problem = Problem(device, prepared.fitted, campaign.params, campaign.nuisances)
-    validation = Problem(device, prepared.held_out, campaign.params) if prepared.held_out else None
-    return fit(problem, options, progress, validation).result
+    problem = Problem(
+        device, experiments=prepared.fitted, params=campaign.params, nuisances=campaign.nuisances
+    )
+    validation = (
+        Problem(device, experiments=prepared.held_out, params=campaign.params)
+        if prepared.held_out
+        else None
+    )
+    return fit(problem, options=options, progress=progress, validation=validation).result
 
 
 def sensitivity_refits(
-    device: Device, sessions: Sequence[Session], held_out: Sequence[Session],
-    campaign: Campaign, options: FitOptions,
-) -> tuple[str, dict[str, dict[str, float]]]:  # fmt: skip
+    device: Device,
+    *,
+    sessions: Sequence[Session],
+    held_out: Sequence[Session],
+    campaign: Campaign,
+    options: FitOptions,
+) -> tuple[str, dict[str, dict[str, float]]]:
     """(method, fitted free values per run) of the cleaning-sensitivity refits: values only,
     so no sampler (emcee refits by least squares) and no profile intervals."""
     method = "least_squares" if options.method == "emcee" else options.method
     refit = dataclasses.replace(options, profile_ci=False, method=method)
     runs = {}
     for label, treatment in SENSITIVITY_RUNS:
-        result = fit_prepared(device, prepare(device, sessions, held_out, treatment), campaign,
-                              refit)  # fmt: skip
+        result = fit_prepared(
+            device,
+            prepared=prepare(device, sessions=sessions, held_out=held_out, treatment=treatment),
+            campaign=campaign,
+            options=refit,
+        )
         runs[label] = {n: p.value for n, p in result.parameters.items() if p.vary}
     return refit.method, runs
 
 
 def fit_sessions(
     session_paths: Sequence[str | Path],
+    *,
     model: str | None = None,
     choices: ParameterChoices = ParameterChoices(),
     options: FitOptions = DEFAULT_OPTIONS,
@@ -244,8 +285,10 @@ def fit_sessions(
     device = resolve_device(model if model is not None else sessions[0].manifest.device)
     campaign = campaign_parameters(device, sessions, choices)
     treatment = Cleaning() if cleaning.enabled else NoCleaning()
-    prepared = prepare(device, sessions, held_out, treatment)
-    result = fit_prepared(device, prepared, campaign, options, progress)
+    prepared = prepare(device, sessions=sessions, held_out=held_out, treatment=treatment)
+    result = fit_prepared(
+        device, prepared=prepared, campaign=campaign, options=options, progress=progress
+    )
     info = result.method_info | {"start": campaign.start, "defaults": campaign.defaults.to_dict()}
     report: dict[str, object] = {"enabled": cleaning.enabled}
     if cleaning.enabled:
@@ -255,7 +298,9 @@ def fit_sessions(
             for s, c in zip(everything, prepared.cleaned, strict=True)
         }
         if cleaning.sensitivity:
-            method, runs = sensitivity_refits(device, sessions, held_out, campaign, options)
+            method, runs = sensitivity_refits(
+                device, sessions=sessions, held_out=held_out, campaign=campaign, options=options
+            )
             report |= {"sensitivity_method": method, "sensitivity": runs}
     return dataclasses.replace(
         result,

@@ -25,7 +25,7 @@ from models.parameters import ParameterSet
 NoValues: Mapping[str, float] = {}
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Target:
     """A measured channel to reproduce: samples, unit and per-sample 1-sigma noise."""
 
@@ -38,7 +38,7 @@ class Target:
     clean: np.ndarray | None = None  # the Kalman-smoothed values, for the report only
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ExperimentData:
     """One session as the fitter sees it: geometry, ambient, inputs and targets.
 
@@ -177,6 +177,7 @@ class Problem:
     def __init__(
         self,
         device: Device,
+        *,
         experiments: tuple[ExperimentData, ...],
         params: ParameterSet,
         nuisances: tuple[Nuisance, ...] = (),

@@ -23,9 +23,15 @@ STEP_SIGMAS = (1.0, 2.0, 4.0, 8.0, 16.0)  # trial distances of the bracket, in s
 X_TOLERANCE = 1e-3  # of an interval end, in standard errors
 
 
-def profile_interval(refit: Callable[[float], Any], best: Any, centre: float,
-                     sigma: float | None, bounds: tuple[float, float],
-                     name: str) -> tuple[list[float], bool]:  # fmt: skip
+def profile_interval(
+    refit: Callable[[float], Any],
+    *,
+    best: Any,
+    centre: float,
+    sigma: float | None,
+    bounds: tuple[float, float],
+    name: str,
+) -> tuple[list[float], bool]:
     """[lo, hi] of ``name`` at 95 %, and whether an end stopped at a bound of ``bounds``.
 
     ``refit(value)`` is the lmfit result of the fit with ``name`` fixed at ``value``; ``best``

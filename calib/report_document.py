@@ -61,9 +61,12 @@ def sampler_diagnostics(record: MethodInfo) -> doc.SamplerDiagnostics | None:
     if emcee is None:
         return None
     return doc.SamplerDiagnostics(
-        emcee.walkers, emcee.acceptance_fraction, emcee.kept_steps,
-        emcee.steps_per_autocorrelation, emcee.long_enough,
-    )  # fmt: skip
+        walkers=emcee.walkers,
+        acceptance_fraction=emcee.acceptance_fraction,
+        kept_steps=emcee.kept_steps,
+        steps_per_autocorrelation=emcee.steps_per_autocorrelation,
+        long_enough=emcee.long_enough,
+    )
 
 
 def intervals_of(record: MethodInfo) -> doc.Intervals:
@@ -77,19 +80,38 @@ def intervals_of(record: MethodInfo) -> doc.Intervals:
 
 def parameter_row(p: ParameterEstimate) -> doc.ParameterRow:
     return doc.ParameterRow(
-        name=p.name, description=p.description, value=p.value, stderr=p.stderr, ci95=p.ci95,
-        unit=p.unit, initial=p.initial, initial_origin=p.initial_origin,
-        initial_source=p.initial_source, min=p.min, max=p.max, free=p.vary,
-        reference=p.reference, source=p.source, origin=p.origin,
-    )  # fmt: skip
+        name=p.name,
+        description=p.description,
+        value=p.value,
+        stderr=p.stderr,
+        ci95=p.ci95,
+        unit=p.unit,
+        initial=p.initial,
+        initial_origin=p.initial_origin,
+        initial_source=p.initial_source,
+        min=p.min,
+        max=p.max,
+        free=p.vary,
+        reference=p.reference,
+        source=p.source,
+        origin=p.origin,
+    )
 
 
 def _series(s: ChannelSeries) -> doc.ChannelSeries:
-    return doc.ChannelSeries(s.channel, s.unit, s.time, s.measured, s.simulated, s.sigma, s.clean)
+    return doc.ChannelSeries(
+        channel=s.channel,
+        unit=s.unit,
+        time=s.time,
+        measured=s.measured,
+        simulated=s.simulated,
+        sigma=s.sigma,
+        clean=s.clean,
+    )
 
 
 def _metrics(m: ChannelMetrics | None) -> doc.ChannelMetrics | None:
-    return None if m is None else doc.ChannelMetrics(m.rmse, m.nrmse, m.r2, m.n)
+    return None if m is None else doc.ChannelMetrics(rmse=m.rmse, nrmse=m.nrmse, r2=m.r2, n=m.n)
 
 
 def _noise(n: NoiseSetting | None) -> doc.NoiseSetting | None:
@@ -98,14 +120,25 @@ def _noise(n: NoiseSetting | None) -> doc.NoiseSetting | None:
 
 def _cleaned(r: ChannelCleaningReport) -> doc.CleanedChannel:
     return doc.CleanedChannel(
-        r.channel, r.unit, r.model, r.states, r.measurement_sigma, r.measurement_sigma_method,
-        tuple(r.densities.items()), r.density_method, r.samples, r.outliers, r.missing,
-        r.level_changes, r.path,
-    )  # fmt: skip
+        channel=r.channel,
+        unit=r.unit,
+        model=r.model,
+        states=r.states,
+        measurement_sigma=r.measurement_sigma,
+        measurement_sigma_method=r.measurement_sigma_method,
+        densities=tuple(r.densities.items()),
+        density_method=r.density_method,
+        samples=r.samples,
+        outliers=r.outliers,
+        missing=r.missing,
+        level_changes=r.level_changes,
+        path=r.path,
+    )
 
 
 def session_block(
     result: FitResult,
+    *,
     session: str,
     metrics: Mapping[str, ChannelMetrics],
     cleaning: CleaningSummary,
@@ -120,7 +153,14 @@ def session_block(
         stored = series.get(channel)
         setting = noise.get(channel)
         unit = stored.unit if stored is not None else None if setting is None else setting.unit
-        rows.append(doc.ChannelRow(channel, unit, _metrics(metrics.get(channel)), _noise(setting)))
+        rows.append(
+            doc.ChannelRow(
+                channel=channel,
+                unit=unit,
+                metrics=_metrics(metrics.get(channel)),
+                noise=_noise(setting),
+            )
+        )
     cleaned = (cleaning.sessions or {}).get(session)
     return doc.SessionBlock(
         name=session,
@@ -145,7 +185,11 @@ def sensitivity(result: FitResult, cleaning: CleaningSummary) -> doc.Sensitivity
         return doc.Sensitivity()
     rows = tuple(
         doc.SensitivityRow(
-            name, p.unit, p.value, p.stderr, tuple(values.get(name) for values in runs.values())
+            name=name,
+            unit=p.unit,
+            value=p.value,
+            stderr=p.stderr,
+            refits=tuple(values.get(name) for values in runs.values()),
         )
         for name, p in result.parameters.items()
         if p.vary
@@ -166,24 +210,25 @@ def report_document(result: FitResult) -> doc.ReportDocument:
         warnings=tuple(result.warnings),
         parameters=tuple(parameter_row(p) for p in result.parameters.values()),
         statistics=doc.FitStatistics(
-            result.chisqr,
-            result.redchi,
-            result.aic,
-            result.bic,
-            result.ndata,
-            result.nvarys,
-            result.nfev,
-            result.wall_s,
+            chisqr=result.chisqr,
+            redchi=result.redchi,
+            aic=result.aic,
+            bic=result.bic,
+            ndata=result.ndata,
+            nvarys=result.nvarys,
+            nfev=result.nfev,
+            wall_s=result.wall_s,
         ),
         method_details=method_details(record.to_dict()),
         cleaning_enabled=cleaning.enabled,
         sensitivity=sensitivity(result, cleaning),
         sessions=tuple(
-            session_block(result, s, result.metrics.get(s, {}), cleaning)
+            session_block(result, session=s, metrics=result.metrics.get(s, {}), cleaning=cleaning)
             for s in fitted_sessions(result)
         ),
         validation=tuple(
-            session_block(result, s, m, cleaning) for s, m in result.validation.items()
+            session_block(result, session=s, metrics=m, cleaning=cleaning)
+            for s, m in result.validation.items()
         ),
         correlation=result.correlation,
         provenance=doc.Provenance(

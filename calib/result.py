@@ -54,7 +54,7 @@ def _unarray(values: object, where: str) -> np.ndarray:
     return np.array([_unnum(v, where) for v in values], dtype=np.float64)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ParameterEstimate:
     """A parameter after the fit: value, standard error, 95 % interval, and where it started.
 
@@ -121,7 +121,7 @@ class ParameterEstimate:
         )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ChannelMetrics:
     """Agreement of one channel: RMSE [channel unit], NRMSE (RMSE / measured range), R^2."""
 
@@ -148,7 +148,7 @@ class ChannelMetrics:
         )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ChannelSeries:
     """Measured and simulated samples of one channel, with the noise used as weight."""
 
@@ -204,7 +204,7 @@ class NoiseSetting:
 Metrics = dict[str, dict[str, ChannelMetrics]]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class FitResult:
     """The outcome of ``calib fit``; ``status`` is one of ``STATUSES``."""
 
@@ -366,7 +366,7 @@ class FitResult:
 # ``to_dict`` gives the same dict back (keys, order and values) for what calib writes.
 
 
-def _piece(cls: type, d: object, where: str, read: Any) -> Any:
+def _piece(cls: type, d: object, *, where: str, read: Any) -> Any:
     """``read(d)`` with a missing key or a wrong shape reported as a ResultError at ``where``."""
     if not isinstance(d, Mapping):
         raise ResultError(f"fit.json: {where}: expected an object, found {d!r}")
@@ -378,7 +378,7 @@ def _piece(cls: type, d: object, where: str, read: Any) -> Any:
         raise ResultError(f"fit.json: {where}: not a {cls.__name__} ({error})") from None
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class GlobalStart:
     """The differential-evolution start before the least-squares polish."""
 
@@ -394,7 +394,14 @@ class GlobalStart:
     def from_dict(
         cls, d: Mapping[str, Any], where: str = "method_info.global_start"
     ) -> GlobalStart:
-        return _piece(cls, d, where, lambda d: cls(d["method"], d["nfev"], d["seed"], d["chisqr"]))
+        return _piece(
+            cls,
+            d,
+            where=where,
+            read=lambda d: cls(
+                method=d["method"], nfev=d["nfev"], seed=d["seed"], chisqr=d["chisqr"]
+            ),
+        )
 
 
 @dataclass(frozen=True)
@@ -411,11 +418,14 @@ class PosteriorSummary:
     @classmethod
     def from_dict(cls, d: Mapping[str, Any], where: str) -> PosteriorSummary:
         return _piece(
-            cls, d, where, lambda d: cls(d["median"], d["sigma68"], (d["ci95"][0], d["ci95"][1]))
+            cls,
+            d,
+            where=where,
+            read=lambda d: cls(d["median"], d["sigma68"], (d["ci95"][0], d["ci95"][1])),
         )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class EmceeDiagnostics:
     """The emcee run: its size, acceptance, autocorrelation and whether the chain is long enough
     (at least 50 autocorrelation times of kept steps), and the posterior of each parameter."""
@@ -458,14 +468,23 @@ class EmceeDiagnostics:
         def read(d: Mapping[str, Any]) -> EmceeDiagnostics:
             tau = d["autocorrelation_steps"]
             return cls(
-                d["walkers"], d["steps"], d["burn"], d["seed"], d["workers"], d["samples_kept"],
-                d["acceptance_fraction"], None if tau is None else dict(tau),
-                d["steps_per_autocorrelation"], d["long_enough"],
-                {n: PosteriorSummary.from_dict(p, f"{where}.posterior.{n}")
-                 for n, p in d["posterior"].items()},
-            )  # fmt: skip
+                walkers=d["walkers"],
+                steps=d["steps"],
+                burn=d["burn"],
+                seed=d["seed"],
+                workers=d["workers"],
+                samples_kept=d["samples_kept"],
+                acceptance_fraction=d["acceptance_fraction"],
+                autocorrelation_steps=None if tau is None else dict(tau),
+                steps_per_autocorrelation=d["steps_per_autocorrelation"],
+                long_enough=d["long_enough"],
+                posterior={
+                    n: PosteriorSummary.from_dict(p, f"{where}.posterior.{n}")
+                    for n, p in d["posterior"].items()
+                },
+            )
 
-        return _piece(cls, d, where, read)
+        return _piece(cls, d, where=where, read=read)
 
 
 @dataclass(frozen=True)
@@ -497,7 +516,7 @@ class ProfileIntervals:
                 None if at_bound is None else tuple(at_bound),
             )
 
-        return _piece(cls, d, where, read)
+        return _piece(cls, d, where=where, read=read)
 
 
 @dataclass(frozen=True)
@@ -514,10 +533,10 @@ class FailedEvaluations:
     def from_dict(
         cls, d: Mapping[str, Any], where: str = "method_info.failed_evaluations"
     ) -> FailedEvaluations:
-        return _piece(cls, d, where, lambda d: cls(d["count"], d["first"]))
+        return _piece(cls, d, where=where, read=lambda d: cls(d["count"], d["first"]))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class IdentificationSummary:
     """Whether the fit identified its free parameters (calib.identification), as recorded."""
 
@@ -542,13 +561,22 @@ class IdentificationSummary:
     def from_dict(
         cls, d: Mapping[str, Any], where: str = "method_info.identification"
     ) -> IdentificationSummary:
-        return _piece(cls, d, where, lambda d: cls(
-            d["identified"], d["unmoved"], tuple(d["insensitive"]), tuple(d["confounded"]),
-            d["rank"], d["nvarys"],
-        ))  # fmt: skip
+        return _piece(
+            cls,
+            d,
+            where=where,
+            read=lambda d: cls(
+                identified=d["identified"],
+                unmoved=d["unmoved"],
+                insensitive=tuple(d["insensitive"]),
+                confounded=tuple(d["confounded"]),
+                rank=d["rank"],
+                nvarys=d["nvarys"],
+            ),
+        )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class StartNotes:
     """How the starting values were chosen (``--start``): asked for, used, why, and the values
     the tangent method gave (None where the fit recorded nothing)."""
@@ -574,11 +602,14 @@ class StartNotes:
         def read(d: Mapping[str, Any]) -> StartNotes:
             notes, values = d.get("notes"), d.get("values")
             return cls(
-                d["requested"], d["method"], None if notes is None else tuple(notes),
-                None if values is None else dict(values), d.get("why"),
-            )  # fmt: skip
+                requested=d["requested"],
+                method=d["method"],
+                notes=None if notes is None else tuple(notes),
+                values=None if values is None else dict(values),
+                why=d.get("why"),
+            )
 
-        return _piece(cls, d, where, read)
+        return _piece(cls, d, where=where, read=read)
 
 
 @dataclass(frozen=True)
@@ -599,12 +630,15 @@ class DefaultsNotes:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any], where: str = "method_info.defaults") -> DefaultsNotes:
-        return _piece(cls, d, where, lambda d: cls(
-            tuple(d["free"]), tuple(d["per_session"]), tuple(d["notes"])
-        ))  # fmt: skip
+        return _piece(
+            cls,
+            d,
+            where=where,
+            read=lambda d: cls(tuple(d["free"]), tuple(d["per_session"]), tuple(d["notes"])),
+        )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class MethodInfo:
     """``FitResult.method_info`` as records; ``extra`` keeps any other key as it is.
 
@@ -645,8 +679,16 @@ class MethodInfo:
             return None if key not in d else read(d[key])
 
         profile = {k: d[k] for k in ProfileIntervals.KEYS if k in d}
-        typed = {"global_start", "optimum", "emcee", "failed_evaluations", "identification",
-                 "start", "defaults", *ProfileIntervals.KEYS}  # fmt: skip
+        typed = {
+            "global_start",
+            "optimum",
+            "emcee",
+            "failed_evaluations",
+            "identification",
+            "start",
+            "defaults",
+            *ProfileIntervals.KEYS,
+        }
         return cls(
             global_start=get("global_start", GlobalStart.from_dict),
             optimum=get("optimum", dict),
@@ -660,7 +702,7 @@ class MethodInfo:
         )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ChannelCleaningReport:
     """What the Kalman stage did to one channel (ingest.cleaning.ChannelReport, as recorded)."""
 
@@ -694,7 +736,7 @@ class ChannelCleaningReport:
             values["states"], values["densities"] = tuple(d["states"]), dict(d["densities"])
             return cls(**values)
 
-        return _piece(cls, d, where, read)
+        return _piece(cls, d, where=where, read=read)
 
 
 @dataclass(frozen=True)
@@ -714,13 +756,22 @@ class SessionCleaning:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any], where: str) -> SessionCleaning:
-        return _piece(cls, d, where, lambda d: cls(d["enabled"], d["resample_method"], {
-            c: ChannelCleaningReport.from_dict(r, f"{where}.channels.{c}")
-            for c, r in d["channels"].items()
-        }))  # fmt: skip
+        return _piece(
+            cls,
+            d,
+            where=where,
+            read=lambda d: cls(
+                d["enabled"],
+                d["resample_method"],
+                {
+                    c: ChannelCleaningReport.from_dict(r, f"{where}.channels.{c}")
+                    for c, r in d["channels"].items()
+                },
+            ),
+        )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class CleaningSummary:
     """``FitResult.cleaning`` as records: whether the stage ran, per session what it did, and the
     refits that show how its settings move the fitted values (None where nothing is recorded)."""
@@ -747,15 +798,17 @@ class CleaningSummary:
         def read(d: Mapping[str, Any]) -> CleaningSummary:
             sessions, sensitivity = d.get("sessions"), d.get("sensitivity")
             return cls(
-                d.get("enabled"),
-                None if sessions is None else {
+                enabled=d.get("enabled"),
+                sessions=None
+                if sessions is None
+                else {
                     s: SessionCleaning.from_dict(c, f"{where}.sessions.{s}")
                     for s, c in sessions.items()
                 },
-                d.get("sensitivity_method"),
-                None if sensitivity is None else {
-                    label: dict(v) for label, v in sensitivity.items()
-                },
-            )  # fmt: skip
+                sensitivity_method=d.get("sensitivity_method"),
+                sensitivity=None
+                if sensitivity is None
+                else {label: dict(v) for label, v in sensitivity.items()},
+            )
 
-        return _piece(cls, d, where, read)
+        return _piece(cls, d, where=where, read=read)

@@ -31,6 +31,7 @@ class SimulationRun:
 
 def run_simulation(
     model: str,
+    *,
     params: ParameterSet,
     protocol_file: str | Path | None = None,
     session: str | Path | None = None,

@@ -25,7 +25,7 @@ SMOOTHING_SAMPLES = 9  # moving average of temperature before splitting heating 
 CYCLE_HYSTERESIS = 0.2  # a temperature reversal counts when it is 20 % of the record's range
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Tangents:
     """Start and finish temperatures [degC] of both branches, at the loop's stress."""
 
@@ -166,7 +166,7 @@ def largest_cycle(temperature: np.ndarray, strain: np.ndarray) -> slice:
     return max(cycles, key=lambda c: np.ptp(e[c]))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class StressFree:
     """Zero-stress transformation temperatures [degC] and stress-influence coefficients [Pa/degC]."""
 

@@ -87,9 +87,12 @@ class BatchProgress:
     def __init__(self, executor: str) -> None:
         self.console = Console(stderr=True)
         self.bar = RichProgress(
-            TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-            TimeElapsedColumn(), console=self.console,
-        )  # fmt: skip
+            TextColumn("{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeElapsedColumn(),
+            console=self.console,
+        )
         self.executor = executor
         self.task = self.bar.add_task("finding sessions", total=None)
 

@@ -28,7 +28,7 @@ class Detail:
     value: DetailValue
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class SamplerDiagnostics:
     """What the banner says of an emcee run."""
 
@@ -48,7 +48,7 @@ class Verdict:
     sampler: SamplerDiagnostics | None = None  # an emcee fit
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ParameterRow:
     """A parameter after the fit, in its unit; ``free`` ones were fitted, the others held."""
 
@@ -69,7 +69,7 @@ class ParameterRow:
     origin: str  # where the value came from ("fitted" for a free parameter)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class FitStatistics:
     """The fit's statistics [1], and its wall time [s]."""
 
@@ -83,7 +83,7 @@ class FitStatistics:
     wall_s: float
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ChannelMetrics:
     """Agreement of one channel: RMSE [channel unit], NRMSE [1], R^2 [1], samples."""
 
@@ -102,7 +102,7 @@ class NoiseSetting:
     method: str
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ChannelRow:
     """One row of a session's metrics table; ``unit`` is the channel's stored unit, if known."""
 
@@ -112,7 +112,7 @@ class ChannelRow:
     noise: NoiseSetting | None
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ChannelSeries:
     """Measured and simulated samples of one channel [unit], with the noise used as weight."""
 
@@ -125,7 +125,7 @@ class ChannelSeries:
     clean: np.ndarray | None = None  # the Kalman-smoothed samples, where the cleaning stage ran
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class CleanedChannel:
     """What the Kalman cleaning stage did to one channel (sigma in the channel's unit)."""
 
@@ -144,7 +144,7 @@ class CleanedChannel:
     path: str
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class SessionBlock:
     """One fitted or held-out session: metadata, metrics per channel, cleaning and figures."""
 
@@ -155,7 +155,7 @@ class SessionBlock:
     cleaning: tuple[CleanedChannel, ...] = ()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class SensitivityRow:
     """A free parameter's fitted value and its value in each refit of the cleaning runs."""
 
@@ -191,7 +191,7 @@ class Provenance:
     command: str
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ReportDocument:
     """Everything the report of one fit shows."""
 
@@ -212,7 +212,7 @@ class ReportDocument:
     provenance: Provenance
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class FittedValue:
     """A fitted parameter as the index lists it: name, unit, value and standard error."""
 
@@ -222,7 +222,7 @@ class FittedValue:
     stderr: float | None
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class IndexEntry:
     """One row of a batch index: a session's fit and the relative link to its report."""
 

@@ -122,12 +122,18 @@ def _parameter_row(p: ParameterRow) -> dict[str, str | bool]:
 def _banner(verdict: Verdict) -> dict[str, str]:
     """The verdict at the top of the report: its kind (a CSS class), title and message."""
     if verdict.status == "failed":
-        return {"kind": "failed", "title": "FIT FAILED: the values below are not a valid "
-                "calibration", "message": verdict.message}  # fmt: skip
+        return {
+            "kind": "failed",
+            "title": "FIT FAILED: the values below are not a valid calibration",
+            "message": verdict.message,
+        }
     if verdict.status == "not_identified":
-        return {"kind": "failed", "title": "NOT IDENTIFIED: the data do not determine the "
-                "free parameters; the values below are not a calibration",
-                "message": verdict.message}  # fmt: skip
+        return {
+            "kind": "failed",
+            "title": "NOT IDENTIFIED: the data do not determine the "
+            "free parameters; the values below are not a calibration",
+            "message": verdict.message,
+        }
     sampler = verdict.sampler
     if sampler is not None:
         parts = [
@@ -155,11 +161,15 @@ def _banner(verdict: Verdict) -> dict[str, str]:
 def interval_caption(intervals: Intervals) -> str:
     """What the value and interval columns mean for the method that produced them."""
     if intervals == "posterior":
-        return ("posterior median, standard error from the 16-84 % percentiles and the 2.5-97.5 % "
-                "percentile interval of the emcee chain")  # fmt: skip
+        return (
+            "posterior median, standard error from the 16-84 % percentiles and the 2.5-97.5 % "
+            "percentile interval of the emcee chain"
+        )
     if intervals == "profile":
-        return ("least-squares estimate with its standard error and the 95 % profile-likelihood "
-                "interval (estimate ± 1.96 standard errors where no profile was found)")  # fmt: skip
+        return (
+            "least-squares estimate with its standard error and the 95 % profile-likelihood "
+            "interval (estimate ± 1.96 standard errors where no profile was found)"
+        )
     return "least-squares estimate with its standard error and 95 % interval (estimate ± 1.96 standard errors)"
 
 
@@ -204,8 +214,9 @@ def _session_block(session: SessionBlock) -> dict[str, Any]:
     figures = []
     for series in session.series:
         title = f"{session.name}: {series.channel.replace('_', ' ')}"
-        figures.append({"channel": series.channel,
-                        "svg": Markup(figure_to_svg(figure_channel(series, title)))})  # fmt: skip
+        figures.append(
+            {"channel": series.channel, "svg": Markup(figure_to_svg(figure_channel(series, title)))}
+        )
     return {
         "name": session.name,
         "metadata": _details(session.metadata),
@@ -220,14 +231,19 @@ def _cleaning_row(c: CleanedChannel) -> dict[str, str]:
     unit, factor = display_unit(c.unit)
     densities = ", ".join(f"{k} {format_value(v)}" for k, v in c.densities)
     return {
-        "channel": c.channel, "model": f"{c.model} ({', '.join(c.states)})",
-        "sigma": format_value(factor * c.measurement_sigma), "unit": pretty_unit(unit),
+        "channel": c.channel,
+        "model": f"{c.model} ({', '.join(c.states)})",
+        "sigma": format_value(factor * c.measurement_sigma),
+        "unit": pretty_unit(unit),
         "sigma_method": c.measurement_sigma_method,
-        "densities": densities, "density_method": c.density_method,
-        "outliers": format_value(c.outliers), "missing": format_value(c.missing),
+        "densities": densities,
+        "density_method": c.density_method,
+        "outliers": format_value(c.outliers),
+        "missing": format_value(c.missing),
         "level_changes": format_value(c.level_changes),
-        "samples": format_value(c.samples), "path": c.path,
-    }  # fmt: skip
+        "samples": format_value(c.samples),
+        "path": c.path,
+    }
 
 
 def _sensitivity(sensitivity: Sensitivity) -> list[dict[str, Any]]:
@@ -350,9 +366,10 @@ def _parameter_table(
         rows.append((e.session, cells))
     spread = [
         f"{format_value(statistics.mean(x))} ± {format_value(statistics.stdev(x), 2)} ({len(x)})"
-        if len(x) >= 2 else ""
+        if len(x) >= 2
+        else ""
         for x in converged.values()
-    ]  # fmt: skip
+    ]
     headers = [f"{name} [{unit}]" for name, unit in keys]
     return headers, rows, spread if any(spread) else None
 

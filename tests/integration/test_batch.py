@@ -45,7 +45,7 @@ def fitted_values(fit_json: Path) -> dict[str, float]:
 def test_batch_fits_each_session_like_calib_fit_and_records_the_broken_one(root, tmp_path):
     out = tmp_path / "out"
     before = {p: file_hashes(p) for p in root.rglob("*") if p.is_dir()}
-    summary = run_batch(root, out, SETTINGS)
+    summary = run_batch(root, out, settings=SETTINGS)
     by_folder = {Path(e.row.folder).name: e.row for e in summary.entries}
     assert [by_folder[n].status for n in (*GOOD, "broken")] == ["converged"] * 2 + ["error"]
     assert "devise: unknown key" in by_folder["broken"].message
@@ -63,12 +63,12 @@ def test_batch_fits_each_session_like_calib_fit_and_records_the_broken_one(root,
 
 def test_unchanged_sessions_are_skipped_and_a_changed_one_is_refitted(root, tmp_path):
     out = tmp_path / "out"
-    run_batch(root, out, SETTINGS)
-    second = run_batch(root, out, SETTINGS)
+    run_batch(root, out, settings=SETTINGS)
+    second = run_batch(root, out, settings=SETTINGS)
     assert second.skipped == 2  # the broken session is tried again: an error is not final
     manifest = root / GOOD[0] / "session.yaml"
     manifest.write_text(manifest.read_text().replace("ambient_c: 23.0", "ambient_c: 24.0"))
-    third = run_batch(root, out, SETTINGS)
+    third = run_batch(root, out, settings=SETTINGS)
     assert third.skipped == 1
     with Catalog(out / "catalog.sqlite") as catalog:
         runs = catalog.runs()
@@ -76,12 +76,14 @@ def test_unchanged_sessions_are_skipped_and_a_changed_one_is_refitted(root, tmp_
     assert [r[3:] for r in runs] == [(3, 0, 1), (3, 2, 1), (3, 1, 1)]  # sessions, skipped, failed
     assert sorted(s for s, _ in refitted) == ["broken", GOOD[0]]
     other_settings = BatchSettings(cleaning=CleaningChoice(enabled=False, sensitivity=False))
-    assert run_batch(root, out, other_settings).skipped == 0  # settings are part of the key
+    assert (
+        run_batch(root, out, settings=other_settings).skipped == 0
+    )  # settings are part of the key
 
 
 def test_catalog_holds_parameters_with_units_and_inputs(root, tmp_path):
     out = tmp_path / "out"
-    summary = run_batch(root, out, SETTINGS)
+    summary = run_batch(root, out, settings=SETTINGS)
     db = sqlite3.connect(out / "catalog.sqlite")
     rows = db.execute(
         "SELECT p.name, p.unit, p.value FROM parameters p JOIN fits f USING (fit_id) "
@@ -101,10 +103,12 @@ def test_catalog_holds_parameters_with_units_and_inputs(root, tmp_path):
 def test_process_pool_and_dask_give_the_in_process_numbers(root, tmp_path):
     from distributed import LocalCluster
 
-    serial = run_batch(root, tmp_path / "serial", SETTINGS)
-    pooled = run_batch(root, tmp_path / "pool", SETTINGS, workers=2)
+    serial = run_batch(root, tmp_path / "serial", settings=SETTINGS)
+    pooled = run_batch(root, tmp_path / "pool", settings=SETTINGS, workers=2)
     with LocalCluster(n_workers=1, processes=False, dashboard_address=None) as cluster:
-        dask = run_batch(root, tmp_path / "dask", SETTINGS, scheduler=cluster.scheduler_address)
+        dask = run_batch(
+            root, tmp_path / "dask", settings=SETTINGS, scheduler=cluster.scheduler_address
+        )
     for other in (pooled, dask):
         for a, b in zip(serial.entries, other.entries, strict=True):
             assert (a.row.session, a.row.status) == (b.row.session, b.row.status)
@@ -166,7 +170,7 @@ def test_a_constant_recorded_channel_is_a_one_line_error_not_an_internal_one(tmp
     lines = data.read_text().splitlines()
     rows = [line.rsplit("\t", 1)[0] + "\t23.0" for line in lines[1:]]
     data.write_text("\n".join([lines[0], *rows]) + "\n")
-    summary = run_batch(root, tmp_path / "out", SETTINGS)
+    summary = run_batch(root, tmp_path / "out", settings=SETTINGS)
     (entry,) = summary.entries
     assert entry.row.status == "error" and "internal error" not in entry.row.message
     assert "sensors.logger.channels.temperature" in entry.row.message
@@ -190,9 +194,20 @@ def test_a_version_1_catalog_is_migrated_and_takes_not_identified(tmp_path):
     db.close()
     with Catalog(path) as catalog:
         assert catalog.finished_fit("k").status == "converged"
-        run = catalog.start_run("r", "c", "v", "e")
-        row = calib.catalog.FitRow("s2", "f2", "k3", "not_identified", "Mf", None, None, None,
-                                   1.0, None, None)  # fmt: skip
+        run = catalog.start_run("r", command="c", version="v", executor="e")
+        row = calib.catalog.FitRow(
+            session="s2",
+            folder="f2",
+            key="k3",
+            status="not_identified",
+            message="Mf",
+            model=None,
+            redchi=None,
+            nfev=None,
+            wall_s=1.0,
+            fit_json=None,
+            report=None,
+        )
         catalog.add_fit(run, row)
         assert catalog.finished_fit("k3").status == "not_identified"  # final: skipped next time
     assert sqlite3.connect(path).execute("PRAGMA user_version").fetchone()[0] == 2
@@ -206,9 +221,9 @@ def test_a_not_identified_session_is_recorded_and_skipped_when_unchanged(tmp_pat
     text = manifest.read_text().replace("  - - 9.0\n    - 0.0\n", "")
     manifest.write_text(text)
     settings = BatchSettings(choices=ParameterChoices(free=("Mf",)), cleaning=FAST)
-    first = run_batch(root, tmp_path / "out", settings)
+    first = run_batch(root, tmp_path / "out", settings=settings)
     (entry,) = first.entries
     assert entry.row.status == "not_identified" and "Mf" in entry.row.message
     assert first.failed == 1 and "not_identified" in (tmp_path / "out" / "index.html").read_text()
-    again = run_batch(root, tmp_path / "out", settings)
+    again = run_batch(root, tmp_path / "out", settings=settings)
     assert again.skipped == 1

@@ -20,7 +20,12 @@ def test_demo_writes_the_examples_reports_and_index_and_reads_their_truth(tmp_pa
     examples, out = tmp_path / "examples", tmp_path / "out"
     shutil.copytree(EXAMPLES / EXAMPLE, examples / EXAMPLE)
     calls: list[tuple[str, int]] = []
-    (fit,) = run_demo(out, examples, lambda name, nfev: calls.append((name, nfev)), "calib demo")
+    (fit,) = run_demo(
+        out,
+        examples=examples,
+        progress=lambda name, nfev: calls.append((name, nfev)),
+        command="calib demo",
+    )
     assert sorted(os.listdir(out)) == ["index.html", EXAMPLE]  # no catalog left behind
     assert sorted(os.listdir(out / EXAMPLE)) == ["fit.json", "report.html"]
     assert fit.result.to_json() == (out / EXAMPLE / "fit.json").read_text(encoding="utf-8")
@@ -38,13 +43,13 @@ def test_an_example_that_cannot_be_fitted_is_an_error_after_the_index(tmp_path: 
     manifest = examples / "broken" / "session.yaml"
     manifest.write_text(manifest.read_text().replace("device:", "devise:"))
     with pytest.raises(CalibError, match="example broken: .*devise: unknown key"):
-        run_demo(out, examples)
+        run_demo(out, examples=examples)
     assert "devise: unknown key" in (out / "index.html").read_text(encoding="utf-8")
 
 
 def test_no_examples_folder_or_no_examples_in_it(tmp_path: Path) -> None:
     with pytest.raises(CalibError, match="examples folder not found"):
-        run_demo(tmp_path / "out", tmp_path / "missing")
+        run_demo(tmp_path / "out", examples=tmp_path / "missing")
     with pytest.raises(CalibError, match=r"no example sessions \(\*/session.yaml\)"):
-        run_demo(tmp_path / "out", tmp_path)
+        run_demo(tmp_path / "out", examples=tmp_path)
     assert not (tmp_path / "out").exists()

@@ -35,9 +35,24 @@ def synthetic(device: Device, params: ParameterSet, rng: np.random.Generator, sa
             continue
         sigma = noise[o.name] if noise else NOISE_FRACTION * np.ptp(values)
         noisy = values + rng.normal(0.0, sigma, time.size)
-        targets.append(Target(o.name, o.unit, time, noisy, np.full(time.size, sigma), "known"))
+        targets.append(
+            Target(
+                channel=o.name,
+                unit=o.unit,
+                time=time,
+                values=noisy,
+                sigma=np.full(time.size, sigma),
+                sigma_method="known",
+            )
+        )
     return ExperimentData(
-        "seed", setup, seed.inputs, tuple(targets), {}, seed.geometry, seed.ambient_c
+        session="seed",
+        setup=setup,
+        inputs=seed.inputs,
+        targets=tuple(targets),
+        meta={},
+        geometry=seed.geometry,
+        ambient_c=seed.ambient_c,
     )
 
 
@@ -47,7 +62,7 @@ def test_parameters_are_recovered(name: str, rng: np.random.Generator) -> None:
     free = FREE.get(name, device.default_free)
     start = ParameterSet.from_specs(device.parameters, free)
     truth = start.with_values({n: start[n] * OFFSET for n in free})
-    result = fit(Problem(device, (synthetic(device, truth, rng),), start)).result
+    result = fit(Problem(device, experiments=(synthetic(device, truth, rng),), params=start)).result
     assert result.status == "converged", result.message
     for n in free:
         p = result.parameters[n]
@@ -67,13 +82,26 @@ def test_every_confounded_pair_comes_with_a_hint(name: str, rng: np.random.Gener
     truth = start.with_values({n: start[n] * OFFSET for n in free})
     seed = synthetic(device, truth, rng, samples=100)
     noisy = tuple(
-        type(t)(t.channel, t.unit, t.time, t.values + rng.normal(0.0, HINT_NOISE_FRACTION * np.ptp(t.values), t.time.size),
-                np.full(t.time.size, HINT_NOISE_FRACTION * np.ptp(t.values)), "known")
+        type(t)(
+            channel=t.channel,
+            unit=t.unit,
+            time=t.time,
+            values=t.values + rng.normal(0.0, HINT_NOISE_FRACTION * np.ptp(t.values), t.time.size),
+            sigma=np.full(t.time.size, HINT_NOISE_FRACTION * np.ptp(t.values)),
+            sigma_method="known",
+        )
         for t in seed.targets
-    )  # fmt: skip
-    experiment = ExperimentData(seed.session, seed.setup, seed.inputs, noisy, {}, seed.geometry,
-                                seed.ambient_c)  # fmt: skip
-    result = fit(Problem(device, (experiment,), start)).result
+    )
+    experiment = ExperimentData(
+        session=seed.session,
+        setup=seed.setup,
+        inputs=seed.inputs,
+        targets=noisy,
+        meta={},
+        geometry=seed.geometry,
+        ambient_c=seed.ambient_c,
+    )
+    result = fit(Problem(device, experiments=(experiment,), params=start)).result
     unseparated = [w for w in result.warnings if "cannot separate them" in w]
     assert all("to separate them" in w for w in unseparated), unseparated
 
@@ -87,12 +115,25 @@ def test_bipennate_force_and_angle_confound_h_and_ca(rng: np.random.Generator) -
     noise = {"force": 1.5, "angle": np.radians(1.0)}
     experiment = synthetic(device, params, rng, samples=101, noise=noise)
     experiment = ExperimentData(
-        experiment.session, experiment.setup, experiment.inputs,
-        tuple(type(t)(t.channel, t.unit, t.time[t.time <= 10.0], t.values[t.time <= 10.0],
-                      t.sigma[t.time <= 10.0], t.sigma_method) for t in experiment.targets),
-        {}, experiment.geometry, experiment.ambient_c,
-    )  # fmt: skip
-    result = fit(Problem(device, (experiment,), params)).result
+        session=experiment.session,
+        setup=experiment.setup,
+        inputs=experiment.inputs,
+        targets=tuple(
+            type(t)(
+                channel=t.channel,
+                unit=t.unit,
+                time=t.time[t.time <= 10.0],
+                values=t.values[t.time <= 10.0],
+                sigma=t.sigma[t.time <= 10.0],
+                sigma_method=t.sigma_method,
+            )
+            for t in experiment.targets
+        ),
+        meta={},
+        geometry=experiment.geometry,
+        ambient_c=experiment.ambient_c,
+    )
+    result = fit(Problem(device, experiments=(experiment,), params=params)).result
     r = result.correlation
     assert r["CA"]["h"] == pytest.approx(0.997, abs=CORRELATION_ATOL)
     assert r["Af"]["h"] == pytest.approx(-0.979, abs=CORRELATION_ATOL)

@@ -98,7 +98,14 @@ def curve_experiment(
         sigma = np.full(index.size, estimate_noise_sigma(curve.strain))
     except ValueError as error:
         raise CalibError(f"curve '{curve.name}': strain: {error}") from None
-    target = Target("strain", "1", index, curve.strain, sigma, "estimated from the data")
+    target = Target(
+        channel="strain",
+        unit="1",
+        time=index,
+        values=curve.strain,
+        sigma=sigma,
+        sigma_method="estimated from the data",
+    )
     meta = {"stress_pa": curve.stress, "samples": int(index.size), "strain_zero": curve.strain_zero}
     geometry = {
         "kinetics": kinetics,
@@ -106,7 +113,15 @@ def curve_experiment(
         "strain_zero": curve.strain_zero,
     }
     setup = device.setup(geometry, AMBIENT_C)
-    return ExperimentData(curve.name, setup, inputs, (target,), meta, geometry, AMBIENT_C)
+    return ExperimentData(
+        session=curve.name,
+        setup=setup,
+        inputs=inputs,
+        targets=(target,),
+        meta=meta,
+        geometry=geometry,
+        ambient_c=AMBIENT_C,
+    )
 
 
 def heating_drop(curve: Curve, a_s: float, a_f: float) -> float:
@@ -201,7 +216,7 @@ def joint_problem(
         curve_experiment(c, device, kinetics, transformation_strain) for c in curves
     )
     nuisances = (STRAIN_OFFSET,) if zeros == {"none"} else ()
-    return Problem(device, experiments, params, nuisances)
+    return Problem(device, experiments=experiments, params=params, nuisances=nuisances)
 
 
 def held_out_problem(curves: Sequence[Curve], fitted: Problem) -> Problem:
@@ -213,4 +228,4 @@ def held_out_problem(curves: Sequence[Curve], fitted: Problem) -> Problem:
         curve_experiment(c, fitted.device, geometry["kinetics"], geometry["transformation_strain"])
         for c in curves
     )
-    return Problem(fitted.device, experiments, fitted.params)
+    return Problem(fitted.device, experiments=experiments, params=fitted.params)

@@ -43,12 +43,25 @@ def session(
     sim = DEVICE.simulate(truth, inputs, time - time_offset, setup, max_step=GENERATOR_STEP)
     offsets = offsets or {}
     targets = tuple(
-        Target(c, sim.units[c], time,
-               sim[c] + offsets.get(c, 0.0) + rng.normal(0.0, NOISE[c], time.size),
-               np.full(time.size, NOISE[c]), "known")
+        Target(
+            channel=c,
+            unit=sim.units[c],
+            time=time,
+            values=sim[c] + offsets.get(c, 0.0) + rng.normal(0.0, NOISE[c], time.size),
+            sigma=np.full(time.size, NOISE[c]),
+            sigma_method="known",
+        )
         for c in channels
-    )  # fmt: skip
-    return ExperimentData(name, setup, inputs, targets, {}, geometry, ambient_c)
+    )
+    return ExperimentData(
+        session=name,
+        setup=setup,
+        inputs=inputs,
+        targets=targets,
+        meta={},
+        geometry=geometry,
+        ambient_c=ambient_c,
+    )
 
 
 def problem(
@@ -57,4 +70,4 @@ def problem(
     """A Problem whose fixed parameters are at TRUTH and whose free ones start at the defaults."""
     params = ParameterSet.from_specs(DEVICE.parameters, free)
     params = params.with_values({k: v for k, v in TRUTH.items() if k not in free})
-    return Problem(DEVICE, tuple(experiments), params, nuisances)
+    return Problem(DEVICE, experiments=tuple(experiments), params=params, nuisances=nuisances)

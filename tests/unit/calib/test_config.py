@@ -33,7 +33,9 @@ def defaults() -> ParameterSet:
 def test_short_and_long_forms(tmp_path: Path) -> None:
     path = tmp_path / "p.yaml"
     path.write_text("As: 66.5\nh: {value: 90.0, min: 10.0, max: 300.0, vary: false}\n")
-    params = apply_overrides(defaults(), read_parameter_file(path), ["CA=9.5e6"], None)
+    params = apply_overrides(
+        defaults(), params_file=read_parameter_file(path), set_items=["CA=9.5e6"], free=None
+    )
     assert params["As"] == 66.5 and params["CA"] == 9.5e6
     h = params.parameter("h")
     assert (h.value, h.lower, h.upper, h.vary) == (90.0, 10.0, 300.0, False)
@@ -49,7 +51,7 @@ def test_unknown_parameter_is_named(tmp_path: Path) -> None:
     path = tmp_path / "p.yaml"
     path.write_text("Ass: 66.5\n")
     with pytest.raises(ParameterError, match="unknown parameter 'Ass'"):
-        apply_overrides(defaults(), read_parameter_file(path), [], None)
+        apply_overrides(defaults(), params_file=read_parameter_file(path), set_items=[], free=None)
 
 
 def test_inverted_bounds_in_a_file_are_an_error(tmp_path: Path) -> None:
@@ -58,7 +60,7 @@ def test_inverted_bounds_in_a_file_are_an_error(tmp_path: Path) -> None:
     with pytest.raises(
         ParameterError, match=r"'h': lower bound \(300.0\) must be less than upper bound \(10.0\)"
     ):
-        apply_overrides(defaults(), read_parameter_file(path), [], None)
+        apply_overrides(defaults(), params_file=read_parameter_file(path), set_items=[], free=None)
 
 
 def test_bad_files_and_options(tmp_path: Path) -> None:
@@ -77,7 +79,9 @@ def test_bad_files_and_options(tmp_path: Path) -> None:
 
 
 def test_free_option_fixes_the_others() -> None:
-    params = apply_overrides(defaults(), None, [], parse_free_option("h,Ms"))
+    params = apply_overrides(
+        defaults(), params_file=None, set_items=[], free=parse_free_option("h,Ms")
+    )
     assert params.free == ("Ms", "h")
 
 
@@ -94,7 +98,9 @@ def test_per_session_section_and_option(tmp_path: Path) -> None:
         GeometryValue(("load", "preload_n"), "N"), 0.0, 20.0
     )
     assert (nuisances["offset.force"].unit, nuisances["geometry.load.preload_n"].unit) == ("N", "N")
-    assert apply_overrides(defaults(), params_file, [], None)["h"] == 90.0  # not a parameter
+    assert (
+        apply_overrides(defaults(), params_file=params_file, set_items=[], free=None)["h"] == 90.0
+    )  # not a parameter
     # the option adds names after the file's; one given in both keeps its place, the option's bounds
     both = per_session_nuisances(
         DEVICE, params_file, parse_per_session_option("time_offset,ambient_c")
@@ -155,4 +161,4 @@ def test_a_duplicate_key_in_a_parameter_file_names_its_line(tmp_path: Path) -> N
     with pytest.raises(
         CalibError, match=r"p\.yaml: line 3, column 1: not a valid YAML file: duplicate key 'As'"
     ):
-        apply_overrides(defaults(), read_parameter_file(path), [], None)
+        apply_overrides(defaults(), params_file=read_parameter_file(path), set_items=[], free=None)

@@ -69,7 +69,7 @@ def test_one_dead_weight_session_starts_near_the_stress_free_truth(rng) -> None:
     experiment = dead_weight_session(rng, 0.5)
     params = ParameterSet.from_specs(DEVICE.parameters, ("As", "Af", "h"))
     params = params.with_values({"CA": TRUTH["CA"], "CM": TRUTH["CM"]})
-    start = tangent_start(Problem(DEVICE, (experiment,), params))
+    start = tangent_start(Problem(DEVICE, experiments=(experiment,), params=params))
     assert set(start.values) == {"As", "Af"}  # Ms, Mf, CA, CM are not free
     assert start.values["As"] == pytest.approx(TRUTH["As"], abs=COSINE_CORNER_K)
     assert start.values["Af"] == pytest.approx(TRUTH["Af"], abs=COSINE_CORNER_K)
@@ -80,7 +80,7 @@ def test_one_dead_weight_session_starts_near_the_stress_free_truth(rng) -> None:
 def test_two_stress_levels_give_the_clausius_clapeyron_slopes(rng) -> None:
     experiments = tuple(dead_weight_session(rng, m) for m in (0.2, 0.8))
     params = ParameterSet.from_specs(DEVICE.parameters, ("As", "Af", "Ms", "Mf", "CA", "CM"))
-    start = tangent_start(Problem(DEVICE, experiments, params))
+    start = tangent_start(Problem(DEVICE, experiments=experiments, params=params))
     assert start.values["CA"] == pytest.approx(TRUTH["CA"], rel=CC_RELATIVE)
     assert start.values["CM"] == pytest.approx(TRUTH["CM"], rel=CC_RELATIVE)
     for name in ("As", "Af", "Ms", "Mf"):
@@ -90,14 +90,16 @@ def test_two_stress_levels_give_the_clausius_clapeyron_slopes(rng) -> None:
 def test_user_values_and_fixed_parameters_keep_their_start(rng) -> None:
     params = ParameterSet.from_specs(DEVICE.parameters, ("As", "Af", "h"))
     params = params.with_values({"As": 60.0}, source="--set", origin="command line")
-    start = tangent_start(Problem(DEVICE, (dead_weight_session(rng, 0.5),), params))
+    start = tangent_start(
+        Problem(DEVICE, experiments=(dead_weight_session(rng, 0.5),), params=params)
+    )
     assert set(start.values) == {"Af"}
 
 
 def test_a_session_without_a_loop_is_noted_not_fatal(rng) -> None:
     blocked = session(rng, "blocked", {"kind": "blocked", "preload_n": 2.0}, ("force",))
     params = ParameterSet.from_specs(DEVICE.parameters, DEVICE.default_free)
-    start = tangent_start(Problem(DEVICE, (blocked,), params))
+    start = tangent_start(Problem(DEVICE, experiments=(blocked,), params=params))
     assert start.values == {}
     assert start.notes == ("blocked: no tangent start (no strain or displacement channel)",)
 

@@ -36,12 +36,12 @@ def blocked_problem(
     sim = DEVICE.simulate(truth, {"drive": protocol}, time, setup, max_step=1e-3)
     targets = tuple(
         Target(
-            c,
-            sim.units[c],
-            time,
-            sim[c] + rng.normal(0.0, s, time.size),
-            np.full(time.size, s),
-            "known",
+            channel=c,
+            unit=sim.units[c],
+            time=time,
+            values=sim[c] + rng.normal(0.0, s, time.size),
+            sigma=np.full(time.size, s),
+            sigma_method="known",
         )
         for c, s in NOISE.items()
     )
@@ -50,8 +50,18 @@ def blocked_problem(
         params = params.with_values(overrides)
     return Problem(
         DEVICE,
-        (ExperimentData("synthetic", setup, {"drive": protocol}, targets, {}, GEOMETRY, 23.0),),
-        params,
+        experiments=(
+            ExperimentData(
+                session="synthetic",
+                setup=setup,
+                inputs={"drive": protocol},
+                targets=targets,
+                meta={},
+                geometry=GEOMETRY,
+                ambient_c=23.0,
+            ),
+        ),
+        params=params,
     )
 
 
@@ -70,7 +80,7 @@ def test_recovers_known_parameters(rng: np.random.Generator) -> None:
 
 
 def test_too_few_evaluations_is_a_failed_fit(rng: np.random.Generator) -> None:
-    result = fit(blocked_problem(rng, DEVICE.default_free), FitOptions(max_nfev=3)).result
+    result = fit(blocked_problem(rng, DEVICE.default_free), options=FitOptions(max_nfev=3)).result
     assert result.status == "failed" and "did not converge" in result.message
     assert result.parameters["As"].value == pytest.approx(68.0)  # still the starting value
 

@@ -34,7 +34,12 @@ class RecordingProblem(Problem):
     """A Problem that records every shared parameter set the optimiser asks for."""
 
     def __init__(self, base: Problem) -> None:
-        super().__init__(base.device, base.experiments, base.params, base.nuisances)
+        super().__init__(
+            base.device,
+            experiments=base.experiments,
+            params=base.params,
+            nuisances=base.nuisances,
+        )
         self.seen: list[dict[str, float]] = []
 
     def residual(self, values, per_session=None):  # type: ignore[override]
@@ -66,7 +71,7 @@ def test_a_model_error_at_a_trial_point_is_stepped_back_from(rng: np.random.Gene
     sessions = [session(rng, "b", BLOCKED, ("force", "temperature"), duration=15.0)]
     base = problem(sessions, ("As", "Af", "h"))
     start = base.params.with_values({"As": 73.0, "Af": 80.0})  # valid, above the limit
-    refusing = Problem(RefusesLowAs(limit), base.experiments, start)  # type: ignore[arg-type]
+    refusing = Problem(RefusesLowAs(limit), experiments=base.experiments, params=start)  # type: ignore[arg-type]
     result = fit(refusing).result
     assert result.status in ("converged", "failed", "not_identified")  # a result, always
     assert result.parameters["As"].value >= limit
@@ -103,7 +108,7 @@ def test_random_bounds_patterns_and_points_stay_inside(
             )
             if not (vary_lo or vary_hi):
                 continue
-            pmap = ParameterMap(params, ["s"], [()], [{}])
+            pmap = ParameterMap(params, sessions=["s"], nuisances=[()], initial_nuisances=[{}])
             lm = pmap.lmfit_parameters()
             shared, _ = pmap.unpack(lm)
             assert shared[lo] == pytest.approx(x_lo) and shared[hi] == pytest.approx(x_hi)
@@ -129,7 +134,7 @@ def test_every_trial_point_of_a_fit_keeps_bounds_and_order(rng: np.random.Genera
     sessions = [session(rng, "dw", DEAD_WEIGHT, ("displacement", "temperature"), duration=15.0)]
     base = problem(sessions, ("As", "Af", "h"))
     params = base.params.with_overrides({"Af": {"value": 78.0, "max": 79.0}})
-    recorder = RecordingProblem(Problem(DEVICE, base.experiments, params))
+    recorder = RecordingProblem(Problem(DEVICE, experiments=base.experiments, params=params))
     result = fit(recorder).result
     assert recorder.seen and all(v["Af"] <= 79.0 and v["As"] < v["Af"] for v in recorder.seen)
     assert result.parameters["Af"].value <= 79.0
@@ -141,7 +146,7 @@ def test_a_fixed_lower_end_bounds_the_free_upper_end(rng: np.random.Generator) -
     sessions = [session(rng, "dw", DEAD_WEIGHT, ("displacement", "temperature"), duration=15.0)]
     base = problem(sessions, ("Af", "h"))
     params = base.params.with_values({"As": 76.0, "Af": 79.0})
-    recorder = RecordingProblem(Problem(DEVICE, base.experiments, params))
+    recorder = RecordingProblem(Problem(DEVICE, experiments=base.experiments, params=params))
     result = fit(recorder).result
     assert all(v["Af"] > 76.0 for v in recorder.seen)
     assert result.parameters["Af"].value > 76.0
@@ -152,7 +157,7 @@ def test_an_unordered_start_is_bad_input(rng: np.random.Generator) -> None:
     base = problem(sessions, ("Af", "h"))
     params = base.params.with_values({"As": 88.0, "Af": 81.0})
     with pytest.raises(ParameterError, match="starting values must satisfy As < Af"):
-        fit(Problem(DEVICE, base.experiments, params))
+        fit(Problem(DEVICE, experiments=base.experiments, params=params))
 
 
 # -- item 3: "converged" means identified --------------------------------------------------
@@ -211,7 +216,7 @@ def test_origins_say_where_each_value_came_from(rng: np.random.Generator) -> Non
     sessions = [session(rng, "b", BLOCKED, ("force", "temperature"), duration=15.0)]
     base = problem(sessions, ("CA", "h"))
     params = base.params.with_values({"h": 120.0}, source="--set", origin="command line")
-    result = fit(Problem(DEVICE, base.experiments, params)).result
+    result = fit(Problem(DEVICE, experiments=base.experiments, params=params)).result
     h = result.parameters["h"]
     assert (h.origin, h.initial_origin, h.initial, h.initial_source) == (
         "fitted", "command line", 120.0, "--set",
@@ -226,8 +231,8 @@ def test_emcee_reports_the_posterior_median_and_its_own_diagnostics(
     rng: np.random.Generator,
 ) -> None:
     sessions = [session(rng, "b", BLOCKED, ("force", "temperature"), duration=15.0)]
-    options = FitOptions("emcee", seed=3, emcee_walkers=8, emcee_steps=120, emcee_burn=40)
-    result = fit(problem(sessions, ("CA", "h")), options).result
+    options = FitOptions(method="emcee", seed=3, emcee_walkers=8, emcee_steps=120, emcee_burn=40)
+    result = fit(problem(sessions, ("CA", "h")), options=options).result
     info = result.method_info["emcee"]
     for name in ("CA", "h"):
         assert result.parameters[name].value == info["posterior"][name]["median"]
@@ -253,7 +258,7 @@ def test_bad_fit_options_are_one_line_calib_errors(options: dict, message: str) 
 
 
 def test_sampler_options_are_not_checked_without_the_sampler() -> None:
-    assert FitOptions("least_squares", emcee_steps=100).emcee_steps == 100
+    assert FitOptions(method="least_squares", emcee_steps=100).emcee_steps == 100
 
 
 def test_truth_is_recovered_with_the_new_parametrisation(rng: np.random.Generator) -> None:

@@ -32,8 +32,8 @@ def test_differential_evolution_is_seeded_and_agrees_with_least_squares(
 ) -> None:
     p = blocked(rng)
     local = fit(p).result
-    first = fit(p, FitOptions("differential_evolution", seed=3)).result
-    again = fit(p, FitOptions("differential_evolution", seed=3)).result
+    first = fit(p, options=FitOptions(method="differential_evolution", seed=3)).result
+    again = fit(p, options=FitOptions(method="differential_evolution", seed=3)).result
     assert first.method_info["global_start"]["seed"] == 3
     for name in FREE:
         assert first.parameters[name].value == again.parameters[name].value  # same seed, same fit
@@ -50,8 +50,8 @@ def test_differential_evolution_is_seeded_and_agrees_with_least_squares(
 def test_emcee_posterior_matches_the_local_fit(rng: np.random.Generator) -> None:
     p = blocked(rng)
     local = fit(p).result
-    options = FitOptions("emcee", seed=7, emcee_walkers=16, emcee_steps=300, emcee_burn=100)
-    sampled = fit(p, options).result
+    options = FitOptions(method="emcee", seed=7, emcee_walkers=16, emcee_steps=300, emcee_burn=100)
+    sampled = fit(p, options=options).result
     info = sampled.method_info["emcee"]
     assert info["samples_kept"] == 16 * 200 and 0.1 < info["acceptance_fraction"] < 0.9
     for name in FREE:
@@ -65,7 +65,7 @@ def test_emcee_posterior_matches_the_local_fit(rng: np.random.Generator) -> None
 def test_profile_intervals_are_close_to_wald_for_a_nearly_linear_fit(
     rng: np.random.Generator,
 ) -> None:
-    result = fit(blocked(rng), FitOptions(profile_ci=True)).result
+    result = fit(blocked(rng), options=FitOptions(profile_ci=True)).result
     profile = result.method_info["profile_ci95"]
     for name in FREE:
         p = result.parameters[name]
@@ -79,7 +79,7 @@ def test_a_width_fitted_parameter_gets_its_own_profile_interval(rng: np.random.G
     # (the same near-linearity argument as above) and against a fixed-Af refit by hand
     sessions = [session(rng, "dw", {"kind": "dead_weight", "mass_kg": 0.5},
                         ("displacement", "temperature"), duration=15.0)]  # fmt: skip
-    result = fit(problem(sessions, ("As", "Af", "h")), FitOptions(profile_ci=True)).result
+    result = fit(problem(sessions, ("As", "Af", "h")), options=FitOptions(profile_ci=True)).result
     profile = result.method_info["profile_ci95"]
     assert set(profile) == {"As", "Af", "h"} and "profile_ci95_at_bound" not in result.method_info
     for name in ("As", "Af"):
@@ -90,7 +90,7 @@ def test_a_width_fitted_parameter_gets_its_own_profile_interval(rng: np.random.G
     # at the interval's end a refit with Af fixed there (calib.fit through its own parameter
     # map, not the profile's lmfit expression) raises chi-square by the F-test's 95 % point
     fixed = problem(sessions, ("As", "h")).params.with_values({"Af": profile["Af"][1]})
-    refit = fit(Problem(DEVICE, tuple(sessions), fixed)).result
+    refit = fit(Problem(DEVICE, experiments=tuple(sessions), params=fixed)).result
     nfree = result.ndata - result.nvarys
     rise = (refit.chisqr - result.chisqr) / (result.chisqr / nfree)
     assert rise == pytest.approx(f_distribution.ppf(0.95, 1, nfree), rel=F_POINT_RTOL)
@@ -98,8 +98,15 @@ def test_a_width_fitted_parameter_gets_its_own_profile_interval(rng: np.random.G
 
 def test_emcee_in_two_worker_processes_gives_the_same_chain(rng: np.random.Generator) -> None:
     p = blocked(rng)
-    one = fit(p, FitOptions("emcee", seed=5, emcee_walkers=8, emcee_steps=60, emcee_burn=20)).result
-    two = fit(p, FitOptions("emcee", seed=5, emcee_walkers=8, emcee_steps=60, emcee_burn=20,
-                            workers=2)).result  # fmt: skip
+    one = fit(
+        p,
+        options=FitOptions(method="emcee", seed=5, emcee_walkers=8, emcee_steps=60, emcee_burn=20),
+    ).result
+    two = fit(
+        p,
+        options=FitOptions(
+            method="emcee", seed=5, emcee_walkers=8, emcee_steps=60, emcee_burn=20, workers=2
+        ),
+    ).result
     assert one.method_info["emcee"]["posterior"] == two.method_info["emcee"]["posterior"]
     assert two.method_info["emcee"]["workers"] == 2

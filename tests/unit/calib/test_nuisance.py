@@ -35,7 +35,15 @@ def test_time_and_force_offsets_are_recovered_per_session(rng: np.random.Generat
 def test_ambient_temperature_per_session(rng: np.random.Generator) -> None:
     # the manifest says 23 degC, the room was 26.5 degC
     one = session(rng, "warm", BLOCKED, ("force", "temperature"), ambient_c=26.5)
-    one = type(one)(one.session, one.setup, one.inputs, one.targets, {}, one.geometry, 23.0)
+    one = type(one)(
+        session=one.session,
+        setup=one.setup,
+        inputs=one.inputs,
+        targets=one.targets,
+        meta={},
+        geometry=one.geometry,
+        ambient_c=23.0,
+    )
     result = fit(problem([one], ("h",), (Nuisance(Ambient(), 0.0, 50.0),))).result
     p = result.parameters["ambient_c[warm]"]
     assert p.initial == 23.0 and abs(p.value - 26.5) <= RECOVERY_SIGMAS * p.stderr

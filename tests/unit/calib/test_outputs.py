@@ -29,14 +29,44 @@ def _mode(path: Path) -> int:
 @pytest.fixture(scope="module")
 def result() -> FitResult:
     """A failed one-parameter fit: no series, so it renders quickly."""
-    h = ParameterEstimate("h", "W/(m^2*K)", 96.0, None, None, 1.0, np.inf, True, 85.0, 85.0,
-                          "seed 000", "convection")  # fmt: skip
+    h = ParameterEstimate(
+        name="h",
+        unit="W/(m^2*K)",
+        value=96.0,
+        stderr=None,
+        ci95=None,
+        min=1.0,
+        max=np.inf,
+        vary=True,
+        initial=85.0,
+        reference=85.0,
+        source="seed 000",
+        description="convection",
+    )
     return FitResult(
-        "failed", "did not converge", "sma_wire", "1", "least_squares", {"h": h}, {}, {}, {},
-        np.nan, np.nan, np.nan, np.nan, 10, 1, 3, 0.1, (), (InputFile("s1/log.csv", "ab" * 32),),
-        {"numpy": "2.1"}, "calib fit s1 --out o", method_info={"start": {
-            "requested": "defaults", "method": "defaults"}},
-    )  # fmt: skip
+        status="failed",
+        message="did not converge",
+        model="sma_wire",
+        model_version="1",
+        method="least_squares",
+        parameters={"h": h},
+        correlation={},
+        metrics={},
+        validation={},
+        chisqr=np.nan,
+        redchi=np.nan,
+        aic=np.nan,
+        bic=np.nan,
+        ndata=10,
+        nvarys=1,
+        nfev=3,
+        wall_s=0.1,
+        warnings=(),
+        inputs=(InputFile("s1/log.csv", "ab" * 32),),
+        versions={"numpy": "2.1"},
+        command="calib fit s1 --out o",
+        method_info={"start": {"requested": "defaults", "method": "defaults"}},
+    )
 
 
 def test_fit_outputs_are_the_json_and_the_report(result: FitResult, tmp_path: Path) -> None:
@@ -56,7 +86,16 @@ def test_fit_outputs_are_the_json_and_the_report(result: FitResult, tmp_path: Pa
 def test_report_and_index(result: FitResult, tmp_path: Path) -> None:
     target = write_report(result, tmp_path / "wire" / "report.html")
     assert target.read_text(encoding="utf-8") == render_fit_report(result)
-    entries = [IndexEntry("run01", "sma_wire", "converged", "run01/report.html", 1.0, "ok")]
+    entries = [
+        IndexEntry(
+            session="run01",
+            model="sma_wire",
+            status="converged",
+            report_href="run01/report.html",
+            redchi=1.0,
+            summary="ok",
+        )
+    ]
     target = write_index(entries, tmp_path / "index.html")
     assert target.read_text(encoding="utf-8") == render_index(entries)
 

@@ -36,30 +36,63 @@ CHANNEL_REPORT = {
 
 def _estimate(name: str, vary: bool, stderr: float | None) -> ParameterEstimate:
     return ParameterEstimate(
-        name, "degC", 70.5, stderr, None if stderr is None else (70.0, 71.0), -50.0, math.inf,
-        vary, 68.0, 69.0, "Dynalloy", "austenite start", "fitted" if vary else "default",
-        "data start", "tangent method (s1)",
-    )  # fmt: skip
+        name=name,
+        unit="degC",
+        value=70.5,
+        stderr=stderr,
+        ci95=None if stderr is None else (70.0, 71.0),
+        min=-50.0,
+        max=math.inf,
+        vary=vary,
+        initial=68.0,
+        reference=69.0,
+        source="Dynalloy",
+        description="austenite start",
+        origin="fitted" if vary else "default",
+        initial_origin="data start",
+        initial_source="tangent method (s1)",
+    )
 
 
 @pytest.fixture
 def result() -> FitResult:
     series = ChannelSeries(
-        "displacement", "m", np.arange(3.0), np.ones(3), np.ones(3), np.full(3, 1e-5)
+        channel="displacement",
+        unit="m",
+        time=np.arange(3.0),
+        measured=np.ones(3),
+        simulated=np.ones(3),
+        sigma=np.full(3, 1e-5),
     )
     return FitResult(
-        status="converged", message="ok", model="sma_wire", model_version="1",
+        status="converged",
+        message="ok",
+        model="sma_wire",
+        model_version="1",
         method="least_squares",
         parameters={"As": _estimate("As", True, 0.25), "h": _estimate("h", False, None)},
         correlation={"As": {"As": 1.0}},
-        metrics={"s1": {"displacement": ChannelMetrics(1e-5, 0.01, 0.99, 3)}},
-        validation={"s2": {"force": ChannelMetrics(0.1, 0.02, 0.9, 3)}},
-        chisqr=3.0, redchi=1.5, aic=-1.0, bic=2.0, ndata=3, nvarys=1, nfev=12, wall_s=0.5,
-        warnings=("h is at its bound",), inputs=(InputFile("s1/log.csv", "ab" * 32),),
-        versions={"numpy": "2.1", "lmfit": "1.3"}, command="calib fit s1 --out o",
-        noise={"s1": {"displacement": NoiseSetting(1e-5, "m", "estimated"),
-                      "temperature": NoiseSetting(0.5, "degC", "manifest")},
-               "s2": {"force": NoiseSetting(0.1, "N", "estimated")}},
+        metrics={"s1": {"displacement": ChannelMetrics(rmse=1e-5, nrmse=0.01, r2=0.99, n=3)}},
+        validation={"s2": {"force": ChannelMetrics(rmse=0.1, nrmse=0.02, r2=0.9, n=3)}},
+        chisqr=3.0,
+        redchi=1.5,
+        aic=-1.0,
+        bic=2.0,
+        ndata=3,
+        nvarys=1,
+        nfev=12,
+        wall_s=0.5,
+        warnings=("h is at its bound",),
+        inputs=(InputFile("s1/log.csv", "ab" * 32),),
+        versions={"numpy": "2.1", "lmfit": "1.3"},
+        command="calib fit s1 --out o",
+        noise={
+            "s1": {
+                "displacement": NoiseSetting(1e-5, "m", "estimated"),
+                "temperature": NoiseSetting(0.5, "degC", "manifest"),
+            },
+            "s2": {"force": NoiseSetting(0.1, "N", "estimated")},
+        },
         series={"s1": {"displacement": series}},
         sessions={
             "s1": {"path": "s1", "ambient_c": 23.0, "geometry": {"wire": {"d": 1}}, "role": "fit"},
@@ -67,32 +100,60 @@ def result() -> FitResult:
             "s3": {"path": "s3", "role": "fit"},
         },
         method_info={
-            "global_start": {"method": "differential_evolution", "nfev": 9180, "seed": 0,
-                             "chisqr": None},
-            "identification": {"identified": True, "unmoved": False, "insensitive": ["Ms"],
-                               "confounded": [], "rank": None, "nvarys": 1},
+            "global_start": {
+                "method": "differential_evolution",
+                "nfev": 9180,
+                "seed": 0,
+                "chisqr": None,
+            },
+            "identification": {
+                "identified": True,
+                "unmoved": False,
+                "insensitive": ["Ms"],
+                "confounded": [],
+                "rank": None,
+                "nvarys": 1,
+            },
             "start": {"requested": "auto", "method": "tangent", "values": {"As": 67.6}},
         },
         cleaning={
             "enabled": True,
-            "sessions": {"s1": {"enabled": True, "resample_method": None,
-                                "channels": {"displacement": CHANNEL_REPORT}}},
+            "sessions": {
+                "s1": {
+                    "enabled": True,
+                    "resample_method": None,
+                    "channels": {"displacement": CHANNEL_REPORT},
+                }
+            },
             "sensitivity_method": "least_squares",
             "sensitivity": {"cleaning off": {"As": 71.0}, "process noise x2": {}},
         },
-    )  # fmt: skip
+    )
 
 
 def test_parameters_statistics_and_provenance(result: FitResult) -> None:
     document = report_document(result)
     assert document.parameters[0] == doc.ParameterRow(
-        name="As", description="austenite start", value=70.5, stderr=0.25, ci95=(70.0, 71.0),
-        unit="degC", initial=68.0, initial_origin="data start",
-        initial_source="tangent method (s1)", min=-50.0, max=math.inf, free=True,
-        reference=69.0, source="Dynalloy", origin="fitted",
-    )  # fmt: skip
+        name="As",
+        description="austenite start",
+        value=70.5,
+        stderr=0.25,
+        ci95=(70.0, 71.0),
+        unit="degC",
+        initial=68.0,
+        initial_origin="data start",
+        initial_source="tangent method (s1)",
+        min=-50.0,
+        max=math.inf,
+        free=True,
+        reference=69.0,
+        source="Dynalloy",
+        origin="fitted",
+    )
     assert [p.free for p in document.parameters] == [True, False]
-    assert document.statistics == doc.FitStatistics(3.0, 1.5, -1.0, 2.0, 3, 1, 12, 0.5)
+    assert document.statistics == doc.FitStatistics(
+        chisqr=3.0, redchi=1.5, aic=-1.0, bic=2.0, ndata=3, nvarys=1, nfev=12, wall_s=0.5
+    )
     assert document.verdict == doc.Verdict("converged", "ok", None)
     assert document.intervals == "standard_error"
     assert document.warnings == ("h is at its bound",)
@@ -139,9 +200,13 @@ def test_sessions_fitted_first_then_the_held_out_ones(result: FitResult) -> None
     assert [(d.key, d.value) for d in s2.metadata][1:3] == [("description", "None"),
                                                             ("blocked", "True")]  # fmt: skip
     assert s2.channels == (
-        doc.ChannelRow("force", "N", doc.ChannelMetrics(0.1, 0.02, 0.9, 3),
-                       doc.NoiseSetting(0.1, "N", "estimated")),
-    )  # fmt: skip
+        doc.ChannelRow(
+            channel="force",
+            unit="N",
+            metrics=doc.ChannelMetrics(rmse=0.1, nrmse=0.02, r2=0.9, n=3),
+            noise=doc.NoiseSetting(0.1, "N", "estimated"),
+        ),
+    )
 
 
 def test_cleaning_and_its_sensitivity(result: FitResult) -> None:
@@ -149,13 +214,28 @@ def test_cleaning_and_its_sensitivity(result: FitResult) -> None:
     assert document.cleaning_enabled is True
     (cleaned,) = document.sessions[0].cleaning
     assert cleaned == doc.CleanedChannel(
-        "displacement", "m", "rate", ("value", "rate"), 5.4e-06, "quiet segment 0..1 s",
-        (("value", 1.03e-07),), "maximum likelihood", 3, 1, 0, 1, "numba fast path",
-    )  # fmt: skip
+        channel="displacement",
+        unit="m",
+        model="rate",
+        states=("value", "rate"),
+        measurement_sigma=5.4e-06,
+        measurement_sigma_method="quiet segment 0..1 s",
+        densities=(("value", 1.03e-07),),
+        density_method="maximum likelihood",
+        samples=3,
+        outliers=1,
+        missing=0,
+        level_changes=1,
+        path="numba fast path",
+    )
     assert document.sessions[1].cleaning == ()
     assert document.sensitivity == doc.Sensitivity(
         ("cleaning off", "process noise x2"),
-        (doc.SensitivityRow("As", "degC", 70.5, 0.25, (71.0, None)),),  # free parameters only
+        (
+            doc.SensitivityRow(
+                name="As", unit="degC", value=70.5, stderr=0.25, refits=(71.0, None)
+            ),
+        ),  # free parameters only
     )
     bare = report_document(dataclasses.replace(result, cleaning={}))
     assert bare.cleaning_enabled is None and bare.sensitivity == doc.Sensitivity()
@@ -163,7 +243,13 @@ def test_cleaning_and_its_sensitivity(result: FitResult) -> None:
 
 def test_sampler_and_profile_intervals(result: FitResult) -> None:
     sampled = report_document(dataclasses.replace(result, method_info={"emcee": EMCEE}))
-    assert sampled.verdict.sampler == doc.SamplerDiagnostics(16, 0.594, 200, None, False)
+    assert sampled.verdict.sampler == doc.SamplerDiagnostics(
+        walkers=16,
+        acceptance_fraction=0.594,
+        kept_steps=200,
+        steps_per_autocorrelation=None,
+        long_enough=False,
+    )
     assert sampled.intervals == "posterior"
     profiled = {"profile_ci95": {"As": [70.1, 70.9]}}
     assert report_document(dataclasses.replace(result, method_info=profiled)).intervals == "profile"

@@ -33,37 +33,39 @@ def sample(rng: np.random.Generator) -> FitResult:
         method="least_squares",
         parameters={
             "As": ParameterEstimate(
-                "As",
-                "degC",
-                70.123456789012345,
-                0.1 / 3,
-                (69.9, 70.3),
-                -50.0,
-                250.0,
-                True,
-                68.0,
-                68.0,
-                "Dynalloy",
-                "austenite start",
+                name="As",
+                unit="degC",
+                value=70.123456789012345,
+                stderr=0.1 / 3,
+                ci95=(69.9, 70.3),
+                min=-50.0,
+                max=250.0,
+                vary=True,
+                initial=68.0,
+                reference=68.0,
+                source="Dynalloy",
+                description="austenite start",
             ),
             "h": ParameterEstimate(
-                "h",
-                "W/(m^2*K)",
-                96.0,
-                None,
-                None,
-                1.0,
-                math.inf,
-                False,
-                85.0,
-                85.0,
-                "seed 000",
-                "convection",
+                name="h",
+                unit="W/(m^2*K)",
+                value=96.0,
+                stderr=None,
+                ci95=None,
+                min=1.0,
+                max=math.inf,
+                vary=False,
+                initial=85.0,
+                reference=85.0,
+                source="seed 000",
+                description="convection",
             ),
         },
         correlation={"As": {"As": 1.0}},
-        metrics={"s1": {"displacement": ChannelMetrics(1e-5, 0.0042, 0.9991, 50)}},
-        validation={"s2": {"displacement": ChannelMetrics(2e-5, math.nan, -math.inf, 50)}},
+        metrics={"s1": {"displacement": ChannelMetrics(rmse=1e-5, nrmse=0.0042, r2=0.9991, n=50)}},
+        validation={
+            "s2": {"displacement": ChannelMetrics(rmse=2e-5, nrmse=math.nan, r2=-math.inf, n=50)}
+        },
         chisqr=48.1,
         redchi=0.99,
         aic=-1.5,
@@ -80,7 +82,12 @@ def sample(rng: np.random.Generator) -> FitResult:
         series={
             "s1": {
                 "displacement": ChannelSeries(
-                    "displacement", "m", t, measured, measured + 1e-3, np.full(50, 5e-6)
+                    channel="displacement",
+                    unit="m",
+                    time=t,
+                    measured=measured,
+                    simulated=measured + 1e-3,
+                    sigma=np.full(50, 5e-6),
                 )
             }
         },
@@ -120,7 +127,29 @@ def test_broken_documents_name_the_problem(rng: np.random.Generator) -> None:
 
 def test_status_is_checked() -> None:
     with pytest.raises(ResultError, match="status"):
-        FitResult("ok", "", "m", "1", "x", {}, {}, {}, {}, 0, 0, 0, 0, 0, 0, 0, 0, (), (), {}, "")  # type: ignore[arg-type]
+        FitResult(
+            status="ok",
+            message="",
+            model="m",
+            model_version="1",
+            method="x",
+            parameters={},
+            correlation={},
+            metrics={},
+            validation={},
+            chisqr=0,
+            redchi=0,
+            aic=0,
+            bic=0,
+            ndata=0,
+            nvarys=0,
+            nfev=0,
+            wall_s=0,
+            warnings=(),
+            inputs=(),
+            versions={},
+            command="",
+        )  # type: ignore[arg-type]
 
 
 # method_info and cleaning as calib writes them (calib.fit, calib.assemble, calib.pipeline,

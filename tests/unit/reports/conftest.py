@@ -33,7 +33,14 @@ def make_series(channel: str, unit: str, scale: float, sigma: float) -> ChannelS
     time = np.linspace(0.0, 6.0, N_SAMPLES)
     measured = scale * np.sin(time)
     simulated = scale * (np.sin(time) + 0.02)
-    return ChannelSeries(channel, unit, time, measured, simulated, np.full(N_SAMPLES, sigma))
+    return ChannelSeries(
+        channel=channel,
+        unit=unit,
+        time=time,
+        measured=measured,
+        simulated=simulated,
+        sigma=np.full(N_SAMPLES, sigma),
+    )
 
 
 def _parameter(
@@ -80,16 +87,16 @@ def _build() -> ReportDocument:
         ),
         channels=(
             ChannelRow(
-                "displacement",
-                "m",
-                ChannelMetrics(rmse=2.0e-5, nrmse=0.05, r2=0.9876, n=N_SAMPLES),
-                NoiseSetting(1e-5, "m", "kalman innovation"),
+                channel="displacement",
+                unit="m",
+                metrics=ChannelMetrics(rmse=2.0e-5, nrmse=0.05, r2=0.9876, n=N_SAMPLES),
+                noise=NoiseSetting(1e-5, "m", "kalman innovation"),
             ),
             ChannelRow(
-                "temperature",
-                "degC",
-                ChannelMetrics(rmse=0.4, nrmse=0.01, r2=0.99, n=N_SAMPLES),
-                NoiseSetting(0.5, "degC", "sensor data sheet"),
+                channel="temperature",
+                unit="degC",
+                metrics=ChannelMetrics(rmse=0.4, nrmse=0.01, r2=0.99, n=N_SAMPLES),
+                noise=NoiseSetting(0.5, "degC", "sensor data sheet"),
             ),
         ),
         series=(
@@ -106,10 +113,10 @@ def _build() -> ReportDocument:
         ),
         channels=(
             ChannelRow(
-                "displacement",
-                "m",
-                ChannelMetrics(3.0e-5, 0.07, 0.95, N_SAMPLES),
-                NoiseSetting(1e-5, "m", "kalman innovation"),
+                channel="displacement",
+                unit="m",
+                metrics=ChannelMetrics(rmse=3.0e-5, nrmse=0.07, r2=0.95, n=N_SAMPLES),
+                noise=NoiseSetting(1e-5, "m", "kalman innovation"),
             ),
         ),
         series=(make_series("displacement", "m", 1e-3, 1e-5),),

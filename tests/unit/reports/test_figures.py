@@ -29,8 +29,8 @@ RTOL = 1e-12
 def _series(channel: str = "displacement", unit: str = "m") -> ChannelSeries:
     # Hand-made: residual simulated - measured = [0.5, 0.0, -1.0] mm.
     return ChannelSeries(
-        channel,
-        unit,
+        channel=channel,
+        unit=unit,
         time=np.array([0.0, 0.5, 1.0]),
         measured=np.array([1.0e-3, 2.0e-3, 4.0e-3]),
         simulated=np.array([1.5e-3, 2.0e-3, 3.0e-3]),
@@ -75,7 +75,14 @@ def test_overlay_draws_measured_and_simulated_in_display_units() -> None:
 
 def test_angle_is_drawn_in_degrees() -> None:
     angles = [math.pi / 2, math.pi]
-    series = ChannelSeries("angle", "rad", [0.0, 1.0], angles, [0.0, 0.0], [0.1, 0.1])
+    series = ChannelSeries(
+        channel="angle",
+        unit="rad",
+        time=[0.0, 1.0],
+        measured=angles,
+        simulated=[0.0, 0.0],
+        sigma=[0.1, 0.1],
+    )
     ax = plot_overlay(_axes(), series, "model")
     np.testing.assert_allclose(_line(ax, "measured").get_ydata(), [90.0, 180.0], rtol=RTOL)
 
@@ -102,7 +109,12 @@ def test_residual_bands_are_one_and_two_sigma() -> None:
 def test_no_bands_without_a_usable_sigma() -> None:
     series = _series()
     flat = ChannelSeries(
-        series.channel, series.unit, series.time, series.measured, series.simulated, np.zeros(3)
+        channel=series.channel,
+        unit=series.unit,
+        time=series.time,
+        measured=series.measured,
+        simulated=series.simulated,
+        sigma=np.zeros(3),
     )
     assert len(plot_residuals(_axes(), flat).collections) == 0
 
@@ -137,7 +149,14 @@ def test_long_series_are_decimated_but_keep_the_outlier(rng: np.random.Generator
     time = np.linspace(0.0, 100.0, n)
     measured = np.sin(time) + 0.01 * rng.standard_normal(n)
     measured[54_321] += 5.0  # a spike the figure must not hide
-    series = ChannelSeries("force", "N", time, measured, np.sin(time), np.full(n, 0.01))
+    series = ChannelSeries(
+        channel="force",
+        unit="N",
+        time=time,
+        measured=measured,
+        simulated=np.sin(time),
+        sigma=np.full(n, 0.01),
+    )
     fig = figure_channel(series, "long")
     top, bottom = fig.axes
     for line in [*top.get_lines(), *bottom.get_lines()[1:]]:  # [0] is the zero line

@@ -188,7 +188,14 @@ def test_one_inline_svg_per_channel_plus_correlation(
 
 
 def test_svg_count_follows_the_stored_series(document: ReportDocument, make_document) -> None:
-    one = ChannelSeries("angle", "rad", [0.0, 1.0], [0.0, 0.1], [0.0, 0.12], [0.01, 0.01])
+    one = ChannelSeries(
+        channel="angle",
+        unit="rad",
+        time=[0.0, 1.0],
+        measured=[0.0, 0.1],
+        simulated=[0.0, 0.12],
+        sigma=[0.01, 0.01],
+    )
     fitted = dataclasses.replace(document.sessions[0], series=(one,))
     page = render_report(make_document(sessions=(fitted,), correlation={}))
     assert page.count("<svg") == 1
@@ -233,15 +240,20 @@ def test_provenance_lists_hashes_versions_and_command(
 def test_index_links_to_each_report() -> None:
     entries = [
         IndexEntry(
-            "wire-run01", "sma_wire", "converged", "wire-run01/report.html", 1.0234, "RMSE 0.02 mm"
+            session="wire-run01",
+            model="sma_wire",
+            status="converged",
+            report_href="wire-run01/report.html",
+            redchi=1.0234,
+            summary="RMSE 0.02 mm",
         ),
         IndexEntry(
-            "cam <b>run</b>",
-            "bipennate_rotary",
-            "failed",
-            "cam run/report.html",
-            float("nan"),
-            "did not converge",
+            session="cam <b>run</b>",
+            model="bipennate_rotary",
+            status="failed",
+            report_href="cam run/report.html",
+            redchi=float("nan"),
+            summary="did not converge",
         ),
     ]
     page = render_index(entries)
@@ -256,13 +268,29 @@ def test_index_links_to_each_report() -> None:
 
 def test_index_tabulates_fitted_parameters_with_their_spread() -> None:
     def entry(session: str, status: str, As: float, h: float | None = None) -> IndexEntry:
-        fitted = (FittedValue("As", "degC", As, 0.1),) + (
-            () if h is None else (FittedValue("h", "W/(m^2*K)", h, None),)
+        fitted = (FittedValue(name="As", unit="degC", value=As, stderr=0.1),) + (
+            () if h is None else (FittedValue(name="h", unit="W/(m^2*K)", value=h, stderr=None),)
         )
-        return IndexEntry(session, "sma_wire", status, "", 1.0, "", fitted=fitted)
+        return IndexEntry(
+            session=session,
+            model="sma_wire",
+            status=status,
+            report_href="",
+            redchi=1.0,
+            summary="",
+            fitted=fitted,
+        )
 
-    page = render_index([entry("a", "converged", 70.0, 90.0), entry("b", "converged", 72.0),
-                         entry("c", "failed", 99.0), IndexEntry("d", "—", "error", "", None, "bad")])  # fmt: skip
+    page = render_index(
+        [
+            entry("a", "converged", 70.0, 90.0),
+            entry("b", "converged", 72.0),
+            entry("c", "failed", 99.0),
+            IndexEntry(
+                session="d", model="—", status="error", report_href="", redchi=None, summary="bad"
+            ),
+        ]
+    )
     assert "<th>As [degC]</th><th>h [W/(m^2*K)]</th>" in page
     assert '<td class="num">99 ± 0.1</td>' in page  # the failed fit is listed ...
     # ... but not averaged: mean and sample standard deviation of 70 and 72 are 71 and sqrt(2)
@@ -306,14 +334,26 @@ def _banner(page: str) -> str:
 
 
 def test_sampler_banner_says_whether_the_chain_is_long_enough(make_document) -> None:
-    short = SamplerDiagnostics(16, 0.587, 200, 12.1, long_enough=False)
+    short = SamplerDiagnostics(
+        walkers=16,
+        acceptance_fraction=0.587,
+        kept_steps=200,
+        steps_per_autocorrelation=12.1,
+        long_enough=False,
+    )
     page = render_report(make_document(verdict=Verdict("converged", "ok", short)))
     assert _banner(page) == (
         "warning: Posterior sampled, chain too short emcee, 16 walkers; acceptance fraction 0.59; "
         "200 kept steps per walker; 12.1 autocorrelation times; chain length not shown to be "
         "enough (emcee asks for 50 autocorrelation times); values are posterior medians"
     )
-    long = SamplerDiagnostics(32, 0.3, 400, None, long_enough=True)  # no autocorrelation time
+    long = SamplerDiagnostics(
+        walkers=32,
+        acceptance_fraction=0.3,
+        kept_steps=400,
+        steps_per_autocorrelation=None,
+        long_enough=True,
+    )  # no autocorrelation time
     page = render_report(make_document(verdict=Verdict("converged", "ok", long)))
     assert _banner(page) == (
         "converged: Posterior sampled emcee, 32 walkers; acceptance fraction 0.30; 400 kept "
@@ -341,15 +381,30 @@ def _table_rows(page: str, table_class: str) -> list[list[str]]:
 
 def test_cleaning_rows_and_sensitivity(document: ReportDocument, make_document) -> None:
     cleaned = CleanedChannel(
-        "displacement", "m", "random_walk", ("level", "rate"), 2.0e-5, "quiet segment",
-        (("level", 1e-6), ("rate", 2.5e-3)), "likelihood", 600, 3, 1, 0, "fast",
-    )  # fmt: skip
+        channel="displacement",
+        unit="m",
+        model="random_walk",
+        states=("level", "rate"),
+        measurement_sigma=2.0e-5,
+        measurement_sigma_method="quiet segment",
+        densities=(("level", 1e-6), ("rate", 2.5e-3)),
+        density_method="likelihood",
+        samples=600,
+        outliers=3,
+        missing=1,
+        level_changes=0,
+        path="fast",
+    )
     fitted = dataclasses.replace(document.sessions[0], series=(), cleaning=(cleaned,))
     sensitivity = Sensitivity(
         ("cleaning off", "process noise x2"),
-        (SensitivityRow("As", "degC", 45.0, 0.5, (45.25, None)),
-         SensitivityRow("h", "W/(m^2*K)", 55.0, None, (56.0, 54.0))),
-    )  # fmt: skip
+        (
+            SensitivityRow(name="As", unit="degC", value=45.0, stderr=0.5, refits=(45.25, None)),
+            SensitivityRow(
+                name="h", unit="W/(m^2*K)", value=55.0, stderr=None, refits=(56.0, 54.0)
+            ),
+        ),
+    )
     page = render_report(
         make_document(sessions=(fitted,), sensitivity=sensitivity, cleaning_enabled=True)
     )
