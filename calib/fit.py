@@ -38,6 +38,7 @@ from calib.identification import identification
 from calib.parameter_map import ParameterMap
 from calib.problem import Problem
 from calib.profile_derived import profile_interval
+from calib.result import FitResult
 from models.errors import ParameterError, ProtocolError, SetupError, SimulationError
 from models.parameters import ParameterSet
 
@@ -92,7 +93,7 @@ DEFAULT_OPTIONS = FitOptions()
 class FitOutcome:
     """The result, the fitted shared parameters and the fitted per-session nuisance values."""
 
-    result: Any  # calib.result.FitResult
+    result: FitResult
     params: ParameterSet
     per_session: list[dict[str, float]] = field(default_factory=list)
 
