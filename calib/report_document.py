@@ -11,7 +11,6 @@ from collections.abc import Mapping
 from typing import Any
 
 from calib.result import (
-    ChannelCleaningReport,
     ChannelMetrics,
     ChannelSeries,
     CleaningSummary,
@@ -20,6 +19,7 @@ from calib.result import (
     NoiseSetting,
     ParameterEstimate,
 )
+from ingest.cleaning import ChannelReport
 from reports import document as doc
 
 
@@ -118,7 +118,7 @@ def _noise(n: NoiseSetting | None) -> doc.NoiseSetting | None:
     return None if n is None else doc.NoiseSetting(n.sigma, n.unit, n.method)
 
 
-def _cleaned(r: ChannelCleaningReport) -> doc.CleanedChannel:
+def _cleaned(r: ChannelReport) -> doc.CleanedChannel:
     return doc.CleanedChannel(
         channel=r.channel,
         unit=r.unit,

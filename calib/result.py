@@ -16,6 +16,7 @@ from typing import Any, Literal
 import numpy as np
 
 from calib.errors import ResultError
+from ingest.cleaning import ChannelReport
 from ingest.hashing import InputFile
 
 SCHEMA_VERSION = 2  # 2: parameter origins, status not_identified
@@ -702,41 +703,15 @@ class MethodInfo:
         )
 
 
-@dataclass(frozen=True, kw_only=True)
-class ChannelCleaningReport:
-    """What the Kalman stage did to one channel (ingest.cleaning.ChannelReport, as recorded)."""
+def channel_cleaning_report(d: Mapping[str, Any], where: str) -> ChannelReport:
+    """What the Kalman stage did to one channel (ingest's ChannelReport), read back from fit.json."""
 
-    channel: str
-    unit: str
-    model: str
-    states: tuple[str, ...]
-    measurement_sigma: float
-    measurement_sigma_method: str
-    densities: dict[str, float]
-    density_method: str
-    gate_chi2: float
-    max_spike_run: int
-    samples: int
-    outliers: int
-    missing: int
-    level_changes: int
-    log_likelihood: float
-    raw_minus_clean_rms: float
-    path: str
+    def read(d: Mapping[str, Any]) -> ChannelReport:
+        values = {k: d[k] for k in ChannelReport.__dataclass_fields__}
+        values["states"], values["densities"] = tuple(d["states"]), dict(d["densities"])
+        return ChannelReport(**values)
 
-    def to_dict(self) -> dict[str, Any]:
-        out = {k: getattr(self, k) for k in self.__dataclass_fields__}
-        out["states"], out["densities"] = list(self.states), dict(self.densities)
-        return out
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any], where: str) -> ChannelCleaningReport:
-        def read(d: Mapping[str, Any]) -> ChannelCleaningReport:
-            values = {k: d[k] for k in cls.__dataclass_fields__}
-            values["states"], values["densities"] = tuple(d["states"]), dict(d["densities"])
-            return cls(**values)
-
-        return _piece(cls, d, where=where, read=read)
+    return _piece(ChannelReport, d, where=where, read=read)
 
 
 @dataclass(frozen=True)
@@ -745,7 +720,7 @@ class SessionCleaning:
 
     enabled: bool
     resample_method: str | None
-    channels: dict[str, ChannelCleaningReport]
+    channels: dict[str, ChannelReport]
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -764,7 +739,7 @@ class SessionCleaning:
                 d["enabled"],
                 d["resample_method"],
                 {
-                    c: ChannelCleaningReport.from_dict(r, f"{where}.channels.{c}")
+                    c: channel_cleaning_report(r, f"{where}.channels.{c}")
                     for c, r in d["channels"].items()
                 },
             ),
