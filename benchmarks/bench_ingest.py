@@ -83,10 +83,19 @@ def peak_mb(folder: Path) -> float:
 def mcap_read(folder: Path, samples: int, repeats: int) -> tuple[float, float]:
     """File size [MB] and read throughput [MB/s] of a written Recording of ``samples`` rows."""
     recording = load_session(folder).recording
-    short = {name: type(t)(t.channel, t.unit, t.time[:samples], t.values[:samples], t.provenance)
-             for name, t in recording.traces.items()}  # fmt: skip
-    path = write_recording_mcap(type(recording)(recording.session, short, recording.meta),
-                                folder / "rec.mcap")  # fmt: skip
+    short = {
+        name: type(t)(
+            channel=t.channel,
+            unit=t.unit,
+            time=t.time[:samples],
+            values=t.values[:samples],
+            provenance=t.provenance,
+        )
+        for name, t in recording.traces.items()
+    }
+    path = write_recording_mcap(
+        type(recording)(recording.session, short, recording.meta), folder / "rec.mcap"
+    )
     size = path.stat().st_size / 1e6
     seconds = []
     for _ in range(repeats):
