@@ -13,12 +13,11 @@ from typing import Any
 from calib.result import (
     ChannelMetrics,
     ChannelSeries,
-    CleaningSummary,
     FitResult,
-    MethodInfo,
     NoiseSetting,
     ParameterEstimate,
 )
+from calib.result_records import CleaningSummary, MethodInfo
 from ingest.cleaning import ChannelReport
 from reports import document as doc
 

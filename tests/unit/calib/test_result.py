@@ -13,13 +13,12 @@ from calib.errors import ResultError
 from calib.result import (
     ChannelMetrics,
     ChannelSeries,
-    CleaningSummary,
     FitResult,
     InputFile,
-    MethodInfo,
     NoiseSetting,
     ParameterEstimate,
 )
+from calib.result_records import CleaningSummary, MethodInfo
 
 
 def sample(rng: np.random.Generator) -> FitResult:
