@@ -68,6 +68,11 @@ class UpperEnd:
 
     def value(self, lo: np.ndarray | float, position: np.ndarray | float) -> np.ndarray | float:
         """hi at (lo, position); element-wise for arrays (posterior samples)."""
+        if isinstance(lo, float) and isinstance(position, float):  # every residual: no numpy
+            start = max(lo + self.gap, self.lower)
+            if math.isfinite(self.upper):
+                return min(self.upper, start + position * (self.upper - start))
+            return start + position
         a = np.maximum(np.asarray(lo, dtype=float) + self.gap, self.lower)
         if math.isfinite(self.upper):
             hi = np.minimum(self.upper, a + np.asarray(position) * (self.upper - a))

@@ -134,7 +134,7 @@ _DEFAULTS = {
     **FLEXINOL_WIRE,
     "H_sat": (FLEXINOL_WIRE["eps_L"][0], "ASSUMED equal to the default eps_L (Flexinol "
               "recoverable strain); fit it from curves at several stresses"),
-    "k_H": (2e-8, "ASSUMED: 0.02 /MPa, H at 100 MPa is 86 % of H_sat; a placeholder, fit it "
+    "k_H": (2e-8, "ASSUMED: 0.02 /MPa, H at 100 MPa is 86 % of H_sat (no literature value); fit it "
             "from curves at several stresses (Lagoudas et al. 2012 form)"),
     "alpha": (0.0, "ASSUMED 0: no thermal strain unless fitted to the loop's linear parts"),
     "sigma_s_cr": brinson.BRINSON_1993["sigma_s_cr"],

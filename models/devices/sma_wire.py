@@ -207,33 +207,19 @@ class SmaWire:
     def headlines(self, simulation: Simulation) -> tuple[Headline, ...]:
         """Peak temperature, stroke and peak force of a run (no paper numbers: a bench rig)."""
         note = "sma_wire reference rig (Flexinol data sheet defaults)"
-        return (
+        rows = (  # name, output, extreme, unit
+            ("peak temperature", "temperature", np.max, "degC"),
+            ("stroke", "displacement", np.max, "m"),
+            ("peak force", "force", np.max, "N"),
+            ("lowest martensite fraction", "martensite_fraction", np.min, "1"),
+        )
+        return tuple(
             Headline(
-                name="peak temperature",
-                value=float(simulation["temperature"].max()),
-                unit="degC",
+                name=name,
+                value=float(extreme(simulation[output])),
+                unit=unit,
                 paper=None,
                 source=note,
-            ),
-            Headline(
-                name="stroke",
-                value=float(simulation["displacement"].max()),
-                unit="m",
-                paper=None,
-                source=note,
-            ),
-            Headline(
-                name="peak force",
-                value=float(simulation["force"].max()),
-                unit="N",
-                paper=None,
-                source=note,
-            ),
-            Headline(
-                name="lowest martensite fraction",
-                value=float(simulation["martensite_fraction"].min()),
-                unit="1",
-                paper=None,
-                source=note,
-            ),
+            )
+            for name, output, extreme, unit in rows
         )
