@@ -11,34 +11,58 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from vision.blob_measure import measure_blob
 from vision.errors import TrackConfigError
 
 CIRCLE, CROSS, SQUARE = "circle", "cross", "square"
 
-# Area / min-area-rectangle area ("rect fill"): square 1, disc pi/4, cross with arms a third of
-# its span 5/9. Area / min-enclosing-circle area ("disc fill"): disc 1, square and cross 2/pi.
-# Class limits sit half-way between prototypes; blur rounds square corners, so squares are told
-# from discs by the disc fill (which blur hardly moves for a disc), not by the rect fill.
-DISC_FILL_CIRCLE_MIN = 0.82
-RECT_FILL_SQUARE_MIN = 0.80
-# Area / convex-hull area: discs and squares are convex (1, but a 14 px square turned by ~10
-# degrees has a jagged pixel contour: 0.91 measured), an ideal cross 5/7, which 1 px of blur
-# raises to 0.84 at 14 px. The limit sits between the two.
-SOLIDITY_CONVEX_MIN = 0.88
-RECT_FILL_CROSS = (0.40, 0.86)
-# Blur makes a small cross nearly convex (solidity 0.89, rect fill 0.83 at 1 px blur on 14 px):
-# its inner corners still notch the hull by >= 0.089 sizes, a jagged or blurred square's by
-# <= 0.066 (sharp) to 0.09 (1.5 px blur), measured; only blobs with rect fill under
-# RECT_FILL_SQUARE_SURE (squares fill >= 0.88) are asked.
-DEFECT_CROSS = 0.08
-RECT_FILL_SQUARE_SURE = 0.88
+# Shape classes: a Gaussian model of the features of shape_features per class (quadratic
+# discriminant), measured on 4000 randomized patches of benchmarks/shape_patches.py (seed 1:
+# 12-40 px, filled and outlined, blur 0-1.5 px, motion blur 0-3 px, noise 0-8, JPEG, plain,
+# gradient, mottled and textured backgrounds, up to 15 deg of tilt); on 2000 others (seed 2)
+# 99.7 % are classed right, and 99.8 % of those with a posterior >= 0.99.
+CLASS_FEATURES = ("disc_fill", "solidity", "notch", "round_rms", "rect_fill")
+CLASS_MEANS = {
+    CIRCLE: (0.90653, 0.97212, 0.03487, 0.0277, 0.78652),
+    CROSS: (0.62228, 0.7469, 0.20988, 0.1972, 0.67331),
+    SQUARE: (0.66352, 0.95007, 0.041, 0.10569, 0.91755),
+}
+CLASS_COVARIANCES = {
+    CIRCLE: (
+        (0.0020173, 0.00059319, -0.00068729, -0.00067755, 0.00044411),
+        (0.00059319, 0.00024692, -0.00023171, -0.00020981, 0.00025885),
+        (-0.00068729, -0.00023171, 0.00030954, 0.00024621, -0.00020374),
+        (-0.00067755, -0.00020981, 0.00024621, 0.00026143, -0.00015781),
+        (0.00044411, 0.00025885, -0.00020374, -0.00015781, 0.00047635),
+    ),
+    CROSS: (
+        (0.0010896, 0.0011985, -0.00076796, -0.00056083, 0.0012455),
+        (0.0011985, 0.0023303, -0.0014319, -0.0010537, 0.0022891),
+        (-0.00076796, -0.0014319, 0.0012083, 0.00079064, -0.001386),
+        (-0.00056083, -0.0010537, 0.00079064, 0.00062431, -0.00097268),
+        (0.0012455, 0.0022891, -0.001386, -0.00097268, 0.0024849),
+    ),
+    SQUARE: (
+        (0.00077643, 9.8374e-05, 3.4392e-05, -0.0001465, -0.00018859),
+        (9.8374e-05, 0.00035321, -0.00024959, -2.8308e-05, 0.00056001),
+        (3.4392e-05, -0.00024959, 0.00026824, -6.2265e-07, -0.00050186),
+        (-0.0001465, -2.8308e-05, -6.2265e-07, 3.9911e-05, 3.6886e-05),
+        (-0.00018859, 0.00056001, -0.00050186, 3.6886e-05, 0.0012096),
+    ),
+}
+# A blob farther than this squared Mahalanobis distance from its nearest class is no marker:
+# 99 % of the patches' markers lie within 28, 99.9 % within 108 (blur and motion blur on
+# 12 px markers make the long tail); a chance blob of the table lies far beyond.
+CLASS_D2_MAX = 60.0
+# Markers must stand out of their background: contrast at least this many times the ring's
+# noise, and this many grey levels (the mottle of a table is tens of pixels wide and dark by
+# less than this against its own neighbourhood).
+CONTRAST_SNR_MIN = 4.0
+CONTRAST_MIN = 20.0
 # A drawn marker is about as wide as it is tall; a rectangle of aspect > 1.35 is something else.
 ASPECT_MAX = 1.35
 # Adaptive threshold: a pixel is ink when darker than its neighbourhood mean by this [grey levels].
 INK_CONTRAST = 12
-# Ring of pixels [px] around a contour used for the intensity-weighted sub-pixel centroid.
-CENTROID_PAD = 2
-_CENTROID_KERNEL = np.ones((2 * CENTROID_PAD + 1,) * 2, np.uint8)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -50,9 +74,11 @@ class Detection:
     y: float  # [px]
     area: float  # contour area [px^2]
     size: float  # side of the min-area rectangle, mean of both [px]
-    quality: float  # 0..1: how closely the geometry matches the ideal shape
+    quality: float  # 0..1: probability of ``kind`` given the shape (1 for fiducials)
     marker_id: int = -1  # fiducial id, -1 for drawn shapes
     corners: np.ndarray | None = None  # fiducial corners (4, 2) [px], OpenCV order
+    sigma_px: float = float("nan")  # 1-sigma of the centroid along any direction [px]
+    contrast: float = float("nan")  # local background minus ink [grey levels]
 
 
 def _defect_depth(contour: np.ndarray) -> float:
@@ -67,69 +93,68 @@ def _defect_depth(contour: np.ndarray) -> float:
     return 0.0 if defects is None or defects.size == 0 else float(defects[..., 3].max()) / 256.0
 
 
-def _unit(value: float) -> float:
-    """``value`` clipped to 0..1 (np.clip costs more than the rest of a scalar's work)."""
-    return float(min(max(value, 0.0), 1.0))
+def shape_features(contour: np.ndarray) -> dict[str, float]:
+    """Scale-free shape features of a marker's outer contour (image pixels).
 
-
-def _classify(
-    contour: np.ndarray, area: float, size: float, *, sides: tuple[float, float]
-) -> tuple[str | None, float]:
-    """Return (kind, quality in 0..1) of a contour from its fills, solidity, notches and aspect.
-
-    ``sides`` are the sides of the contour's min-area rectangle [px].
+    rect_fill: area / min-area rectangle; disc_fill: area / min enclosing circle; solidity:
+    area / convex hull; notch: deepest hull notch / mean rectangle side; aspect: long / short
+    rectangle side; round_rms: RMS radial residual of a least-squares circle / its radius.
     """
-    rw, rh = sides
+    area = float(cv2.contourArea(contour))
+    rw, rh = cv2.minAreaRect(contour)[1]
     _, radius = cv2.minEnclosingCircle(contour)
-    hull = cv2.contourArea(cv2.convexHull(contour))
-    if rw <= 0 or rh <= 0 or hull <= 0 or max(rw, rh) / min(rw, rh) > ASPECT_MAX:
-        return None, 0.0
-    rect_fill, disc_fill, solidity = area / (rw * rh), area / (np.pi * radius**2), area / hull
-    lo, hi = RECT_FILL_CROSS
-    notched = rect_fill < RECT_FILL_SQUARE_SURE and _defect_depth(contour) >= DEFECT_CROSS * size
-    if solidity >= SOLIDITY_CONVEX_MIN and not notched:
-        if disc_fill >= DISC_FILL_CIRCLE_MIN:
-            # a digitised disc fills ~0.95 of its enclosing circle
-            return CIRCLE, _unit((disc_fill - DISC_FILL_CIRCLE_MIN) / 0.13)
-        if rect_fill >= RECT_FILL_SQUARE_MIN:
-            return SQUARE, _unit((rect_fill - RECT_FILL_SQUARE_MIN) / 0.15)
-        return None, 0.0
-    if lo <= rect_fill <= hi and disc_fill < DISC_FILL_CIRCLE_MIN:
-        return CROSS, _unit(1.0 - abs(solidity - 5.0 / 7.0) / 0.25)
-    return None, 0.0
+    hull = float(cv2.contourArea(cv2.convexHull(contour)))
+    if min(rw, rh) <= 0 or hull <= 0 or radius <= 0:
+        return {}
+    side = 0.5 * (rw + rh)
+    pts = contour.reshape(-1, 2).astype(np.float64)
+    # algebraic (Kasa) circle fit: x^2 + y^2 = 2 a x + 2 b y + c
+    design = np.column_stack([2 * pts, np.ones(len(pts))])
+    a, b, c = np.linalg.lstsq(design, (pts**2).sum(axis=1), rcond=None)[0]
+    r_fit = np.sqrt(max(c + a * a + b * b, 1e-9))
+    radial = np.hypot(pts[:, 0] - a, pts[:, 1] - b) - r_fit
+    return {
+        "rect_fill": area / (rw * rh),
+        "disc_fill": area / (np.pi * radius**2),
+        "solidity": area / hull,
+        "notch": _defect_depth(contour) / side,
+        "aspect": max(rw, rh) / min(rw, rh),
+        "round_rms": float(np.sqrt(np.mean(radial**2)) / r_fit),
+        "side": side,
+    }
 
 
-def _median_u8(values: np.ndarray) -> float:
-    """Median of a non-empty uint8 array (a partial sort: np.median's overhead is larger)."""
-    middle = [(values.size - 1) // 2, values.size // 2]
-    lower, upper = np.partition(values, middle)[middle]
-    return 0.5 * (int(lower) + int(upper))
+def _class_model() -> dict[str, tuple[np.ndarray, np.ndarray, float]]:
+    """Per class: mean, inverse covariance and log-determinant of the covariance."""
+    out = {}
+    for kind, mean in CLASS_MEANS.items():
+        cov = np.asarray(CLASS_COVARIANCES[kind], dtype=np.float64)
+        out[kind] = (np.asarray(mean), np.linalg.inv(cov), float(np.linalg.slogdet(cov)[1]))
+    return out
 
 
-def _weighted_centroid(
-    gray: np.ndarray, contour: np.ndarray, box: tuple[int, int, int, int]
-) -> tuple[float, float] | None:
-    """Darkness-weighted centroid inside the contour dilated by CENTROID_PAD pixels.
+_CLASS_MODEL = _class_model()
 
-    ``box`` is the contour's bounding rectangle (x, y, width, height) [px].
+
+def classify_features(features: dict[str, float]) -> tuple[str | None, float]:
+    """Return (kind, posterior probability of that kind) from ``shape_features``.
+
+    (None, 0) for a blob too elongated or too far from every class (CLASS_D2_MAX).
     """
-    x0, y0, w, h = box
-    pad = CENTROID_PAD + 1
-    xa, ya = max(x0 - pad, 0), max(y0 - pad, 0)
-    xb, yb = min(x0 + w + pad, gray.shape[1]), min(y0 + h + pad, gray.shape[0])
-    patch = gray[ya:yb, xa:xb]
-    mask = np.zeros(patch.shape, np.uint8)
-    cv2.drawContours(mask, [contour], -1, 255, -1, offset=(-xa, -ya))
-    outside = cv2.dilate(mask, _CENTROID_KERNEL) == 0
-    ring = patch[outside]
-    if ring.size == 0:
-        return None
-    weight = np.maximum(_median_u8(ring) - patch.astype(np.float32), 0.0)
-    weight[outside] = 0.0
-    moments = cv2.moments(weight)
-    if moments["m00"] <= 0.0:
-        return None
-    return xa + moments["m10"] / moments["m00"], ya + moments["m01"] / moments["m00"]
+    if not features or features["aspect"] > ASPECT_MAX:
+        return None, 0.0
+    x = np.array([features[name] for name in CLASS_FEATURES])
+    log_like, distance = {}, {}
+    for kind, (mean, inverse, logdet) in _CLASS_MODEL.items():
+        d = x - mean
+        distance[kind] = float(d @ inverse @ d)
+        log_like[kind] = -0.5 * (distance[kind] + logdet)
+    best = max(log_like, key=log_like.get)
+    if distance[best] > CLASS_D2_MAX:
+        return None, 0.0
+    top = log_like[best]
+    total = sum(np.exp(v - top) for v in log_like.values())
+    return best, float(1.0 / total)
 
 
 def _touches_border(box: tuple[int, int, int, int], shape: tuple[int, ...]) -> bool:
@@ -186,15 +211,27 @@ def detect_shapes(
         box = cv2.boundingRect(contour)
         if _touches_border(box, gray.shape):
             continue
-        sides = cv2.minAreaRect(contour)[1]
-        kind, quality = _classify(contour, area, marker_size, sides=sides)
+        blob = measure_blob(gray, contour, box)
+        if blob is None or blob.contour is None:
+            continue
+        if blob.contrast < max(CONTRAST_MIN, CONTRAST_SNR_MIN * blob.noise):
+            continue
+        features = shape_features(blob.contour)
+        kind, quality = classify_features(features)
         if kind is None:
             continue
-        centre = _weighted_centroid(gray, contour, box)
-        if centre is None:
-            continue
-        x, y, side = centre[0] + offset[0], centre[1] + offset[1], 0.5 * (sides[0] + sides[1])
-        found.append(Detection(kind=kind, x=x, y=y, area=area, size=side, quality=quality))
+        found.append(
+            Detection(
+                kind=kind,
+                x=blob.x + offset[0],
+                y=blob.y + offset[1],
+                area=blob.ink_area,
+                size=features["side"],
+                quality=quality,
+                sigma_px=blob.sigma_px,
+                contrast=blob.contrast,
+            )
+        )
     return found
 
 

@@ -1,4 +1,4 @@
-"""The per-frame search: border blobs, the background median, near windows then gate windows."""
+"""The per-frame search: border blobs, near windows then gate windows."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from vision.config import TrackConfig
-from vision.markers import _median_u8, detect_shapes
+from vision.markers import detect_shapes
 from vision.pipeline import _ShapeStep
 from vision.tracking import NEAR_SIZES
 
@@ -24,12 +24,6 @@ def _frame(circle=(100, 120)) -> np.ndarray:
     for x in (60, 340):
         cv2.rectangle(image, (x - half, 200 - half), (x + half, 200 + half), 40, -1)
     return cv2.cvtColor(cv2.GaussianBlur(image, (0, 0), 1.0), cv2.COLOR_GRAY2BGR)
-
-
-@pytest.mark.parametrize("n", [1, 2, 7, 500, 501])
-def test_background_median_is_numpy_median(n: int, rng) -> None:
-    values = rng.integers(0, 256, n).astype(np.uint8)
-    assert _median_u8(values) == np.median(values)
 
 
 @pytest.mark.parametrize("side", ["left", "top", "right", "bottom"])

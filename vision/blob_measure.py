@@ -1,0 +1,196 @@
+"""One dark blob measured against its own local background: contrast, centroid, its noise, shape.
+
+A marker is seen as ink (dark) on a surface whose grey level varies across the frame (uneven
+light, a mottled or textured table, the cam's edge nearby). The background under the marker is
+modelled as a plane fitted, with outliers rejected, to a ring of pixels just outside it; the
+blob's darkness below that plane, clipped to its own contrast, is its ink coverage. From it:
+
+* the centroid, weighted by coverage (a plain darkness-weighted centroid on a sloping
+  background is pulled towards the darker side: 0.2 px for a 20 px marker on a slope of
+  0.36 grey levels per pixel, which the plane removes);
+* the centroid's 1-sigma, propagated from the ring's residual scatter (pixel noise plus the
+  texture the plane does not follow) through the weights of the unsaturated pixels;
+* the shape: the coverage thresholded at one half, i.e. at the marker's own edge, whatever the
+  contrast and the light.
+
+Pure numerics on an image array.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+# Pixels [px] around the thresholded blob that still carry its blurred edge (blur sigma up to
+# 1.5 px reaches ~2 px) and so enter the centroid.
+EDGE_PAD = 2
+# Width [px] of the background ring beyond EDGE_PAD.
+RING = 3
+# Residuals beyond this many robust sigmas are other things in the ring (a neighbour, the cam's
+# edge, a hand) and are left out of the background plane.
+RING_CLIP = 3.0
+# A ring this small cannot give a background plane (3 parameters and a scatter).
+RING_MIN_PIXELS = 12
+# Floor of the ring scatter [grey levels]: 8-bit quantisation alone gives 1/sqrt(12).
+NOISE_FLOOR = 0.5
+# The ink's level is taken from the blob's core: the pixels darker than this fraction of its
+# 90th-percentile darkness (the flat interior of a filled marker, the line of an outline).
+CORE_FRACTION = 0.8
+
+# Largest neighbour correlation of the noise taken at face value (the gain is then 19 per axis).
+RHO_MAX = 0.9
+# Centroid error [px, per axis] left on noise-free patches of benchmarks/shape_patches.py
+# (0.012-0.02 px RMS measured: the render's own coverage error and the shapes' digitisation).
+SIGMA_FLOOR_PX = 0.02
+# Coverage levels tried for the marker's edge, and the least area, relative to the candidate
+# blob's, of an unbroken shape (thresholds of 0.5 and of the candidate differ by < 30 %).
+SHAPE_LEVELS = (0.5, 0.25)
+SHAPE_AREA_MIN = 0.6
+_CLOSE = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+_KERNELS = {r: cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2) for r in range(1, 9)}
+
+
+@dataclass(frozen=True, kw_only=True)
+class Blob:
+    """A blob measured on its local background (coordinates of the image given) [px]."""
+
+    x: float  # coverage-weighted centroid [px]
+    y: float  # [px]
+    sigma_px: float  # 1-sigma of the centroid along any one direction [px], noise model
+    contrast: float  # background - ink at the centroid [grey levels]
+    noise: float  # scatter of the background ring about its plane [grey levels]
+    ink_area: float  # sum of the ink coverage [px^2]
+    contour: np.ndarray  # outer contour of the half-coverage shape, image coordinates
+
+
+def _ring_plane(values: np.ndarray, xs: np.ndarray, ys: np.ndarray) -> tuple[np.ndarray, float]:
+    """Least-squares plane a + b x + c y through ring pixels, refitted without outliers.
+
+    Returns the coefficients and the robust scatter of the kept residuals [grey levels].
+    """
+    design = np.column_stack([np.ones_like(xs), xs, ys])
+    keep = np.ones(values.size, bool)
+    coef = np.zeros(3)
+    scatter = NOISE_FLOOR
+    for _ in range(2):
+        coef = np.linalg.lstsq(design[keep], values[keep], rcond=None)[0]
+        residual = values - design @ coef
+        scatter = max(1.4826 * float(np.median(np.abs(residual[keep]))), NOISE_FLOOR)
+        keep = np.abs(residual) <= RING_CLIP * scatter
+        if keep.sum() < RING_MIN_PIXELS:
+            break
+    return coef, scatter
+
+
+def _correlation_gain(residual: np.ndarray, ring: np.ndarray) -> float:
+    """Variance gain of a smooth weighted sum of noise correlated like the ring's residuals.
+
+    For noise with a one-pixel correlation rho along x and y (AR(1) in each), the variance of a
+    slowly varying weighted sum is that of white noise times (1 + rho) / (1 - rho) per axis.
+    Blurred texture, compression and demosaicing correlate neighbouring pixels; sensor noise
+    added after the optics does not.
+    """
+    gain = 1.0
+    r = residual - float(np.median(residual[ring]))
+    for a, b in ((np.s_[:, 1:], np.s_[:, :-1]), (np.s_[1:, :], np.s_[:-1, :])):
+        both = ring[a] & ring[b]
+        if both.sum() < RING_MIN_PIXELS:
+            continue
+        u, v = r[a][both], r[b][both]
+        rho = float(np.sum(u * v) / max(np.sqrt(np.sum(u * u) * np.sum(v * v)), 1e-9))
+        rho = min(max(rho, 0.0), RHO_MAX)
+        gain *= (1.0 + rho) / (1.0 - rho)
+    return gain
+
+
+def _shape_contour(
+    coverage: np.ndarray, outer: np.ndarray, candidate_area: float, offset: tuple[int, int]
+) -> np.ndarray | None:
+    """Outer contour of the marker at half coverage (its true edge), in image coordinates.
+
+    A thin, faint outline can fall below half coverage along its sides and break into
+    pieces; then a quarter of the coverage is tried, and last the candidate's own contour
+    (None) is left to the caller.
+    """
+    for level in SHAPE_LEVELS:
+        shape = ((coverage >= level) & outer).astype(np.uint8)
+        # bridge the 1 px gaps of a thin line running diagonally
+        shape = cv2.morphologyEx(shape, cv2.MORPH_CLOSE, _CLOSE)
+        contours, _ = cv2.findContours(
+            shape, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE, offset=offset
+        )
+        if contours:
+            best = max(contours, key=cv2.contourArea)
+            if cv2.contourArea(best) >= SHAPE_AREA_MIN * candidate_area:
+                return best
+    return None
+
+
+def measure_blob(
+    gray: np.ndarray, contour: np.ndarray, box: tuple[int, int, int, int]
+) -> Blob | None:
+    """Measure the blob bounded by ``contour`` (its bounding box ``box``) in ``gray``.
+
+    Returns None when the ring is too small (the blob fills its image) or the blob is not
+    darker than its background.
+    """
+    x0, y0, w, h = box
+    pad = EDGE_PAD + RING + 1
+    xa, ya = max(x0 - pad, 0), max(y0 - pad, 0)
+    xb, yb = min(x0 + w + pad, gray.shape[1]), min(y0 + h + pad, gray.shape[0])
+    patch = gray[ya:yb, xa:xb].astype(np.float32)
+    mask = np.zeros(patch.shape, np.uint8)
+    cv2.drawContours(mask, [contour], -1, 1, -1, offset=(-xa, -ya))
+    near = cv2.dilate(mask, _KERNELS[EDGE_PAD]).astype(bool)
+    outer = cv2.dilate(mask, _KERNELS[EDGE_PAD + RING]).astype(bool)
+    ring = outer & ~near
+    ys, xs = np.nonzero(ring)
+    if xs.size < RING_MIN_PIXELS:
+        return None
+    coef, noise = _ring_plane(patch[ring].astype(np.float64), xs.astype(float), ys.astype(float))
+    grid_y, grid_x = np.mgrid[0 : patch.shape[0], 0 : patch.shape[1]].astype(np.float32)
+    background = coef[0] + coef[1] * grid_x + coef[2] * grid_y
+    darkness = background - patch
+    inside = mask.astype(bool)
+    peak = float(np.percentile(darkness[inside], 90.0)) if inside.any() else 0.0
+    if peak <= 0.0:
+        return None
+    core = inside & (darkness >= CORE_FRACTION * peak)
+    # one ink level: a plane through the core pixels, tried too, follows the partly covered
+    # pixels at the core's rim and moved the centroids more than it helped (patch corpus)
+    ink = float(np.median(patch[core]))
+    # coverage = (background - I) / (background - ink), both local: light multiplies ink and
+    # surface alike and a surface's shade adds to the background only, so neither a light
+    # gradient nor a shaded table weights one side of the marker more
+    depth = np.maximum(background - ink, 1.0)
+    coverage = darkness / depth
+    weight = np.clip(coverage, 0.0, 1.0)
+    weight[~near] = 0.0
+    moments = cv2.moments(weight)
+    mass = moments["m00"]
+    if mass <= 0.0:
+        return None
+    cx, cy = moments["m10"] / mass, moments["m01"] / mass
+    # noise enters through the pixels whose weight is not clipped at full coverage
+    free = near & (coverage < 1.0)
+    fx, fy = grid_x[free] - cx, grid_y[free] - cy
+    contrast = float(
+        depth[min(int(round(cy)), depth.shape[0] - 1), min(int(round(cx)), depth.shape[1] - 1)]
+    )
+    variance = (noise / contrast) ** 2 * float(np.sum(fx * fx + fy * fy)) / (2.0 * mass**2)
+    variance *= _correlation_gain(patch - background, ring)
+    variance += SIGMA_FLOOR_PX**2
+    best = _shape_contour(coverage, outer, float(mask.sum()), (xa, ya))
+    if best is None:
+        best = contour
+    return Blob(
+        x=xa + cx,
+        y=ya + cy,
+        sigma_px=float(np.sqrt(variance)),
+        contrast=contrast,
+        noise=noise,
+        ink_area=mass,
+        contour=best,
+    )
