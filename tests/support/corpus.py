@@ -1,0 +1,934 @@
+"""Randomized overhead cam clips: the generalisation corpus of the tracker (issue 13, item 6).
+
+Written independently of ``tests/support/render.py`` and of ``vision/``: nothing here is
+imported from or tuned on either. Every clip's style is drawn at random from its seed
+(``draw_style``), then the clip is drawn frame by frame (``draw_clip``) with OpenCV and numpy and
+written with ``cv2.VideoWriter``.
+
+The scene: a base plate (plain, fine texture, linear gradient or mottled low-frequency blobs),
+two guide rails on one line through the cam's axis, an elliptic or round cam turning about its
+centre with a circle and a cross on its major axis (on opposite sides of the centre, each at its
+own distance), two knife-edge followers pushed out along the rails by the cam, a filled or
+outlined square on each, an optional hub on the shaft, and now and then a hand (a blob and an
+arm) over one marker for 2..8 frames. Light changes across the frame and in time (a gain within
++-15 %), then optical blur, motion blur over the exposure, sensor noise, an optional JPEG pass
+and mp4v or MJPG compression. A perspective tilt of up to 15 deg is given by the four reference
+points of the cam plane and their image positions (``ClipTruth.reference_plane`` and
+``reference_image``), from which ``vision.geometry.homography_from_points`` builds the mapping.
+
+Truth convention (matches ``vision/cam_angle.py`` ``ShapeAngleEstimator`` and
+``vision/tracking.py`` ``ShapeTracker.initialise`` as of this writing): ``ClipTruth.angle`` is
+the direction of the circle -> cross line minus the direction of the square_0 -> square_1 line,
+both measured in the cam plane (plane coordinates in mm, x right, y down like the image, so a
+direction (dx, dy) has angle atan2(-dy, dx): positive counter-clockwise as seen in the image),
+unwrapped over the clip, starting in (-pi, pi]. ``square_0`` is the left follower (smaller image
+x; the datum line is never steeper than RIG_ROTATION_MAX_DEG, so "left" is never ambiguous).
+DESIGN.md words the cam line the other way (cross -> circle): ``angle_cross_to_circle`` is that
+angle, which differs by pi.
+
+Marker coverage is exact area sampling: every pixel within EDGE_BAND_PX of a marker's edge is
+sampled at SUPERSAMPLE x SUPERSAMPLE points mapped through the inverse homography into the cam
+plane, where the shape test is exact (a true circle, square or cross, so perspective is exact
+too); other pixels are wholly inside or outside. The centroid of the drawn coverage matches the
+true centre (``centres``: the plane centre's image at mid-exposure) to 0.004 px RMS and 0.02 px
+at most without tilt, and to 0.03 px at most at a 15 deg tilt, where the projected area's
+centroid itself departs from the projected centre by up to that much (``test_vision_corpus.py``
+``test_drawn_centroids_match_the_truth`` measures it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+NAMES = ("circle", "cross", "square_0", "square_1")
+CAM_MARKERS = (0, 1)
+# Samples per pixel side on the edges of markers: coverage steps of 1/256.
+SUPERSAMPLE = 16
+# A pixel whose centre is farther than its half-diagonal (0.71 px) from an edge is wholly in or
+# out; sampled pixels reach a little beyond that for the scale change inside one marker.
+EDGE_BAND_PX = 1.0
+# The datum line is within this angle of the image x axis, so "the left follower" is defined.
+RIG_ROTATION_MAX_DEG = 30.0
+TILT_MAX_DEG = 15.0
+MARKER_SIZE_PX = (12.0, 40.0)
+# Standard frame sizes and rates of lab cameras; smaller frames weighted up to keep tests fast.
+FRAME_SIZES = ((480, 360), (640, 480), (800, 600), (960, 540), (1024, 576), (1280, 720))
+FRAME_SIZE_WEIGHTS = (3, 4, 2, 2, 1, 1)
+FRAME_RATES = (24.0, 25.0, 30.0, 30.0, 48.0, 50.0, 60.0)
+DURATION_S = (1.5, 4.0)
+# Fastest cam turn drawn [rad per frame]: at 0.3 rad a marker 100 px from the axis moves 30 px.
+MAX_TURN_PER_FRAME = 0.3
+MAX_TURN_RATE = 4.0 * np.pi  # [rad/s] 2 turns per second, whatever the frame rate
+LIGHT_MAX = 0.15  # largest change of the light's gain, across the frame plus in time
+NOISE_SIGMA = (0.3, 6.0)  # [grey levels] a real sensor never repeats its noise exactly
+BLUR_SIGMA = (0.0, 1.2)  # [px]
+# A pixel covered by the hand beyond this fraction of the marker's area makes it occluded.
+OCCLUDED_FRACTION = 0.005
+MOTION_SUBSTEP_PX = 1.0  # motion blur: one drawing per this much travel during the exposure
+
+
+@dataclass(frozen=True, kw_only=True)
+class ClipStyle:
+    """Everything drawn at random for one clip (lengths in image px at the cam centre)."""
+
+    width: int  # [px]
+    height: int  # [px]
+    fps: float  # [1/s]
+    frames: int
+    background: str  # plain | texture | gradient | mottled
+    background_level: float  # [grey]
+    background_amplitude: float  # [grey] texture std, gradient half-range or blob amplitude
+    light_across: float  # [1] gain change across the frame (edge to centre)
+    light_in_time: float  # [1] gain change in time
+    noise_sigma: float  # [grey]
+    blur_sigma: float  # [px]
+    exposure: float  # [1] fraction of the frame period the shutter is open
+    jpeg_quality: int | None
+    codec: str  # mp4v | MJPG
+    marker_size_px: float  # [px] circle diameter, square side, cross span
+    circle_outlined: bool
+    square_outlined: bool
+    outline_fraction: float  # [1] ring / outline width over the marker size
+    cross_arm_fraction: float  # [1] cross arm width over its span
+    ink_level: float  # [grey]
+    cam_level: float  # [grey]
+    follower_level: float  # [grey]
+    hub: bool
+    follower_length: float  # [marker sizes] follower body from its tip
+    semi_major_px: float  # [px]
+    axis_ratio: float  # [1] minor / major semi-axis (1: round cam)
+    circle_radius_px: float  # [px] circle centre from the cam centre, along the major axis
+    cross_radius_px: float  # [px] cross centre from the cam centre, on the other side
+    rig_rotation_deg: float  # [deg] datum line against the image x axis
+    tilt_deg: float  # [deg]
+    tilt_axis_deg: float  # [deg]
+    motion: tuple[str, ...]  # the angle history's segments, in order
+    occlusions: tuple[tuple[int, int, str], ...]  # (first, last frame, marker)
+
+    def describe(self) -> str:
+        """One line for reports: what might limit a tracker on this clip."""
+        shapes = (
+            f"circle {'ring' if self.circle_outlined else 'disc'}, "
+            f"square {'outline' if self.square_outlined else 'filled'}, "
+            f"cross arm {self.cross_arm_fraction:.2f}"
+        )
+        return (
+            f"{self.width}x{self.height}@{self.fps:g} {self.codec}"
+            f"{'' if self.jpeg_quality is None else f'+jpeg{self.jpeg_quality}'}, "
+            f"{self.background} bg {self.background_level:.0f}+-{self.background_amplitude:.0f}, "
+            f"ink {self.ink_level:.0f} on cam {self.cam_level:.0f} / follower "
+            f"{self.follower_level:.0f}, {self.marker_size_px:.1f} px ({shapes}), noise "
+            f"{self.noise_sigma:.1f}, blur {self.blur_sigma:.2f} px, light "
+            f"{self.light_across:+.2f}/{self.light_in_time:+.2f}, tilt {self.tilt_deg:.1f} deg, "
+            f"motion {'+'.join(self.motion)}, occlusions {len(self.occlusions)}"
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class ClipTruth:
+    """What was drawn, per frame (frame i is exposed around time i / fps)."""
+
+    path: Path
+    seed: int
+    style: ClipStyle
+    time: np.ndarray  # (n,) [s]
+    angle: np.ndarray  # (n,) [rad] circle -> cross against square_0 -> square_1, cam plane
+    names: tuple[str, ...]  # marker order of the arrays below: NAMES
+    centres: np.ndarray  # (n, 4, 2) [px] image of each marker's plane centre, mid-exposure
+    plane_centres: np.ndarray  # (n, 4, 2) [mm] in the cam plane (x right, y down)
+    sizes: np.ndarray  # (n, 4) [px] marker size in the image (perspective included)
+    visible: np.ndarray  # (n, 4) bool: wholly inside the frame and not occluded
+    occluded: np.ndarray  # (n, 4) bool: the hand covers part of the marker
+    smear: np.ndarray  # (n, 4) [px] travel of the marker's centre during the exposure
+    reference_plane: np.ndarray  # (4, 2) [mm] cam-plane points ...
+    reference_image: np.ndarray  # (4, 2) [px] ... and where they are in the image
+    plane_to_image: np.ndarray = field(repr=False)  # (3, 3) homography [mm -> px]
+
+    @property
+    def cam_visible(self) -> np.ndarray:
+        """Frames in which both cam markers are visible (the angle is measurable)."""
+        return self.visible[:, 0] & self.visible[:, 1]
+
+    @property
+    def effective_blur(self) -> np.ndarray:
+        """(n,) [px] optical blur sigma combined with the cam markers' motion smear."""
+        smear = np.max(self.smear[:, list(CAM_MARKERS)], axis=1)
+        return np.hypot(self.style.blur_sigma, smear / np.sqrt(12.0))
+
+    @property
+    def clean(self) -> np.ndarray:
+        """Frames with every marker visible, nothing occluded, and blur <= 0.6 px."""
+        return self.visible.all(axis=1) & ~self.occluded.any(axis=1) & (self.effective_blur <= 0.6)
+
+    @property
+    def tilted(self) -> bool:
+        return self.style.tilt_deg > 0.0
+
+    @property
+    def angle_cross_to_circle(self) -> np.ndarray:
+        """The angle with DESIGN.md's wording of the cam line (cross -> circle)."""
+        return self.angle - np.pi
+
+
+# -- the angle history ------------------------------------------------------------------------
+
+
+def _ease(u: np.ndarray) -> np.ndarray:
+    """0 -> 1 with zero rate at both ends; peak rate 2 (per unit of u)."""
+    u = np.clip(u, 0.0, 1.0)
+    return u - np.sin(2.0 * np.pi * u) / (2.0 * np.pi)
+
+
+@dataclass(frozen=True)
+class _Segment:
+    kind: str
+    start: float  # [s]
+    duration: float  # [s]
+    begin: float  # [rad]
+    change: float  # [rad] (amplitude for an oscillation)
+    frequency: float = 0.0  # [Hz]
+
+    def at(self, t: np.ndarray) -> np.ndarray:
+        u = (t - self.start) / self.duration
+        if self.kind == "rest":
+            return np.full_like(t, self.begin)
+        if self.kind == "oscillation":
+            phase = 2.0 * np.pi * self.frequency * (t - self.start)
+            return self.begin + self.change * np.sin(phase)
+        return self.begin + self.change * _ease(u)
+
+    @property
+    def end(self) -> float:
+        if self.kind == "rest":
+            return self.begin
+        if self.kind == "oscillation":
+            return self.begin + self.change * np.sin(2 * np.pi * self.frequency * self.duration)
+        return self.begin + self.change
+
+
+def _draw_history(rng: np.random.Generator, total: float, fps: float) -> list[_Segment]:
+    """Rests, ramps, steps, oscillations and (for some clips) whole turns, filling ``total``."""
+    rate = min(MAX_TURN_PER_FRAME * fps, MAX_TURN_RATE)
+    segments: list[_Segment] = []
+    t, angle = 0.0, float(rng.uniform(-np.pi, np.pi))
+    spins = rng.random() < 0.25
+    while t < total:
+        kinds = ["rest", "ramp", "step", "oscillation"] + (["turns"] * 2 if spins else [])
+        kind = str(rng.choice(kinds))
+        sign = float(rng.choice([-1.0, 1.0]))
+        if kind == "rest":
+            seg = _Segment(kind, t, float(rng.uniform(0.15, 0.8)), angle, 0.0)
+        elif kind == "oscillation":
+            amplitude = float(np.radians(rng.uniform(3.0, 40.0)))
+            frequency = float(rng.uniform(0.5, 3.0))
+            frequency = min(frequency, rate / (2 * np.pi * amplitude))
+            half_periods = int(rng.integers(1, 5))
+            duration = half_periods / (2 * frequency)  # back where it started
+            seg = _Segment(kind, t, duration, angle, sign * amplitude, frequency)
+        else:
+            change = {
+                "ramp": np.radians(rng.uniform(10.0, 120.0)),
+                "step": np.radians(rng.uniform(5.0, 90.0)),
+                "turns": 2 * np.pi * rng.integers(1, 4),
+            }[kind]
+            wanted = {
+                "ramp": rng.uniform(0.3, 1.5),
+                "step": rng.integers(2, 7) / fps,
+                "turns": 0.0,
+            }[kind]
+            duration = max(float(wanted), 2.0 * change / rate)  # peak rate of _ease is 2
+            seg = _Segment(kind, t, duration, angle, sign * float(change))
+        segments.append(seg)
+        t, angle = t + seg.duration, seg.end
+    return segments
+
+
+def _history_at(segments: list[_Segment], t: np.ndarray) -> np.ndarray:
+    out = np.empty_like(t)
+    starts = np.array([s.start for s in segments])
+    index = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(segments) - 1)
+    for i, seg in enumerate(segments):
+        sel = index == i
+        out[sel] = seg.at(t[sel])
+    return out
+
+
+# -- camera and rig geometry ------------------------------------------------------------------
+
+
+def _direction(angle: np.ndarray) -> np.ndarray:
+    """Unit vector (..., 2) of an angle counter-clockwise as seen, y down."""
+    return np.stack([np.cos(angle), -np.sin(angle)], axis=-1)
+
+
+@dataclass(frozen=True, kw_only=True)
+class _Rig:
+    """The rig in the cam plane [mm] and the camera's plane -> image homography."""
+
+    scale: float  # [px/mm] at the cam centre without tilt
+    homography: np.ndarray  # plane [mm] -> image [px]
+    datum: float  # [rad] datum direction in the plane
+    semi_major: float  # [mm]
+    semi_minor: float  # [mm]
+    circle_radius: float  # [mm]
+    cross_radius: float  # [mm]
+    follower_length: float  # [mm]
+    follower_width: float  # [mm]
+    square_offset: float  # [mm] square centre beyond the follower's tip
+    marker_sizes: np.ndarray  # (4,) [mm]
+    segments: list[_Segment]
+
+    def cam_angle(self, t: np.ndarray) -> np.ndarray:
+        """Major axis (towards the circle) against the datum [rad]."""
+        return _history_at(self.segments, t)
+
+    def contact(self, alpha: np.ndarray) -> np.ndarray:
+        """Distance [mm] of a knife-edge follower's tip on the datum line from the cam centre."""
+        a, b = self.semi_major, self.semi_minor
+        return a * b / np.sqrt((b * np.cos(alpha)) ** 2 + (a * np.sin(alpha)) ** 2)
+
+    def poses(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Marker centres (len(t), 4, 2) [mm] and orientations (len(t), 4) [rad] at times t."""
+        alpha = self.cam_angle(t)
+        major = _direction(self.datum + alpha)
+        datum = _direction(np.full_like(t, self.datum))
+        reach = (self.contact(alpha) + self.square_offset)[:, None]
+        centres = np.stack(
+            [
+                self.circle_radius * major,
+                -self.cross_radius * major,
+                -reach * datum,
+                reach * datum,
+            ],
+            axis=1,
+        )
+        orient = np.stack([self.datum + alpha] * 2 + [np.full_like(t, self.datum)] * 2, axis=1)
+        return centres, orient
+
+    def to_image(self, points: np.ndarray) -> np.ndarray:
+        pts = np.asarray(points, dtype=np.float64)
+        h = self.homography
+        w = pts[..., 0] * h[2, 0] + pts[..., 1] * h[2, 1] + h[2, 2]
+        x = (pts[..., 0] * h[0, 0] + pts[..., 1] * h[0, 1] + h[0, 2]) / w
+        y = (pts[..., 0] * h[1, 0] + pts[..., 1] * h[1, 1] + h[1, 2]) / w
+        return np.stack([x, y], axis=-1)
+
+    def local_scale(self, points: np.ndarray) -> np.ndarray:
+        """Image px per plane mm at plane points (square root of the Jacobian determinant)."""
+        h = self.homography
+        pts = np.asarray(points, dtype=np.float64)
+        w = pts[..., 0] * h[2, 0] + pts[..., 1] * h[2, 1] + h[2, 2]
+        return np.sqrt(np.abs(np.linalg.det(h)) / np.abs(w) ** 3)
+
+
+def _camera_homography(
+    *, scale: float, focal: float, tilt: float, axis: float, principal: tuple[float, float]
+) -> np.ndarray:
+    """Plane [mm] -> image [px] for a camera that looks at the cam centre from ``tilt`` off
+    the normal (about an in-plane ``axis``), ``focal`` px, ``scale`` px/mm at zero tilt."""
+    distance = focal / scale  # [mm] camera to the cam centre
+    rotation, _ = cv2.Rodrigues(np.array([np.cos(axis), np.sin(axis), 0.0]) * tilt)
+    k = np.array([[focal, 0.0, principal[0]], [0.0, focal, principal[1]], [0.0, 0.0, 1.0]])
+    # camera frame x right, y down (as the plane's axes), z towards the plane: no mirror
+    extrinsic = np.column_stack([rotation[:, 0], rotation[:, 1], [0.0, 0.0, distance]])
+    h = k @ extrinsic
+    return h / h[2, 2]
+
+
+# -- drawing ----------------------------------------------------------------------------------
+
+
+def _shape_field(kind: str, u: np.ndarray, v: np.ndarray, half: float, style: ClipStyle):
+    """A signed field (< 0 inside, |field| <= distance to the edge) [mm] of a marker shape."""
+    if kind == "disc":
+        return np.hypot(u, v) - half
+    if kind == "circle":
+        rho = np.hypot(u, v)
+        if style.circle_outlined:
+            return np.maximum(rho - half, half * (1 - 2 * style.outline_fraction) - rho)
+        return rho - half
+    if kind == "cross":
+        arm = style.cross_arm_fraction * half  # half-width of an arm
+        bar_u = np.maximum(np.abs(u) - half, np.abs(v) - arm)
+        bar_v = np.maximum(np.abs(u) - arm, np.abs(v) - half)
+        return np.minimum(bar_u, bar_v)
+    outer = np.maximum(np.abs(u), np.abs(v)) - half
+    if style.square_outlined:
+        inner = half * (1 - 2 * style.outline_fraction)
+        return np.maximum(outer, inner - np.maximum(np.abs(u), np.abs(v)))
+    return outer
+
+
+def _to_plane(inverse: np.ndarray, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, ...]:
+    w = inverse[2, 0] * x + inverse[2, 1] * y + inverse[2, 2]
+    return (
+        (inverse[0, 0] * x + inverse[0, 1] * y + inverse[0, 2]) / w,
+        (inverse[1, 0] * x + inverse[1, 1] * y + inverse[1, 2]) / w,
+    )
+
+
+def marker_coverage(
+    *,
+    kind: str,
+    centre: np.ndarray,
+    orientation: float,
+    size: float,
+    style: ClipStyle,
+    rig: _Rig,
+    box: tuple[int, int, int, int],
+) -> np.ndarray:
+    """Fraction of each pixel of ``box`` (x0, y0, w, h) covered by one marker [1].
+
+    Pixel (x, y) spans [x - 0.5, x + 0.5) (OpenCV's moments put its mass at x). Pixels near
+    the edge are sampled SUPERSAMPLE^2 times in the cam plane; the shape test there is exact.
+    """
+    x0, y0, w, h = box
+    inverse = np.linalg.inv(rig.homography)
+    d = _direction(np.asarray(orientation))
+    half = size / 2.0
+
+    def field(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        px, py = _to_plane(inverse, x, y)
+        dx, dy = px - centre[0], py - centre[1]
+        return _shape_field(kind, dx * d[0] + dy * d[1], -dx * d[1] + dy * d[0], half, style)
+
+    ys, xs = np.mgrid[y0 : y0 + h, x0 : x0 + w].astype(np.float64)
+    values = field(xs, ys)
+    coverage = (values < 0).astype(np.float64)
+    band = EDGE_BAND_PX / (0.8 * float(rig.local_scale(centre)))
+    edge = np.abs(values) < band
+    if edge.any():
+        offsets = (np.arange(SUPERSAMPLE) + 0.5) / SUPERSAMPLE - 0.5
+        ox, oy = np.meshgrid(offsets, offsets)
+        ex = xs[edge][:, None] + ox.ravel()[None, :]
+        ey = ys[edge][:, None] + oy.ravel()[None, :]
+        coverage[edge] = (field(ex, ey) < 0).mean(axis=1)
+    return coverage
+
+
+def _polygon_coverage(points: np.ndarray, box: tuple[int, int, int, int]) -> np.ndarray:
+    """Anti-aliased coverage [1] of a filled polygon (image px) on the patch ``box``."""
+    mask = np.zeros((box[3], box[2]), np.uint8)
+    shift = 4
+    points = np.asarray(points) - np.array(box[:2])
+    pts = np.round(points * (1 << shift)).astype(np.int32).reshape(-1, 1, 2)
+    cv2.fillPoly(mask, [pts], 255, lineType=cv2.LINE_AA, shift=shift)
+    return mask.astype(np.float32) / 255.0
+
+
+def _over(canvas: np.ndarray, coverage: np.ndarray, level: float | np.ndarray) -> None:
+    canvas *= 1.0 - coverage
+    canvas += coverage * level
+
+
+def _lowpass_noise(rng: np.random.Generator, shape: tuple[int, int], sigma: float) -> np.ndarray:
+    noise = rng.standard_normal(shape).astype(np.float32)
+    noise = cv2.GaussianBlur(noise, (0, 0), sigma)
+    return noise / max(float(noise.std()), 1e-9)
+
+
+def _background(rng: np.random.Generator, style: ClipStyle) -> np.ndarray:
+    shape = (style.height, style.width)
+    base = np.full(shape, style.background_level, np.float32)
+    amp = style.background_amplitude
+    if style.background == "texture":
+        base += amp * _lowpass_noise(rng, shape, float(rng.uniform(0.6, 2.0)))
+    elif style.background == "gradient":
+        ys, xs = np.mgrid[0 : shape[0], 0 : shape[1]].astype(np.float32)
+        theta = rng.uniform(0, 2 * np.pi)
+        ramp = np.cos(theta) * (xs - shape[1] / 2) + np.sin(theta) * (ys - shape[0] / 2)
+        base += amp * ramp / np.abs(ramp).max()
+    elif style.background == "mottled":
+        blobs = _lowpass_noise(rng, shape, float(rng.uniform(15.0, 60.0)))
+        base += amp * blobs / np.percentile(np.abs(blobs), 99)
+    # every surface has some fine grain
+    base += float(rng.uniform(0.0, 3.0)) * _lowpass_noise(rng, shape, 0.7)
+    return base
+
+
+def _rectangle(centre: np.ndarray, along: np.ndarray, length: float, width: float) -> np.ndarray:
+    """Corners (4, 2) of a rectangle from ``centre`` reaching ``length`` along ``along``."""
+    across = np.array([-along[1], along[0]])
+    a, b = centre, centre + length * along
+    return np.array(
+        [
+            a + width / 2 * across,
+            b + width / 2 * across,
+            b - width / 2 * across,
+            a - width / 2 * across,
+        ]
+    )
+
+
+def draw_style(rng: np.random.Generator) -> ClipStyle:
+    """Draw one clip's style at random (see the module docstring for the ranges)."""
+    width, height = FRAME_SIZES[
+        rng.choice(len(FRAME_SIZES), p=np.array(FRAME_SIZE_WEIGHTS) / sum(FRAME_SIZE_WEIGHTS))
+    ]
+    fps = float(rng.choice(FRAME_RATES))
+    frames = int(round(rng.uniform(*DURATION_S) * fps))
+    background = str(rng.choice(["plain", "texture", "gradient", "mottled"]))
+    amplitude = {
+        "plain": 0.0,
+        "texture": rng.uniform(4.0, 14.0),
+        "gradient": rng.uniform(10.0, 30.0),
+        "mottled": rng.uniform(10.0, 25.0),
+    }[background]
+    across = rng.uniform(0.0, LIGHT_MAX)
+    in_time = rng.uniform(0.0, LIGHT_MAX - across) * rng.choice([-1.0, 1.0])
+    # the layout must fit the frame: the cam's extent plus the followers along the datum
+    follower_length = rng.uniform(2.2, 3.5)  # [marker sizes]
+    rotation = rng.uniform(-RIG_ROTATION_MAX_DEG, RIG_ROTATION_MAX_DEG)
+    beta = np.radians(rotation)
+    # room along the datum for cam + follower, within the frame's half-width and half-height
+    reach = min(0.42 * width / np.cos(beta), 0.42 * height / max(abs(np.sin(beta)), 1e-3))
+    # cam markers: separation >= 3.5 sizes needs a >= 2.65 sizes; followers add 1 + length
+    largest = min(MARKER_SIZE_PX[1], reach / (2.65 + follower_length + 1.0), 0.4 * height / 2.65)
+    size = float(rng.uniform(MARKER_SIZE_PX[0], max(largest, MARKER_SIZE_PX[0])))
+    a_min = 2.65 * size
+    a_max = max(a_min, min(reach - (follower_length + 1.0) * size, 0.4 * height))
+    semi_major = float(rng.uniform(a_min, a_max))
+    margin = 0.9 * size  # a marker's half-diagonal with room
+    radii = rng.uniform(max(1.75 * size, 0.45 * semi_major), semi_major - margin, size=2)
+    cam_level = rng.uniform(130.0, 215.0)
+    contrast = rng.uniform(55.0, min(cam_level - 8.0, 170.0))
+    ink = cam_level - contrast
+    follower_level = rng.uniform(max(130.0, ink + 55.0), 215.0)
+    occlusions = []
+    for _ in range(int(rng.choice([0, 1, 2], p=[0.3, 0.5, 0.2]))):
+        length = int(rng.integers(2, 9))
+        first = int(rng.integers(3, max(frames - length - 3, 4)))
+        occlusions.append((first, first + length - 1, str(rng.choice(NAMES))))
+    tilted = rng.random() < 0.7
+    return ClipStyle(
+        width=int(width),
+        height=int(height),
+        fps=fps,
+        frames=frames,
+        background=background,
+        background_level=float(rng.uniform(50.0, 190.0)),
+        background_amplitude=float(amplitude),
+        light_across=float(across),
+        light_in_time=float(in_time),
+        noise_sigma=float(rng.uniform(*NOISE_SIGMA)),
+        blur_sigma=float(rng.uniform(*BLUR_SIGMA)),
+        exposure=float(rng.uniform(0.05, 0.6)),
+        jpeg_quality=int(rng.integers(60, 96)) if rng.random() < 0.5 else None,
+        codec="mp4v" if rng.random() < 0.75 else "MJPG",
+        marker_size_px=size,
+        circle_outlined=bool(rng.random() < 0.3),
+        square_outlined=bool(rng.random() < 0.3),
+        outline_fraction=float(rng.uniform(0.15, 0.25)),
+        cross_arm_fraction=float(rng.uniform(0.25, 1.0 / 3.0)),
+        ink_level=float(ink),
+        cam_level=float(cam_level),
+        follower_level=float(follower_level),
+        hub=bool(rng.random() < 0.5),
+        follower_length=float(follower_length),
+        semi_major_px=semi_major,
+        axis_ratio=1.0 if rng.random() < 0.25 else float(rng.uniform(0.6, 0.95)),
+        circle_radius_px=float(radii[0]),
+        cross_radius_px=float(radii[1]),
+        rig_rotation_deg=float(rotation),
+        tilt_deg=float(rng.uniform(2.0, TILT_MAX_DEG)) if tilted else 0.0,
+        tilt_axis_deg=float(rng.uniform(0.0, 360.0)),
+        motion=(),
+        occlusions=tuple(occlusions),
+    )
+
+
+def _layout_extent(rig: _Rig) -> np.ndarray:
+    """Plane points [mm] that bound everything the rig ever covers."""
+    turn = np.linspace(0, 2 * np.pi, 73)
+    cam = rig.semi_major * _direction(turn)
+    datum = _direction(np.array(rig.datum))
+    out = []
+    for sign in (-1.0, 1.0):
+        start = sign * datum * rig.semi_major
+        out.append(_rectangle(start, sign * datum, rig.follower_length, rig.follower_width))
+    return np.vstack([cam, *out])
+
+
+def _build_rig(rng: np.random.Generator, style: ClipStyle) -> tuple[_Rig, list[_Segment]]:
+    """The rig of ``style``; a tilted camera zooms out until the whole rig is in the frame."""
+    scale = float(rng.uniform(2.0, 8.0))  # [px/mm]
+    focal = float(style.width * rng.uniform(0.8, 2.0))
+    principal = (
+        style.width / 2 + rng.uniform(-0.03, 0.03) * style.width,
+        style.height / 2 + rng.uniform(-0.03, 0.03) * style.height,
+    )
+    size_mm = style.marker_size_px / scale
+    segments = _draw_history(rng, style.frames / style.fps + 1.0, style.fps)
+    rig = _Rig(
+        scale=scale,
+        homography=np.eye(3),
+        datum=float(np.radians(style.rig_rotation_deg)),
+        semi_major=style.semi_major_px / scale,
+        semi_minor=style.semi_major_px * style.axis_ratio / scale,
+        circle_radius=style.circle_radius_px / scale,
+        cross_radius=style.cross_radius_px / scale,
+        follower_length=size_mm * style.follower_length,
+        follower_width=size_mm * float(rng.uniform(1.4, 2.0)),
+        square_offset=size_mm * float(rng.uniform(0.95, 1.3)),
+        marker_sizes=size_mm * rng.uniform(0.92, 1.08, size=4),
+        segments=segments,
+    )
+    margin = 0.04 * min(style.width, style.height)
+    zoom = 1.0
+    for _ in range(40):
+        homography = _camera_homography(
+            scale=scale * zoom,
+            focal=focal,
+            tilt=np.radians(style.tilt_deg),
+            axis=np.radians(style.tilt_axis_deg),
+            principal=principal,
+        )
+        rig = replace(rig, homography=homography, scale=scale * zoom)
+        corners = rig.to_image(_layout_extent(rig))
+        if (
+            corners.min() >= margin
+            and corners[:, 0].max() <= style.width - margin
+            and corners[:, 1].max() <= style.height - margin
+        ):
+            break
+        zoom *= 0.97
+    return rig, segments
+
+
+def _hand(rng: np.random.Generator, target: np.ndarray, size: float, shape: tuple[int, int]):
+    """A hand over ``target`` [px]: a palm, two finger blobs and an arm to the nearest edge."""
+    height, width = shape
+    palm = target + rng.uniform(-0.25, 0.25, 2) * size
+    edges = np.array([palm[0], width - palm[0], palm[1], height - palm[1]])
+    to_edge = [np.array([-1.0, 0]), np.array([1.0, 0]), np.array([0, -1.0]), np.array([0, 1.0])]
+    arm_dir = to_edge[int(np.argmin(edges))]
+    ellipses = [(palm, rng.uniform(1.3, 2.0, 2) * size, rng.uniform(0, 180))]
+    for _ in range(2):
+        finger = palm - arm_dir * size * rng.uniform(1.0, 1.8) + rng.normal(0, 0.5, 2) * size
+        ellipses.append((finger, rng.uniform(0.35, 0.6, 2) * size, rng.uniform(0, 180)))
+    arm_far = palm + arm_dir * max(width, height)
+    return {
+        "ellipses": ellipses,
+        "arm": (palm, arm_far, float(rng.uniform(1.2, 2.0) * size)),
+        "level": float(rng.uniform(120.0, 210.0)),
+        "drift": rng.normal(0.0, 0.15, 2) * size,  # [px per frame]
+    }
+
+
+def _hand_coverage(hand: dict, step: int, shape: tuple[int, int]) -> np.ndarray:
+    mask = np.zeros(shape, np.uint8)
+    shift = 4
+    move = hand["drift"] * step
+    for centre, axes, tilt in hand["ellipses"]:
+        c = tuple(int(round(v * 16)) for v in centre + move)
+        a = tuple(int(round(v * 16)) for v in axes)
+        cv2.ellipse(mask, c, a, tilt, 0, 360, 255, -1, cv2.LINE_AA, shift)
+    start, end, width = hand["arm"]
+    along = (end - start) / np.hypot(*(end - start))
+    corners = _rectangle(start + move, along, float(np.hypot(*(end - start))), width)
+    pts = np.round(corners * 16).astype(np.int32).reshape(-1, 1, 2)
+    cv2.fillPoly(mask, [pts], 255, lineType=cv2.LINE_AA, shift=shift)
+    return mask.astype(np.float32) / 255.0
+
+
+def _marker_box(centres_px: np.ndarray, reach_px: float) -> tuple[int, int, int, int]:
+    lo = np.floor(centres_px.min(axis=0) - reach_px).astype(int)
+    hi = np.ceil(centres_px.max(axis=0) + reach_px).astype(int)
+    return int(lo[0]), int(lo[1]), int(hi[0] - lo[0] + 1), int(hi[1] - lo[1] + 1)
+
+
+def _write_frames(path: Path, style: ClipStyle):
+    fourcc = cv2.VideoWriter_fourcc(*style.codec)
+    writer = cv2.VideoWriter(str(path), fourcc, style.fps, (style.width, style.height))
+    if not writer.isOpened():
+        raise RuntimeError(f"{path}: OpenCV cannot write {style.codec} video")
+    return writer
+
+
+def draw_clip(path: str | Path, seed: int) -> ClipTruth:
+    """Draw the clip of ``seed`` to ``path`` and return its truth.
+
+    ``path``'s suffix is replaced by .mp4 (mp4v) or .avi (MJPG) as the drawn codec asks; the
+    truth's ``path`` is the file written.
+    """
+    rng = np.random.default_rng(seed)
+    style = draw_style(rng)
+    rig, segments = _build_rig(rng, style)
+    style = ClipStyle(**{**style.__dict__, "motion": tuple(s.kind for s in segments)})
+    path = Path(path).with_suffix(".mp4" if style.codec == "mp4v" else ".avi")
+    shape = (style.height, style.width)
+    n = style.frames
+    times = np.arange(n) / style.fps
+    exposure = style.exposure / style.fps
+
+    plane, orient = rig.poses(times)
+    centres = rig.to_image(plane)
+    sizes = rig.marker_sizes[None, :] * rig.local_scale(plane)
+    # travel during the exposure, from positions at its two ends
+    before, _ = rig.poses(times - exposure / 2)
+    after, _ = rig.poses(times + exposure / 2)
+    smear = np.hypot(*np.moveaxis(rig.to_image(after) - rig.to_image(before), -1, 0))
+
+    cam_outline = np.linspace(0, 2 * np.pi, 181)[:-1]
+    base = _background(rng, style)
+    datum = _direction(np.array(rig.datum))
+    rail_level = float(np.clip(style.background_level + rng.uniform(-40.0, 40.0), 20.0, 230.0))
+    for sign in (-1.0, 1.0):
+        start = sign * datum * rig.semi_minor * 0.9
+        rail = _rectangle(start, sign * datum, 4.0 * rig.semi_major, rig.follower_width * 1.3)
+        box = _marker_box(rig.to_image(rail), 2.0)
+        _paste(base, _polygon_coverage(rig.to_image(rail), box), box, rail_level)
+    hub_size = float(rig.marker_sizes.mean() * rng.uniform(0.3, 0.6))
+    hub_level = float(rng.uniform(20.0, 90.0))
+    hub_box = _marker_box(rig.to_image(np.zeros((1, 2))), hub_size * rig.scale)
+    hub_cov = marker_coverage(
+        kind="disc",
+        centre=np.zeros(2),
+        orientation=0.0,
+        size=hub_size,
+        style=style,
+        rig=rig,
+        box=hub_box,
+    )
+
+    # fixed patches holding each moving body over the whole clip
+    cam_box = _marker_box(rig.to_image(rig.semi_major * _direction(cam_outline)), 2.0)
+    follower_boxes = []
+    for sign in (-1.0, 1.0):
+        sweep = _rectangle(
+            sign * datum * rig.semi_minor,
+            sign * datum,
+            rig.semi_major - rig.semi_minor + rig.follower_length,
+            rig.follower_width,
+        )
+        follower_boxes.append(_marker_box(rig.to_image(sweep), 2.0))
+
+    hands = {}
+    for first, last, name in style.occlusions:
+        target = centres[first, NAMES.index(name)]
+        hands[(first, last)] = _hand(rng, target, float(sizes[first].mean()), shape)
+
+    ys, xs = np.mgrid[0 : style.height, 0 : style.width].astype(np.float32)
+    light_dir = rng.uniform(0, 2 * np.pi)
+    ramp = np.cos(light_dir) * (xs - style.width / 2) + np.sin(light_dir) * (ys - style.height / 2)
+    ramp /= np.abs(ramp).max()
+    light_freq, light_phase = rng.uniform(0.2, 1.5), rng.uniform(0, 2 * np.pi)
+    sway_freq = rng.uniform(0.1, 0.8)
+    tint = rng.uniform(0.92, 1.0, 3).astype(np.float32)
+    tint /= tint.max()
+
+    visible = np.zeros((n, 4), bool)
+    occluded = np.zeros((n, 4), bool)
+    writer = _write_frames(path, style)
+    try:
+        for i in range(n):
+            steps = int(np.clip(np.ceil(smear[i].max() / MOTION_SUBSTEP_PX), 1, 24))
+            sub_t = times[i] + exposure * ((np.arange(steps) + 0.5) / steps - 0.5)
+            sub_plane, sub_orient = rig.poses(sub_t)
+            canvas = base.copy()
+            # followers, then the cam, then the hub, averaged over the exposure
+            follower = [np.zeros((b[3], b[2]), np.float32) for b in follower_boxes]
+            cam = np.zeros((cam_box[3], cam_box[2]), np.float32)
+            for k in range(steps):
+                alpha = rig.cam_angle(sub_t[k : k + 1])[0]
+                tip = float(rig.contact(np.array(alpha)))
+                for j, sign in enumerate((-1.0, 1.0)):
+                    body = _rectangle(
+                        sign * datum * tip, sign * datum, rig.follower_length, rig.follower_width
+                    )
+                    follower[j] += _polygon_coverage(rig.to_image(body), follower_boxes[j])
+                axis = _direction(np.array(rig.datum + alpha))
+                minor = np.array([-axis[1], axis[0]])
+                outline = (
+                    rig.semi_major * np.cos(cam_outline)[:, None] * axis
+                    + rig.semi_minor * np.sin(cam_outline)[:, None] * minor
+                )
+                cam += _polygon_coverage(rig.to_image(outline), cam_box)
+            for j in range(2):
+                _paste(canvas, follower[j] / steps, follower_boxes[j], style.follower_level)
+            _paste(canvas, cam / steps, cam_box, style.cam_level)
+            if style.hub:
+                _paste(canvas, hub_cov, hub_box, hub_level)
+            hand_cov = None
+            for (first, last), hand in hands.items():
+                if first <= i <= last:
+                    cov = _hand_coverage(hand, i - first, shape)
+                    hand_cov = cov if hand_cov is None else np.maximum(hand_cov, cov)
+            for m, name in enumerate(NAMES):
+                kind = name.split("_")[0]
+                size = float(rig.marker_sizes[m])
+                reach = 0.75 * size * rig.local_scale(plane[i, m]) + 2.0
+                box = _marker_box(rig.to_image(sub_plane[:, m]), reach)
+                cov = np.zeros((box[3], box[2]))
+                for k in range(steps):
+                    cov += marker_coverage(
+                        kind=kind,
+                        centre=sub_plane[k, m],
+                        orientation=sub_orient[k, m],
+                        size=size,
+                        style=style,
+                        rig=rig,
+                        box=box,
+                    )
+                cov /= steps
+                inside = _paste(canvas, cov, box, style.ink_level)
+                covered = 0.0
+                if hand_cov is not None:
+                    covered = _overlap(hand_cov, cov, box) / max(cov.sum(), 1e-9)
+                occluded[i, m] = covered > OCCLUDED_FRACTION
+                visible[i, m] = inside and not occluded[i, m]
+            if hand_cov is not None:
+                level = next(h["level"] for (f, l_), h in hands.items() if f <= i <= l_)
+                _over(canvas, hand_cov, level)
+            if style.blur_sigma > 0.05:
+                canvas = cv2.GaussianBlur(canvas, (0, 0), style.blur_sigma)
+            t = times[i]
+            gain = ramp * np.float32(style.light_across * np.cos(2 * np.pi * sway_freq * t))
+            gain += np.float32(
+                1.0 + style.light_in_time * np.sin(2 * np.pi * light_freq * t + light_phase)
+            )
+            canvas *= gain
+            noise = rng.standard_normal(shape, dtype=np.float32)
+            noise *= np.float32(style.noise_sigma)
+            canvas += noise
+            frame = cv2.merge([cv2.convertScaleAbs(canvas, alpha=float(c)) for c in tint])
+            if style.jpeg_quality is not None:
+                ok, buf = cv2.imencode(
+                    ".jpg", frame, [cv2.IMWRITE_JPEG_QUALITY, style.jpeg_quality]
+                )
+                frame = cv2.imdecode(buf, cv2.IMREAD_COLOR)
+            writer.write(frame)
+    finally:
+        writer.release()
+
+    reference_plane = _reference_points(rig, style)
+    angle = _truth_angle(plane)
+    return ClipTruth(
+        path=path,
+        seed=int(seed),
+        style=style,
+        time=times,
+        angle=angle,
+        names=NAMES,
+        centres=centres,
+        plane_centres=plane,
+        sizes=sizes,
+        visible=visible,
+        occluded=occluded,
+        smear=smear,
+        reference_plane=reference_plane,
+        reference_image=rig.to_image(reference_plane),
+        plane_to_image=rig.homography,
+    )
+
+
+def _paste(
+    canvas: np.ndarray, cov: np.ndarray, box: tuple[int, int, int, int], level: float
+) -> bool:
+    """Composite ``cov`` at ``box``; True when the whole coverage lies inside the frame."""
+    x0, y0, w, h = box
+    height, width = canvas.shape
+    cx0, cy0 = max(x0, 0), max(y0, 0)
+    cx1, cy1 = min(x0 + w, width), min(y0 + h, height)
+    if cx1 <= cx0 or cy1 <= cy0:
+        return False
+    part = cov[cy0 - y0 : cy1 - y0, cx0 - x0 : cx1 - x0].astype(np.float32)
+    _over(canvas[cy0:cy1, cx0:cx1], part, level)
+    return bool(part.sum() >= cov.sum() * (1.0 - 1e-6))
+
+
+def _overlap(hand: np.ndarray, cov: np.ndarray, box: tuple[int, int, int, int]) -> float:
+    x0, y0, w, h = box
+    height, width = hand.shape
+    cx0, cy0 = max(x0, 0), max(y0, 0)
+    cx1, cy1 = min(x0 + w, width), min(y0 + h, height)
+    if cx1 <= cx0 or cy1 <= cy0:
+        return 0.0
+    part = cov[cy0 - y0 : cy1 - y0, cx0 - x0 : cx1 - x0]
+    return float((part * hand[cy0:cy1, cx0:cx1]).sum())
+
+
+def _reference_points(rig: _Rig, style: ClipStyle) -> np.ndarray:
+    """Four plane points [mm] seen near the frame's corners (say, marks on the base plate)."""
+    w, h = style.width, style.height
+    image = np.array(
+        [[0.08 * w, 0.08 * h], [0.92 * w, 0.08 * h], [0.92 * w, 0.92 * h], [0.08 * w, 0.92 * h]]
+    )
+    inverse = np.linalg.inv(rig.homography)
+    return np.stack(_to_plane(inverse, image[:, 0], image[:, 1]), axis=-1)
+
+
+def _truth_angle(plane: np.ndarray) -> np.ndarray:
+    """Circle -> cross against square_0 -> square_1 [rad] in the cam plane, unwrapped."""
+    cam = plane[:, 1] - plane[:, 0]
+    datum = plane[:, 3] - plane[:, 2]
+    raw = np.arctan2(-cam[:, 1], cam[:, 0]) - np.arctan2(-datum[:, 1], datum[:, 0])
+    raw = np.angle(np.exp(1j * raw))  # (-pi, pi]
+    return np.unwrap(raw)
+
+
+def corpus_seeds(rng: np.random.Generator, count: int) -> list[int]:
+    """``count`` clip seeds drawn from ``rng`` (never hand-picked)."""
+    return [int(s) for s in rng.integers(0, 2**31 - 1, size=count)]
+
+
+@dataclass(frozen=True, kw_only=True)
+class ClipScore:
+    """A tracked clip against its truth (angles in the cam plane, see the module docstring)."""
+
+    seed: int
+    measurable: int  # frames with both cam markers visible
+    tracked: int  # of those, frames with an angle
+    tracked_hidden: int  # frames with an angle although a cam marker was hidden
+    errors: np.ndarray  # [rad] angle error on the tracked measurable frames
+    sigmas: np.ndarray  # [rad] the tracker's 1-sigma on the same frames
+    clean_confidence: np.ndarray  # [1] confidence on clean frames
+    marker_size_px: float  # [px] median size of the cam markers
+    turn_offset: int  # whole turns between the tracker's zero and the truth's
+
+    @property
+    def tracked_fraction(self) -> float:
+        return self.tracked / self.measurable if self.measurable else float("nan")
+
+    @property
+    def rms_deg(self) -> float:
+        return float(np.degrees(np.sqrt(np.mean(self.errors**2)))) if self.errors.size else np.nan
+
+    @property
+    def normalised(self) -> np.ndarray:
+        return self.errors / self.sigmas
+
+
+def score_clip(angle: np.ndarray, sigma: np.ndarray, confidence: np.ndarray, truth: ClipTruth):
+    """Compare a tracker's per-frame angle [rad], 1-sigma [rad] and confidence with the truth.
+
+    Both angles are relative to the same datum line in the cam plane, so they are compared
+    directly; the one free integer is the number of whole turns between the two unwrappings:
+    the truth starts in (-pi, pi] at frame 0, a tracker in (-pi, pi] at its first tracked
+    frame, so the turn count is fixed there (a later slip by a turn stays an error).
+    """
+    angle, sigma = np.asarray(angle, float), np.asarray(sigma, float)
+    if angle.shape != truth.angle.shape:
+        raise ValueError(f"{truth.path}: {angle.size} tracked frames, {truth.angle.size} drawn")
+    tracked = np.isfinite(angle)
+    measurable = truth.cam_visible
+    error = angle - truth.angle
+    first = np.flatnonzero(tracked)
+    turns = int(np.round(error[first[0]] / (2 * np.pi))) if first.size else 0
+    error = error - 2 * np.pi * turns
+    used = tracked & measurable
+    return ClipScore(
+        seed=truth.seed,
+        measurable=int(measurable.sum()),
+        tracked=int(used.sum()),
+        tracked_hidden=int((tracked & ~measurable).sum()),
+        errors=error[used],
+        sigmas=sigma[used],
+        clean_confidence=np.asarray(confidence, float)[truth.clean],
+        marker_size_px=float(np.median(truth.sizes[:, list(CAM_MARKERS)])),
+        turn_offset=turns,
+    )
