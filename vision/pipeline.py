@@ -1,10 +1,8 @@
 """track_video: stream a video through detection, tracking and the cam angle.
 
 Frames are decoded one at a time (a decoder thread reads a few ahead, so decoding overlaps the
-detection) and dropped after use; only per-frame numbers are kept. After the first frames,
-markers are searched only in small windows around their predicted positions: first close to
-the prediction, then in the whole gate for a marker missed there. The whole region of
-interest is searched again when a marker is missed in its windows or has been lost.
+detection) and dropped after use; only per-frame numbers are kept. The per-frame work is
+``vision.shape_step.ShapeStep`` for drawn shapes, ``vision.fiducial_tracking`` for fiducials.
 """
 
 from __future__ import annotations
@@ -16,12 +14,11 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from vision.cam_angle import ShapeAngleEstimator
-from vision.config import AUTO_MARKER_SIZES, TrackConfig, TrackResult
+from vision.config import TrackConfig, TrackResult
 from vision.errors import MarkerKindError, NoMarkersError, TrackingWarning
 from vision.fiducial_tracking import FiducialTracker
-from vision.markers import Detection, detect_fiducials, detect_shapes, make_fiducial_detector
-from vision.tracking import SHAPE_LAYOUT, ShapeTracker, dedupe
+from vision.markers import detect_fiducials, make_fiducial_detector
+from vision.shape_step import ShapeStep, find_marker_size
 from vision.video import dropped_frames, iter_frames, probe_video
 
 Progress = Callable[[int, int | None], None]
@@ -39,115 +36,6 @@ PROBE_DICTIONARIES = (
 )
 
 
-def _gray(image: np.ndarray, box: tuple[int, int, int, int]) -> np.ndarray:
-    x, y, w, h = box
-    return cv2.cvtColor(image[y : y + h, x : x + w], cv2.COLOR_BGR2GRAY)
-
-
-def _clip_box(
-    x: float, y: float, half: float, *, roi: tuple[int, int, int, int]
-) -> tuple[int, ...]:
-    rx, ry, rw, rh = roi
-    x0, y0 = max(int(x - half), rx), max(int(y - half), ry)
-    x1, y1 = min(int(x + half) + 1, rx + rw), min(int(y + half) + 1, ry + rh)
-    return x0, y0, max(x1 - x0, 0), max(y1 - y0, 0)
-
-
-def _find_marker_size(image: np.ndarray, roi: tuple[int, int, int, int]) -> float | None:
-    """Marker size [px] of the default layout on ``image``, or None when there is none.
-
-    Each trial size that yields a circle, a cross and two squares is scored by how alike the
-    four marker sizes are (all are drawn the same size); the best layout's median size wins.
-    """
-    gray = _gray(image, roi)
-    best, best_spread = None, np.inf
-    for size in AUTO_MARKER_SIZES:
-        probe = ShapeTracker()
-        if probe.initialise(detect_shapes(gray, size, roi[:2])):
-            sizes = np.array([t.size for t in probe.tracks.values()])
-            spread = float(np.std(sizes) / np.mean(sizes))
-            if spread < best_spread:
-                best, best_spread = float(np.median(sizes)), spread
-    return best
-
-
-def _search_windows(
-    image: np.ndarray,
-    windows: list[tuple[float, float, float]],
-    size: float,
-    *,
-    roi: tuple[int, int, int, int],
-) -> list[Detection]:
-    """Shapes in the (x, y, half-width) windows, clipped to the ROI; overlaps found once."""
-    found = []
-    for x, y, half in windows:
-        box = _clip_box(x, y, half, roi=roi)
-        if box[2] > 2 and box[3] > 2:
-            found.extend(detect_shapes(_gray(image, box), size, box[:2]))
-    return dedupe(found)
-
-
-class _ShapeStep:
-    """Per-frame work of the drawn-shape layout."""
-
-    names = tuple(name for name, _ in SHAPE_LAYOUT)
-
-    def __init__(self, config: TrackConfig, roi: tuple[int, int, int, int]) -> None:
-        self.config, self.roi = config, roi
-        self.size = config.marker_size_px
-        self.tracker = ShapeTracker(config.gate_px, config.max_misses)
-        self.estimator = ShapeAngleEstimator()
-
-    def _match_in_windows(self, image: np.ndarray) -> dict[str, Detection | None]:
-        """Look near the predictions, then in the gate windows of the markers missed there."""
-        tracker, size = self.tracker, self.size
-        found = _search_windows(image, tracker.windows(near=True), size, roi=self.roi)
-        matched = tracker.match(found)
-        if all(d is not None for d in matched.values()):
-            return matched
-        gates = zip(tracker.windows(), matched.values(), strict=True)  # both in track order
-        missed = [window for window, d in gates if d is None]
-        found = dedupe(found + _search_windows(image, missed, size, roi=self.roi))
-        return tracker.match(found)
-
-    def _match(self, image: np.ndarray) -> dict[str, Detection | None] | None:
-        """This frame's detection per marker (None: missed); None when not initialised."""
-        tracker = self.tracker
-        if tracker.lost:
-            found = detect_shapes(_gray(image, self.roi), self.size, self.roi[:2])
-            if not tracker.initialised and not tracker.initialise(found):
-                return None
-            return tracker.match(found)
-        matched = self._match_in_windows(image)
-        if any(d is None for d in matched.values()):
-            # a miss in the windows: look once in the whole ROI before calling it a gap
-            full = detect_shapes(_gray(image, self.roi), self.size, self.roi[:2])
-            matched = tracker.match(full, wide=True)
-        return matched
-
-    def __call__(self, time: float, image: np.ndarray) -> tuple[float, float, float, np.ndarray]:
-        nan = np.full((len(self.names), 2), np.nan)
-        if self.size is None:
-            self.size = _find_marker_size(image, self.roi)
-            if self.size is None:
-                return np.nan, np.nan, 0.0, nan
-        matched = self._match(image)
-        if matched is None:
-            return np.nan, np.nan, 0.0, nan
-        self.tracker.commit(matched)
-        positions = np.array(
-            [
-                [d.x, d.y] if d is not None else [np.nan, np.nan]
-                for d in (matched[n] for n in self.names)
-            ]
-        )
-        if any(d is None for d in matched.values()):
-            return np.nan, np.nan, 0.0, positions
-        plane = self.config.mapping.to_plane(positions)
-        angle, sigma = self.estimator.update(time, *plane)
-        return angle, sigma, min(d.quality for d in matched.values()), positions
-
-
 def _probe_other_kinds(image: np.ndarray, config: TrackConfig) -> str | None:
     """Describe markers of another kind than asked for found on ``image``, or None."""
     gray = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
@@ -160,7 +48,7 @@ def _probe_other_kinds(image: np.ndarray, config: TrackConfig) -> str | None:
             return f"fiducials of {name} (ids {ids})"
     if config.markers == "aruco":
         full = (0, 0, image.shape[1], image.shape[0])
-        if _find_marker_size(image, full) is not None:
+        if find_marker_size(image, full) is not None:
             return "drawn shapes (circle, cross, squares); use markers 'shapes'"
     return None
 
@@ -216,7 +104,7 @@ def track_video(
     """
     info = probe_video(path)
     roi = config.roi or (0, 0, info.width, info.height)
-    step = _ShapeStep(config, roi) if config.markers == "shapes" else FiducialTracker(config, roi)
+    step = ShapeStep(config, roi) if config.markers == "shapes" else FiducialTracker(config, roi)
     rows: list[tuple[float, float, float, float, bool, int]] = []
     positions: list[np.ndarray] = []
     first = None

@@ -41,6 +41,9 @@ VELOCITY_GAIN = 0.5
 AREA_TOLERANCE = 0.40
 # Weight of a new area in the running area of a track.
 AREA_GAIN = 0.1
+# Spread of the prediction's miss, in marker sizes, for weighing rival candidates (the miss is
+# at most 0.25 sizes on the benchmark clip, see NEAR_SIZES).
+PREDICTION_SIGMA_SIZES = 0.25
 # Re-acquisition after loss: squares are searched within this many marker sizes of their last
 # position, since followers only slide along their guides.
 REACQUIRE_SIZES = 4.0
@@ -91,24 +94,36 @@ class ShapeTracker:
 
     @property
     def lost(self) -> bool:
-        """True until initialised, and while any marker has been missing too long."""
-        return not self.tracks or any(t.misses > self.max_misses for t in self.tracks.values())
+        """True until initialised, and while a cam marker has been missing too long.
+
+        A follower square missing for long is no reason to search the whole frame: it is
+        looked for in its re-acquisition window (REACQUIRE_SIZES around where it was).
+        """
+        return not self.tracks or any(
+            t.misses > self.max_misses for t in self.tracks.values() if t.kind != SQUARE
+        )
 
     def gate(self, track: Track) -> float:
         base = self.gate_px if self.gate_px is not None else GATE_SIZES * track.size
         return base * (1 + track.misses)
 
-    def windows(self, near: bool = False) -> list[tuple[float, float, float]]:
+    def windows(self, near: bool = False, wide: bool = False) -> list[tuple[float, float, float]]:
         """(x, y, half-width) [px] of the image windows to search in the next frame.
 
         One window per track, in the order of ``tracks``: the whole gate, or with ``near``
-        at most NEAR_SIZES around the prediction (the first look).
+        at most NEAR_SIZES around the prediction (the first look); ``wide`` gives the squares
+        the gates of ``match(wide=True)``. A lost square's window is its re-acquisition gate.
         """
         out = []
         for track in self.tracks.values():
             px, py = self.predicted(track)
+            gate = self.gate(track)
+            if track.kind == SQUARE and track.misses > self.max_misses:
+                px, py, gate = track.x, track.y, REACQUIRE_SIZES * track.size
+            elif wide and track.kind == SQUARE:
+                gate = max(gate, REACQUIRE_SIZES * track.size)
             # a marker reaches 0.71 sizes from its centre; the threshold needs a little margin
-            half = self.gate(track) + WINDOW_MARGIN_SIZES * track.size
+            half = gate + WINDOW_MARGIN_SIZES * track.size
             if near:
                 half = min(half, NEAR_SIZES * track.size)
             out.append((px, py, half))
@@ -243,6 +258,30 @@ class ShapeTracker:
         track.x, track.y, track.misses = det.x, det.y, 0
         track.area += AREA_GAIN * (det.area - track.area)
         track.size += AREA_GAIN * (det.size - track.size)
+
+
+def identity_probability(
+    tracker: ShapeTracker, name: str, chosen: Detection, candidates: Iterable[Detection]
+) -> float:
+    """Probability that ``chosen`` is the marker of track ``name`` and not another candidate.
+
+    Each same-kind candidate inside the track's gate is weighed by a Gaussian likelihood of
+    its distance to the prediction, of width PREDICTION_SIGMA_SIZES marker sizes: a lone
+    candidate gives 1, two at the same distance 1/2.
+    """
+    track = tracker.tracks[name]
+    px, py = tracker.predicted(track)
+    scale = 2.0 * (PREDICTION_SIGMA_SIZES * track.size) ** 2
+    gate = tracker.gate(track)
+    d_chosen = (chosen.x - px) ** 2 + (chosen.y - py) ** 2
+    total = 0.0
+    for det in candidates:
+        if det.kind != chosen.kind:
+            continue
+        d = (det.x - px) ** 2 + (det.y - py) ** 2
+        if d <= gate * gate or det is chosen:
+            total += np.exp(-(d - d_chosen) / scale)
+    return float(1.0 / max(total, 1.0))
 
 
 def dedupe(detections: Iterable[Detection], radius: float = 1.0) -> list[Detection]:

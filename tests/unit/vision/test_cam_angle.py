@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 from vision.cam_angle import (
+    FIRST_BRANCH_LOW,
+    DatumEstimator,
     ScatterEstimator,
     ShapeAngleEstimator,
     Unwrapper,
@@ -54,25 +56,62 @@ def test_scatter_recovers_white_noise_sigma(rng) -> None:
     assert np.median(sigmas[500:]) == pytest.approx(0.3, rel=SIGMA_RTOL)
 
 
-def test_shape_angle_and_its_sigma(rng) -> None:
-    # circle -> cross 100 px long at +30 degrees to a horizontal datum, centroids noisy by 0.1 px
+LENGTH_NOISE_RTOL = 0.01
+
+
+def test_shape_angle_and_its_propagated_sigma(rng) -> None:
+    # circle -> cross 100 px long at +30 degrees to the datum, centroids noisy by 0.1 px each:
+    # the direction's sigma is sqrt(2) 0.1 / 100 rad (two ends, each moved across the line)
     estimator = ShapeAngleEstimator()
     theta, noise = np.radians(30.0), 0.1
-    cam = np.array([np.cos(theta), -np.sin(theta)]) * 50.0
+    datum = (0.02, 1e-4)
+    cam = np.array([np.cos(theta + datum[0]), -np.sin(theta + datum[0])]) * 50.0
     errors, sigmas = [], []
-    for k in range(1500):
-        pts = [
-            np.array([200.0, 200.0]) - cam,
-            np.array([200.0, 200.0]) + cam,
-            np.array([50.0, 200.0]),
-            np.array([350.0, 200.0]),
-        ]
-        noisy = [p + noise * rng.standard_normal(2) for p in pts]
-        angle, sigma = estimator.update(k / 30.0, *noisy)
+    for k in range(2000):
+        circle = np.array([200.0, 200.0]) - cam + noise * rng.standard_normal(2)
+        cross = np.array([200.0, 200.0]) + cam + noise * rng.standard_normal(2)
+        angle, sigma = estimator.update(k / 30.0, circle, cross, sigmas=(noise, noise), datum=datum)
         errors.append(angle - theta)
         sigmas.append(sigma)
-    errors, sigmas = np.array(errors[100:]), np.array(sigmas[100:])
-    # expected: sqrt(2) 0.1 / 100 for the cam line and sqrt(2) 0.1 / 300 for the datum
-    expected = np.hypot(np.sqrt(2) * noise / 100.0, np.sqrt(2) * noise / 300.0)
-    assert np.std(errors) == pytest.approx(expected, rel=SIGMA_RTOL)
-    assert np.median(sigmas) == pytest.approx(expected, rel=SIGMA_RTOL)
+    expected = np.hypot(np.sqrt(2) * noise / 100.0, datum[1])
+    assert np.std(errors) == pytest.approx(np.sqrt(2) * noise / 100.0, rel=SIGMA_RTOL)
+    # sigma / L uses the measured length, whose noise (0.14 px of 100) moves it by ~0.2 %
+    np.testing.assert_allclose(sigmas, expected, rtol=LENGTH_NOISE_RTOL)
+
+
+def test_first_angle_branch_is_minus_90_to_270_degrees() -> None:
+    # a cam at rest at 180 deg: noise puts the raw angle at +179.99 or -179.99 deg; both start
+    # on the same branch, so every run reads ~ +180 deg
+    for raw in (np.radians(179.99), np.radians(-179.99), np.pi):
+        estimator = ShapeAngleEstimator()
+        direction = np.array([np.cos(raw), -np.sin(raw)]) * 50.0
+        angle, _ = estimator.update(0.0, -direction, direction, sigmas=(0.1, 0.1), datum=(0.0, 0.0))
+        assert np.degrees(angle) == pytest.approx(180.0, abs=0.02)
+    assert np.degrees(FIRST_BRANCH_LOW) == -90.0
+    unwrapper = Unwrapper(first_low=FIRST_BRANCH_LOW)
+    assert unwrapper.update(0.0, np.radians(-100.0)) == pytest.approx(np.radians(260.0))
+
+
+# Datum: 400 samples of sigma 1e-3 rad; the mean's sigma is 1e-3 / 20 = 5e-5 rad.
+DATUM_SAMPLE_SIGMA = 1e-3
+
+
+def test_datum_is_the_weighted_mean_of_agreeing_samples(rng) -> None:
+    datum = DatumEstimator()
+    true = 3.1  # near the +-pi cut: the mean must not split across it
+    samples = wrap(true + DATUM_SAMPLE_SIGMA * rng.standard_normal(400))
+    for k, sample in enumerate(samples):
+        datum.update(float(sample), DATUM_SAMPLE_SIGMA)
+        if k % 50 == 7:  # a swapped follower pair now and then: 180 deg off, left out
+            assert not datum.update(float(wrap(sample + np.pi)), DATUM_SAMPLE_SIGMA)
+    assert datum.sigma == pytest.approx(DATUM_SAMPLE_SIGMA / 20.0, rel=0.01)
+    assert abs(float(wrap(datum.angle - true))) < 4.0 * datum.sigma
+    held = datum.angle  # no sample (a follower missing): the estimate is held
+    assert datum.angle == held and datum.known
+
+
+def test_datum_floor_is_not_averaged_away() -> None:
+    datum = DatumEstimator()
+    for _ in range(1000):
+        datum.update(0.5, DATUM_SAMPLE_SIGMA, floor=2e-4)
+    assert datum.sigma == pytest.approx(np.hypot(DATUM_SAMPLE_SIGMA / np.sqrt(1000), 2e-4))

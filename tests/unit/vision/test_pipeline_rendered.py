@@ -82,16 +82,23 @@ def test_many_turns_unwrap(render_clip) -> None:
 
 
 def test_occlusions_are_gaps_never_filled(render_clip) -> None:
+    # a hidden cam marker is a gap; a hidden follower is not: the datum is held meanwhile
     degradations = Degradations(
         noise_sigma=2.0, occlusions=((20, 24, "cross"), (40, 41, "square_1"))
     )
     truth = render_clip(degradations)
-    with pytest.warns(TrackingWarning, match=r"tracked 53 of 60 frames \(88\.3 %\), 2 gaps"):
+    with pytest.warns(TrackingWarning, match=r"tracked 55 of 60 frames \(91\.7 %\), 1 gaps"):
         result = track_video(truth.path, TrackConfig())
-    np.testing.assert_array_equal(~result.tracked, truth.occluded)
-    assert result.gaps == [(20, 24), (40, 41)]
-    assert np.all(np.isnan(result.angle[truth.occluded]))
-    assert np.all(result.confidence[truth.occluded] == 0.0)
+    cam_hidden = np.zeros(truth.time.size, bool)
+    cam_hidden[20:25] = True
+    np.testing.assert_array_equal(~result.tracked, cam_hidden)
+    assert result.gaps == [(20, 24)]
+    assert np.all(np.isnan(result.angle[cam_hidden]))
+    assert np.all(result.confidence[cam_hidden] == 0.0)
+    # the hidden follower has no position; the others are still reported
+    square_1 = result.names.index("square_1")
+    assert np.all(np.isnan(result.positions[40:42, square_1]))
+    assert np.all(np.isfinite(result.positions[40:42, result.names.index("square_0")]))
     err = np.degrees(_errors(result, truth))
     assert np.max(np.abs(err)) < MAX_TOLERANCE_DEG  # the frames after a gap are right again
 
@@ -170,3 +177,24 @@ def test_each_identity_stays_on_its_marker(render_clip) -> None:
     for k, name in enumerate(result.names):
         miss = np.hypot(*(result.positions[:, k] - truth.centres[name]).T)
         assert np.nanmax(miss) < IDENTITY_PX, name
+
+
+# A cam at rest near 180 deg: the raw angle sits by the +-180 deg cut, on either side of it as
+# the rest position and each run's noise fall; the reading must not jump by a turn (the first
+# angle is taken in [-90, 270) deg, vision.cam_angle). Rests 0.05 deg either side of 180, each
+# with its own noise; 0.3 deg is ~10 sigma here, a wrong branch 360 deg.
+REST_OFFSETS_DEG = (-0.05, 0.05, -0.05, 0.05)
+REST_TOLERANCE_DEG = 0.3
+
+
+def test_a_cam_at_rest_near_180_degrees_reads_the_same_in_every_run(render_clip) -> None:
+    for run, offset in enumerate(REST_OFFSETS_DEG):
+        rest = np.full(8, np.pi + np.radians(offset))
+        truth = render_clip(
+            Degradations(noise_sigma=3.0), n_frames=8, angles=rest, name=f"{run}.mp4"
+        )
+        result = _track(truth.path)
+        assert result.fraction_tracked == 1.0
+        np.testing.assert_allclose(
+            np.degrees(result.angle), 180.0 + offset, atol=REST_TOLERANCE_DEG
+        )

@@ -8,7 +8,7 @@ import pytest
 
 from vision.config import TrackConfig
 from vision.markers import detect_shapes
-from vision.pipeline import _ShapeStep
+from vision.shape_step import ShapeStep
 from vision.tracking import NEAR_SIZES
 
 SIZE = 20
@@ -39,7 +39,7 @@ def test_a_blob_one_pixel_clear_of_the_border_is_found_and_a_touching_one_is_not
 
 
 def test_near_windows_are_inside_the_gate_windows() -> None:
-    step = _ShapeStep(TrackConfig(marker_size_px=SIZE), (0, 0, 400, 240))
+    step = ShapeStep(TrackConfig(marker_size_px=SIZE), (0, 0, 400, 240))
     step(0.0, _frame())
     near, gate = step.tracker.windows(near=True), step.tracker.windows()
     for (_, _, a), (_, _, b), track in zip(near, gate, step.tracker.tracks.values(), strict=True):
@@ -47,7 +47,7 @@ def test_near_windows_are_inside_the_gate_windows() -> None:
 
 
 def test_a_marker_beyond_its_near_window_is_still_tracked() -> None:
-    step = _ShapeStep(TrackConfig(marker_size_px=SIZE, gate_px=2.0 * SIZE), (0, 0, 400, 240))
+    step = ShapeStep(TrackConfig(marker_size_px=SIZE, gate_px=2.0 * SIZE), (0, 0, 400, 240))
     for _ in range(3):
         step(0.0, _frame())
     jump = int(1.5 * SIZE)  # the circle leaves its near window, inside the gate of 2 sizes

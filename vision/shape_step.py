@@ -1,0 +1,199 @@
+"""Per-frame work of the drawn-shape layout: search, identities, datum, cam angle, confidence.
+
+After the first frames, markers are searched only in small windows around their predicted
+positions: first close to the prediction, then in the whole gate for a marker missed there;
+the whole region of interest is searched again only when a cam marker is missed in its windows
+or has been lost. The cam angle needs only the cam's two markers: the datum line (the
+followers' squares) is estimated over the clip (``vision.cam_angle.DatumEstimator``) and held
+while a follower is missing, so a frame is a gap only when the circle or the cross is.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from vision.blob_measure import SIGMA_FLOOR_PX
+from vision.cam_angle import DatumEstimator, ShapeAngleEstimator, direction_angle
+from vision.config import AUTO_MARKER_SIZES, TrackConfig
+from vision.geometry import PlaneMapping
+from vision.markers import Detection, detect_shapes
+from vision.tracking import SHAPE_LAYOUT, ShapeTracker, dedupe, identity_probability
+
+CAM_NAMES = ("circle", "cross")
+# Relative frame-to-frame spread of a marker's ink area (the coverage sum, which blur and
+# motion blur conserve): a marker partly hidden or merged with a shadow departs from it.
+AREA_SPREAD = 0.08
+# Relative spread allowed to the cam line's length in the plane around its running value
+# (perspective left uncorrected by a plane mapping changes it by up to 1 - cos(15 deg) = 3 %).
+LENGTH_SPREAD = 0.03
+# Weight of a new length in the running cam-line length.
+LENGTH_GAIN = 0.05
+
+
+def _gray(image: np.ndarray, box: tuple[int, int, int, int]) -> np.ndarray:
+    x, y, w, h = box
+    return cv2.cvtColor(image[y : y + h, x : x + w], cv2.COLOR_BGR2GRAY)
+
+
+def _clip_box(
+    x: float, y: float, half: float, *, roi: tuple[int, int, int, int]
+) -> tuple[int, ...]:
+    rx, ry, rw, rh = roi
+    x0, y0 = max(int(x - half), rx), max(int(y - half), ry)
+    x1, y1 = min(int(x + half) + 1, rx + rw), min(int(y + half) + 1, ry + rh)
+    return x0, y0, max(x1 - x0, 0), max(y1 - y0, 0)
+
+
+def find_marker_size(image: np.ndarray, roi: tuple[int, int, int, int]) -> float | None:
+    """Marker size [px] of the default layout on ``image``, or None when there is none.
+
+    Each trial size that yields a circle, a cross and two squares is scored by how alike the
+    four marker sizes are (all are drawn the same size); the best layout's median size wins.
+    """
+    gray = _gray(image, roi)
+    best, best_spread = None, np.inf
+    for size in AUTO_MARKER_SIZES:
+        probe = ShapeTracker()
+        if probe.initialise(detect_shapes(gray, size, roi[:2])):
+            sizes = np.array([t.size for t in probe.tracks.values()])
+            spread = float(np.std(sizes) / np.mean(sizes))
+            if spread < best_spread:
+                best, best_spread = float(np.median(sizes)), spread
+    return best
+
+
+def _search_windows(
+    image: np.ndarray,
+    windows: list[tuple[float, float, float]],
+    size: float,
+    *,
+    roi: tuple[int, int, int, int],
+) -> list[Detection]:
+    """Shapes in the (x, y, half-width) windows, clipped to the ROI; overlaps found once."""
+    found = []
+    for x, y, half in windows:
+        box = _clip_box(x, y, half, roi=roi)
+        if box[2] > 2 and box[3] > 2:
+            found.extend(detect_shapes(_gray(image, box), size, box[:2]))
+    return dedupe(found)
+
+
+def plane_scale(mapping: PlaneMapping, points: np.ndarray) -> np.ndarray:
+    """Local length scale (plane units per pixel) of ``mapping`` at each (n, 2) image point."""
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    if mapping.identity:
+        return np.ones(len(points))
+    step = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    mapped = mapping.to_plane((points[:, None, :] + step[None]).reshape(-1, 2)).reshape(-1, 3, 2)
+    du, dv = mapped[:, 1] - mapped[:, 0], mapped[:, 2] - mapped[:, 0]
+    return np.sqrt(np.abs(du[:, 0] * dv[:, 1] - du[:, 1] * dv[:, 0]))
+
+
+class ShapeStep:
+    """Per-frame work of the drawn-shape layout; call it with each frame in order."""
+
+    names = tuple(name for name, _ in SHAPE_LAYOUT)
+
+    def __init__(self, config: TrackConfig, roi: tuple[int, int, int, int]) -> None:
+        self.config, self.roi = config, roi
+        self.size = config.marker_size_px
+        self.tracker = ShapeTracker(config.gate_px, config.max_misses)
+        self.estimator = ShapeAngleEstimator()
+        self.datum = DatumEstimator()
+        self.cam_length: float | None = None  # running circle-cross distance in the plane
+
+    def _match_in_windows(self, image: np.ndarray) -> tuple[dict, list[Detection]]:
+        """Look near the predictions, then in the gate windows of the markers missed there."""
+        tracker, size = self.tracker, self.size
+        found = _search_windows(image, tracker.windows(near=True), size, roi=self.roi)
+        matched = tracker.match(found)
+        if all(d is not None for d in matched.values()):
+            return matched, found
+        gates = zip(tracker.windows(wide=True), matched.values(), strict=True)  # track order
+        missed = [window for window, d in gates if d is None]
+        found = dedupe(found + _search_windows(image, missed, size, roi=self.roi))
+        return tracker.match(found, wide=True), found
+
+    def _match(self, image: np.ndarray) -> tuple[dict, list[Detection]] | None:
+        """This frame's detection per marker (None: missed) and the candidates; None when the
+        layout has not been found yet."""
+        tracker = self.tracker
+        if tracker.lost:
+            found = detect_shapes(_gray(image, self.roi), self.size, self.roi[:2])
+            if not tracker.initialised and not tracker.initialise(found):
+                return None
+            return tracker.match(found, wide=True), found
+        matched, found = self._match_in_windows(image)
+        if any(matched[name] is None for name in CAM_NAMES):
+            # a cam marker missed in its windows: look once in the whole ROI before a gap
+            found = detect_shapes(_gray(image, self.roi), self.size, self.roi[:2])
+            matched = tracker.match(found, wide=True)
+        return matched, found
+
+    def _update_datum(self, matched: dict, plane: np.ndarray, scale: np.ndarray) -> None:
+        """Add this frame's square_0 -> square_1 direction to the datum, when both are seen."""
+        s0, s1 = matched["square_0"], matched["square_1"]
+        if s0 is None or s1 is None:
+            return
+        length = float(np.hypot(*(plane[3] - plane[2])))
+        sigma = float(np.hypot(s0.sigma_px * scale[2], s1.sigma_px * scale[3])) / length
+        floor = float(np.hypot(scale[2], scale[3])) * SIGMA_FLOOR_PX / length
+        self.datum.update(direction_angle(plane[2], plane[3]), sigma, floor)
+
+    def _confidence(self, matched: dict, found: list[Detection], cam_length: float) -> float:
+        """Probability that the cam markers' identities, hence the angle, are right.
+
+        The product of, per cam marker, its shape-class posterior (``Detection.quality``), the
+        probability that no rival candidate is the marker (``identity_probability``) and the
+        agreement of its ink area with the track's (AREA_SPREAD), and of the agreement of the
+        cam line's length with its running value (LENGTH_SPREAD).
+        """
+        p = 1.0
+        for name in CAM_NAMES:
+            det, track = matched[name], self.tracker.tracks[name]
+            p *= det.quality * identity_probability(self.tracker, name, det, found)
+            change = (det.area - track.area) / max(track.area, 1e-9)
+            p *= float(np.exp(-0.5 * (change / AREA_SPREAD) ** 2))
+        if self.cam_length is not None:
+            change = (cam_length - self.cam_length) / self.cam_length
+            p *= float(np.exp(-0.5 * (change / LENGTH_SPREAD) ** 2))
+        return p
+
+    def __call__(self, time: float, image: np.ndarray) -> tuple[float, float, float, np.ndarray]:
+        """(angle [rad], sigma [rad], confidence [1], positions (4, 2) [px]) of one frame."""
+        nan = np.full((len(self.names), 2), np.nan)
+        if self.size is None:
+            self.size = find_marker_size(image, self.roi)
+            if self.size is None:
+                return np.nan, np.nan, 0.0, nan
+        step = self._match(image)
+        if step is None:
+            return np.nan, np.nan, 0.0, nan
+        matched, found = step
+        positions = np.array(
+            [
+                [d.x, d.y] if d is not None else [np.nan, np.nan]
+                for d in (matched[n] for n in self.names)
+            ]
+        )
+        cam_seen = all(matched[name] is not None for name in CAM_NAMES)
+        plane = self.config.mapping.to_plane(positions)
+        scale = plane_scale(self.config.mapping, np.nan_to_num(positions))
+        confidence, cam_length = 0.0, np.nan
+        if cam_seen:
+            cam_length = float(np.hypot(*(plane[1] - plane[0])))
+            confidence = self._confidence(matched, found, cam_length)
+        self.tracker.commit(matched)
+        self._update_datum(matched, plane, scale)
+        if not cam_seen or not self.datum.known:
+            return np.nan, np.nan, 0.0, positions
+        if self.cam_length is None:
+            self.cam_length = cam_length
+        else:
+            self.cam_length += LENGTH_GAIN * (cam_length - self.cam_length)
+        sigmas = (matched["circle"].sigma_px * scale[0], matched["cross"].sigma_px * scale[1])
+        angle, sigma = self.estimator.update(
+            time, plane[0], plane[1], sigmas=sigmas, datum=(self.datum.angle, self.datum.sigma)
+        )
+        return angle, sigma, confidence, positions
