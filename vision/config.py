@@ -71,7 +71,13 @@ class TrackResult:
     fps: float
     time: np.ndarray  # [s]
     angle: np.ndarray  # [rad]
+    # sigma: 1-sigma of the angle; for drawn shapes propagated from each centroid's noise model
+    # (vision.blob_measure) and the datum line's uncertainty (vision.cam_angle.DatumEstimator)
     sigma: np.ndarray  # [rad]
+    # confidence: probability that the markers' identities, hence the angle, are right; for
+    # drawn shapes the product of the cam markers' shape-class posteriors, of no rival
+    # candidate near the prediction, and of their ink areas and the cam line's length agreeing
+    # with the running values (vision.shape_step.ShapeStep._confidence); >= 0.9 on clean frames
     confidence: np.ndarray  # [1]
     duplicate: np.ndarray  # bool
     dropped_before: np.ndarray  # int

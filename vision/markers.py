@@ -6,7 +6,7 @@ Pure functions of an image array; nothing here opens a file. Coordinates are ima
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -54,6 +54,19 @@ CLASS_COVARIANCES = {
 # 99 % of the patches' markers lie within 28, 99.9 % within 108 (blur and motion blur on
 # 12 px markers make the long tail); a chance blob of the table lies far beyond.
 CLASS_D2_MAX = 60.0
+# First look at a candidate blob before it is measured: solidity and aspect of the blob the
+# adaptive threshold gives. 99.75 % of the markers of the shape_patches corpus (seed 3, both
+# reaches) pass, and 36 % of the blobs of a finely textured table (corpus clip 1954263998).
+PRECHECK_SOLIDITY_MIN = 0.5
+PRECHECK_ASPECT_MAX = 2.0
+# Blobs larger than a marker (up to SPLIT_AREA_MAX times the largest, at least SPLIT_AREA_MIN
+# marker sizes squared) are split at their own Otsu level: a follower body darker than the
+# table, 2.4 x 2 marker sizes in the issue's clips, holds its square.
+SPLIT_AREA_MAX = 4.0
+# A candidate blob this many times larger than its marker's half-coverage shape holds a lighter
+# surround; thresholds of a plain marker differ by < 30 % in area (shape_patches corpus).
+REMEASURE_RATIO = 1.6
+SPLIT_AREA_MIN = 0.5
 # Markers must stand out of their background: contrast at least this many times the ring's
 # noise, and this many grey levels (the mottle of a table is tens of pixels wide and dark by
 # less than this against its own neighbourhood).
@@ -63,6 +76,10 @@ CONTRAST_MIN = 20.0
 ASPECT_MAX = 1.35
 # Adaptive threshold: a pixel is ink when darker than its neighbourhood mean by this [grey levels].
 INK_CONTRAST = 12
+# Neighbourhoods of the adaptive threshold, in marker sizes either side of a pixel: a wide one
+# that a marker fills only in part, and a narrow one inside a follower or cam body darker
+# than the table, which the wide one takes in with the marker (corpus clips).
+INK_REACH = (1.5, 0.6)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -163,9 +180,12 @@ def _touches_border(box: tuple[int, int, int, int], shape: tuple[int, ...]) -> b
     return x <= 0 or y <= 0 or x + w >= shape[1] or y + h >= shape[0]
 
 
-def ink_mask(gray: np.ndarray, marker_size: float) -> np.ndarray:
-    """Binary mask of pixels darker than their neighbourhood (robust to uneven light)."""
-    block = int(2 * round(1.5 * marker_size) + 1)
+def ink_mask(gray: np.ndarray, marker_size: float, reach: float = INK_REACH[0]) -> np.ndarray:
+    """Binary mask of pixels darker than their neighbourhood (robust to uneven light).
+
+    The neighbourhood reaches ``reach`` marker sizes either side of the pixel.
+    """
+    block = int(2 * round(reach * marker_size) + 1)
     return cv2.adaptiveThreshold(
         gray, 255, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV, max(block, 3), INK_CONTRAST
     )
@@ -204,35 +224,96 @@ def detect_shapes(
         raise TrackConfigError(f"marker_size must be positive [px], found {marker_size}")
     lo, hi = (0.5 * marker_size) ** 2 * 0.5, (2.0 * marker_size) ** 2
     found = []
-    for contour in _outer_contours(ink_mask(gray, marker_size)):
+    contours = [
+        c for reach in INK_REACH for c in _outer_contours(ink_mask(gray, marker_size, reach))
+    ]
+    for contour in contours:
         area = cv2.contourArea(contour)
-        if not lo <= area <= hi:
+        if not lo <= area <= SPLIT_AREA_MAX * hi:
             continue
         box = cv2.boundingRect(contour)
         if _touches_border(box, gray.shape):
             continue
-        blob = measure_blob(gray, contour, box)
-        if blob is None or blob.contour is None:
-            continue
-        if blob.contrast < max(CONTRAST_MIN, CONTRAST_SNR_MIN * blob.noise):
-            continue
-        features = shape_features(blob.contour)
-        kind, quality = classify_features(features)
-        if kind is None:
-            continue
-        found.append(
-            Detection(
-                kind=kind,
-                x=blob.x + offset[0],
-                y=blob.y + offset[1],
-                area=blob.ink_area,
-                size=features["side"],
-                quality=quality,
-                sigma_px=blob.sigma_px,
-                contrast=blob.contrast,
-            )
-        )
+        detection = _measure(gray, contour, box) if area <= hi and _plausible(contour) else None
+        if detection is not None:
+            found.append(detection)
+        elif area >= SPLIT_AREA_MIN * marker_size**2:
+            # a marker on a darker body (a follower darker than the table) is one blob with
+            # it at the first threshold: look again at the darker of the blob's two levels
+            for inner in _split_by_level(gray, contour, box):
+                inner_box = cv2.boundingRect(inner)
+                if lo <= cv2.contourArea(inner) <= hi and not _touches_border(
+                    inner_box, gray.shape
+                ):
+                    detection = _measure(gray, inner, inner_box)
+                    if detection is not None:
+                        found.append(detection)
+    found = _best_of_duplicates(found, marker_size)
+    if offset != (0.0, 0.0):
+        found = [replace(d, x=d.x + offset[0], y=d.y + offset[1]) for d in found]
     return found
+
+
+def _best_of_duplicates(found: list[Detection], marker_size: float) -> list[Detection]:
+    """One detection per marker: of those within half a size, the likeliest, then the least noisy."""
+    kept: list[Detection] = []
+    for det in sorted(found, key=lambda d: (-d.quality, d.sigma_px)):
+        radius = 0.5 * max(det.size, 0.5 * marker_size)
+        if all(np.hypot(k.x - det.x, k.y - det.y) >= radius for k in kept):
+            kept.append(det)
+    return kept
+
+
+def _plausible(contour: np.ndarray) -> bool:
+    """A cheap first look at a candidate's own contour: compact enough to be a marker."""
+    hull = cv2.contourArea(cv2.convexHull(contour))
+    sides = cv2.minAreaRect(contour)[1]
+    if hull <= 0 or min(sides) <= 0:
+        return False
+    solid = cv2.contourArea(contour) / hull >= PRECHECK_SOLIDITY_MIN
+    return solid and max(sides) / min(sides) <= PRECHECK_ASPECT_MAX
+
+
+def _measure(gray: np.ndarray, contour: np.ndarray, box: tuple[int, int, int, int]):
+    """The Detection of one candidate blob, or None when it is no marker."""
+    blob = measure_blob(gray, contour, box)
+    if blob is not None and cv2.contourArea(contour) > REMEASURE_RATIO * max(
+        cv2.contourArea(blob.contour), 1.0
+    ):
+        # the first threshold took in a lighter surround (a follower body darker than the
+        # table): measure again from the marker's own edge, against the body around it
+        blob = measure_blob(gray, blob.contour, cv2.boundingRect(blob.contour))
+    if blob is None or blob.contrast < max(CONTRAST_MIN, CONTRAST_SNR_MIN * blob.noise):
+        return None
+    features = shape_features(blob.contour)
+    kind, quality = classify_features(features)
+    if kind is None:
+        return None
+    return Detection(
+        kind=kind,
+        x=blob.x,
+        y=blob.y,
+        area=blob.ink_area,
+        size=features["side"],
+        quality=quality,
+        sigma_px=blob.sigma_px,
+        contrast=blob.contrast,
+    )
+
+
+def _split_by_level(
+    gray: np.ndarray, contour: np.ndarray, box: tuple[int, int, int, int]
+) -> list[np.ndarray]:
+    """Outer contours of the pixels below the blob's Otsu level (its darker population)."""
+    x, y, w, h = box
+    patch = gray[y : y + h, x : x + w]
+    mask = np.zeros(patch.shape, np.uint8)
+    cv2.drawContours(mask, [contour], -1, 1, -1, offset=(-x, -y))
+    values = patch[mask.astype(bool)].reshape(-1, 1)
+    level, _ = cv2.threshold(values, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+    inner = ((patch < level) & mask.astype(bool)).astype(np.uint8)
+    contours, _ = cv2.findContours(inner, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE, offset=(x, y))
+    return [c for c in contours if len(c) > 2]
 
 
 def aruco_dictionary(name: str) -> cv2.aruco.Dictionary:

@@ -27,6 +27,9 @@ AREA_SPREAD = 0.08
 # Relative spread allowed to the cam line's length in the plane around its running value
 # (perspective left uncorrected by a plane mapping changes it by up to 1 - cos(15 deg) = 3 %).
 LENGTH_SPREAD = 0.03
+# Below this probability of being right, a frame's cam markers are taken as missed (a gap):
+# e.g. a cam line 5 LENGTH_SPREADs off its running length (exp(-12.5) = 4e-6).
+CONFIDENCE_MIN = 0.01
 # Weight of a new length in the running cam-line length.
 LENGTH_GAIN = 0.05
 
@@ -102,6 +105,7 @@ class ShapeStep:
         self.estimator = ShapeAngleEstimator()
         self.datum = DatumEstimator()
         self.cam_length: float | None = None  # running circle-cross distance in the plane
+        self.refused = 0  # consecutive frames whose cam pair was refused
 
     def _match_in_windows(self, image: np.ndarray) -> tuple[dict, list[Detection]]:
         """Look near the predictions, then in the gate windows of the markers missed there."""
@@ -184,9 +188,17 @@ class ShapeStep:
         if cam_seen:
             cam_length = float(np.hypot(*(plane[1] - plane[0])))
             confidence = self._confidence(matched, found, cam_length)
+        if cam_seen and confidence < CONFIDENCE_MIN:  # not the cam's markers: a miss
+            matched = {**matched, "circle": None, "cross": None}
+            positions[:2] = np.nan
+            self.refused += 1
+            if self.refused > self.config.max_misses:  # the running length itself was wrong
+                self.cam_length, self.refused = None, 0
+        elif cam_seen:
+            self.refused = 0
         self.tracker.commit(matched)
         self._update_datum(matched, plane, scale)
-        if not cam_seen or not self.datum.known:
+        if not cam_seen or not self.datum.known or confidence < CONFIDENCE_MIN:
             return np.nan, np.nan, 0.0, positions
         if self.cam_length is None:
             self.cam_length = cam_length

@@ -7,12 +7,14 @@ are kept by the prediction, not by their order in the image.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from vision.cam_axis import CamAxis
 from vision.markers import CIRCLE, CROSS, SQUARE, Detection
 
 # Default layout of DESIGN.md: a circle and a cross on the cam, a square on each follower.
@@ -20,6 +22,11 @@ SHAPE_LAYOUT = (("circle", CIRCLE), ("cross", CROSS), ("square_0", SQUARE), ("sq
 # The two ends of the cam line and of the datum line are further apart than this many marker
 # sizes in any real layout (the angle error grows as 1 / separation).
 LAYOUT_MIN_SEPARATION = 3.0
+# Candidates of each kind tried when the layout is first looked for, and the spread of the
+# markers' measured sizes in one layout (log scale: perspective of 15 deg and outlines against
+# filled shapes make ~10 %).
+INIT_CANDIDATES = 5
+LAYOUT_SIZE_SPREAD = 0.15
 # Default gate radius in marker sizes: the constant-velocity prediction misses a marker turning
 # at radius r and rate w by about r w^2 dt^2 (one size at 14 px markers, r = 57 px and
 # 0.5 rad per frame); a miss in the window is searched for again in the whole ROI.
@@ -44,6 +51,12 @@ AREA_GAIN = 0.1
 # Spread of the prediction's miss, in marker sizes, for weighing rival candidates (the miss is
 # at most 0.25 sizes on the benchmark clip, see NEAR_SIZES).
 PREDICTION_SIGMA_SIZES = 0.25
+# Cam markers missed by their gates are looked for on their circles about the cam's axis:
+# within this fraction of the radius plus one marker size (perspective makes the circles
+# ellipses: 1 - cos(15 deg) = 3.4 %), and, given the other marker, within this angle [rad] of
+# the direction opposite it.
+AXIS_RADIUS_TOLERANCE = 0.08
+AXIS_OPPOSITE_TOLERANCE = np.radians(20.0)
 # Re-acquisition after loss: squares are searched within this many marker sizes of their last
 # position, since followers only slide along their guides.
 REACQUIRE_SIZES = 4.0
@@ -82,11 +95,13 @@ class ShapeTracker:
         self.max_misses = max_misses
         self.tracks: dict[str, Track] = {}
         # cam turn per frame [rad, image axes] and the frame count since circle and cross were
-        # last both found: the cam markers are predicted by turning about the cam line's middle
+        # last both found: the cam markers are predicted by turning about the cam's axis (the
+        # cam line's middle until the axis is known)
         self.cam_rate: float | None = None
         self._cam_phase: float | None = None
         self._frames_since_cam = 0
         self._cam_middle = (0.0, 0.0)
+        self.axis = CamAxis()
 
     @property
     def initialised(self) -> bool:
@@ -132,24 +147,31 @@ class ShapeTracker:
     def initialise(self, detections: Sequence[Detection]) -> bool:
         """Start tracks from one frame holding a circle, a cross and two squares.
 
-        The best-matching shape of each kind is taken; ``square_0`` is the left one (smaller x),
-        so the datum line runs from the left follower to the right one.
+        Of the candidates (the INIT_CANDIDATES likeliest of each kind), the set is taken whose
+        markers are most alike in size (all are drawn the same size; a hub on the shaft or a
+        chance blob is not) and likeliest by class, with both marker lines long enough;
+        ``square_0`` is the left one (smaller x), so the datum line runs from the left
+        follower to the right one.
         """
-        best = {}
-        for kind in (CIRCLE, CROSS):
-            of_kind = [d for d in detections if d.kind == kind]
-            if not of_kind:
-                return False
-            best[kind] = max(of_kind, key=lambda d: d.quality)
-        squares = sorted((d for d in detections if d.kind == SQUARE), key=lambda d: -d.quality)
-        if len(squares) < 2:
+        by_kind = {
+            kind: sorted((d for d in detections if d.kind == kind), key=lambda d: -d.quality)[
+                :INIT_CANDIDATES
+            ]
+            for kind in (CIRCLE, CROSS, SQUARE)
+        }
+        if not by_kind[CIRCLE] or not by_kind[CROSS] or len(by_kind[SQUARE]) < 2:
             return False
-        left, right = sorted(squares[:2], key=lambda d: d.x)
-        size = float(np.median([best[CIRCLE].size, best[CROSS].size, left.size, right.size]))
-        for a, b in ((best[CIRCLE], best[CROSS]), (left, right)):
-            if np.hypot(a.x - b.x, a.y - b.y) < LAYOUT_MIN_SEPARATION * size:
-                return False  # the marker lines need length to give an angle: not this layout
-        chosen = {"circle": best[CIRCLE], "cross": best[CROSS], "square_0": left, "square_1": right}
+        best, best_score = None, -np.inf
+        for circle, cross in itertools.product(by_kind[CIRCLE], by_kind[CROSS]):
+            for a, b in itertools.combinations(by_kind[SQUARE], 2):
+                score = _layout_score((circle, cross, a, b))
+                if score > best_score:
+                    best, best_score = (circle, cross, a, b), score
+        if best is None:
+            return False
+        circle, cross, a, b = best
+        left, right = sorted((a, b), key=lambda d: d.x)
+        chosen = {"circle": circle, "cross": cross, "square_0": left, "square_1": right}
         self.tracks = {
             name: Track(
                 name=name,
@@ -198,7 +220,7 @@ class ShapeTracker:
         """
         if track.kind not in (CIRCLE, CROSS) or self.cam_rate is None:
             return track.predicted()
-        mx, my = self._cam_middle
+        mx, my = self._cam_middle if self.axis.axis is None else self.axis.axis
         turn = self.cam_rate * (track.misses + 1)  # the track's position is misses frames old
         dx, dy = track.x - mx, track.y - my
         cos, sin = np.cos(turn), np.sin(turn)
@@ -218,6 +240,7 @@ class ShapeTracker:
             self.cam_rate = step / (self._frames_since_cam + 1)
         self._cam_phase, self._frames_since_cam = phase, 0
         self._cam_middle = (0.5 * (circle.x + cross.x), 0.5 * (circle.y + cross.y))
+        self.axis.add((circle.x, circle.y), (cross.x, cross.y))
 
     def match(
         self, detections: Iterable[Detection], wide: bool = False
@@ -242,7 +265,47 @@ class ShapeTracker:
             for i, j in zip(rows, cols, strict=True):
                 if np.isfinite(cost[i, j]):
                     matched[tracks[i].name] = candidates[j]
+        if wide and self.axis.axis is not None:
+            self._match_on_cam_circles(detections, matched)
         return matched
+
+    def _match_on_cam_circles(
+        self, detections: list[Detection], matched: dict[str, Detection | None]
+    ) -> None:
+        """Find cam markers missed by their gates on their own circles about the cam's axis.
+
+        After a sudden step of the cam the prediction (at the old speed) misses; the marker is
+        still at its distance from the axis. Of the candidates of its kind within
+        AXIS_RADIUS_TOLERANCE of that distance, the one nearest the predicted phase is taken,
+        and for the cross the one opposite the circle when the circle is known.
+        """
+        axis = self.axis.axis
+        for name, kind in (("circle", CIRCLE), ("cross", CROSS)):
+            if matched.get(name) is not None or name not in self.tracks:
+                continue
+            track = self.tracks[name]
+            radius = self.axis.radius(kind == CIRCLE)
+            tolerance = AXIS_RADIUS_TOLERANCE * radius + track.size
+            other = matched.get("cross" if kind == CIRCLE else "circle")
+            if other is not None:  # opposite the other cam marker, through the axis
+                want = np.arctan2(axis[1] - other.y, axis[0] - other.x)
+            else:
+                px, py = self.predicted(track)
+                want = np.arctan2(py - axis[1], px - axis[0])
+            best, best_turn = None, np.inf
+            for det in detections:
+                if det.kind != kind:
+                    continue
+                dx, dy = det.x - axis[0], det.y - axis[1]
+                if abs(np.hypot(dx, dy) - radius) > tolerance:
+                    continue
+                if abs(det.area - track.area) > AREA_TOLERANCE * track.area:
+                    continue
+                turn = abs((np.arctan2(dy, dx) - want + np.pi) % (2.0 * np.pi) - np.pi)
+                if turn < best_turn:
+                    best, best_turn = det, turn
+            if best is not None and (other is None or best_turn <= AXIS_OPPOSITE_TOLERANCE):
+                matched[name] = best
 
     def _advance(self, track: Track, det: Detection | None) -> None:
         if det is None:
@@ -258,6 +321,23 @@ class ShapeTracker:
         track.x, track.y, track.misses = det.x, det.y, 0
         track.area += AREA_GAIN * (det.area - track.area)
         track.size += AREA_GAIN * (det.size - track.size)
+
+
+def _layout_score(markers: tuple[Detection, ...]) -> float:
+    """Log-likelihood of (circle, cross, square, square) being the layout; -inf if it cannot be.
+
+    Class posteriors, plus a Gaussian in log size about the set's median (LAYOUT_SIZE_SPREAD):
+    the four markers are drawn the same size.
+    """
+    sizes = np.array([d.size for d in markers])
+    size = float(np.median(sizes))
+    circle, cross, a, b = markers
+    for p, q in ((circle, cross), (a, b)):
+        if np.hypot(p.x - q.x, p.y - q.y) < LAYOUT_MIN_SEPARATION * size:
+            return -np.inf  # the marker lines need length to give an angle: not this layout
+    quality = np.array([max(d.quality, 1e-12) for d in markers])
+    spread = np.log(sizes / size) / LAYOUT_SIZE_SPREAD
+    return float(np.sum(np.log(quality)) - 0.5 * np.sum(spread**2))
 
 
 def identity_probability(

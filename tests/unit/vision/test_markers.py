@@ -105,3 +105,44 @@ def test_aruco_corners_match_the_reference_file(aruco_single) -> None:
     diff = np.concatenate([d.corners - expected[d.marker_id] for d in found])
     assert np.sqrt(np.mean(diff**2)) < CORNER_RMS_TOLERANCE_PX
     assert np.abs(diff).max() < CORNER_MAX_TOLERANCE_PX
+
+
+# The issue's follower squares: 20 px, filled, on a mottled table (+-18 grey levels around
+# 110), blur 0.8 px, noise 5; the old rules called a fifth of them crosses. Each is drawn with
+# its own mottle, orientation and noise; all must be squares.
+ISSUE_SQUARES = 30
+
+
+def test_noisy_edged_squares_on_a_mottled_table_are_squares(rng) -> None:
+    for _ in range(ISSUE_SQUARES):
+        mottle = cv2.GaussianBlur(rng.standard_normal((64, 64)).astype(np.float32), (0, 0), 6)
+        image = 110.0 + 7.0 * mottle / mottle.std()
+        centre = 32.0 + rng.uniform(-0.5, 0.5, 2)
+        polys = [
+            (_rotated(p, rng.uniform(0, np.pi), centre), f)
+            for p, f in marker_polygons("square", 20.0, False)
+        ]
+        _composite(image, polys, 30.0)
+        image = cv2.GaussianBlur(image, (0, 0), 0.8) + rng.normal(0.0, 5.0, image.shape)
+        found = detect_shapes(np.clip(image + 0.5, 0, 255).astype(np.uint8), 20.0)
+        assert [d.kind for d in found] == ["square"]
+
+
+def test_a_square_on_a_follower_darker_than_the_table_is_found() -> None:
+    # the table 152, the follower body 131, the ink 50 (a corpus clip the first threshold
+    # took as one blob with the body)
+    image = np.full((120, 140), 152.0, np.float32)
+    image[25:95, 30:110] = 131.0
+    polys = [
+        (_rotated(p, 0.2, np.array([70.0, 60.0])), f)
+        for p, f in marker_polygons("square", 28.0, False)
+    ]
+    _composite(image, polys, 50.0)
+    found = detect_shapes(np.clip(image + 0.5, 0, 255).astype(np.uint8), 28.0)
+    assert [d.kind for d in found] == ["square"]
+    assert np.hypot(found[0].x - 70.0, found[0].y - 60.0) < CENTROID_TOLERANCE_PX
+
+
+def test_detections_carry_a_sigma_and_a_contrast() -> None:
+    found = detect_shapes(_canvas("cross", (32.0, 32.0)), SIZE)
+    assert found[0].sigma_px > 0 and found[0].contrast == pytest.approx(180.0, rel=0.05)

@@ -14,11 +14,12 @@ from vision.tracking import NEAR_SIZES
 SIZE = 20
 
 
-def _frame(circle=(100, 120)) -> np.ndarray:
-    """A BGR frame with the default layout drawn as blurred dark shapes on light grey."""
+def _frame(shift: int = 0) -> np.ndarray:
+    """A BGR frame with the default layout drawn as blurred dark shapes on light grey; the cam's
+    markers moved right by ``shift`` [px] (together: the cam is rigid)."""
     image = np.full((240, 400), 200, np.uint8)
-    cv2.circle(image, circle, SIZE // 2, 40, -1)
-    cx, cy, half, arm = 300, 120, SIZE // 2, SIZE // 6
+    cv2.circle(image, (100 + shift, 120), SIZE // 2, 40, -1)
+    cx, cy, half, arm = 300 + shift, 120, SIZE // 2, SIZE // 6
     cv2.rectangle(image, (cx - half, cy - arm), (cx + half, cy + arm), 40, -1)
     cv2.rectangle(image, (cx - arm, cy - half), (cx + arm, cy + half), 40, -1)
     for x in (60, 340):
@@ -50,7 +51,7 @@ def test_a_marker_beyond_its_near_window_is_still_tracked() -> None:
     step = ShapeStep(TrackConfig(marker_size_px=SIZE, gate_px=2.0 * SIZE), (0, 0, 400, 240))
     for _ in range(3):
         step(0.0, _frame())
-    jump = int(1.5 * SIZE)  # the circle leaves its near window, inside the gate of 2 sizes
-    angle, _, _, positions = step(0.1, _frame(circle=(100 + jump, 120)))
+    jump = int(1.5 * SIZE)  # the cam leaves its near windows, inside the gate of 2 sizes
+    angle, _, _, positions = step(0.1, _frame(shift=jump))
     assert np.isfinite(angle)
     assert positions[0] == pytest.approx([100 + jump, 120], abs=0.1)

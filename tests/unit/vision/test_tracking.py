@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from vision.markers import Detection
-from vision.tracking import ShapeTracker, dedupe
+from vision.tracking import ShapeTracker, dedupe, identity_probability
 
 AREA = 196.0
 
@@ -128,3 +128,45 @@ def test_cam_markers_are_predicted_along_their_circle() -> None:
         matched = tracker.update(frame(k))
         assert matched["circle"] is not None and matched["cross"] is not None, k
     assert tracker.cam_rate == pytest.approx(0.5)
+
+
+def test_initialise_prefers_markers_of_one_size_to_a_hub() -> None:
+    # a dark hub on the shaft is round too, but half the markers' size and closer to the cross
+    hub = Detection(kind="circle", x=100, y=100, area=50.0, size=7.0, quality=1.0)
+    tracker = ShapeTracker()
+    assert tracker.initialise([hub, *_layout()])
+    assert (tracker.tracks["circle"].x, tracker.tracks["circle"].y) == (60.0, 100.0)
+
+
+def test_rival_candidates_share_the_identity_probability() -> None:
+    tracker = ShapeTracker(gate_px=10.0)
+    tracker.initialise(_layout())
+    alone = _det("circle", 60.5, 100)
+    assert identity_probability(tracker, "circle", alone, [alone]) == pytest.approx(1.0)
+    twin = _det("circle", 59.5, 100)  # as near the prediction: a coin toss
+    assert identity_probability(tracker, "circle", alone, [alone, twin]) == pytest.approx(0.5)
+
+
+def test_cam_markers_missed_after_a_step_are_found_on_their_circles() -> None:
+    # the cam turns slowly (0.05 rad per frame) long enough for its axis to be known, then
+    # jumps by 1.2 rad in one frame: far outside the gate; the markers are on their circles
+    tracker = ShapeTracker(gate_px=10.0)
+    centre = np.array([200.0, 200.0])
+
+    def frame(phase: float) -> list[Detection]:
+        u = np.array([np.cos(phase), np.sin(phase)])
+        return [
+            _det("circle", *(centre - 50.0 * u)),
+            _det("cross", *(centre + 70.0 * u)),
+            _det("square", 40.0, 200.0),
+            _det("square", 360.0, 200.0),
+        ]
+
+    tracker.initialise(frame(0.0))
+    for k in range(12):
+        tracker.update(frame(0.05 * k))
+    np.testing.assert_allclose(tracker.axis.axis, centre, atol=1e-6)
+    jumped = frame(0.55 + 1.2)
+    assert tracker.match(jumped)["circle"] is None  # outside the gate
+    matched = tracker.match(jumped, wide=True)
+    assert matched["circle"] is jumped[0] and matched["cross"] is jumped[1]
