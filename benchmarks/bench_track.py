@@ -7,6 +7,14 @@ baseline is measured in the same run on the same file: decode-only frames per se
 bare cv2.VideoCapture loop. Memory is the peak RSS (VmHWM) of a fresh process tracking a long
 and a short clip.
 
+The corpus section tracks clips of ``support.corpus``, an independent randomized renderer (issue
+13, item 6): 30 clips of its QUICK profile with --quick (the clips of
+tests/integration/test_vision_corpus.py, same seeds), 60 of its FULL profile otherwise. It
+prints one line per clip and the corpus figures: the fraction of the frames with both cam
+markers visible that are tracked, the angle RMS for markers >= 20 px, RMS(error/sigma), the
+fraction of errors within 2 sigma, the confidence on clean frames, and the worst clip with what
+limits it. Clips are drawn and tracked in two processes.
+
 The throughput ratio assumes an otherwise idle machine. Decoding alone keeps about 1.4 of 2
 cores busy (2.3 ms of CPU per 720p frame); tracking adds about 1 ms of CPU per frame in its
 own thread. On a loaded machine the ratio falls towards the ratio of CPU times (about 0.7).
@@ -20,17 +28,27 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
 import warnings
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import _support  # noqa: F401  (this checkout and tests/ on sys.path: see _support.py)
 import cv2
 import numpy as np
+from support.corpus import (
+    FULL,
+    GROSS_ERROR_DEG,
+    QUICK,
+    corpus_seeds,
+    draw_and_score,
+    what_limits,
+)
 from support.render import (
     Degradations,
     Scene,
@@ -61,33 +79,44 @@ FIDUCIAL_DEGRADATIONS = Degradations(
     blur_sigma=1.0, noise_sigma=3.0, jpeg_quality=80, light_amplitude=0.25, light_gradient=0.3
 )
 REPEATS = 3
+CORPUS_CLIPS = {"quick": 30, "full": 60}
+LARGE_MARKER_PX = 20.0  # issue 13: the angle RMS target holds for markers >= 20 px
+CLEAN_CONFIDENCE = 0.9  # issue 13: confidence on clean frames
 
 
-def decode_fps(path: Path) -> float:
-    """Frames per second of a bare decode loop (the baseline)."""
+def decode_fps(path: Path) -> tuple[float, float]:
+    """Frames per second of a bare decode loop (the baseline), and its CPU s per frame."""
     capture = cv2.VideoCapture(str(path))
-    start, count = time.perf_counter(), 0
+    start, cpu, count = time.perf_counter(), time.process_time(), 0
     while capture.read()[0]:
         count += 1
     capture.release()
-    return count / (time.perf_counter() - start)
+    return count / (time.perf_counter() - start), (time.process_time() - cpu) / count
 
 
-def track_fps(path: Path, config: TrackConfig) -> float:
-    start = time.perf_counter()
+def track_fps(path: Path, config: TrackConfig) -> tuple[float, float]:
+    """Tracking frames per second and CPU s per frame (all threads: decoder and detection)."""
+    start, cpu = time.perf_counter(), time.process_time()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", TrackingWarning)
         n = track_video(path, config).time.size
-    return n / (time.perf_counter() - start)
+    return n / (time.perf_counter() - start), (time.process_time() - cpu) / n
 
 
-def throughput(path: Path, config: TrackConfig) -> tuple[float, float]:
-    """Median decode-only and tracking fps, runs interleaved so both see the same machine load."""
-    decode, track = [], []
+def throughput(path: Path, config: TrackConfig) -> tuple[float, float, float]:
+    """Median decode-only and tracking fps, runs interleaved so both see the same machine load,
+    and the CPU-time ratio (decode-only CPU per frame / tracking CPU per frame), which does not
+    depend on the load."""
+    decode, track, decode_cpu, track_cpu = [], [], [], []
     for _ in range(REPEATS):
-        decode.append(decode_fps(path))
-        track.append(track_fps(path, config))
-    return statistics.median(decode), statistics.median(track)
+        fps, cpu = decode_fps(path)
+        decode.append(fps)
+        decode_cpu.append(cpu)
+        fps, cpu = track_fps(path, config)
+        track.append(fps)
+        track_cpu.append(cpu)
+    cpu_ratio = statistics.median(decode_cpu) / statistics.median(track_cpu)
+    return statistics.median(decode), statistics.median(track), cpu_ratio
 
 
 def angle_errors(result, truth) -> np.ndarray:
@@ -110,7 +139,7 @@ def shapes_figures(folder: Path, seconds: float, rng: np.random.Generator) -> di
         result = track_video(truth.path, config)
     err = angle_errors(result, truth)
     untracked = ~result.tracked
-    decode, track = throughput(truth.path, config)
+    decode, track, cpu_ratio = throughput(truth.path, config)
     return {
         "shapes_frames": float(n),
         "shapes_angle_rms_deg": float(np.degrees(np.sqrt(np.mean(err**2)))),
@@ -129,6 +158,7 @@ def shapes_figures(folder: Path, seconds: float, rng: np.random.Generator) -> di
         "shapes_decode_fps": decode,
         "shapes_track_fps": track,
         "shapes_throughput_ratio": track / decode,
+        "shapes_cpu_ratio": cpu_ratio,
     }
 
 
@@ -146,7 +176,7 @@ def fiducial_figures(folder: Path, seconds: float, rng: np.random.Generator) -> 
         warnings.simplefilter("ignore", TrackingWarning)
         result = track_video(truth.path, config)
     err = angle_errors(result, truth)
-    decode, track = throughput(truth.path, config)
+    decode, track, cpu_ratio = throughput(truth.path, config)
     return {
         "aruco_angle_rms_deg": float(np.degrees(np.sqrt(np.mean(err**2)))),
         "aruco_angle_max_deg": float(np.degrees(np.max(np.abs(err)))),
@@ -154,6 +184,68 @@ def fiducial_figures(folder: Path, seconds: float, rng: np.random.Generator) -> 
         "aruco_decode_fps": decode,
         "aruco_track_fps": track,
         "aruco_throughput_ratio": track / decode,
+        "aruco_cpu_ratio": cpu_ratio,
+    }
+
+
+def _rms(values: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(values**2))) if values.size else float("nan")
+
+
+def _clip_line(truth, score) -> str:
+    z = score.normalised
+    clean = score.clean_confidence
+    return (
+        f"{truth.seed:>10d} {score.marker_size_px:5.1f} {truth.angle.size:4d} "
+        f"{score.tracked_fraction:7.3f} {score.rms_deg:8.3f} {_rms(z):7.2f} "
+        f"{np.mean(np.abs(z) <= 2) if z.size else np.nan:6.3f} "
+        f"{np.median(clean) if clean.size else np.nan:6.3f}  {what_limits(truth, score)}"
+    )
+
+
+def corpus_figures(folder: Path, quick: bool) -> dict[str, float]:
+    """Track the randomized corpus and print one line per clip, then the worst clip."""
+    count = CORPUS_CLIPS["quick" if quick else "full"]
+    seeds = corpus_seeds(np.random.default_rng(SEED), count)  # the test's seeds, in order
+    profile = QUICK if quick else FULL
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=2, mp_context=context) as pool:
+        clips = list(
+            pool.map(draw_and_score, seeds, [folder] * count, [profile] * count, [True] * count)
+        )
+    print(f"corpus: {count} clips ({'QUICK' if quick else 'FULL'} profile of support.corpus)")
+    print("      seed  size    n tracked  rms_deg  z_rms  in_2s  clean  limits")
+    for truth, score in clips:
+        print(_clip_line(truth, score))
+    scores = [s for _, s in clips]
+    large = [s for s in scores if s.marker_size_px >= LARGE_MARKER_PX]
+    errors = np.concatenate([s.errors for s in large]) if large else np.array([])
+    fine = errors[np.abs(np.degrees(errors)) <= GROSS_ERROR_DEG]
+    z = np.concatenate([s.normalised for s in scores])
+    z = z[np.isfinite(z)]
+    clean = np.concatenate([s.clean_confidence for s in scores])
+    measurable = sum(s.measurable for s in scores)
+    worst_truth, worst = min(clips, key=lambda c: (c[1].tracked_fraction, -c[1].rms_deg))
+    print(f"worst clip: seed {worst_truth.seed}: {what_limits(worst_truth, worst)}")
+    print(f"  style: {worst_truth.style.describe()}")
+    frames = sum(t.angle.size for t, _ in clips)
+    return {
+        "corpus_clips": float(count),
+        "corpus_frames": float(frames),
+        "corpus_tracked_fraction": sum(s.tracked for s in scores) / measurable,
+        "corpus_lowest_clip_tracked_fraction": min(s.tracked_fraction for s in scores),
+        "corpus_angle_rms_large_deg": float(np.degrees(_rms(errors))),
+        "corpus_angle_rms_large_without_gross_deg": float(np.degrees(_rms(fine))),
+        "corpus_gross_error_frames": float(sum(s.gross for s in scores)),
+        "corpus_tracked_while_cam_hidden_frames": float(sum(s.tracked_hidden for s in scores)),
+        "corpus_error_over_sigma_rms": _rms(z),
+        "corpus_within_2_sigma": float(np.mean(np.abs(z) <= 2.0)) if z.size else float("nan"),
+        "corpus_clean_confidence_median": float(np.median(clean)) if clean.size else np.nan,
+        "corpus_clean_confidence_share_0p9": float(np.mean(clean >= CLEAN_CONFIDENCE)),
+        "corpus_worst_seed": float(worst_truth.seed),
+        # decode-only CPU over tracking CPU (decoder thread included), summed over the corpus
+        "corpus_cpu_ratio": sum(s.decode_cpu_s for s in scores)
+        / sum(s.track_cpu_s for s in scores),
     }
 
 
@@ -210,6 +302,7 @@ def main() -> None:
         figures = shapes_figures(folder, accuracy_s, rng)
         figures.update(fiducial_figures(folder, fiducial_s, rng))
         figures.update(memory_figures(folder, short_s, long_s, rng))
+        figures.update(corpus_figures(folder, args.quick))
     figures["wall_s"] = time.perf_counter() - started
     for name, value in figures.items():
         print(f"{name:32s} {value:12.4f}")

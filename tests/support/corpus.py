@@ -38,6 +38,7 @@ centroid itself departs from the projected centre by up to that much (``test_vis
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -46,20 +47,42 @@ import numpy as np
 
 NAMES = ("circle", "cross", "square_0", "square_1")
 CAM_MARKERS = (0, 1)
-# Samples per pixel side on the edges of markers: coverage steps of 1/256.
-SUPERSAMPLE = 16
+# Samples per pixel side on the edges of markers: coverage steps of 1/64, centroids within
+# 0.03 px (16 gives 0.008 px at five times the cost; 4 gives 0.12 px).
+SUPERSAMPLE = 8
 # A pixel whose centre is farther than its half-diagonal (0.71 px) from an edge is wholly in or
 # out; sampled pixels reach a little beyond that for the scale change inside one marker.
-EDGE_BAND_PX = 1.0
+EDGE_BAND_PX = 0.75
 # The datum line is within this angle of the image x axis, so "the left follower" is defined.
 RIG_ROTATION_MAX_DEG = 30.0
 TILT_MAX_DEG = 15.0
 MARKER_SIZE_PX = (12.0, 40.0)
 # Standard frame sizes and rates of lab cameras; smaller frames weighted up to keep tests fast.
-FRAME_SIZES = ((480, 360), (640, 480), (800, 600), (960, 540), (1024, 576), (1280, 720))
-FRAME_SIZE_WEIGHTS = (3, 4, 2, 2, 1, 1)
 FRAME_RATES = (24.0, 25.0, 30.0, 30.0, 48.0, 50.0, 60.0)
-DURATION_S = (1.5, 4.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Profile:
+    """Frame sizes [px] (with weights) and the duration range [s] clips are drawn from."""
+
+    frame_sizes: tuple[tuple[int, int], ...]
+    weights: tuple[float, ...]
+    duration_s: tuple[float, float]
+
+
+# Standard frame sizes of lab cameras; smaller frames weighted up to keep runs short.
+FULL = Profile(
+    frame_sizes=((480, 360), (640, 480), (800, 600), (960, 540), (1024, 576), (1280, 720)),
+    weights=(3, 4, 2, 2, 1, 1),
+    duration_s=(1.5, 4.0),
+)
+# The test's corpus: the same styles on frames up to 800x600 and 1.5..2.5 s, so 30 clips
+# are drawn and tracked in about a minute on two cores.
+QUICK = Profile(
+    frame_sizes=((480, 360), (640, 480), (800, 600)),
+    weights=(1, 2, 1),
+    duration_s=(1.5, 2.5),
+)
 # Fastest cam turn drawn [rad per frame]: at 0.3 rad a marker 100 px from the axis moves 30 px.
 MAX_TURN_PER_FRAME = 0.3
 MAX_TURN_RATE = 4.0 * np.pi  # [rad/s] 2 turns per second, whatever the frame rate
@@ -69,6 +92,7 @@ BLUR_SIGMA = (0.0, 1.2)  # [px]
 # A pixel covered by the hand beyond this fraction of the marker's area makes it occluded.
 OCCLUDED_FRACTION = 0.005
 MOTION_SUBSTEP_PX = 1.0  # motion blur: one drawing per this much travel during the exposure
+BODY_SUBSTEPS = 4  # the cam's and followers' bodies are drawn at most this often per exposure
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -139,6 +163,9 @@ class ClipTruth:
     angle: np.ndarray  # (n,) [rad] circle -> cross against square_0 -> square_1, cam plane
     names: tuple[str, ...]  # marker order of the arrays below: NAMES
     centres: np.ndarray  # (n, 4, 2) [px] image of each marker's plane centre, mid-exposure
+    # (n, 4, 2) [px] centroid of the drawn ink (before blur and hand): what an ideal centroid
+    # measures; differs from ``centres`` by perspective (up to 0.26 px at 15 deg and 40 px)
+    drawn_centres: np.ndarray
     plane_centres: np.ndarray  # (n, 4, 2) [mm] in the cam plane (x right, y down)
     sizes: np.ndarray  # (n, 4) [px] marker size in the image (perspective included)
     visible: np.ndarray  # (n, 4) bool: wholly inside the frame and not occluded
@@ -375,39 +402,47 @@ def marker_coverage(
     *,
     kind: str,
     centre: np.ndarray,
-    orientation: float,
+    orientation: float | np.ndarray,
     size: float,
     style: ClipStyle,
     rig: _Rig,
     box: tuple[int, int, int, int],
+    supersample: int = SUPERSAMPLE,
 ) -> np.ndarray:
     """Fraction of each pixel of ``box`` (x0, y0, w, h) covered by one marker [1].
 
-    Pixel (x, y) spans [x - 0.5, x + 0.5) (OpenCV's moments put its mass at x). Pixels near
-    the edge are sampled SUPERSAMPLE^2 times in the cam plane; the shape test there is exact.
+    ``centre`` [mm] (2,) or (k, 2) with ``orientation`` [rad] () or (k,): the mean coverage
+    over k poses (motion blur). Pixel (x, y) spans [x - 0.5, x + 0.5) (OpenCV's moments put
+    its mass at x). Pixels near an edge are sampled supersample^2 times in the cam plane,
+    where the shape test is exact.
     """
     x0, y0, w, h = box
+    centres = np.asarray(centre, np.float64).reshape(-1, 2)
+    d = _direction(np.asarray(orientation, np.float64).reshape(-1))  # (k, 2)
     inverse = np.linalg.inv(rig.homography)
-    d = _direction(np.asarray(orientation))
     half = size / 2.0
+    cx, cy = (centres[:, i].reshape(-1, 1, 1) for i in (0, 1))
+    ux, uy = (d[:, i].reshape(-1, 1, 1) for i in (0, 1))
 
-    def field(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        px, py = _to_plane(inverse, x, y)
-        dx, dy = px - centre[0], py - centre[1]
-        return _shape_field(kind, dx * d[0] + dy * d[1], -dx * d[1] + dy * d[0], half, style)
+    def field(px: np.ndarray, py: np.ndarray, pose: slice | np.ndarray) -> np.ndarray:
+        dx, dy = px - cx[pose], py - cy[pose]
+        u, v = dx * ux[pose] + dy * uy[pose], dy * ux[pose] - dx * uy[pose]
+        return _shape_field(kind, u, v, half, style)
 
     ys, xs = np.mgrid[y0 : y0 + h, x0 : x0 + w].astype(np.float64)
-    values = field(xs, ys)
+    px, py = _to_plane(inverse, xs, ys)
+    values = field(px[None], py[None], slice(None))  # (k, h, w)
     coverage = (values < 0).astype(np.float64)
-    band = EDGE_BAND_PX / (0.8 * float(rig.local_scale(centre)))
+    band = EDGE_BAND_PX / (0.95 * float(rig.local_scale(centres.mean(axis=0))))
     edge = np.abs(values) < band
     if edge.any():
-        offsets = (np.arange(SUPERSAMPLE) + 0.5) / SUPERSAMPLE - 0.5
-        ox, oy = np.meshgrid(offsets, offsets)
-        ex = xs[edge][:, None] + ox.ravel()[None, :]
-        ey = ys[edge][:, None] + oy.ravel()[None, :]
-        coverage[edge] = (field(ex, ey) < 0).mean(axis=1)
-    return coverage
+        pose, row, col = np.nonzero(edge)
+        offsets = (np.arange(supersample) + 0.5) / supersample - 0.5
+        ox, oy = (o.ravel()[None, :] for o in np.meshgrid(offsets, offsets))
+        sx, sy = _to_plane(inverse, xs[row, col][:, None] + ox, ys[row, col][:, None] + oy)
+        inside = field(sx[:, None], sy[:, None], pose)[:, 0] < 0  # (edge pixels, samples)
+        coverage[pose, row, col] = inside.mean(axis=1)
+    return coverage.mean(axis=0)
 
 
 def _polygon_coverage(points: np.ndarray, box: tuple[int, int, int, int]) -> np.ndarray:
@@ -464,13 +499,12 @@ def _rectangle(centre: np.ndarray, along: np.ndarray, length: float, width: floa
     )
 
 
-def draw_style(rng: np.random.Generator) -> ClipStyle:
+def draw_style(rng: np.random.Generator, profile: Profile = FULL) -> ClipStyle:
     """Draw one clip's style at random (see the module docstring for the ranges)."""
-    width, height = FRAME_SIZES[
-        rng.choice(len(FRAME_SIZES), p=np.array(FRAME_SIZE_WEIGHTS) / sum(FRAME_SIZE_WEIGHTS))
-    ]
+    weights = np.array(profile.weights, float)
+    width, height = profile.frame_sizes[rng.choice(len(weights), p=weights / weights.sum())]
     fps = float(rng.choice(FRAME_RATES))
-    frames = int(round(rng.uniform(*DURATION_S) * fps))
+    frames = int(round(rng.uniform(*profile.duration_s) * fps))
     background = str(rng.choice(["plain", "texture", "gradient", "mottled"]))
     amplitude = {
         "plain": 0.0,
@@ -643,20 +677,22 @@ def _marker_box(centres_px: np.ndarray, reach_px: float) -> tuple[int, int, int,
 
 def _write_frames(path: Path, style: ClipStyle):
     fourcc = cv2.VideoWriter_fourcc(*style.codec)
-    writer = cv2.VideoWriter(str(path), fourcc, style.fps, (style.width, style.height))
+    # a grey camera: the codec stores the frame as luma (its chroma is flat)
+    size = (style.width, style.height)
+    writer = cv2.VideoWriter(str(path), fourcc, style.fps, size, isColor=False)
     if not writer.isOpened():
         raise RuntimeError(f"{path}: OpenCV cannot write {style.codec} video")
     return writer
 
 
-def draw_clip(path: str | Path, seed: int) -> ClipTruth:
+def draw_clip(path: str | Path, seed: int, profile: Profile = FULL) -> ClipTruth:
     """Draw the clip of ``seed`` to ``path`` and return its truth.
 
     ``path``'s suffix is replaced by .mp4 (mp4v) or .avi (MJPG) as the drawn codec asks; the
     truth's ``path`` is the file written.
     """
     rng = np.random.default_rng(seed)
-    style = draw_style(rng)
+    style = draw_style(rng, profile)
     rig, segments = _build_rig(rng, style)
     style = ClipStyle(**{**style.__dict__, "motion": tuple(s.kind for s in segments)})
     path = Path(path).with_suffix(".mp4" if style.codec == "mp4v" else ".avi")
@@ -718,11 +754,12 @@ def draw_clip(path: str | Path, seed: int) -> ClipTruth:
     ramp /= np.abs(ramp).max()
     light_freq, light_phase = rng.uniform(0.2, 1.5), rng.uniform(0, 2 * np.pi)
     sway_freq = rng.uniform(0.1, 0.8)
-    tint = rng.uniform(0.92, 1.0, 3).astype(np.float32)
-    tint /= tint.max()
 
     visible = np.zeros((n, 4), bool)
     occluded = np.zeros((n, 4), bool)
+    drawn = np.zeros((n, 4, 2))
+    noise = np.empty(shape, np.float32)
+    cv2.setRNGSeed(int(rng.integers(0, 2**31 - 1)))
     writer = _write_frames(path, style)
     try:
         for i in range(n):
@@ -733,8 +770,9 @@ def draw_clip(path: str | Path, seed: int) -> ClipTruth:
             # followers, then the cam, then the hub, averaged over the exposure
             follower = [np.zeros((b[3], b[2]), np.float32) for b in follower_boxes]
             cam = np.zeros((cam_box[3], cam_box[2]), np.float32)
-            for k in range(steps):
-                alpha = rig.cam_angle(sub_t[k : k + 1])[0]
+            body_t = sub_t[:: max(steps // BODY_SUBSTEPS, 1)]  # bodies need no fine smear
+            for k in range(body_t.size):
+                alpha = rig.cam_angle(body_t[k : k + 1])[0]
                 tip = float(rig.contact(np.array(alpha)))
                 for j, sign in enumerate((-1.0, 1.0)):
                     body = _rectangle(
@@ -749,8 +787,8 @@ def draw_clip(path: str | Path, seed: int) -> ClipTruth:
                 )
                 cam += _polygon_coverage(rig.to_image(outline), cam_box)
             for j in range(2):
-                _paste(canvas, follower[j] / steps, follower_boxes[j], style.follower_level)
-            _paste(canvas, cam / steps, cam_box, style.cam_level)
+                _paste(canvas, follower[j] / body_t.size, follower_boxes[j], style.follower_level)
+            _paste(canvas, cam / body_t.size, cam_box, style.cam_level)
             if style.hub:
                 _paste(canvas, hub_cov, hub_box, hub_level)
             hand_cov = None
@@ -763,18 +801,19 @@ def draw_clip(path: str | Path, seed: int) -> ClipTruth:
                 size = float(rig.marker_sizes[m])
                 reach = 0.75 * size * rig.local_scale(plane[i, m]) + 2.0
                 box = _marker_box(rig.to_image(sub_plane[:, m]), reach)
-                cov = np.zeros((box[3], box[2]))
-                for k in range(steps):
-                    cov += marker_coverage(
-                        kind=kind,
-                        centre=sub_plane[k, m],
-                        orientation=sub_orient[k, m],
-                        size=size,
-                        style=style,
-                        rig=rig,
-                        box=box,
-                    )
-                cov /= steps
+                # the average over many positions needs fewer samples of each
+                cov = marker_coverage(
+                    kind=kind,
+                    centre=sub_plane[:, m],
+                    orientation=sub_orient[:, m],
+                    size=size,
+                    style=style,
+                    rig=rig,
+                    box=box,
+                    supersample=SUPERSAMPLE if steps <= 4 else SUPERSAMPLE // 2,
+                )
+                ys, xs = np.mgrid[box[1] : box[1] + box[3], box[0] : box[0] + box[2]]
+                drawn[i, m] = (cov * xs).sum() / cov.sum(), (cov * ys).sum() / cov.sum()
                 inside = _paste(canvas, cov, box, style.ink_level)
                 covered = 0.0
                 if hand_cov is not None:
@@ -792,15 +831,14 @@ def draw_clip(path: str | Path, seed: int) -> ClipTruth:
                 1.0 + style.light_in_time * np.sin(2 * np.pi * light_freq * t + light_phase)
             )
             canvas *= gain
-            noise = rng.standard_normal(shape, dtype=np.float32)
-            noise *= np.float32(style.noise_sigma)
+            cv2.randn(noise, 0.0, style.noise_sigma)  # seeded below: as numpy's, twice as fast
             canvas += noise
-            frame = cv2.merge([cv2.convertScaleAbs(canvas, alpha=float(c)) for c in tint])
+            frame = cv2.convertScaleAbs(canvas)  # rounds and saturates to 0..255
             if style.jpeg_quality is not None:
                 ok, buf = cv2.imencode(
                     ".jpg", frame, [cv2.IMWRITE_JPEG_QUALITY, style.jpeg_quality]
                 )
-                frame = cv2.imdecode(buf, cv2.IMREAD_COLOR)
+                frame = cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE)
             writer.write(frame)
     finally:
         writer.release()
@@ -815,6 +853,7 @@ def draw_clip(path: str | Path, seed: int) -> ClipTruth:
         angle=angle,
         names=NAMES,
         centres=centres,
+        drawn_centres=drawn,
         plane_centres=plane,
         sizes=sizes,
         visible=visible,
@@ -876,34 +915,76 @@ def corpus_seeds(rng: np.random.Generator, count: int) -> list[int]:
     return [int(s) for s in rng.integers(0, 2**31 - 1, size=count)]
 
 
+# An error beyond this is no measurement noise but a wrong identity or a slipped turn [deg].
+GROSS_ERROR_DEG = 2.0
+
+
 @dataclass(frozen=True, kw_only=True)
 class ClipScore:
     """A tracked clip against its truth (angles in the cam plane, see the module docstring)."""
 
     seed: int
-    measurable: int  # frames with both cam markers visible
-    tracked: int  # of those, frames with an angle
-    tracked_hidden: int  # frames with an angle although a cam marker was hidden
-    errors: np.ndarray  # [rad] angle error on the tracked measurable frames
-    sigmas: np.ndarray  # [rad] the tracker's 1-sigma on the same frames
-    clean_confidence: np.ndarray  # [1] confidence on clean frames
+    frame_tracked: np.ndarray  # (n,) bool: the tracker gave an angle
+    frame_error: np.ndarray  # (n,) [rad] tracker - truth, NaN where untracked
+    frame_sigma: np.ndarray  # (n,) [rad] the tracker's 1-sigma
+    frame_confidence: np.ndarray  # (n,) [1]
+    measurable_mask: np.ndarray  # (n,) bool: both cam markers visible
+    clean_mask: np.ndarray  # (n,) bool: ClipTruth.clean
     marker_size_px: float  # [px] median size of the cam markers
     turn_offset: int  # whole turns between the tracker's zero and the truth's
+    decode_cpu_s: float = float("nan")  # [s] CPU time of a bare decode of the clip
+    track_cpu_s: float = float("nan")  # [s] CPU time of track_video on it
+
+    @property
+    def measurable(self) -> int:
+        return int(self.measurable_mask.sum())
+
+    @property
+    def used(self) -> np.ndarray:
+        return self.frame_tracked & self.measurable_mask
+
+    @property
+    def tracked(self) -> int:
+        return int(self.used.sum())
+
+    @property
+    def tracked_hidden(self) -> int:
+        """Frames given an angle although a cam marker was hidden."""
+        return int((self.frame_tracked & ~self.measurable_mask).sum())
 
     @property
     def tracked_fraction(self) -> float:
         return self.tracked / self.measurable if self.measurable else float("nan")
 
     @property
+    def errors(self) -> np.ndarray:
+        """[rad] on the tracked measurable frames."""
+        return self.frame_error[self.used]
+
+    @property
+    def sigmas(self) -> np.ndarray:
+        return self.frame_sigma[self.used]
+
+    @property
+    def clean_confidence(self) -> np.ndarray:
+        return self.frame_confidence[self.clean_mask]
+
+    @property
     def rms_deg(self) -> float:
         return float(np.degrees(np.sqrt(np.mean(self.errors**2)))) if self.errors.size else np.nan
+
+    @property
+    def gross(self) -> int:
+        return int(np.sum(np.abs(np.degrees(self.errors)) > GROSS_ERROR_DEG))
 
     @property
     def normalised(self) -> np.ndarray:
         return self.errors / self.sigmas
 
 
-def score_clip(angle: np.ndarray, sigma: np.ndarray, confidence: np.ndarray, truth: ClipTruth):
+def score_clip(
+    angle: np.ndarray, sigma: np.ndarray, confidence: np.ndarray, truth: ClipTruth
+) -> ClipScore:
     """Compare a tracker's per-frame angle [rad], 1-sigma [rad] and confidence with the truth.
 
     Both angles are relative to the same datum line in the cam plane, so they are compared
@@ -915,20 +996,106 @@ def score_clip(angle: np.ndarray, sigma: np.ndarray, confidence: np.ndarray, tru
     if angle.shape != truth.angle.shape:
         raise ValueError(f"{truth.path}: {angle.size} tracked frames, {truth.angle.size} drawn")
     tracked = np.isfinite(angle)
-    measurable = truth.cam_visible
     error = angle - truth.angle
     first = np.flatnonzero(tracked)
     turns = int(np.round(error[first[0]] / (2 * np.pi))) if first.size else 0
-    error = error - 2 * np.pi * turns
-    used = tracked & measurable
     return ClipScore(
         seed=truth.seed,
-        measurable=int(measurable.sum()),
-        tracked=int(used.sum()),
-        tracked_hidden=int((tracked & ~measurable).sum()),
-        errors=error[used],
-        sigmas=sigma[used],
-        clean_confidence=np.asarray(confidence, float)[truth.clean],
+        frame_tracked=tracked,
+        frame_error=error - 2 * np.pi * turns,
+        frame_sigma=sigma,
+        frame_confidence=np.asarray(confidence, float),
+        measurable_mask=truth.cam_visible,
+        clean_mask=truth.clean,
         marker_size_px=float(np.median(truth.sizes[:, list(CAM_MARKERS)])),
         turn_offset=turns,
     )
+
+
+def what_limits(truth: ClipTruth, score: ClipScore) -> str:
+    """A short diagnosis of a scored clip, from the truth of the frames it lost or got wrong."""
+    notes = []
+    lost = score.measurable_mask & ~score.frame_tracked
+    if score.tracked == 0:
+        notes.append("never tracked")
+    elif lost.any():
+        first = int(np.flatnonzero(score.frame_tracked)[0])
+        follower_hidden = ~truth.visible[:, 2:].all(axis=1)
+        fast = truth.effective_blur > 1.5
+        after_occlusion = np.zeros_like(lost)
+        for _, last_o, _ in truth.style.occlusions:
+            after_occlusion[last_o + 1 : last_o + 1 + 10] = True
+        parts = {
+            "before the first lock": lost[:first].sum(),
+            "a follower hidden": (lost & follower_hidden).sum(),
+            "fast motion (blur > 1.5 px)": (lost & fast & ~follower_hidden).sum(),
+            "after an occlusion": (lost & after_occlusion & ~follower_hidden & ~fast).sum(),
+        }
+        parts = {k: int(v) for k, v in parts.items() if v}
+        named = ", ".join(f"{v} {k}" for k, v in parts.items())
+        notes.append(f"lost {int(lost.sum())} frames" + (f" ({named})" if named else ""))
+    if score.gross:
+        notes.append(f"{score.gross} frames off by > {GROSS_ERROR_DEG:g} deg")
+    z = score.normalised
+    z = z[np.isfinite(z)]
+    if z.size and np.sqrt(np.mean(z**2)) > 1.5:
+        notes.append(f"sigma {np.sqrt(np.mean(z**2)):.1f}x too small")
+    if score.clean_mask.any() and np.median(score.clean_confidence) < 0.9:
+        notes.append(f"clean confidence {np.median(score.clean_confidence):.2f}")
+    if truth.style.marker_size_px < 16:
+        notes.append(f"small markers ({truth.style.marker_size_px:.0f} px)")
+    return "; ".join(notes) or "nothing"
+
+
+def _decode_cpu(path: Path) -> float:
+    start = time.process_time()
+    capture = cv2.VideoCapture(str(path))
+    while capture.grab():
+        capture.retrieve()
+    capture.release()
+    return time.process_time() - start
+
+
+def track_clip(truth: ClipTruth) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Track a drawn clip with ``vision.pipeline.track_video`` (drawn shapes, the clip's
+    plane mapping when tilted); (angle, sigma, confidence) per frame, all gaps when the
+    tracker finds no markers at all."""
+    import warnings
+
+    from vision.config import TrackConfig
+    from vision.errors import NoMarkersError, TrackingWarning
+    from vision.geometry import PlaneMapping, homography_from_points
+    from vision.pipeline import track_video
+
+    mapping = PlaneMapping()
+    if truth.tilted:
+        homography = homography_from_points(truth.reference_image, truth.reference_plane)
+        mapping = PlaneMapping(homography=homography)
+    n = truth.angle.size
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", TrackingWarning)
+            result = track_video(truth.path, TrackConfig(markers="shapes", mapping=mapping))
+    except NoMarkersError:
+        return np.full(n, np.nan), np.full(n, np.nan), np.zeros(n)
+    return result.angle, result.sigma, result.confidence
+
+
+def draw_and_score(
+    seed: int, folder: str | Path, profile: Profile = FULL, timing: bool = False
+) -> tuple[ClipTruth, ClipScore]:
+    """Draw, track and score the clip of ``seed`` in ``folder``; the clip file is removed.
+
+    With ``timing`` the clip is also decoded alone, and the CPU times of the bare decode and
+    of the tracking (all threads of this process) are kept in the score.
+    """
+    truth = draw_clip(Path(folder) / f"clip_{seed}", seed, profile)
+    try:
+        decode = _decode_cpu(truth.path) if timing else float("nan")
+        start = time.process_time()
+        tracked = track_clip(truth)
+        track = time.process_time() - start
+        score = replace(score_clip(*tracked, truth), decode_cpu_s=decode, track_cpu_s=track)
+    finally:
+        truth.path.unlink(missing_ok=True)
+    return truth, score

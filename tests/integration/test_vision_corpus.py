@@ -1,0 +1,183 @@
+"""The tracker on a randomized corpus it was not written against (issue 13, item 6).
+
+Clips come from ``support.corpus`` (an independent renderer: see its docstring): CLIPS seeds
+drawn from the ``rng`` fixture, each clip's style drawn from its seed, on the QUICK profile
+(frames up to 800x600, 1.5..2.5 s) to keep the file near a minute; the benchmark draws the
+FULL profile (up to 1280x720, 1.5..4 s). The assertions are the
+issue's targets; each failure message gives the corpus figures and the worst clips.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from support.corpus import (
+    GROSS_ERROR_DEG,
+    NAMES,
+    QUICK,
+    ClipScore,
+    ClipTruth,
+    _build_rig,
+    _marker_box,
+    corpus_seeds,
+    draw_and_score,
+    draw_clip,
+    draw_style,
+    marker_coverage,
+    what_limits,
+)
+
+CLIPS = 30
+# Issue 13 targets ("Targets", on the randomized corpus):
+TRACKED_MIN = 0.97  # of the frames with both cam markers visible, tracked over the corpus
+ANGLE_RMS_MAX_DEG = 0.1  # angle RMS for clips whose cam markers are >= LARGE_MARKER_PX
+LARGE_MARKER_PX = 20.0
+NORMALISED_RMS = (0.7, 1.5)  # RMS of error / sigma: sigma neither 30 % too big nor 50 % small
+WITHIN_2_SIGMA_MIN = 0.90  # fraction of errors within 2 sigma
+CLEAN_CONFIDENCE_MIN = 0.9  # confidence on clean frames (no occlusion, blur <= 0.6 px)
+# ... on this share of them: an untracked clean frame has confidence 0, and the tracked target
+# leaves 3 % of measurable frames untracked.
+CLEAN_SHARE_MIN = TRACKED_MIN
+# No clip below this fraction tracked: 97 % over the corpus would allow one clip at 10 %; a
+# user's one clip should not lose more than one frame in ten.
+TRACKED_FLOOR = 0.90
+# The renderer's own accuracy: drawn-ink centroid against the true centre without tilt
+# (measured 0.004 px RMS, 0.03 px max at SUPERSAMPLE 8); what the issue asks of the truth.
+CENTROID_MAX_PX = 0.05
+CENTROID_TRIALS = 40
+
+_CORPUS: dict[str, list[tuple[ClipTruth, ClipScore]]] = {}
+
+
+def _run(rng: np.random.Generator, folder: Path) -> list[tuple[ClipTruth, ClipScore]]:
+    """Draw, track and score the corpus once per session (every test's ``rng`` is the same
+    seeded generator, so whichever test comes first draws the same seeds)."""
+    if "clips" not in _CORPUS:
+        seeds = corpus_seeds(rng, CLIPS)
+        workers = min(2, os.cpu_count() or 1)
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+            jobs = pool.map(draw_and_score, seeds, [folder] * CLIPS, [QUICK] * CLIPS)
+            _CORPUS["clips"] = list(jobs)
+    return _CORPUS["clips"]
+
+
+@pytest.fixture
+def corpus(rng: np.random.Generator, tmp_path_factory: pytest.TempPathFactory):
+    return _run(rng, tmp_path_factory.mktemp("corpus"))
+
+
+def _worst(clips, key, count: int = 3, *, largest: bool = False) -> str:
+    """The ``count`` clips with the lowest (or largest) ``key(score)``, with their styles."""
+    ranked = sorted(clips, key=lambda c: key(c[1]), reverse=largest)[:count]
+    return " | ".join(
+        f"seed {t.seed} ({key(s):.3f}: {what_limits(t, s)}): {t.style.describe()}"
+        for t, s in ranked
+    )
+
+
+def _normalised_rms(score: ClipScore) -> float:
+    z = score.normalised
+    return float(np.sqrt(np.mean(z**2))) if z.size else 0.0
+
+
+def test_drawn_centroids_match_the_truth(rng: np.random.Generator) -> None:
+    """Without tilt, the ink's centroid is the true centre: the truth is exact."""
+    errors = []
+    for _ in range(CENTROID_TRIALS):
+        style = replace(draw_style(rng), tilt_deg=0.0)
+        rig, _ = _build_rig(rng, style)
+        kind = str(rng.choice(["circle", "cross", "square"]))
+        style = replace(
+            style,
+            circle_outlined=bool(rng.random() < 0.5),
+            square_outlined=bool(rng.random() < 0.5),
+        )
+        centre = rng.uniform(-0.3, 0.3, 2) * np.array([style.width, style.height]) / rig.scale
+        size = style.marker_size_px / rig.scale
+        image = rig.to_image(centre)
+        box = _marker_box(image[None], 0.75 * style.marker_size_px + 2.0)
+        cov = marker_coverage(
+            kind=kind,
+            centre=centre,
+            orientation=float(rng.uniform(-np.pi, np.pi)),
+            size=size,
+            style=style,
+            rig=rig,
+            box=box,
+        )
+        ys, xs = np.mgrid[box[1] : box[1] + box[3], box[0] : box[0] + box[2]]
+        drawn = np.array([(cov * xs).sum(), (cov * ys).sum()]) / cov.sum()
+        errors.append(np.hypot(*(drawn - image)))
+    assert max(errors) <= CENTROID_MAX_PX, f"max {max(errors):.4f} px"
+
+
+def test_truth_follows_the_documented_convention(tmp_path: Path, rng: np.random.Generator):
+    """The truth angle, recomputed by hand from the image centres of an untilted clip."""
+    seed = next(
+        s for s in corpus_seeds(rng, 50) if draw_style(np.random.default_rng(s)).tilt_deg == 0
+    )
+    truth = draw_clip(tmp_path / "clip", seed)
+    circle, cross, left, right = (truth.centres[:, i] for i in range(4))
+    assert np.all(left[:, 0] < right[:, 0]), "square_0 is the left follower"
+    cam = np.arctan2(-(cross - circle)[:, 1], (cross - circle)[:, 0])
+    datum = np.arctan2(-(right - left)[:, 1], (right - left)[:, 0])
+    by_hand = np.unwrap(cam - datum)
+    by_hand += 2 * np.pi * np.round((truth.angle[0] - by_hand[0]) / (2 * np.pi))
+    np.testing.assert_allclose(truth.angle, by_hand, atol=1e-9)
+    assert -np.pi < truth.angle[0] <= np.pi
+    assert truth.names == NAMES and truth.time.size == truth.style.frames
+
+
+def test_corpus_frames_with_both_cam_markers_are_tracked(corpus) -> None:
+    measurable = sum(s.measurable for _, s in corpus)
+    tracked = sum(s.tracked for _, s in corpus)
+    fraction = tracked / measurable
+    lowest = min(s.tracked_fraction for _, s in corpus)
+    message = (
+        f"tracked {fraction:.4f} of {measurable} frames, lowest clip {lowest:.3f}; worst: "
+        + _worst(corpus, lambda s: s.tracked_fraction)
+    )
+    assert fraction >= TRACKED_MIN and lowest >= TRACKED_FLOOR, message
+
+
+def test_corpus_angle_rms_for_large_markers(corpus) -> None:
+    large = [(t, s) for t, s in corpus if s.marker_size_px >= LARGE_MARKER_PX and s.errors.size]
+    assert large, "no clip with markers >= 20 px"
+    errors = np.concatenate([s.errors for _, s in large])
+    rms = float(np.degrees(np.sqrt(np.mean(errors**2))))
+    gross = sum(s.gross for _, s in large)
+    message = (
+        f"angle RMS {rms:.4f} deg over {len(large)} clips ({gross} frames off by > "
+        f"{GROSS_ERROR_DEG:g} deg); worst: " + _worst(large, lambda s: s.rms_deg, largest=True)
+    )
+    assert rms <= ANGLE_RMS_MAX_DEG, message
+
+
+def test_corpus_sigma_is_true(corpus) -> None:
+    z = np.concatenate([s.normalised for _, s in corpus])
+    z = z[np.isfinite(z)]
+    rms = float(np.sqrt(np.mean(z**2)))
+    within = float(np.mean(np.abs(z) <= 2.0))
+    message = f"RMS(error/sigma) {rms:.3f}, within 2 sigma {within:.3f} of {z.size}; worst: " + (
+        _worst(corpus, _normalised_rms, largest=True)
+    )
+    assert NORMALISED_RMS[0] <= rms <= NORMALISED_RMS[1] and within >= WITHIN_2_SIGMA_MIN, message
+
+
+def test_corpus_confidence_on_clean_frames(corpus) -> None:
+    confidence = np.concatenate([s.clean_confidence for _, s in corpus])
+    assert confidence.size, "no clean frame in the corpus"
+    share = float(np.mean(confidence >= CLEAN_CONFIDENCE_MIN))
+    message = (
+        f"confidence >= {CLEAN_CONFIDENCE_MIN} on {share:.3f} of {confidence.size} clean frames "
+        f"(median {np.median(confidence):.3f}); worst: "
+        + _worst(corpus, lambda s: np.median(s.clean_confidence) if s.clean_confidence.size else 1)
+    )
+    assert share >= CLEAN_SHARE_MIN, message
