@@ -29,11 +29,17 @@ angle, which differs by pi.
 Marker coverage is exact area sampling: every pixel within EDGE_BAND_PX of a marker's edge is
 sampled at SUPERSAMPLE x SUPERSAMPLE points mapped through the inverse homography into the cam
 plane, where the shape test is exact (a true circle, square or cross, so perspective is exact
-too); other pixels are wholly inside or outside. The centroid of the drawn coverage matches the
-true centre (``centres``: the plane centre's image at mid-exposure) to 0.004 px RMS and 0.02 px
-at most without tilt, and to 0.03 px at most at a 15 deg tilt, where the projected area's
-centroid itself departs from the projected centre by up to that much (``test_vision_corpus.py``
-``test_drawn_centroids_match_the_truth`` measures it).
+too); other pixels are wholly inside or outside. Measured over 180 random markers (all shapes
+and styles, 12..40 px): without tilt the centroid of the drawn coverage is the true centre
+(``centres``: the image of the marker's plane centre at mid-exposure) to 0.004 px RMS and
+0.028 px at most (``test_vision_corpus.py`` ``test_drawn_centroids_match_the_truth`` holds it
+to 0.05 px). Under a tilt the drawn shape is the exact projection, whose area centroid is not
+the image of the plane centre: 0.08 px RMS, 0.26 px at most at 15 deg (perspective, not error;
+``drawn_centres`` gives the centroid of the drawn ink, before blur, for comparison). The truth
+angle is always computed from the plane centres.
+
+Sizes: a tilted camera zooms out (by at most 7 %) to keep the whole rig in the frame, and each
+marker's printed size varies by +-8 %, so image sizes (``sizes``) reach from about 10.5 to 43 px.
 """
 
 from __future__ import annotations
@@ -149,6 +155,7 @@ class ClipStyle:
             f"{self.noise_sigma:.1f}, blur {self.blur_sigma:.2f} px, light "
             f"{self.light_across:+.2f}/{self.light_in_time:+.2f}, tilt {self.tilt_deg:.1f} deg, "
             f"motion {'+'.join(self.motion)}, occlusions {len(self.occlusions)}"
+            f"{', hub' if self.hub else ''}"
         )
 
 
@@ -932,6 +939,8 @@ class ClipScore:
     clean_mask: np.ndarray  # (n,) bool: ClipTruth.clean
     marker_size_px: float  # [px] median size of the cam markers
     turn_offset: int  # whole turns between the tracker's zero and the truth's
+    # frames per mistaken identity, e.g. {"circle at cam centre (hub)": 40}
+    mistaken: dict[str, int] = field(default_factory=dict)
     decode_cpu_s: float = float("nan")  # [s] CPU time of a bare decode of the clip
     track_cpu_s: float = float("nan")  # [s] CPU time of track_video on it
 
@@ -983,9 +992,17 @@ class ClipScore:
 
 
 def score_clip(
-    angle: np.ndarray, sigma: np.ndarray, confidence: np.ndarray, truth: ClipTruth
+    angle: np.ndarray,
+    sigma: np.ndarray,
+    confidence: np.ndarray,
+    positions: np.ndarray | None,
+    truth: ClipTruth,
 ) -> ClipScore:
     """Compare a tracker's per-frame angle [rad], 1-sigma [rad] and confidence with the truth.
+
+    ``positions`` (n, 4, 2) [px] in NAMES order (NaN where missing), when given, are checked
+    for identity: a marker reported more than half a size from its true centre is a mistaken
+    identity, named by what lies there (see ``ClipScore.mistaken``).
 
     Both angles are relative to the same datum line in the cam plane, so they are compared
     directly; the one free integer is the number of whole turns between the two unwrappings:
@@ -1009,7 +1026,27 @@ def score_clip(
         clean_mask=truth.clean,
         marker_size_px=float(np.median(truth.sizes[:, list(CAM_MARKERS)])),
         turn_offset=turns,
+        mistaken=_mistaken(positions, truth) if positions is not None else {},
     )
+
+
+def _mistaken(positions: np.ndarray, truth: ClipTruth) -> dict[str, int]:
+    """Frames per 'marker -> what it was taken at' where the tracker put a marker wrong."""
+    hub = truth.plane_to_image @ np.array([0.0, 0.0, 1.0])
+    places = {**{n: truth.centres[:, i] for i, n in enumerate(NAMES)}}
+    places["cam centre (hub)"] = np.broadcast_to(hub[:2] / hub[2], truth.centres[:, 0].shape)
+    out: dict[str, int] = {}
+    for i, name in enumerate(NAMES):
+        found = np.isfinite(positions[:, i, 0])
+        miss = np.hypot(*np.moveaxis(positions[:, i] - truth.centres[:, i], -1, 0))
+        wrong = found & (miss > 0.5 * truth.sizes[:, i])
+        for f in np.flatnonzero(wrong):
+            near = min(places, key=lambda k: np.hypot(*(positions[f, i] - places[k][f])))
+            gap = np.hypot(*(positions[f, i] - places[near][f]))
+            where = near if gap <= 0.5 * truth.sizes[f, i] else "elsewhere"
+            key = f"{name} at {where}"
+            out[key] = out.get(key, 0) + 1
+    return out
 
 
 def what_limits(truth: ClipTruth, score: ClipScore) -> str:
@@ -1036,6 +1073,9 @@ def what_limits(truth: ClipTruth, score: ClipScore) -> str:
         notes.append(f"lost {int(lost.sum())} frames" + (f" ({named})" if named else ""))
     if score.gross:
         notes.append(f"{score.gross} frames off by > {GROSS_ERROR_DEG:g} deg")
+    if score.mistaken:
+        ranked = sorted(score.mistaken.items(), key=lambda kv: -kv[1])[:3]
+        notes.append("mistaken: " + ", ".join(f"{k} ({v})" for k, v in ranked))
     z = score.normalised
     z = z[np.isfinite(z)]
     if z.size and np.sqrt(np.mean(z**2)) > 1.5:
@@ -1056,10 +1096,10 @@ def _decode_cpu(path: Path) -> float:
     return time.process_time() - start
 
 
-def track_clip(truth: ClipTruth) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def track_clip(truth: ClipTruth) -> tuple[np.ndarray, ...]:
     """Track a drawn clip with ``vision.pipeline.track_video`` (drawn shapes, the clip's
-    plane mapping when tilted); (angle, sigma, confidence) per frame, all gaps when the
-    tracker finds no markers at all."""
+    plane mapping when tilted): (angle, sigma, confidence, positions in NAMES order) per
+    frame; all gaps when the tracker finds no markers at all."""
     import warnings
 
     from vision.config import TrackConfig
@@ -1077,8 +1117,12 @@ def track_clip(truth: ClipTruth) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             warnings.simplefilter("ignore", TrackingWarning)
             result = track_video(truth.path, TrackConfig(markers="shapes", mapping=mapping))
     except NoMarkersError:
-        return np.full(n, np.nan), np.full(n, np.nan), np.zeros(n)
-    return result.angle, result.sigma, result.confidence
+        return np.full(n, np.nan), np.full(n, np.nan), np.zeros(n), np.full((n, 4, 2), np.nan)
+    positions = np.full((n, 4, 2), np.nan)
+    for i, name in enumerate(NAMES):
+        if name in result.names:
+            positions[:, i] = result.positions[:, result.names.index(name)]
+    return result.angle, result.sigma, result.confidence, positions
 
 
 def draw_and_score(
