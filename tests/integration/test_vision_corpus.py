@@ -119,11 +119,11 @@ def test_drawn_centroids_match_the_truth(rng: np.random.Generator) -> None:
 
 
 def test_truth_follows_the_documented_convention(tmp_path: Path, rng: np.random.Generator):
-    """The truth angle, recomputed by hand from the image centres of an untilted clip."""
-    seed = next(
-        s for s in corpus_seeds(rng, 50) if draw_style(np.random.default_rng(s)).tilt_deg == 0
-    )
-    truth = draw_clip(tmp_path / "clip", seed)
+    """The truth angle, recomputed by hand from the image centres of an untilted clip (image
+    and plane then differ by a similarity, which keeps the angle between two lines)."""
+    seeds = corpus_seeds(rng, 50)
+    untilted = (s for s in seeds if draw_style(np.random.default_rng(s), QUICK).tilt_deg == 0)
+    truth = draw_clip(tmp_path / "clip", next(untilted), QUICK)
     circle, cross, left, right = (truth.centres[:, i] for i in range(4))
     assert np.all(left[:, 0] < right[:, 0]), "square_0 is the left follower"
     cam = np.arctan2(-(cross - circle)[:, 1], (cross - circle)[:, 0])
@@ -133,6 +133,19 @@ def test_truth_follows_the_documented_convention(tmp_path: Path, rng: np.random.
     np.testing.assert_allclose(truth.angle, by_hand, atol=1e-9)
     assert -np.pi < truth.angle[0] <= np.pi
     assert truth.names == NAMES and truth.time.size == truth.style.frames
+
+
+def test_occlusions_are_where_the_hand_is(tmp_path: Path, rng: np.random.Generator) -> None:
+    """Hidden markers only in the drawn occlusion windows; each window hides its target."""
+    seeds = corpus_seeds(rng, 50)
+    occluded = (s for s in seeds if draw_style(np.random.default_rng(s), QUICK).occlusions)
+    truth = draw_clip(tmp_path / "clip", next(occluded), QUICK)
+    window = np.zeros(truth.time.size, bool)
+    for first, last, name in truth.style.occlusions:
+        window[first : last + 1] = True
+        assert truth.occluded[first : last + 1, NAMES.index(name)].any(), (first, last, name)
+    assert not truth.occluded[~window].any()
+    assert not (truth.visible & truth.occluded).any()
 
 
 def test_corpus_frames_with_both_cam_markers_are_tracked(corpus) -> None:

@@ -838,7 +838,7 @@ def draw_clip(path: str | Path, seed: int, profile: Profile = FULL) -> ClipTruth
                 1.0 + style.light_in_time * np.sin(2 * np.pi * light_freq * t + light_phase)
             )
             canvas *= gain
-            cv2.randn(noise, 0.0, style.noise_sigma)  # seeded below: as numpy's, twice as fast
+            cv2.randn(noise, 0.0, style.noise_sigma)  # seeded above; twice numpy's speed
             canvas += noise
             frame = cv2.convertScaleAbs(canvas)  # rounds and saturates to 0..255
             if style.jpeg_quality is not None:
