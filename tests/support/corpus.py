@@ -131,6 +131,7 @@ class ClipStyle:
     follower_length: float  # [marker sizes] follower body from its tip
     semi_major_px: float  # [px]
     axis_ratio: float  # [1] minor / major semi-axis (1: round cam)
+    offset_px: float  # [px] profile centre from the axis of rotation, towards the circle
     circle_radius_px: float  # [px] circle centre from the cam centre, along the major axis
     cross_radius_px: float  # [px] cross centre from the cam centre, on the other side
     rig_rotation_deg: float  # [deg] datum line against the image x axis
@@ -151,7 +152,9 @@ class ClipStyle:
             f"{'' if self.jpeg_quality is None else f'+jpeg{self.jpeg_quality}'}, "
             f"{self.background} bg {self.background_level:.0f}+-{self.background_amplitude:.0f}, "
             f"ink {self.ink_level:.0f} on cam {self.cam_level:.0f} / follower "
-            f"{self.follower_level:.0f}, {self.marker_size_px:.1f} px ({shapes}), noise "
+            f"{self.follower_level:.0f}, {self.marker_size_px:.1f} px ({shapes}), cam "
+            f"{'round' if self.axis_ratio == 1 else f'b/a {self.axis_ratio:.2f}'}"
+            f"{f' eccentric {self.offset_px:.0f} px' if self.offset_px else ''}, noise "
             f"{self.noise_sigma:.1f}, blur {self.blur_sigma:.2f} px, light "
             f"{self.light_across:+.2f}/{self.light_in_time:+.2f}, tilt {self.tilt_deg:.1f} deg, "
             f"motion {'+'.join(self.motion)}, occlusions {len(self.occlusions)}"
@@ -308,6 +311,7 @@ class _Rig:
     datum: float  # [rad] datum direction in the plane
     semi_major: float  # [mm]
     semi_minor: float  # [mm]
+    offset: float  # [mm] profile centre from the axis of rotation along the major axis
     circle_radius: float  # [mm]
     cross_radius: float  # [mm]
     follower_length: float  # [mm]
@@ -320,23 +324,33 @@ class _Rig:
         """Major axis (towards the circle) against the datum [rad]."""
         return _history_at(self.segments, t)
 
-    def contact(self, alpha: np.ndarray) -> np.ndarray:
-        """Distance [mm] of a knife-edge follower's tip on the datum line from the cam centre."""
-        a, b = self.semi_major, self.semi_minor
-        return a * b / np.sqrt((b * np.cos(alpha)) ** 2 + (a * np.sin(alpha)) ** 2)
+    def contact(self, alpha: np.ndarray, side: float) -> np.ndarray:
+        """Distance [mm] from the axis of rotation to a knife-edge follower's tip on the datum
+        line, on the ``side`` (+1: square_1's, -1: square_0's) of the axis.
+
+        In the cam's frame (x along the major axis) the follower's ray has direction
+        side * (cos alpha, -sin alpha); its exit from the offset ellipse solves a quadratic.
+        """
+        a, b, e = self.semi_major, self.semi_minor, self.offset
+        wx, wy = side * np.cos(alpha), -side * np.sin(alpha)  # datum direction, cam frame
+        qa = (wx / a) ** 2 + (wy / b) ** 2
+        qb = -2.0 * wx * e / a**2
+        qc = (e / a) ** 2 - 1.0  # < 0: the axis is inside the cam
+        return (-qb + np.sqrt(qb * qb - 4.0 * qa * qc)) / (2.0 * qa)
 
     def poses(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Marker centres (len(t), 4, 2) [mm] and orientations (len(t), 4) [rad] at times t."""
         alpha = self.cam_angle(t)
         major = _direction(self.datum + alpha)
         datum = _direction(np.full_like(t, self.datum))
-        reach = (self.contact(alpha) + self.square_offset)[:, None]
+        left = (self.contact(alpha, -1.0) + self.square_offset)[:, None]
+        right = (self.contact(alpha, 1.0) + self.square_offset)[:, None]
         centres = np.stack(
             [
                 self.circle_radius * major,
                 -self.cross_radius * major,
-                -reach * datum,
-                reach * datum,
+                -left * datum,
+                right * datum,
             ],
             axis=1,
         )
@@ -528,13 +542,25 @@ def draw_style(rng: np.random.Generator, profile: Profile = FULL) -> ClipStyle:
     # room along the datum for cam + follower, within the frame's half-width and half-height
     reach = min(0.42 * width / np.cos(beta), 0.42 * height / max(abs(np.sin(beta)), 1e-3))
     # cam markers: separation >= 3.5 sizes needs a >= 2.65 sizes; followers add 1 + length
-    largest = min(MARKER_SIZE_PX[1], reach / (2.65 + follower_length + 1.0), 0.4 * height / 2.65)
+    # round cams turn off their centre (eccentrics), elliptic ones mostly about it
+    round_cam = rng.random() < 0.25
+    eccentric = float(rng.uniform(0.1, 0.25)) if round_cam or rng.random() < 0.3 else 0.0
+    spread = (1.0 + eccentric) / (1.0 - eccentric)  # the cam reaches a (1 + e) from the axis
+    sizes_per_a = 2.65 / (1.0 - eccentric)
+    largest = min(
+        MARKER_SIZE_PX[1],
+        reach / (sizes_per_a * spread + follower_length + 1.0),
+        0.4 * height / (sizes_per_a * spread),
+    )
     size = float(rng.uniform(MARKER_SIZE_PX[0], max(largest, MARKER_SIZE_PX[0])))
-    a_min = 2.65 * size
-    a_max = max(a_min, min(reach - (follower_length + 1.0) * size, 0.4 * height))
-    semi_major = float(rng.uniform(a_min, a_max))
+    a_min = sizes_per_a * size
+    a_max = min(reach - (follower_length + 1.0) * size, 0.4 * height) / (1.0 + eccentric)
+    semi_major = float(rng.uniform(a_min, max(a_min, a_max)))
+    offset = eccentric * semi_major
     margin = 0.9 * size  # a marker's half-diagonal with room
-    radii = rng.uniform(max(1.75 * size, 0.45 * semi_major), semi_major - margin, size=2)
+    low = max(1.75 * size, 0.45 * semi_major)
+    circle_radius = rng.uniform(low, semi_major + offset - margin)
+    cross_radius = rng.uniform(low, max(low, semi_major - offset - margin))
     cam_level = rng.uniform(130.0, 215.0)
     contrast = rng.uniform(55.0, min(cam_level - 8.0, 170.0))
     ink = cam_level - contrast
@@ -571,9 +597,10 @@ def draw_style(rng: np.random.Generator, profile: Profile = FULL) -> ClipStyle:
         hub=bool(rng.random() < 0.5),
         follower_length=float(follower_length),
         semi_major_px=semi_major,
-        axis_ratio=1.0 if rng.random() < 0.25 else float(rng.uniform(0.6, 0.95)),
-        circle_radius_px=float(radii[0]),
-        cross_radius_px=float(radii[1]),
+        axis_ratio=1.0 if round_cam else float(rng.uniform(0.6, 0.95)),
+        offset_px=float(offset),
+        circle_radius_px=float(circle_radius),
+        cross_radius_px=float(cross_radius),
         rig_rotation_deg=float(rotation),
         tilt_deg=float(rng.uniform(2.0, TILT_MAX_DEG)) if tilted else 0.0,
         tilt_axis_deg=float(rng.uniform(0.0, 360.0)),
@@ -585,11 +612,11 @@ def draw_style(rng: np.random.Generator, profile: Profile = FULL) -> ClipStyle:
 def _layout_extent(rig: _Rig) -> np.ndarray:
     """Plane points [mm] that bound everything the rig ever covers."""
     turn = np.linspace(0, 2 * np.pi, 73)
-    cam = rig.semi_major * _direction(turn)
+    cam = (rig.semi_major + rig.offset) * _direction(turn)
     datum = _direction(np.array(rig.datum))
     out = []
     for sign in (-1.0, 1.0):
-        start = sign * datum * rig.semi_major
+        start = sign * datum * (rig.semi_major + rig.offset)
         out.append(_rectangle(start, sign * datum, rig.follower_length, rig.follower_width))
     return np.vstack([cam, *out])
 
@@ -610,6 +637,7 @@ def _build_rig(rng: np.random.Generator, style: ClipStyle) -> tuple[_Rig, list[_
         datum=float(np.radians(style.rig_rotation_deg)),
         semi_major=style.semi_major_px / scale,
         semi_minor=style.semi_major_px * style.axis_ratio / scale,
+        offset=style.offset_px / scale,
         circle_radius=style.circle_radius_px / scale,
         cross_radius=style.cross_radius_px / scale,
         follower_length=size_mm * style.follower_length,
@@ -721,7 +749,7 @@ def draw_clip(path: str | Path, seed: int, profile: Profile = FULL) -> ClipTruth
     datum = _direction(np.array(rig.datum))
     rail_level = float(np.clip(style.background_level + rng.uniform(-40.0, 40.0), 20.0, 230.0))
     for sign in (-1.0, 1.0):
-        start = sign * datum * rig.semi_minor * 0.9
+        start = sign * datum * min(rig.semi_minor, rig.semi_major - rig.offset) * 0.9
         rail = _rectangle(start, sign * datum, 4.0 * rig.semi_major, rig.follower_width * 1.3)
         box = _marker_box(rig.to_image(rail), 2.0)
         _paste(base, _polygon_coverage(rig.to_image(rail), box), box, rail_level)
@@ -739,13 +767,15 @@ def draw_clip(path: str | Path, seed: int, profile: Profile = FULL) -> ClipTruth
     )
 
     # fixed patches holding each moving body over the whole clip
-    cam_box = _marker_box(rig.to_image(rig.semi_major * _direction(cam_outline)), 2.0)
+    outer = rig.semi_major + rig.offset  # farthest reach of the cam from its axis
+    cam_box = _marker_box(rig.to_image(outer * _direction(cam_outline)), 2.0)
     follower_boxes = []
     for sign in (-1.0, 1.0):
+        nearest = min(rig.semi_minor, rig.semi_major - rig.offset)
         sweep = _rectangle(
-            sign * datum * rig.semi_minor,
+            sign * datum * nearest,
             sign * datum,
-            rig.semi_major - rig.semi_minor + rig.follower_length,
+            outer - nearest + rig.follower_length,
             rig.follower_width,
         )
         follower_boxes.append(_marker_box(rig.to_image(sweep), 2.0))
@@ -780,8 +810,8 @@ def draw_clip(path: str | Path, seed: int, profile: Profile = FULL) -> ClipTruth
             body_t = sub_t[:: max(steps // BODY_SUBSTEPS, 1)]  # bodies need no fine smear
             for k in range(body_t.size):
                 alpha = rig.cam_angle(body_t[k : k + 1])[0]
-                tip = float(rig.contact(np.array(alpha)))
                 for j, sign in enumerate((-1.0, 1.0)):
+                    tip = float(rig.contact(np.array(alpha), sign))
                     body = _rectangle(
                         sign * datum * tip, sign * datum, rig.follower_length, rig.follower_width
                     )
@@ -789,7 +819,8 @@ def draw_clip(path: str | Path, seed: int, profile: Profile = FULL) -> ClipTruth
                 axis = _direction(np.array(rig.datum + alpha))
                 minor = np.array([-axis[1], axis[0]])
                 outline = (
-                    rig.semi_major * np.cos(cam_outline)[:, None] * axis
+                    rig.offset * axis
+                    + rig.semi_major * np.cos(cam_outline)[:, None] * axis
                     + rig.semi_minor * np.sin(cam_outline)[:, None] * minor
                 )
                 cam += _polygon_coverage(rig.to_image(outline), cam_box)
