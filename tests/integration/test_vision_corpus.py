@@ -3,8 +3,8 @@
 Clips come from ``support.corpus`` (an independent renderer: see its docstring): CLIPS seeds
 drawn from the ``rng`` fixture, each clip's style drawn from its seed, on the QUICK profile
 (frames up to 800x600, 1.5..2.5 s) to keep the file near a minute; the benchmark draws the
-FULL profile (up to 1280x720, 1.5..4 s). The assertions are the
-issue's targets; each failure message gives the corpus figures and the worst clips.
+FULL profile (up to 1280x720, 1.5..4 s). The assertions are the issue's targets; each failure
+message gives the corpus figures and the worst clips with what limits them.
 """
 
 from __future__ import annotations
@@ -12,7 +12,6 @@ from __future__ import annotations
 import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -23,13 +22,11 @@ from support.corpus import (
     QUICK,
     ClipScore,
     ClipTruth,
-    _build_rig,
-    _marker_box,
     corpus_seeds,
     draw_and_score,
     draw_clip,
+    draw_random_marker,
     draw_style,
-    marker_coverage,
     what_limits,
 )
 
@@ -48,7 +45,7 @@ CLEAN_SHARE_MIN = TRACKED_MIN
 # user's one clip should not lose more than one frame in ten.
 TRACKED_FLOOR = 0.90
 # The renderer's own accuracy: drawn-ink centroid against the true centre without tilt
-# (measured 0.004 px RMS, 0.03 px max at SUPERSAMPLE 8); what the issue asks of the truth.
+# (measured 0.004 px RMS, 0.028 px max at SUPERSAMPLE 8); what the issue asks of the truth.
 CENTROID_MAX_PX = 0.05
 CENTROID_TRIALS = 40
 
@@ -91,30 +88,10 @@ def test_drawn_centroids_match_the_truth(rng: np.random.Generator) -> None:
     """Without tilt, the ink's centroid is the true centre: the truth is exact."""
     errors = []
     for _ in range(CENTROID_TRIALS):
-        style = replace(draw_style(rng), tilt_deg=0.0)
-        rig, _ = _build_rig(rng, style)
-        kind = str(rng.choice(["circle", "cross", "square"]))
-        style = replace(
-            style,
-            circle_outlined=bool(rng.random() < 0.5),
-            square_outlined=bool(rng.random() < 0.5),
-        )
-        centre = rng.uniform(-0.3, 0.3, 2) * np.array([style.width, style.height]) / rig.scale
-        size = style.marker_size_px / rig.scale
-        image = rig.to_image(centre)
-        box = _marker_box(image[None], 0.75 * style.marker_size_px + 2.0)
-        cov = marker_coverage(
-            kind=kind,
-            centre=centre,
-            orientation=float(rng.uniform(-np.pi, np.pi)),
-            size=size,
-            style=style,
-            rig=rig,
-            box=box,
-        )
-        ys, xs = np.mgrid[box[1] : box[1] + box[3], box[0] : box[0] + box[2]]
-        drawn = np.array([(cov * xs).sum(), (cov * ys).sum()]) / cov.sum()
-        errors.append(np.hypot(*(drawn - image)))
+        coverage, (x0, y0, w, h), centre = draw_random_marker(rng, tilt_deg=0.0)
+        ys, xs = np.mgrid[y0 : y0 + h, x0 : x0 + w]
+        drawn = np.array([(coverage * xs).sum(), (coverage * ys).sum()]) / coverage.sum()
+        errors.append(np.hypot(*(drawn - centre)))
     assert max(errors) <= CENTROID_MAX_PX, f"max {max(errors):.4f} px"
 
 

@@ -668,6 +668,36 @@ def _build_rig(rng: np.random.Generator, style: ClipStyle) -> tuple[_Rig, list[_
     return rig, segments
 
 
+def draw_random_marker(
+    rng: np.random.Generator, *, tilt_deg: float | None = None
+) -> tuple[np.ndarray, tuple[int, int, int, int], np.ndarray]:
+    """One marker of a random clip style, kind and pose, alone: (coverage [1] on the patch
+    ``box`` (x0, y0, w, h) [px], box, image of its plane centre [px]). ``tilt_deg`` overrides
+    the style's tilt. For checking the drawing itself."""
+    style = draw_style(rng)
+    style = replace(
+        style,
+        tilt_deg=style.tilt_deg if tilt_deg is None else float(tilt_deg),
+        circle_outlined=bool(rng.random() < 0.5),
+        square_outlined=bool(rng.random() < 0.5),
+    )
+    rig, _ = _build_rig(rng, style)
+    centre = rng.uniform(-0.3, 0.3, 2) * np.array([style.width, style.height]) / rig.scale
+    image = rig.to_image(centre)
+    size = style.marker_size_px / rig.scale
+    box = _marker_box(image[None], 0.75 * size * float(rig.local_scale(centre)) + 2.0)
+    coverage = marker_coverage(
+        kind=str(rng.choice(["circle", "cross", "square"])),
+        centre=centre,
+        orientation=float(rng.uniform(-np.pi, np.pi)),
+        size=size,
+        style=style,
+        rig=rig,
+        box=box,
+    )
+    return coverage, box, image
+
+
 def _hand(rng: np.random.Generator, target: np.ndarray, size: float, shape: tuple[int, int]):
     """A hand over ``target`` [px]: a palm, two finger blobs and an arm to the nearest edge."""
     height, width = shape
