@@ -1160,11 +1160,12 @@ def _decode_cpu(path: Path) -> float:
 def track_clip(truth: ClipTruth) -> tuple[np.ndarray, ...]:
     """Track a drawn clip with ``vision.pipeline.track_video`` (drawn shapes, the clip's
     plane mapping when tilted): (angle, sigma, confidence, positions in NAMES order) per
-    frame; all gaps when the tracker finds no markers at all."""
+    frame; all gaps when the tracker finds no markers at all (or says they are of another
+    kind)."""
     import warnings
 
     from vision.config import TrackConfig
-    from vision.errors import NoMarkersError, TrackingWarning
+    from vision.errors import MarkerKindError, NoMarkersError, TrackingWarning
     from vision.geometry import PlaneMapping, homography_from_points
     from vision.pipeline import track_video
 
@@ -1177,7 +1178,7 @@ def track_clip(truth: ClipTruth) -> tuple[np.ndarray, ...]:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", TrackingWarning)
             result = track_video(truth.path, TrackConfig(markers="shapes", mapping=mapping))
-    except NoMarkersError:
+    except (NoMarkersError, MarkerKindError):  # the user gets no angle at all
         return np.full(n, np.nan), np.full(n, np.nan), np.zeros(n), np.full((n, 4, 2), np.nan)
     positions = np.full((n, 4, 2), np.nan)
     for i, name in enumerate(NAMES):
