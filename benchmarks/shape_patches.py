@@ -159,7 +159,7 @@ def report(rows) -> None:
             q = np.quantile(feats[:, j], [0.0, 0.005, 0.05, 0.5, 0.95, 0.995, 1.0])
             print(f"  {name:12s} " + " ".join(f"{v:7.3f}" for v in q))
     confusion = {}
-    for t, b, f in rows:
+    for t, _, f in rows:
         got = classify_features(f)[0] if f else "none"
         confusion[(t["kind"], got)] = confusion.get((t["kind"], got), 0) + 1
     print("confusion (true, found): count")

@@ -1,12 +1,13 @@
 """The cam's turning axis in the image, from the circle and cross positions seen so far.
 
-The circle and the cross sit on the cam's major axis on opposite sides of the shaft, so the
-shaft's image lies on the circle -> cross line at a fixed fraction f of the way (exactly so
-without perspective; a tilt of 15 deg moves f by a few per cent as the cam turns). With the
-line seen at several directions, the axis A and f follow from a linear least-squares fit of
-c_i + f (x_i - c_i) = A. The axis lets a cam marker missed after a sudden step of the cam be
-found again anywhere on its own circle about the shaft, instead of near a prediction that
-assumed the old speed.
+Both cam markers turn rigidly about the shaft, each on its own circle: the axis A is the
+common centre of two circles through the circle's and the cross's past positions, a linear
+least-squares fit (|p|^2 = 2 A.p + k, one k per marker); each marker's radius follows from its
+k, and the angle between the two markers seen from A is constant. Nothing assumes the shaft to
+lie between the markers (eccentric cams). A tilt of the camera makes the circles ellipses
+(a few per cent for 15 deg); the tolerances of the search that uses the axis allow for that.
+The axis lets a cam marker missed after a sudden step of the cam be found again anywhere on
+its own circle, instead of near a prediction that assumed the old speed.
 """
 
 from __future__ import annotations
@@ -17,10 +18,12 @@ import numpy as np
 
 # Frames of circle and cross positions kept (about 4 s at 30 fps).
 AXIS_HISTORY = 120
-# The fit needs the line seen over this range of directions [rad] (below it, f is unknown).
-AXIS_MIN_TURN = np.radians(10.0)
-# A fitted fraction outside this range is no cam layout (the shaft between the markers).
-FRACTION_RANGE = (0.05, 0.95)
+# The fit needs the markers seen over this range of directions [rad] about their middle:
+# below it the circles' centre is ill-defined.
+AXIS_MIN_TURN = np.radians(20.0)
+# A fit whose RMS residual exceeds this fraction of the radii is no rigid turn (a mistaken
+# marker in the history, or a cam that also moves): the axis is left unknown.
+AXIS_RESIDUAL_MAX = 0.05
 
 
 class CamAxis:
@@ -29,27 +32,42 @@ class CamAxis:
     def __init__(self) -> None:
         self.history: deque[tuple[float, float, float, float]] = deque(maxlen=AXIS_HISTORY)
         self.axis: np.ndarray | None = None  # (2,) [px]
-        self.fraction = 0.5
-        self.length = 0.0  # mean circle-cross distance [px]
+        self.radii = (0.0, 0.0)  # circle's and cross's distance from the axis [px]
+        self.separation = np.pi  # direction of the cross minus that of the circle, from A [rad]
 
     def add(self, circle: tuple[float, float], cross: tuple[float, float]) -> None:
         """Add one frame's circle and cross centroids [px] and refit."""
         self.history.append((*circle, *cross))
         points = np.asarray(self.history)
-        c, d = points[:, :2], points[:, 2:] - points[:, :2]
-        self.length = float(np.mean(np.hypot(d[:, 0], d[:, 1])))
+        c, x = points[:, :2], points[:, 2:]
+        d = x - c
         phase = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
         if np.ptp(phase) < AXIS_MIN_TURN:
+            self.axis = None
             return
         n = len(points)
-        design = np.zeros((2 * n, 3))
-        design[0::2, 0] = design[1::2, 1] = 1.0
-        design[0::2, 2], design[1::2, 2] = -d[:, 0], -d[:, 1]
-        ax, ay, f = np.linalg.lstsq(design, c.reshape(-1), rcond=None)[0]
-        if FRACTION_RANGE[0] <= f <= FRACTION_RANGE[1]:
-            self.axis, self.fraction = np.array([ax, ay]), float(f)
+        origin = c.mean(axis=0)  # centred for conditioning
+        pc, px = c - origin, x - origin
+        design = np.zeros((2 * n, 4))
+        design[:n, :2], design[n:, :2] = 2.0 * pc, 2.0 * px
+        design[:n, 2], design[n:, 3] = 1.0, 1.0
+        target = np.r_[(pc**2).sum(axis=1), (px**2).sum(axis=1)]
+        ax, ay, kc, kx = np.linalg.lstsq(design, target, rcond=None)[0]
+        rc2, rx2 = kc + ax * ax + ay * ay, kx + ax * ax + ay * ay
+        if min(rc2, rx2) <= 0.0:
+            self.axis = None
+            return
+        centre = np.array([ax, ay])
+        rc, rx = float(np.sqrt(rc2)), float(np.sqrt(rx2))
+        residual = np.r_[np.hypot(*(pc - centre).T) - rc, np.hypot(*(px - centre).T) - rx]
+        if np.sqrt(np.mean(residual**2)) > AXIS_RESIDUAL_MAX * max(rc, rx):
+            self.axis = None
+            return
+        self.axis, self.radii = centre + origin, (rc, rx)
+        vc, vx = pc - centre, px - centre
+        turn = np.arctan2(vx[:, 1], vx[:, 0]) - np.arctan2(vc[:, 1], vc[:, 0])
+        self.separation = float(np.angle(np.mean(np.exp(1j * turn))))
 
     def radius(self, kind_is_circle: bool) -> float:
         """Distance [px] of the circle (or the cross) from the axis."""
-        f = self.fraction if kind_is_circle else 1.0 - self.fraction
-        return f * self.length
+        return self.radii[0] if kind_is_circle else self.radii[1]

@@ -54,7 +54,7 @@ PREDICTION_SIGMA_SIZES = 0.25
 # Cam markers missed by their gates are looked for on their circles about the cam's axis:
 # within this fraction of the radius plus one marker size (perspective makes the circles
 # ellipses: 1 - cos(15 deg) = 3.4 %), and, given the other marker, within this angle [rad] of
-# the direction opposite it.
+# the direction it keeps from it about the axis.
 AXIS_RADIUS_TOLERANCE = 0.08
 AXIS_OPPOSITE_TOLERANCE = np.radians(20.0)
 # Re-acquisition after loss: squares are searched within this many marker sizes of their last
@@ -277,7 +277,7 @@ class ShapeTracker:
         After a sudden step of the cam the prediction (at the old speed) misses; the marker is
         still at its distance from the axis. Of the candidates of its kind within
         AXIS_RADIUS_TOLERANCE of that distance, the one nearest the predicted phase is taken,
-        and for the cross the one opposite the circle when the circle is known.
+        or, when the other cam marker is known, the one at its usual angle from it.
         """
         axis = self.axis.axis
         for name, kind in (("circle", CIRCLE), ("cross", CROSS)):
@@ -287,8 +287,9 @@ class ShapeTracker:
             radius = self.axis.radius(kind == CIRCLE)
             tolerance = AXIS_RADIUS_TOLERANCE * radius + track.size
             other = matched.get("cross" if kind == CIRCLE else "circle")
-            if other is not None:  # opposite the other cam marker, through the axis
-                want = np.arctan2(axis[1] - other.y, axis[0] - other.x)
+            if other is not None:  # at its constant angle from the other cam marker
+                turn = self.axis.separation if kind == CROSS else -self.axis.separation
+                want = np.arctan2(other.y - axis[1], other.x - axis[0]) + turn
             else:
                 px, py = self.predicted(track)
                 want = np.arctan2(py - axis[1], px - axis[0])
