@@ -65,6 +65,22 @@ class Blob:
     contour: np.ndarray  # outer contour of the half-coverage shape, image coordinates
 
 
+def solve_least_squares(design: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Least-squares solution by the normal equations (a tenth of lstsq's cost on a few
+    hundred rows of 3 or 4 columns), by lstsq when they are singular."""
+    try:
+        return np.linalg.solve(design.T @ design, design.T @ target)
+    except np.linalg.LinAlgError:
+        return np.linalg.lstsq(design, target, rcond=None)[0]
+
+
+def _median(values: np.ndarray) -> float:
+    """Median of a non-empty array by a partial sort (np.median's overhead is larger)."""
+    middle = [(values.size - 1) // 2, values.size // 2]
+    lower, upper = np.partition(values, middle)[middle]
+    return 0.5 * (float(lower) + float(upper))
+
+
 def _ring_plane(values: np.ndarray, xs: np.ndarray, ys: np.ndarray) -> tuple[np.ndarray, float]:
     """Least-squares plane a + b x + c y through ring pixels, refitted without outliers.
 
@@ -75,9 +91,10 @@ def _ring_plane(values: np.ndarray, xs: np.ndarray, ys: np.ndarray) -> tuple[np.
     coef = np.zeros(3)
     scatter = NOISE_FLOOR
     for _ in range(2):
-        coef = np.linalg.lstsq(design[keep], values[keep], rcond=None)[0]
+        kept = design[keep]
+        coef = solve_least_squares(kept, values[keep])
         residual = values - design @ coef
-        scatter = max(1.4826 * float(np.median(np.abs(residual[keep]))), NOISE_FLOOR)
+        scatter = max(1.4826 * _median(np.abs(residual[keep])), NOISE_FLOOR)
         keep = np.abs(residual) <= RING_CLIP * scatter
         if keep.sum() < RING_MIN_PIXELS:
             break
@@ -93,13 +110,16 @@ def _correlation_gain(residual: np.ndarray, ring: np.ndarray) -> float:
     added after the optics does not.
     """
     gain = 1.0
-    r = residual - float(np.median(residual[ring]))
+    weight = ring.astype(np.float32)
+    r = (residual - np.float32(_median(residual[ring]))) * weight
     for a, b in ((np.s_[:, 1:], np.s_[:, :-1]), (np.s_[1:, :], np.s_[:-1, :])):
-        both = ring[a] & ring[b]
-        if both.sum() < RING_MIN_PIXELS:
+        pairs = float(np.sum(weight[a] * weight[b]))
+        if pairs < RING_MIN_PIXELS:
             continue
-        u, v = r[a][both], r[b][both]
-        rho = float(np.sum(u * v) / max(np.sqrt(np.sum(u * u) * np.sum(v * v)), 1e-9))
+        # products and squares over the pairs whose two pixels are both in the ring
+        uv = float(np.sum(r[a] * r[b]))
+        uu, vv = float(np.sum(r[a] ** 2 * weight[b])), float(np.sum(r[b] ** 2 * weight[a]))
+        rho = uv / max(np.sqrt(uu * vv), 1e-9)
         rho = min(max(rho, 0.0), RHO_MAX)
         gain *= (1.0 + rho) / (1.0 - rho)
     return gain
@@ -150,21 +170,24 @@ def measure_blob(
     if xs.size < RING_MIN_PIXELS:
         return None
     coef, noise = _ring_plane(patch[ring].astype(np.float64), xs.astype(float), ys.astype(float))
-    grid_y, grid_x = np.mgrid[0 : patch.shape[0], 0 : patch.shape[1]].astype(np.float32)
-    background = coef[0] + coef[1] * grid_x + coef[2] * grid_y
+    gx = np.arange(patch.shape[1], dtype=np.float32)[None, :]
+    gy = np.arange(patch.shape[0], dtype=np.float32)[:, None]
+    background = np.float32(coef[0]) + np.float32(coef[1]) * gx + np.float32(coef[2]) * gy
     darkness = background - patch
     inside = mask.astype(bool)
-    peak = float(np.percentile(darkness[inside], 90.0)) if inside.any() else 0.0
+    values = darkness[inside]
+    rank = int(0.9 * (values.size - 1))
+    peak = float(np.partition(values, rank)[rank]) if values.size else 0.0
     if peak <= 0.0:
         return None
     core = inside & (darkness >= CORE_FRACTION * peak)
     # one ink level: a plane through the core pixels, tried too, follows the partly covered
     # pixels at the core's rim and moved the centroids more than it helped (patch corpus)
-    ink = float(np.median(patch[core]))
+    ink = _median(patch[core])
     # coverage = (background - I) / (background - ink), both local: light multiplies ink and
     # surface alike and a surface's shade adds to the background only, so neither a light
     # gradient nor a shaded table weights one side of the marker more
-    depth = np.maximum(background - ink, 1.0)
+    depth = np.maximum(background - np.float32(ink), np.float32(1.0))
     coverage = darkness / depth
     weight = np.clip(coverage, 0.0, 1.0)
     weight[~near] = 0.0
@@ -173,13 +196,17 @@ def measure_blob(
     if mass <= 0.0:
         return None
     cx, cy = moments["m10"] / mass, moments["m01"] / mass
-    # noise enters through the pixels whose weight is not clipped at full coverage
-    free = near & (coverage < 1.0)
-    fx, fy = grid_x[free] - cx, grid_y[free] - cy
+    # noise enters through the pixels whose weight is not clipped at full coverage; their
+    # spread about the centroid, sum (x - cx)^2 + (y - cy)^2, from the free mask's moments
+    free = cv2.moments((near & (coverage < 1.0)).astype(np.uint8), binaryImage=True)
+    spread = (
+        free["m20"] + free["m02"] - 2.0 * (cx * free["m10"] + cy * free["m01"])
+        + (cx * cx + cy * cy) * free["m00"]
+    )  # fmt: skip
     contrast = float(
         depth[min(int(round(cy)), depth.shape[0] - 1), min(int(round(cx)), depth.shape[1] - 1)]
     )
-    variance = (noise / contrast) ** 2 * float(np.sum(fx * fx + fy * fy)) / (2.0 * mass**2)
+    variance = (noise / contrast) ** 2 * max(spread, 0.0) / (2.0 * mass**2)
     variance *= _correlation_gain(patch - background, ring)
     variance += SIGMA_FLOOR_PX**2
     best = _shape_contour(coverage, outer, float(mask.sum()), (xa, ya))

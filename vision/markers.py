@@ -1,7 +1,11 @@
 """Marker detection on one image: drawn shapes by contour geometry, fiducials via cv2.aruco.
 
-Pure functions of an image array; nothing here opens a file. Coordinates are image pixels
-(x right, y down) of the full frame, with ``offset`` added when a sub-image is given.
+Drawn shapes: candidate blobs come from adaptive thresholds at two reaches; each is measured
+on its own local background (``vision.blob_measure``: centroid, its 1-sigma, the shape at half
+coverage) and classed by a Gaussian model of five scale-free shape features, whose posterior
+is the detection's ``quality``. Pure functions of an image array; nothing here opens a file.
+Coordinates are image pixels (x right, y down) of the full frame, with ``offset`` added when a
+sub-image is given.
 """
 
 from __future__ import annotations
@@ -11,7 +15,7 @@ from dataclasses import dataclass, replace
 import cv2
 import numpy as np
 
-from vision.blob_measure import measure_blob
+from vision.blob_measure import measure_blob, solve_least_squares
 from vision.errors import TrackConfigError
 
 CIRCLE, CROSS, SQUARE = "circle", "cross", "square"
@@ -63,10 +67,10 @@ PRECHECK_ASPECT_MAX = 2.0
 # marker sizes squared) are split at their own Otsu level: a follower body darker than the
 # table, 2.4 x 2 marker sizes in the issue's clips, holds its square.
 SPLIT_AREA_MAX = 4.0
+SPLIT_AREA_MIN = 0.5
 # A candidate blob this many times larger than its marker's half-coverage shape holds a lighter
 # surround; thresholds of a plain marker differ by < 30 % in area (shape_patches corpus).
 REMEASURE_RATIO = 1.6
-SPLIT_AREA_MIN = 0.5
 # Markers must stand out of their background: contrast at least this many times the ring's
 # noise, and this many grey levels (the mottle of a table is tens of pixels wide and dark by
 # less than this against its own neighbourhood).
@@ -89,8 +93,8 @@ class Detection:
     kind: str  # "circle", "cross", "square" or "fiducial"
     x: float  # sub-pixel centroid [px]
     y: float  # [px]
-    area: float  # contour area [px^2]
-    size: float  # side of the min-area rectangle, mean of both [px]
+    area: float  # ink area [px^2]: coverage sum for drawn shapes, quad area for fiducials
+    size: float  # side of the min-area rectangle of the shape, mean of both [px]
     quality: float  # 0..1: probability of ``kind`` given the shape (1 for fiducials)
     marker_id: int = -1  # fiducial id, -1 for drawn shapes
     corners: np.ndarray | None = None  # fiducial corners (4, 2) [px], OpenCV order
@@ -127,7 +131,7 @@ def shape_features(contour: np.ndarray) -> dict[str, float]:
     pts = contour.reshape(-1, 2).astype(np.float64)
     # algebraic (Kasa) circle fit: x^2 + y^2 = 2 a x + 2 b y + c
     design = np.column_stack([2 * pts, np.ones(len(pts))])
-    a, b, c = np.linalg.lstsq(design, (pts**2).sum(axis=1), rcond=None)[0]
+    a, b, c = solve_least_squares(design, (pts**2).sum(axis=1))
     r_fit = np.sqrt(max(c + a * a + b * b, 1e-9))
     radial = np.hypot(pts[:, 0] - a, pts[:, 1] - b) - r_fit
     return {
@@ -207,6 +211,7 @@ def detect_shapes(
     gray: np.ndarray,
     marker_size: float,
     offset: tuple[float, float] = (0.0, 0.0),
+    stop_at: str | None = None,
 ) -> list[Detection]:
     """Find drawn circles, crosses and squares (filled or outlined) in a grey image.
 
@@ -215,6 +220,8 @@ def detect_shapes(
     gray : 2-D uint8 image (or a sub-image of a frame).
     marker_size : expected marker side [px]; blobs outside 0.5..2 times it are ignored.
     offset : (x, y) [px] of the sub-image's top-left corner in the frame.
+    stop_at : a kind; once one is found, the further threshold reaches are not tried (a
+        search window around one marker's prediction).
 
     Returns
     -------
@@ -222,12 +229,22 @@ def detect_shapes(
     """
     if marker_size <= 0:
         raise TrackConfigError(f"marker_size must be positive [px], found {marker_size}")
+    found = []
+    for reach in INK_REACH:
+        found.extend(_detect_at_reach(gray, marker_size, reach))
+        if stop_at is not None and any(d.kind == stop_at for d in found):
+            break  # the marker looked for is found: the narrower reach is not needed
+    found = _best_of_duplicates(found, marker_size)
+    if offset != (0.0, 0.0):
+        found = [replace(d, x=d.x + offset[0], y=d.y + offset[1]) for d in found]
+    return found
+
+
+def _detect_at_reach(gray: np.ndarray, marker_size: float, reach: float) -> list[Detection]:
+    """Detections from the candidates of the adaptive threshold of one reach."""
     lo, hi = (0.5 * marker_size) ** 2 * 0.5, (2.0 * marker_size) ** 2
     found = []
-    contours = [
-        c for reach in INK_REACH for c in _outer_contours(ink_mask(gray, marker_size, reach))
-    ]
-    for contour in contours:
+    for contour in _outer_contours(ink_mask(gray, marker_size, reach)):
         area = cv2.contourArea(contour)
         if not lo <= area <= SPLIT_AREA_MAX * hi:
             continue
@@ -248,9 +265,6 @@ def detect_shapes(
                     detection = _measure(gray, inner, inner_box)
                     if detection is not None:
                         found.append(detection)
-    found = _best_of_duplicates(found, marker_size)
-    if offset != (0.0, 0.0):
-        found = [replace(d, x=d.x + offset[0], y=d.y + offset[1]) for d in found]
     return found
 
 

@@ -72,13 +72,18 @@ def _search_windows(
     size: float,
     *,
     roi: tuple[int, int, int, int],
+    kinds: list[str],
 ) -> list[Detection]:
-    """Shapes in the (x, y, half-width) windows, clipped to the ROI; overlaps found once."""
+    """Shapes in the (x, y, half-width) windows, clipped to the ROI; overlaps found once.
+
+    ``kinds`` are the kinds of the markers the windows are for: a window stops at its first
+    threshold reach that finds its marker's kind.
+    """
     found = []
-    for x, y, half in windows:
+    for (x, y, half), kind in zip(windows, kinds, strict=True):
         box = _clip_box(x, y, half, roi=roi)
         if box[2] > 2 and box[3] > 2:
-            found.extend(detect_shapes(_gray(image, box), size, box[:2]))
+            found.extend(detect_shapes(_gray(image, box), size, box[:2], stop_at=kind))
     return dedupe(found)
 
 
@@ -110,13 +115,17 @@ class ShapeStep:
     def _match_in_windows(self, image: np.ndarray) -> tuple[dict, list[Detection]]:
         """Look near the predictions, then in the gate windows of the markers missed there."""
         tracker, size = self.tracker, self.size
-        found = _search_windows(image, tracker.windows(near=True), size, roi=self.roi)
+        kinds = [track.kind for track in tracker.tracks.values()]  # in track order, as windows
+        found = _search_windows(image, tracker.windows(near=True), size, roi=self.roi, kinds=kinds)
         matched = tracker.match(found)
         if all(d is not None for d in matched.values()):
             return matched, found
-        gates = zip(tracker.windows(wide=True), matched.values(), strict=True)  # track order
-        missed = [window for window, d in gates if d is None]
-        found = dedupe(found + _search_windows(image, missed, size, roi=self.roi))
+        gates = zip(tracker.windows(wide=True), matched.values(), kinds, strict=True)
+        missed = [(window, kind) for window, d, kind in gates if d is None]
+        more = _search_windows(
+            image, [w for w, _ in missed], size, roi=self.roi, kinds=[k for _, k in missed]
+        )
+        found = dedupe(found + more)
         return tracker.match(found, wide=True), found
 
     def _match(self, image: np.ndarray) -> tuple[dict, list[Detection]] | None:
