@@ -4,7 +4,7 @@ centroid noise model were measured (see the constants' comments there).
 Each patch draws one circle, cross or square (filled or outlined, 12-40 px, any orientation,
 sub-pixel position, up to 15 deg of perspective foreshortening) with exact area coverage on a
 background chosen at random (plain, gradient, mottled, fine texture), under light that varies
-by up to +-15 % across the patch, then Gaussian blur (0-1.5 px), motion blur (0-3 px), pixel
+by up to +-15 % across the patch, then Gaussian blur (0-1.5 px), motion blur (0-8 px), pixel
 noise (0-8 grey levels) and, for some, JPEG compression. The true centre is known exactly.
 
     python benchmarks/shape_patches.py [--n 3000] [--seed 1]
@@ -79,7 +79,7 @@ def random_patch(rng: np.random.Generator) -> tuple[np.ndarray, dict]:
     blur = float(rng.uniform(0.0, 1.5))
     if blur > 0.2:
         image = cv2.GaussianBlur(image, (0, 0), blur)
-    motion = float(rng.uniform(0.0, 3.0)) if rng.random() < 0.4 else 0.0
+    motion = float(rng.uniform(0.0, 8.0)) if rng.random() < 0.4 else 0.0
     if motion > 0.5:
         n = int(np.ceil(motion)) * 2 + 1
         kernel = np.zeros((n, n), np.float32)

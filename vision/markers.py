@@ -22,40 +22,40 @@ CIRCLE, CROSS, SQUARE = "circle", "cross", "square"
 
 # Shape classes: a Gaussian model of the features of shape_features per class (quadratic
 # discriminant), measured on 4000 randomized patches of benchmarks/shape_patches.py (seed 1:
-# 12-40 px, filled and outlined, blur 0-1.5 px, motion blur 0-3 px, noise 0-8, JPEG, plain,
+# 12-40 px, filled and outlined, blur 0-1.5 px, motion blur 0-8 px, noise 0-8, JPEG, plain,
 # gradient, mottled and textured backgrounds, up to 15 deg of tilt); on 2000 others (seed 2)
-# 99.7 % are classed right, and 99.8 % of those with a posterior >= 0.99.
+# 98.6 % are classed right (2.4 % of squares taken for crosses, mostly smeared by motion).
 CLASS_FEATURES = ("disc_fill", "solidity", "notch", "round_rms", "rect_fill")
 CLASS_MEANS = {
-    CIRCLE: (0.90653, 0.97212, 0.03487, 0.0277, 0.78652),
-    CROSS: (0.62228, 0.7469, 0.20988, 0.1972, 0.67331),
-    SQUARE: (0.66352, 0.95007, 0.041, 0.10569, 0.91755),
+    CIRCLE: (0.89808, 0.97028, 0.03661, 0.03005, 0.78415),
+    CROSS: (0.62116, 0.75478, 0.20738, 0.19296, 0.67974),
+    SQUARE: (0.66294, 0.94882, 0.04293, 0.1051, 0.91305),
 }
 CLASS_COVARIANCES = {
     CIRCLE: (
-        (0.0020173, 0.00059319, -0.00068729, -0.00067755, 0.00044411),
-        (0.00059319, 0.00024692, -0.00023171, -0.00020981, 0.00025885),
-        (-0.00068729, -0.00023171, 0.00030954, 0.00024621, -0.00020374),
-        (-0.00067755, -0.00020981, 0.00024621, 0.00026143, -0.00015781),
-        (0.00044411, 0.00025885, -0.00020374, -0.00015781, 0.00047635),
+        (0.0032499, 0.00096422, -0.00099978, -0.0010904, 0.00078597),
+        (0.00096422, 0.00039362, -0.00035075, -0.00033944, 0.00037918),
+        (-0.00099978, -0.00035075, 0.00041877, 0.00036083, -0.00029713),
+        (-0.0010904, -0.00033944, 0.00036083, 0.00041536, -0.00026496),
+        (0.00078597, 0.00037918, -0.00029713, -0.00026496, 0.00057092),
     ),
     CROSS: (
-        (0.0010896, 0.0011985, -0.00076796, -0.00056083, 0.0012455),
-        (0.0011985, 0.0023303, -0.0014319, -0.0010537, 0.0022891),
-        (-0.00076796, -0.0014319, 0.0012083, 0.00079064, -0.001386),
-        (-0.00056083, -0.0010537, 0.00079064, 0.00062431, -0.00097268),
-        (0.0012455, 0.0022891, -0.001386, -0.00097268, 0.0024849),
+        (0.0011195, 0.0011308, -0.0007213, -0.00053414, 0.0012138),
+        (0.0011308, 0.0028926, -0.0016716, -0.0013481, 0.0027051),
+        (-0.0007213, -0.0016716, 0.0013399, 0.00090991, -0.0015446),
+        (-0.00053414, -0.0013481, 0.00090991, 0.00077294, -0.0012046),
+        (0.0012138, 0.0027051, -0.0015446, -0.0012046, 0.0027977),
     ),
     SQUARE: (
-        (0.00077643, 9.8374e-05, 3.4392e-05, -0.0001465, -0.00018859),
-        (9.8374e-05, 0.00035321, -0.00024959, -2.8308e-05, 0.00056001),
-        (3.4392e-05, -0.00024959, 0.00026824, -6.2265e-07, -0.00050186),
-        (-0.0001465, -2.8308e-05, -6.2265e-07, 3.9911e-05, 3.6886e-05),
-        (-0.00018859, 0.00056001, -0.00050186, 3.6886e-05, 0.0012096),
+        (0.00089653, 0.00021879, -0.00010288, -0.00020719, -1.802e-05),
+        (0.00021879, 0.00048471, -0.00040262, -9.056e-05, 0.00075),
+        (-0.00010288, -0.00040262, 0.00044751, 6.8145e-05, -0.00073268),
+        (-0.00020719, -9.056e-05, 6.8145e-05, 8.1265e-05, -3.0217e-05),
+        (-1.802e-05, 0.00075, -0.00073268, -3.0217e-05, 0.0015986),
     ),
 }
 # A blob farther than this squared Mahalanobis distance from its nearest class is no marker:
-# 99 % of the patches' markers lie within 28, 99.9 % within 108 (blur and motion blur on
+# 99 % of the patches' markers lie within 49, 99.9 % within 105 (blur and motion blur on
 # 12 px markers make the long tail); a chance blob of the table lies far beyond.
 CLASS_D2_MAX = 60.0
 # First look at a candidate blob before it is measured: solidity and aspect of the blob the
@@ -76,8 +76,9 @@ REMEASURE_RATIO = 1.6
 # less than this against its own neighbourhood).
 CONTRAST_SNR_MIN = 4.0
 CONTRAST_MIN = 20.0
-# A drawn marker is about as wide as it is tall; a rectangle of aspect > 1.35 is something else.
-ASPECT_MAX = 1.35
+# A drawn marker is about as wide as it is tall; motion blur of 8 px stretches a 12 px one to
+# 1.7: beyond 1.8 a blob is something else.
+ASPECT_MAX = 1.8
 # Adaptive threshold: a pixel is ink when darker than its neighbourhood mean by this [grey levels].
 INK_CONTRAST = 12
 # Neighbourhoods of the adaptive threshold, in marker sizes either side of a pixel: a wide one

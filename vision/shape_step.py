@@ -21,9 +21,12 @@ from vision.markers import Detection, detect_shapes
 from vision.tracking import SHAPE_LAYOUT, ShapeTracker, dedupe, identity_probability
 
 CAM_NAMES = ("circle", "cross")
-# Relative frame-to-frame spread of a marker's ink area (the coverage sum, which blur and
-# motion blur conserve): a marker partly hidden or merged with a shadow departs from it.
-AREA_SPREAD = 0.08
+# A cam marker's ink area (its coverage sum) against its track's running area: 99 % of the
+# matched cam markers of 25 corpus clips were within AREA_CALM (95 % within 4 %); beyond it,
+# a marker partly hidden or merged with a shadow, the probability falls as a Gaussian of
+# AREA_SPREAD (0.14 at 30 % off).
+AREA_CALM = 0.10
+AREA_SPREAD = 0.10
 # Relative spread allowed to the cam line's length in the plane around its running value
 # (perspective left uncorrected by a plane mapping changes it by up to 1 - cos(15 deg) = 3 %).
 LENGTH_SPREAD = 0.03
@@ -159,15 +162,16 @@ class ShapeStep:
 
         The product of, per cam marker, its shape-class posterior (``Detection.quality``), the
         probability that no rival candidate is the marker (``identity_probability``) and the
-        agreement of its ink area with the track's (AREA_SPREAD), and of the agreement of the
-        cam line's length with its running value (LENGTH_SPREAD).
+        agreement of its ink area with the track's (AREA_CALM, AREA_SPREAD), and of the
+        agreement of the cam line's length with its running value (LENGTH_SPREAD).
         """
         p = 1.0
         for name in CAM_NAMES:
             det, track = matched[name], self.tracker.tracks[name]
             p *= det.quality * identity_probability(self.tracker, name, det, found)
-            change = (det.area - track.area) / max(track.area, 1e-9)
-            p *= float(np.exp(-0.5 * (change / AREA_SPREAD) ** 2))
+            change = abs(det.area - track.area) / max(track.area, 1e-9)
+            excess = max(change - AREA_CALM, 0.0)
+            p *= float(np.exp(-0.5 * (excess / AREA_SPREAD) ** 2))
         if self.cam_length is not None:
             change = (cam_length - self.cam_length) / self.cam_length
             p *= float(np.exp(-0.5 * (change / LENGTH_SPREAD) ** 2))
