@@ -125,6 +125,15 @@ def angle_errors(result, truth) -> np.ndarray:
     return err[ok] - 2 * np.pi * np.round(np.median(err[ok]) / (2 * np.pi))
 
 
+def _cam_occluded(n: int) -> np.ndarray:
+    """Frames of the shapes clip in which ALL_DEGRADATIONS hides the circle or the cross."""
+    hidden = np.zeros(n, bool)
+    for first, last, name in ALL_DEGRADATIONS.occlusions:
+        if name in ("circle", "cross"):
+            hidden[first : last + 1] = True
+    return hidden
+
+
 def shapes_figures(folder: Path, seconds: float, rng: np.random.Generator) -> dict[str, float]:
     n = int(seconds * SCENE.fps)
     truth = render_video(
@@ -149,11 +158,12 @@ def shapes_figures(folder: Path, seconds: float, rng: np.random.Generator) -> di
         ),
         "shapes_tracked_fraction": result.fraction_tracked,
         "shapes_occluded_fraction": float(truth.occluded.mean()),
-        # every untracked frame is a flagged gap (NaN, confidence 0) and is an occluded frame
+        # every untracked frame is a flagged gap (NaN, confidence 0) and a frame with a cam
+        # marker occluded (a hidden follower is no gap: the datum is held)
         "shapes_gaps_flagged": float(
             np.all(result.confidence[untracked] == 0.0)
             and np.all(np.isnan(result.sigma[untracked]))
-            and np.array_equal(untracked, truth.occluded)
+            and np.array_equal(untracked, _cam_occluded(n))
         ),
         "shapes_decode_fps": decode,
         "shapes_track_fps": track,

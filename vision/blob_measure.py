@@ -95,9 +95,10 @@ def _ring_plane(values: np.ndarray, xs: np.ndarray, ys: np.ndarray) -> tuple[np.
         coef = solve_least_squares(kept, values[keep])
         residual = values - design @ coef
         scatter = max(1.4826 * _median(np.abs(residual[keep])), NOISE_FLOOR)
-        keep = np.abs(residual) <= RING_CLIP * scatter
-        if keep.sum() < RING_MIN_PIXELS:
-            break
+        inliers = np.abs(residual) <= RING_CLIP * scatter
+        if inliers.all() or inliers.sum() < RING_MIN_PIXELS:
+            break  # nothing to leave out (the usual case), or too little left
+        keep = inliers
     return coef, scatter
 
 
@@ -105,24 +106,21 @@ def _correlation_gain(residual: np.ndarray, ring: np.ndarray) -> float:
     """Variance gain of a smooth weighted sum of noise correlated like the ring's residuals.
 
     For noise with a one-pixel correlation rho along x and y (AR(1) in each), the variance of a
-    slowly varying weighted sum is that of white noise times (1 + rho) / (1 - rho) per axis.
-    Blurred texture, compression and demosaicing correlate neighbouring pixels; sensor noise
-    added after the optics does not.
+    slowly varying weighted sum is that of white noise times (1 + rho) / (1 - rho) per axis;
+    rho is measured along x and taken for y too (blur, texture and compression are about
+    isotropic). Blurred texture, compression and demosaicing correlate neighbouring pixels;
+    sensor noise added after the optics does not.
     """
-    gain = 1.0
     weight = ring.astype(np.float32)
     r = (residual - np.float32(_median(residual[ring]))) * weight
-    for a, b in ((np.s_[:, 1:], np.s_[:, :-1]), (np.s_[1:, :], np.s_[:-1, :])):
-        pairs = float(np.sum(weight[a] * weight[b]))
-        if pairs < RING_MIN_PIXELS:
-            continue
-        # products and squares over the pairs whose two pixels are both in the ring
-        uv = float(np.sum(r[a] * r[b]))
-        uu, vv = float(np.sum(r[a] ** 2 * weight[b])), float(np.sum(r[b] ** 2 * weight[a]))
-        rho = uv / max(np.sqrt(uu * vv), 1e-9)
-        rho = min(max(rho, 0.0), RHO_MAX)
-        gain *= (1.0 + rho) / (1.0 - rho)
-    return gain
+    a, b = np.s_[:, 1:], np.s_[:, :-1]  # neighbours along x; y is taken as alike (isotropic)
+    if float(np.sum(weight[a] * weight[b])) < RING_MIN_PIXELS:
+        return 1.0
+    # products and squares over the pairs whose two pixels are both in the ring
+    uv = float(np.sum(r[a] * r[b]))
+    uu, vv = float(np.sum(r[a] ** 2 * weight[b])), float(np.sum(r[b] ** 2 * weight[a]))
+    rho = min(max(uv / max(np.sqrt(uu * vv), 1e-9), 0.0), RHO_MAX)
+    return ((1.0 + rho) / (1.0 - rho)) ** 2
 
 
 def _shape_contour(

@@ -20,7 +20,7 @@ import numpy as np
 AXIS_HISTORY = 120
 # The fit needs the markers seen over this range of directions [rad] about their middle:
 # below it the circles' centre is ill-defined.
-AXIS_MIN_TURN = np.radians(20.0)
+AXIS_MIN_TURN = np.radians(10.0)
 # A fit whose RMS residual exceeds this fraction of the radii is no rigid turn (a mistaken
 # marker in the history, or a cam that also moves): the axis is left unknown.
 AXIS_RESIDUAL_MAX = 0.05
