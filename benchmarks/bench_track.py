@@ -19,7 +19,7 @@ The throughput ratio assumes an otherwise idle machine. Decoding alone keeps abo
 cores busy (2.3 ms of CPU per 720p frame); tracking adds about 1 ms of CPU per frame in its
 own thread. On a loaded machine the ratio falls towards the ratio of CPU times (about 0.7).
 
-    python benchmarks/bench_track.py [--quick]
+    python benchmarks/bench_track.py [--quick] [--corpus-only]
 
 The last line printed is one JSON object (benchmark contract in DESIGN.md).
 """
@@ -291,6 +291,9 @@ def memory_figures(folder: Path, short_s: float, long_s: float, rng) -> dict[str
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="shorter clips, under a minute")
+    parser.add_argument(
+        "--corpus-only", action="store_true", help="only the randomized corpus section"
+    )
     args = parser.parse_args()
     rng = np.random.default_rng(SEED)
     accuracy_s, fiducial_s, short_s, long_s = (
@@ -299,9 +302,11 @@ def main() -> None:
     started = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        figures = shapes_figures(folder, accuracy_s, rng)
-        figures.update(fiducial_figures(folder, fiducial_s, rng))
-        figures.update(memory_figures(folder, short_s, long_s, rng))
+        figures = {}
+        if not args.corpus_only:
+            figures.update(shapes_figures(folder, accuracy_s, rng))
+            figures.update(fiducial_figures(folder, fiducial_s, rng))
+            figures.update(memory_figures(folder, short_s, long_s, rng))
         figures.update(corpus_figures(folder, args.quick))
     figures["wall_s"] = time.perf_counter() - started
     for name, value in figures.items():
