@@ -24,7 +24,9 @@ class TrackConfig:
     markers : "shapes" (circle and cross on the cam, a square per follower) or "aruco"
         (ArUco or AprilTag fiducials of ``dictionary``).
     dictionary : cv2.aruco dictionary name for ``markers="aruco"``, e.g. "DICT_APRILTAG_16h5".
-    cam_id : fiducial id on the cam; None takes the first id seen.
+    cam_id : fiducial id on the cam, or several ids on one rigid body (a board, a sheet) fused
+        into one pose (`vision.fiducial_body`); None takes the lowest id in the first frame
+        with fiducials.
     datum_ids : two fiducial ids whose centres define the datum line; None uses the image x axis.
     marker_size_px : drawn marker side [px]; None finds it on the first frame with markers.
     roi : (x, y, width, height) [px] searched; None is the whole frame.
@@ -35,7 +37,7 @@ class TrackConfig:
 
     markers: str = "shapes"
     dictionary: str = "DICT_4X4_50"
-    cam_id: int | None = None
+    cam_id: int | tuple[int, ...] | None = None
     datum_ids: tuple[int, int] | None = None
     marker_size_px: float | None = None
     roi: tuple[int, int, int, int] | None = None
@@ -56,6 +58,23 @@ class TrackConfig:
             raise TrackConfigError(f"marker_size_px must be positive, found {self.marker_size_px}")
         if self.max_misses < 0:
             raise TrackConfigError(f"max_misses must be >= 0, found {self.max_misses}")
+        ids = self.cam_ids or ()
+        if self.cam_id is not None and not ids:
+            raise TrackConfigError("cam_id must list at least one id, found none")
+        if any(isinstance(i, bool) or not isinstance(i, int | np.integer) or i < 0 for i in ids):
+            raise TrackConfigError(f"cam_id must be ids >= 0, found {self.cam_id}")
+        if len(set(ids)) != len(ids):
+            raise TrackConfigError(f"cam_id lists an id twice: {self.cam_id}")
+        shared = set(ids) & set(self.datum_ids or ())
+        if shared:
+            raise TrackConfigError(f"id {min(shared)} is both a cam id and a datum id")
+
+    @property
+    def cam_ids(self) -> tuple[int, ...] | None:
+        """The cam's fiducial ids as a tuple (one or more), or None to take the first seen."""
+        if self.cam_id is None:
+            return None
+        return (self.cam_id,) if np.ndim(self.cam_id) == 0 else tuple(self.cam_id)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -20,7 +20,8 @@ from vision.cam_angle import ShapeAngleEstimator
 from vision.config import AUTO_MARKER_SIZES, TrackConfig, TrackResult
 from vision.errors import MarkerKindError, NoMarkersError, TrackingWarning
 from vision.fiducial_tracking import FiducialTracker
-from vision.markers import Detection, detect_fiducials, detect_shapes, make_fiducial_detector
+from vision.fiducials import detect_fiducials, make_fiducial_detector
+from vision.markers import Detection, detect_shapes
 from vision.tracking import SHAPE_LAYOUT, ShapeTracker, dedupe
 from vision.video import dropped_frames, iter_frames, probe_video
 

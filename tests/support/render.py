@@ -16,7 +16,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from vision.markers import aruco_dictionary
+from vision.fiducials import aruco_dictionary
 from vision.video import VideoWriter
 
 # Coverage resolution of markers: OpenCV's scan conversion biases a filled polygon by up to half a

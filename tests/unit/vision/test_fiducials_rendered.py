@@ -8,10 +8,11 @@ import cv2
 import numpy as np
 import pytest
 from support.render import Degradations, Scene, render_fiducial_video, smooth_angle_history
+from support.render_sheet import render_sheet_video
 
-from vision.cam_angle import FiducialAngleEstimator
 from vision.config import TrackConfig
 from vision.errors import MarkerKindError, TrackingWarning
+from vision.fiducial_angle import FiducialAngleEstimator
 from vision.pipeline import track_video
 from vision.video import VideoWriter
 
@@ -84,3 +85,37 @@ def test_wrong_dictionary_names_the_one_found(tmp_path, rng) -> None:
             r"fiducials of DICT_4X4_50 \(ids \[7\]\)",
         ):
             track_video(truth.path, TrackConfig(markers="aruco", dictionary="DICT_6X6_250"))
+
+
+# The fused sheet on the same 320x240 clips as one tag (42 px tags): 0.065 deg RMS and 0.32 deg
+# at worst measured (seed 0), against 0.10 deg RMS for tag 1 alone; the one-tag bounds hold.
+SHEET_RMS_DEG = FIDUCIAL_RMS_DEG
+SHEET_MAX_DEG = FIDUCIAL_MAX_DEG
+# Sigma from the fit residual (floored at pixel quantisation) is conservative here: 98 % of
+# the errors within 2 sigma measured; 90 % is the coverage target.
+WITHIN_TWO_SIGMA = 0.9
+# Which tags are covered, 10 frames each: all seen, the reference hidden, one left, a pair...
+COVERED = [(), (1,), (1, 2, 3), (2, 4), (1, 2, 4), ()]
+
+
+def test_a_sheet_of_tags_is_tracked_from_whichever_tags_are_in_view(tmp_path, rng) -> None:
+    scene = Scene()
+    covered = [frozenset(c) for c in COVERED for _ in range(10)]
+    history = smooth_angle_history(len(covered), scene.fps, 0.6)
+    truth = render_sheet_video(
+        tmp_path / "sheet.mp4",
+        history,
+        covered,
+        scene,
+        Degradations(noise_sigma=3.0, jpeg_quality=80),
+        rng,
+    )
+    sheet = track_video(truth.path, TrackConfig(markers="aruco", cam_id=(1, 2, 3, 4)))
+    assert sheet.fraction_tracked == 1.0
+    err = sheet.angle - truth.angle  # tag 1 is the reference: no offset to remove
+    assert np.degrees(np.sqrt(np.mean(err**2))) < SHEET_RMS_DEG
+    assert np.degrees(np.max(np.abs(err))) < SHEET_MAX_DEG
+    assert np.mean(np.abs(err) < 2.0 * sheet.sigma) >= WITHIN_TWO_SIGMA
+    with pytest.warns(TrackingWarning, match=r"tracked 30 of 60 frames"):
+        alone = track_video(truth.path, TrackConfig(markers="aruco", cam_id=1))
+    np.testing.assert_array_equal(alone.tracked, [1 not in c for c in covered])

@@ -11,6 +11,7 @@ import pytest
 from vision.cam_angle import Unwrapper, direction_angle
 from vision.config import TrackConfig
 from vision.errors import MarkerKindError, TrackingWarning
+from vision.fiducials import fiducial_angle
 from vision.pipeline import track_video
 from vision.video import iter_frames
 
@@ -28,6 +29,15 @@ MAX_STEP_DEG = 45.0
 # np.unwrap on edge 0->1): one edge departs from the four-edge mean by about the edges' std,
 # i.e. 2 sigma of ours; 5 of those bounds every frame (measured max 4.05, RMS 3.8 deg).
 AGREEMENT_SIGMAS = 5.0
+# The paroj ArUco sheet (SOURCES.md §4.1): six markers of the original ArUco dictionary.
+SHEET_IDS = (101, 601, 701, 801, 901, 1001)
+# Issue 13's target: the sheet tracked on >= 95 % of the frames in which any of its markers is
+# visible (143 of 145 by a plain detector; measured 143 of 143).
+SHEET_TRACKED_FRACTION = 0.95
+# The fused sheet against marker 101 alone (second implementation: `fiducial_angle` of a plain
+# detector's corners): the view is very oblique, so their difference varies with the
+# perspective; within 3 combined sigma of its median on every frame (measured max 1.33).
+SHEET_AGREEMENT_SIGMAS = 3.0
 # The Tracker export's angle column (the repo's calc_angle.py) equals atan2 unwrapped minus pi;
 # the two computations agree to float rounding.
 WHEEL_EXACT_RAD = 1e-9
@@ -106,3 +116,37 @@ def test_wheel_track_angle_matches_the_exported_column(wheel_track) -> None:
     )
     assert np.ptp(exported) / (2 * np.pi) > 40  # 44 turns: many wraps
     np.testing.assert_allclose(ours - exported, -np.pi, atol=WHEEL_EXACT_RAD)
+
+
+def _plain_sheet_detections(video) -> list[dict[int, np.ndarray]]:
+    """Sheet markers per frame by OpenCV's detector with its default parameters."""
+    detector = cv2.aruco.ArucoDetector(
+        cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_ARUCO_ORIGINAL)
+    )
+    frames = []
+    for frame in iter_frames(video):
+        corners, ids, _ = detector.detectMarkers(cv2.cvtColor(frame.image, cv2.COLOR_BGR2GRAY))
+        ids = [] if ids is None else ids.ravel().tolist()
+        frames.append(
+            {i: c.reshape(4, 2) for i, c in zip(ids, corners, strict=True) if i in SHEET_IDS}
+        )
+    return frames
+
+
+def test_aruco_sheet_is_tracked_wherever_one_of_its_markers_is_seen(aruco_single) -> None:
+    video = aruco_single / "video.avi"
+    with pytest.warns(TrackingWarning, match=r"tracked \d+ of 145 frames"):
+        sheet = track_video(
+            video, TrackConfig(markers="aruco", dictionary="DICT_ARUCO_ORIGINAL", cam_id=SHEET_IDS)
+        )
+    plain = _plain_sheet_detections(video)
+    visible = np.array([bool(found) for found in plain])
+    assert visible.sum() == 143  # SOURCES.md §4.1: markers appear in 143 of 145 frames
+    assert np.mean(sheet.tracked[visible]) >= SHEET_TRACKED_FRACTION
+    assert not np.any(sheet.tracked[~visible])
+    single = np.array([fiducial_angle(f[101]) if 101 in f else (np.nan, np.nan) for f in plain])
+    both = sheet.tracked & np.isfinite(single[:, 0])
+    diff = sheet.angle[both] - np.unwrap(single[both, 0])
+    diff -= 2 * np.pi * np.round(np.median(diff) / (2 * np.pi))
+    combined = np.hypot(sheet.sigma[both], single[both, 1])
+    assert np.all(np.abs(diff - np.median(diff)) < SHEET_AGREEMENT_SIGMAS * combined)
