@@ -117,6 +117,13 @@ def _parser() -> argparse.ArgumentParser:
         help="ArUco/AprilTag dictionary, e.g. DICT_APRILTAG_16h5 (default DICT_4X4_50)",
     )
     track.add_argument(
+        "--cam-id",
+        type=_id_list,
+        metavar="ID[,ID...]",
+        help="fiducial id(s) on the cam; several on one rigid sheet are fused into one pose "
+        "(default: the lowest id in the first frame with fiducials)",
+    )
+    track.add_argument(
         "--out",
         type=Path,
         required=True,
@@ -148,6 +155,19 @@ def _parser() -> argparse.ArgumentParser:
         "--examples", type=Path, help="folder of example sessions (default: examples/)"
     )
     return parser
+
+
+def _id_list(text: str) -> tuple[int, ...]:
+    """``101,601`` -> (101, 601): fiducial ids, comma-separated."""
+    try:
+        ids = tuple(int(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected fiducial ids such as 101,601, found '{text}'"
+        ) from None
+    if any(i < 0 for i in ids):
+        raise argparse.ArgumentTypeError(f"expected ids >= 0, found '{text}'")
+    return ids
 
 
 def _add_fit_options(parser: argparse.ArgumentParser) -> None:

@@ -17,11 +17,13 @@ def track_command(args: argparse.Namespace, command: str) -> bool:
     from ingest.angle_csv import write_angle_csv
     from ingest.atomic_file import atomic_output
     from vision.config import TrackConfig
-    from vision.errors import TrackingWarning
+    from vision.errors import TrackConfigError, TrackingWarning
     from vision.overlay_video import write_overlay
     from vision.pipeline import track_video
 
-    config = TrackConfig(markers=args.markers, dictionary=args.dictionary)
+    if args.cam_id is not None and args.markers != "aruco":
+        raise TrackConfigError("--cam-id names fiducial ids: only with --markers aruco")
+    config = TrackConfig(markers=args.markers, dictionary=args.dictionary, cam_id=args.cam_id)
     with (
         warnings.catch_warnings(record=True) as caught,
         Progress(f"tracking {args.video.name}") as bar,
@@ -37,7 +39,8 @@ def track_command(args: argparse.Namespace, command: str) -> bool:
     for warning in caught:
         if issubclass(warning.category, TrackingWarning):
             print(f"calib track: warning: {warning.message}", file=sys.stderr)
-    print(f"wrote {args.out}" + (f" and {args.overlay}" if args.overlay else ""))
+    written = f"{args.out}" + (f" and {args.overlay}" if args.overlay else "")
+    print(f"wrote {written}: {result.counts.describe()}")
     return True
 
 

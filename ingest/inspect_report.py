@@ -43,18 +43,27 @@ def inspect_report(target: str | Path) -> str:
 
 
 def recording_table(recording: Recording, quality: dict | None = None) -> list[str]:
-    """One line per Trace: unit, samples, median rate, start, duration, time-stamp problems."""
+    """One line per Trace: unit, samples, median rate, start, duration, time-stamp problems.
+
+    A video's angle keeps only its tracked frames, so the steps of its time column mix tracking
+    gaps with the camera's timing: its line gives the tracker's own counts instead
+    (``quality[name]["summary"]``, the same line as ``calib track`` and the tracker's warning).
+    """
     lines = [_HEADER]
     for name, trace in recording.traces.items():
         report = check_timestamps(trace.time)
         flags = (quality or {}).get(name, {})
-        extra = "".join(
-            f", {count} {what}" for what, count in flags.items() if isinstance(count, int) and count
-        )
+        if isinstance(flags.get("summary"), str):
+            state = flags["summary"]
+        else:
+            state = report.summary() + "".join(
+                f", {count} {what}"
+                for what, count in flags.items()
+                if isinstance(count, int) and count
+            )
         lines.append(
             f"{name:<20} {trace.unit:<6} {report.n_samples:>8} {report.rate_hz:>9.4g} "
-            f"{trace.time[0]:>10.4g} {report.duration_s:>11.4g}  "
-            f"{report.summary()}{extra}"
+            f"{trace.time[0]:>10.4g} {report.duration_s:>11.4g}  {state}"
         )
     return lines
 

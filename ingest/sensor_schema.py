@@ -7,7 +7,8 @@ Excel letter such as ``I``), lvm the header name or, without header, the 1-based
 
 A ``video`` sensor (an overhead camera) has no ``time`` or ``channels``: the tracker
 (`vision.pipeline.track_video`) gives the ``angle`` channel on the container's time stamps. It
-takes ``markers`` (shapes, the default, or aruco) and, with aruco, ``dictionary``.
+takes ``markers`` (shapes, the default, or aruco) and, with aruco, ``dictionary`` and
+``cam_id``; ``zero``, ``sign`` and ``offset`` set the angle's convention (`VideoZeroSpec`).
 """
 
 from __future__ import annotations
@@ -36,7 +37,10 @@ SUPPORTED_FORMATS: tuple[str, ...] = (
 )  # fmt: skip
 """Raw file formats: a reader in ``ingest.readers``, or the tracker of ``vision`` for video."""
 VIDEO = "video"
-VIDEO_KEYS: tuple[str, ...] = ("file", "format", "markers", "dictionary", "trigger")
+VIDEO_OPTIONS: tuple[str, ...] = (
+    "markers", "dictionary", "cam_id", "trigger", "zero", "sign", "offset",
+)  # fmt: skip
+VIDEO_KEYS: tuple[str, ...] = ("file", "format", *VIDEO_OPTIONS)
 """Every key a video sensor takes."""
 VIDEO_CHANNEL = "angle"
 """The channel a video sensor gives (the cam angle tracked from its markers)."""
@@ -52,7 +56,7 @@ FORMAT_OPTIONS: dict[str, tuple[str, ...]] = {
     "xlsx": ("sheet", "header_rows"),
     "tdms": (),
     "mcap": (),
-    VIDEO: ("markers", "dictionary", "trigger"),
+    VIDEO: VIDEO_OPTIONS,
 }
 TIME_FROM_FILE: tuple[str, ...] = ("tdms", "mcap", VIDEO)
 DATETIME = "datetime"
@@ -77,6 +81,23 @@ class TriggerSpec(Schema):
                 f"expected [x, y, width, height] in pixels with width, height > 0, found {roi}"
             )
         return roi
+
+
+class VideoZeroSpec(Schema):
+    """Where a video's angle is zero: at ``time`` [s], or over ``window: [t0, t1]`` [s] (the
+    median of its tracked frames, as a channel's ``tare:``); both on the video's own clock,
+    before sync."""
+
+    time: Number | None = None
+    window: list[Number] | None = None
+
+    @model_validator(mode="after")
+    def _one_reference(self) -> VideoZeroSpec:
+        if (self.time is None) == (self.window is None):
+            raise invalid("expected either time: SECONDS or window: [t0, t1]")
+        if self.window is not None and (len(self.window) != 2 or self.window[1] <= self.window[0]):
+            raise invalid("expected [t0, t1] with t0 < t1 (seconds)", "window")
+        return self
 
 
 class TimeSpec(Schema):
@@ -187,8 +208,7 @@ class Sensor(Schema):
     """One raw file: its format, reading options, time base and channel map.
 
     ``channels`` is required for every format but video, which gives the ``angle`` channel
-    from its markers (see `channel_names`); ``markers``, ``dictionary`` and ``trigger`` are
-    video options.
+    from its markers (see `channel_names`); ``VIDEO_OPTIONS`` are video options.
     """
 
     file: Name
@@ -205,7 +225,11 @@ class Sensor(Schema):
     sheet: Annotated[str, BeforeValidator(integer_as_text)] | None = None
     markers: Literal["shapes", "aruco"] | None = None
     dictionary: Text | None = None
+    cam_id: Annotated[int, Field(ge=0)] | list[Annotated[int, Field(ge=0)]] | None = None
     trigger: TriggerSpec | None = None
+    zero: VideoZeroSpec | None = None
+    sign: Literal[1, -1] | None = None
+    offset: Number | None = None  # [deg], a video's angle
     time: TimeSpec | None = None
     channels: Annotated[dict[str, ChannelSpec], Field(min_length=1)] = {}
 
@@ -280,6 +304,12 @@ class Sensor(Schema):
             raise invalid("only with markers: aruco", "dictionary")
         if self.dictionary is not None:
             _check_dictionary(self.dictionary)
+        if self.cam_id is not None:
+            if self.markers != "aruco":
+                raise invalid("only with markers: aruco (fiducial ids)", "cam_id")
+            ids = [self.cam_id] if isinstance(self.cam_id, int) else self.cam_id
+            if not ids or len(set(ids)) != len(ids):
+                raise invalid(f"expected distinct fiducial ids, found {self.cam_id}", "cam_id")
         return self
 
     @model_validator(mode="after")

@@ -2,8 +2,10 @@
 
 The tracker (`vision.pipeline.track_video`) gives the cam angle [rad] and its 1-sigma per frame
 on the container's time stamps; frames it could not track (gaps, repeated frames) are dropped,
-not filled, and counted in the quality summary. `angle_trace` makes the Trace of the tracked
-frames: vision returns its own arrays and types, and ingest turns them into a Trace.
+not filled, and counted in the quality summary (`vision.config.TrackCounts`, the one source of
+the counts that ``calib track`` and ``calib inspect`` print). The sensor's ``zero``, ``sign``
+and ``offset`` are then applied (`ingest.video_convention`). `angle_trace` makes the Trace of
+the tracked frames: vision returns its own arrays and types, and ingest turns them into a Trace.
 
 ``vision`` is imported inside `read_video_sensor`, for import cost only (ingest may import
 vision; there is no cycle): its tracker pulls in scipy.optimize and cv2, about 0.7 s, which
@@ -24,6 +26,7 @@ from ingest.readers.base import RawFile, frozen
 from ingest.recording import Provenance, Trace
 from ingest.sensor_schema import VIDEO, VIDEO_CHANNEL, Sensor
 from ingest.sensors import SensorData
+from ingest.video_convention import apply_convention, zero_at_time, zero_over_window
 
 if TYPE_CHECKING:
     from vision.config import TrackResult
@@ -44,9 +47,11 @@ def read_video_sensor(
     Returns
     -------
     SensorData
-        ``traces["angle"]`` holds the tracked frames only; ``quality["angle"]`` the tracker's
-        summary: frames, tracked, fraction_tracked, gaps, missing (untracked frames),
-        duplicated, dropped, and the tracker's warning text when some frames are gaps. With a
+        ``traces["angle"]`` holds the tracked frames only, in the sensor's convention
+        (``zero``, ``sign``, ``offset``); ``raw`` keeps the tracker's angle. ``quality["angle"]``
+        holds the tracker's counts: frames, tracked, fraction_tracked, gaps, missing (untracked
+        frames), duplicated, dropped, their one-line ``summary``, and the tracker's warning
+        text when some frames are gaps. With a
         ``trigger``, ``raw.meta["trigger_s"]`` is its light's switch-on time on the video's
         clock (`vision.trigger`), for ``sync: auto``.
 
@@ -54,7 +59,8 @@ def read_video_sensor(
     ------
     DataFormatError
         Naming the file when it cannot be read as a video, holds no markers of the asked
-        kind, or fewer than 2 tracked frames.
+        kind, or fewer than 2 tracked frames; naming ``zero`` when its time or window holds no
+        tracked frame.
 
     Warns
     -----
@@ -72,33 +78,39 @@ def read_video_sensor(
         )
     markers = sensor.markers or "shapes"
     try:
-        options = {"dictionary": sensor.dictionary} if sensor.dictionary is not None else {}
+        options: dict = {} if sensor.dictionary is None else {"dictionary": sensor.dictionary}
+        if sensor.cam_id is not None:
+            ids = sensor.cam_id
+            options["cam_id"] = ids if isinstance(ids, int) else tuple(ids)
         result = track_video(path, TrackConfig(markers=markers, **options))
         trigger_s = (
             None if sensor.trigger is None else trigger_time(path, tuple(sensor.trigger.roi))
         )
     except VisionError as error:
         raise DataFormatError(path, _without_path(str(error), path)) from None
-    n_tracked = int(np.count_nonzero(result.tracked))
-    if n_tracked < 2:
+    counts = result.counts
+    if counts.tracked < 2:
         raise DataFormatError(
             path,
-            f"expected at least 2 tracked frames for channel '{VIDEO_CHANNEL}', found {n_tracked}",
+            f"expected at least 2 tracked frames for channel '{VIDEO_CHANNEL}', "
+            f"found {counts.tracked}",
         )
+    angle, convention = _in_convention(sensor, result, path)
     sha = sha if isinstance(sha, str) else sha()
-    provenance = Provenance(str(path), sha, f"cam angle (markers {markers})")
-    trace = angle_trace(result, provenance)
+    locator = f"cam angle (markers {markers}{convention})"
+    trace = angle_trace(result, Provenance(str(path), sha, locator), angle=angle)
     quality: dict[str, int | float | str] = {
-        "frames": int(result.time.size),
-        "tracked": n_tracked,
+        "frames": counts.frames,
+        "tracked": counts.tracked,
         "fraction_tracked": result.fraction_tracked,
-        "gaps": len(result.gaps),
-        "missing": int(result.time.size) - n_tracked,
-        "duplicated": int(np.count_nonzero(result.duplicate)),
-        "dropped": int(np.sum(result.dropped_before)),
+        "gaps": counts.gaps,
+        "missing": counts.untracked,
+        "duplicated": counts.duplicated,
+        "dropped": counts.dropped,
+        "summary": counts.describe(),
     }
-    if n_tracked < result.time.size and result.warnings:
-        quality["warning"] = result.warnings[-1]
+    if counts.untracked:
+        quality["warning"] = result.summary()
     raw = RawFile(
         path=str(path),
         columns={VIDEO_CHANNEL: frozen(result.angle)},
@@ -111,14 +123,47 @@ def read_video_sensor(
     )
 
 
-def angle_trace(result: TrackResult, provenance: Provenance) -> Trace:
-    """The tracked frames of ``result`` as an ``angle`` Trace with sigma; gap frames are left out."""
+def _in_convention(sensor: Sensor, result: TrackResult, path: Path) -> tuple[np.ndarray, str]:
+    """The tracked angle after ``zero``, ``sign`` and ``offset``, and a note of what was done."""
+    if sensor.zero is None and sensor.sign is None and sensor.offset is None:
+        return result.angle, ""
+    reference, notes = 0.0, []
+    zero = sensor.zero
+    if zero is not None:
+        try:
+            if zero.time is not None:
+                reference = zero_at_time(result.time, result.angle, zero.time)
+                notes.append(f"zero at {zero.time:g} s")
+            else:
+                t0, t1 = zero.window
+                reference = zero_over_window(result.time, result.angle, (t0, t1))
+                notes.append(f"zero over [{t0:g}, {t1:g}] s")
+        except ValueError as error:
+            raise DataFormatError(path, f"zero: {error}") from None
+    sign = 1 if sensor.sign is None else sensor.sign
+    offset = 0.0 if sensor.offset is None else sensor.offset
+    if sensor.sign is not None:
+        notes.append(f"sign {sign:+d}")
+    if sensor.offset is not None:
+        notes.append(f"offset {offset:g} deg")
+    angle = apply_convention(result.angle, reference=reference, sign=sign, offset_deg=offset)
+    return angle, "; " + ", ".join(notes)
+
+
+def angle_trace(
+    result: TrackResult, provenance: Provenance, *, angle: np.ndarray | None = None
+) -> Trace:
+    """The tracked frames of ``result`` as an ``angle`` Trace with sigma; gap frames are left out.
+
+    ``angle`` replaces the tracker's angle [rad] per frame (the sensor's convention applied).
+    """
     keep = result.tracked
+    values = result.angle if angle is None else np.asarray(angle)
     return Trace(
         channel="angle",
         unit="rad",
         time=result.time[keep],
-        values=result.angle[keep],
+        values=values[keep],
         provenance=provenance,
         sigma=result.sigma[keep],
     )

@@ -78,12 +78,37 @@ class TrackConfig:
 
 
 @dataclass(frozen=True, kw_only=True)
+class TrackCounts:
+    """Frame counts of a tracked video: the one source of every count that is reported."""
+
+    frames: int  # decoded frames
+    tracked: int  # frames with an angle
+    untracked: int  # frames without one (gaps, repeated frames included)
+    gaps: int  # runs of untracked frames
+    duplicated: int  # repeated frames (untracked)
+    dropped: int  # frames a constant-rate clip skipped (0 for a variable-rate clip)
+    variable_rate: bool
+
+    def describe(self) -> str:
+        """One line, e.g. ``tracked 121 of 145 frames (83.4 %), 24 untracked in 11 gaps, ...``."""
+        percent = 100.0 * self.tracked / self.frames if self.frames else 0.0
+        text = (
+            f"tracked {self.tracked} of {self.frames} frames ({percent:.1f} %), "
+            f"{self.untracked} untracked in {self.gaps} gaps, {self.duplicated} duplicated, "
+            f"{self.dropped} dropped"
+        )
+        return text + (", variable frame rate" if self.variable_rate else "")
+
+
+@dataclass(frozen=True, kw_only=True)
 class TrackResult:
     """Per-frame cam angle of one video; gaps have NaN angle and sigma and zero confidence.
 
     ``positions`` holds the marker centroids [px] per frame and identity (NaN when missing),
-    in the order of ``names``. ``dropped_before`` counts frames the container skipped before
-    each frame; ``duplicate`` flags repeated frames (never counted as measurements).
+    in the order of ``names``. ``dropped_before`` counts frames a constant-rate clip skipped
+    before each frame (zeros when ``variable_rate``: its frames are at their own stamps);
+    ``duplicate`` flags repeated frames (never counted as measurements). ``warnings`` are the
+    messages the tracker warned with (a variable frame rate, untracked frames).
     """
 
     path: str
@@ -96,6 +121,7 @@ class TrackResult:
     dropped_before: np.ndarray  # int
     names: tuple[str, ...]
     positions: np.ndarray  # (frames, markers, 2) [px]
+    variable_rate: bool = False
     warnings: tuple[str, ...] = ()
 
     @property
@@ -113,3 +139,20 @@ class TrackResult:
         bad = ~self.tracked
         edges = np.flatnonzero(np.diff(np.r_[0, bad.astype(np.int8), 0]))
         return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+    @property
+    def counts(self) -> TrackCounts:
+        tracked = int(np.count_nonzero(self.tracked))
+        return TrackCounts(
+            frames=int(self.time.size),
+            tracked=tracked,
+            untracked=int(self.time.size) - tracked,
+            gaps=len(self.gaps),
+            duplicated=int(np.count_nonzero(self.duplicate)),
+            dropped=int(np.sum(self.dropped_before)),
+            variable_rate=self.variable_rate,
+        )
+
+    def summary(self) -> str:
+        """``PATH: tracked ... frames ...``: the counts in one line (`TrackCounts.describe`)."""
+        return f"{self.path}: {self.counts.describe()}"

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -23,7 +24,7 @@ from vision.fiducial_tracking import FiducialTracker
 from vision.fiducials import detect_fiducials, make_fiducial_detector
 from vision.markers import Detection, detect_shapes
 from vision.tracking import SHAPE_LAYOUT, ShapeTracker, dedupe
-from vision.video import dropped_frames, iter_frames, probe_video
+from vision.video import frame_timing, iter_frames, probe_video
 
 Progress = Callable[[int, int | None], None]
 # Below this fraction of frames tracked, the video is checked for markers of another kind: a
@@ -169,7 +170,7 @@ def _probe_other_kinds(image: np.ndarray, config: TrackConfig) -> str | None:
 def _check_outcome(
     path: str, config: TrackConfig, result: TrackResult, *, first: np.ndarray | None
 ) -> None:
-    """Raise for unusable results (wrong kind, no markers); warn when some frames are gaps."""
+    """Raise for unusable results (wrong kind, no markers); warn with ``result.warnings``."""
     fraction = result.fraction_tracked if result.time.size else 0.0
     asked = "drawn shapes" if config.markers == "shapes" else f"fiducials of {config.dictionary}"
     if fraction < USABLE_FRACTION:
@@ -178,11 +179,12 @@ def _check_outcome(
             raise MarkerKindError(
                 path, f"expected {asked}, found {other} (tracked {100 * fraction:.1f} % of frames)"
             )
-    if fraction > 0.0:
-        if fraction < 1.0:
-            warnings.warn(result.warnings[-1], TrackingWarning, stacklevel=3)
-        return
-    raise NoMarkersError(path, f"expected {asked}, found none in any of {result.time.size} frames")
+    if fraction == 0.0:
+        raise NoMarkersError(
+            path, f"expected {asked}, found none in any of {result.time.size} frames"
+        )
+    for message in result.warnings:  # each once per video
+        warnings.warn(message, TrackingWarning, stacklevel=3)
 
 
 def track_video(
@@ -213,7 +215,8 @@ def track_video(
     Warns
     -----
     TrackingWarning
-        When some frames could not be tracked; the message gives the fraction tracked.
+        Once for a variable-frame-rate clip (no frame is then called dropped), and once when
+        some frames could not be tracked (the message gives `TrackResult.summary`).
     """
     info = probe_video(path)
     roi = config.roi or (0, 0, info.width, info.height)
@@ -240,17 +243,15 @@ def track_video(
 def _assemble(
     path: str, fps: float, rows: list[tuple], *, positions: list[np.ndarray], names: tuple[str, ...]
 ) -> TrackResult:
-    """Per-frame rows -> TrackResult, with dropped frames counted from the time stamps."""
+    """Per-frame rows -> TrackResult, with the frame timing read from the time stamps.
+
+    Its warnings: a variable frame rate (`vision.video.frame_timing`), then the summary when
+    some frames are untracked.
+    """
     table = np.array(rows, dtype=np.float64).reshape(-1, 6)
-    table[:, 5] = dropped_frames(table[:, 0])
-    tracked = np.isfinite(table[:, 1])
+    timing = frame_timing(table[:, 0])
     n = len(rows)
-    gaps = int(np.count_nonzero(np.diff(np.r_[0, (~tracked).astype(np.int8)]) == 1))
-    note = (
-        f"{path}: tracked {tracked.sum()} of {n} frames ({100.0 * tracked.mean():.1f} %), "
-        f"{gaps} gaps, {int(table[:, 4].sum())} duplicated, {int(table[:, 5].sum())} dropped"
-    )
-    return TrackResult(
+    result = TrackResult(
         path=path,
         fps=fps,
         time=table[:, 0],
@@ -258,8 +259,12 @@ def _assemble(
         sigma=table[:, 2],
         confidence=table[:, 3],
         duplicate=table[:, 4].astype(bool),
-        dropped_before=table[:, 5].astype(int),
+        dropped_before=timing.dropped_before,
         names=tuple(names),
         positions=np.array(positions).reshape(n, len(names), 2),
-        warnings=(note,),
+        variable_rate=timing.variable_rate,
     )
+    messages = [f"{path}: {timing.describe(result.time)}"] if timing.variable_rate else []
+    if result.counts.untracked:
+        messages.append(result.summary())
+    return replace(result, warnings=tuple(messages))

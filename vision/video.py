@@ -1,8 +1,11 @@
 """Video decoding and encoding at the edge: the only module that opens video files.
 
-Frames come with their container time stamps (``CAP_PROP_POS_MSEC``). Dropped frames show as
-a time step of about two or more frame periods; a duplicated frame is a decoded image almost
-identical to the one before (a real sensor never repeats its noise) or a repeated stamp.
+Frames come with their container time stamps (``CAP_PROP_POS_MSEC``). In a constant-rate clip
+every step is a whole number of frame periods, and a step of two or more periods means dropped
+frames. A variable-frame-rate clip (phones write them) has steps that are not: its frames are
+kept at their stamps and none is called dropped (`frame_timing`). A duplicated frame is a
+decoded image almost identical to the one before (a real sensor never repeats its noise) or a
+repeated stamp.
 """
 
 from __future__ import annotations
@@ -22,6 +25,15 @@ from vision.errors import VideoError
 
 # A step of more than 1.5 periods cannot be jitter of one frame: at least one frame is missing.
 DROP_FACTOR = 1.5
+# A step is "on the grid" of a constant-rate clip when it is within GRID_TOLERANCE periods of a
+# whole number (>= 1) of periods: container time bases round stamps by <= 1 ms, 0.03 periods
+# at 30 fps, and a phone's sensor clock jitters by a few per cent.
+GRID_TOLERANCE = 0.25
+# A clip is variable-rate when at least VFR_MIN_STEPS steps, and VFR_MIN_FRACTION of them, are
+# off the grid: a constant-rate stream has none, and one odd step may be a splice. (The phone
+# clip of SOURCES.md §4.2 has 4 of 271: steps of 13, 18, 42 and 47 ms among its 30, 60 and 90.)
+VFR_MIN_STEPS = 2
+VFR_MIN_FRACTION = 0.005
 # Repeated frames: a decoded frame whose mean absolute difference from the previous one is
 # below DUPLICATE_RATIO times the median difference of the last DUPLICATE_MEMORY frames repeats
 # it. Measured on mp4v/JPEG renders: a re-encoded repeat differs by 0.01-0.04 of the typical
@@ -91,8 +103,9 @@ def probe_video(path: str | Path) -> VideoInfo:
 def dropped_frames(time: np.ndarray) -> np.ndarray:
     """Frames estimated missing before each frame, from container time stamps [s].
 
-    The frame period is the median time step (phones write variable-rate files whose average
-    rate is not the sensor's); a step of k periods (k > DROP_FACTOR) means k - 1 missing frames.
+    The frame period is the median time step (the container's nominal rate may be the average
+    rate, which a skipping clip lowers); a step of k periods (k > DROP_FACTOR) means k - 1
+    missing frames. Meaningful for a constant-rate clip only: see `frame_timing`.
     """
     time = np.asarray(time, dtype=np.float64)
     out = np.zeros(time.size, dtype=int)
@@ -105,6 +118,59 @@ def dropped_frames(time: np.ndarray) -> np.ndarray:
     missing = np.where(steps > DROP_FACTOR * period, np.maximum(np.round(steps / period) - 1, 1), 0)
     out[1:] = missing.astype(int)
     return out
+
+
+@dataclass(frozen=True, kw_only=True)
+class FrameTiming:
+    """What a clip's time stamps say about its frame rate."""
+
+    period: float  # median positive step [s]; nan with fewer than 2 distinct stamps
+    variable_rate: bool  # steps off the grid of whole periods (VFR_MIN_STEPS, VFR_MIN_FRACTION)
+    off_grid: int  # steps that are not a whole number of periods
+    steps: int  # positive steps
+    dropped_before: np.ndarray  # int per frame: frames missing before it; zeros when variable
+
+    def describe(self, time: np.ndarray) -> str:
+        """One line on a variable frame rate: its step range and what is done about it."""
+        steps = np.diff(np.asarray(time, dtype=np.float64))
+        steps = steps[steps > 0]
+        return (
+            f"variable frame rate: steps of {1e3 * steps.min():.0f} to {1e3 * steps.max():.0f} "
+            f"ms (median {1e3 * self.period:.0f} ms), {self.off_grid} of {self.steps} not a "
+            "whole number of periods; frames keep their container time stamps and none is "
+            "counted as dropped"
+        )
+
+
+def frame_timing(time: np.ndarray) -> FrameTiming:
+    """Tell a constant-rate clip that skips frames from a variable-rate one, by its stamps [s].
+
+    Repeated stamps (steps <= 0, flagged as duplicates by `iter_frames`) are left out.
+    """
+    time = np.asarray(time, dtype=np.float64)
+    steps = np.diff(time)
+    forward = steps[steps > 0]
+    if forward.size == 0:
+        return FrameTiming(
+            period=float("nan"),
+            variable_rate=False,
+            off_grid=0,
+            steps=0,
+            dropped_before=np.zeros(time.size, dtype=int),
+        )
+    period = float(np.median(forward))
+    ratio = forward / period
+    off = (ratio < 1.0 - GRID_TOLERANCE) | (np.abs(ratio - np.round(ratio)) > GRID_TOLERANCE)
+    off_grid = int(np.count_nonzero(off))
+    variable = off_grid >= max(VFR_MIN_STEPS, VFR_MIN_FRACTION * forward.size)
+    dropped = np.zeros(time.size, dtype=int) if variable else dropped_frames(time)
+    return FrameTiming(
+        period=period,
+        variable_rate=bool(variable),
+        off_grid=off_grid,
+        steps=int(forward.size),
+        dropped_before=dropped,
+    )
 
 
 def _mean_abs_difference(image: np.ndarray, previous: np.ndarray | None) -> float:

@@ -44,10 +44,19 @@ WHEEL_EXACT_RAD = 1e-9
 
 
 @pytest.fixture
-def apriltag_result(apriltag_video):
-    return track_video(
-        apriltag_video, TrackConfig(markers="aruco", dictionary="DICT_APRILTAG_16h5")
-    )
+def apriltag_tracked(apriltag_video):
+    """The AprilTag clip's TrackResult and the TrackingWarnings it gave."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", TrackingWarning)
+        result = track_video(
+            apriltag_video, TrackConfig(markers="aruco", dictionary="DICT_APRILTAG_16h5")
+        )
+    return result, [str(w.message) for w in caught if w.category is TrackingWarning]
+
+
+@pytest.fixture
+def apriltag_result(apriltag_tracked):
+    return apriltag_tracked[0]
 
 
 def test_apriltag_is_tracked_in_every_frame_and_continuously(apriltag_result) -> None:
@@ -58,8 +67,17 @@ def test_apriltag_is_tracked_in_every_frame_and_continuously(apriltag_result) ->
     assert degrees[-1] < degrees[0]  # clockwise as seen: negative in our convention
     assert np.max(np.abs(np.diff(degrees))) < MAX_STEP_DEG
     assert np.all(result.sigma > 0) and np.all(np.isfinite(result.sigma))
-    # the phone wrote a variable-rate file: 30 ms steps with some of 60 and 90 ms
-    assert result.dropped_before.sum() > 0
+
+
+def test_apriltag_clip_is_variable_rate_with_one_warning(apriltag_tracked) -> None:
+    result, messages = apriltag_tracked
+    # the phone wrote a variable-rate file: 30 ms steps with some of 60 and 90 ms and a few of
+    # 13, 18, 42 and 47 ms (OpenCV's stamps, to the ms), which no constant-rate clip can have
+    assert result.variable_rate and result.dropped_before.sum() == 0
+    assert result.counts.describe().endswith("0 dropped, variable frame rate")
+    assert len(messages) == 1
+    assert "variable frame rate: steps of 13 to 90 ms (median 30 ms)" in messages[0]
+    assert "none is counted as dropped" in messages[0]
 
 
 def test_apriltag_agrees_with_a_plain_detector(apriltag_result, apriltag_video) -> None:

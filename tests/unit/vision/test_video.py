@@ -7,7 +7,7 @@ import pytest
 from support.render import Degradations
 
 from vision.errors import VideoError
-from vision.video import VideoWriter, dropped_frames, iter_frames, probe_video
+from vision.video import VideoWriter, dropped_frames, frame_timing, iter_frames, probe_video
 
 
 def test_frames_carry_the_container_time_stamps(render_clip) -> None:
@@ -33,6 +33,39 @@ def test_dropped_frames_from_irregular_stamps() -> None:
     stamps = np.cumsum([0.0, 0.03, 0.03, 0.06, 0.03, 0.09, 0.03, 0.03])
     np.testing.assert_array_equal(dropped_frames(stamps), [0, 0, 0, 1, 0, 2, 0, 0])
     assert dropped_frames(np.arange(10) / 25.0).sum() == 0
+
+
+def test_a_constant_rate_clip_that_skips_counts_its_dropped_frames() -> None:
+    # steps of 1, 2 and 3 periods of 30 ms, stamps rounded to the container's millisecond
+    stamps = np.round(np.cumsum([0.0, 0.03, 0.03, 0.06, 0.03, 0.09, 0.03, 0.03] * 3), 3)
+    timing = frame_timing(stamps)
+    assert not timing.variable_rate and timing.off_grid == 0
+    assert timing.period == pytest.approx(0.03)
+    np.testing.assert_array_equal(timing.dropped_before, dropped_frames(stamps))
+    assert timing.dropped_before.sum() == 9
+
+
+def test_a_variable_rate_clip_drops_nothing(rng) -> None:
+    # a phone slowing down in poor light: steps drawn between 25 and 70 ms
+    stamps = np.cumsum(np.r_[0.0, rng.uniform(0.025, 0.070, 99)])
+    timing = frame_timing(stamps)
+    assert timing.variable_rate and timing.off_grid >= 2
+    assert timing.dropped_before.sum() == 0
+    assert "variable frame rate: steps of" in timing.describe(stamps)
+
+
+def test_one_odd_step_is_no_variable_rate() -> None:
+    # one 13 ms step (a splice) in 99 steps of 40 ms: not a variable-rate clip
+    stamps = np.cumsum(np.r_[0.0, [0.04] * 50, 0.013, [0.04] * 48])
+    timing = frame_timing(stamps)
+    assert (timing.off_grid, timing.variable_rate) == (1, False)
+
+
+def test_timing_of_a_rendered_constant_rate_clip(render_clip) -> None:
+    truth = render_clip(Degradations(noise_sigma=2.0), n_frames=15)
+    timing = frame_timing(np.array([f.time for f in iter_frames(truth.path)]))
+    assert (timing.variable_rate, timing.dropped_before.sum()) == (False, 0)
+    assert timing.period == pytest.approx(1 / 30.0, abs=1e-3)
 
 
 def test_missing_file(tmp_path) -> None:
