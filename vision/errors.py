@@ -38,7 +38,8 @@ class TrackConfigError(VisionError):
 
 
 class TrackingWarning(UserWarning):
-    """Some frames could not be tracked; the message gives the fraction tracked."""
+    """Some frames could not be tracked (the message gives the counts), or the clip has a
+    variable frame rate (the message gives its steps)."""
 
 
 class TriggerError(VisionError):

@@ -5,8 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
+import yaml
 from smacal_testing import run_calib
 from support.render import Degradations, Scene, render_video, smooth_angle_history
+from support.render_sheet import render_sheet_video
 
 from ingest.angle_csv import HEADER
 
@@ -38,4 +41,52 @@ def test_unusable_videos_exit_2(tmp_path: Path) -> None:
     garbage.write_bytes(b"\x00not a video" * 100)
     done = run_calib("track", garbage, "--out", tmp_path / "angle.csv")
     assert done.returncode == 2 and "garbage.mp4" in done.stderr
+    assert not (tmp_path / "angle.csv").exists()
+
+
+SHEET_FRAMES = 40
+# tags 3, 4 covered for 10 frames, then every tag for the last 5: a gap at the end, which the
+# time stamps of the tracked frames alone cannot show
+SHEET_COVERED = [frozenset({3, 4})] * 10 + [frozenset()] * 25 + [frozenset({1, 2, 3, 4})] * 5
+
+
+def _sheet_session(folder: Path, rng: np.random.Generator) -> Path:
+    scene = Scene()
+    history = smooth_angle_history(SHEET_FRAMES, scene.fps, 0.4)
+    clip = folder / "sheet.mp4"
+    render_sheet_video(clip, history, SHEET_COVERED, scene, Degradations(noise_sigma=2.0), rng)
+    camera = {"file": "sheet.mp4", "format": "video", "markers": "aruco", "cam_id": [1, 2, 3, 4]}
+    manifest = {"session": "sheet", "device": "sma_wire", "ambient_c": 23.0,
+                "protocol": {"kind": "current", "unit": "A", "steps": [[0.0, 0.0]]},
+                "sensors": {"camera": camera}}  # fmt: skip
+    (folder / "session.yaml").write_text(yaml.safe_dump(manifest), encoding="utf-8")
+    return clip
+
+
+def test_track_and_inspect_report_the_same_counts(tmp_path: Path, rng: np.random.Generator):
+    clip = _sheet_session(tmp_path, rng)
+    tracked = run_calib(
+        "track", clip, "--markers", "aruco", "--cam-id", "1,2,3,4", "--out", tmp_path / "a.csv"
+    )
+    assert tracked.returncode == 0, tracked.stderr
+    counts = "tracked 35 of 40 frames (87.5 %), 5 untracked in 1 gaps, 0 duplicated, 0 dropped"
+    assert f"a.csv: {counts}" in tracked.stdout
+    assert f"warning: {clip}: {counts}" in tracked.stderr
+    inspected = run_calib("inspect", tmp_path)
+    assert inspected.returncode == 0, inspected.stderr
+    angle = next(line for line in inspected.stdout.splitlines() if line.startswith("angle"))
+    assert angle.split()[2] == "35" and angle.endswith(counts)
+
+
+@pytest.mark.parametrize(
+    ("options", "words"),
+    [(["--markers", "aruco", "--cam-id", "1,x"], "expected fiducial ids such as 101,601"),
+     (["--markers", "aruco", "--cam-id", "1,1"], "cam_id lists an id twice: (1, 1)"),
+     (["--cam-id", "3"], "--cam-id names fiducial ids: only with --markers aruco")],
+)  # fmt: skip
+def test_bad_cam_ids_exit_2(tmp_path: Path, options: list[str], words: str) -> None:
+    clip = tmp_path / "clip.mp4"
+    clip.write_bytes(b"")
+    done = run_calib("track", clip, *options, "--out", tmp_path / "angle.csv")
+    assert done.returncode == 2 and words in done.stderr
     assert not (tmp_path / "angle.csv").exists()

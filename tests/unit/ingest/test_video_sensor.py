@@ -18,6 +18,7 @@ from support.render import (
     render_video,
     smooth_angle_history,
 )
+from support.render_sheet import render_sheet_video
 
 from ingest.errors import DataFormatError, ManifestError
 from ingest.manifest import load_manifest
@@ -265,3 +266,122 @@ def test_video_without_markers_is_a_data_format_error(tmp_path, rng):
     render_video(tmp_path / "overhead.mp4", np.zeros(8), Scene(), hidden, rng)
     with pytest.raises(DataFormatError, match=r"overhead\.mp4: expected drawn shapes, found none"):
         load_session(write(tmp_path, {"camera": CAMERA}))
+
+
+# Convention keys: the converted angle against the tracker's own angle of the same clip is
+# exact arithmetic (float rounding); against the rendered truth, the fiducial bound above.
+CONVENTION_EXACT_RAD = 1e-12
+TAG = {"file": "tag.mp4", "format": "video", "markers": "aruco"}
+
+
+@pytest.fixture
+def tag_clip(tmp_path, rng):
+    history = smooth_angle_history(N_FRAMES, Scene().fps)
+    return render_fiducial_video(tmp_path / "tag.mp4", history, Scene(), CLEAN, rng)
+
+
+@pytest.mark.parametrize(
+    ("convention", "sign", "offset_deg"),
+    [({"zero": {"time": 0.5}, "sign": -1, "offset": 90.0}, -1, 90.0),
+     ({"zero": {"window": [0.0, 0.2]}}, 1, 0.0),
+     ({"sign": -1}, -1, 0.0),
+     ({"offset": -30.0}, 1, -30.0)],
+)  # fmt: skip
+def test_zero_sign_and_offset_set_the_angle_convention(
+    tmp_path, tag_clip, convention, sign, offset_deg
+):
+    plain = load_session(write(tmp_path, {"camera": TAG})).recording["angle"]
+    path = write(tmp_path, {"camera": TAG | convention}, name="convention.yaml")
+    trace = load_session(path).recording["angle"]
+    zero = convention.get("zero", {})
+    if "time" in zero:  # 0.5 s is frame 15 exactly: the reference is that frame's angle
+        reference = plain.values[np.argmin(np.abs(plain.time - zero["time"]))]
+        truth_reference = tag_clip.angle[15]
+    elif "window" in zero:
+        inside = (plain.time >= zero["window"][0]) & (plain.time <= zero["window"][1])
+        reference, truth_reference = np.median(plain.values[inside]), None
+    else:
+        reference, truth_reference = 0.0, None
+    expected = sign * (plain.values - reference) + np.radians(offset_deg)
+    np.testing.assert_allclose(trace.values, expected, rtol=0, atol=CONVENTION_EXACT_RAD)
+    np.testing.assert_array_equal(trace.sigma, plain.sigma)  # a constant shift: same noise
+    if truth_reference is not None:  # against the renderer's truth, with no offset removed
+        truth = sign * (tag_clip.angle - truth_reference) + np.radians(offset_deg)
+        rms = np.degrees(np.sqrt(np.mean((trace.values - truth) ** 2)))
+        assert rms < FIDUCIAL_RMS_TOLERANCE_DEG
+    assert trace.provenance.locator.startswith("cam angle (markers aruco; ")
+
+
+@pytest.mark.parametrize(
+    ("extra", "key", "words"),
+    [({"zero": {}}, "zero", "expected either time: SECONDS or window: [t0, t1]"),
+     ({"zero": {"time": 1.0, "window": [0, 1]}}, "zero", "expected either time"),
+     ({"zero": {"window": [1.0, 0.5]}}, "zero.window", "t0 < t1"),
+     ({"zero": {"at": "max"}}, "zero.at", "unknown key"),
+     ({"sign": 2}, "sign", "-1"),
+     ({"offset": "ninety"}, "offset", "number"),
+     ({"cam_id": [3, 3]}, "cam_id", "expected distinct fiducial ids, found [3, 3]"),
+     ({"cam_id": -1}, "cam_id", ""),
+     ({"markers": "shapes", "cam_id": 3}, "cam_id", "only with markers: aruco")],
+)  # fmt: skip
+def test_a_bad_convention_key_is_named(tmp_path, extra, key, words):
+    (tmp_path / "tag.mp4").write_bytes(b"")
+    with pytest.raises(ManifestError) as caught:
+        load_manifest(write(tmp_path, {"camera": {**TAG, **extra}}))
+    assert caught.value.key.startswith(f"sensors.camera.{key}")
+    assert words in caught.value.problem
+    assert "\n" not in str(caught.value)
+
+
+def test_convention_keys_are_refused_on_other_formats(tmp_path):
+    (tmp_path / "log.csv").write_text("t,I\n0,0\n1,1\n", encoding="utf-8")
+    logger = {"file": "log.csv", "format": "csv", "time": {"column": "t", "unit": "s"},
+              "channels": {"current": {"column": "I", "unit": "A"}}, "sign": -1}  # fmt: skip
+    with pytest.raises(ManifestError) as caught:
+        load_manifest(write(tmp_path, {"logger": logger}))
+    assert caught.value.key == "sensors.logger.sign"
+    assert "not an option of format 'csv'" in caught.value.problem
+
+
+@pytest.mark.parametrize(
+    ("zero", "words"),
+    [({"time": 9.0}, "zero: time 9 s is outside the tracked frames ([0, 1.46667] s)"),
+     ({"time": 0.75}, "zero: time 0.75 s falls in a tracking gap (0.6 to 0.833333 s)"),
+     ({"window": [5.0, 6.0]}, "zero: window [5, 6] s holds no tracked frame")],
+)  # fmt: skip
+def test_a_zero_without_tracked_frames_names_the_video_and_the_key(tmp_path, rng, zero, words):
+    history = smooth_angle_history(N_FRAMES, Scene().fps)
+    covered = [frozenset({1, 2, 3, 4} if 19 <= k <= 24 else ()) for k in range(N_FRAMES)]
+    render_sheet_video(tmp_path / "tag.mp4", history, covered, Scene(), CLEAN, rng)
+    camera = TAG | {"cam_id": [1, 2, 3, 4], "zero": zero}
+    with (
+        pytest.warns(TrackingWarning, match=r"tracked 39 of 45 frames"),
+        pytest.raises(DataFormatError) as caught,
+    ):
+        load_session(write(tmp_path, {"camera": camera}))
+    assert str(caught.value).startswith(str((tmp_path / "tag.mp4").resolve()) + ": ")
+    assert words in str(caught.value)
+
+
+def test_several_cam_ids_reach_the_tracker(tmp_path, rng):
+    # tags 3, 4 alone, then all four (the layout is learned), then 1, 2 alone
+    covered = [frozenset({1, 2} if k < 15 else {3, 4} if k >= 25 else ()) for k in range(N_FRAMES)]
+    history = smooth_angle_history(N_FRAMES, Scene().fps)
+    truth = render_sheet_video(tmp_path / "tag.mp4", history, covered, Scene(), CLEAN, rng)
+    camera = TAG | {"cam_id": [1, 2, 3, 4]}
+    session = load_session(write(tmp_path, {"camera": camera}))
+    trace = session.recording["angle"]
+    assert trace.values.size == N_FRAMES
+    assert _rms_deg_without_offset(trace.values, truth.angle) < FIDUCIAL_RMS_TOLERANCE_DEG
+    assert session.recording.meta["quality"]["angle"]["summary"].startswith(
+        "tracked 45 of 45 frames (100.0 %), 0 untracked in 0 gaps"
+    )
+
+
+def test_tags_never_seen_together_with_the_others_are_not_placed(tmp_path, rng):
+    # 3, 4 then 1, 2: no frame shows how the pairs sit on the sheet, so 1, 2 give no pose
+    covered = [frozenset({1, 2} if k < 20 else {3, 4}) for k in range(N_FRAMES)]
+    history = smooth_angle_history(N_FRAMES, Scene().fps)
+    render_sheet_video(tmp_path / "tag.mp4", history, covered, Scene(), CLEAN, rng)
+    with pytest.warns(TrackingWarning, match=r"tracked 20 of 45 frames .* 25 untracked in 1 gaps"):
+        load_session(write(tmp_path, {"camera": TAG | {"cam_id": [1, 2, 3, 4]}}))
