@@ -31,6 +31,7 @@ from pathlib import Path
 import _support  # noqa: F401  (this checkout and tests/ on sys.path: see _support.py)
 import cv2
 import numpy as np
+from real_clips import real_clip_figures
 from support.render import (
     Degradations,
     Scene,
@@ -210,6 +211,7 @@ def main() -> None:
         figures = shapes_figures(folder, accuracy_s, rng)
         figures.update(fiducial_figures(folder, fiducial_s, rng))
         figures.update(memory_figures(folder, short_s, long_s, rng))
+    figures.update(real_clip_figures())  # the shared folder's fiducial clips, when present
     figures["wall_s"] = time.perf_counter() - started
     for name, value in figures.items():
         print(f"{name:32s} {value:12.4f}")
