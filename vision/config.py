@@ -90,11 +90,11 @@ class TrackCounts:
     variable_rate: bool
 
     def describe(self) -> str:
-        """One line, e.g. ``tracked 121 of 145 frames (83.4 %), 24 untracked in 11 gaps, ...``."""
+        """One line, e.g. ``tracked 121 of 145 frames (83.4 %), 11 gaps (24 frames untracked), ...``."""
         percent = 100.0 * self.tracked / self.frames if self.frames else 0.0
         text = (
             f"tracked {self.tracked} of {self.frames} frames ({percent:.1f} %), "
-            f"{self.untracked} untracked in {self.gaps} gaps, {self.duplicated} duplicated, "
+            f"{self.gaps} gaps ({self.untracked} frames untracked), {self.duplicated} duplicated, "
             f"{self.dropped} dropped"
         )
         return text + (", variable frame rate" if self.variable_rate else "")

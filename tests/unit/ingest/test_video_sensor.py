@@ -374,7 +374,7 @@ def test_several_cam_ids_reach_the_tracker(tmp_path, rng):
     assert trace.values.size == N_FRAMES
     assert _rms_deg_without_offset(trace.values, truth.angle) < FIDUCIAL_RMS_TOLERANCE_DEG
     assert session.recording.meta["quality"]["angle"]["summary"].startswith(
-        "tracked 45 of 45 frames (100.0 %), 0 untracked in 0 gaps"
+        "tracked 45 of 45 frames (100.0 %), 0 gaps (0 frames untracked)"
     )
 
 
@@ -383,5 +383,8 @@ def test_tags_never_seen_together_with_the_others_are_not_placed(tmp_path, rng):
     covered = [frozenset({1, 2} if k < 20 else {3, 4}) for k in range(N_FRAMES)]
     history = smooth_angle_history(N_FRAMES, Scene().fps)
     render_sheet_video(tmp_path / "tag.mp4", history, covered, Scene(), CLEAN, rng)
-    with pytest.warns(TrackingWarning, match=r"tracked 20 of 45 frames .* 25 untracked in 1 gaps"):
+    with pytest.warns(
+        TrackingWarning,
+        match=r"tracked 20 of 45 frames \(44\.4 %\), 1 gaps \(25 frames untracked\)",
+    ):
         load_session(write(tmp_path, {"camera": TAG | {"cam_id": [1, 2, 3, 4]}}))
