@@ -6,6 +6,8 @@ import cv2
 import numpy as np
 import pytest
 
+from vision.config import TrackConfig
+from vision.errors import TrackConfigError
 from vision.fiducial_body import CORNER_FLOOR_PX, RigidBody, fit_similarity
 from vision.fiducials import fiducial_angle
 
@@ -106,3 +108,22 @@ def test_ids_of_other_markers_are_ignored() -> None:
     body = RigidBody((1, 2))
     assert body.update({9: _square((10.0, 10.0), 20.0, 0.0)}) is None
     assert body.update({1: _square((10.0, 10.0), 20.0, 0.2)}).used == (1,)
+
+
+@pytest.mark.parametrize(
+    ("options", "words"),
+    [({"cam_id": ()}, "cam_id must list at least one id, found none"),
+     ({"cam_id": (4, 4)}, r"cam_id lists an id twice: \(4, 4\)"),
+     ({"cam_id": (4, -1)}, r"cam_id must be ids >= 0, found \(4, -1\)"),
+     ({"cam_id": True}, "cam_id must be ids >= 0, found True"),
+     ({"cam_id": (1, 2), "datum_ids": (2, 3)}, "id 2 is both a cam id and a datum id")],
+)  # fmt: skip
+def test_bad_cam_ids_are_named(options, words) -> None:
+    with pytest.raises(TrackConfigError, match=words):
+        TrackConfig(markers="aruco", **options)
+
+
+def test_one_or_several_cam_ids() -> None:
+    assert TrackConfig(markers="aruco", cam_id=7).cam_ids == (7,)
+    assert TrackConfig(markers="aruco", cam_id=[3, 1]).cam_ids == (3, 1)
+    assert TrackConfig(markers="aruco").cam_ids is None
