@@ -7,10 +7,12 @@ import warnings
 import cv2
 import numpy as np
 import pytest
+import yaml
 
 from vision.cam_angle import Unwrapper, direction_angle
 from vision.config import TrackConfig
 from vision.errors import MarkerKindError, TrackingWarning
+from vision.fiducial_tracking import FiducialTracker
 from vision.fiducials import fiducial_angle
 from vision.pipeline import track_video
 from vision.video import iter_frames
@@ -38,6 +40,13 @@ SHEET_TRACKED_FRACTION = 0.95
 # detector's corners): the view is very oblique, so their difference varies with the
 # perspective; within 3 combined sigma of its median on every frame (measured max 1.33).
 SHEET_AGREEMENT_SIGMAS = 3.0
+# The still image turned by np.rot90 (exact quarter turns, counter-clockwise as seen), two
+# markers painted over after the first view: measured 0.0006 deg from 90 per turn.
+QUARTER_TURN_DEG = 0.01
+# The sheet's angle (that of marker 101) against 101's corners from the original ArUco library
+# (expected.yml): corners agree to 0.12 px RMS on ~90 px sides, ~0.05 deg on the mean of four
+# edges; measured 0.007 deg.
+REFERENCE_ANGLE_DEG = 0.1
 # The Tracker export's angle column (the repo's calc_angle.py) equals atan2 unwrapped minus pi;
 # the two computations agree to float rounding.
 WHEEL_EXACT_RAD = 1e-9
@@ -168,3 +177,25 @@ def test_aruco_sheet_is_tracked_wherever_one_of_its_markers_is_seen(aruco_single
     diff -= 2 * np.pi * np.round(np.median(diff) / (2 * np.pi))
     combined = np.hypot(sheet.sigma[both], single[both, 1])
     assert np.all(np.abs(diff - np.median(diff)) < SHEET_AGREEMENT_SIGMAS * combined)
+
+
+def test_still_sheet_turned_by_quarter_turns_with_markers_covered(aruco_single) -> None:
+    image = cv2.imread(str(aruco_single / "image-test.png"))
+    text = (aruco_single / "expected.yml").read_text().split("\n", 1)[1]  # drop "%YAML:1.0"
+    expected = {m["id"]: np.array(m["corners"]) for m in yaml.safe_load(text)["Markers"]}
+    canvas = np.full((640, 640, 3), 255, np.uint8)  # square, so every quarter turn fits
+    canvas[80:560] = image
+    config = TrackConfig(markers="aruco", dictionary="DICT_ARUCO_ORIGINAL", cam_id=SHEET_IDS)
+    tracker = FiducialTracker(config, (0, 0, 640, 640))
+    angles = []
+    for turns in range(4):
+        view = canvas.copy()
+        for marker_id in (101, 601) if turns else ():  # the reference marker and one more
+            corners = np.round(expected[marker_id] + (0, 80)).astype(np.int32)
+            cv2.fillPoly(view, [corners], (255, 255, 255))
+        angle, sigma, _, _ = tracker(0.1 * turns, np.ascontiguousarray(np.rot90(view, turns)))
+        assert sigma > 0
+        angles.append(np.degrees(angle))
+    np.testing.assert_allclose(np.diff(angles), 90.0, atol=QUARTER_TURN_DEG)
+    reference = np.degrees(fiducial_angle(expected[101])[0])
+    assert angles[0] == pytest.approx(reference, abs=REFERENCE_ANGLE_DEG)
