@@ -1,19 +1,30 @@
 """Write a Recording to MCAP (JSON channels, one topic per channel) and read it back losslessly.
 
-Each Trace becomes the topic ``/smacal/<channel>`` with a JSON-schema channel whose messages are
-``{"t": seconds, "value": v}`` (plus ``"sigma"`` when the Trace has one); ``log_time`` is
-``start_ns + round(t * 1e9)`` so Foxglove/Lichtblick and PlotJuggler plot it on a time axis,
-while ``t`` keeps the exact float64 time (JSON floats round-trip exactly in Python). NaN is
-written as ``null``. The channel metadata holds the unit and provenance; Metadata records hold
-the session id, the Recording's meta (JSON) and the raw files' hashes. The file is written to a
-temporary name next to the target and renamed when complete, so no half-written file is left.
+Each Trace becomes the topic ``/smacal/<channel>`` with a JSON-schema channel (schema
+``smacal.Sample``) whose messages are ``{"t": seconds, "value": v}`` (plus ``"sigma"`` when the
+Trace has one); ``log_time`` is ``start_ns + round(t * 1e9)`` so Foxglove/Lichtblick and
+PlotJuggler plot it on a time axis, while ``t`` keeps the exact float64 time (JSON floats
+round-trip exactly in Python). NaN is written as ``null``. The channel metadata holds the unit
+and provenance.
+
+Each input of the protocol (the session's ``inputs_protocols``: steps, a protocol file or a
+recorded channel) becomes the topic ``/smacal/protocol/<input>`` (schema
+``smacal.ProtocolPoint``): one message ``{"t": seconds, "value": v}`` per break point or
+sample, with channel metadata ``input``, ``kind``, ``unit``, ``interpolation`` (``hold``: each
+value holds until the next point; ``linear``) and ``source``.
+
+Metadata records hold the session id, the Recording's meta (JSON) and the raw files' hashes.
+The file is written to a temporary name next to the target and renamed when complete, so no
+half-written file is left.
 """
 
 from __future__ import annotations
 
 import json
 import math
+from collections.abc import Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from mcap.exceptions import McapError
@@ -24,29 +35,49 @@ from ingest.atomic_file import atomic_output
 from ingest.errors import DataFormatError
 from ingest.recording import Provenance, Recording, Trace
 
+if TYPE_CHECKING:
+    from ingest.session import ProtocolData
+
 PROFILE = "smacal"
 TOPIC_PREFIX = "/smacal/"
 SESSION_METADATA = "smacal.session"
 INPUTS_METADATA = "smacal.inputs"
+PROTOCOL_PREFIX = "/smacal/protocol/"
 SCHEMA_NAME = "smacal.Sample"
-
-
-def _schema(with_sigma: bool) -> bytes:
-    properties = {
-        "t": {"type": "number", "description": "time since session start [s]"},
-        "value": {"type": ["number", "null"]},
-    }
-    if with_sigma:
-        properties["sigma"] = {"type": "number"}
-    return json.dumps({"type": "object", "properties": properties}).encode()
+PROTOCOL_SCHEMA_NAME = "smacal.ProtocolPoint"
+_TIME = {"type": "number", "description": "time since session start [s]"}
+SAMPLE_SCHEMA = {
+    "type": "object",
+    "properties": {
+        "t": _TIME,
+        "value": {"type": ["number", "null"], "description": "the channel's unit"},
+        "sigma": {"type": "number", "description": "1-sigma, the channel's unit (optional)"},
+    },
+    "required": ["t", "value"],
+}
+PROTOCOL_SCHEMA = {
+    "type": "object",
+    "properties": {
+        "t": _TIME,
+        "value": {"type": "number", "description": "the input's unit (channel metadata)"},
+    },
+    "required": ["t", "value"],
+}
 
 
 def _number(x: float) -> float | None:
     return None if math.isnan(x) else float(x)
 
 
-def write_recording_mcap(recording: Recording, path: str | Path, *, start_ns: int = 0) -> Path:
-    """Write ``recording`` to ``path`` (zstd-compressed, chunked, indexed); return the path.
+def write_recording_mcap(
+    recording: Recording,
+    path: str | Path,
+    *,
+    start_ns: int = 0,
+    protocol: Mapping[str, ProtocolData] | None = None,
+) -> Path:
+    """Write ``recording`` and the ``protocol`` inputs (name -> data) to ``path``
+    (zstd-compressed, chunked, indexed); return the path.
 
     The target appears only once complete (temporary file, then ``os.replace``).
     """
@@ -54,12 +85,18 @@ def write_recording_mcap(recording: Recording, path: str | Path, *, start_ns: in
     with atomic_output(target, suffix=".part") as temporary, open(temporary, "wb") as stream:
         writer = Writer(stream, compression=CompressionType.ZSTD)
         writer.start(profile=PROFILE, library="smacal ingest.mcap_export")
-        schemas = {
-            flag: writer.register_schema(SCHEMA_NAME, "jsonschema", _schema(flag))
-            for flag in (False, True)
-        }
-        for trace in recording.traces.values():
-            _write_trace(writer, schemas[trace.sigma is not None], trace, start_ns=start_ns)
+        if recording.traces:
+            schema = writer.register_schema(
+                SCHEMA_NAME, "jsonschema", json.dumps(SAMPLE_SCHEMA).encode()
+            )
+            for trace in recording.traces.values():
+                _write_trace(writer, schema, trace, start_ns=start_ns)
+        if protocol:
+            schema = writer.register_schema(
+                PROTOCOL_SCHEMA_NAME, "jsonschema", json.dumps(PROTOCOL_SCHEMA).encode()
+            )
+            for name, data in protocol.items():
+                _write_input(writer, schema, name, data, start_ns=start_ns)
         writer.add_metadata(
             SESSION_METADATA,
             {
@@ -83,6 +120,18 @@ def _write_trace(writer: Writer, schema_id: int, trace: Trace, *, start_ns: int)
             sample["sigma"] = float(sigma[i])
         stamp = start_ns + round(t * 1e9)
         writer.add_message(channel_id, stamp, json.dumps(sample).encode(), stamp, sequence=i)
+
+
+def _write_input(
+    writer: Writer, schema_id: int, name: str, data: ProtocolData, *, start_ns: int
+) -> None:
+    metadata = {"input": name, "kind": data.kind, "unit": data.unit,
+                "interpolation": data.interpolation, "source": data.source}  # fmt: skip
+    channel_id = writer.register_channel(PROTOCOL_PREFIX + name, "json", schema_id, metadata)
+    for i, (t, v) in enumerate(zip(data.time.tolist(), data.values.tolist(), strict=True)):
+        stamp = start_ns + round(t * 1e9)
+        payload = json.dumps({"t": t, "value": v}).encode()
+        writer.add_message(channel_id, stamp, payload, stamp, sequence=i)
 
 
 def _jsonable(value: object) -> object:
@@ -117,6 +166,8 @@ def read_recording_mcap(path: str | Path) -> Recording:
             channels, payloads = {}, {}
             # file order (no time-ordered merge of the chunks): each trace is sorted by time below
             for _, channel, message in reader.iter_messages(log_time_order=False):
+                if channel.topic.startswith(PROTOCOL_PREFIX):
+                    continue  # the inputs: read_protocol_mcap
                 rows = payloads.get(channel.id)
                 if rows is None:
                     rows = payloads[channel.id] = []
@@ -155,8 +206,43 @@ def _trace(meta: dict, rows: list[dict]) -> Trace:
     )
 
 
+def read_protocol_mcap(path: str | Path) -> dict[str, ProtocolData]:
+    """The protocol inputs (name -> data) of a file written by `write_recording_mcap`.
+
+    Raises
+    ------
+    DataFormatError
+        If the file is not a readable MCAP file.
+    """
+    from ingest.session import ProtocolData
+
+    points: dict[str, tuple[dict, list[bytes]]] = {}
+    try:
+        with open(path, "rb") as stream:
+            reader = make_reader(stream)
+            for _, channel, message in reader.iter_messages(log_time_order=False):
+                if channel.topic.startswith(PROTOCOL_PREFIX):
+                    entry = points.setdefault(channel.topic, (dict(channel.metadata), []))
+                    entry[1].append(message.data)
+    except (McapError, OSError, ValueError, EOFError) as error:
+        raise DataFormatError(str(path), f"not a readable MCAP file: {error}") from None
+    inputs = {}
+    for meta, rows in points.values():
+        samples = sorted(json.loads(b"[" + b",".join(rows) + b"]"), key=lambda r: r["t"])
+        inputs[meta["input"]] = ProtocolData(
+            kind=meta["kind"],
+            unit=meta["unit"],
+            time=np.array([r["t"] for r in samples], dtype=np.float64),
+            values=np.array([r["value"] for r in samples], dtype=np.float64),
+            interpolation=meta["interpolation"],
+            source=meta["source"],
+        )
+    return inputs
+
+
 def ingest_to_mcap(session: str | Path, out: str | Path) -> Path:
-    """``calib ingest SESSION --out REC.mcap``: load the session and write its Recording.
+    """``calib ingest SESSION --out REC.mcap``: load the session and write its Recording and
+    protocol inputs.
 
     Nothing is written when the session fails to load (the error is raised first), and a
     failed write leaves no file behind.
@@ -168,4 +254,5 @@ def ingest_to_mcap(session: str | Path, out: str | Path) -> Path:
     """
     from ingest.session import load_session  # the session reads files; this module writes them
 
-    return write_recording_mcap(load_session(session).recording, out)
+    loaded = load_session(session)
+    return write_recording_mcap(loaded.recording, out, protocol=loaded.inputs_protocols)

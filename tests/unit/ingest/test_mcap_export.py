@@ -11,7 +11,12 @@ from mcap.reader import make_reader
 from unit.ingest.external_paths import CDR_TEST, REPO
 
 from ingest.errors import DataFormatError
-from ingest.mcap_export import ingest_to_mcap, read_recording_mcap, write_recording_mcap
+from ingest.mcap_export import (
+    ingest_to_mcap,
+    read_protocol_mcap,
+    read_recording_mcap,
+    write_recording_mcap,
+)
 from ingest.readers.mcap_file import read_mcap
 from ingest.recording import Provenance, Recording, Trace
 from ingest.session import load_session
@@ -114,3 +119,43 @@ def test_ingest_to_mcap_writes_the_session_recording(tmp_path):
     out = ingest_to_mcap(REPO / "examples" / "wire-blocked", tmp_path / "rec.mcap")
     assert_same(load_session(REPO / "examples" / "wire-blocked").recording,
                 read_recording_mcap(out))  # fmt: skip
+
+
+def test_protocol_is_a_channel_read_back_by_both_readers(tmp_path):
+    example = REPO / "examples" / "wire-bias-spring"
+    out = ingest_to_mcap(example, tmp_path / "rec.mcap")
+    # session.yaml: protocol steps [[0, 0], [1, 0.68], [9, 0], [17, 0.68], [21, 0]] (A, held)
+    steps_s, steps_a = [0.0, 1.0, 9.0, 17.0, 21.0], [0.0, 0.68, 0.0, 0.68, 0.0]
+    protocol = read_protocol_mcap(out)
+    assert set(protocol) == {"current"}
+    current = protocol["current"]
+    assert (current.kind, current.unit, current.interpolation) == ("current", "A", "hold")
+    assert current.source.endswith("session.yaml: protocol.steps")
+    np.testing.assert_array_equal(current.time, steps_s)
+    np.testing.assert_array_equal(current.values, steps_a)
+    assert_same(load_session(example).recording, read_recording_mcap(out))  # not a Trace
+    # the project's generic MCAP reader (any JSON MCAP) sees the steps on the log-time axis
+    raw = read_mcap(out, ["/smacal/protocol/current:value"])
+    np.testing.assert_array_equal(raw.columns["/smacal/protocol/current:value"], steps_a)
+    np.testing.assert_array_equal(raw.times["/smacal/protocol/current:value"], steps_s)
+    # and the mcap library: one schema per message kind, documented, every channel using one
+    with open(out, "rb") as stream:
+        summary = make_reader(stream).get_summary()
+    schemas = {s.name: json.loads(s.data) for s in summary.schemas.values()}
+    assert sorted(schemas) == ["smacal.ProtocolPoint", "smacal.Sample"]
+    assert schemas["smacal.Sample"]["required"] == ["t", "value"]
+    assert "sigma" in schemas["smacal.Sample"]["properties"]
+    used = {c.schema_id for c in summary.channels.values()}
+    assert used == set(summary.schemas)  # no schema registered and left unused
+    topic = next(c for c in summary.channels.values() if c.topic == "/smacal/protocol/current")
+    assert summary.schemas[topic.schema_id].name == "smacal.ProtocolPoint"
+    assert topic.metadata["unit"] == "A" and topic.metadata["interpolation"] == "hold"
+    assert summary.statistics.channel_message_counts[topic.id] == len(steps_s)
+
+
+def test_one_sample_schema_serves_traces_with_and_without_sigma(tmp_path, rng):
+    path = write_recording_mcap(random_recording(rng), tmp_path / "rec.mcap")
+    with open(path, "rb") as stream:
+        summary = make_reader(stream).get_summary()
+    assert [s.name for s in summary.schemas.values()] == ["smacal.Sample"]
+    assert read_protocol_mcap(path) == {}
