@@ -42,9 +42,11 @@ def track_command(args: argparse.Namespace, command: str) -> bool:
 
 
 def inspect_command(args: argparse.Namespace, command: str) -> bool:
+    from calib.cleaning_stage import clean_session
     from ingest.inspect_report import inspect_report
 
-    print(inspect_report(args.target))
+    # a session's report lists what the cleaning stage flags, run as calib fit runs it
+    print(inspect_report(args.target, clean=clean_session))
     return True
 
 

@@ -32,6 +32,7 @@ from ingest.noise import estimate_noise_sigma
 from ingest.noise_tuning import maximize_likelihood, quiet_segment_sigma
 from ingest.recording import Provenance, Recording, Trace
 from ingest.resample import resample_recording
+from ingest.timestamps import missing_samples
 
 BLOCK_NAMES = {"force": ("force", "bias"), "angle": ("angle",), "rate": ("value",)}
 PATH_NAMES = {"fast": "numba fast path (ingest.kalman_fast)", "reference": "filterpy KalmanFilter + rts_smoother"}  # fmt: skip
@@ -109,13 +110,15 @@ class ChannelReport:
 
 @dataclass(frozen=True, kw_only=True)
 class ChannelCleaning:
-    """Report and arrays of one cleaned channel: raw Trace, flags, smoothed states and sigmas."""
+    """Report and arrays of one cleaned channel: raw Trace, flags, smoothed states and sigmas,
+    and the level-change variance added per sample (> 0 where the filter found a step)."""
 
     report: ChannelReport
     raw: Trace
     flags: np.ndarray
     states: np.ndarray
     state_sigma: np.ndarray
+    jumps: np.ndarray
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -277,7 +280,7 @@ def clean_series(
         max_spike_run=settings.max_spike_run,
         samples=values.size,
         outliers=int(np.sum(run.flags == 1)),
-        missing=int(np.sum(run.flags == 2)),
+        missing=missing_samples(time, values),  # NaN samples (flag 2) and time gaps
         level_changes=int(np.sum(run.jumps > 0)),
         log_likelihood=run.log_likelihood,
         raw_minus_clean_rms=float(np.sqrt(np.mean(residual**2))) if residual.size else math.nan,
@@ -356,7 +359,12 @@ def clean_recording(recording: Recording, settings: CleaningSettings) -> Cleaned
             )
         sigmas = np.sqrt(np.stack([run.covariances[:, i, i] for i in range(run.model.dim)], axis=1))
         channels[name] = ChannelCleaning(
-            report=report, raw=trace, flags=run.flags, states=run.states, state_sigma=sigmas
+            report=report,
+            raw=trace,
+            flags=run.flags,
+            states=run.states,
+            state_sigma=sigmas,
+            jumps=run.jumps,
         )
     clean = Recording(recording.session, traces, recording.meta)
     method = None

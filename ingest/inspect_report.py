@@ -1,27 +1,45 @@
 """``calib inspect SESSION|FILE``: a plain-text report of channels, units, rates, durations,
 gaps, quality flags and provenance. Reads through the session and the readers; never writes.
+
+A session's report ends with what the cleaning stage flags (outliers and level changes per
+channel, `ingest.glitches`) when the caller passes the stage as ``calib fit`` runs it. A
+channel's missing samples are counted once, by `ingest.timestamps.missing_samples` (the
+cleaning report's count too): samples dropped in time gaps, empty cells inside the record
+among them.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 from mcap.reader import make_reader
 from nptdms import TdmsFile
 
-from ingest.errors import DataFormatError
+from ingest.cleaning import CleanedRecording
+from ingest.errors import DataFormatError, IngestError
+from ingest.glitches import ChannelGlitches, channel_glitches, largest_outliers
 from ingest.mcap_export import PROFILE, read_recording_mcap
 from ingest.recording import Recording
 from ingest.session import Session, load_session
-from ingest.timestamps import check_timestamps
+from ingest.timestamps import TimestampReport, check_timestamps, missing_samples
 
-_HEADER = f"{'channel':<20} {'unit':<6} {'samples':>8} {'rate_hz':>9} {'start_s':>10} " \
-          f"{'duration_s':>11}  time stamps"  # fmt: skip
+_HEADER = f"{'channel':<20} {'unit':<6} {'samples':>8} {'missing':>8} {'rate_hz':>9} " \
+          f"{'start_s':>10} {'duration_s':>11}  time stamps"  # fmt: skip
+QUALITY_WORDS = {"missing": "dropped at ingest (empty or NaN)", "flagged": "logger tokens"}
+"""How a sensor's quality counts read in the table (other keys print as they are)."""
+OUTLIERS_SHOWN = 8  # the farthest from the smoothed level; the count says how many in all
+STEPS_SHOWN = 12
+
+Cleaner = Callable[[Session], CleanedRecording]
+"""The cleaning stage as the fit runs it (``calib.cleaning_stage.clean_session``)."""
 
 
-def inspect_report(target: str | Path) -> str:
+def inspect_report(target: str | Path, *, clean: Cleaner | None = None) -> str:
     """The inspect report of a session folder, a ``session.yaml``, an ``.mcap`` or ``.tdms`` file.
+
+    ``clean`` runs the cleaning stage on a session; its flags end the session's report.
 
     Raises
     ------
@@ -39,7 +57,7 @@ def inspect_report(target: str | Path) -> str:
             "expected a session folder, a session.yaml, an .mcap or a "
             ".tdms file (other raw files are inspected through their session)",
         )
-    return _session_report(load_session(path))
+    return _session_report(load_session(path), clean)
 
 
 def recording_table(recording: Recording, quality: dict | None = None) -> list[str]:
@@ -49,17 +67,70 @@ def recording_table(recording: Recording, quality: dict | None = None) -> list[s
         report = check_timestamps(trace.time)
         flags = (quality or {}).get(name, {})
         extra = "".join(
-            f", {count} {what}" for what, count in flags.items() if isinstance(count, int) and count
+            f", {count} {QUALITY_WORDS.get(what, what)}"
+            for what, count in flags.items()
+            if isinstance(count, int) and count
         )
+        missing = missing_samples(trace.time, trace.values)
         lines.append(
-            f"{name:<20} {trace.unit:<6} {report.n_samples:>8} {report.rate_hz:>9.4g} "
-            f"{trace.time[0]:>10.4g} {report.duration_s:>11.4g}  "
-            f"{report.summary()}{extra}"
+            f"{name:<20} {trace.unit:<6} {report.n_samples:>8} {missing:>8} "
+            f"{report.rate_hz:>9.4g} {trace.time[0]:>10.4g} {report.duration_s:>11.4g}  "
+            f"{_time_stamps(report)}{extra}"
         )
     return lines
 
 
-def _session_report(session: Session) -> str:
+def _time_stamps(report: TimestampReport) -> str:
+    """``ok``, or the counts of backward steps, repeated stamps and gaps."""
+    if report.ok:
+        return "ok"
+    found = [
+        f"{len(items)} {what}"
+        for what, items in (
+            ("backwards", report.backwards),
+            ("duplicated", report.duplicates),
+            ("gaps", report.gaps),
+        )  # fmt: skip
+        if items
+    ]
+    return ", ".join(found)
+
+
+def cleaning_lines(cleaned: CleanedRecording) -> list[str]:
+    """Per cleaned channel: outliers (count, the farthest with time and value) and steps."""
+    lines = []
+    for cleaning in cleaned.channels.values():
+        lines += _glitch_lines(channel_glitches(cleaning))
+    return lines or ["  no channel is cleaned"]
+
+
+def _glitch_lines(g: ChannelGlitches) -> list[str]:
+    unit = g.unit
+    lines = [
+        f"  {g.channel} [{unit}]: {g.samples} samples, {g.outliers} outliers, "
+        f"{g.level_changes} level-change samples in {len(g.steps)} steps, {g.missing} missing"
+    ]
+    if g.outliers:
+        shown = largest_outliers(g, OUTLIERS_SHOWN)
+        which = "" if shown.size == g.outliers else f" (the {shown.size} farthest from the level)"
+        lines.append(f"    outliers{which}: t [s], value, smoothed level [{unit}]")
+        lines += [
+            f"      {g.outlier_times[i]:>10.6g}  {g.outlier_values[i]:>12.6g}  "
+            f"{g.outlier_levels[i]:>12.6g}"
+            for i in shown
+        ]
+    if g.steps:
+        which = "" if len(g.steps) <= STEPS_SHOWN else f" (the first {STEPS_SHOWN})"
+        lines.append(f"    steps{which}: from t .. to t [s], level before -> after [{unit}]")
+        lines += [
+            f"      {step.start_s:>10.6g} .. {step.end_s:<10.6g}  {step.before:>12.6g} -> "
+            f"{step.after:.6g}"
+            for step in g.steps[:STEPS_SHOWN]
+        ]
+    return lines
+
+
+def _session_report(session: Session, clean: Cleaner | None) -> str:
     rec = session.recording
     lines = [
         f"session {rec.session}  device {session.manifest.device}  "
@@ -84,6 +155,12 @@ def _session_report(session: Session) -> str:
     for name, trace in rec.traces.items():
         p = trace.provenance
         lines.append(f"  {name:<20} {p.path} ({p.locator}) sha256 {p.sha256[:16]}")
+    if clean is not None:
+        lines += ["", "cleaning stage (as calib fit runs it; calib fit --no-clean skips it):"]
+        try:
+            lines += cleaning_lines(clean(session))
+        except IngestError as error:  # e.g. a constant channel without sigma: the fit says so too
+            lines.append(f"  cannot clean: {error}")
     return "\n".join(lines)
 
 

@@ -2,6 +2,8 @@
 
 Pure numerics. A step is a gap (dropped samples) when it exceeds ``GAP_FACTOR`` times the
 median step; the number of samples missing in it is ``round(step / median) - 1``.
+`missing_samples` is the one count of a channel's missing samples (inspect and the cleaning
+report both use it): samples dropped in gaps plus samples whose value is NaN.
 """
 
 from __future__ import annotations
@@ -25,6 +27,11 @@ class TimestampReport:
     gaps: tuple[tuple[int, float, int], ...]  # (row after the gap, gap [s], samples dropped)
 
     @property
+    def dropped(self) -> int:
+        """Samples missing in the gaps (at the median step)."""
+        return sum(g[2] for g in self.gaps)
+
+    @property
     def ok(self) -> bool:
         return not (self.backwards or self.duplicates or self.gaps)
 
@@ -32,7 +39,7 @@ class TimestampReport:
         """One line: counts of each problem, or ``ok``."""
         if self.ok:
             return "ok"
-        dropped = sum(g[2] for g in self.gaps)
+        dropped = self.dropped
         return (
             f"{len(self.backwards)} backwards, {len(self.duplicates)} duplicated, "
             f"{len(self.gaps)} gaps ({dropped} samples dropped)"
@@ -73,3 +80,12 @@ def check_timestamps(time: np.ndarray) -> TimestampReport:
         duplicates=duplicates,
         gaps=gaps,
     )
+
+
+def missing_samples(time: np.ndarray, values: np.ndarray) -> int:
+    """Samples a channel lacks on its own sampling: dropped in time gaps, or NaN-valued.
+
+    Ingest drops the rows of empty cells, so inside a record those show as gaps; a filter
+    given NaN samples keeps their stamps: both are counted once.
+    """
+    return check_timestamps(time).dropped + int(np.count_nonzero(np.isnan(values)))

@@ -26,8 +26,8 @@ def test_session_report_lists_channels_rates_sync_and_provenance(tmp_path):
     force = next(line for line in report.splitlines() if line.startswith("force"))
     # 2882 rows, 0.4 s .. 15780.7 s (lines 8 and 2889 of the file); of the 2881 steps 2448 are
     # 6.4 s and 424 are 0.2 s (awk over column 1), so the median rate is 1 / 6.4 s
-    name, unit, samples, rate, start, duration = force.split()[:6]
-    assert (name, unit, samples, start) == ("force", "N", "2882", "0.4")
+    name, unit, samples, missing, rate, start, duration = force.split()[:7]
+    assert (name, unit, samples, missing, start) == ("force", "N", "2882", "0", "0.4")
     assert float(rate) == pytest.approx(1 / 6.4, rel=REPORT_RTOL)
     assert float(duration) == pytest.approx(15780.7 - 0.4, rel=REPORT_RTOL)
     assert "sync offsets [s]: mts +0" in report
@@ -47,7 +47,8 @@ def test_gaps_are_reported_per_channel(tmp_path):
     path = write_recording_mcap(Recording("gappy", {"force": trace}), tmp_path / "g.mcap")
     report = inspect_report(path)
     assert "smacal recording gappy" in report
-    assert "0 backwards, 0 duplicated, 1 gaps (5 samples dropped)" in report
+    row = next(line.split() for line in report.splitlines() if line.startswith("force"))
+    assert row[:4] == ["force", "N", "15", "5"] and row[-2:] == ["1", "gaps"]  # 1.0 .. 1.4 s
     assert "/smacal/force" in report
 
 
