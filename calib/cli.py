@@ -124,12 +124,16 @@ def _parser() -> argparse.ArgumentParser:
     )
     track.add_argument("--overlay", type=Path, help="QA video with detections and the angle")
 
-    inspect = sub.add_parser("inspect", help="channels, units, rates, gaps, flags and provenance")
+    inspect = sub.add_parser(
+        "inspect",
+        help="channels, units, rates, gaps, glitches and provenance; of a raw file, its "
+        "format and a sensors: entry for session.yaml",
+    )
     inspect.add_argument(
         "target",
         type=Path,
         metavar="SESSION|FILE",
-        help="session folder, session.yaml, .mcap or .tdms file",
+        help="session folder, session.yaml, or a raw file of any supported format",
     )
 
     ingest = sub.add_parser("ingest", help="write a session's aligned recording as MCAP")

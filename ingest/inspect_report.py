@@ -19,6 +19,7 @@ from nptdms import TdmsFile
 
 from ingest.cleaning import CleanedRecording
 from ingest.errors import DataFormatError, IngestError
+from ingest.file_report import file_report, mcap_block, tdms_block
 from ingest.glitches import ChannelGlitches, channel_glitches, largest_outliers
 from ingest.mcap_export import PROFILE, read_recording_mcap
 from ingest.recording import Recording
@@ -37,7 +38,8 @@ Cleaner = Callable[[Session], CleanedRecording]
 
 
 def inspect_report(target: str | Path, *, clean: Cleaner | None = None) -> str:
-    """The inspect report of a session folder, a ``session.yaml``, an ``.mcap`` or ``.tdms`` file.
+    """The inspect report of a session folder, a ``session.yaml``, or a raw file of any
+    supported format (with the ``sensors:`` entry that reads it, `ingest.file_report`).
 
     ``clean`` runs the cleaning stage on a session; its flags end the session's report.
 
@@ -48,15 +50,11 @@ def inspect_report(target: str | Path, *, clean: Cleaner | None = None) -> str:
     """
     path = Path(target)
     if path.suffix.lower() == ".mcap":
-        return _mcap_report(path)
+        return _mcap_report(path) + "\n" + "\n".join(mcap_block(path, str(target)))
     if path.suffix.lower() == ".tdms":
-        return _tdms_report(path)
+        return _tdms_report(path) + "\n" + "\n".join(tdms_block(path, str(target)))
     if path.is_file() and path.suffix.lower() not in (".yaml", ".yml"):
-        raise DataFormatError(
-            path,
-            "expected a session folder, a session.yaml, an .mcap or a "
-            ".tdms file (other raw files are inspected through their session)",
-        )
+        return file_report(path, str(target))
     return _session_report(load_session(path), clean)
 
 

@@ -7,7 +7,7 @@ import pytest
 import yaml
 from unit.ingest.external_paths import CDR_TEST, REACT, TDMS
 
-from ingest.errors import DataFormatError
+from ingest.errors import ManifestError
 from ingest.inspect_report import inspect_report
 from ingest.mcap_export import write_recording_mcap
 from ingest.recording import Provenance, Recording, Trace
@@ -66,7 +66,6 @@ def test_tdms_file_lists_its_channels():
     assert line.split()[3:6] == ["2000", "2e-05", "Volts"]
 
 
-def test_other_raw_file_is_refused_with_what_is_expected():
-    with pytest.raises(DataFormatError, match="expected a session folder, a session.yaml, an "
-                       ".mcap or a .tdms file"):  # fmt: skip
-        inspect_report(REACT / "mts_3cycle.txt")
+def test_a_missing_file_is_one_line(tmp_path):
+    with pytest.raises(ManifestError, match="gone.csv: session folder or manifest not found$"):
+        inspect_report(tmp_path / "gone.csv")
