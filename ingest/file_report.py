@@ -15,7 +15,13 @@ import numpy as np
 
 from ingest.errors import DataFormatError, IngestError
 from ingest.file_sniffing import FileGuess, read_guessed, sniff_file
-from ingest.manifest_snippet import ColumnFound, column_found, guess_time, sensors_block
+from ingest.manifest_snippet import (
+    ColumnFound,
+    column_found,
+    guess_time,
+    sensors_block,
+    yaml_scalar,
+)
 from ingest.readers.base import RawFile
 from ingest.timestamps import check_timestamps
 from ingest.units import normalize_unit, to_si
@@ -138,17 +144,11 @@ def _video_report(guess: FileGuess, file_text: str) -> str:
             PASTE_NOTE,
             "sensors:",
             f"  {SENSOR_NAMES['video']}:",
-            f"    file: {_quoted(file_text)}",
+            f"    file: {yaml_scalar(file_text)}",
             "    format: video",
             "    markers: shapes  # or markers: aruco with dictionary: DICT_...",
         ]
     )
-
-
-def _quoted(text: str) -> str:
-    from ingest.manifest_snippet import _scalar
-
-    return _scalar(text)
 
 
 def tdms_block(path: Path, file_text: str) -> list[str]:

@@ -31,6 +31,7 @@ from ingest.readers.graphtec import read_graphtec
 from ingest.readers.lvm import read_lvm
 from ingest.readers.mts import read_mts
 from ingest.readers.xlsx import read_xlsx, sheet_names
+from ingest.units import normalize_unit
 
 VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".m4v", ".webm")
 EXCEL_SUFFIXES = (".xlsx", ".xlsm")
@@ -195,7 +196,11 @@ def _header(
     if not above or above[0] != start - 1:
         return TableLayout(delimiter=delimiter, decimal=decimal, fields=fields, names=None,
                            header_rows=rows[start][0], units_row=False)  # fmt: skip
-    units_row = len(above) == 2 and not _numeric_row(cells[start - 2], decimal)
+    units_row = (
+        len(above) == 2
+        and not _numeric_row(cells[start - 2], decimal)
+        and any(_unit_like(c) for c in cells[start - 1])
+    )
     names_at = start - 2 if units_row else start - 1
     return TableLayout(
         delimiter=delimiter,
@@ -210,6 +215,14 @@ def _header(
 
 def _split(line: str, delimiter: str) -> list[str]:
     return line.strip("\r\n").split(delimiter) if delimiter != " " else line.strip().split(" ")
+
+
+def _unit_like(cell: str) -> bool:
+    """A units-row cell: a unit the table knows, or text in brackets (``(mm)``, ``[N]``)."""
+    text = _bare(cell)
+    return normalize_unit(text) is not None or (
+        len(text) > 2 and text[0] + text[-1] in ("()", "[]")
+    )
 
 
 def _bare(cell: str) -> str:

@@ -146,8 +146,8 @@ def sensors_block(
 ) -> str:
     """The ``sensors:`` YAML text. ``own_time``: the format carries its time (tdms, mcap)."""
     key = "position" if positional else "column"
-    lines = ["sensors:", f"  {sensor}:", f"    file: {_scalar(file)}", f"    format: {fmt}"]
-    lines += [f"    {name}: {_scalar(value)}" for name, value in options.items()]
+    lines = ["sensors:", f"  {sensor}:", f"    file: {yaml_scalar(file)}", f"    format: {fmt}"]
+    lines += [f"    {name}: {yaml_scalar(value)}" for name, value in options.items()]
     time = None if own_time else guess_time(columns, positional=positional)
     if not own_time:
         if time is None:
@@ -156,8 +156,8 @@ def sensors_block(
         else:
             note = f"  # {ASSUMED} s" if time.assumed else ""
             lines.append(
-                f"    time: {{{key}: {_scalar(_locator(time.column, positional))}, "
-                f"unit: {_scalar(time.unit)}}}{note}"
+                f"    time: {{{key}: {yaml_scalar(_locator(time.column, positional))}, "
+                f"unit: {yaml_scalar(time.unit)}}}{note}"
             )
             if not time.column.increasing:
                 lines.append("    # this time does not increase everywhere (see the time stamps"
@@ -167,10 +167,10 @@ def sensors_block(
     for c in columns:
         if time is not None and c is time.column:
             continue
-        where = f"{key}: {_scalar(_locator(c, positional))}"
+        where = f"{key}: {yaml_scalar(_locator(c, positional))}"
         span = f"{c.minimum:.6g} .. {c.maximum:.6g}"
         if not np.isfinite(c.minimum):
-            comments.append(f"      # {key} {_scalar(_locator(c, positional))}: no values")
+            comments.append(f"      # {key} {yaml_scalar(_locator(c, positional))}: no values")
             continue
         found = None if positional else guess_channel(c.locator, c.unit)
         if found is None:
@@ -180,13 +180,13 @@ def sensors_block(
         channel, unit, assumed = found
         if channel in taken:
             comments.append(
-                f"      # {channel}: {{{where}, unit: {_scalar(unit)}}}  # {span}; "
+                f"      # {channel}: {{{where}, unit: {yaml_scalar(unit)}}}  # {span}; "
                 f"{channel} is taken by {taken[channel]}"
             )
             continue
         taken[channel] = _locator(c, positional)
         note = f"  # {ASSUMED} {unit}" if assumed else ""
-        live.append(f"      {channel}: {{{where}, unit: {_scalar(unit)}}}{note}")
+        live.append(f"      {channel}: {{{where}, unit: {yaml_scalar(unit)}}}{note}")
     lines.append(
         "    channels:"
         if live
@@ -201,7 +201,7 @@ def _locator(column: ColumnFound, positional: bool) -> str | int:
     return int(column.locator) if positional else column.locator
 
 
-def _scalar(value: object) -> str:
+def yaml_scalar(value: object) -> str:
     """A YAML flow scalar: numbers and booleans bare, text double-quoted when it needs it."""
     if isinstance(value, bool):
         return "true" if value else "false"

@@ -202,3 +202,24 @@ def test_text_that_no_reader_takes_is_one_line(tmp_path):
         inspect_report(path)
     assert str(caught.value).startswith(f"{path}: expected a table of numbers")
     assert "\n" not in str(caught.value)
+
+
+@pytest.mark.parametrize(
+    ("text", "suffix", "expected"),
+    [
+        # a preamble line with as many fields as the table is not a units row
+        ("Sample,7\nt_s,F_N\n" + "0,1\n1,2\n2,3\n3,4\n4,5\n", ".csv",
+         ("csv", {"header_rows": 1}, ("t_s", "F_N"), False)),
+        # tabs and decimal commas, no names: positions
+        ("0,0\t1,5\n0,1\t1,6\n0,2\t1,7\n0,3\t1,8\n0,4\t1,9\n", ".txt",
+         ("tsv", {"decimal": ","}, ("1", "2"), True)),
+        # LabVIEW data-only file: lvm by its extension, columns by position
+        ("0.0\t1.5\n0.1\t1.6\n0.2\t1.7\n0.3\t1.8\n0.4\t1.9\n", ".lvm",
+         ("lvm", {}, ("1", "2"), True)),
+    ],
+)  # fmt: skip
+def test_layouts_are_guessed(tmp_path, text, suffix, expected):
+    path = tmp_path / f"f{suffix}"
+    path.write_text(text, encoding="utf-8")
+    guess = sniff_file(path)
+    assert (guess.format, dict(guess.options), guess.columns, guess.positional) == expected
