@@ -193,16 +193,19 @@ def mcap_block(path: Path, file_text: str) -> list[str]:
     from ingest.readers.mcap_file import SUPPORTED_ENCODINGS, JsonDecoderFactory, read_mcap
 
     fields: list[str] = []
-    with open(path, "rb") as stream:
-        reader = make_reader(stream, decoder_factories=[JsonDecoderFactory(), Ros2DecoderFactory()])
-        summary = reader.get_summary()
-        channels = summary.channels.values() if summary else []
-        for channel in channels:
-            if channel.message_encoding not in SUPPORTED_ENCODINGS:
-                continue
-            first = next(iter(reader.iter_decoded_messages(topics=[channel.topic])), None)
-            if first is not None:
-                fields += [f"{channel.topic}:{f}" for f in numeric_fields(first[3])]
+    try:
+        with open(path, "rb") as stream:
+            factories = [JsonDecoderFactory(), Ros2DecoderFactory()]
+            reader = make_reader(stream, decoder_factories=factories)
+            summary = reader.get_summary()
+            for channel in summary.channels.values() if summary else []:
+                if channel.message_encoding not in SUPPORTED_ENCODINGS:
+                    continue
+                first = next(iter(reader.iter_decoded_messages(topics=[channel.topic])), None)
+                if first is not None:
+                    fields += [f"{channel.topic}:{f}" for f in numeric_fields(first[3])]
+    except Exception as error:  # the mcap package raises several unrelated types on bad bytes
+        raise DataFormatError(path, f"cannot decode a message: {error}") from None
     fields = fields[:MCAP_FIELDS_SHOWN]
     if not fields:
         return ["", "no numeric field in a json or cdr topic: nothing for a sensors: entry"]
