@@ -99,7 +99,10 @@ def cleaning_lines(cleaned: CleanedRecording) -> list[str]:
     lines = []
     for cleaning in cleaned.channels.values():
         lines += _glitch_lines(channel_glitches(cleaning))
-    return lines or ["  no channel is cleaned"]
+    others = [name for name in cleaned.raw.traces if name not in cleaned.channels]
+    if others:
+        lines.append(f"  not cleaned (passed through as read): {', '.join(others)}")
+    return lines
 
 
 def _glitch_lines(g: ChannelGlitches) -> list[str]:
