@@ -22,6 +22,7 @@ from ingest.csv_table import (
     Table,
     check_last_row,
     column_positions,
+    positional_names,
     significant_rows,
     split_rows,
 )
@@ -39,9 +40,15 @@ def read_numeric_table(
     units_row: bool,
     encoding: str,
     na_values: Sequence[str],
+    names_row: bool = True,
 ) -> Table | None:
-    """The table read by pandas' C parser, or None when the careful path must read it."""
-    head_count = header_rows + 1 + int(units_row)
+    """The table read by pandas' C parser, or None when the careful path must read it.
+
+    Without a ``names_row`` the first line after ``header_rows`` is data, and its fields are
+    named ``position 1``, ``position 2``, ... (it is read twice: once here for its width).
+    """
+    named_rows = (1 + int(units_row)) if names_row else 1
+    head_count = header_rows + named_rows
     last_line = _last_line_if_clean(path)
     if last_line is None:
         return None
@@ -55,10 +62,14 @@ def read_numeric_table(
         rows = significant_rows(head, path_text, header_rows, comment=None)
     except DataFormatError:
         return None  # the careful path says what is wrong with the whole file
-    if len(rows) != 1 + int(units_row) or rows[0][0] != header_rows + 1:
+    if len(rows) != named_rows or rows[0][0] != header_rows + 1:
         return None
     frame_head = split_rows(rows, path_text, delimiter, comment=None)
-    names = [str(name).strip() for name in frame_head.iloc[0]]
+    if names_row:
+        names = [str(name).strip() for name in frame_head.iloc[0]]
+    else:
+        names = positional_names(frame_head.shape[1])
+        head_count = header_rows  # the line read for its width is the first data row
     positions = column_positions(
         names, list(dict.fromkeys(columns)), path_text, names_line=rows[0][0]
     )

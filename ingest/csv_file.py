@@ -18,6 +18,7 @@ from ingest.csv_table import (
     Table,
     check_last_row,
     column_positions,
+    positional_names,
     significant_rows,
     split_rows,
 )
@@ -37,6 +38,7 @@ def read_table_columns(
     comment: str | None = None,
     text_columns: Sequence[str] = (),
     names: Sequence[str] | None = None,
+    names_row: bool = True,
 ) -> Table:
     """Read the named numeric ``columns`` of a delimited text file.
 
@@ -45,7 +47,8 @@ def read_table_columns(
     path : str or Path
         The file; it is only read.
     columns : sequence of str
-        Column names as they appear in the column-name row (surrounding spaces ignored).
+        Column names as they appear in the column-name row (surrounding spaces ignored), or
+        ``position N`` for the N-th field (1-based, `ingest.locators.position_key`).
     delimiter, decimal : str
         Field separator (``"\\t"`` for TSV) and decimal mark (``","`` for e.g. German exports).
     header_rows : int
@@ -62,6 +65,9 @@ def read_table_columns(
         Columns kept as text (``Table.text``) instead of numbers, e.g. date-time stamps.
     names : sequence of str, optional
         Column names for a file without a column-name row (its first row is data).
+    names_row : bool
+        False for a file without a column-name row whose columns are all named by position:
+        the first line after ``header_rows`` is data.
 
     Returns
     -------
@@ -74,6 +80,8 @@ def read_table_columns(
         If the file is empty, binary or undecodable, has no data rows, lacks a requested column,
         has a row with too many fields, or holds text in a requested column.
     """
+    if units_row and not names_row:
+        raise ValueError("a units row goes under a column-name row; names_row is False")
     if comment is None and not text_columns and names is None and decimal == ".":
         _check_options(delimiter, decimal, header_rows, comment=comment)
         table = read_numeric_table(
@@ -84,6 +92,7 @@ def read_table_columns(
             units_row=units_row,
             encoding=encoding,
             na_values=na_values,
+            names_row=names_row,
         )
         if table is not None:
             return table
@@ -101,6 +110,7 @@ def read_table_columns(
         comment=comment,
         text_columns=text_columns,
         names=names,
+        names_row=names_row,
     )
 
 
@@ -117,6 +127,7 @@ def parse_table_columns(
     comment: str | None = None,
     text_columns: Sequence[str] = (),
     names: Sequence[str] | None = None,
+    names_row: bool = True,
 ) -> Table:
     """Parse the decoded ``text`` of a delimited file; see `read_table_columns`.
 
@@ -125,13 +136,18 @@ def parse_table_columns(
     if isinstance(columns, str):
         raise TypeError("columns must be a sequence of column names, not one string")
     _check_options(delimiter, decimal, header_rows, comment=comment)
+    if units_row and not names_row:
+        raise ValueError("a units row goes under a column-name row; names_row is False")
     path_text = str(path)
     rows = significant_rows(text, path_text, header_rows, comment=comment)
     if names is not None:
         rows = [(0, delimiter.join(names)), *rows]
     frame = split_rows(rows, path_text, delimiter, comment=comment)
-    names = [str(name).strip() for name in frame.iloc[0]]
-    first = 2 if units_row else 1
+    if names_row:
+        names = [str(name).strip() for name in frame.iloc[0]]
+        first = 2 if units_row else 1
+    else:
+        names, first = positional_names(frame.shape[1]), 0
     if len(rows) <= first:
         what = "the column-name and units rows" if units_row else "the column-name row"
         raise DataFormatError(path_text, f"no data rows after {what}", line=rows[-1][0])

@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 
 from ingest.errors import DataFormatError
+from ingest.locators import position_key, position_of
 
 LINE_DTYPE = np.int32  # line numbers up to 2**31: half the memory of int64 for a long file
 _PANDAS_FIELDS = re.compile(r"Expected (\d+) fields in line (\d+), saw (\d+)")
@@ -148,11 +149,29 @@ def check_last_row(
         )
 
 
+def positional_names(n_fields: int) -> list[str]:
+    """The names of the fields of a table without a column-name row: ``position 1``, ..."""
+    return [position_key(i) for i in range(1, n_fields + 1)]
+
+
 def column_positions(
     names: list[str], wanted: list[str], path: str, *, names_line: int
 ) -> dict[str, int]:
-    """Map each wanted column to its position in the names row, or raise naming what is there."""
-    missing = [name for name in wanted if name not in names]
+    """Map each wanted column to its 0-based field, or raise naming what is there.
+
+    A column is named by its text in the names row, or as ``position N`` (1-based) by its place.
+    """
+    by_place = {name: position_of(name) for name in wanted if position_of(name) is not None}
+    outside = [name for name, place in by_place.items() if place > len(names)]
+    if outside:
+        raise DataFormatError(
+            path,
+            f"expected a column position 1..{len(names)} (the row has {len(names)} fields)",
+            line=names_line or None,
+            field=outside[0],
+        )
+    wanted_names = [name for name in wanted if name not in by_place]
+    missing = [name for name in wanted_names if name not in names]
     if missing:
         present = ", ".join(f"'{name}'" for name in names)
         hint = difflib.get_close_matches(missing[0], names, n=1)
@@ -165,8 +184,8 @@ def column_positions(
         elif len(names) == 1 and any(mark in names[0] for mark in ",;\t|"):
             problem += " (one field only: wrong delimiter?)"
         raise DataFormatError(path, problem, line=names_line, field=missing[0])
-    positions = {}
-    for name in wanted:
+    positions = {name: by_place[name] - 1 for name in wanted if name in by_place}
+    for name in wanted_names:
         found = [i for i, candidate in enumerate(names) if candidate == name]
         if len(found) > 1:
             places = ", ".join(str(i + 1) for i in found)
@@ -177,4 +196,4 @@ def column_positions(
                 field=name,
             )
         positions[name] = found[0]
-    return positions
+    return {name: positions[name] for name in wanted}

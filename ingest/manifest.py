@@ -54,7 +54,11 @@ SchemaT = TypeVar("SchemaT", bound=Schema)
 
 
 class Manifest(Schema):
-    """A session: what was tested, the input applied, and how to read each raw file."""
+    """A session: what was tested, the input applied, and how to read each raw file.
+
+    ``window: [t_start, t_end]`` [s] keeps, of every channel, the samples with t_start <= t <=
+    t_end on the session's time base (after sync); the protocol keeps its own times.
+    """
 
     session: Text
     device: Text
@@ -64,6 +68,17 @@ class Manifest(Schema):
     protocol: ProtocolSpec
     sensors: Annotated[dict[str, Sensor], Field(min_length=1)]
     sync: dict[str, Number | Literal["auto", "start_time"]] = {}
+    window: list[Number] | None = None
+
+    @field_validator("window")
+    @classmethod
+    def _ordered_window(cls, window: list[float] | None) -> list[float] | None:
+        if window is not None and (len(window) != 2 or window[1] <= window[0]):
+            raise invalid(
+                f"expected [t_start, t_end] in s (session time, after sync) with t_start < "
+                f"t_end, found {window}"
+            )
+        return window
 
     @field_validator("sync", mode="before")
     @classmethod

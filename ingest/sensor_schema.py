@@ -3,7 +3,16 @@ and channel map (unit, scale, known-weight calibration, bridge, tare).
 
 Column locators by format: csv/tsv/mts/graphtec-gl/fluke/xlsx use the header text (xlsx also an
 Excel letter such as ``I``), lvm the header name or, without header, the 1-based position
-(``"2"``), tdms ``GROUP/CHANNEL``, mcap ``TOPIC:FIELD`` (dotted, ``[i]`` for array elements).
+(``"2"``), tdms ``GROUP/CHANNEL`` or ``{group, channel}`` (for a group name holding ``/``), mcap
+``TOPIC:FIELD`` (dotted, ``[i]`` for array elements). Instead of ``column``, a channel or time of
+a csv/tsv/lvm/xlsx table may give ``position: N`` (1-based; xlsx also a letter); a csv/tsv/xlsx
+sensor whose every column is given by position has no column-name row (`Sensor.headerless`).
+
+Rows of a table (every format whose time is a column or a rate): ``rows: [first, last]`` keeps
+data rows first..last (1-based, inclusive, counted after the header, units and skipped rows;
+blank and comment lines are not rows); ``duplicates: drop`` drops a row equal to the row before
+it in every column read, ``duplicates: first`` a row whose time stamp equals the one before it
+whatever its other columns hold (a logger's second row for one sample).
 
 A ``video`` sensor (an overhead camera) has no ``time`` or ``channels``: the tracker
 (`vision.pipeline.track_video`) gives the ``angle`` channel on the container's time stamps. It
@@ -19,6 +28,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BeforeValidator, Field, field_validator, model_validator
 
 from ingest.channels import CHANNELS
+from ingest.locators import letter_position, position_key, position_of
 from ingest.schema_base import (
     Char,
     Name,
@@ -49,7 +59,7 @@ FORMAT_OPTIONS: dict[str, tuple[str, ...]] = {
     "mts": ("encoding", "na_values"),
     "lvm": ("encoding", "delimiter", "decimal"),
     "fluke": ("encoding",),
-    "xlsx": ("sheet", "header_rows"),
+    "xlsx": ("sheet", "header_rows", "units_row", "skip_rows"),
     "tdms": (),
     "mcap": (),
     VIDEO: ("markers", "dictionary", "trigger"),
@@ -59,6 +69,40 @@ DATETIME = "datetime"
 """Time unit of a clock-time column (csv/tsv), parsed with the time's ``format``."""
 """Formats whose series carry their own time axis, so ``time:`` is not given."""
 _ALL_OPTIONS = frozenset(key for keys in FORMAT_OPTIONS.values() for key in keys)
+POSITION_FORMATS: tuple[str, ...] = ("csv", "tsv", "lvm", "xlsx")
+"""Formats whose columns may be given by ``position: N`` (1-based) instead of ``column``."""
+HEADERLESS_FORMATS: tuple[str, ...] = ("csv", "tsv", "xlsx")
+"""Formats read without a column-name row when every column is given by position."""
+
+Position = Annotated[int, Field(ge=1)] | Annotated[str, Field(pattern=r"^[A-Z]{1,3}$")]
+"""A 1-based column position, or (xlsx) a column letter."""
+
+
+class TdmsColumn(Schema):
+    """A TDMS channel named by its group and channel, for names that hold ``/``."""
+
+    group: Text
+    channel: Text
+
+
+def _locator(column: str | TdmsColumn | None, position: int | str | None) -> str:
+    """The reader's key of a column: its text, ``GROUP/CHANNEL``, or ``position N``."""
+    if isinstance(column, TdmsColumn):
+        return f"{column.group}/{column.channel}"
+    if column is not None:
+        return column
+    if isinstance(position, str):
+        return position_key(letter_position(position))
+    return position_key(position)
+
+
+def _one_column(column: object, position: object, hint: str = "") -> None:
+    if column is not None and position is not None:
+        raise invalid("give column or position, not both", "position")
+    if isinstance(column, str) and position_of(column) is not None:
+        raise invalid(f"write position: {position_of(column)} instead", "column")
+    if column is None and position is None:
+        raise invalid(f"required key is missing (column: NAME or position: N){hint}", "column")
 
 
 class TriggerSpec(Schema):
@@ -84,18 +128,27 @@ class TimeSpec(Schema):
 
     ``unit: datetime`` marks a clock-time column (csv/tsv), parsed with ``format`` (strptime
     codes, e.g. ``"%Y-%m-%d %H:%M:%S.%f"``); its time is seconds since the first row.
+    ``resolution`` (in ``unit``) is the step the file rounds its time stamps to: samples that
+    share a stamp are spread evenly over that step (`ingest.timestamps.spread_rounded`).
     """
 
     column: Name | None = None
+    position: Position | None = None
     unit: Name | None = None
     rate_hz: Positive | None = None
     format: Text | None = None
+    resolution: Positive | None = None
 
     @model_validator(mode="after")
     def _one_source(self) -> TimeSpec:
-        if (self.column is None) == (self.rate_hz is None):
-            raise invalid("expected either {column, unit} or {rate_hz}, not both or neither")
-        if self.column is not None:
+        located = self.column is not None or self.position is not None
+        if located == (self.rate_hz is not None):
+            raise invalid(
+                "expected either {column, unit} (or {position, unit}) or {rate_hz}, "
+                "not both or neither"
+            )
+        if located:
+            _one_column(self.column, self.position)
             if self.unit is None:
                 raise invalid("required key is missing (unit of the time column, e.g. s)", "unit")
             if self.unit == DATETIME:
@@ -103,13 +156,22 @@ class TimeSpec(Schema):
                     raise invalid(
                         "required key is missing (strptime format of the clock time)", "format"
                     )
+                if self.resolution is not None:
+                    raise invalid(f"a {DATETIME} column keeps its stamps as read", "resolution")
                 return self
             check_unit(self.unit, "s", "unit", hint=f"; or {DATETIME} with a format")
         elif self.unit is not None:
             raise invalid("a unit goes with a time column; rate_hz is always in Hz", "unit")
+        elif self.resolution is not None:
+            raise invalid("only with a time column (its rounding step, in its unit)", "resolution")
         if self.format is not None:
             raise invalid(f"only with unit: {DATETIME}", "format")
         return self
+
+    @property
+    def locator(self) -> str | None:
+        """The reader's key of the time column, or None for a constant rate."""
+        return None if self.rate_hz is not None else _locator(self.column, self.position)
 
 
 class BridgeSpec(Schema):
@@ -147,7 +209,8 @@ class ChannelSpec(Schema):
     """One column mapped to a canonical channel: unit conversion, scale and offset, known-weight
     calibration points ``[[raw, value], ...]``, or a bridge; optionally tared."""
 
-    column: Name
+    column: Name | TdmsColumn | None = None
+    position: Position | None = None
     unit: Name
     scale: Number | None = None
     offset: Number | None = None
@@ -158,6 +221,7 @@ class ChannelSpec(Schema):
 
     @model_validator(mode="after")
     def _scale_offset(self) -> ChannelSpec:
+        _one_column(self.column, self.position)
         if self.scale == 0.0:
             raise invalid("scale must not be zero", "scale")
         if self.offset is not None and self.scale is None:
@@ -176,6 +240,11 @@ class ChannelSpec(Schema):
         if self.bridge is not None:
             check_unit(self.unit, "V", "unit", hint=" (a bridge reads volts)")
         return self
+
+    @property
+    def locator(self) -> str:
+        """The reader's key of this column: its text, ``GROUP/CHANNEL`` or ``position N``."""
+        return _locator(self.column, self.position)
 
     @property
     def direct_si(self) -> bool:
@@ -199,6 +268,7 @@ class Sensor(Schema):
     decimal: Char = "."
     header_rows: Annotated[int, Field(ge=0)] = 0
     units_row: bool = False
+    skip_rows: Annotated[int, Field(ge=0)] = 0
     encoding: Text = "utf-8"
     na_values: list[Annotated[str, BeforeValidator(integer_as_text)]] = []
     comment: Char | None = None
@@ -208,6 +278,8 @@ class Sensor(Schema):
     trigger: TriggerSpec | None = None
     time: TimeSpec | None = None
     channels: Annotated[dict[str, ChannelSpec], Field(min_length=1)] = {}
+    rows: list[Annotated[int, Field(ge=1)]] | None = None
+    duplicates: Literal["drop", "first"] | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -293,6 +365,77 @@ class Sensor(Schema):
         if self.delimiter is not None and self.delimiter == self.decimal:
             raise invalid(f"decimal mark and delimiter are both '{self.decimal}'", "decimal")
         return self
+
+    @model_validator(mode="after")
+    def _locators_fit_the_format(self) -> Sensor:
+        entries = [(f"channels.{n}", c.column, c.position) for n, c in self.channels.items()]
+        if self.time is not None and self.time.rate_hz is None:
+            entries.insert(0, ("time", self.time.column, self.time.position))
+        for key, column, position in entries:
+            if position is not None and self.format not in POSITION_FORMATS:
+                raise invalid(
+                    f"format '{self.format}' names its columns; position is for "
+                    f"{', '.join(POSITION_FORMATS)}",
+                    f"{key}.position",
+                )
+            if isinstance(position, str) and self.format != "xlsx":
+                raise invalid(
+                    f"a column letter is for xlsx; expected a number >= 1, found '{position}'",
+                    f"{key}.position",
+                )
+            if isinstance(column, TdmsColumn) and self.format != "tdms":
+                raise invalid("{group, channel} names a TDMS channel; expected text", key)
+        if self.headerless and self.units_row:
+            raise invalid(
+                "every column is given by position, so the file has no column-name row to put "
+                "units under; remove units_row or name a column",
+                "units_row",
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _row_choice(self) -> Sensor:
+        own_time = f"format '{self.format}' keeps each channel's own time axis"
+        if self.rows is not None:
+            if self.format in TIME_FROM_FILE:
+                raise invalid(
+                    f"{own_time}; crop it with the session's window: [t_start, t_end]", "rows"
+                )
+            if len(self.rows) != 2 or self.rows[0] > self.rows[1]:
+                raise invalid(
+                    f"expected [first, last] data rows (1-based) with first <= last, "
+                    f"found {self.rows}",
+                    "rows",
+                )
+        if self.duplicates is not None:
+            if self.format in TIME_FROM_FILE:
+                raise invalid(f"{own_time}; it has no repeated rows", "duplicates")
+            if self.time is not None and self.time.rate_hz is not None:
+                raise invalid(
+                    "with rate_hz every row is one sample period; dropping rows would shift "
+                    "the later ones (give the time column)",
+                    "duplicates",
+                )
+        return self
+
+    @property
+    def headerless(self) -> bool:
+        """Whether the file has no column-name row: a csv/tsv/xlsx table whose every column,
+        time included, is given by position."""
+        if self.format not in HEADERLESS_FORMATS:
+            return False
+        positions = [spec.position for spec in self.channels.values()]
+        if self.time is not None and self.time.rate_hz is None:
+            positions.append(self.time.position)
+        return all(p is not None for p in positions)
+
+    @property
+    def locators(self) -> list[str]:
+        """Every column this sensor reads, the time column first, each once."""
+        columns = [spec.locator for spec in self.channels.values()]
+        if self.time is not None and self.time.locator is not None:
+            columns.insert(0, self.time.locator)
+        return list(dict.fromkeys(columns))
 
     @property
     def channel_names(self) -> tuple[str, ...]:

@@ -18,8 +18,10 @@ from ingest.manifest import ChannelSpec, Sensor
 from ingest.readers import read_sensor_file
 from ingest.readers.base import RawFile
 from ingest.recording import Provenance, Trace, is_valid_time
+from ingest.row_selection import keep_rows, n_rows, repeated_rows
 from ingest.sensor_schema import DATETIME
 from ingest.tare import tare_at_extreme, tare_window
+from ingest.timestamps import spread_rounded
 from ingest.units import same_quantity_and_scale, to_si, to_si_difference
 
 
@@ -42,10 +44,8 @@ def read_sensor(
     peak memory stays near the raw columns plus the Traces. ``sha`` is the file's SHA-256, or
     a callable that waits for it (hashed in another thread while the file is parsed).
     """
-    columns = [spec.column for spec in sensor.channels.values()]
-    if sensor.time is not None and sensor.time.column is not None:
-        columns.insert(0, sensor.time.column)
-    raw = read_sensor_file(path, sensor, list(dict.fromkeys(columns)))
+    raw = read_sensor_file(path, sensor, sensor.locators)
+    raw, rows = _chosen_rows(name, sensor, raw)
     times: dict[str, np.ndarray] = {}
     sigmas: dict[str, float] = {}
     shared_time = None  # a tabular file's time column is converted and checked once
@@ -53,7 +53,7 @@ def read_sensor(
         what = f"sensors.{name}.channels.{channel}"
         _check_file_unit(raw, spec, what)
         if shared_time is None or raw.times:
-            shared_time = _time_of(name, sensor, raw, column=spec.column)
+            shared_time = _time_of(name, sensor, raw, column=spec.locator, rows=rows)
         times[channel] = shared_time
         sigma = _sigma_si(spec, channel, what)
         if sigma is not None:
@@ -69,12 +69,14 @@ def read_sensor(
         traces[channel], quality[channel] = _trace(
             channel, spec, times[channel], values=values, raw=raw, sha=sha
         )
+        if sensor.duplicates is not None:
+            quality[channel]["duplicated rows dropped"] = rows.n_dropped
     return SensorData(traces=traces, sigmas=sigmas, quality=quality, raw=raw)
 
 
 def _si_values(name: str, sensor: Sensor, channel: str, *, raw: RawFile) -> np.ndarray:
     spec = sensor.channels[channel]
-    column = raw.column(spec.column)
+    column = raw.column(spec.locator)
     values = _to_si(column, spec, channel, what=f"sensors.{name}.channels.{channel}")
     if values is not column:
         values.flags.writeable = False  # a new array only this channel holds: its Trace keeps it
@@ -91,9 +93,9 @@ def _trace(
         raise DataFormatError(
             raw.path,
             f"expected at least 2 values for channel '{channel}', found {values.size - n_missing}",
-            field=spec.column,
+            field=spec.locator,
         )
-    flags = raw.flags.get(spec.column)
+    flags = raw.flags.get(spec.locator)
     quality = {
         "missing": n_missing,
         "flagged": int(np.count_nonzero(flags)) if flags is not None else 0,
@@ -101,7 +103,8 @@ def _trace(
     if n_missing:
         time, values = time[~missing], values[~missing]
         time.flags.writeable = values.flags.writeable = False  # new, held by this Trace only
-    provenance = Provenance(raw.path, sha, f"column '{spec.column}'")
+    where = spec.locator if spec.position is not None else f"column '{spec.locator}'"
+    provenance = Provenance(raw.path, sha, where)
     return Trace(
         channel=channel,
         unit=CHANNELS[channel].unit,
@@ -111,21 +114,111 @@ def _trace(
     ), quality
 
 
-def _time_of(name: str, sensor: Sensor, raw: RawFile, *, column: str) -> np.ndarray:
+@dataclass(frozen=True, kw_only=True)
+class _Rows:
+    """The rows kept of a table: their 1-based data-row numbers, and the repeats dropped."""
+
+    numbers: np.ndarray
+    n_dropped: int = 0
+
+
+def _chosen_rows(name: str, sensor: Sensor, raw: RawFile) -> tuple[RawFile, _Rows | None]:
+    """The rows ``rows:`` keeps, without the repeats ``duplicates:`` removes (None for a
+    format with its own time axes, which has no rows)."""
+    if raw.times:
+        return raw, None
+    total = n_rows(raw)
+    numbers = np.arange(1, total + 1)
+    if sensor.rows is not None:
+        first, last = sensor.rows
+        if last > total:
+            raise DataFormatError(
+                raw.path,
+                f"sensors.{name}.rows is [{first}, {last}] but the file has {total} data rows",
+            )
+        raw, numbers = keep_rows(raw, slice(first - 1, last)), numbers[first - 1 : last]
+    if sensor.duplicates is None:
+        return raw, _Rows(numbers=numbers)
+    compared = sensor.locators if sensor.duplicates == "drop" else [sensor.time.locator]
+    repeats = repeated_rows([raw.columns[c] for c in compared])
+    n_dropped = int(np.count_nonzero(repeats))
+    if n_dropped:
+        raw, numbers = keep_rows(raw, ~repeats), numbers[~repeats]
+    return raw, _Rows(numbers=numbers, n_dropped=n_dropped)
+
+
+def _time_of(
+    name: str, sensor: Sensor, raw: RawFile, *, column: str, rows: _Rows | None
+) -> np.ndarray:
     """Time [s] of every row of ``column``: its own axis, the time column, or index / rate."""
     if sensor.time is None:
         return raw.times[column]
     if sensor.time.rate_hz is not None:
         return np.arange(raw.column(column).size, dtype=np.float64) / sensor.time.rate_hz
-    time = raw.column(sensor.time.column)
+    locator = sensor.time.locator
+    stamps = raw.column(locator)
+    time = stamps
+    if sensor.time.resolution is not None:
+        try:
+            time = spread_rounded(stamps, sensor.time.resolution)
+        except ValueError as error:
+            problem, row = error.args
+            raise DataFormatError(
+                raw.path,
+                f"{problem} (sensors.{name}.time.resolution)",
+                line=raw.line_of(row),
+                field=locator,
+            ) from None
     if sensor.time.unit not in ("s", DATETIME):  # a clock time was read as seconds already
         time = to_si(time, sensor.time.unit, "s", what=f"sensors.{name}.time")
-    check_time(time, raw, sensor.time.column)
+    check_time(
+        time, raw, locator, hints=_TimeHints(sensor=sensor, stamps=stamps, rows=rows.numbers)
+    )
     return time
 
 
-def check_time(time: np.ndarray, raw: RawFile, field: str) -> None:
-    """Times must be finite and strictly increasing; the error names the file line."""
+@dataclass(frozen=True, kw_only=True)
+class _TimeHints:
+    """What a time error can suggest: the sensor's columns, its stamps as read and the data-row
+    number (1-based, as ``rows:`` counts) of every row kept."""
+
+    sensor: Sensor
+    stamps: np.ndarray
+    rows: np.ndarray
+
+    def repeated(self, raw: RawFile, i: int) -> str:
+        """Why stamp ``i`` equals stamp ``i - 1``, and the keys that read such a file."""
+        differ = [
+            c for c in self.sensor.locators if not repeated_rows([raw.columns[c][i - 1 : i + 1]])[1]
+        ]
+        if not differ:
+            return "; the row repeats the one before it in every column read: give duplicates: drop"
+        steps = np.diff(self.stamps[np.isfinite(self.stamps)])
+        smallest = float(np.min(steps[steps > 0])) if np.any(steps > 0) else None
+        found = f" (its smallest step is {smallest:.6g})" if smallest is not None else ""
+        return (
+            f"; the time stamp repeats with other values in field '{differ[0]}'. If the file "
+            "rounds time more coarsely than it samples, the true times within a rounding step "
+            "cannot be recovered: give time: {..., resolution: STEP} with the step in the "
+            f"column's unit{found} to spread the samples evenly over each step; if the logger "
+            "wrote a second row for one time, give duplicates: first"
+        )
+
+    def backwards(self, i: int) -> str:
+        """A time that goes back: a second test appended, to be read with ``rows:``."""
+        first, before, after = int(self.rows[0]), int(self.rows[i - 1]), int(self.rows[i])
+        return (
+            f"; the time goes back at data row {after}: if a second test was appended, read "
+            f"one test at a time with rows: [{first}, {before}] (or rows: [{after}, "
+            f"{int(self.rows[-1])}] for the next)"
+        )
+
+
+def check_time(
+    time: np.ndarray, raw: RawFile, field: str, *, hints: _TimeHints | None = None
+) -> None:
+    """Times must be finite and strictly increasing; the error names the file line and, with
+    ``hints``, the manifest key that reads such a file."""
     if is_valid_time(time):
         return
     bad = ~np.isfinite(time)
@@ -141,29 +234,26 @@ def check_time(time: np.ndarray, raw: RawFile, field: str) -> None:
     if np.any(steps <= 0):
         i = int(np.argmax(steps <= 0)) + 1
         previous = f" (line {raw.line_of(i - 1)})" if raw.lines is not None else ""
-        repeated = (
-            "; the time stamp repeats: if the file rounds time more coarsely than it samples, "
-            "give time: {rate_hz: ...} instead"
-            if time[i] == time[i - 1]
-            else ""
-        )
+        hint = ""
+        if hints is not None:
+            hint = hints.repeated(raw, i) if time[i] == time[i - 1] else hints.backwards(i)
         raise DataFormatError(
             raw.path,
             f"time must be strictly increasing; found {float(time[i])!r} s after "
-            f"{float(time[i - 1])!r} s{previous}{repeated}",
+            f"{float(time[i - 1])!r} s{previous}{hint}",
             line=raw.line_of(i),
             field=field,
         )
 
 
 def _check_file_unit(raw: RawFile, spec: ChannelSpec, what: str) -> None:
-    found = raw.units.get(spec.column)
+    found = raw.units.get(spec.locator)
     if found and not same_quantity_and_scale(found, spec.unit):
         raise DataFormatError(
             raw.path,
             f"the file gives unit '{found}' but {what}.unit is "
             f"'{spec.unit}'; expected them to agree",
-            field=spec.column,
+            field=spec.locator,
         )
 
 
@@ -227,5 +317,5 @@ def _tare_value(
         )
     except ValueError as error:
         raise DataFormatError(
-            raw.path, f"tare of '{channel}': {error}", field=spec.column
+            raw.path, f"tare of '{channel}': {error}", field=spec.locator
         ) from None

@@ -180,6 +180,8 @@ def load_session(folder_or_manifest: str | Path) -> Session:
         traces.update({c: t.shifted(offset) if offset else t for c, t in data.traces.items()})
         sigmas.update(data.sigmas)
         quality.update(data.quality)
+    if manifest.window is not None:
+        traces = {c: _windowed(t, manifest.window, manifest_path) for c, t in traces.items()}
     named = {}
     for key, spec in protocol_forms(manifest.protocol, "protocol"):
         data = step_inputs.get(key) or _recorded_input(spec.channel, traces, manifest_path, key=key)
@@ -195,6 +197,7 @@ def load_session(folder_or_manifest: str | Path) -> Session:
         "inputs": [{"path": f.path, "sha256": f.sha256} for f in inputs],
         "quality": quality,
         "sync_s": offsets,
+        **({"window_s": list(manifest.window)} if manifest.window is not None else {}),
         "starts": {n: d.raw.start.isoformat() for n, d in read.items() if d.raw.start is not None},
     }
     recording = Recording(manifest.session, traces, meta)
@@ -207,6 +210,31 @@ def load_session(folder_or_manifest: str | Path) -> Session:
         inputs=inputs,
         sigmas=sigmas,
         inputs_protocols=named,
+    )
+
+
+def _windowed(trace: Trace, window: list[float], manifest_path: Path) -> Trace:
+    """The samples of ``trace`` with t_start <= t <= t_end (session time, after sync)."""
+    start, end = window
+    inside = (trace.time >= start) & (trace.time <= end)
+    n_inside = int(np.count_nonzero(inside))
+    if n_inside == trace.time.size:
+        return trace
+    if n_inside < 2:
+        raise ManifestError(
+            manifest_path,
+            "window",
+            f"[{start:g}, {end:g}] s keeps {n_inside} samples of channel '{trace.channel}', "
+            f"whose time runs {trace.time[0]:.6g}..{trace.time[-1]:.6g} s after sync; "
+            "expected at least 2",
+        )
+    return Trace(
+        channel=trace.channel,
+        unit=trace.unit,
+        time=_frozen(trace.time[inside]),
+        values=_frozen(trace.values[inside]),
+        provenance=trace.provenance,
+        sigma=None if trace.sigma is None else _frozen(trace.sigma[inside]),
     )
 
 

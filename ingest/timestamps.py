@@ -73,3 +73,52 @@ def check_timestamps(time: np.ndarray) -> TimestampReport:
         duplicates=duplicates,
         gaps=gaps,
     )
+
+
+# A stamp is on the rounding grid when it is within this fraction of a step of a multiple of it
+# (the file's decimal text, read to float64, is off by ulps, never by a thousandth of a step).
+GRID_TOLERANCE = 1e-3
+
+
+def spread_rounded(time: np.ndarray, resolution: float) -> np.ndarray:
+    """Times of samples whose stamps were rounded to ``resolution``, spread within each step.
+
+    The true times inside one rounding step cannot be recovered from the file: the k samples
+    that share a stamp t are placed evenly over [t - resolution/2, t + resolution/2) (rounding
+    to the nearest step), at t + resolution * ((j + 1/2) / k - 1/2): each lies in the step of
+    its true time (less than one resolution from it) and the times increase strictly. A lone
+    sample keeps its stamp. ``time`` and ``resolution`` are in one unit; NaN stamps stay NaN.
+
+    Raises
+    ------
+    ValueError
+        With the 0-based row of the first stamp that is not a multiple of ``resolution``, or
+        of a stamp that is smaller than the one before it (a restart is not rounding), as
+        ``(message, row)`` in ``args``.
+    """
+    t = np.asarray(time, dtype=np.float64)
+    finite = np.flatnonzero(np.isfinite(t))
+    stamps = t[finite]
+    steps = stamps / resolution
+    off_grid = np.abs(steps - np.round(steps)) > GRID_TOLERANCE
+    if np.any(off_grid):
+        row = int(finite[np.argmax(off_grid)])
+        raise ValueError(
+            f"time stamp {float(t[row])!r} is not a multiple of the resolution {resolution!r}",
+            row,
+        )
+    back = np.flatnonzero(np.diff(stamps) < 0)
+    if back.size:
+        row = int(finite[back[0] + 1])
+        raise ValueError(
+            f"found {float(t[row])!r} after {float(t[finite[back[0]]])!r}: the time goes back, "
+            "which rounding does not do",
+            row,
+        )
+    starts = np.flatnonzero(np.r_[True, np.diff(stamps) != 0])  # first sample of each stamp
+    counts = np.diff(np.r_[starts, stamps.size])
+    k = np.repeat(counts, counts)
+    j = np.arange(stamps.size) - np.repeat(starts, counts)
+    out = t.copy()
+    out[finite] = stamps + resolution * ((j + 0.5) / k - 0.5)
+    return out

@@ -19,11 +19,11 @@ from ingest.readers.mcap_file import read_mcap
 from ingest.readers.mts import read_mts
 from ingest.readers.tdms import read_tdms
 from ingest.readers.xlsx import read_xlsx
-from ingest.sensor_schema import DATETIME
+from ingest.sensor_schema import DATETIME, TdmsColumn
 
 
 def _csv(path: Path, s: Sensor, columns: Sequence[str]) -> RawFile:
-    clock = s.time.column if s.time is not None and s.time.unit == DATETIME else None
+    clock = s.time.locator if s.time is not None and s.time.unit == DATETIME else None
     table = read_table_columns(
         path,
         [c for c in columns if c != clock],
@@ -35,6 +35,7 @@ def _csv(path: Path, s: Sensor, columns: Sequence[str]) -> RawFile:
         na_values=s.na_values,
         comment=s.comment,
         text_columns=[clock] if clock else (),
+        names_row=not s.headerless,
     )
     if clock is None:
         return from_table(table)
@@ -51,6 +52,15 @@ def _csv(path: Path, s: Sensor, columns: Sequence[str]) -> RawFile:
     )
 
 
+def _tdms_pairs(s: Sensor) -> dict[str, tuple[str, str]]:
+    """The channels named ``{group, channel}``: their key and the (group, channel) pair."""
+    return {
+        spec.locator: (spec.column.group, spec.column.channel)
+        for spec in s.channels.values()
+        if isinstance(spec.column, TdmsColumn)
+    }
+
+
 READERS: dict[str, Callable[[Path, Sensor, Sequence[str]], RawFile]] = {
     "csv": _csv,
     "tsv": _csv,
@@ -63,9 +73,15 @@ READERS: dict[str, Callable[[Path, Sensor, Sequence[str]], RawFile]] = {
         p, c, encoding=s.encoding if "encoding" in s.model_fields_set else "iso-8859-1"
     ),
     "xlsx": lambda p, s, c: read_xlsx(
-        p, c, sheet=s.sheet if s.sheet is not None else 0, header_rows=s.header_rows
+        p,
+        c,
+        sheet=s.sheet if s.sheet is not None else 0,
+        header_rows=s.header_rows,
+        units_row=s.units_row,
+        skip_rows=s.skip_rows,
+        names_row=not s.headerless,
     ),
-    "tdms": lambda p, s, c: read_tdms(p, c),
+    "tdms": lambda p, s, c: read_tdms(p, c, channels=_tdms_pairs(s)),
     "mcap": lambda p, s, c: read_mcap(p, c),
 }
 """Manifest format -> reader of the named columns of one file."""

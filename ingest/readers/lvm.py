@@ -4,7 +4,9 @@ With the header, the file opens with ``LabVIEW Measurement``, key/value lines up
 ``***End_of_Header***`` (``Separator Tab``, ``Decimal_Separator ,``), a channel header block
 (``Y_Unit_Label``, ``Delta_X``) up to a second ``***End_of_Header***``, then the names row
 ``X_Value<TAB>name...`` and data. Without the header the file is data only and its columns are
-named by their 1-based position (``"1"``, ``"2"``, ...). Line endings may be CR only.
+named by their 1-based position (``"1"``, ``"2"``, ...). With or without the header, a column
+may also be named ``position N`` (`ingest.locators.position_key`), its N-th field counted from 1
+(with the header, ``X_Value`` is field 1). Line endings may be CR only.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from pathlib import Path
 
 from ingest.csv_file import parse_table_columns, read_text
 from ingest.errors import DataFormatError
+from ingest.locators import position_of
 from ingest.readers.base import RawFile, from_table
 
 MAGIC = "LabVIEW Measurement"
@@ -86,9 +89,12 @@ def _data_only(
     trailing = len(first.split(delimiter)) - count
     names = [str(i) for i in range(1, count + 1)] + [f"_{i}" for i in range(trailing)]
     for column in columns:
-        if column not in names[:count]:
+        place = position_of(column)
+        if column not in names[:count] and not (place is not None and place <= count):
             raise DataFormatError(
-                path, f"expected a column position 1..{count} (file has no header)", field=column
+                path,
+                f"expected a column position 1..{count} (file has no header)",
+                field=column,
             )
     table = parse_table_columns(
         text, path, columns, delimiter=delimiter, decimal=decimal, names=names, na_values=("NaN",)

@@ -1,9 +1,12 @@
 """Excel workbooks (``.xlsx``, through pandas + openpyxl), one test per sheet.
 
 MTS and Instron exports saved as workbooks put a few header rows above the column-name row
-(``Time (s)``, ``Load (N)``), sometimes a blank row, then the data. A column is located by
-its header text, or by its Excel letter (``I``) when the column has no header. Blank rows are
-skipped; each data row keeps its Excel row number for error messages.
+(``Time (s)``, ``Load (N)``), sometimes a units row or rows such as a lone ``Area`` value, then
+the data. A column is located by its header text, by its Excel letter (``I``) when the column has
+no header, or as ``position N`` (1-based, A = 1). The sheet rows read are: ``header_rows`` rows
+skipped, the column-name row (none when ``names_row`` is False), the units row (``units_row``),
+``skip_rows`` rows skipped whatever they hold, then the data. Blank rows are skipped; each data
+row keeps its Excel row number for error messages.
 """
 
 from __future__ import annotations
@@ -18,9 +21,9 @@ import numpy as np
 import pandas as pd
 
 from ingest.errors import DataFormatError
+from ingest.locators import letter_position, position_of
 from ingest.readers.base import RawFile, frozen
 
-_LETTERS = re.compile(r"[A-Z]{1,3}")
 _UNIT = re.compile(r"\(([^()]*)\)\s*$")
 
 
@@ -31,7 +34,14 @@ def sheet_names(path: str | Path) -> list[str]:
 
 
 def read_xlsx(
-    path: str | Path, columns: Sequence[str], *, sheet: str | int = 0, header_rows: int = 0
+    path: str | Path,
+    columns: Sequence[str],
+    *,
+    sheet: str | int = 0,
+    header_rows: int = 0,
+    units_row: bool = False,
+    skip_rows: int = 0,
+    names_row: bool = True,
 ) -> RawFile:
     """Read the named columns of one sheet.
 
@@ -39,6 +49,9 @@ def read_xlsx(
     ----------
     sheet : sheet name, or 0-based position.
     header_rows : rows above the column-name row (its Excel row is ``header_rows + 1``).
+    units_row : whether the row under the names holds units (``mm``, ``(N)``).
+    skip_rows : sheet rows skipped after the names (and units) row, blank or not.
+    names_row : False for a sheet without a column-name row (every column by position).
 
     Raises
     ------
@@ -56,10 +69,17 @@ def read_xlsx(
         raise DataFormatError(
             path_text, f"cannot read sheet {sheet!r}: {error}{expected}"
         ) from None
-    if header_rows >= len(frame):
-        raise DataFormatError(path_text, f"sheet {sheet!r} ends before row {header_rows + 1}")
-    names = ["" if pd.isna(v) else str(v).strip() for v in frame.iloc[header_rows]]
-    body = frame.iloc[header_rows + 1 :]
+    if units_row and not names_row:
+        raise ValueError("a units row goes under a column-name row; names_row is False")
+    named = int(names_row) + int(units_row)
+    first = header_rows + named + skip_rows  # 0-based frame row of the first data row
+    if first >= len(frame):
+        raise DataFormatError(
+            path_text, f"sheet '{sheet}' ends before its data (expected from row {first + 1})"
+        )
+    names = _cells(frame.iloc[header_rows]) if names_row else [""] * frame.shape[1]
+    unit_cells = _cells(frame.iloc[header_rows + 1]) if units_row else None
+    body = frame.iloc[first:]
     body = body[~body.isna().all(axis=1)]
     excel_rows = body.index.to_numpy(dtype=np.int64) + 1
     values, units = {}, {}
@@ -77,7 +97,9 @@ def read_xlsx(
                 field=column,
             )
         values[column] = frozen(numbers)
-        if match := _UNIT.search(names[position]):
+        if unit_cells is not None and unit_cells[position]:
+            units[column] = unit_cells[position].strip("()[]").strip()
+        elif match := _UNIT.search(names[position]):
             units[column] = match.group(1)
     return RawFile(
         path=path_text,
@@ -88,15 +110,27 @@ def read_xlsx(
     )
 
 
+def _cells(row: pd.Series) -> list[str]:
+    return ["" if pd.isna(v) else str(v).strip() for v in row]
+
+
 def _position(column: str, names: list[str], path: str, *, sheet: object, row: int) -> int:
+    """The 0-based column of a header text, an Excel letter or ``position N``."""
+    place = position_of(column)
+    if place is not None:
+        if place > len(names):
+            raise DataFormatError(
+                path,
+                f"sheet '{sheet}': expected a column position 1..{len(names)} "
+                f"(the sheet's last column is {len(names)})",
+                field=column,
+            )
+        return place - 1
     if column in names:
         return names.index(column)
-    if _LETTERS.fullmatch(column):
-        index = 0
-        for letter in column:
-            index = index * 26 + ord(letter) - ord("A") + 1
-        if index - 1 < len(names):
-            return index - 1
+    index = letter_position(column)
+    if index is not None and index - 1 < len(names):
+        return index - 1
     present = ", ".join(f"'{n}'" for n in names if n)
     raise DataFormatError(
         path,

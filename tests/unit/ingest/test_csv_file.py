@@ -7,6 +7,7 @@ import hashlib
 import numpy as np
 import pytest
 
+from ingest.csv_fast import read_numeric_table
 from ingest.csv_file import Table, read_table_columns
 from ingest.errors import DataFormatError
 
@@ -152,3 +153,41 @@ def test_raw_file_is_not_changed(tmp_path):
     before = hashlib.sha256(path.read_bytes()).hexdigest()
     read_table_columns(path, ["t", "x"], na_values=["NA"])
     assert hashlib.sha256(path.read_bytes()).hexdigest() == before
+
+
+def test_headerless_table_by_position_fast_and_careful_paths_agree(tmp_path):
+    path = write(tmp_path, "log.csv", "1000,5864,359.94\n1100,5780,0.06\n1200,5815,0.12\n")
+    columns = ["position 3", "position 1"]
+    assert read_numeric_table(path, columns, ",", header_rows=0, units_row=False,
+                              encoding="utf-8", na_values=(), names_row=False)  # fmt: skip
+    fast = read_table_columns(path, columns, names_row=False)
+    careful = read_table_columns(path, columns, names_row=False, comment="#")  # no fast path
+    for table in (fast, careful):
+        np.testing.assert_array_equal(table["position 1"], [1000, 1100, 1200])
+        np.testing.assert_array_equal(table["position 3"], [359.94, 0.06, 0.12])
+        np.testing.assert_array_equal(table.lines, [1, 2, 3])  # the first line is data
+
+
+def test_headerless_table_after_a_preamble(tmp_path):
+    path = write(tmp_path, "log.txt", "CoolTerm capture\n1.5\t2\n2.5\t3\n")
+    table = read_table_columns(path, ["position 2"], delimiter="\t", header_rows=1, names_row=False)
+    np.testing.assert_array_equal(table["position 2"], [2.0, 3.0])
+    np.testing.assert_array_equal(table.lines, [2, 3])
+
+
+def test_position_beside_named_columns(tmp_path):
+    path = write(tmp_path, "log.csv", "t_s,x_mm,\n0.0,1.5,7\n0.1,1.75,8\n")
+    table = read_table_columns(path, ["t_s", "position 3"])
+    np.testing.assert_array_equal(table["position 3"], [7.0, 8.0])  # the unnamed third field
+
+
+def test_text_in_a_positional_column_names_field_and_line(tmp_path):
+    path = write(tmp_path, "log.csv", "1,2\n3,x\n")
+    with pytest.raises(DataFormatError, match=r"line 2: field 'position 2': expected a number"):
+        read_table_columns(path, ["position 2"], names_row=False)
+
+
+def test_no_units_row_without_a_names_row(tmp_path):
+    path = write(tmp_path, "log.csv", "1,2\n")
+    with pytest.raises(ValueError, match="a units row goes under a column-name row"):
+        read_table_columns(path, ["position 1"], names_row=False, units_row=True)

@@ -339,3 +339,129 @@ def test_formats_with_their_own_time_refuse_a_time_key(tmp_path):
     error = error_of(tmp_path, changed(lambda m: m["sensors"].update(bag=bag)))
     assert error.key == "sensors.bag.time"
     assert error.problem == "format 'mcap' carries its own time axis; remove time"
+
+
+def channel_of(change) -> dict:
+    """WIRE with the displacement channel changed by ``change``."""
+    return changed(lambda m: change(logger(m)["channels"]["displacement"]))
+
+
+def test_position_and_column_are_exclusive(tmp_path):
+    error = error_of(tmp_path, channel_of(lambda c: c.update(position=2)))
+    assert error.key == "sensors.logger.channels.displacement.position"
+    assert error.problem == "give column or position, not both"
+
+
+def test_a_channel_needs_a_column_or_a_position(tmp_path):
+    error = error_of(tmp_path, channel_of(lambda c: c.pop("column")))
+    assert error.key == "sensors.logger.channels.displacement.column"
+    assert error.problem == "required key is missing (column: NAME or position: N)"
+
+
+@pytest.mark.parametrize("bad", [0, -1, "i", 1.5])
+def test_position_is_a_whole_number_from_one(tmp_path, bad):
+    error = error_of(tmp_path, channel_of(lambda c: (c.pop("column"), c.update(position=bad))))
+    assert error.key.startswith("sensors.logger.channels.displacement.position")
+
+
+def test_a_column_letter_is_for_xlsx_only(tmp_path):
+    error = error_of(tmp_path, channel_of(lambda c: (c.pop("column"), c.update(position="B"))))
+    assert error.key == "sensors.logger.channels.displacement.position"
+    assert error.problem == "a column letter is for xlsx; expected a number >= 1, found 'B'"
+
+
+def test_position_is_refused_by_formats_that_name_their_columns(tmp_path):
+    def mts(m):
+        logger(m).update(format="mts")
+        logger(m)["time"] = {"position": 1, "unit": "s"}
+        logger(m)["channels"]["displacement"] = {"column": "x_mm", "unit": "mm"}
+
+    error = error_of(tmp_path, changed(mts))
+    assert error.key == "sensors.logger.time.position"
+    assert error.problem.startswith("format 'mts' names its columns; position is for csv, tsv")
+
+
+def test_a_position_written_as_a_column_name_is_refused(tmp_path):
+    error = error_of(tmp_path, channel_of(lambda c: c.update(column="position 3")))
+    assert error.key == "sensors.logger.channels.displacement.column"
+    assert error.problem == "write position: 3 instead"
+
+
+def test_a_headerless_file_has_no_units_row(tmp_path):
+    def headerless(m):
+        logger(m).update(units_row=True, time={"position": 1, "unit": "s"})
+        for spec, position in zip(logger(m)["channels"].values(), (2, 3), strict=True):
+            spec.pop("column")
+            spec["position"] = position
+
+    error = error_of(tmp_path, changed(headerless))
+    assert error.key == "sensors.logger.units_row"
+
+
+def test_time_by_position_and_resolution_load(tmp_path):
+    time = {"position": 1, "unit": "h", "resolution": 0.001}
+    manifest = load_manifest(
+        write_manifest(tmp_path, changed(lambda m: logger(m).update(time=time)))
+    )
+    assert manifest.sensors["logger"].time.locator == "position 1"
+    assert manifest.sensors["logger"].locators == ["position 1", "x_mm", "T_C"]
+
+
+def test_resolution_needs_a_time_column(tmp_path):
+    error = error_of(tmp_path, changed(lambda m: logger(m).update(
+        time={"rate_hz": 10.0, "resolution": 0.1})))  # fmt: skip
+    assert error.key == "sensors.logger.time.resolution"
+
+
+@pytest.mark.parametrize("rows", [[5, 2], [1], [0, 3]])
+def test_rows_are_an_ordered_pair_from_one(tmp_path, rows):
+    error = error_of(tmp_path, changed(lambda m: logger(m).update(rows=rows)))
+    assert error.key.startswith("sensors.logger.rows")
+
+
+def test_rows_and_duplicates_are_refused_for_formats_with_their_own_time(tmp_path):
+    def tdms(key, value):
+        def change(m):
+            logger(m).update(format="tdms", **{key: value})
+            logger(m).pop("time")
+
+        return change
+
+    error = error_of(tmp_path, changed(tdms("rows", [1, 2])))
+    assert error.key == "sensors.logger.rows"
+    assert "crop it with the session's window: [t_start, t_end]" in error.problem
+    error = error_of(tmp_path, changed(tdms("duplicates", "drop")))
+    assert error.key == "sensors.logger.duplicates"
+
+
+def test_duplicates_drop_needs_a_time_column(tmp_path):
+    error = error_of(tmp_path, changed(lambda m: logger(m).update(
+        duplicates="drop", time={"rate_hz": 10.0})))  # fmt: skip
+    assert error.key == "sensors.logger.duplicates"
+
+
+def test_duplicates_takes_drop_or_first(tmp_path):
+    error = error_of(tmp_path, changed(lambda m: logger(m).update(duplicates="keep")))
+    assert error.key == "sensors.logger.duplicates"
+    assert error.problem == "expected one of 'drop' or 'first', found text 'keep'"
+
+
+@pytest.mark.parametrize("window", [[5.0, 1.0], [1.0], [0.0, 0.0]])
+def test_window_is_an_ordered_pair(tmp_path, window):
+    error = error_of(tmp_path, changed(lambda m: m.update(window=window)))
+    assert error.key == "window"
+    assert error.problem.startswith("expected [t_start, t_end] in s (session time, after sync)")
+
+
+def test_skip_rows_is_an_xlsx_option(tmp_path):
+    error = error_of(tmp_path, changed(lambda m: logger(m).update(skip_rows=1)))
+    assert error.key == "sensors.logger.skip_rows"
+    assert error.problem.startswith("not an option of format 'csv'")
+
+
+def test_group_and_channel_name_a_tdms_channel_only(tmp_path):
+    error = error_of(
+        tmp_path, channel_of(lambda c: c.update(column={"group": "g", "channel": "c"}))
+    )
+    assert error.key == "sensors.logger.channels.displacement"
+    assert error.problem == "{group, channel} names a TDMS channel; expected text"

@@ -198,3 +198,41 @@ def test_workbook_time_stamps_repeat_and_restart():
                      header_rows=4)  # fmt: skip
     restarts = check_timestamps(load.columns["Time (s)"]).backwards
     assert load.lines[list(restarts)].tolist() == [1555, 1981]
+
+
+def test_headerless_hx711_counts_by_position():
+    path = (
+        EXTERNAL
+        / "mvsivaselvan_CIE324-Swing-Project"
+        / "calibration"
+        / "LoadCellCalibrationData.txt"
+    )
+    table = read_table_columns(path, ["position 1", "position 11"], names_row=False)
+    assert len(table) == 1324 and table.lines[0] == 1  # SOURCES.md: 1 324 rows, no header
+    assert table["position 11"][0] == 5864.0 and table["position 1"][0] == 23682.0  # line 1
+    assert table["position 11"][-1] == 5807.0  # line 1324: 155981,...,5807,12533,...
+
+
+def test_lvm_without_header_by_position_equals_its_number():
+    by_number = read_lvm(THESIS / "ele_stp_1.txt", ["3"])
+    by_position = read_lvm(THESIS / "ele_stp_1.txt", ["position 3"])
+    np.testing.assert_array_equal(by_number.columns["3"], by_position.columns["position 3"])
+    assert by_position.columns["position 3"][0] == pytest.approx(25.446208, rel=PARSE_RTOL)
+
+
+def test_workbook_units_row_skip_rows_and_position():
+    path = MUSCLE / "artificial_muscle_electric" / "Period_21.xlsx"
+    raw = read_xlsx(path, ["Time (s)", "position 9"], sheet="69%, 0%", header_rows=4, skip_rows=1)
+    assert raw.lines[0] == 7 and len(raw.lines) == 1026  # F6 (the area alone) is skipped
+    assert raw.columns["position 9"][0] == 0.0 and raw.units == {"Time (s)": "s"}  # I7
+
+
+def test_tdms_group_name_with_slashes_by_text_and_by_pair():
+    group = "07/09/2012 06:58:23 PM - Digital Input - All Data"
+    text = f"{group}/Dev1_port3_line7 - line 0"
+    by_text = read_tdms(TDMS / "Digital_Input.tdms", [text])
+    by_pair = read_tdms(TDMS / "Digital_Input.tdms", ["key"],
+                        channels={"key": (group, "Dev1_port3_line7 - line 0")})  # fmt: skip
+    np.testing.assert_array_equal(by_text.columns[text], by_pair.columns["key"])
+    assert by_pair.columns["key"].size == 20000
+    assert by_pair.times["key"][1] == pytest.approx(0.0005, rel=PARSE_RTOL)  # wf_increment

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import yaml
-from unit.ingest.external_paths import CDR_TEST, MUSCLE, REACT, TDMS, THESIS
+from unit.ingest.external_paths import CDR_TEST, EXTERNAL, MUSCLE, REACT, TDMS, THESIS
 
 from ingest.errors import DataFormatError, ManifestError
 from ingest.session import load_protocol_inputs, load_session
@@ -83,14 +83,14 @@ def xlsx_sensor(sheet):
                          "current": {"column": "I", "unit": "A"}}}  # fmt: skip
 
 
-def test_xlsx_sheet_with_a_repeated_time_stamp_names_the_row(tmp_path):
-    # MTS rounds time to 0.1 s: Excel rows 651 and 652 of this sheet both read 66.9 s.
+def test_xlsx_sheet_with_a_repeated_row_names_the_row_and_the_key(tmp_path):
+    # Excel rows 651 and 652 of this sheet are the same row twice (66.9 s, every cell equal).
     with pytest.raises(DataFormatError) as caught:
         load_session(write(tmp_path, {"mts": xlsx_sensor("69%, -25%")}))
     assert str(caught.value).endswith(
         "line 652: field 'Time (s)': time must be strictly increasing; found 66.9 s after 66.9 s "
-        "(line 651); the time stamp repeats: if the file rounds time more coarsely than it "
-        "samples, give time: {rate_hz: ...} instead"
+        "(line 651); the row repeats the one before it in every column read: give "
+        "duplicates: drop"
     )
 
 
@@ -261,3 +261,150 @@ def test_datetime_time_needs_its_format(tmp_path):
     }
     with pytest.raises(ManifestError, match=r"sensors\.log\.time\.format: required key is missing"):
         load_session(write(tmp_path, {"log": sensor}, files={"log.csv": "t,T\n"}))
+
+
+# --- lab files as they come: position, rows, duplicates, resolution, skip_rows, TDMS pairs ------
+
+ASMADA = EXTERNAL / "matthewkuner_ASMADA" / "Example Test Data.txt"
+HX711 = (
+    EXTERNAL / "mvsivaselvan_CIE324-Swing-Project" / "calibration" / "LoadCellCalibrationData.txt"
+)
+REACT_CAL = EXTERNAL / "maestrolab_SMA-REACT" / "input" / "cal_sample_2"
+PERIOD_21 = MUSCLE / "artificial_muscle_electric" / "Period_21.xlsx"
+DIGITAL = "07/09/2012 06:58:23 PM - Digital Input - All Data"
+
+
+def test_asmada_headerless_tsv_by_position(tmp_path):
+    sensor = {"file": str(ASMADA), "format": "tsv", "time": {"rate_hz": 1.0},
+              "channels": {"temperature": {"position": 1, "unit": "degC"},
+                           "strain": {"position": 2, "unit": "1"}}}  # fmt: skip
+    rec = load_session(write(tmp_path, {"asmada": sensor})).recording
+    # 26 024 newlines and a last line without one: 26 025 rows (SOURCES.md counts 26 024)
+    assert rec["temperature"].values.size == 26025 and rec["strain"].unit == "1"
+    assert rec["temperature"].values[0] == 24.18 and rec["strain"].values[0] == 3e-6  # line 1
+    assert rec["temperature"].values[-1] == 32.23 and rec["strain"].values[-1] == 0.042646
+
+
+def test_hx711_log_millis_time_by_position(tmp_path):
+    sensor = {"file": str(HX711), "format": "csv", "time": {"position": 1, "unit": "ms"},
+              "channels": {"angle": {"position": 8, "unit": "deg"}}}  # fmt: skip
+    angle = load_session(write(tmp_path, {"hx711": sensor})).recording["angle"]
+    assert angle.values.size == 1324 and angle.unit == "rad"  # SOURCES.md: 1 324 rows
+    assert angle.time[0] == pytest.approx(23.682, rel=RTOL)  # line 1: 23682 ms
+    assert angle.time[-1] == pytest.approx(155.981, rel=RTOL)  # line 1324: 155981 ms
+    assert angle.values[0] == pytest.approx(np.deg2rad(359.94), rel=RTOL)  # line 1, field 8
+    assert angle.provenance.locator == "position 8"
+
+
+@pytest.mark.parametrize("stress_mpa", [7, 50, 100, 200, 300, 400])
+def test_sma_react_calibration_curves_by_position(tmp_path, stress_mpa):
+    sensor = {"file": str(REACT_CAL / f"{stress_mpa} MPa.txt"), "format": "tsv",
+              "time": {"rate_hz": 1.0},
+              "channels": {"temperature": {"position": 1, "unit": "degC"},
+                           "strain": {"position": 2, "unit": "%"},
+                           "stress": {"position": 3, "unit": "MPa"}}}  # fmt: skip
+    rec = load_session(write(tmp_path, {"react": sensor})).recording
+    assert rec["strain"].values.size == 400  # 400 lines (wc -l), no header
+    assert rec["stress"].unit == "Pa" and np.all(rec["stress"].values == stress_mpa * 1e6)
+    if stress_mpa == 100:  # line 1 of "100 MPa.txt": 3.0608452e+01  1.5921646e+00  1.0e+02
+        assert rec["temperature"].values[0] == pytest.approx(30.608452, rel=1e-8)
+        assert rec["strain"].values[0] == pytest.approx(0.015921646223178203, rel=RTOL)
+
+
+# Each data sheet of Period_21.xlsx: data rows (rows 7.. of the sheet), the rows that repeat the
+# row before them, and Load (N) in C7. The repeats were found by scanning each sheet's time
+# column for steps <= 0 and comparing the two rows cell by cell (`test_readers_real` names rows
+# 652, 694, 878 of the first sheet).
+PERIOD_21_SHEETS = {
+    "69%, -25%": (1025, 3, 37.696),
+    "69%, 0%": (1026, 2, 27.948),
+    "69%, 25%": (1024, 2, 32.69),
+    "69%, 50%": (1019, 1, 36.33),
+    "50%, -25%": (1028, 4, 37.202),
+    "50%, 0%": (1027, 3, 35.856),
+    "50%, 25%": (1026, 4, 35.836),
+    "50%, 50%": (1182, 1, 0.627),
+}
+
+
+def period_sensor(sheet, **keys):
+    return {"file": str(PERIOD_21), "format": "xlsx", "sheet": sheet, "header_rows": 4,
+            "skip_rows": 1, "duplicates": "drop", "time": {"column": "Time (s)", "unit": "s"},
+            "channels": {"force": {"column": "Load (N)", "unit": "N"},
+                         "strain": {"column": "Strain (%)", "unit": "%"},
+                         "current": {"position": "I", "unit": "A"}}, **keys}  # fmt: skip
+
+
+@pytest.mark.parametrize("sheet", list(PERIOD_21_SHEETS))
+def test_period_21_every_data_sheet(tmp_path, sheet):
+    n_rows, n_repeats, first_load = PERIOD_21_SHEETS[sheet]
+    keys = {}
+    if sheet == "50%, -25%":
+        keys["duplicates"] = "first"  # row 315 repeats 31.3 s while the input I switches to 0
+    if sheet == "50%, 50%":
+        keys["rows"] = [1, 151]  # the clock restarts at row 158 (data row 152): a second test
+        n_rows = 151
+    session = load_session(write(tmp_path, {"mts": period_sensor(sheet, **keys)}))
+    force = session.recording["force"]
+    assert force.values.size == n_rows - n_repeats and force.unit == "N"
+    assert force.values[0] == first_load  # C7
+    assert session.recording["strain"].unit == "1"
+    assert session.recording.meta["quality"]["force"]["duplicated rows dropped"] == n_repeats
+
+
+def test_period_21_area_row_needs_skip_rows(tmp_path):
+    sensor = period_sensor("69%, 0%")
+    del sensor["skip_rows"]
+    with pytest.raises(DataFormatError, match=r"line 6: field 'Time \(s\)': time is missing"):
+        load_session(write(tmp_path, {"mts": sensor}))  # F6 holds the area 0.125664 alone
+
+
+def test_period_21_second_test_suggests_rows(tmp_path):
+    with pytest.raises(DataFormatError) as caught:
+        load_session(write(tmp_path, {"mts": period_sensor("50%, 50%")}))
+    assert str(caught.value).endswith(
+        "line 158: field 'Time (s)': time must be strictly increasing; found 0.2 s after 15.1 s "
+        "(line 156); the time goes back at data row 152: if a second test was appended, read "
+        "one test at a time with rows: [1, 150] (or rows: [152, 1182] for the next)"
+    )
+
+
+ISOBARIC = {"file": str(REACT / "isobaric_7cycle.txt"), "format": "mts",
+            "time": {"column": "Time (h)", "unit": "h", "resolution": 0.001},
+            "channels": {"force": {"column": "Load (N)", "unit": "N"}}}  # fmt: skip
+
+
+def test_mts_time_in_hours_rounded_to_a_thousandth_is_spread(tmp_path):
+    force = load_session(write(tmp_path, {"mts": ISOBARIC})).recording["force"]
+    assert force.values.size == 1176  # lines 7..1182
+    # lines 7-10 all read 0.001 h = 3.6 s: four samples spread over 1.8..5.4 s
+    np.testing.assert_allclose(force.time[:4], [2.25, 3.15, 4.05, 4.95], rtol=RTOL)
+    assert force.values[-1] == pytest.approx(1095.010, rel=RTOL)  # line 1182
+    assert np.all(np.diff(force.time) > 0)
+
+
+def test_mts_rounded_hours_without_resolution_says_what_to_give(tmp_path):
+    sensor = {**ISOBARIC, "time": {"column": "Time (h)", "unit": "h"}}
+    with pytest.raises(DataFormatError) as caught:
+        load_session(write(tmp_path, {"mts": sensor}))
+    message = str(caught.value)
+    assert (
+        "line 8: field 'Time (h)': time must be strictly increasing; found 3.6 s after 3.6 s"
+        in (message)
+    )
+    assert "give time: {..., resolution: STEP}" in message and "smallest step is 0.001" in message
+
+
+@pytest.mark.parametrize(
+    "column", [f"{DIGITAL}/Dev1_port3_line7 - line 0",
+               {"group": DIGITAL, "channel": "Dev1_port3_line7 - line 0"}], ids=["text", "pair"],
+)  # fmt: skip
+def test_tdms_digital_input_group_with_slashes(tmp_path, column):
+    sensor = {"file": str(TDMS / "Digital_Input.tdms"), "format": "tdms",
+              "channels": {"command": {"column": column, "unit": "1"}}}  # fmt: skip
+    command = load_session(write(tmp_path, {"daq": sensor})).recording["command"]
+    assert command.values.size == 20000  # SOURCES.md: 20 000 samples
+    # wf_increment 0.0005 s (`calib inspect` of the file); the line toggles every sample
+    # (npTDMS' TdmsFile.read(...)[group][channel][:4] of the file)
+    assert command.time[-1] == pytest.approx(19999 * 0.0005, rel=RTOL)
+    assert command.values[:4].tolist() == [0.0, 1.0, 0.0, 1.0]
