@@ -57,7 +57,8 @@ class Manifest(Schema):
     """A session: what was tested, the input applied, and how to read each raw file.
 
     ``window: [t_start, t_end]`` [s] keeps, of every channel, the samples with t_start <= t <=
-    t_end on the session's time base (after sync); the protocol keeps its own times.
+    t_end on the session's time base (after sync); the protocol, and an input recorded by a
+    channel, keep their whole time.
     """
 
     session: Text

@@ -180,11 +180,14 @@ def load_session(folder_or_manifest: str | Path) -> Session:
         traces.update({c: t.shifted(offset) if offset else t for c, t in data.traces.items()})
         sigmas.update(data.sigmas)
         quality.update(data.quality)
+    recorded = traces  # a recorded input keeps its whole history, as a protocol does
     if manifest.window is not None:
         traces = {c: _windowed(t, manifest.window, manifest_path) for c, t in traces.items()}
     named = {}
     for key, spec in protocol_forms(manifest.protocol, "protocol"):
-        data = step_inputs.get(key) or _recorded_input(spec.channel, traces, manifest_path, key=key)
+        data = step_inputs.get(key) or _recorded_input(
+            spec.channel, recorded, manifest_path, key=key
+        )
         named[key.rpartition(".")[2] if "inputs." in key else data.kind] = data
     protocol = None if manifest.protocol.inputs is not None else next(iter(named.values()))
     inputs = hashes.inputs()

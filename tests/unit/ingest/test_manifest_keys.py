@@ -276,3 +276,26 @@ def test_tdms_text_that_two_channels_fit_asks_for_the_pair(tmp_path):
     (tmp_path / "session.yaml").unlink()
     values = load_session(session_of(tmp_path, {"daq": sensor})).recording["command"].values
     assert values.tolist() == [1.0, 1.0, 1.0]
+
+
+def test_window_leaves_a_recorded_input_whole(tmp_path):
+    sensor = rounded(resolution=0.001)
+    sensor["channels"] = {"temperature": {"column": "Load (N)", "unit": "degC"}}  # any numbers
+    protocol = {"inputs": {"temperature": {"channel": "temperature"},
+                           "stress": {"kind": "stress", "unit": "MPa", "steps": [[0, 100.0]]}}}  # fmt: skip
+    folder = session_of(tmp_path, {"mts": sensor}, window=[3.0, 8.0])
+    manifest = yaml.safe_load((folder / "session.yaml").read_text(encoding="utf-8"))
+    (folder / "session.yaml").write_text(yaml.safe_dump({**manifest, "protocol": protocol}))
+    session = load_session(folder)
+    assert session.recording["temperature"].time.size == 3  # 3.6, 4.8, 7.2 s
+    assert session.inputs_protocols["temperature"].time.size == 7  # every row of the file
+
+
+def test_xlsx_headerless_when_every_column_is_a_position(tmp_path):
+    sensor = {"file": "units_and_area.xlsx", "format": "xlsx", "header_rows": 4, "skip_rows": 1,
+              "time": {"position": "A", "unit": "s"},
+              "channels": {"force": {"position": 2, "unit": "kN"}}}  # fmt: skip
+    force = load_session(session_of(tmp_path, {"wb": sensor})).recording["force"]
+    # rows 1-4 (preamble, blank, names, units) and row 5 (the area) skipped: B6, B7, B9
+    np.testing.assert_allclose(force.values, [30.5, 32.0, 33.5], rtol=RTOL)
+    np.testing.assert_allclose(force.time, [0.1, 0.2, 0.3], rtol=RTOL)
