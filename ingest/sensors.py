@@ -204,6 +204,17 @@ class _TimeHints:
             "wrote a second row for one time, give duplicates: first"
         )
 
+    def first_row_empty(self) -> str:
+        """A first data row without a time: a units row or a lone value under the header."""
+        if self.sensor.format == "xlsx":
+            keys = "units_row: true, or skip it with skip_rows: N"
+        else:
+            keys = "units_row: true"
+        return (
+            "; if the row under the column names holds units or other values (an area), read "
+            f"it with {keys}"
+        )
+
     def backwards(self, i: int) -> str:
         """A time that goes back: a second test appended, to be read with ``rows:``."""
         first, before, after = int(self.rows[0]), int(self.rows[i - 1]), int(self.rows[i])
@@ -226,7 +237,8 @@ def check_time(
         i = int(np.argmax(bad))
         raise DataFormatError(
             raw.path,
-            "time is missing or not finite; expected a number",
+            "time is missing or not finite; expected a number"
+            + (hints.first_row_empty() if hints is not None and i == 0 else ""),
             line=raw.line_of(i),
             field=field,
         )

@@ -86,15 +86,16 @@ def spread_rounded(time: np.ndarray, resolution: float) -> np.ndarray:
     The true times inside one rounding step cannot be recovered from the file: the k samples
     that share a stamp t are placed evenly over [t - resolution/2, t + resolution/2) (rounding
     to the nearest step), at t + resolution * ((j + 1/2) / k - 1/2): each lies in the step of
-    its true time (less than one resolution from it) and the times increase strictly. A lone
-    sample keeps its stamp. ``time`` and ``resolution`` are in one unit; NaN stamps stay NaN.
+    its true time (less than one resolution from it), and non-decreasing stamps become
+    strictly increasing times. A lone sample keeps its stamp; a stamp smaller than the one
+    before it (a restart) stays so, for the caller's time check to report. ``time`` and
+    ``resolution`` are in one unit; NaN stamps stay NaN.
 
     Raises
     ------
     ValueError
-        With the 0-based row of the first stamp that is not a multiple of ``resolution``, or
-        of a stamp that is smaller than the one before it (a restart is not rounding), as
-        ``(message, row)`` in ``args``.
+        With ``(message, row)`` in ``args``: the 0-based row of the first stamp that is not a
+        multiple of ``resolution``.
     """
     t = np.asarray(time, dtype=np.float64)
     finite = np.flatnonzero(np.isfinite(t))
@@ -105,14 +106,6 @@ def spread_rounded(time: np.ndarray, resolution: float) -> np.ndarray:
         row = int(finite[np.argmax(off_grid)])
         raise ValueError(
             f"time stamp {float(t[row])!r} is not a multiple of the resolution {resolution!r}",
-            row,
-        )
-    back = np.flatnonzero(np.diff(stamps) < 0)
-    if back.size:
-        row = int(finite[back[0] + 1])
-        raise ValueError(
-            f"found {float(t[row])!r} after {float(t[finite[back[0]]])!r}: the time goes back, "
-            "which rounding does not do",
             row,
         )
     starts = np.flatnonzero(np.r_[True, np.diff(stamps) != 0])  # first sample of each stamp

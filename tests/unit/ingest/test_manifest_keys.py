@@ -228,9 +228,8 @@ def test_xlsx_units_row_must_agree_with_the_manifest(tmp_path):
 
 def test_xlsx_area_row_without_skip_rows_names_its_row(tmp_path):
     message = error_of(tmp_path, {"wb": workbook(units_row=True)})
-    assert message.endswith(
-        "line 5: field 'Time': time is missing or not finite; expected a number"
-    )
+    assert "line 5: field 'Time': time is missing or not finite; expected a number; if" in message
+    assert message.endswith("read it with units_row: true, or skip it with skip_rows: N")
 
 
 def test_xlsx_position_by_letter_and_by_number_agree(tmp_path):
@@ -299,3 +298,13 @@ def test_xlsx_headerless_when_every_column_is_a_position(tmp_path):
     # rows 1-4 (preamble, blank, names, units) and row 5 (the area) skipped: B6, B7, B9
     np.testing.assert_allclose(force.values, [30.5, 32.0, 33.5], rtol=RTOL)
     np.testing.assert_allclose(force.time, [0.1, 0.2, 0.3], rtol=RTOL)
+
+
+def test_a_restart_under_resolution_still_suggests_rows(tmp_path):
+    (tmp_path / "restart.csv").write_text("t_h,F\n0.001,1\n0.001,2\n0.002,3\n0.001,4\n")
+    sensor = {**rounded(resolution=0.001), "file": "restart.csv"}
+    sensor["time"]["column"] = "t_h"
+    sensor["channels"] = {"force": {"column": "F", "unit": "N"}}
+    message = error_of(tmp_path, {"mts": sensor})
+    assert "line 5: field 't_h': time must be strictly increasing" in message
+    assert message.endswith("rows: [1, 3] (or rows: [4, 4] for the next)")
