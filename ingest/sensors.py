@@ -116,17 +116,25 @@ def _trace(
 
 @dataclass(frozen=True, kw_only=True)
 class _Rows:
-    """The rows kept of a table: their 1-based data-row numbers, and the repeats dropped."""
+    """The rows kept of a table, for messages: the 1-based data-row number (as ``rows:``
+    counts) of each, and the repeats dropped. ``numbers`` None means rows 1, 2, ... (no array
+    is made for a table read whole)."""
 
-    numbers: np.ndarray
+    numbers: np.ndarray | None = None
     n_dropped: int = 0
 
+    def number(self, index: int) -> int:
+        """The data-row number of kept row ``index`` (negative counts from the end)."""
+        return int(self.numbers[index]) if self.numbers is not None else index + 1
 
-def _chosen_rows(name: str, sensor: Sensor, raw: RawFile) -> tuple[RawFile, _Rows | None]:
-    """The rows ``rows:`` keeps, without the repeats ``duplicates:`` removes (None for a
-    format with its own time axes, which has no rows)."""
-    if raw.times:
-        return raw, None
+    def last(self, n_kept: int) -> int:
+        return self.number(-1) if self.numbers is not None else n_kept
+
+
+def _chosen_rows(name: str, sensor: Sensor, raw: RawFile) -> tuple[RawFile, _Rows]:
+    """The rows ``rows:`` keeps, without the repeats ``duplicates:`` removes."""
+    if raw.times or (sensor.rows is None and sensor.duplicates is None):
+        return raw, _Rows()
     total = n_rows(raw)
     numbers = np.arange(1, total + 1)
     if sensor.rows is not None:
@@ -147,9 +155,7 @@ def _chosen_rows(name: str, sensor: Sensor, raw: RawFile) -> tuple[RawFile, _Row
     return raw, _Rows(numbers=numbers, n_dropped=n_dropped)
 
 
-def _time_of(
-    name: str, sensor: Sensor, raw: RawFile, *, column: str, rows: _Rows | None
-) -> np.ndarray:
+def _time_of(name: str, sensor: Sensor, raw: RawFile, *, column: str, rows: _Rows) -> np.ndarray:
     """Time [s] of every row of ``column``: its own axis, the time column, or index / rate."""
     if sensor.time is None:
         return raw.times[column]
@@ -171,20 +177,18 @@ def _time_of(
             ) from None
     if sensor.time.unit not in ("s", DATETIME):  # a clock time was read as seconds already
         time = to_si(time, sensor.time.unit, "s", what=f"sensors.{name}.time")
-    check_time(
-        time, raw, locator, hints=_TimeHints(sensor=sensor, stamps=stamps, rows=rows.numbers)
-    )
+    check_time(time, raw, locator, hints=_TimeHints(sensor=sensor, stamps=stamps, rows=rows))
     return time
 
 
 @dataclass(frozen=True, kw_only=True)
 class _TimeHints:
-    """What a time error can suggest: the sensor's columns, its stamps as read and the data-row
-    number (1-based, as ``rows:`` counts) of every row kept."""
+    """What a time error can suggest: the sensor's columns, its stamps as read and the rows
+    kept (numbered as ``rows:`` counts)."""
 
     sensor: Sensor
     stamps: np.ndarray
-    rows: np.ndarray
+    rows: _Rows
 
     def repeated(self, raw: RawFile, i: int) -> str:
         """Why stamp ``i`` equals stamp ``i - 1``, and the keys that read such a file."""
@@ -217,11 +221,12 @@ class _TimeHints:
 
     def backwards(self, i: int) -> str:
         """A time that goes back: a second test appended, to be read with ``rows:``."""
-        first, before, after = int(self.rows[0]), int(self.rows[i - 1]), int(self.rows[i])
+        rows = self.rows
+        first, before, after = rows.number(0), rows.number(i - 1), rows.number(i)
         return (
             f"; the time goes back at data row {after}: if a second test was appended, read "
             f"one test at a time with rows: [{first}, {before}] (or rows: [{after}, "
-            f"{int(self.rows[-1])}] for the next)"
+            f"{rows.last(self.stamps.size)}] for the next)"
         )
 
 
