@@ -236,3 +236,9 @@ def test_tdms_group_name_with_slashes_by_text_and_by_pair():
     np.testing.assert_array_equal(by_text.columns[text], by_pair.columns["key"])
     assert by_pair.columns["key"].size == 20000
     assert by_pair.times["key"][1] == pytest.approx(0.0005, rel=PARSE_RTOL)  # wf_increment
+
+
+def test_lvm_with_header_by_position_counts_x_value_as_the_first():
+    raw = read_lvm(THESIS / "test.lvm", ["position 2"])  # line 23: X_Value, Measurement (...)
+    assert len(raw.lines) == 252
+    assert raw.columns["position 2"][0] == pytest.approx(12.806113, rel=PARSE_RTOL)  # line 24
