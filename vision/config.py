@@ -24,7 +24,9 @@ class TrackConfig:
     markers : "shapes" (circle and cross on the cam, a square per follower) or "aruco"
         (ArUco or AprilTag fiducials of ``dictionary``).
     dictionary : cv2.aruco dictionary name for ``markers="aruco"``, e.g. "DICT_APRILTAG_16h5".
-    cam_id : fiducial id on the cam; None takes the first id seen.
+    cam_id : fiducial id on the cam, or several ids on one rigid body (a board, a sheet) fused
+        into one pose (`vision.fiducial_body`); None takes the lowest id in the first frame
+        with fiducials.
     datum_ids : two fiducial ids whose centres define the datum line; None uses the image x axis.
     marker_size_px : drawn marker side [px]; None finds it on the first frame with markers.
     roi : (x, y, width, height) [px] searched; None is the whole frame.
@@ -35,7 +37,7 @@ class TrackConfig:
 
     markers: str = "shapes"
     dictionary: str = "DICT_4X4_50"
-    cam_id: int | None = None
+    cam_id: int | tuple[int, ...] | None = None
     datum_ids: tuple[int, int] | None = None
     marker_size_px: float | None = None
     roi: tuple[int, int, int, int] | None = None
@@ -56,6 +58,46 @@ class TrackConfig:
             raise TrackConfigError(f"marker_size_px must be positive, found {self.marker_size_px}")
         if self.max_misses < 0:
             raise TrackConfigError(f"max_misses must be >= 0, found {self.max_misses}")
+        ids = self.cam_ids or ()
+        if self.cam_id is not None and not ids:
+            raise TrackConfigError("cam_id must list at least one id, found none")
+        if any(isinstance(i, bool) or not isinstance(i, int | np.integer) or i < 0 for i in ids):
+            raise TrackConfigError(f"cam_id must be ids >= 0, found {self.cam_id}")
+        if len(set(ids)) != len(ids):
+            raise TrackConfigError(f"cam_id lists an id twice: {self.cam_id}")
+        shared = set(ids) & set(self.datum_ids or ())
+        if shared:
+            raise TrackConfigError(f"id {min(shared)} is both a cam id and a datum id")
+
+    @property
+    def cam_ids(self) -> tuple[int, ...] | None:
+        """The cam's fiducial ids as a tuple (one or more), or None to take the first seen."""
+        if self.cam_id is None:
+            return None
+        return (self.cam_id,) if np.ndim(self.cam_id) == 0 else tuple(self.cam_id)
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrackCounts:
+    """Frame counts of a tracked video: the one source of every count that is reported."""
+
+    frames: int  # decoded frames
+    tracked: int  # frames with an angle
+    untracked: int  # frames without one (gaps, repeated frames included)
+    gaps: int  # runs of untracked frames
+    duplicated: int  # repeated frames (untracked)
+    dropped: int  # frames a constant-rate clip skipped (0 for a variable-rate clip)
+    variable_rate: bool
+
+    def describe(self) -> str:
+        """One line, e.g. ``tracked 121 of 145 frames (83.4 %), 11 gaps (24 frames untracked), ...``."""
+        percent = 100.0 * self.tracked / self.frames if self.frames else 0.0
+        text = (
+            f"tracked {self.tracked} of {self.frames} frames ({percent:.1f} %), "
+            f"{self.gaps} gaps ({self.untracked} frames untracked), {self.duplicated} duplicated, "
+            f"{self.dropped} dropped"
+        )
+        return text + (", variable frame rate" if self.variable_rate else "")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -63,8 +105,10 @@ class TrackResult:
     """Per-frame cam angle of one video; gaps have NaN angle and sigma and zero confidence.
 
     ``positions`` holds the marker centroids [px] per frame and identity (NaN when missing),
-    in the order of ``names``. ``dropped_before`` counts frames the container skipped before
-    each frame; ``duplicate`` flags repeated frames (never counted as measurements).
+    in the order of ``names``. ``dropped_before`` counts frames a constant-rate clip skipped
+    before each frame (zeros when ``variable_rate``: its frames are at their own stamps);
+    ``duplicate`` flags repeated frames (never counted as measurements). ``warnings`` are the
+    messages the tracker warned with (a variable frame rate, untracked frames).
     """
 
     path: str
@@ -77,6 +121,7 @@ class TrackResult:
     dropped_before: np.ndarray  # int
     names: tuple[str, ...]
     positions: np.ndarray  # (frames, markers, 2) [px]
+    variable_rate: bool = False
     warnings: tuple[str, ...] = ()
 
     @property
@@ -94,3 +139,20 @@ class TrackResult:
         bad = ~self.tracked
         edges = np.flatnonzero(np.diff(np.r_[0, bad.astype(np.int8), 0]))
         return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+    @property
+    def counts(self) -> TrackCounts:
+        tracked = int(np.count_nonzero(self.tracked))
+        return TrackCounts(
+            frames=int(self.time.size),
+            tracked=tracked,
+            untracked=int(self.time.size) - tracked,
+            gaps=len(self.gaps),
+            duplicated=int(np.count_nonzero(self.duplicate)),
+            dropped=int(np.sum(self.dropped_before)),
+            variable_rate=self.variable_rate,
+        )
+
+    def summary(self) -> str:
+        """``PATH: tracked ... frames ...``: the counts in one line (`TrackCounts.describe`)."""
+        return f"{self.path}: {self.counts.describe()}"
