@@ -3,7 +3,16 @@ and channel map (unit, scale, known-weight calibration, bridge, tare).
 
 Column locators by format: csv/tsv/mts/graphtec-gl/fluke/xlsx use the header text (xlsx also an
 Excel letter such as ``I``), lvm the header name or, without header, the 1-based position
-(``"2"``), tdms ``GROUP/CHANNEL``, mcap ``TOPIC:FIELD`` (dotted, ``[i]`` for array elements).
+(``"2"``), tdms ``GROUP/CHANNEL`` or ``{group, channel}`` (for a group name holding ``/``), mcap
+``TOPIC:FIELD`` (dotted, ``[i]`` for array elements). Instead of ``column``, a channel or time of
+a csv/tsv/lvm/xlsx table may give ``position: N`` (1-based; xlsx also a letter); a csv/tsv/xlsx
+sensor whose every column is given by position has no column-name row (`Sensor.headerless`).
+
+Rows of a table (every format whose time is a column or a rate): ``rows: [first, last]`` keeps
+data rows first..last (1-based, inclusive, counted after the header, units and skipped rows;
+blank and comment lines are not rows); ``duplicates: drop`` drops a row equal to the row before
+it in every column read, ``duplicates: first`` a row whose time stamp equals the one before it
+whatever its other columns hold (a logger's second row for one sample).
 
 A ``video`` sensor (an overhead camera) has no ``time`` or ``channels``: the tracker
 (`vision.pipeline.track_video`) gives the ``angle`` channel on the container's time stamps. It
@@ -20,6 +29,14 @@ from typing import Annotated, Any, Literal
 from pydantic import BeforeValidator, Field, field_validator, model_validator
 
 from ingest.channels import CHANNELS
+from ingest.column_schema import (
+    DATETIME,
+    Position,
+    TdmsColumn,
+    TimeSpec,
+    check_one_column,
+    column_locator,
+)
 from ingest.schema_base import (
     Char,
     Name,
@@ -53,16 +70,18 @@ FORMAT_OPTIONS: dict[str, tuple[str, ...]] = {
     "mts": ("encoding", "na_values"),
     "lvm": ("encoding", "delimiter", "decimal"),
     "fluke": ("encoding",),
-    "xlsx": ("sheet", "header_rows"),
+    "xlsx": ("sheet", "header_rows", "units_row", "skip_rows"),
     "tdms": (),
     "mcap": (),
     VIDEO: VIDEO_OPTIONS,
 }
 TIME_FROM_FILE: tuple[str, ...] = ("tdms", "mcap", VIDEO)
-DATETIME = "datetime"
-"""Time unit of a clock-time column (csv/tsv), parsed with the time's ``format``."""
 """Formats whose series carry their own time axis, so ``time:`` is not given."""
 _ALL_OPTIONS = frozenset(key for keys in FORMAT_OPTIONS.values() for key in keys)
+POSITION_FORMATS: tuple[str, ...] = ("csv", "tsv", "lvm", "xlsx")
+"""Formats whose columns may be given by ``position: N`` (1-based) instead of ``column``."""
+HEADERLESS_FORMATS: tuple[str, ...] = ("csv", "tsv", "xlsx")
+"""Formats read without a column-name row when every column is given by position."""
 
 
 class TriggerSpec(Schema):
@@ -97,39 +116,6 @@ class VideoZeroSpec(Schema):
             raise invalid("expected either time: SECONDS or window: [t0, t1]")
         if self.window is not None and (len(self.window) != 2 or self.window[1] <= self.window[0]):
             raise invalid("expected [t0, t1] with t0 < t1 (seconds)", "window")
-        return self
-
-
-class TimeSpec(Schema):
-    """Time of a sensor's rows: a column with its unit, or a constant sampling rate.
-
-    ``unit: datetime`` marks a clock-time column (csv/tsv), parsed with ``format`` (strptime
-    codes, e.g. ``"%Y-%m-%d %H:%M:%S.%f"``); its time is seconds since the first row.
-    """
-
-    column: Name | None = None
-    unit: Name | None = None
-    rate_hz: Positive | None = None
-    format: Text | None = None
-
-    @model_validator(mode="after")
-    def _one_source(self) -> TimeSpec:
-        if (self.column is None) == (self.rate_hz is None):
-            raise invalid("expected either {column, unit} or {rate_hz}, not both or neither")
-        if self.column is not None:
-            if self.unit is None:
-                raise invalid("required key is missing (unit of the time column, e.g. s)", "unit")
-            if self.unit == DATETIME:
-                if self.format is None:
-                    raise invalid(
-                        "required key is missing (strptime format of the clock time)", "format"
-                    )
-                return self
-            check_unit(self.unit, "s", "unit", hint=f"; or {DATETIME} with a format")
-        elif self.unit is not None:
-            raise invalid("a unit goes with a time column; rate_hz is always in Hz", "unit")
-        if self.format is not None:
-            raise invalid(f"only with unit: {DATETIME}", "format")
         return self
 
 
@@ -168,7 +154,8 @@ class ChannelSpec(Schema):
     """One column mapped to a canonical channel: unit conversion, scale and offset, known-weight
     calibration points ``[[raw, value], ...]``, or a bridge; optionally tared."""
 
-    column: Name
+    column: Name | TdmsColumn | None = None
+    position: Position | None = None
     unit: Name
     scale: Number | None = None
     offset: Number | None = None
@@ -179,6 +166,7 @@ class ChannelSpec(Schema):
 
     @model_validator(mode="after")
     def _scale_offset(self) -> ChannelSpec:
+        check_one_column(self.column, self.position)
         if self.scale == 0.0:
             raise invalid("scale must not be zero", "scale")
         if self.offset is not None and self.scale is None:
@@ -197,6 +185,11 @@ class ChannelSpec(Schema):
         if self.bridge is not None:
             check_unit(self.unit, "V", "unit", hint=" (a bridge reads volts)")
         return self
+
+    @property
+    def locator(self) -> str:
+        """The reader's key of this column: its text, ``GROUP/CHANNEL`` or ``position N``."""
+        return column_locator(self.column, self.position)
 
     @property
     def direct_si(self) -> bool:
@@ -219,6 +212,7 @@ class Sensor(Schema):
     decimal: Char = "."
     header_rows: Annotated[int, Field(ge=0)] = 0
     units_row: bool = False
+    skip_rows: Annotated[int, Field(ge=0)] = 0
     encoding: Text = "utf-8"
     na_values: list[Annotated[str, BeforeValidator(integer_as_text)]] = []
     comment: Char | None = None
@@ -232,6 +226,8 @@ class Sensor(Schema):
     offset: Number | None = None  # [deg], a video's angle
     time: TimeSpec | None = None
     channels: Annotated[dict[str, ChannelSpec], Field(min_length=1)] = {}
+    rows: list[Annotated[int, Field(ge=1)]] | None = None
+    duplicates: Literal["drop", "first"] | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -323,6 +319,77 @@ class Sensor(Schema):
         if self.delimiter is not None and self.delimiter == self.decimal:
             raise invalid(f"decimal mark and delimiter are both '{self.decimal}'", "decimal")
         return self
+
+    @model_validator(mode="after")
+    def _locators_fit_the_format(self) -> Sensor:
+        entries = [(f"channels.{n}", c.column, c.position) for n, c in self.channels.items()]
+        if self.time is not None and self.time.rate_hz is None:
+            entries.insert(0, ("time", self.time.column, self.time.position))
+        for key, column, position in entries:
+            if position is not None and self.format not in POSITION_FORMATS:
+                raise invalid(
+                    f"format '{self.format}' names its columns; position is for "
+                    f"{', '.join(POSITION_FORMATS)}",
+                    f"{key}.position",
+                )
+            if isinstance(position, str) and self.format != "xlsx":
+                raise invalid(
+                    f"a column letter is for xlsx; expected a number >= 1, found '{position}'",
+                    f"{key}.position",
+                )
+            if isinstance(column, TdmsColumn) and self.format != "tdms":
+                raise invalid("{group, channel} names a TDMS channel; expected text", key)
+        if self.headerless and self.units_row:
+            raise invalid(
+                "every column is given by position, so the file has no column-name row to put "
+                "units under; remove units_row or name a column",
+                "units_row",
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _row_choice(self) -> Sensor:
+        own_time = f"format '{self.format}' keeps each channel's own time axis"
+        if self.rows is not None:
+            if self.format in TIME_FROM_FILE:
+                raise invalid(
+                    f"{own_time}; crop it with the session's window: [t_start, t_end]", "rows"
+                )
+            if len(self.rows) != 2 or self.rows[0] > self.rows[1]:
+                raise invalid(
+                    f"expected [first, last] data rows (1-based) with first <= last, "
+                    f"found {self.rows}",
+                    "rows",
+                )
+        if self.duplicates is not None:
+            if self.format in TIME_FROM_FILE:
+                raise invalid(f"{own_time}; it has no repeated rows", "duplicates")
+            if self.time is not None and self.time.rate_hz is not None:
+                raise invalid(
+                    "with rate_hz every row is one sample period; dropping rows would shift "
+                    "the later ones (give the time column)",
+                    "duplicates",
+                )
+        return self
+
+    @property
+    def headerless(self) -> bool:
+        """Whether the file has no column-name row: a csv/tsv/xlsx table whose every column,
+        time included, is given by position."""
+        if self.format not in HEADERLESS_FORMATS:
+            return False
+        positions = [spec.position for spec in self.channels.values()]
+        if self.time is not None and self.time.rate_hz is None:
+            positions.append(self.time.position)
+        return all(p is not None for p in positions)
+
+    @property
+    def locators(self) -> list[str]:
+        """Every column this sensor reads, the time column first, each once."""
+        columns = [spec.locator for spec in self.channels.values()]
+        if self.time is not None and self.time.locator is not None:
+            columns.insert(0, self.time.locator)
+        return list(dict.fromkeys(columns))
 
     @property
     def channel_names(self) -> tuple[str, ...]:

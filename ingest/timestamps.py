@@ -89,3 +89,45 @@ def missing_samples(time: np.ndarray, values: np.ndarray) -> int:
     given NaN samples keeps their stamps: both are counted once.
     """
     return check_timestamps(time).dropped + int(np.count_nonzero(np.isnan(values)))
+
+
+# A stamp is on the rounding grid when it is within this fraction of a step of a multiple of it
+# (the file's decimal text, read to float64, is off by ulps, never by a thousandth of a step).
+GRID_TOLERANCE = 1e-3
+
+
+def spread_rounded(time: np.ndarray, resolution: float) -> np.ndarray:
+    """Times of samples whose stamps were rounded to ``resolution``, spread within each step.
+
+    The true times inside one rounding step cannot be recovered from the file: the k samples
+    that share a stamp t are placed evenly over [t - resolution/2, t + resolution/2) (rounding
+    to the nearest step), at t + resolution * ((j + 1/2) / k - 1/2): each lies in the step of
+    its true time (less than one resolution from it), and non-decreasing stamps become
+    strictly increasing times. A lone sample keeps its stamp; a stamp smaller than the one
+    before it (a restart) stays so, for the caller's time check to report. ``time`` and
+    ``resolution`` are in one unit; NaN stamps stay NaN.
+
+    Raises
+    ------
+    ValueError
+        With ``(message, row)`` in ``args``: the 0-based row of the first stamp that is not a
+        multiple of ``resolution``.
+    """
+    t = np.asarray(time, dtype=np.float64)
+    finite = np.flatnonzero(np.isfinite(t))
+    stamps = t[finite]
+    steps = stamps / resolution
+    off_grid = np.abs(steps - np.round(steps)) > GRID_TOLERANCE
+    if np.any(off_grid):
+        row = int(finite[np.argmax(off_grid)])
+        raise ValueError(
+            f"time stamp {float(t[row])!r} is not a multiple of the resolution {resolution!r}",
+            row,
+        )
+    starts = np.flatnonzero(np.r_[True, np.diff(stamps) != 0])  # first sample of each stamp
+    counts = np.diff(np.r_[starts, stamps.size])
+    k = np.repeat(counts, counts)
+    j = np.arange(stamps.size) - np.repeat(starts, counts)
+    out = t.copy()
+    out[finite] = stamps + resolution * ((j + 0.5) / k - 0.5)
+    return out
