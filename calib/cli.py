@@ -140,6 +140,8 @@ def _parser() -> argparse.ArgumentParser:
     report.add_argument("fit_json", type=Path, metavar="FIT.json")
     report.add_argument("--out", type=Path, required=True, help="HTML file to write")
 
+    _add_dsc_parser(sub)
+
     demo = sub.add_parser("demo", help="fit the bundled example sessions and write their reports")
     demo.add_argument(
         "--out", type=Path, default=Path("demo-out"), help="output folder (default demo-out)"
@@ -148,6 +150,23 @@ def _parser() -> argparse.ArgumentParser:
         "--examples", type=Path, help="folder of example sessions (default: examples/)"
     )
     return parser
+
+
+def _add_dsc_parser(sub: argparse._SubParsersAction) -> None:
+    dsc = sub.add_parser("dsc", help="transformation temperatures and enthalpies from a DSC export")
+    dsc.add_argument("file", type=Path, metavar="FILE", help="DSC text export (PerkinElmer Pyris)")
+    dsc.add_argument("--out", type=Path, help="DSC.json to write")
+    dsc.add_argument("--params-out", type=Path, help="parameter YAML for calib fit --params")
+    dsc.add_argument("--figure", type=Path, help="SVG figure to write")
+    dsc.add_argument("--rate", type=float, help="headline rate [K/min] (default: the slowest)")
+    dsc.add_argument("--flanks", default="main", help="main (default) or outer peaks' flanks")
+    dsc.add_argument("--model", default="sma_wire", help="model whose names P.yaml keeps")
+
+
+def _dsc_command(args: argparse.Namespace, command: str) -> bool:
+    from calib.dsc_command import dsc_command
+
+    return dsc_command(args, command)
 
 
 def _add_fit_options(parser: argparse.ArgumentParser) -> None:
@@ -213,6 +232,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "report": fit_commands.report_command,
         "demo": fit_commands.demo_command,
         "batch": fit_commands.batch_command,
+        "dsc": _dsc_command,
     }
     try:
         return EXIT_OK if handlers[args.command](args, command) else EXIT_FAILED
