@@ -44,6 +44,7 @@ THRESHOLD_FRACTION = (
 MIN_PEAK_SNR = 10.0  # a transformation peak stands 10 x the noise above the baseline
 PEAK_PROMINENCE_FRACTION = 0.002  # a separate peak rises 0.2 % of the main peak above its valleys
 # (and NOISE_MULTIPLE x the noise): the R-phase peak of the SMA-REACT cooling scans rises ~1 %
+REGION_FRACTION = 0.05  # a stretch above the threshold counts when it holds 5 % of the peak
 MAX_ITERATIONS = 30
 
 
@@ -165,10 +166,14 @@ def analyse_scan(
             noise = 1.4826 * float(np.median(np.abs(np.diff(departure)))) / np.sqrt(2)
         height = float(d.max())
         threshold = max(NOISE_MULTIPLE * noise, THRESHOLD_FRACTION * height)
+        if height < MIN_PEAK_SNR * noise:
+            raise CalibError(
+                f"{what}: no transformation peak: the largest departure from the baseline is "
+                f"{height:.3g} W/kg; expected a peak above {MIN_PEAK_SNR:g} x the noise "
+                f"({noise:.3g} W/kg)"
+            )
         regions = [
-            (a, b)
-            for a, b in _regions(d > threshold)
-            if d[a:b].max() >= 0.05 * height  # a region of its own holds 5 % of the peak
+            (a, b) for a, b in _regions(d > threshold) if d[a:b].max() >= REGION_FRACTION * height
         ]
         lo, hi = regions[0][0], regions[-1][1] - 1
         if limits is not None:  # the limits only widen: a fit on the peak's flanks cannot win
@@ -189,12 +194,6 @@ def analyse_scan(
         if limits == (lo, hi):
             break
         limits = (lo, hi)
-    if height < MIN_PEAK_SNR * noise:
-        raise CalibError(
-            f"{what}: no transformation peak: the largest departure from the baseline is "
-            f"{height:.3g} W/kg; expected a peak above {MIN_PEAK_SNR:g} x the noise "
-            f"({noise:.3g} W/kg)"
-        )
     lo, hi = limits  # type: ignore[misc]
     # the area reaches out to where the signal meets the baseline, at most MARGIN_K further
     lo_end, hi_end = tt[lo] - MARGIN_K, tt[hi] + MARGIN_K
