@@ -159,7 +159,9 @@ def _add_dsc_parser(sub: argparse._SubParsersAction) -> None:
     dsc.add_argument("--params-out", type=Path, help="parameter YAML for calib fit --params")
     dsc.add_argument("--figure", type=Path, help="SVG figure to write")
     dsc.add_argument("--rate", type=float, help="headline rate [K/min] (default: the slowest)")
-    dsc.add_argument("--flanks", default="main", help="main (default) or outer peaks' flanks")
+    dsc.add_argument(
+        "--flanks", default="main", choices=["main", "outer"], help="which peaks' flanks"
+    )
     dsc.add_argument("--model", default="sma_wire", help="model whose names P.yaml keeps")
 
 

@@ -117,3 +117,16 @@ def test_bad_inputs_exit_2_with_one_line_and_write_nothing(tmp_path, capsys) -> 
         assert not out.exists() and not (tmp_path / "f.svg").exists()
     assert main(["dsc", str(DSC), "--out", str(tmp_path)]) == 2
     assert "is a folder" in capsys.readouterr().err
+
+
+def test_outer_flanks_and_rate_choice(tmp_path, capsys) -> None:
+    out = tmp_path / "DSC.json"
+    assert main(["dsc", str(DSC), "--out", str(out), "--flanks", "outer"]) == 0
+    document = json.loads(out.read_text())
+    heating = next(s for s in document["scans"] if s["segment"] == 8)
+    assert document["Af"] == heating["peaks"][-1]["Af"]["temperature_c"]  # the last peak's
+    assert document["Af"] > heating["peaks"][0]["Af"]["temperature_c"]  # beyond the main one's
+    assert document["headline"]["flanks"] == "outer"
+    capsys.readouterr()
+    assert main(["dsc", str(DSC), "--rate", "10"]) == 2  # the 10 K/min heating has no result
+    assert "--rate 10: expected a rate [K/min] with both" in capsys.readouterr().err

@@ -88,3 +88,20 @@ def test_sample_weight_that_is_not_a_mass_names_the_field(tmp_path) -> None:
         DataFormatError, match=r"line 3: field 'Sample Weight': expected a positive"
     ):
         read_dsc_text(_write(tmp_path, text))
+
+
+def test_windows_line_ends_read_the_same(tmp_path) -> None:
+    text = pyris_text(_scans())
+    unix = read_dsc_text(_write(tmp_path, text, "lf.txt"))
+    windows = read_dsc_text(_write(tmp_path, text.replace("\n", "\r\n"), "crlf.txt"))
+    assert windows.segments[1].lines.tolist() == unix.segments[1].lines.tolist()
+    np.testing.assert_array_equal(
+        windows.segments[1].columns["sample_temperature"],
+        unix.segments[1].columns["sample_temperature"],
+    )
+
+
+def test_export_without_a_sample_temperature_column_names_it(tmp_path) -> None:
+    text = pyris_text(_scans()).replace("\tSample     \t", "\tReference  \t")
+    with pytest.raises(DataFormatError, match="unknown DSC column 'Reference Temperature'"):
+        read_dsc_text(_write(tmp_path, text))
