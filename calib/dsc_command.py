@@ -93,12 +93,14 @@ def _tangent_json(tangent: Tangent | None) -> dict[str, float] | None:
     }
 
 
-def _peak_json(peak: DscPeak, names: tuple[str, str]) -> dict[str, Any]:
+def _peak_json(peak: DscPeak) -> dict[str, Any]:
+    """A peak; its flank tangents are named by side, not As/Af..., as a peak of a staged
+    transformation (an R-phase) is not the martensite or austenite one."""
     return {
         "temperature_c": round(peak.temperature_c, 3),
         "height_w_per_g": round(peak.height / W_PER_G, 6),
-        names[0]: _tangent_json(peak.low),
-        names[1]: _tangent_json(peak.high),
+        "tangent_low": _tangent_json(peak.low),
+        "tangent_high": _tangent_json(peak.high),
         "limits_c": [round(v, 3) for v in peak.limits_c],
         "area_j_per_g": round(peak.area_j_per_kg / J_PER_G, 4),
     }
@@ -145,7 +147,7 @@ def _scan_json(
             "noise_w_per_g": analysis.noise / W_PER_G,
             "peak_direction": "up" if analysis.peak_sign > 0 else "down",
             "main_peak": analysis.main,
-            "peaks": [_peak_json(p, names) for p in analysis.peaks],
+            "peaks": [_peak_json(p) for p in analysis.peaks],
         }
     )
     return record

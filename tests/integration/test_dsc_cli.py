@@ -124,8 +124,12 @@ def test_outer_flanks_and_rate_choice(tmp_path, capsys) -> None:
     assert main(["dsc", str(DSC), "--out", str(out), "--flanks", "outer"]) == 0
     document = json.loads(out.read_text())
     heating = next(s for s in document["scans"] if s["segment"] == 8)
-    assert document["Af"] == heating["peaks"][-1]["Af"]["temperature_c"]  # the last peak's
-    assert document["Af"] > heating["peaks"][0]["Af"]["temperature_c"]  # beyond the main one's
+    assert (
+        document["Af"] == heating["peaks"][-1]["tangent_high"]["temperature_c"]
+    )  # the last peak's
+    assert (
+        document["Af"] > heating["peaks"][0]["tangent_high"]["temperature_c"]
+    )  # beyond the main one's
     assert document["headline"]["flanks"] == "outer"
     capsys.readouterr()
     assert main(["dsc", str(DSC), "--rate", "10"]) == 2  # the 10 K/min heating has no result
