@@ -152,25 +152,6 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _add_dsc_parser(sub: argparse._SubParsersAction) -> None:
-    dsc = sub.add_parser("dsc", help="transformation temperatures and enthalpies from a DSC export")
-    dsc.add_argument("file", type=Path, metavar="FILE", help="DSC text export (PerkinElmer Pyris)")
-    dsc.add_argument("--out", type=Path, help="DSC.json to write")
-    dsc.add_argument("--params-out", type=Path, help="parameter YAML for calib fit --params")
-    dsc.add_argument("--figure", type=Path, help="SVG figure to write")
-    dsc.add_argument("--rate", type=float, help="headline rate [K/min] (default: the slowest)")
-    dsc.add_argument(
-        "--flanks", default="main", choices=["main", "outer"], help="which peaks' flanks"
-    )
-    dsc.add_argument("--model", default="sma_wire", help="model whose names P.yaml keeps")
-
-
-def _dsc_command(args: argparse.Namespace, command: str) -> bool:
-    from calib.dsc_command import dsc_command
-
-    return dsc_command(args, command)
-
-
 def _add_fit_options(parser: argparse.ArgumentParser) -> None:
     """The options that say how to fit, shared by ``fit`` and ``batch``."""
     _add_parameter_options(parser)
@@ -217,6 +198,25 @@ def _add_parameter_options(parser: argparse.ArgumentParser) -> None:
         metavar="NAME=VALUE",
         help="override one parameter value",
     )
+
+
+def _add_dsc_parser(sub: argparse._SubParsersAction) -> None:
+    dsc = sub.add_parser("dsc", help="transformation temperatures and enthalpies from a DSC export")
+    dsc.add_argument("file", type=Path, metavar="FILE", help="DSC text export (PerkinElmer Pyris)")
+    dsc.add_argument("--out", type=Path, help="DSC.json to write")
+    dsc.add_argument("--params-out", type=Path, help="parameter YAML for calib fit --params")
+    dsc.add_argument("--figure", type=Path, help="SVG figure to write")
+    dsc.add_argument("--rate", type=float, help="headline rate [K/min] (default: the slowest)")
+    dsc.add_argument(
+        "--flanks", default="main", choices=["main", "outer"], help="which peaks' flanks"
+    )
+    dsc.add_argument("--model", default="sma_wire", help="model whose names P.yaml keeps")
+
+
+def _dsc_command(args: argparse.Namespace, command: str) -> bool:
+    from calib.dsc_command import dsc_command
+
+    return dsc_command(args, command)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
