@@ -229,7 +229,7 @@ def _add_dsc_parser(sub: argparse._SubParsersAction) -> None:
     dsc.add_argument("file", type=Path, metavar="FILE", help="DSC text export (PerkinElmer Pyris)")
     dsc.add_argument("--out", type=Path, help="DSC.json to write")
     dsc.add_argument("--params-out", type=Path, help="parameter YAML for calib fit --params")
-    dsc.add_argument("--figure", type=Path, help="SVG figure to write")
+    dsc.add_argument("--figure", type=Path, help="figure to write (.svg, .png or .pdf)")
     dsc.add_argument("--rate", type=float, help="headline rate [K/min] (default: the slowest)")
     dsc.add_argument(
         "--flanks", default="main", choices=["main", "outer"], help="which peaks' flanks"

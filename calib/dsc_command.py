@@ -27,12 +27,12 @@ from calib.dsc_analysis import (
     analyse_scan,
 )
 from calib.errors import CalibError
-from ingest.atomic_file import atomic_write_text
+from ingest.atomic_file import atomic_write_bytes
 from ingest.hashing import sha256_file
 from ingest.readers.dsc_text import DscExport, DscSegment, read_dsc_text
 from models.parameters import ParameterSet
 from models.registry import get_device
-from reports.dsc_figure import DscPanel, dsc_figure_svg
+from reports.dsc_figure import FIGURE_FORMATS, DscPanel, dsc_figure_file
 
 J_PER_G = 1e3  # J/kg per J/g
 W_PER_G = 1e3  # W/kg per W/g
@@ -367,23 +367,29 @@ def dsc_command(args: argparse.Namespace, command: str) -> bool:
         (args.figure, "--figure"),
     ):
         _check_output(path, option)
+    figure_format = None if args.figure is None else args.figure.suffix.lower().lstrip(".")
+    if figure_format is not None and figure_format not in FIGURE_FORMATS:
+        raise CalibError(
+            f"--figure {args.figure}: expected a file name ending in "
+            + ", ".join(f".{f}" for f in FIGURE_FORMATS)
+        )
     try:
         get_device(args.model)
     except KeyError as error:
         raise CalibError(f"--model: {error.args[0]}") from None
     export = read_dsc_text(args.file)
     document, analysed = dsc_document(export, rate=args.rate, flanks=args.flanks, command=command)
-    texts: list[tuple[Path, str]] = []
+    outputs: list[tuple[Path, bytes]] = []
     if args.out is not None:
-        texts.append((args.out, json.dumps(document, indent=2) + "\n"))
+        outputs.append((args.out, (json.dumps(document, indent=2) + "\n").encode()))
     if args.params_out is not None:
-        texts.append((args.params_out, params_yaml(document, args.model)))
+        outputs.append((args.params_out, params_yaml(document, args.model).encode()))
     if args.figure is not None:
         title = f"{Path(export.path).name}: {export.sample_id}, {export.sample_mass_kg * 1e6:g} mg"
-        svg = dsc_figure_svg(_panels(export, analysed, document["scans"], args.flanks), title)
-        texts.append((args.figure, '<?xml version="1.0" encoding="utf-8"?>\n' + svg + "\n"))
-    for path, text in texts:
-        atomic_write_text(path, text)
+        panels = _panels(export, analysed, document["scans"], args.flanks)
+        outputs.append((args.figure, dsc_figure_file(panels, title, figure_format)))
+    for path, data in outputs:
+        atomic_write_bytes(path, data)
     head = document["headline"]
     print(
         f"{export.path}: {head['rate_k_per_min']:g} K/min (segments {head['heating_segment']}, "
@@ -402,6 +408,6 @@ def dsc_command(args: argparse.Namespace, command: str) -> bool:
         )
     for warning in document["warnings"]:
         print(f"calib dsc: warning: {warning}")
-    for path, _ in texts:
+    for path, _ in outputs:
         print(f"wrote {path}")
     return True

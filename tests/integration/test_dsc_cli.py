@@ -134,3 +134,15 @@ def test_outer_flanks_and_rate_choice(tmp_path, capsys) -> None:
     capsys.readouterr()
     assert main(["dsc", str(DSC), "--rate", "10"]) == 2  # the 10 K/min heating has no result
     assert "--rate 10: expected a rate [K/min] with both" in capsys.readouterr().err
+
+
+def test_figure_type_follows_its_suffix(tmp_path, capsys) -> None:
+    # file signatures: PNG's 8-byte magic, "%PDF-"; an unknown suffix is refused before any work
+    for name, magic in (("f.png", b"\x89PNG\r\n\x1a\n"), ("f.pdf", b"%PDF-")):
+        assert main(["dsc", str(DSC), "--figure", str(tmp_path / name)]) == 0
+        assert (tmp_path / name).read_bytes().startswith(magic)
+    capsys.readouterr()
+    assert main(["dsc", str(DSC), "--figure", str(tmp_path / "f.txt")]) == 2
+    stderr = capsys.readouterr().err
+    assert "--figure" in stderr and ".svg, .png, .pdf" in stderr
+    assert not (tmp_path / "f.txt").exists()
