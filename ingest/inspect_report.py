@@ -84,7 +84,21 @@ def _session_report(session: Session) -> str:
     for name, trace in rec.traces.items():
         p = trace.provenance
         lines.append(f"  {name:<20} {p.path} ({p.locator}) sha256 {p.sha256[:16]}")
+    lines += _calibration_lines(dict(rec.meta.get("quality", {})))
     return "\n".join(lines)
+
+
+def _calibration_lines(quality: dict) -> list[str]:
+    """Each channel calibrated from known points: the fit, its residual RMS, extrapolation."""
+    fitted = {name: q for name, q in quality.items() if "calibration" in q}
+    if not fitted:
+        return []
+    lines = ["", "calibrations (least-squares fit to the known points, in the declared unit):"]
+    for name, q in fitted.items():
+        beyond = q.get("beyond calibration range", 0)
+        extra = f"; {beyond} samples beyond the points' range (extrapolated)" if beyond else ""
+        lines.append(f"  {name:<20} {q['calibration']}{extra}")
+    return lines
 
 
 def _tdms_report(path: Path) -> str:

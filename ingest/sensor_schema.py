@@ -3,7 +3,8 @@ and channel map (unit, scale, known-weight calibration, bridge, tare).
 
 Column locators by format: csv/tsv/mts/graphtec-gl/fluke/xlsx use the header text (xlsx also an
 Excel letter such as ``I``), lvm the header name or, without header, the 1-based position
-(``"2"``), tdms ``GROUP/CHANNEL``, mcap ``TOPIC:FIELD`` (dotted, ``[i]`` for array elements).
+(``"2"``), tdms ``GROUP/CHANNEL``, mcap ``TOPIC:FIELD`` (dotted, ``[i]`` for array elements), mat ``variable: NAME`` (a vector; ``a.b`` a struct field,
+``c{2}`` a cell) with ``position: N`` for the N-th column of a matrix.
 
 A ``video`` sensor (an overhead camera) has no ``time`` or ``channels``: the tracker
 (`vision.pipeline.track_video`) gives the ``angle`` channel on the container's time stamps. It
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import codecs
 import difflib
+import re
 from typing import Annotated, Any, Literal
 
 from pydantic import BeforeValidator, Field, field_validator, model_validator
@@ -32,7 +34,7 @@ from ingest.schema_base import (
 )
 
 SUPPORTED_FORMATS: tuple[str, ...] = (
-    "csv", "tsv", "graphtec-gl", "mts", "lvm", "fluke", "xlsx", "tdms", "mcap", "video",
+    "csv", "tsv", "graphtec-gl", "mts", "lvm", "fluke", "xlsx", "tdms", "mcap", "mat", "video",
 )  # fmt: skip
 """Raw file formats: a reader in ``ingest.readers``, or the tracker of ``vision`` for video."""
 VIDEO = "video"
@@ -52,6 +54,7 @@ FORMAT_OPTIONS: dict[str, tuple[str, ...]] = {
     "xlsx": ("sheet", "header_rows"),
     "tdms": (),
     "mcap": (),
+    "mat": (),
     VIDEO: ("markers", "dictionary", "trigger"),
 }
 TIME_FROM_FILE: tuple[str, ...] = ("tdms", "mcap", VIDEO)
@@ -59,6 +62,37 @@ DATETIME = "datetime"
 """Time unit of a clock-time column (csv/tsv), parsed with the time's ``format``."""
 """Formats whose series carry their own time axis, so ``time:`` is not given."""
 _ALL_OPTIONS = frozenset(key for keys in FORMAT_OPTIONS.values() for key in keys)
+
+MAT = "mat"
+MAT_VARIABLE = re.compile(r"[A-Za-z][A-Za-z0-9_]*(?:\.[A-Za-z][A-Za-z0-9_]*|\{[1-9][0-9]*\})*")
+"""A MATLAB variable path: a name, then struct fields ``.field`` and 1-based cells ``{N}``."""
+
+
+def mat_locator(variable: str, position: int | None) -> str:
+    """The locator of a MAT-file series: ``NAME`` (a vector) or ``NAME(:,N)`` (a column)."""
+    return variable if position is None else f"{variable}(:,{position})"
+
+
+def _mat_variable_first(data: Any) -> Any:
+    """``variable:`` (with ``position:``) becomes the entry's column locator, `mat_locator`.
+
+    Runs before the fields are checked, so ``column`` is set for every reader alike.
+    """
+    if not isinstance(data, dict) or "variable" not in data:
+        return data
+    variable, position = data["variable"], data.get("position")
+    if "column" in data:
+        raise invalid("give column or variable (format mat), not both", "variable")
+    if not isinstance(variable, str) or not MAT_VARIABLE.fullmatch(variable):
+        raise invalid(
+            f"expected a MATLAB variable: NAME, NAME.field or NAME{{N}}, found {variable!r}",
+            "variable",
+        )
+    if position is not None and (
+        not isinstance(position, int) or isinstance(position, bool) or position < 1
+    ):
+        raise invalid(f"expected a column number >= 1, found {position!r}", "position")
+    return {**data, "column": mat_locator(variable, position)}
 
 
 class TriggerSpec(Schema):
@@ -87,9 +121,16 @@ class TimeSpec(Schema):
     """
 
     column: Name | None = None
+    variable: Name | None = None
+    position: Annotated[int, Field(ge=1)] | None = None
     unit: Name | None = None
     rate_hz: Positive | None = None
     format: Text | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _variable_as_column(cls, data: Any) -> Any:
+        return _mat_variable_first(data)
 
     @model_validator(mode="after")
     def _one_source(self) -> TimeSpec:
@@ -143,18 +184,59 @@ class TareSpec(Schema):
         return self
 
 
+class CalibrationSpec(Schema):
+    """Known points ``[[raw, value], ...]`` and the degree of the least-squares polynomial
+    through them (1: a straight line, as the list form ``calibration: [[raw, value], ...]``).
+
+    Raw readings in the column's declared unit; values in that unit too when it measures the
+    channel's quantity (mm for displacement), else in the channel's SI unit (N from volts).
+    """
+
+    points: list[list[Number]]
+    degree: Annotated[int, Field(ge=1)] = 1
+
+
+def _points_as_line(value: Any) -> Any:
+    # calibration: [[raw, value], ...] is the straight line through (a least-squares fit to) them
+    return {"points": value, "degree": 1} if isinstance(value, list) else value
+
+
+def _check_calibration(calibration: CalibrationSpec) -> None:
+    """Pairs of numbers, and more distinct raw readings than the polynomial's degree."""
+    points, degree = calibration.points, calibration.degree
+    if len(points) < 2 or any(len(p) != 2 for p in points):
+        raise invalid("expected at least 2 pairs [raw, value]", "calibration")
+    distinct = len({p[0] for p in points})
+    if distinct < 2:
+        raise invalid("expected at least 2 distinct raw readings", "calibration")
+    if degree >= len(points) or degree >= distinct:
+        raise invalid(
+            f"degree {degree} needs at least {degree + 1} points with distinct raw readings, "
+            f"found {len(points)} points with {distinct} distinct readings; give more points or "
+            "a lower degree",
+            "calibration.degree",
+        )
+
+
 class ChannelSpec(Schema):
     """One column mapped to a canonical channel: unit conversion, scale and offset, known-weight
     calibration points ``[[raw, value], ...]``, or a bridge; optionally tared."""
 
     column: Name
+    variable: Name | None = None
+    position: Annotated[int, Field(ge=1)] | None = None
     unit: Name
     scale: Number | None = None
     offset: Number | None = None
-    calibration: list[list[Number]] | None = None
+    calibration: Annotated[CalibrationSpec, BeforeValidator(_points_as_line)] | None = None
     bridge: BridgeSpec | None = None
     tare: TareSpec | None = None
     sigma: Positive | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _variable_as_column(cls, data: Any) -> Any:
+        return _mat_variable_first(data)
 
     @model_validator(mode="after")
     def _scale_offset(self) -> ChannelSpec:
@@ -168,11 +250,7 @@ class ChannelSpec(Schema):
                 f"give one of scale, calibration or bridge, not {' and '.join(given)}", given[1]
             )
         if self.calibration is not None:
-            points = self.calibration
-            if len(points) < 2 or any(len(p) != 2 for p in points):
-                raise invalid("expected at least 2 pairs [raw, value]", "calibration")
-            if len({p[0] for p in points}) < 2:
-                raise invalid("expected at least 2 distinct raw readings", "calibration")
+            _check_calibration(self.calibration)
         if self.bridge is not None:
             check_unit(self.unit, "V", "unit", hint=" (a bridge reads volts)")
         return self
@@ -193,7 +271,7 @@ class Sensor(Schema):
 
     file: Name
     format: Literal[
-        "csv", "tsv", "graphtec-gl", "mts", "lvm", "fluke", "xlsx", "tdms", "mcap", "video"
+        "csv", "tsv", "graphtec-gl", "mts", "lvm", "fluke", "xlsx", "tdms", "mcap", "mat", "video"
     ]
     delimiter: Char | None = None
     decimal: Char = "."
@@ -294,10 +372,36 @@ class Sensor(Schema):
             raise invalid(f"decimal mark and delimiter are both '{self.decimal}'", "decimal")
         return self
 
+    @model_validator(mode="after")
+    def _mat_entries(self) -> Sensor:
+        _check_variables(self.format, self.time, self.channels)
+        return self
+
     @property
     def channel_names(self) -> tuple[str, ...]:
         """The canonical channels this sensor gives: its channel map, or ``angle`` for video."""
         return (VIDEO_CHANNEL,) if self.format == VIDEO else tuple(self.channels)
+
+
+def _check_variables(fmt: str, time: TimeSpec | None, channels: dict[str, ChannelSpec]) -> None:
+    """A mat sensor locates every series by ``variable:``; other formats take no variable."""
+    entries = {f"channels.{name}": spec for name, spec in channels.items()}
+    if time is not None and time.rate_hz is None:
+        entries["time"] = time
+    for key, entry in entries.items():
+        if fmt == MAT and entry.variable is None:
+            raise invalid(
+                "format 'mat' locates data by variable: NAME (and position: N for the N-th "
+                "column of a matrix), not by column",
+                f"{key}.variable",
+            )
+        if fmt != MAT and entry.variable is not None:
+            raise invalid(
+                "variable: locates data in a MATLAB file (format mat) only", f"{key}.variable"
+            )
+        if fmt != MAT and entry.position is not None:
+            # Until position: is read for the other formats (issue 14 item 1), it is no one's.
+            raise invalid("position: goes with variable: (format mat) only", f"{key}.position")
 
 
 def _video_keys(data: dict[str, Any]) -> dict[str, Any]:

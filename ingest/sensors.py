@@ -11,7 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ingest.bridge import bridge_to_strain, fit_calibration, strain_to_curvature
+from ingest.bridge import bridge_to_strain, strain_to_curvature
+from ingest.calibration import CalibrationCurve, fit_calibration_curve, linear_calibration
 from ingest.channels import CHANNELS
 from ingest.errors import DataFormatError
 from ingest.manifest import ChannelSpec, Sensor
@@ -20,7 +21,7 @@ from ingest.readers.base import RawFile
 from ingest.recording import Provenance, Trace, is_valid_time
 from ingest.sensor_schema import DATETIME
 from ingest.tare import tare_at_extreme, tare_window
-from ingest.units import same_quantity_and_scale, to_si, to_si_difference
+from ingest.units import conversion_problem, same_quantity_and_scale, to_si, to_si_difference
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -97,11 +98,16 @@ def _trace(
     quality = {
         "missing": n_missing,
         "flagged": int(np.count_nonzero(flags)) if flags is not None else 0,
+        **calibration_note(spec, channel, raw.column(spec.column)),
     }
     if n_missing:
         time, values = time[~missing], values[~missing]
         time.flags.writeable = values.flags.writeable = False  # new, held by this Trace only
-    provenance = Provenance(raw.path, sha, f"column '{spec.column}'")
+    where = "variable" if spec.variable is not None else "column"
+    locator = f"{where} '{spec.column}'"
+    if "calibration" in quality:
+        locator += f", calibration {quality['calibration']}"
+    provenance = Provenance(raw.path, sha, locator)
     return Trace(
         channel=channel,
         unit=CHANNELS[channel].unit,
@@ -173,17 +179,45 @@ def _sigma_si(spec: ChannelSpec, channel: str, what: str) -> float | None:
         return None
     if spec.bridge is not None:
         return abs(float(_bridge(np.array([1.0]), spec, channel, what=what)[0])) * spec.sigma
+    si_unit = CHANNELS[channel].unit
     if spec.calibration is not None or spec.scale is not None:
-        return abs(_calibration(spec)[0]) * spec.sigma
-    return float(to_si_difference(spec.sigma, spec.unit, CHANNELS[channel].unit, what=what))
+        sigma = abs(_calibration(spec).mean_slope) * spec.sigma
+        unit = calibrated_unit(spec, channel)
+        return float(to_si_difference(sigma, unit, si_unit, what=what))
+    return float(to_si_difference(spec.sigma, spec.unit, si_unit, what=what))
 
 
-def _calibration(spec: ChannelSpec) -> tuple[float, float]:
-    """``scale, offset`` of the manifest's scale, or fitted to its known-weight points."""
+def _calibration(spec: ChannelSpec) -> CalibrationCurve:
+    """The manifest's ``scale``/``offset``, or the polynomial fitted to its known points."""
     if spec.calibration is not None:
-        points = np.array(spec.calibration, dtype=np.float64)
-        return fit_calibration(points[:, 0], points[:, 1])
-    return float(spec.scale), float(spec.offset or 0.0)
+        points = np.array(spec.calibration.points, dtype=np.float64)
+        return fit_calibration_curve(points[:, 0], points[:, 1], degree=spec.calibration.degree)
+    return linear_calibration(float(spec.scale), float(spec.offset or 0.0))
+
+
+def calibrated_unit(spec: ChannelSpec, channel: str) -> str:
+    """The unit a channel's scale, offset or calibration gives: the declared unit when it
+    measures the channel's quantity (mm for a displacement), else the channel's SI unit (a
+    force calibrated from volts or counts gives N)."""
+    si_unit = CHANNELS[channel].unit
+    return spec.unit if conversion_problem(spec.unit, si_unit) is None else si_unit
+
+
+def calibration_note(spec: ChannelSpec, channel: str, raw: np.ndarray) -> dict[str, int | str]:
+    """What a fit to known points says about itself, for the channel's quality record:
+    degree, points, residual RMS (in the calibrated unit) and the raw readings beyond the
+    points' range (extrapolated). Empty for a given scale or no calibration."""
+    if spec.calibration is None:
+        return {}
+    curve = _calibration(spec)
+    unit = calibrated_unit(spec, channel)
+    low, high = curve.raw_range
+    exact = " (exact: as many points as coefficients)" if curve.n_points == curve.degree + 1 else ""
+    return {
+        "calibration": f"degree {curve.degree} fit to {curve.n_points} points (raw {low:.6g} to "
+        f"{high:.6g} {spec.unit}), residual RMS {curve.residual_rms:.4g} {unit}{exact}",
+        "beyond calibration range": curve.count_outside(raw),
+    }
 
 
 def _bridge(raw: np.ndarray, spec: ChannelSpec, channel: str, *, what: str) -> np.ndarray:
@@ -201,11 +235,10 @@ def _to_si(raw: np.ndarray, spec: ChannelSpec, channel: str, *, what: str) -> np
     if spec.bridge is not None:
         return _bridge(raw, spec, channel, what=what)
     if spec.scale is not None or spec.calibration is not None:
-        # The sensor's calibration goes straight to SI: value = scale * raw + offset.
-        scale, offset = _calibration(spec)
-        values = scale * raw
-        values += offset  # in place: one new array, not two
-        return values
+        # value = p(raw) in the unit of `calibrated_unit`, then to SI by the unit table
+        values = _calibration(spec)(raw)
+        unit = calibrated_unit(spec, channel)
+        return values if unit == si_unit else to_si(values, unit, si_unit, what=what)
     if spec.unit == si_unit:
         return raw  # already SI: no copy (the Trace copies it once)
     return to_si(raw, spec.unit, si_unit, what=what)

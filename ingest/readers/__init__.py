@@ -15,6 +15,7 @@ from ingest.readers.base import RawFile, from_table, parse_clock
 from ingest.readers.fluke import read_fluke
 from ingest.readers.graphtec import read_graphtec
 from ingest.readers.lvm import read_lvm
+from ingest.readers.mat_file import read_mat
 from ingest.readers.mcap_file import read_mcap
 from ingest.readers.mts import read_mts
 from ingest.readers.tdms import read_tdms
@@ -67,6 +68,7 @@ READERS: dict[str, Callable[[Path, Sensor, Sequence[str]], RawFile]] = {
     ),
     "tdms": lambda p, s, c: read_tdms(p, c),
     "mcap": lambda p, s, c: read_mcap(p, c),
+    "mat": lambda p, s, c: read_mat(p, c),
 }
 """Manifest format -> reader of the named columns of one file."""
 

@@ -146,7 +146,7 @@ def test_unsupported_format_is_named_before_its_other_keys(tmp_path):
     assert error.key == "sensors.scope.format"
     assert error.problem == (
         "format 'hdf5' is not supported yet; supported: csv, tsv, graphtec-gl, mts, lvm, fluke, "
-        "xlsx, tdms, mcap, video"
+        "xlsx, tdms, mcap, mat, video"
     )
 
 
