@@ -1,4 +1,4 @@
-"""Sensor models on arrays: Wheatstone bridge volts -> strain -> curvature; load-cell counts.
+"""Sensor models on arrays: Wheatstone bridge volts -> strain -> curvature.
 
 Pure numerics, no I/O. Bridge output ``v_out`` is the amplifier output divided by its gain.
 With ``r = v_out / v_excitation`` and gauge factor GF, for small strain (linearised bridge):
@@ -49,17 +49,3 @@ def strain_to_curvature(strain: np.ndarray, distance_m: float) -> np.ndarray:
     if not distance_m > 0:
         raise ValueError(f"distance_m must be > 0, found {distance_m!r}")
     return np.asarray(strain, dtype=np.float64) / distance_m
-
-
-def fit_calibration(raw: np.ndarray, known: np.ndarray) -> tuple[float, float]:
-    """Least-squares ``scale, offset`` with ``known = scale * raw + offset`` (known weights).
-
-    ``raw`` are the mean sensor readings (counts or volts) under each known load, ``known``
-    the loads in the channel's SI unit (N). At least two distinct readings are needed.
-    """
-    x = np.asarray(raw, dtype=np.float64)
-    y = np.asarray(known, dtype=np.float64)
-    if x.shape != y.shape or x.size < 2 or np.ptp(x) == 0:
-        raise ValueError("calibration needs at least 2 points with distinct raw readings")
-    scale, offset = np.polyfit(x, y, 1)
-    return float(scale), float(offset)

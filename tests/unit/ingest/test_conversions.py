@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from ingest.align import offsets_from_starts, trigger_time, xcorr_offset
-from ingest.bridge import bridge_to_strain, fit_calibration, strain_to_curvature
+from ingest.bridge import bridge_to_strain, strain_to_curvature
+from ingest.calibration import fit_calibration_curve
 from ingest.tare import tare_at_extreme, tare_window
 from ingest.timestamps import check_timestamps
 
@@ -46,11 +47,13 @@ def test_calibration_from_known_weights_recovers_line():
     # HX711-like counts: 1000 counts per lbf, tare 5864 counts (SOURCES.md 3.2), no noise.
     weights_n = np.array([0.0, 10.0, 20.0, 30.0, 40.0]) * 4.4482216152605
     counts = 5864.0 + weights_n / 4.4482216152605 * 1000.0
-    scale, offset = fit_calibration(counts, weights_n)
+    curve = fit_calibration_curve(counts, weights_n)
+    offset, scale = curve.polynomial.convert().coef
     assert scale == pytest.approx(4.4482216152605e-3, rel=1e-9)  # lstsq of exact data
     assert offset == pytest.approx(-5864.0 * 4.4482216152605e-3, rel=1e-9)
+    assert curve.residual_rms < 1e-9  # N: exact points, rounding only
     with pytest.raises(ValueError, match="distinct raw readings"):
-        fit_calibration(np.array([1.0, 1.0]), np.array([0.0, 1.0]))
+        fit_calibration_curve(np.array([1.0, 1.0]), np.array([0.0, 1.0]))
 
 
 def test_tare_window_is_the_median_and_ignores_a_spike():
