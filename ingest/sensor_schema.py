@@ -385,10 +385,15 @@ class Sensor(Schema):
 
 def _check_variables(fmt: str, time: TimeSpec | None, channels: dict[str, ChannelSpec]) -> None:
     """A mat sensor locates every series by ``variable:``; other formats take no variable."""
-    entries = {f"channels.{name}": spec for name, spec in channels.items()}
-    if time is not None and time.rate_hz is None:
-        entries["time"] = time
+    entries: dict[str, TimeSpec | ChannelSpec] = {"time": time} if time is not None else {}
+    entries.update({f"channels.{name}": spec for name, spec in channels.items()})
     for key, entry in entries.items():
+        if isinstance(entry, TimeSpec) and entry.rate_hz is not None:
+            if entry.position is not None:
+                raise invalid(
+                    "a time from rate_hz reads no column; remove position", "time.position"
+                )
+            continue
         if fmt == MAT and entry.variable is None:
             raise invalid(
                 "format 'mat' locates data by variable: NAME (and position: N for the N-th "

@@ -213,7 +213,7 @@ class _V73File:
 
     def step(self, node, walked: str, step: re.Match, locator: str):
         if step["field"] is not None:
-            if not isinstance(node, h5py.Group):
+            if not isinstance(node, h5py.Group) or _class(node) != "struct":
                 raise _not_a(self.path, walked, _describe_h5(node), "struct", locator)
             if step["field"] not in node:
                 raise _no_field(self.path, walked, step["field"], list(node), locator)
@@ -232,7 +232,11 @@ class _V73File:
         return _cell(cells, _shape(node), walked, step, self.path, locator)
 
     def numbers(self, node, walked: str, locator: str) -> np.ndarray:
-        if not isinstance(node, h5py.Dataset) or _class(node) not in _NUMERIC_CLASSES:
+        if (
+            not isinstance(node, h5py.Dataset)
+            or _class(node) not in _NUMERIC_CLASSES
+            or node.dtype.names
+        ):
             raise _not_numbers(self.path, walked, _describe_h5(node), locator)
         if node.attrs.get("MATLAB_empty", 0):
             return np.zeros((0, 0))
@@ -256,7 +260,13 @@ def _shape(node: h5py.Dataset | h5py.Group) -> tuple[int, ...]:
 
 def _describe_h5(node: h5py.Dataset | h5py.Group) -> str:
     if isinstance(node, h5py.Group):
+        if "MATLAB_sparse" in node.attrs:
+            return f"sparse {_class(node)} matrix"
+        if _class(node) != "struct":
+            return f"{_class(node)} object"
         return f"struct with fields {', '.join(node) or 'none'}"
+    if node.dtype.names:  # complex numbers: a compound of real and imag
+        return f"complex {_class(node)} {'x'.join(map(str, _shape(node)))}"
     return f"{_class(node) or node.dtype} {'x'.join(map(str, _shape(node)))}"
 
 

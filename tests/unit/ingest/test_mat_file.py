@@ -280,3 +280,28 @@ def test_real_nitihf_curves_are_cells_of_row_vectors():
     # the curves' plot colours are uint8 cells (red [1 0 0] first): integers read as numbers
     np.testing.assert_array_equal(read_mat(REACT_MAT, ["LineColors{1}"]).column("LineColors{1}"),
                                   [1.0, 0.0, 0.0])  # fmt: skip
+
+
+def test_complex_values_are_not_a_series(tmp_path):
+    scipy.io.savemat(tmp_path / "a.mat", {"z": np.array([[1 + 2j, 3 - 1j]])})
+    with h5py.File(tmp_path / "b.mat", "w", userblock_size=512) as f:  # MATLAB: {real, imag}
+        pairs = np.array([(1.0, 2.0), (3.0, -1.0)], dtype=[("real", "<f8"), ("imag", "<f8")])
+        _mark(f.create_dataset("z", data=pairs.reshape(2, 1)), "double")
+    with open(tmp_path / "b.mat", "r+b") as stream:
+        stream.write(matlab_header())
+    for name, found in (
+        ("a.mat", "'z' is a complex128 1x2"),
+        ("b.mat", "'z' is a complex double 1x2"),
+    ):
+        with pytest.raises(DataFormatError) as caught:
+            read_mat(tmp_path / name, ["z"])
+        assert caught.value.problem.startswith(f"{found}; expected numbers")
+
+
+def test_a_rate_time_takes_no_position(tmp_path, data):
+    write_v5(tmp_path / "log.mat", data)
+    _session(tmp_path, {"file": "log.mat", "format": "mat", "time": {"rate_hz": 10.0, "position": 1},
+                        "channels": {"force": {"variable": "t", "unit": "N"}}})  # fmt: skip
+    with pytest.raises(ManifestError) as caught:
+        load_session(tmp_path)
+    assert caught.value.key == "sensors.rig.time.position"
