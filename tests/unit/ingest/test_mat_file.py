@@ -27,6 +27,7 @@ REACT_MAT = next(
     (EXTERNAL / "maestrolab_SMA-REACT" / "input" / "cal_sample_2").glob("Fig2a_*2ndCycle.mat")
 )
 N_ROWS = 50
+LBF_N = 4.4482216152605  # N per pound-force, exact (NIST SP 811)
 
 
 def matlab_header() -> bytes:
@@ -305,3 +306,19 @@ def test_a_rate_time_takes_no_position(tmp_path, data):
     with pytest.raises(ManifestError) as caught:
         load_session(tmp_path)
     assert caught.value.key == "sensors.rig.time.position"
+
+
+def test_real_hx711_mat_session_holds_the_40_lb_calibration(tmp_path):
+    # The authors' scale, 1 lb per 1000 counts after the first sample (SOURCES.md 3.2), with the
+    # counts calibrated straight to N; the file does not state its rate (the text log's ~10 Hz).
+    _session(tmp_path, {
+        "file": str(HX711_MAT), "format": "mat", "time": {"rate_hz": 10.0},
+        "channels": {"force": {"variable": "acquiredData", "position": 4, "unit": "counts",
+                               "scale": LBF_N / 1000.0, "tare": {"window": [0.0, 0.05]}}},
+    })  # fmt: skip
+    force = load_session(tmp_path).recording["force"]
+    assert (force.unit, force.values.size) == ("N", 2046)
+    # column 4 by hand: first 2419 counts, largest 43032 counts: 40.6 lb above the first sample,
+    # the 40 lb top weight of the calibration
+    assert force.values.max() == pytest.approx((43032 - 2419) / 1000.0 * LBF_N, rel=1e-12)
+    assert force.provenance.locator == "variable 'acquiredData(:,4)'"
