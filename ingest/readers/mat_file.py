@@ -33,6 +33,9 @@ _NUMERIC_CLASSES = frozenset(
      "int64", "uint64")
 )  # fmt: skip
 _SCIPY_CLASSES = {"float64": "double", "float32": "single", "bool": "logical"}
+_DAMAGED = (OSError, KeyError, RuntimeError, AttributeError, TypeError, ValueError)
+"""What h5py raises on damaged HDF5 data behind a sound header (read lazily, so late): its
+own errors, or objects it cannot open (None links, names that are not text)."""
 
 
 def read_mat(path: str | Path, columns: Sequence[str]) -> RawFile:
@@ -50,6 +53,10 @@ def read_mat(path: str | Path, columns: Sequence[str]) -> RawFile:
     mat = _V73File(path_text) if _is_hdf5(path_text) else _V5File(path_text, columns)
     try:
         values = {column: frozen(_series(mat, column, path_text)) for column in columns}
+    except DataFormatError:
+        raise
+    except _DAMAGED as error:
+        raise DataFormatError(path_text, f"not a readable MAT-file: {error}") from None
     finally:
         mat.close()
     first = columns[0] if columns else None
@@ -72,6 +79,10 @@ def mat_variables(path: str | Path) -> list[str]:
     mat = _V73File(path_text) if _is_hdf5(path_text) else _V5File(path_text, ())
     try:
         return mat.listing()
+    except DataFormatError:
+        raise
+    except _DAMAGED as error:
+        raise DataFormatError(path_text, f"not a readable MAT-file: {error}") from None
     finally:
         mat.close()
 
@@ -147,6 +158,10 @@ class _V5File:
             self.data = (
                 scipy.io.loadmat(path, variable_names=wanted, squeeze_me=False) if wanted else {}
             )
+        except NotImplementedError:  # scipy's answer to a v7.3 header
+            raise DataFormatError(
+                path, "not a readable MAT-file: a v7.3 header without readable HDF5 data"
+            ) from None
         except (MatReadError, ValueError, TypeError, OSError, EOFError) as error:
             raise DataFormatError(path, f"not a readable MAT-file: {error}") from None
         if self.found:

@@ -193,12 +193,26 @@ def test_series_of_one_sensor_must_have_one_length(mat_path):
         read_mat(mat_path, ["A(:,1)", "c{1}"])
 
 
-@pytest.mark.parametrize("content", [b"", b"not a MAT-file at all\n" * 20])
+@pytest.mark.parametrize(
+    "content",
+    [b"", b"not a MAT-file at all\n" * 20, matlab_header() + bytes(400)],
+    ids=["empty", "text", "v7.3 header without HDF5"],
+)
 def test_a_file_that_is_not_a_mat_file(tmp_path, content):
     path = tmp_path / "bad.mat"
     path.write_bytes(content)
     with pytest.raises(DataFormatError, match=f"^{path}: not a readable MAT-file"):
         read_mat(path, ["x"])
+
+
+@pytest.mark.parametrize("kept", [0.3, 0.9])
+def test_a_truncated_v73_file(tmp_path, data, kept):
+    write_v73(tmp_path / "whole.mat", data)
+    whole = (tmp_path / "whole.mat").read_bytes()
+    path = tmp_path / "cut.mat"
+    path.write_bytes(whole[: int(len(whole) * kept)])
+    with pytest.raises(DataFormatError, match=f"^{path}: not a readable MAT-file"):
+        read_mat(path, ["A(:,1)"])
 
 
 def _session(folder, sensor: dict) -> None:
