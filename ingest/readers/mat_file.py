@@ -65,9 +65,8 @@ def read_mat(path: str | Path, columns: Sequence[str]) -> RawFile:
         raise DataFormatError(
             path_text,
             f"has {values[other].size} values but '{first}' has {values[first].size}; the "
-            "series of one "
-            "sensor share its time base, so they must be of one length (give the other its "
-            "own sensor)",
+            "series of one sensor share its time base, so they must be of one length (give "
+            "the other its own sensor)",
             field=other,
         )
     return RawFile(path=path_text, columns=values, meta={"mat_version": mat.version})
@@ -103,8 +102,12 @@ def _series(mat: _V5File | _V73File, locator: str, path: str) -> np.ndarray:
         raise DataFormatError(path, "expected a MATLAB variable name", field=locator)
     node = mat.variable(name.group(), locator)
     walked = name.group()
-    rest = variable[name.end() :]
-    for step in _STEP.finditer(rest):
+    while len(walked) < len(variable):
+        step = _STEP.match(variable, len(walked))
+        if step is None:
+            raise DataFormatError(
+                path, f"expected .field or {{N}} after '{walked}' in the variable", field=locator
+            )
         node = mat.step(node, walked, step, locator)
         walked += step.group()
     array = mat.numbers(node, walked, locator)
@@ -190,7 +193,8 @@ class _V5File:
             return node[step["field"]].flat[0]
         if not (isinstance(node, np.ndarray) and node.dtype == object):
             raise _not_a(self.path, walked, _describe_v5(node), "cell array", locator)
-        return _cell(node.reshape(-1, order="F"), node.shape, walked, step, self.path, locator)
+        index = _cell_index(node.size, node.shape, walked, step, self.path, locator)
+        return node.reshape(-1, order="F")[index]
 
     def numbers(self, node: object, walked: str, locator: str) -> np.ndarray:
         kind = getattr(getattr(node, "dtype", None), "kind", "")
@@ -242,9 +246,10 @@ class _V73File:
             return field
         if _class(node) != "cell":
             raise _not_a(self.path, walked, _describe_h5(node), "cell array", locator)
-        references = np.asarray(node[()]).reshape(-1)  # HDF5's C order is MATLAB's linear order
-        cells = [self.file[ref] for ref in references]
-        return _cell(cells, _shape(node), walked, step, self.path, locator)
+        shape = _shape(node)
+        index = _cell_index(int(np.prod(shape)), shape, walked, step, self.path, locator)
+        # HDF5's C order of the transposed array is MATLAB's column-major linear order
+        return self.file[np.asarray(node[()]).reshape(-1)[index]]
 
     def numbers(self, node, walked: str, locator: str) -> np.ndarray:
         if (
@@ -299,16 +304,19 @@ def _describe_v5(node: object) -> str:
     return f"{_SCIPY_CLASSES.get(name, name)} {size}"
 
 
-def _cell(cells, shape: tuple[int, ...], walked: str, step: re.Match, path: str, locator: str):
+def _cell_index(
+    count: int, shape: tuple[int, ...], walked: str, step: re.Match, path: str, locator: str
+) -> int:
+    """The 0-based linear index of cell ``{N}``, checked against the cell array's size."""
     index = int(step["cell"])
-    if index > len(cells):
+    if index > count:
         raise DataFormatError(
             path,
             f"'{walked}' is a cell {'x'.join(map(str, shape))}; {{{index}}} is past its "
-            f"{len(cells)} cells",
+            f"{count} cells",
             field=locator,
         )
-    return cells[index - 1]
+    return index - 1
 
 
 def _no_variable(path: str, name: str, listing: list[str], locator: str) -> DataFormatError:

@@ -179,6 +179,7 @@ def test_a_missing_variable_lists_what_the_file_holds(mat_path):
         ("s{1}", "'s' is a struct"),
         ("note", "'note' is a char"),
         ("s.inner", "'s.inner' is a struct"),
+        ("s.force!", "expected .field or {N} after 's.force' in the variable"),
     ],
 )
 def test_what_is_not_there_is_named(mat_path, locator, problem):
