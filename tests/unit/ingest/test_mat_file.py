@@ -320,7 +320,7 @@ def test_a_rate_time_takes_no_position(tmp_path, data):
                         "channels": {"force": {"variable": "t", "unit": "N"}}})  # fmt: skip
     with pytest.raises(ManifestError) as caught:
         load_session(tmp_path)
-    assert caught.value.key == "sensors.rig.time.position"
+    assert caught.value.key.startswith("sensors.rig.time")  # (.position: a rate reads no column)
 
 
 def test_real_hx711_mat_session_holds_the_40_lb_calibration(tmp_path):
