@@ -3,8 +3,8 @@ and channel map (unit, scale, known-weight calibration, bridge, tare).
 
 Column locators by format: csv/tsv/mts/graphtec-gl/fluke/xlsx use the header text (xlsx also an
 Excel letter such as ``I``), lvm the header name or, without header, the 1-based position
-(``"2"``), tdms ``GROUP/CHANNEL``, mcap ``TOPIC:FIELD`` (dotted, ``[i]`` for array elements), mat ``variable: NAME`` (a vector; ``a.b`` a struct field,
-``c{2}`` a cell) with ``position: N`` for the N-th column of a matrix.
+(``"2"``), tdms ``GROUP/CHANNEL``, mcap ``TOPIC:FIELD`` (dotted, ``[i]`` for array elements),
+mat ``variable:`` with ``position: N`` for a matrix column (`ingest.mat_schema`).
 
 A ``video`` sensor (an overhead camera) has no ``time`` or ``channels``: the tracker
 (`vision.pipeline.track_video`) gives the ``angle`` channel on the container's time stamps. It
@@ -15,12 +15,13 @@ from __future__ import annotations
 
 import codecs
 import difflib
-import re
 from typing import Annotated, Any, Literal
 
 from pydantic import BeforeValidator, Field, field_validator, model_validator
 
+from ingest.calibration_schema import CalibrationSpec, check_calibration, points_as_line
 from ingest.channels import CHANNELS
+from ingest.mat_schema import check_variables, variable_as_column
 from ingest.schema_base import (
     Char,
     Name,
@@ -63,37 +64,6 @@ DATETIME = "datetime"
 """Formats whose series carry their own time axis, so ``time:`` is not given."""
 _ALL_OPTIONS = frozenset(key for keys in FORMAT_OPTIONS.values() for key in keys)
 
-MAT = "mat"
-MAT_VARIABLE = re.compile(r"[A-Za-z][A-Za-z0-9_]*(?:\.[A-Za-z][A-Za-z0-9_]*|\{[1-9][0-9]*\})*")
-"""A MATLAB variable path: a name, then struct fields ``.field`` and 1-based cells ``{N}``."""
-
-
-def mat_locator(variable: str, position: int | None) -> str:
-    """The locator of a MAT-file series: ``NAME`` (a vector) or ``NAME(:,N)`` (a column)."""
-    return variable if position is None else f"{variable}(:,{position})"
-
-
-def _mat_variable_first(data: Any) -> Any:
-    """``variable:`` (with ``position:``) becomes the entry's column locator, `mat_locator`.
-
-    Runs before the fields are checked, so ``column`` is set for every reader alike.
-    """
-    if not isinstance(data, dict) or "variable" not in data:
-        return data
-    variable, position = data["variable"], data.get("position")
-    if "column" in data:
-        raise invalid("give column or variable (format mat), not both", "variable")
-    if not isinstance(variable, str) or not MAT_VARIABLE.fullmatch(variable):
-        raise invalid(
-            f"expected a MATLAB variable: NAME, NAME.field or NAME{{N}}, found {variable!r}",
-            "variable",
-        )
-    if position is not None and (
-        not isinstance(position, int) or isinstance(position, bool) or position < 1
-    ):
-        raise invalid(f"expected a column number >= 1, found {position!r}", "position")
-    return {**data, "column": mat_locator(variable, position)}
-
 
 class TriggerSpec(Schema):
     """A trigger light in a video's view, lit with the protocol's first step (``sync: auto``).
@@ -130,7 +100,7 @@ class TimeSpec(Schema):
     @model_validator(mode="before")
     @classmethod
     def _variable_as_column(cls, data: Any) -> Any:
-        return _mat_variable_first(data)
+        return variable_as_column(data)
 
     @model_validator(mode="after")
     def _one_source(self) -> TimeSpec:
@@ -184,43 +154,13 @@ class TareSpec(Schema):
         return self
 
 
-class CalibrationSpec(Schema):
-    """Known points ``[[raw, value], ...]`` and the degree of the least-squares polynomial
-    through them (1: a straight line, as the list form ``calibration: [[raw, value], ...]``).
-
-    Raw readings in the column's declared unit; values in that unit too when it measures the
-    channel's quantity (mm for displacement), else in the channel's SI unit (N from volts).
-    """
-
-    points: list[list[Number]]
-    degree: Annotated[int, Field(ge=1)] = 1
-
-
-def _points_as_line(value: Any) -> Any:
-    # calibration: [[raw, value], ...] is the straight line through (a least-squares fit to) them
-    return {"points": value, "degree": 1} if isinstance(value, list) else value
-
-
-def _check_calibration(calibration: CalibrationSpec) -> None:
-    """Pairs of numbers, and more distinct raw readings than the polynomial's degree."""
-    points, degree = calibration.points, calibration.degree
-    if len(points) < 2 or any(len(p) != 2 for p in points):
-        raise invalid("expected at least 2 pairs [raw, value]", "calibration")
-    distinct = len({p[0] for p in points})
-    if distinct < 2:
-        raise invalid("expected at least 2 distinct raw readings", "calibration")
-    if degree >= len(points) or degree >= distinct:
-        raise invalid(
-            f"degree {degree} needs at least {degree + 1} points with distinct raw readings, "
-            f"found {len(points)} points with {distinct} distinct readings; give more points or "
-            "a lower degree",
-            "calibration.degree",
-        )
-
-
 class ChannelSpec(Schema):
-    """One column mapped to a canonical channel: unit conversion, scale and offset, known-weight
-    calibration points ``[[raw, value], ...]``, or a bridge; optionally tared."""
+    """One column mapped to a canonical channel: unit conversion, scale and offset, known-point
+    calibration (`ingest.calibration_schema`), or a bridge; optionally tared.
+
+    ``scale``, ``offset`` and ``calibration`` act in the declared ``unit`` when it measures the
+    channel's quantity (then the unit table converts to SI), else they give the SI unit.
+    """
 
     column: Name
     variable: Name | None = None
@@ -228,7 +168,7 @@ class ChannelSpec(Schema):
     unit: Name
     scale: Number | None = None
     offset: Number | None = None
-    calibration: Annotated[CalibrationSpec, BeforeValidator(_points_as_line)] | None = None
+    calibration: Annotated[CalibrationSpec, BeforeValidator(points_as_line)] | None = None
     bridge: BridgeSpec | None = None
     tare: TareSpec | None = None
     sigma: Positive | None = None
@@ -236,7 +176,7 @@ class ChannelSpec(Schema):
     @model_validator(mode="before")
     @classmethod
     def _variable_as_column(cls, data: Any) -> Any:
-        return _mat_variable_first(data)
+        return variable_as_column(data)
 
     @model_validator(mode="after")
     def _scale_offset(self) -> ChannelSpec:
@@ -250,7 +190,7 @@ class ChannelSpec(Schema):
                 f"give one of scale, calibration or bridge, not {' and '.join(given)}", given[1]
             )
         if self.calibration is not None:
-            _check_calibration(self.calibration)
+            check_calibration(self.calibration)
         if self.bridge is not None:
             check_unit(self.unit, "V", "unit", hint=" (a bridge reads volts)")
         return self
@@ -374,39 +314,16 @@ class Sensor(Schema):
 
     @model_validator(mode="after")
     def _mat_entries(self) -> Sensor:
-        _check_variables(self.format, self.time, self.channels)
+        entries = {"time": self.time} if self.time is not None else {}
+        check_variables(
+            self.format, {**entries, **{f"channels.{n}": c for n, c in self.channels.items()}}
+        )
         return self
 
     @property
     def channel_names(self) -> tuple[str, ...]:
         """The canonical channels this sensor gives: its channel map, or ``angle`` for video."""
         return (VIDEO_CHANNEL,) if self.format == VIDEO else tuple(self.channels)
-
-
-def _check_variables(fmt: str, time: TimeSpec | None, channels: dict[str, ChannelSpec]) -> None:
-    """A mat sensor locates every series by ``variable:``; other formats take no variable."""
-    entries: dict[str, TimeSpec | ChannelSpec] = {"time": time} if time is not None else {}
-    entries.update({f"channels.{name}": spec for name, spec in channels.items()})
-    for key, entry in entries.items():
-        if isinstance(entry, TimeSpec) and entry.rate_hz is not None:
-            if entry.position is not None:
-                raise invalid(
-                    "a time from rate_hz reads no column; remove position", "time.position"
-                )
-            continue
-        if fmt == MAT and entry.variable is None:
-            raise invalid(
-                "format 'mat' locates data by variable: NAME (and position: N for the N-th "
-                "column of a matrix), not by column",
-                f"{key}.variable",
-            )
-        if fmt != MAT and entry.variable is not None:
-            raise invalid(
-                "variable: locates data in a MATLAB file (format mat) only", f"{key}.variable"
-            )
-        if fmt != MAT and entry.position is not None:
-            # Until position: is read for the other formats (issue 14 item 1), it is no one's.
-            raise invalid("position: goes with variable: (format mat) only", f"{key}.position")
 
 
 def _video_keys(data: dict[str, Any]) -> dict[str, Any]:

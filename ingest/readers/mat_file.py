@@ -1,9 +1,9 @@
 """MATLAB MAT-files: v4 to v7 through `scipy.io.loadmat`, v7.3 (HDF5) through h5py.
 
-A series is located by a variable path (``ingest.sensor_schema.MAT_VARIABLE``): a variable
+A series is located by a variable path (``ingest.mat_schema.MAT_VARIABLE``): a variable
 name, then struct fields ``.field`` (of a 1x1 struct) and cells ``{N}`` (1-based, in MATLAB's
 column-major order), and for a matrix ``(:,N)``, its N-th column (1-based), as
-`ingest.sensor_schema.mat_locator` writes it. A vector (1 x n or n x 1) is read whole.
+`ingest.mat_schema.mat_locator` writes it. A vector (1 x n or n x 1) is read whole.
 
 A v7.3 file is HDF5 behind a 512-byte MATLAB header: every variable is a dataset (or, for a
 struct, a group) whose ``MATLAB_class`` attribute names the MATLAB class, stored transposed
