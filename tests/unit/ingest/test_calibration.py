@@ -19,6 +19,10 @@ THESIS_X_MM = np.arange(0.0, 17.0, 2.0)  # moved
 SOLVER_RTOL = 1e-9
 # The in-place Horner evaluation against numpy's own polynomial evaluation: rounding only.
 EVAL_RTOL = 1e-12
+# Values near zero (the fit at s = 0 mm is ~0.1 mm, a coefficient ~0.003): absolute rounding [mm].
+ZERO_ATOL = 1e-12
+# Residual RMS values quoted to 7 significant digits.
+QUOTED_RTOL = 1e-6
 
 
 def vandermonde_fit(raw, known, degree):
@@ -34,7 +38,7 @@ def test_thesis_points_fit_like_a_vandermonde_solve(degree):
     curve = fit_calibration_curve(THESIS_S_MM, THESIS_X_MM, degree=degree)
     coef, rms = vandermonde_fit(THESIS_S_MM, THESIS_X_MM, degree)
     raw = np.linspace(-1.0, 21.0, 57)
-    np.testing.assert_allclose(curve(raw), np.polyval(coef, raw), rtol=SOLVER_RTOL, atol=1e-12)
+    np.testing.assert_allclose(curve(raw), np.polyval(coef, raw), rtol=SOLVER_RTOL, atol=ZERO_ATOL)
     assert curve.residual_rms == pytest.approx(rms, rel=SOLVER_RTOL)
     assert (curve.degree, curve.n_points, curve.raw_range) == (degree, 9, (0.0, 19.25))
 
@@ -43,8 +47,8 @@ def test_the_thesis_sensor_is_not_linear_a_cubic_fits_it_five_times_better():
     # measured with the Vandermonde solve above: 1.0025 mm for a line, 0.1995 mm for a cubic
     line = fit_calibration_curve(THESIS_S_MM, THESIS_X_MM)
     cubic = fit_calibration_curve(THESIS_S_MM, THESIS_X_MM, degree=3)
-    assert line.residual_rms == pytest.approx(1.0024987, rel=1e-6)
-    assert cubic.residual_rms == pytest.approx(0.1995201, rel=1e-6)
+    assert line.residual_rms == pytest.approx(1.0024987, rel=QUOTED_RTOL)
+    assert cubic.residual_rms == pytest.approx(0.1995201, rel=QUOTED_RTOL)
 
 
 def test_points_on_a_cubic_give_that_cubic_back():
@@ -52,8 +56,8 @@ def test_points_on_a_cubic_give_that_cubic_back():
     known = 0.2 - 1.5 * raw + 0.3 * raw**2 - 0.01 * raw**3
     curve = fit_calibration_curve(raw, known, degree=3)
     np.testing.assert_allclose(curve.polynomial.convert().coef, [0.2, -1.5, 0.3, -0.01],
-                               rtol=1e-9, atol=1e-12)  # fmt: skip
-    assert curve.residual_rms < 1e-12  # exact data: rounding only
+                               rtol=SOLVER_RTOL, atol=ZERO_ATOL)  # fmt: skip
+    assert curve.residual_rms < ZERO_ATOL  # exact data: rounding only
 
 
 def test_in_place_evaluation_matches_numpy(rng):

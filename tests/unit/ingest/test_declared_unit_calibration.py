@@ -33,6 +33,8 @@ CSV = "t_s,s_mm,F_V,T_F\n" + "".join(
 )
 # lstsq against numpy.polynomial's fit, then a mm -> m product: agreement to rounding.
 RTOL = 1e-9
+# A value quoted to 5 significant digits.
+QUOTED_RTOL = 1e-4
 
 
 def session(tmp_path, **displacement) -> object:
@@ -63,7 +65,7 @@ def test_thesis_points_in_mm_give_millimetres_converted_to_metres(tmp_path):
     expected_m = np.polyval(coef, RAW_S_MM) * 1e-3
     np.testing.assert_allclose(rec["displacement"].values, expected_m, rtol=RTOL)
     # 13.0 mm read -> 11.883 mm moved (0.7792 mm/mm + 1.7534 mm), not 11.88 m
-    assert rec["displacement"].values[2] == pytest.approx(0.011883, rel=1e-4)
+    assert rec["displacement"].values[2] == pytest.approx(0.011883, rel=QUOTED_RTOL)
 
 
 def test_a_cubic_calibration_reports_its_residual(tmp_path):

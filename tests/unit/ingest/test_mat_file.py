@@ -29,6 +29,11 @@ REACT_MAT = (
 )  # fmt: skip
 N_ROWS = 50
 LBF_N = 4.4482216152605  # N per pound-force, exact (NIST SP 811)
+# Products and differences of whole counts and one factor in float64: a few ulps.
+RTOL = 1e-12
+# Values printed with 5 and 8 decimals: half their last digit.
+PRINTED_5_DECIMALS = 5e-6
+PRINTED_8_DECIMALS = 5e-9
 
 
 def matlab_header() -> bytes:
@@ -291,8 +296,8 @@ def test_real_nitihf_curves_are_cells_of_row_vectors():
     # by hand: 12 cells of 1 x n doubles, the first of 970 samples starting 30.65449 degC,
     # 3.58789308 % (printed with scipy.io.loadmat)
     assert temperature.size == strain.size == 970
-    assert temperature[0] == pytest.approx(30.65449, abs=5e-6)  # 7 digits printed
-    assert strain[0] == pytest.approx(3.58789308, abs=5e-9)
+    assert temperature[0] == pytest.approx(30.65449, abs=PRINTED_5_DECIMALS)
+    assert strain[0] == pytest.approx(3.58789308, abs=PRINTED_8_DECIMALS)
     assert "Xdata_SampTemp_degC (cell 1x12)" in mat_variables(REACT_MAT)
     # the curves' plot colours are uint8 cells (red [1 0 0] first): integers read as numbers
     np.testing.assert_array_equal(read_mat(REACT_MAT, ["LineColors{1}"]).column("LineColors{1}"),
@@ -336,5 +341,5 @@ def test_real_hx711_mat_session_holds_the_40_lb_calibration(tmp_path):
     assert (force.unit, force.values.size) == ("N", 2046)
     # column 4 by hand: first 2419 counts, largest 43032 counts: 40.6 lb above the first sample,
     # the 40 lb top weight of the calibration
-    assert force.values.max() == pytest.approx((43032 - 2419) / 1000.0 * LBF_N, rel=1e-12)
+    assert force.values.max() == pytest.approx((43032 - 2419) / 1000.0 * LBF_N, rel=RTOL)
     assert force.provenance.locator == "variable 'acquiredData(:,4)'"
