@@ -93,7 +93,10 @@ def _calibration_lines(quality: dict) -> list[str]:
     fitted = {name: q for name, q in quality.items() if "calibration" in q}
     if not fitted:
         return []
-    lines = ["", "calibrations (least-squares fit to the known points, in the declared unit):"]
+    lines = [
+        "",
+        "calibrations (least-squares fits to the known points; residual in the result's unit):",
+    ]
     for name, q in fitted.items():
         beyond = q.get("beyond calibration range", 0)
         extra = f"; {beyond} samples beyond the points' range (extrapolated)" if beyond else ""
