@@ -3,11 +3,12 @@ the ``time:`` entry of a sensor. Part of the ``sensors:`` schema (`ingest.sensor
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
 from pydantic import Field, model_validator
 
 from ingest.locators import letter_position, position_key, position_of
+from ingest.mat_schema import check_variable_entry, mat_locator
 from ingest.schema_base import Name, Positive, Schema, Text, check_unit, invalid
 
 DATETIME = "datetime"
@@ -24,8 +25,13 @@ class TdmsColumn(Schema):
     channel: Text
 
 
-def column_locator(column: str | TdmsColumn | None, position: int | str | None) -> str:
-    """The reader's key of a column: its text, ``GROUP/CHANNEL``, or ``position N``."""
+def column_locator(
+    column: str | TdmsColumn | None, position: int | str | None, variable: str | None = None
+) -> str:
+    """The reader's key of a column: its text, ``GROUP/CHANNEL``, ``position N``, or a MAT-file
+    variable (with ``position``, a matrix column: `ingest.mat_schema.mat_locator`)."""
+    if variable is not None:
+        return mat_locator(variable, position if isinstance(position, int) else None)
     if isinstance(column, TdmsColumn):
         return f"{column.group}/{column.channel}"
     if column is not None:
@@ -35,9 +41,12 @@ def column_locator(column: str | TdmsColumn | None, position: int | str | None) 
     return position_key(position)
 
 
-def check_one_column(column: object, position: object) -> None:
-    """Exactly one of ``column`` and ``position``; a column text that reads as a position is
-    refused (``position N`` is the reader's key of a position, not a header)."""
+def check_one_column(column: object, position: object, variable: object = None) -> None:
+    """Exactly one of ``column`` and ``position`` (or a MAT ``variable``, which a ``position``
+    may follow); a column text that reads as a position is refused (``position N`` is the
+    reader's key of a position, not a header)."""
+    if variable is not None:
+        return  # checked with its position by `ingest.mat_schema.check_variable_entry`
     if column is not None and position is not None:
         raise invalid("give column or position, not both", "position")
     if isinstance(column, str) and position_of(column) is not None:
@@ -56,22 +65,28 @@ class TimeSpec(Schema):
     """
 
     column: Name | None = None
+    variable: Name | None = None
     position: Position | None = None
     unit: Name | None = None
     rate_hz: Positive | None = None
     format: Text | None = None
     resolution: Positive | None = None
 
+    @model_validator(mode="before")
+    @classmethod
+    def _variable_path(cls, data: Any) -> Any:
+        return check_variable_entry(data)
+
     @model_validator(mode="after")
     def _one_source(self) -> TimeSpec:
-        located = self.column is not None or self.position is not None
+        located = any(v is not None for v in (self.column, self.position, self.variable))
         if located == (self.rate_hz is not None):
             raise invalid(
                 "expected either {column, unit} (or {position, unit}) or {rate_hz}, "
                 "not both or neither"
             )
         if located:
-            check_one_column(self.column, self.position)
+            check_one_column(self.column, self.position, self.variable)
             if self.unit is None:
                 raise invalid("required key is missing (unit of the time column, e.g. s)", "unit")
             if self.unit == DATETIME:
@@ -94,4 +109,6 @@ class TimeSpec(Schema):
     @property
     def locator(self) -> str | None:
         """The reader's key of the time column, or None for a constant rate."""
-        return None if self.rate_hz is not None else column_locator(self.column, self.position)
+        if self.rate_hz is not None:
+            return None
+        return column_locator(self.column, self.position, self.variable)

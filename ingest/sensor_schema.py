@@ -13,6 +13,8 @@ data rows first..last (1-based, inclusive, counted after the header, units and s
 blank and comment lines are not rows); ``duplicates: drop`` drops a row equal to the row before
 it in every column read, ``duplicates: first`` a row whose time stamp equals the one before it
 whatever its other columns hold (a logger's second row for one sample).
+A mat sensor names a series by ``variable:`` (with ``position: N`` for a matrix column;
+`ingest.mat_schema`).
 
 A ``video`` sensor (an overhead camera) has no ``time`` or ``channels``: the tracker
 (`vision.pipeline.track_video`) gives the ``angle`` channel on the container's time stamps. It
@@ -28,6 +30,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BeforeValidator, Field, field_validator, model_validator
 
+from ingest.calibration_schema import CalibrationSpec, check_calibration, points_as_line
 from ingest.channels import CHANNELS
 from ingest.column_schema import (
     DATETIME,
@@ -37,6 +40,7 @@ from ingest.column_schema import (
     check_one_column,
     column_locator,
 )
+from ingest.mat_schema import MAT, check_variable_entry, check_variables
 from ingest.schema_base import (
     Char,
     Name,
@@ -50,7 +54,7 @@ from ingest.schema_base import (
 )
 
 SUPPORTED_FORMATS: tuple[str, ...] = (
-    "csv", "tsv", "graphtec-gl", "mts", "lvm", "fluke", "xlsx", "tdms", "mcap", "video",
+    "csv", "tsv", "graphtec-gl", "mts", "lvm", "fluke", "xlsx", "tdms", "mcap", "mat", "video",
 )  # fmt: skip
 """Raw file formats: a reader in ``ingest.readers``, or the tracker of ``vision`` for video."""
 VIDEO = "video"
@@ -73,6 +77,7 @@ FORMAT_OPTIONS: dict[str, tuple[str, ...]] = {
     "xlsx": ("sheet", "header_rows", "units_row", "skip_rows"),
     "tdms": (),
     "mcap": (),
+    "mat": (),
     VIDEO: VIDEO_OPTIONS,
 }
 TIME_FROM_FILE: tuple[str, ...] = ("tdms", "mcap", VIDEO)
@@ -151,22 +156,32 @@ class TareSpec(Schema):
 
 
 class ChannelSpec(Schema):
-    """One column mapped to a canonical channel: unit conversion, scale and offset, known-weight
-    calibration points ``[[raw, value], ...]``, or a bridge; optionally tared."""
+    """One column mapped to a canonical channel: unit conversion, scale and offset, known-point
+    calibration (`ingest.calibration_schema`), or a bridge; optionally tared.
+
+    ``scale``, ``offset`` and ``calibration`` act in the declared ``unit`` when it measures the
+    channel's quantity (then the unit table converts to SI), else they give the SI unit.
+    """
 
     column: Name | TdmsColumn | None = None
+    variable: Name | None = None
     position: Position | None = None
     unit: Name
     scale: Number | None = None
     offset: Number | None = None
-    calibration: list[list[Number]] | None = None
+    calibration: Annotated[CalibrationSpec, BeforeValidator(points_as_line)] | None = None
     bridge: BridgeSpec | None = None
     tare: TareSpec | None = None
     sigma: Positive | None = None
 
+    @model_validator(mode="before")
+    @classmethod
+    def _variable_path(cls, data: Any) -> Any:
+        return check_variable_entry(data)
+
     @model_validator(mode="after")
     def _scale_offset(self) -> ChannelSpec:
-        check_one_column(self.column, self.position)
+        check_one_column(self.column, self.position, self.variable)
         if self.scale == 0.0:
             raise invalid("scale must not be zero", "scale")
         if self.offset is not None and self.scale is None:
@@ -177,19 +192,16 @@ class ChannelSpec(Schema):
                 f"give one of scale, calibration or bridge, not {' and '.join(given)}", given[1]
             )
         if self.calibration is not None:
-            points = self.calibration
-            if len(points) < 2 or any(len(p) != 2 for p in points):
-                raise invalid("expected at least 2 pairs [raw, value]", "calibration")
-            if len({p[0] for p in points}) < 2:
-                raise invalid("expected at least 2 distinct raw readings", "calibration")
+            check_calibration(self.calibration)
         if self.bridge is not None:
             check_unit(self.unit, "V", "unit", hint=" (a bridge reads volts)")
         return self
 
     @property
     def locator(self) -> str:
-        """The reader's key of this column: its text, ``GROUP/CHANNEL`` or ``position N``."""
-        return column_locator(self.column, self.position)
+        """The reader's key of this column: its text, ``GROUP/CHANNEL``, ``position N`` or a
+        MAT-file variable (`ingest.mat_schema.mat_locator`)."""
+        return column_locator(self.column, self.position, self.variable)
 
     @property
     def direct_si(self) -> bool:
@@ -206,7 +218,7 @@ class Sensor(Schema):
 
     file: Name
     format: Literal[
-        "csv", "tsv", "graphtec-gl", "mts", "lvm", "fluke", "xlsx", "tdms", "mcap", "video"
+        "csv", "tsv", "graphtec-gl", "mts", "lvm", "fluke", "xlsx", "tdms", "mcap", "mat", "video"
     ]
     delimiter: Char | None = None
     decimal: Char = "."
@@ -322,6 +334,8 @@ class Sensor(Schema):
 
     @model_validator(mode="after")
     def _locators_fit_the_format(self) -> Sensor:
+        if self.format == MAT:  # variable: and its position: (`ingest.mat_schema`)
+            return self
         entries = [(f"channels.{n}", c.column, c.position) for n, c in self.channels.items()]
         if self.time is not None and self.time.rate_hz is None:
             entries.insert(0, ("time", self.time.column, self.time.position))
@@ -390,6 +404,14 @@ class Sensor(Schema):
         if self.time is not None and self.time.locator is not None:
             columns.insert(0, self.time.locator)
         return list(dict.fromkeys(columns))
+
+    @model_validator(mode="after")
+    def _mat_entries(self) -> Sensor:
+        entries = {"time": self.time} if self.time is not None else {}
+        check_variables(
+            self.format, {**entries, **{f"channels.{n}": c for n, c in self.channels.items()}}
+        )
+        return self
 
     @property
     def channel_names(self) -> tuple[str, ...]:
