@@ -19,16 +19,16 @@ def rng() -> np.random.Generator:
     return np.random.default_rng(SEED)
 
 
-def pytest_sessionstart(session: pytest.Session) -> None:
-    """Stop with one clear line when the shared real data are not where the tests look."""
-    from smacal_testing import SHARED
+def pytest_report_header() -> str:
+    """Say where the real data are read from: the copies in tests/data, and ../shared or not."""
+    from smacal_testing import SHARED_EXTERNAL
 
-    if not (SHARED / "data" / "external").is_dir():
-        pytest.exit(
-            f"shared test data not found at {SHARED} (expected ../shared beside the checkout); "
-            "set SMACAL_SHARED to its folder",
-            returncode=4,
-        )
+    if SHARED_EXTERNAL.is_dir():
+        return f"real data: tests/data/external and {SHARED_EXTERNAL}"
+    return (
+        f"real data: tests/data/external only; {SHARED_EXTERNAL} not found (set SMACAL_SHARED), "
+        "so the tests of its unlicensed and copyleft files skip"
+    )
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:

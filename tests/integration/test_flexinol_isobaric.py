@@ -11,12 +11,13 @@ strain zeroed at its hottest sample: no offset is fitted, and nothing at all to 
 from __future__ import annotations
 
 import numpy as np
-from smacal_testing import SHARED
+from smacal_testing import external, requires_shared
 from support.isobaric_curves import Curve, held_out_problem, joint_problem
 
 from calib.fit import fit
 
-FOLDER = SHARED / "data/external/maestrolab_calibrating/data/NiTi_flexinol"
+FOLDER = external("maestrolab_calibrating/data/NiTi_flexinol")
+pytestmark = requires_shared(FOLDER)  # no licence stated: read from ../shared only
 FITTED_MPA = (50, 100, 150, 200)
 HELD_OUT_MPA = 172
 # issue 11's target for the held-out curve (an independent reconstruction reached 2.3-2.8 %);

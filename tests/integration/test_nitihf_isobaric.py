@@ -13,12 +13,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from smacal_testing import SHARED
+from smacal_testing import external
 from support.isobaric_curves import Curve, joint_problem
 
 from calib.fit import fit
 
-FOLDER = SHARED / "data/external/maestrolab_SMA-REACT/input/cal_sample_2"
+FOLDER = external("maestrolab_SMA-REACT/input/cal_sample_2")
 STRESSES_MPA = (7, 50, 100, 200, 300, 400)
 JUDGED_MPA = (50, 100, 200, 300, 400)  # 7 MPa hardly transforms: reported, not judged
 # issue 11's target for each judged curve (one eps_L gave 12-18 % on four of five); measured

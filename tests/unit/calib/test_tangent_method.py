@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from smacal_testing import SHARED
+from smacal_testing import external, requires_shared
 
 from calib.errors import TangentError
 from calib.tangent_method import clausius_clapeyron, tangent_temperatures
@@ -12,7 +12,7 @@ from calib.tangent_method import clausius_clapeyron, tangent_temperatures
 EXACT = 1e-9  # straight-line loop: the construction is exact up to rounding [degC]
 NOISY_K = 0.5  # with 1e-4 strain noise on a 4 % loop, corners move by a fraction of a kelvin
 SYMMETRY_K = 0.01  # cosine branch: the plateau lines take in a sliver of the rounded ends
-FLEXINOL = SHARED / "data/external/maestrolab_calibrating/data/NiTi_flexinol"
+FLEXINOL = external("maestrolab_calibrating/data/NiTi_flexinol")
 
 
 def trapezoid_loop(
@@ -54,6 +54,7 @@ def test_a_loop_without_cooling_is_refused() -> None:
         tangent_temperatures(T[:2000], e[:2000])
 
 
+@requires_shared(FLEXINOL)
 def test_real_flexinol_curves_follow_clausius_clapeyron() -> None:
     # maestrolab/calibrating NiTi_flexinol: isobaric curves at 50-200 MPa (SOURCES.md 1.5)
     stresses, tangents = [], []

@@ -55,18 +55,10 @@ def test_every_case_of_the_corpus_is_listed():
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_bad_input_gives_one_line_naming_file_and_place(case, capfd, tmp_path):
     data_file, where, expected = CASES[case]
+    # a case names its data file in its folder, or a real file by path (the copies of
+    # tests/data/external, which its manifest names relative to itself)
     path = Path(data_file) if Path(data_file).is_absolute() else BAD / case / data_file
     session = BAD / case
-    if Path(data_file).is_absolute():
-        # the corpus points at the shared file by a relative path; wherever the shared data
-        # live (SMACAL_SHARED), load the same manifest with the file's absolute path
-        manifest = (session / "session.yaml").read_text()
-        relative = next(
-            line.split("file:")[1].strip() for line in manifest.splitlines() if "file:" in line
-        )
-        session = tmp_path / case
-        session.mkdir()
-        (session / "session.yaml").write_text(manifest.replace(relative, str(path)))
     before = path.read_bytes()
     with pytest.raises(IngestError) as caught:
         load_session(session)

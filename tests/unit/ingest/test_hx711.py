@@ -12,17 +12,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from smacal_testing import SHARED
+from smacal_testing import external
 from support.hx711_csv import read_hx711_log
 
 from ingest.cleaning import clean_series
 from ingest.errors import DataFormatError
 from ingest.kalman import ChannelSettings
 
-LOG = (
-    SHARED
-    / "data/external/mvsivaselvan_CIE324-Swing-Project/calibration/LoadCellCalibrationData.txt"
-)
+LOG = external("mvsivaselvan_CIE324-Swing-Project/calibration/LoadCellCalibrationData.txt")
 WEIGHTS_LB = np.array([0.0, 10.0, 20.0, 30.0, 40.0, 30.0, 20.0, 10.0, 0.0])  # SOURCES.md 3.2
 AUTHORS_COUNTS_PER_LB = 1000.0  # loadCellCal.m: "calibration factor 1lb/1000units"
 AUTHORS_RTOL = 0.05  # "about 1 lb per 1000 counts": checked by eye against 10 000-count grid lines

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import yaml
-from unit.ingest.external_paths import CDR_TEST, REACT, TDMS
+from unit.ingest.external_paths import CDR_TEST, REACT, TDMS, requires_shared
 
 from ingest.errors import DataFormatError
 from ingest.inspect_report import inspect_report
@@ -58,6 +58,7 @@ def test_foreign_mcap_lists_topics_encodings_and_counts():
     assert line.split() == ["/array_topic", "cdr", "test_msgs/msg/Arrays", "4", "ok"]
 
 
+@requires_shared(TDMS)
 def test_tdms_file_lists_its_channels():
     report = inspect_report(TDMS / "raw1.tdms")
     line = next(ln for ln in report.splitlines() if ln.startswith("Layer Data/First  Channel"))

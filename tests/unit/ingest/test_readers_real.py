@@ -1,7 +1,8 @@
 """Every reader on the real files of ../shared/data/external (see its SOURCES.md).
 
 Row counts and spot values were read by hand from the files (``sed -n Np FILE``, ``cat -A``);
-each expected value names its line. The files are read in place and never copied.
+each expected value names its line. Files whose licence allows it are read from their copy in
+tests/data/external; the tests of the others skip when ../shared is absent.
 """
 
 from __future__ import annotations
@@ -12,13 +13,14 @@ import numpy as np
 import pytest
 from unit.ingest.external_paths import (
     CDR_TEST,
-    EXTERNAL,
+    INSTRON,
     MUSCLE,
     REACT,
     ROSBAG,
     TDMS,
     THESIS,
     WRONG_ENCODING,
+    requires_shared,
 )  # fmt: skip
 
 from ingest.csv_file import read_table_columns
@@ -39,8 +41,7 @@ TIME_ATOL_S = 1e-9
 
 
 def test_instron_csv_with_units_row_and_quoted_numbers():
-    path = EXTERNAL / "confluentmedical_nitinol-bayes-cal" / "data" / "QoI_expt_load.csv"
-    raw = from_table(read_table_columns(path, ["Time", "Extension", "Load"], units_row=True))
+    raw = from_table(read_table_columns(INSTRON, ["Time", "Extension", "Load"], units_row=True))
     assert len(raw.lines) == 978  # 980 lines: names, units, 978 rows (wc -l, no final newline)
     assert raw.units == {"Time": "s", "Extension": "mm", "Load": "N"}  # line 2: (s),(mm),(N)
     assert raw.columns["Load"][0] == pytest.approx(0.22508, rel=PARSE_RTOL)  # line 3
@@ -80,6 +81,7 @@ def test_flukeview_log_records_and_clock():
     assert raw.columns["Start Time"][-1] == pytest.approx(15997.8, abs=TIME_ATOL_S)
 
 
+@requires_shared(THESIS)
 def test_lvm_with_header_uses_its_decimal_comma_and_units():
     raw = read_lvm(THESIS / "test.lvm", ["Measurement (Gleichspannung)", "Temperature_1"])
     assert raw.meta["Decimal_Separator"] == "," and raw.meta["Date"] == "2015/06/05"
@@ -91,6 +93,7 @@ def test_lvm_with_header_uses_its_decimal_comma_and_units():
     assert raw.meta["Y_Unit_Label"]["Temperature_1"] == "Volts" and not raw.units
 
 
+@requires_shared(THESIS)
 def test_lvm_without_header_decimal_comma():
     raw = read_lvm(THESIS / "test2.lvm", ["2"], decimal=",")
     assert len(raw.lines) == 718
@@ -98,6 +101,7 @@ def test_lvm_without_header_decimal_comma():
     assert raw.columns["2"][-1] == pytest.approx(-0.003006, rel=PARSE_RTOL)  # line 718
 
 
+@requires_shared(THESIS)
 def test_lvm_data_only_with_cr_line_endings_and_trailing_tabs():
     cr_only = read_lvm(THESIS / "hyd_stp_1.txt", ["2", "3", "4"])
     assert len(cr_only.lines) == 3832
@@ -109,11 +113,13 @@ def test_lvm_data_only_with_cr_line_endings_and_trailing_tabs():
     assert trailing.columns["2"][-1] == pytest.approx(0.155016, rel=PARSE_RTOL)
 
 
+@requires_shared(THESIS)
 def test_lvm_column_position_outside_the_file():
     with pytest.raises(DataFormatError, match=r"field '7': expected a column position 1\.\.4"):
         read_lvm(THESIS / "ele_stp_1.txt", ["7"])
 
 
+@requires_shared(MUSCLE)
 def test_workbook_one_test_per_sheet_with_unnamed_column():
     path = MUSCLE / "artificial_muscle_electric" / "Period_21.xlsx"
     assert sheet_names(path)[:2] == ["69%, -25%", "69%, 0%"] and len(sheet_names(path)) == 9
@@ -125,6 +131,7 @@ def test_workbook_one_test_per_sheet_with_unnamed_column():
     assert raw.units["Strain (%)"] == "%"
 
 
+@requires_shared(MUSCLE)
 def test_workbook_row_count_of_constant_load_test():
     path = MUSCLE / "artificial_muscle" / "pseudoelastic_40C.xlsx"
     raw = read_xlsx(path, ["Time (s)", "Temperature"], header_rows=4)
@@ -132,6 +139,7 @@ def test_workbook_row_count_of_constant_load_test():
     assert raw.columns["Time (s)"][0] == 2.0 and raw.columns["Temperature"][0] == 40.0
 
 
+@requires_shared(TDMS)
 def test_tdms_daqmx_raw_data_is_scaled_linearly():
     column = "Layer Data/First  Channel"
     raw = read_tdms(TDMS / "raw1.tdms", [column])
@@ -143,6 +151,7 @@ def test_tdms_daqmx_raw_data_is_scaled_linearly():
     assert raw.start == dt.datetime(2016, 12, 15, 22, 35, 21)
 
 
+@requires_shared(TDMS)
 def test_tdms_waveform_start_time_and_labview_zero_time():
     stamped = read_tdms(TDMS / "raw_timestamps.tdms", ["Untitled/Untitled"])
     assert stamped.start == dt.datetime(2024, 1, 24, 1, 48, 43, 68614)
@@ -152,6 +161,7 @@ def test_tdms_waveform_start_time_and_labview_zero_time():
     assert relative.columns["Measured Data/Phase sweep"].size == 3500
 
 
+@requires_shared(TDMS)
 def test_tdms_unknown_channel_lists_the_group():
     with pytest.raises(DataFormatError, match="group 'Layer Data' has no such channel"):
         read_tdms(TDMS / "raw1.tdms", ["Layer Data/Nope"])
@@ -187,6 +197,7 @@ def test_mcap_string_field_is_not_numeric():
         read_mcap(path, ["/topic:data"])
 
 
+@requires_shared(MUSCLE)
 def test_workbook_time_stamps_repeat_and_restart():
     # MTS rounds time to 0.1 s: rows 651/652 both read 66.9 s, 693/694 71.0 s, 877/878 89.8 s.
     period = read_xlsx(MUSCLE / "artificial_muscle_electric" / "Period_21.xlsx", ["Time (s)"],

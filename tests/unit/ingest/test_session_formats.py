@@ -1,6 +1,7 @@
 """load_session over every format, conversions declared in the manifest, sync and inputs.
 
-Real files are named by absolute path in manifests written to tmp_path (never copied).
+Real files are named by absolute path in manifests written to tmp_path (the raw files are only
+read; the tests of the unlicensed ones skip when ../shared is absent).
 """
 
 from __future__ import annotations
@@ -8,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import yaml
-from unit.ingest.external_paths import CDR_TEST, MUSCLE, REACT, TDMS, THESIS
+from unit.ingest.external_paths import CDR_TEST, MUSCLE, REACT, TDMS, THESIS, requires_shared
 
 from ingest.errors import DataFormatError, ManifestError
 from ingest.session import load_protocol_inputs, load_session
@@ -67,6 +68,7 @@ def test_unit_stated_by_the_file_must_agree_with_the_manifest(tmp_path):
     )
 
 
+@requires_shared(THESIS)
 def test_lvm_at_ten_hertz(tmp_path):
     sensor = {"file": str(THESIS / "ele_stp_1.txt"), "format": "lvm", "time": {"rate_hz": 10.0},
               "channels": {"temperature": {"column": "3", "unit": "degC"}}}  # fmt: skip
@@ -83,6 +85,7 @@ def xlsx_sensor(sheet):
                          "current": {"column": "I", "unit": "A"}}}  # fmt: skip
 
 
+@requires_shared(MUSCLE)
 def test_xlsx_sheet_with_a_repeated_time_stamp_names_the_row(tmp_path):
     # MTS rounds time to 0.1 s: Excel rows 651 and 652 of this sheet both read 66.9 s.
     with pytest.raises(DataFormatError) as caught:
@@ -107,6 +110,7 @@ def test_xlsx_workbook_written_here_round_trips(tmp_path):
     assert rec["current"].values.tolist() == [0.0, 2.08, 2.08]
 
 
+@requires_shared(TDMS)
 def test_tdms_scaled_channel_and_its_own_time(tmp_path):
     sensor = {
         "file": str(TDMS / "raw1.tdms"),

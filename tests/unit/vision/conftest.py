@@ -7,14 +7,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from smacal_testing import SHARED
+from smacal_testing import external, shared_or_skip
 from support.render import Degradations, RenderedVideo, Scene, render_video, smooth_angle_history
 
-# Real clips: read from the shared data folder next to the repo, never copied in (SOURCES.md §4).
-EXTERNAL = (SHARED / "data" / "external").resolve()
-APRILTAG_VIDEO = EXTERNAL / "ge6rgii_acuro_marker_detector" / "test_videos" / "ArucoVideo.mp4"
-ARUCO_SINGLE = EXTERNAL / "paroj_aruco" / "testdata" / "single"
-WHEEL_TRACK = EXTERNAL / "shrouhu_Nitinol_Engine_Experiment_Data" / "data" / "60.0.txt"
+# Real clips (SOURCES.md section 4): paroj_aruco (BSD-2) is copied into tests/data/external; the
+# AprilTag video and the wheel track state no licence, stay in ../shared, and their tests skip
+# without it.
+APRILTAG_VIDEO = external("ge6rgii_acuro_marker_detector/test_videos/ArucoVideo.mp4")
+ARUCO_SINGLE = external("paroj_aruco/testdata/single")
+WHEEL_TRACK = external("shrouhu_Nitinol_Engine_Experiment_Data/data/60.0.txt")
 
 SMALL_SCENE = Scene()  # 320 x 240 at 30 fps, 14 px markers
 N_FRAMES = 60  # 2 s: enough for the running noise estimate, fast to render and track
@@ -47,10 +48,10 @@ def aruco_single() -> Path:
 @pytest.fixture
 def apriltag_video() -> Path:
     """A rotating AprilTag 16h5 (id 23), 272 frames, about 4.8 turns (SOURCES.md §4.2)."""
-    return APRILTAG_VIDEO
+    return shared_or_skip(APRILTAG_VIDEO)
 
 
 @pytest.fixture
 def wheel_track() -> Path:
     """A Tracker export of a point on the nitinol-engine wheel at 60.0 degC (SOURCES.md §1.2)."""
-    return WHEEL_TRACK
+    return shared_or_skip(WHEEL_TRACK)

@@ -11,7 +11,7 @@ protocol:
     - 0.45
 sensors:
   logger:
-    file: ../../../../../shared/data/external/ros2_rosbag2/rosbag2_tests/resources/mcap/wrong_rmw_test/wrong_rmw_test_0.mcap
+    file: ../../external/ros2_rosbag2/rosbag2_tests/resources/mcap/wrong_rmw_test/wrong_rmw_test_0.mcap
     format: mcap
     channels:
       current:
