@@ -24,6 +24,9 @@ from calib.errors import bad_input_errors
 # 0: success (status converged); 1: the work ran but gave no valid calibration (status failed or
 # not_identified; fit.json and the report are written); 2: bad input or usage, nothing written
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+# the commands whose --out is a folder; every other --out, and these options, name a file
+FOLDER_OUT_COMMANDS = frozenset({"fit", "batch", "demo"})
+FILE_OUTPUT_OPTIONS = ("overlay", "params_out", "catalog")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -215,10 +218,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         "batch": fit_commands.batch_command,
     }
     try:
+        _check_outputs(args)
         return EXIT_OK if handlers[args.command](args, command) else EXIT_FAILED
     except bad_input_errors() as error:
         print(f"calib {args.command}: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    """Refuse an unwritable output path before the work starts (a fit can take minutes): a
+    folder where a file is written (an existing file is replaced), a file where a folder is,
+    or a folder that refuses new files."""
+    from ingest.atomic_file import check_output_file, check_output_folder
+
+    out = getattr(args, "out", None)
+    if out is not None:
+        check = check_output_folder if args.command in FOLDER_OUT_COMMANDS else check_output_file
+        check(out)
+    for name in FILE_OUTPUT_OPTIONS:
+        if getattr(args, name, None) is not None:
+            check_output_file(getattr(args, name))
 
 
 if __name__ == "__main__":

@@ -11,7 +11,8 @@ unit its device declares for the key (``Device.geometry_units``).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -29,6 +30,7 @@ from calib.problem import (
 )
 from ingest.yaml_loader import describe_yaml_error, load_yaml
 from models.base import Device
+from models.errors import ParameterError
 from models.parameters import ParameterSet
 
 FIELDS = ("value", "min", "max", "vary")
@@ -193,6 +195,15 @@ def per_session_nuisances(
     return tuple(chosen.values())
 
 
+@contextmanager
+def _named(where: str) -> Iterator[None]:
+    """Prefix a ParameterError's message with WHERE (a file, or ``--set``), keeping its type."""
+    try:
+        yield
+    except ParameterError as error:
+        raise type(error)(f"{where}: {error}") from None
+
+
 def apply_overrides(
     params: ParameterSet,
     *,
@@ -203,13 +214,15 @@ def apply_overrides(
     """Parameters after P.yaml (`read_parameter_file`), then ``--set``, then ``--free`` (which
     fixes all others)."""
     if params_file is not None:
-        params = params.with_overrides(
-            params_file.overrides, source=str(params_file.path), origin="file"
-        )
+        with _named(str(params_file.path)):  # the message names the file that gave the value
+            params = params.with_overrides(
+                params_file.overrides, source=str(params_file.path), origin="file"
+            )
     if set_items:
-        params = params.with_overrides(
-            parse_set_options(set_items), source="--set", origin="command line"
-        )
+        with _named("--set"):
+            params = params.with_overrides(
+                parse_set_options(set_items), source="--set", origin="command line"
+            )
     if free is not None:
         params = params.with_free(free)
     return params

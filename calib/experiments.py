@@ -33,12 +33,14 @@ SIGMA_TRACE = "per-sample, from the recording"
 SIGMA_CLEANED = "measurement noise of the Kalman stage; its flagged samples left out"
 
 
-def resolve_device(name: str) -> Device:
-    """The registered device ``name``; CalibError lists the available ones."""
+def resolve_device(name: str, where: str | None = None) -> Device:
+    """The registered device ``name``; CalibError (prefixed with ``where``, e.g. the manifest
+    and its key) lists the available ones."""
     try:
         return get_device(name)
     except KeyError as error:
-        raise CalibError(str(error.args[0])) from None
+        prefix = f"{where}: " if where else ""
+        raise CalibError(prefix + str(error.args[0])) from None
 
 
 def to_protocol(data: ProtocolData) -> Protocol:

@@ -130,6 +130,14 @@ def report_command(args: argparse.Namespace, command: str) -> bool:
         text = args.fit_json.read_text(encoding="utf-8")
     except OSError as error:
         raise ResultError(f"{args.fit_json}: cannot read: {error.strerror}") from None
-    write_report(FitResult.from_json(text), args.out)
+    except UnicodeDecodeError as error:
+        raise ResultError(
+            f"{args.fit_json}: not UTF-8 text (a fit.json?): {error.reason}"
+        ) from None
+    try:
+        result = FitResult.from_json(text)
+    except ResultError as error:  # its messages say "fit.json": name the file given instead
+        raise ResultError(f"{args.fit_json}: {str(error).removeprefix('fit.json: ')}") from None
+    write_report(result, args.out)
     print(f"wrote {args.out}")
     return True

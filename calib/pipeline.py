@@ -282,7 +282,11 @@ def fit_sessions(
     """
     sessions = [load_session(p) for p in session_paths]
     held_out = [load_session(p) for p in validate_paths]
-    device = resolve_device(model if model is not None else sessions[0].manifest.device)
+    device = (
+        resolve_device(model, "--model")
+        if model is not None
+        else resolve_device(sessions[0].manifest.device, f"{sessions[0].manifest_path}: device")
+    )
     campaign = campaign_parameters(device, sessions, choices)
     treatment = Cleaning() if cleaning.enabled else NoCleaning()
     prepared = prepare(device, sessions=sessions, held_out=held_out, treatment=treatment)

@@ -66,3 +66,13 @@ class FilterSettingError(IngestError):
 
 class NoiseTuningError(IngestError):
     """Noise could not be estimated (names the channel or segment, expected vs found)."""
+
+
+class OutputPathError(IngestError):
+    """An output path cannot be written: a folder where a file is expected (or the reverse), or a
+    folder that refuses new files. Raised before any work where the command can tell."""
+
+    def __init__(self, path: str | Path, problem: str) -> None:
+        self.path = str(path)
+        self.problem = problem
+        super().__init__(f"{self.path}: {problem}")

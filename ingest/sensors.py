@@ -22,6 +22,9 @@ from ingest.sensor_schema import DATETIME
 from ingest.tare import tare_at_extreme, tare_window
 from ingest.units import same_quantity_and_scale, to_si, to_si_difference
 
+# no SMA lab session lasts 116 days; a larger time is another unit, a clock, or a corrupt row
+MAX_SESSION_TIME_S = 1e7
+
 
 @dataclass(frozen=True, kw_only=True)
 class SensorData:
@@ -85,6 +88,15 @@ def _trace(
     channel: str, spec: ChannelSpec, time: np.ndarray, *, values: np.ndarray, raw: RawFile, sha: str
 ) -> tuple[Trace, dict[str, int]]:
     """The Trace of one channel (missing samples dropped, not filled) and its quality counts."""
+    infinite = np.isinf(values)
+    if np.any(infinite):  # inf passes NaN checks and reaches the optimiser: say where it is
+        i = int(np.argmax(infinite))
+        raise DataFormatError(
+            raw.path,
+            f"found {float(values[i])!r}; expected a finite number (an empty cell marks a missing one)",
+            line=raw.line_of(i),
+            field=spec.column,
+        )
     missing = np.isnan(values)
     n_missing = int(np.count_nonzero(missing))
     if values.size - n_missing < 2:
@@ -125,8 +137,10 @@ def _time_of(name: str, sensor: Sensor, raw: RawFile, *, column: str) -> np.ndar
 
 
 def check_time(time: np.ndarray, raw: RawFile, field: str) -> None:
-    """Times must be finite and strictly increasing; the error names the file line."""
+    """Times must be finite, strictly increasing and of a lab session's scale; the error names
+    the file line."""
     if is_valid_time(time):
+        _check_time_scale(time, raw, field)
         return
     bad = ~np.isfinite(time)
     if np.any(bad):
@@ -154,6 +168,35 @@ def check_time(time: np.ndarray, raw: RawFile, field: str) -> None:
             line=raw.line_of(i),
             field=field,
         )
+
+
+def _check_time_scale(time: np.ndarray, raw: RawFile, field: str) -> None:
+    """Refuse a time beyond MAX_SESSION_TIME_S: another unit, a clock, or one corrupt jump (a
+    fit would simulate every second of it)."""
+    far = np.abs(time) > MAX_SESSION_TIME_S
+    if not np.any(far):
+        return
+    i = int(np.argmax(far))
+    limit = f"at most {MAX_SESSION_TIME_S:g} s (116 days)"
+    if i > 0:
+        previous = f" (line {raw.line_of(i - 1)})" if raw.lines is not None else ""
+        problem = (
+            f"time jumps to {float(time[i]):.6g} s after {float(time[i - 1]):.6g} s{previous}; "
+            f"expected seconds since the start of the session, {limit}: a corrupt row or a "
+            "clock reset?"
+        )
+    else:
+        problem = (
+            f"time starts at {float(time[0]):.6g} s; expected seconds since the start of the "
+            f"session, {limit}: a clock or epoch time, or another unit (time: {{unit: ms}} or "
+            "{unit: ns})?"
+        )
+    raise DataFormatError(
+        raw.path,
+        problem,
+        line=raw.line_of(i),
+        field=field,
+    )
 
 
 def _check_file_unit(raw: RawFile, spec: ChannelSpec, what: str) -> None:

@@ -9,6 +9,10 @@ from numba import njit
 
 from models.errors import SimulationError
 
+# 5e7 nodes: 400 MB per array of the grid, and the solver keeps several; a longer span is an
+# error that says so (a time column in the wrong unit asks for 1e14 nodes: a MemoryError)
+MAX_GRID_POINTS = 50_000_000
+
 
 def integration_grid(
     output_times: np.ndarray, break_points: np.ndarray, max_step: float
@@ -27,6 +31,13 @@ def integration_grid(
     start, end = min(0.0, float(output_times[0])), float(output_times[-1])
     inner = break_points[(break_points > start) & (break_points < end)]
     nodes = np.unique(np.concatenate(([start], inner, output_times)))
+    needed = float(np.sum(np.maximum(np.ceil(np.diff(nodes) / max_step - 1e-9), 1.0))) + 1.0
+    if needed > MAX_GRID_POINTS:
+        raise SimulationError(
+            f"simulating {start:.6g} s to {end:.6g} s in steps of at most {max_step:g} s needs "
+            f"{needed:.3g} grid points; expected at most {MAX_GRID_POINTS:.0e} (are the times "
+            "in seconds?)"
+        )
     return _subdivide(nodes, output_times, max_step)
 
 
