@@ -71,6 +71,7 @@ class SessionTask:
     key: str
     settings: BatchSettings
     command: str
+    root: Path | None = None  # the batch's root: every file the session names must lie below it
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -153,6 +154,19 @@ def session_key(folder: Path, settings: BatchSettings) -> str:
     return digest.hexdigest()
 
 
+def check_files_below(folder: Path, root: Path) -> None:
+    """Refuse a session that names a file outside the batch's root (``../../etc/passwd``, an
+    absolute path, a symlink out): a batch reads only what lies below the folder it was given."""
+    manifest = folder / MANIFEST_NAME
+    top = root.resolve()
+    for path in manifest_files(manifest, load_manifest(manifest)):
+        if top != path and top not in path.parents:
+            raise CalibError(
+                f"{manifest}: a file it names lies outside the batch root {top}: {path}; "
+                "expected every file below the root"
+            )
+
+
 def run_session(task: SessionTask, progress: Progress | None = None) -> SessionOutcome:
     """Ingest, clean, fit and render one session; every problem becomes an 'error' outcome.
 
@@ -161,6 +175,8 @@ def run_session(task: SessionTask, progress: Progress | None = None) -> SessionO
     start = time.perf_counter()
     s = task.settings
     try:
+        if task.root is not None:
+            check_files_below(task.folder, task.root)
         result = fit_sessions(
             [task.folder],
             model=s.model,
@@ -372,6 +388,7 @@ def run_batch(
                         key=key,
                         settings=settings,
                         command=command,
+                        root=root,
                     )
                 )
         if on_planned is not None:

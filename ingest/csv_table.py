@@ -148,11 +148,25 @@ def check_last_row(
         )
 
 
+# what a lone field must look like to be quoted back as a column name (a line of another kind of
+# file, e.g. a system file named by mistake, is not repeated in the message)
+COLUMN_NAME = re.compile(r"[\w .,;|\t()\[\]{}%/°+*#-]{1,60}")
+
+
 def column_positions(
     names: list[str], wanted: list[str], path: str, *, names_line: int
 ) -> dict[str, int]:
     """Map each wanted column to its position in the names row, or raise naming what is there."""
     missing = [name for name in wanted if name not in names]
+    if missing and len(names) == 1 and not COLUMN_NAME.fullmatch(names[0]):
+        raise DataFormatError(  # not a names row (another file?): its text is not quoted
+            path,
+            "the column-name row is one field that does not look like a column name; expected "
+            f"a row of column names holding {', '.join(repr(m) for m in missing)} (is this "
+            "the table declared?)",
+            line=names_line,
+            field=missing[0],
+        )
     if missing:
         present = ", ".join(f"'{name}'" for name in names)
         hint = difflib.get_close_matches(missing[0], names, n=1)

@@ -12,6 +12,7 @@ from nptdms import TdmsFile
 
 from ingest.errors import DataFormatError
 from ingest.mcap_export import PROFILE, read_recording_mcap
+from ingest.readers.base import refuse_empty
 from ingest.recording import Recording
 from ingest.session import Session, load_session
 from ingest.timestamps import check_timestamps
@@ -29,6 +30,8 @@ def inspect_report(target: str | Path) -> str:
         As `ingest.session.load_session` or the MCAP reader, one line each.
     """
     path = Path(target)
+    if path.suffix.lower() in (".mcap", ".tdms"):  # an empty file would list nothing, exit 0
+        refuse_empty(path, f"a {path.suffix.lower()} file with data")
     if path.suffix.lower() == ".mcap":
         return _mcap_report(path)
     if path.suffix.lower() == ".tdms":
@@ -118,7 +121,9 @@ def _mcap_report(path: Path) -> str:
     except DataFormatError:
         raise
     except Exception as error:  # the mcap package raises several unrelated types on bad bytes
-        raise DataFormatError(path, f"not a readable MCAP file: {error}") from None
+        raise DataFormatError(
+            path, f"not a readable MCAP file: {error or type(error).__name__}"
+        ) from None
     lines = [f"mcap {path}  profile '{header.profile}'  library '{header.library}'", ""]
     if header.profile == PROFILE:
         recording = read_recording_mcap(path)

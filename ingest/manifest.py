@@ -172,7 +172,8 @@ def load_protocol_spec(path: str | Path) -> ProtocolSpec:
 def _check_file(yaml_path: Path, file: str, key: str) -> None:
     target = yaml_path.parent / file
     if not target.is_file():
-        raise ManifestError(yaml_path, key, f"file not found: {target.resolve()}")
+        found = "not a regular file (a folder or device)" if target.exists() else "file not found"
+        raise ManifestError(yaml_path, key, f"{found}: {target.resolve()}; expected a data file")
 
 
 def _load_yaml(path: Path) -> dict:

@@ -7,6 +7,7 @@ identical to the one before (a real sensor never repeats its noise) or a repeate
 
 from __future__ import annotations
 
+import os
 import queue
 import statistics
 import threading
@@ -19,6 +20,13 @@ import cv2
 import numpy as np
 
 from vision.errors import VideoError
+
+# FFmpeg and OpenCV print their own lines to stderr on a bad file ("moov atom not found"); the
+# errors raised here say what is wrong in one line, so both are quiet unless the user asks
+# (OPENCV_FFMPEG_LOGLEVEL is read when FFmpeg is first used: before any capture is opened).
+os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")  # AV_LOG_QUIET
+if "OPENCV_LOG_LEVEL" not in os.environ:
+    cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)
 
 # A step of more than 1.5 periods cannot be jitter of one frame: at least one frame is missing.
 DROP_FACTOR = 1.5
@@ -59,6 +67,8 @@ def _open(path: str | Path) -> tuple[cv2.VideoCapture, VideoInfo]:
     path = Path(path)
     if not path.is_file():
         raise VideoError(path, "expected a video file, found no such file")
+    if path.stat().st_size == 0:
+        raise VideoError(path, "expected a video file, found an empty file (0 bytes)")
     capture = cv2.VideoCapture(str(path))
     if not capture.isOpened():
         raise VideoError(

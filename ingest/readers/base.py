@@ -11,6 +11,7 @@ from __future__ import annotations
 import datetime as dt
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from types import MappingProxyType
 
 import numpy as np
@@ -18,6 +19,13 @@ import pandas as pd
 
 from ingest.csv_file import Table
 from ingest.errors import DataFormatError
+
+
+def refuse_empty(path: str | Path, expected: str) -> None:
+    """A file of 0 bytes is named as such (binary readers would report an empty reason, or
+    nothing at all); a missing file is left to the reader."""
+    if Path(path).is_file() and Path(path).stat().st_size == 0:
+        raise DataFormatError(path, f"file is empty (0 bytes); expected {expected}")
 
 
 def frozen(values: object, dtype: type = np.float64) -> np.ndarray:

@@ -26,7 +26,7 @@ from mcap.records import Schema
 from mcap_ros2.decoder import DecoderFactory as Ros2DecoderFactory
 
 from ingest.errors import DataFormatError
-from ingest.readers.base import RawFile, frozen
+from ingest.readers.base import RawFile, frozen, refuse_empty
 
 SUPPORTED_ENCODINGS = ("json", "cdr")
 _STEP = re.compile(r"([^.\[\]]+)|\[(\d+)\]")
@@ -70,6 +70,7 @@ def read_mcap(path: str | Path, columns: Sequence[str]) -> RawFile:
         encoding other than json or cdr, missing or non-numeric field.
     """
     path_text = str(path)
+    refuse_empty(path_text, "an MCAP file (magic bytes, header, records)")
     wanted: dict[str, list[tuple[str, str]]] = {}
     for locator in columns:
         try:
@@ -98,7 +99,8 @@ def read_mcap(path: str | Path, columns: Sequence[str]) -> RawFile:
             f"{', '.join(SUPPORTED_ENCODINGS)}",
         ) from None
     except (McapError, struct.error, EOFError, ValueError) as error:
-        raise DataFormatError(path_text, f"not a readable MCAP file: {error}") from None
+        reason = str(error) or type(error).__name__  # some carry no message
+        raise DataFormatError(path_text, f"not a readable MCAP file: {reason}") from None
     return _raw(path_text, columns, stamps, samples=samples)
 
 

@@ -18,9 +18,10 @@ import numpy as np
 from nptdms import TdmsFile
 
 from ingest.errors import DataFormatError
-from ingest.readers.base import RawFile, frozen
+from ingest.readers.base import RawFile, frozen, refuse_empty
 
 LABVIEW_EPOCH = np.datetime64("1904-01-01T00:00:00")
+EXPECTED = "a TDMS file with groups of channels"
 
 
 def read_tdms(path: str | Path, columns: Sequence[str]) -> RawFile:
@@ -33,6 +34,7 @@ def read_tdms(path: str | Path, columns: Sequence[str]) -> RawFile:
         timing, or channels whose start times differ.
     """
     path_text = str(path)
+    refuse_empty(path_text, EXPECTED)
     reader_log = logging.getLogger("nptdms.reader")
     level = reader_log.level
     # npTDMS logs a warning before it raises on a bad header; the raised error says it all.
@@ -72,6 +74,8 @@ def read_tdms(path: str | Path, columns: Sequence[str]) -> RawFile:
 def _channel(tdms: TdmsFile, column: str, path: str):
     group_name, _, channel_name = column.partition("/")
     groups = {g.name: g for g in tdms.groups()}
+    if not groups:
+        raise DataFormatError(path, f"the file holds no groups; expected {EXPECTED}", field=column)
     if group_name not in groups or not channel_name:
         raise DataFormatError(
             path, f"expected GROUP/CHANNEL with a group of: {', '.join(groups)}", field=column
