@@ -5,6 +5,7 @@ Numerics on the arrays a reader returned (`ingest.readers`); the file is read on
 
 from __future__ import annotations
 
+import datetime as dt
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,6 +25,7 @@ from ingest.units import same_quantity_and_scale, to_si, to_si_difference
 
 # no SMA lab session lasts 116 days; a larger time is another unit, a clock, or a corrupt row
 MAX_SESSION_TIME_S = 1e7
+EPOCH_2000_S, EPOCH_2100_S = 946_684_800.0, 4_102_444_800.0  # Unix times of 2000-01-01, 2100-01-01
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -187,9 +189,9 @@ def _check_time_scale(time: np.ndarray, raw: RawFile, field: str) -> None:
         )
     else:
         problem = (
-            f"time starts at {float(time[0]):.6g} s; expected seconds since the start of the "
-            f"session, {limit}: a clock or epoch time, or another unit (time: {{unit: ms}} or "
-            "{unit: ns})?"
+            f"time starts at {float(time[0]):.6g} s{_as_epoch(float(time[0]))}; expected seconds "
+            f"since the start of the session, {limit}: a clock or epoch time, or another unit "
+            "(time: {unit: ms} or {unit: ns})?"
         )
     raise DataFormatError(
         raw.path,
@@ -197,6 +199,15 @@ def _check_time_scale(time: np.ndarray, raw: RawFile, field: str) -> None:
         line=raw.line_of(i),
         field=field,
     )
+
+
+def _as_epoch(value: float) -> str:
+    """What VALUE reads as when it is a Unix time in s, ms, us or ns of 2000-2100, else ''."""
+    for unit, per_s in (("s", 1.0), ("ms", 1e3), ("us", 1e6), ("ns", 1e9)):
+        if EPOCH_2000_S <= value / per_s <= EPOCH_2100_S:
+            when = dt.datetime.fromtimestamp(value / per_s, dt.UTC)
+            return f" (as {unit} since 1970: {when:%Y-%m-%d %H:%M:%S} UTC)"
+    return ""
 
 
 def _check_file_unit(raw: RawFile, spec: ChannelSpec, what: str) -> None:

@@ -45,6 +45,27 @@ CASES = {
     "lvm_header_without_end": ("run.lvm", "line 1", "no '***End_of_Header***' line"),
     "xlsx_not_a_workbook": ("notes.xlsx", "", "(expected an .xlsx)"),
     "tdms_garbage": ("daq.tdms", "", "not a readable TDMS file"),
+    # issue 14 item 11: cases that escaped (a MemoryError, an "ok", an empty reason, FFmpeg's
+    # own line on stderr, "file not found" for a device)
+    "time_jump": (
+        "log.csv",
+        "line 5: field 't_s'",
+        "time jumps to 1e+12 s after 0.2 s (line 4); expected seconds since the start",
+    ),
+    "epoch_nanoseconds": (
+        "log.csv",
+        "line 2: field 't_s'",
+        "(as ns since 1970: 2025-12-17 00:00:00 UTC); expected seconds since the start",
+    ),
+    "inf_in_data": ("log.csv", "line 4: field 'x_mm'", "found inf; expected a finite number"),
+    "device_file": (
+        "session.yaml",
+        "sensors.logger.file",
+        "not a regular file (a folder or device): /dev/zero; expected a data file",
+    ),
+    "empty_tdms": ("daq.tdms", "", "file is empty (0 bytes); expected a TDMS file"),
+    "empty_mcap": ("rec.mcap", "", "file is empty (0 bytes); expected an MCAP file"),
+    "unreadable_video": ("top.mp4", "", "expected a video OpenCV/FFmpeg can decode"),
 }
 
 
@@ -67,7 +88,7 @@ def test_bad_input_gives_one_line_naming_file_and_place(case, capfd, tmp_path):
     assert message.startswith(f"{path.resolve()}: {where + ': ' if where else ''}"), message
     assert expected in message
     assert path.read_bytes() == before  # raw files are never modified
-    assert capfd.readouterr().err == ""  # nothing else printed (npTDMS logs are silenced)
+    assert capfd.readouterr().err == ""  # nothing else printed (npTDMS, FFmpeg logs silenced)
 
 
 @pytest.mark.parametrize("case", ["truncated_csv", "corrupt_mcap", "unit_mismatch"])

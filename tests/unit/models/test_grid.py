@@ -31,3 +31,9 @@ def test_regular_outputs_on_the_step_give_the_identity_index() -> None:
 def test_bad_output_times_raise(outputs: np.ndarray) -> None:
     with pytest.raises(SimulationError, match="output times"):
         integration_grid(outputs, np.array([]), 0.01)
+
+
+def test_a_span_too_long_to_simulate_is_an_error_not_a_memory_error() -> None:
+    # one corrupt time stamp 1e12 s after the start, at the 0.01 s step: 1e14 nodes (728 TiB)
+    with pytest.raises(SimulationError, match=r"needs 1e\+14 grid points; expected at most 5e\+07"):
+        integration_grid(np.array([0.0, 0.01, 1e12]), np.array([]), 0.01)
