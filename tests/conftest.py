@@ -31,6 +31,28 @@ def pytest_report_header() -> str:
     )
 
 
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo):
+    """A test that failed on a path in an absent ../shared says how to mark it (a hint only:
+    the failure stays a failure)."""
+    from smacal_testing import SHARED_EXTERNAL
+
+    report = yield
+    if (
+        report.failed
+        and not SHARED_EXTERNAL.is_dir()
+        and str(SHARED_EXTERNAL) in str(report.longrepr)
+    ):
+        report.sections.append(
+            (
+                "real data",
+                f"this test read {SHARED_EXTERNAL}, which is absent: read a copied file through "
+                "smacal_testing.external(...), or mark the test requires_shared(PATH)",
+            )
+        )
+    return report
+
+
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
         parts = Path(str(item.fspath)).parts
