@@ -1,4 +1,9 @@
-"""The copies of third-party files in tests/data/external: licensed, unmodified, small."""
+"""The copies of third-party files in tests/data/external: licensed, unmodified, small.
+
+SHA256SUMS (``sha256sum`` format) holds the digest of each original in ../shared/data/external,
+taken when it was copied: the copies are checked against it everywhere, and the digests against
+the originals where ../shared is present.
+"""
 
 from __future__ import annotations
 
@@ -10,9 +15,13 @@ from smacal_testing import COPIED_EXTERNAL, NOT_COPIED, SHARED_EXTERNAL
 MAX_FILE_BYTES = 5 * 1024 * 1024  # the developer guide: no video (or any file) over 5 MB in git
 FOLDERS = sorted(p for p in COPIED_EXTERNAL.iterdir() if p.is_dir())
 COPIES = sorted(
-    p
+    p.relative_to(COPIED_EXTERNAL).as_posix()
     for p in COPIED_EXTERNAL.rglob("*")
     if p.is_file() and p.parent != COPIED_EXTERNAL and p.name not in ("LICENSE", "SOURCES.md")
+)
+SUMS = dict(
+    reversed(line.split("  ", 1))
+    for line in (COPIED_EXTERNAL / "SHA256SUMS").read_text(encoding="utf-8").splitlines()
 )
 
 
@@ -28,10 +37,16 @@ def test_every_copied_folder_carries_its_licence_and_origin(folder) -> None:
 
 
 def test_no_copied_file_is_large() -> None:
-    assert COPIES and max(p.stat().st_size for p in COPIES) <= MAX_FILE_BYTES
+    assert COPIES and max((COPIED_EXTERNAL / c).stat().st_size for c in COPIES) <= MAX_FILE_BYTES
 
 
-@pytest.mark.skipif(not SHARED_EXTERNAL.is_dir(), reason="needs ../shared to compare the copies")
-@pytest.mark.parametrize("copy", COPIES, ids=lambda p: p.relative_to(COPIED_EXTERNAL).as_posix())
-def test_copy_is_byte_identical_to_the_shared_file(copy) -> None:
-    assert sha256(copy) == sha256(SHARED_EXTERNAL / copy.relative_to(COPIED_EXTERNAL))
+def test_every_copy_is_listed_with_the_digest_of_its_original() -> None:
+    assert sorted(SUMS) == COPIES
+    changed = [c for c in COPIES if sha256(COPIED_EXTERNAL / c) != SUMS[c]]
+    assert changed == []
+
+
+@pytest.mark.skipif(not SHARED_EXTERNAL.is_dir(), reason="needs ../shared to read the originals")
+def test_the_digests_are_those_of_the_originals() -> None:
+    changed = [c for c in COPIES if sha256(SHARED_EXTERNAL / c) != SUMS[c]]
+    assert changed == []

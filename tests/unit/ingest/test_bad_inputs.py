@@ -74,7 +74,7 @@ def test_every_case_of_the_corpus_is_listed():
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
-def test_bad_input_gives_one_line_naming_file_and_place(case, capfd, tmp_path):
+def test_bad_input_gives_one_line_naming_file_and_place(case, capfd):
     data_file, where, expected = CASES[case]
     # a case names its data file in its folder, or a real file by path (the copies of
     # tests/data/external, which its manifest names relative to itself)
