@@ -31,7 +31,7 @@ from ingest.manifest import (
 )
 from ingest.recording import Recording, Trace
 from ingest.sensor_schema import VIDEO
-from ingest.sensors import SensorData, read_sensor
+from ingest.sensors import MAX_SESSION_TIME_S, SensorData, read_sensor
 from ingest.sync import sync_offsets
 from ingest.units import to_si
 from ingest.video_sensor import read_video_sensor
@@ -305,6 +305,16 @@ def _check_time(time: np.ndarray, table: Table, field: str) -> None:
             line=int(table.lines[i]),
             field=field,
         )
+    far = np.abs(time) > MAX_SESSION_TIME_S  # a fit would simulate every second up to it
+    if np.any(far):
+        i = int(np.argmax(far))
+        raise DataFormatError(
+            table.path,
+            f"time reaches {float(time[i]):.6g} s; expected seconds since the start of the "
+            f"session, at most {MAX_SESSION_TIME_S:g} s (116 days): another unit or a clock?",
+            line=int(table.lines[i]),
+            field=field,
+        )
 
 
 def _protocol_data(
@@ -334,6 +344,14 @@ def _protocol_data(
     _check_time(time, table, spec.time.column)
     values = to_si(table[spec.column], spec.unit, si_unit, what=f"{prefix}unit")
     present = ~np.isnan(values)
+    if np.any(np.isinf(values)):  # inf would reach the model as an input
+        i = int(np.argmax(np.isinf(values)))
+        raise DataFormatError(
+            path,
+            f"found {float(values[i])!r}; expected a finite number",
+            line=int(table.lines[i]),
+            field=spec.column,
+        )
     if np.count_nonzero(present) < 2:
         raise DataFormatError(path, "expected at least 2 protocol values", field=spec.column)
     if spec.kind == "duty" and np.any((values[present] < 0.0) | (values[present] > 1.0)):

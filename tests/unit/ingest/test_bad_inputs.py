@@ -58,6 +58,7 @@ CASES = {
         "(as ns since 1970: 2025-12-17 00:00:00 UTC); expected seconds since the start",
     ),
     "inf_in_data": ("log.csv", "line 4: field 'x_mm'", "found inf; expected a finite number"),
+    "inf_in_protocol": ("supply.csv", "line 3: field 'I_A'", "found -inf; expected a finite"),
     "device_file": (
         "session.yaml",
         "sensors.logger.file",
