@@ -5,6 +5,7 @@ Numerics on the arrays a reader returned (`ingest.readers`); the file is read on
 
 from __future__ import annotations
 
+import datetime as dt
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,6 +25,10 @@ from ingest.sensor_schema import DATETIME
 from ingest.tare import tare_at_extreme, tare_window
 from ingest.timestamps import spread_rounded
 from ingest.units import conversion_problem, same_quantity_and_scale, to_si, to_si_difference
+
+# no SMA lab session lasts 116 days; a larger time is another unit, a clock, or a corrupt row
+MAX_SESSION_TIME_S = 1e7
+EPOCH_2000_S, EPOCH_2100_S = 946_684_800.0, 4_102_444_800.0  # Unix times of 2000-01-01, 2100-01-01
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -88,6 +93,15 @@ def _trace(
     channel: str, spec: ChannelSpec, time: np.ndarray, *, values: np.ndarray, raw: RawFile, sha: str
 ) -> tuple[Trace, dict[str, int]]:
     """The Trace of one channel (missing samples dropped, not filled) and its quality counts."""
+    infinite = np.isinf(values)
+    if np.any(infinite):  # inf passes NaN checks and reaches the optimiser: say where it is
+        i = int(np.argmax(infinite))
+        raise DataFormatError(
+            raw.path,
+            f"found {float(values[i])!r}; expected a finite number (an empty cell marks a missing one)",
+            line=raw.line_of(i),
+            field=spec.column,
+        )
     missing = np.isnan(values)
     n_missing = int(np.count_nonzero(missing))
     if values.size - n_missing < 2:
@@ -240,9 +254,10 @@ class _TimeHints:
 def check_time(
     time: np.ndarray, raw: RawFile, field: str, *, hints: _TimeHints | None = None
 ) -> None:
-    """Times must be finite and strictly increasing; the error names the file line and, with
-    ``hints``, the manifest key that reads such a file."""
+    """Times must be finite, strictly increasing and of a lab session's scale; the error names
+    the file line and, with ``hints``, the manifest key that reads such a file."""
     if is_valid_time(time):
+        _check_time_scale(time, raw, field)
         return
     bad = ~np.isfinite(time)
     if np.any(bad):
@@ -268,6 +283,44 @@ def check_time(
             line=raw.line_of(i),
             field=field,
         )
+
+
+def _check_time_scale(time: np.ndarray, raw: RawFile, field: str) -> None:
+    """Refuse a time beyond MAX_SESSION_TIME_S: another unit, a clock, or one corrupt jump (a
+    fit would simulate every second of it)."""
+    far = np.abs(time) > MAX_SESSION_TIME_S
+    if not np.any(far):
+        return
+    i = int(np.argmax(far))
+    limit = f"at most {MAX_SESSION_TIME_S:g} s (116 days)"
+    if i > 0:
+        previous = f" (line {raw.line_of(i - 1)})" if raw.lines is not None else ""
+        problem = (
+            f"time jumps to {float(time[i]):.6g} s after {float(time[i - 1]):.6g} s{previous}; "
+            f"expected seconds since the start of the session, {limit}: a corrupt row or a "
+            "clock reset?"
+        )
+    else:
+        problem = (
+            f"time starts at {float(time[0]):.6g} s{_as_epoch(float(time[0]))}; expected seconds "
+            f"since the start of the session, {limit}: a clock or epoch time, or another unit "
+            "(time: {unit: ms} or {unit: ns})?"
+        )
+    raise DataFormatError(
+        raw.path,
+        problem,
+        line=raw.line_of(i),
+        field=field,
+    )
+
+
+def _as_epoch(value: float) -> str:
+    """What VALUE reads as when it is a Unix time in s, ms, us or ns of 2000-2100, else ''."""
+    for unit, per_s in (("s", 1.0), ("ms", 1e3), ("us", 1e6), ("ns", 1e9)):
+        if EPOCH_2000_S <= value / per_s <= EPOCH_2100_S:
+            when = dt.datetime.fromtimestamp(value / per_s, dt.UTC)
+            return f" (as {unit} since 1970: {when:%Y-%m-%d %H:%M:%S} UTC)"
+    return ""
 
 
 def _check_file_unit(raw: RawFile, spec: ChannelSpec, what: str) -> None:

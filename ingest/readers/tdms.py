@@ -21,9 +21,10 @@ import numpy as np
 from nptdms import TdmsFile
 
 from ingest.errors import DataFormatError
-from ingest.readers.base import RawFile, frozen
+from ingest.readers.base import RawFile, frozen, refuse_empty
 
 LABVIEW_EPOCH = np.datetime64("1904-01-01T00:00:00")
+EXPECTED = "a TDMS file with groups of channels"
 
 
 def read_tdms(
@@ -44,6 +45,7 @@ def read_tdms(
         timing, or channels whose start times differ.
     """
     path_text = str(path)
+    refuse_empty(path_text, EXPECTED)
     reader_log = logging.getLogger("nptdms.reader")
     level = reader_log.level
     # npTDMS logs a warning before it raises on a bad header; the raised error says it all.
@@ -87,6 +89,8 @@ def read_tdms(
 def _channel(tdms: TdmsFile, column: str, path: str):
     """The channel ``GROUP/CHANNEL`` names, split at whichever ``/`` gives one of the file."""
     groups = {g.name: g for g in tdms.groups()}
+    if not groups:
+        raise DataFormatError(path, f"the file holds no groups; expected {EXPECTED}", field=column)
     splits = [
         (column[:i], column[i + 1 :]) for i, mark in enumerate(column) if mark == "/"
     ]  # every way to read the text as GROUP/CHANNEL
