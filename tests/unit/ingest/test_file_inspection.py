@@ -7,7 +7,8 @@ import numpy as np
 import pandas as pd
 import pytest
 from nptdms import TdmsFile
-from unit.ingest.external_paths import CDR_TEST, EXTERNAL, INSTRON, MUSCLE, REACT, TDMS
+from smacal_testing import external, requires_shared
+from unit.ingest.external_paths import CDR_TEST, INSTRON, MUSCLE, REACT, TDMS
 from unit.ingest.test_graphtec import GL840
 
 from ingest.errors import DataFormatError
@@ -15,10 +16,10 @@ from ingest.file_sniffing import sniff_file
 from ingest.inspect_report import inspect_report
 from ingest.session import load_session
 
-HX711_LOG = EXTERNAL / "mvsivaselvan_CIE324-Swing-Project" / "calibration" / "LoadCellCalibrationData.txt"  # fmt: skip
-ASMADA = EXTERNAL / "matthewkuner_ASMADA" / "Example Test Data.txt"
-ENGINE = EXTERNAL / "shrouhu_Nitinol_Engine_Experiment_Data" / "data" / "58.4.txt"
-FLEXINOL = EXTERNAL / "maestrolab_calibrating" / "data" / "NiTi_flexinol" / "filtered_data_50MPa.txt"  # fmt: skip
+HX711_LOG = external("mvsivaselvan_CIE324-Swing-Project/calibration/LoadCellCalibrationData.txt")  # fmt: skip
+ASMADA = external("matthewkuner_ASMADA/Example Test Data.txt")
+ENGINE = external("shrouhu_Nitinol_Engine_Experiment_Data/data/58.4.txt")
+FLEXINOL = external("maestrolab_calibrating/data/NiTi_flexinol/filtered_data_50MPa.txt")  # fmt: skip
 RTOL = 1e-12  # decimals in the file parsed to float64 (and a unit factor): a few ulps
 MANIFEST_HEAD = """\
 session: pasted
@@ -82,6 +83,7 @@ def test_xlsx_workbook_round_trip(tmp_path):
     assert rec["force"].values[0] == 3.0 and rec["force"].values.size == 10
 
 
+@requires_shared(MUSCLE)
 def test_real_workbook_block_says_its_time_repeats(tmp_path):
     report = inspect_report(MUSCLE / "artificial_muscle_electric" / "Period_21.xlsx")
     assert "header_rows: 4" in report and "sheets: 69%, -25%, 69%, 0%" in report
@@ -102,6 +104,7 @@ def test_fluke_export_round_trip(tmp_path):
     assert rec["temperature"].time[0] == 0.0 and rec["temperature"].values.size == 499
 
 
+@requires_shared(ENGINE)
 def test_tsv_with_a_title_line_round_trip(tmp_path):
     report, rec = pasted(tmp_path, ENGINE)
     assert "format tsv" in report and "header_rows: 1" in report
@@ -145,6 +148,7 @@ def test_graphtec_export_round_trip(tmp_path):
     assert rec["temperature"].values.tolist() == [23.4, 23.6]
 
 
+@requires_shared(TDMS)
 def test_tdms_round_trip(tmp_path):
     report, rec = pasted(tmp_path, TDMS / "raw1.tdms")
     assert 'voltage: {column: "Layer Data/First  Channel", unit: V}' in report
@@ -165,6 +169,7 @@ def test_headerless_hx711_log_gives_positions():
     assert row[:3] == ["11", "-", "1324"]
 
 
+@requires_shared(ASMADA)
 def test_headerless_tsv_without_time():
     report = inspect_report(ASMADA)
     assert "format tsv (a table separated by tabs, without a column-name row)" in report
@@ -173,6 +178,7 @@ def test_headerless_tsv_without_time():
     assert "# CHANNEL: {position: 1, unit: UNIT}  # 24.18 .. 310.07" in report
 
 
+@requires_shared(FLEXINOL)
 def test_names_without_units_are_assumed_and_said_so():
     report = inspect_report(FLEXINOL)
     assert 'delimiter: " "' in report
@@ -188,7 +194,7 @@ def test_mcap_of_another_profile_lists_its_numeric_fields():
 
 
 def test_video_gives_its_entry():
-    video = EXTERNAL / "paroj_aruco" / "testdata" / "single" / "video.avi"
+    video = external("paroj_aruco/testdata/single/video.avi")
     report = inspect_report(video)
     # SOURCES.md 4.1: 145 frames, about 5 fps, 640 x 480
     assert "640 x 480 px" in report and "145 frames" in report

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import yaml
-from smacal_testing import SHARED
+from smacal_testing import external
 
 from calib.cleaning_stage import clean_session
 from ingest.cleaning import CleaningSettings, clean_recording
@@ -20,10 +20,7 @@ from ingest.recording import Provenance, Recording, Trace
 from ingest.session import load_session
 from ingest.timestamps import missing_samples
 
-HX711_LOG = (
-    SHARED
-    / "data/external/mvsivaselvan_CIE324-Swing-Project/calibration/LoadCellCalibrationData.txt"
-)
+HX711_LOG = external("mvsivaselvan_CIE324-Swing-Project/calibration/LoadCellCalibrationData.txt")
 # the authors' scale: 1 lb per 1000 counts (calibration/loadCellCal.m), in N per count
 N_PER_COUNT = 4.4482216152605e-3
 WEIGHT_STEP_N = 10 * 4.4482216152605  # weights went on and off in 10 lb steps (SOURCES.md 3.2)

@@ -16,17 +16,14 @@ import numpy as np
 import pytest
 import scipy.io
 import yaml
-from unit.ingest.external_paths import EXTERNAL
+from smacal_testing import external
 
 from ingest.errors import DataFormatError, ManifestError
 from ingest.readers.mat_file import mat_variables, read_mat
 from ingest.session import load_session
 
-HX711_MAT = EXTERNAL / "mvsivaselvan_CIE324-Swing-Project" / "calibration" / "loadCellCalData.mat"
-REACT_MAT = (
-    EXTERNAL / "maestrolab_SMA-REACT" / "input" / "cal_sample_2"
-    / "Fig2a_FAT01_429_E195HT_550C3hrAC_T_C_H_LB True 2ndCycle.mat"
-)  # fmt: skip
+HX711_MAT = external("mvsivaselvan_CIE324-Swing-Project/calibration/loadCellCalData.mat")
+REACT_MAT = external("maestrolab_SMA-REACT/input/cal_sample_2/Fig2a_FAT01_429_E195HT_550C3hrAC_T_C_H_LB True 2ndCycle.mat")  # fmt: skip
 N_ROWS = 50
 LBF_N = 4.4482216152605  # N per pound-force, exact (NIST SP 811)
 # Products and differences of whole counts and one factor in float64: a few ulps.

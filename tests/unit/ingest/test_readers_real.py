@@ -220,6 +220,7 @@ def test_headerless_hx711_counts_by_position():
     assert table["position 11"][-1] == 5807.0  # line 1324: 155981,...,5807,12533,...
 
 
+@requires_shared(THESIS)
 def test_lvm_without_header_by_position_equals_its_number():
     by_number = read_lvm(THESIS / "ele_stp_1.txt", ["3"])
     by_position = read_lvm(THESIS / "ele_stp_1.txt", ["position 3"])
@@ -227,6 +228,7 @@ def test_lvm_without_header_by_position_equals_its_number():
     assert by_position.columns["position 3"][0] == pytest.approx(25.446208, rel=PARSE_RTOL)
 
 
+@requires_shared(MUSCLE)
 def test_workbook_units_row_skip_rows_and_position():
     path = MUSCLE / "artificial_muscle_electric" / "Period_21.xlsx"
     raw = read_xlsx(path, ["Time (s)", "position 9"], sheet="69%, 0%", header_rows=4, skip_rows=1)
@@ -234,6 +236,7 @@ def test_workbook_units_row_skip_rows_and_position():
     assert raw.columns["position 9"][0] == 0.0 and raw.units == {"Time (s)": "s"}  # I7
 
 
+@requires_shared(TDMS)
 def test_tdms_group_name_with_slashes_by_text_and_by_pair():
     group = "07/09/2012 06:58:23 PM - Digital Input - All Data"
     text = f"{group}/Dev1_port3_line7 - line 0"
@@ -245,6 +248,7 @@ def test_tdms_group_name_with_slashes_by_text_and_by_pair():
     assert by_pair.times["key"][1] == pytest.approx(0.0005, rel=PARSE_RTOL)  # wf_increment
 
 
+@requires_shared(THESIS)
 def test_lvm_with_header_by_position_counts_x_value_as_the_first():
     raw = read_lvm(THESIS / "test.lvm", ["position 2"])  # line 23: X_Value, Measurement (...)
     assert len(raw.lines) == 252

@@ -9,9 +9,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import yaml
+from smacal_testing import external
 from unit.ingest.external_paths import (
     CDR_TEST,
-    EXTERNAL,
     MUSCLE,
     REACT,
     TDMS,
@@ -277,15 +277,14 @@ def test_datetime_time_needs_its_format(tmp_path):
 
 # --- lab files as they come: position, rows, duplicates, resolution, skip_rows, TDMS pairs ------
 
-ASMADA = EXTERNAL / "matthewkuner_ASMADA" / "Example Test Data.txt"
-HX711 = (
-    EXTERNAL / "mvsivaselvan_CIE324-Swing-Project" / "calibration" / "LoadCellCalibrationData.txt"
-)
-REACT_CAL = EXTERNAL / "maestrolab_SMA-REACT" / "input" / "cal_sample_2"
+ASMADA = external("matthewkuner_ASMADA/Example Test Data.txt")
+HX711 = external("mvsivaselvan_CIE324-Swing-Project/calibration/LoadCellCalibrationData.txt")
+REACT_CAL = external("maestrolab_SMA-REACT/input/cal_sample_2")
 PERIOD_21 = MUSCLE / "artificial_muscle_electric" / "Period_21.xlsx"
 DIGITAL = "07/09/2012 06:58:23 PM - Digital Input - All Data"
 
 
+@requires_shared(ASMADA)
 def test_asmada_headerless_tsv_by_position(tmp_path):
     sensor = {"file": str(ASMADA), "format": "tsv", "time": {"rate_hz": 1.0},
               "channels": {"temperature": {"position": 1, "unit": "degC"},
@@ -347,6 +346,7 @@ def period_sensor(sheet, **keys):
                          "current": {"position": "I", "unit": "A"}}, **keys}  # fmt: skip
 
 
+@requires_shared(PERIOD_21)
 @pytest.mark.parametrize("sheet", list(PERIOD_21_SHEETS))
 def test_period_21_every_data_sheet(tmp_path, sheet):
     n_rows, n_repeats, first_load = PERIOD_21_SHEETS[sheet]
@@ -364,6 +364,7 @@ def test_period_21_every_data_sheet(tmp_path, sheet):
     assert session.recording.meta["quality"]["force"]["duplicated rows dropped"] == n_repeats
 
 
+@requires_shared(PERIOD_21)
 def test_period_21_area_row_needs_skip_rows(tmp_path):
     sensor = period_sensor("69%, 0%")
     del sensor["skip_rows"]
@@ -371,6 +372,7 @@ def test_period_21_area_row_needs_skip_rows(tmp_path):
         load_session(write(tmp_path, {"mts": sensor}))  # F6 holds the area 0.125664 alone
 
 
+@requires_shared(PERIOD_21)
 def test_period_21_second_test_suggests_rows(tmp_path):
     with pytest.raises(DataFormatError) as caught:
         load_session(write(tmp_path, {"mts": period_sensor("50%, 50%")}))
@@ -411,6 +413,7 @@ def test_mts_rounded_hours_without_resolution_says_what_to_give(tmp_path):
     "column", [f"{DIGITAL}/Dev1_port3_line7 - line 0",
                {"group": DIGITAL, "channel": "Dev1_port3_line7 - line 0"}], ids=["text", "pair"],
 )  # fmt: skip
+@requires_shared(TDMS)
 def test_tdms_digital_input_group_with_slashes(tmp_path, column):
     sensor = {"file": str(TDMS / "Digital_Input.tdms"), "format": "tdms",
               "channels": {"command": {"column": column, "unit": "1"}}}  # fmt: skip
