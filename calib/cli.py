@@ -152,6 +152,7 @@ def _parser() -> argparse.ArgumentParser:
     report.add_argument("--out", type=Path, required=True, help="HTML file to write")
 
     _add_dsc_parser(sub)
+    _add_plan_parser(sub)
 
     demo = sub.add_parser("demo", help="fit the bundled example sessions and write their reports")
     demo.add_argument(
@@ -237,6 +238,29 @@ def _add_dsc_parser(sub: argparse._SubParsersAction) -> None:
     dsc.add_argument("--model", default="sma_wire", help="model whose names P.yaml keeps")
 
 
+def _add_plan_parser(sub: argparse._SubParsersAction) -> None:
+    plan = sub.add_parser(
+        "plan", help="rank candidate experiments by how much each shrinks the fit's uncertainty"
+    )
+    plan.add_argument("fit_json", type=Path, metavar="FIT.json")
+    plan.add_argument(
+        "--candidates", type=Path, required=True, metavar="CANDIDATES.yaml", help="candidates"
+    )
+    plan.add_argument(
+        "--target", metavar="NAME,NAME", help="parameters to plan for (default: free)"
+    )
+    plan.add_argument(
+        "--criterion", default="D", choices=["D", "A"], help="rank by D- (default) or A-optimality"
+    )
+    plan.add_argument("--out", type=Path, metavar="PLAN.json", help="PLAN.json to write")
+
+
+def _plan_command(args: argparse.Namespace, command: str) -> bool:
+    from calib.plan_command import plan_command
+
+    return plan_command(args, command)
+
+
 def _dsc_command(args: argparse.Namespace, command: str) -> bool:
     from calib.dsc_command import dsc_command
 
@@ -259,6 +283,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "demo": fit_commands.demo_command,
         "batch": fit_commands.batch_command,
         "dsc": _dsc_command,
+        "plan": _plan_command,
     }
     try:
         return EXIT_OK if handlers[args.command](args, command) else EXIT_FAILED

@@ -273,7 +273,13 @@ def load_protocol_inputs(path: str | Path) -> dict[str, ProtocolData]:
         As `load_protocol_file`.
     """
     yaml_path = Path(path).resolve()
-    spec = load_protocol_spec(yaml_path)
+    return protocol_inputs(load_protocol_spec(yaml_path), yaml_path)
+
+
+def protocol_inputs(spec: ProtocolSpec, yaml_path: str | Path) -> dict[str, ProtocolData]:
+    """The inputs of an already checked protocol spec with no recorded channel (files relative
+    to ``yaml_path``), keyed as `load_protocol_inputs` keys them."""
+    yaml_path = Path(yaml_path).resolve()
     hashes = _Hashes()
     out = {}
     for key, single in protocol_forms(spec):
