@@ -67,8 +67,12 @@ def _problem(error: dict[str, Any]) -> tuple[str, str]:
     if error["type"] == "missing":
         return ".".join(loc), "required key is missing"
     if error["type"] == "extra_forbidden":
-        return ".".join(loc), "unknown key"
-    return ".".join(loc), str(error["msg"])
+        known = (
+            f"; expected one of: {', '.join(CandidateSpec.model_fields)}" if len(loc) == 3 else ""
+        )
+        return ".".join(loc), f"unknown key{known}"
+    message = str(error["msg"])
+    return ".".join(loc), f"{message[:1].lower()}{message[1:]}; found {error.get('input')!r}"
 
 
 def read_candidates(path: str | Path) -> list[Candidate]:
@@ -87,7 +91,10 @@ def read_candidates(path: str | Path) -> list[Candidate]:
     try:
         checked = CandidatesFile.model_validate(document)
     except ValidationError as error:
-        key, problem = _problem(error.errors(include_url=False)[0])
+        errors = error.errors(include_url=False)
+        # a typo'd key is also a missing or wrong one: name the unknown key, it says more
+        first = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
+        key, problem = _problem(first)
         raise CalibError(f"{path}: {key}: {problem}") from None
     out, seen = [], set()
     for i, spec in enumerate(checked.candidates):

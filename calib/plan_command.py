@@ -10,6 +10,7 @@ import argparse
 import json
 from pathlib import Path
 
+from rich.markup import escape
 from rich.table import Table
 
 from calib.errors import CalibError, ResultError
@@ -77,27 +78,27 @@ def plan_command(args: argparse.Namespace, command: str) -> bool:
 
 def print_plan(found: Plan) -> None:
     console = stdout_console()
-    console.print(f"criterion: {CRITERIA[found.criterion]}; ranked by {found.criterion}")
+    console.print(f"criterion: {escape(CRITERIA[found.criterion])}; ranked by {found.criterion}")
     console.print(f"standard errors scaled by the fit's reduced chi-square {found.noise_scale:.3g}")
-    table = Table(title="standard errors of the targets: before and after adding each candidate")
-    table.add_column("rank")
-    table.add_column("candidate")
-    table.add_column("like")
-    for name in found.targets:
-        table.add_column(f"se {name} [{found.units[name]}]", justify="right")
-    table.add_column("d_gain [nats]", justify="right")
-    table.add_column("a_gain [1]", justify="right")
-    table.add_row(
-        "", "(fit.json)", "", *[_se(found.fit_stderr.get(n)) for n in found.targets], "", ""
+    table = Table(
+        title="standard errors of the targets, before and after adding each candidate",
+        caption="(x): after / before; *: chosen",
     )
-    table.add_row("", "(now)", "", *[_se(found.before[n]) for n in found.targets], "", "")
+    table.add_column("rank")
+    table.add_column("candidate", no_wrap=True)
+    for name in found.targets:
+        table.add_column(escape(f"se {name} [{found.units[name]}]"), justify="right", no_wrap=True)
+    table.add_column(escape("d_gain [nats]"), justify="right")
+    table.add_column(escape("a_gain [1]"), justify="right")
+    fit_row = [_se(found.fit_stderr.get(n)) for n in found.targets]
+    table.add_row("", "fit.json", *fit_row, "", "")
+    table.add_row("", "now (Fisher)", *[_se(found.before[n]) for n in found.targets], "", "")
     for i, c in enumerate(found.candidates):
-        mark = " (chosen)" if i == 0 else ""
+        ratios = [f"{_se(c.after[n])} ({c.after[n] / found.before[n]:.2f}x)" for n in found.targets]
         table.add_row(
-            f"{i + 1}",
-            c.name + mark,
-            c.like,
-            *[f"{_se(c.after[n])} ({c.after[n] / found.before[n]:.2f}x)" for n in found.targets],
+            f"{i + 1}*" if i == 0 else f"{i + 1}",
+            escape(c.name),
+            *ratios,
             f"{c.d_gain:.3g}",
             f"{c.a_gain:.3f}",
         )
