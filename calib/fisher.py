@@ -71,25 +71,39 @@ def embed(block: np.ndarray, columns: Sequence[int], size: int) -> np.ndarray:
     return out
 
 
+# an eigenvalue of the information scaled to unit diagonal below this: a direction the data do
+# not determine (a singular value of the column-normalised Jacobian below 1e-6, the rank
+# tolerance of calib.identification)
+SINGULAR = 1e-12
+
+
 def target_covariance(info: np.ndarray, targets: Sequence[int]) -> np.ndarray:
     """Covariance of the ``targets`` (indices into ``info``) with all other parameters estimated:
     the inverse of the Schur complement of the nuisance block.
 
     The matrix is first scaled to unit diagonal (the covariance is invariant to units, its
-    conditioning is not); a singular information raises numpy's LinAlgError.
+    conditioning is not). A nuisance without information (a zero column of J) is uncoupled and
+    left out; nuisances confounded among themselves are handled by the pseudo-inverse. A target
+    the data do not determine (alone or with the others) raises numpy's LinAlgError.
     """
     info = np.asarray(info, dtype=float)
     diagonal = np.diag(info)
-    if np.any(diagonal <= 0):
-        raise np.linalg.LinAlgError("a parameter has no information (zero column)")
-    scale = 1.0 / np.sqrt(diagonal)
-    scaled = info * np.outer(scale, scale)
     t = np.asarray(targets, dtype=int)
-    n = np.setdiff1d(np.arange(info.shape[0]), t)
+    if np.any(diagonal[t] <= 0):
+        raise np.linalg.LinAlgError("a target has no information (zero column)")
+    others = np.setdiff1d(np.arange(info.shape[0]), t)
+    n = others[diagonal[others] > 0]
+    scale = np.zeros(diagonal.shape)
+    used = np.concatenate([t, n])
+    scale[used] = 1.0 / np.sqrt(diagonal[used])
+    scaled = info * np.outer(scale, scale)
     schur = scaled[np.ix_(t, t)]
     if n.size:
         coupling = scaled[np.ix_(t, n)]
-        schur = schur - coupling @ np.linalg.solve(scaled[np.ix_(n, n)], coupling.T)
+        nuisance = np.linalg.pinv(scaled[np.ix_(n, n)], rcond=SINGULAR, hermitian=True)
+        schur = schur - coupling @ nuisance @ coupling.T
+    if np.linalg.eigvalsh(schur).min() <= SINGULAR:
+        raise np.linalg.LinAlgError("the targets are not determined (rank-deficient)")
     covariance = np.linalg.inv(schur)
     return covariance * np.outer(scale[t], scale[t])
 

@@ -10,13 +10,15 @@ scaled like fit.json's by the fit's reduced chi-square (lmfit's convention: the 
 taken to be misjudged by the same factor in every session, planned ones included).
 
 Standard errors before come from the same computation, so before and after are consistent;
-``check`` compares them with fit.json's (lmfit's 2-point Jacobian at the optimum).
+``check`` compares them with fit.json's (lmfit's 2-point Jacobian at the optimum). A fit whose
+sessions do not determine the targets (status ``not_identified``) has no "before": the plan
+then says which candidates would determine them, and ranks those by what they leave.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -33,6 +35,14 @@ CRITERIA = {
     "D": "D-optimal: d_gain = log det C_before - log det C_after of the targets' covariance [nats]",
     "A": "A-optimal: a_gain = 1 - mean(C_after_ii / C_before_ii), the mean fractional decrease "
     "of the targets' variances",
+}
+# when the fitted sessions do not determine the targets (no "before"), candidates that do are
+# ranked by what they leave: log det C_after (D), or the mean relative variance
+# C_after_ii / x_i^2 (A; x_i the fitted value, 1 where it is 0)
+UNDETERMINED = {
+    "D": "the targets are not determined by the fitted sessions: ranked by log det C_after",
+    "A": "the targets are not determined by the fitted sessions: ranked by "
+    "mean(C_after_ii / value_i^2)",
 }
 # step of the central difference, in standard errors of the fit: the information is the
 # curvature of chi-square on the scale of a standard error, and 0.1 se stays well above the
@@ -58,9 +68,11 @@ class Column:
 class CandidatePlan:
     name: str
     like: str
-    after: dict[str, float]
-    d_gain: float
-    a_gain: float
+    after: dict[str, float] | None  # None: the targets stay undetermined
+    d_gain: float | None  # None without a before or an after
+    a_gain: float | None
+    d_after: float | None  # log det C_after, in the targets' units
+    a_after: float | None  # mean relative variance after
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -70,7 +82,7 @@ class Plan:
     criterion: str
     targets: tuple[str, ...]
     units: dict[str, str]
-    before: dict[str, float]
+    before: dict[str, float] | None  # None: the fitted sessions do not determine the targets
     fit_stderr: dict[str, float]
     noise_scale: float
     candidates: tuple[CandidatePlan, ...]  # best first by ``criterion``
@@ -78,18 +90,20 @@ class Plan:
     def to_dict(self) -> dict[str, Any]:
         return {
             "criterion": self.criterion,
-            "criterion_definition": CRITERIA[self.criterion],
+            "criterion_definition": CRITERIA[self.criterion]
+            if self.before is not None
+            else UNDETERMINED[self.criterion],
             "parameterisation": "physical units (fit.json's reported parameters)",
             "noise_scale": self.noise_scale,
             "targets": list(self.targets),
             "units": dict(self.units),
-            "before": dict(self.before),
+            "before": None if self.before is None else dict(self.before),
             "check": {
                 n: {
                     "fit_json": self.fit_stderr.get(n),
-                    "fisher": self.before[n],
+                    "fisher": None if self.before is None else self.before[n],
                     "ratio": self.before[n] / self.fit_stderr[n]
-                    if self.fit_stderr.get(n)
+                    if self.before is not None and self.fit_stderr.get(n)
                     else None,
                 }
                 for n in self.targets
@@ -97,12 +111,15 @@ class Plan:
             "candidates": [
                 {
                     "rank": i + 1,
-                    "chosen": i == 0,
+                    "chosen": i == 0 and c.after is not None,
                     "name": c.name,
                     "like": c.like,
-                    "after": dict(c.after),
+                    "determines_targets": c.after is not None,
+                    "after": None if c.after is None else dict(c.after),
                     "d_gain": c.d_gain,
                     "a_gain": c.a_gain,
+                    "log_det_after": c.d_after,
+                    "mean_relative_variance_after": c.a_after,
                 }
                 for i, c in enumerate(self.candidates)
             ],
@@ -210,14 +227,46 @@ def current_information(calibrated: Calibrated) -> _Information:
     return _Information(matrix, columns)
 
 
-def _covariance(info: np.ndarray, targets: Sequence[int], scale: float, what: str) -> np.ndarray:
+def _covariance(info: np.ndarray, targets: Sequence[int], scale: float) -> np.ndarray | None:
+    """The targets' covariance, or None where the information does not determine them."""
     try:
         return scale * fisher.target_covariance(info, targets)
-    except np.linalg.LinAlgError as error:
-        raise CalibError(
-            f"{what}: the information matrix is singular ({error}): some free parameter does "
-            "not move the simulated channels"
-        ) from None
+    except np.linalg.LinAlgError:
+        return None
+
+
+def _row(
+    candidate: Candidate,
+    like: str,
+    *,
+    names: Sequence[str],
+    magnitudes: np.ndarray,
+    before: np.ndarray | None,
+    after: np.ndarray | None,
+) -> CandidatePlan:
+    both = before is not None and after is not None
+    return CandidatePlan(
+        name=candidate.spec.name,
+        like=like,
+        after=None if after is None else _stderr(names, after),
+        d_gain=fisher.d_gain(before, after) if both else None,
+        a_gain=fisher.a_gain(before, after) if both else None,
+        d_after=None if after is None else float(np.linalg.slogdet(after)[1]),
+        a_after=None if after is None else float(np.mean(np.diag(after) / magnitudes**2)),
+    )
+
+
+def _rank_key(criterion: str, determined: bool) -> Callable[[CandidatePlan], tuple[bool, float]]:
+    """Best first: by gain when there is a before, else by what is left; undetermined last."""
+
+    def key(c: CandidatePlan) -> tuple[bool, float]:
+        if c.after is None:
+            return True, 0.0
+        if determined:
+            return False, -(c.d_gain if criterion == "D" else c.a_gain)
+        return False, (c.d_after if criterion == "D" else c.a_after)
+
+    return key
 
 
 def plan(
@@ -242,7 +291,9 @@ def plan(
             )
     index = [names.index(n) for n in chosen]
     scale = calibrated.redchi if math.isfinite(calibrated.redchi) else 1.0
-    before = _covariance(current.matrix, index, scale, "the fitted sessions")
+    before = _covariance(current.matrix, index, scale)
+    magnitudes = np.array([current.columns[i].value for i in index])
+    magnitudes = np.where(magnitudes == 0.0, 1.0, magnitudes)
     shared = _shared_columns(calibrated)
     rows = []
     for candidate in candidates:
@@ -255,25 +306,18 @@ def plan(
         cand_index = [*range(len(shared)), *range(len(names), size)]
         total = fisher.embed(current.matrix, range(len(names)), size)
         total += fisher.embed(block, cand_index, size)
-        after = _covariance(total, index, scale, candidate.where)
+        after = _covariance(total, index, scale)
         rows.append(
-            CandidatePlan(
-                name=candidate.spec.name,
-                like=like,
-                after=_stderr(chosen, after),
-                d_gain=fisher.d_gain(before, after),
-                a_gain=fisher.a_gain(before, after),
-            )
+            _row(candidate, like, names=chosen, magnitudes=magnitudes, before=before, after=after)
         )
-    key = (lambda c: -c.d_gain) if criterion == "D" else (lambda c: -c.a_gain)
     return Plan(
         criterion=criterion,
         targets=tuple(chosen),
         units={c.name: c.unit for c in current.columns if c.name in chosen},
-        before=_stderr(chosen, before),
+        before=None if before is None else _stderr(chosen, before),
         fit_stderr={n: calibrated.stderr[n] for n in chosen if n in calibrated.stderr},
         noise_scale=scale,
-        candidates=tuple(sorted(rows, key=key)),
+        candidates=tuple(sorted(rows, key=_rank_key(criterion, before is not None))),
     )
 
 

@@ -15,7 +15,7 @@ from rich.table import Table
 
 from calib.errors import CalibError, ResultError
 from calib.experiments import resolve_device, to_inputs
-from calib.plan import CRITERIA, Plan, plan
+from calib.plan import CRITERIA, UNDETERMINED, Plan, plan
 from calib.plan_candidates import read_candidates
 from calib.plan_model import calibrated_from
 from calib.result import FitResult
@@ -78,32 +78,42 @@ def plan_command(args: argparse.Namespace, command: str) -> bool:
 
 def print_plan(found: Plan) -> None:
     console = stdout_console()
-    console.print(f"criterion: {escape(CRITERIA[found.criterion])}; ranked by {found.criterion}")
+    definition = CRITERIA if found.before is not None else UNDETERMINED
+    console.print(f"criterion: {escape(definition[found.criterion])}; ranked by {found.criterion}")
     console.print(f"standard errors scaled by the fit's reduced chi-square {found.noise_scale:.3g}")
     table = Table(
         title="standard errors of the targets, before and after adding each candidate",
         caption="(x): after / before; *: chosen",
     )
-    table.add_column("rank")
+    table.add_column("rank", min_width=4)
     table.add_column("candidate", no_wrap=True)
     for name in found.targets:
-        table.add_column(escape(f"se {name} [{found.units[name]}]"), justify="right", no_wrap=True)
+        table.add_column(escape(f"se {name} [{found.units[name]}]"), justify="right")
     table.add_column(escape("d_gain [nats]"), justify="right")
     table.add_column(escape("a_gain [1]"), justify="right")
     fit_row = [_se(found.fit_stderr.get(n)) for n in found.targets]
     table.add_row("", "fit.json", *fit_row, "", "")
-    table.add_row("", "now (Fisher)", *[_se(found.before[n]) for n in found.targets], "", "")
+    before = found.before or {}
+    table.add_row("", "now (Fisher)", *[_se(before.get(n)) for n in found.targets], "", "")
     for i, c in enumerate(found.candidates):
-        ratios = [f"{_se(c.after[n])} ({c.after[n] / found.before[n]:.2f}x)" for n in found.targets]
+        after = c.after or {}
+        cells = [_after(after.get(n), before.get(n)) for n in found.targets]
         table.add_row(
-            f"{i + 1}*" if i == 0 else f"{i + 1}",
+            f"{i + 1}*" if i == 0 and c.after is not None else f"{i + 1}",
             escape(c.name),
-            *ratios,
-            f"{c.d_gain:.3g}",
-            f"{c.a_gain:.3f}",
+            *cells,
+            _se(c.d_gain),
+            "-" if c.a_gain is None else f"{c.a_gain:.3f}",
         )
     console.print(table)
 
 
 def _se(x: float | None) -> str:
+    """3 significant digits; "-" where there is no value (not determined)."""
     return "-" if x is None else f"{x:.3g}"
+
+
+def _after(after: float | None, before: float | None) -> str:
+    if after is None or before is None:
+        return _se(after)
+    return f"{_se(after)}\n({after / before:.2f}x)"

@@ -52,9 +52,12 @@ def split_name(name: str) -> tuple[str, str] | None:
 
 
 def calibrated_from(result: FitResult, device: Device, inputs: Mapping[str, Inputs]) -> Calibrated:
-    """The calibrated model of ``result`` (a converged fit); ``inputs`` per fitted session."""
-    if result.status != "converged":
-        raise CalibError(f"fit.json: status is '{result.status}'; plan needs a converged fit")
+    """The calibrated model of ``result`` (converged or not identified; not a failed fit: its
+    values are no optimum); ``inputs`` per fitted session."""
+    if result.status == "failed":
+        raise CalibError(
+            "fit.json: status is 'failed'; plan needs a converged (or not_identified) fit"
+        )
     shared = {n: p for n, p in result.parameters.items() if split_name(n) is None}
     free = [n for n, p in shared.items() if p.vary]
     params = ParameterSet.from_specs(device.parameters, free).with_values(

@@ -29,8 +29,9 @@ from calib.fit import fit
 from calib.pipeline import fit_sessions
 from calib.plan import plan
 from calib.plan_candidates import read_candidates
-from calib.plan_model import calibrated_from
+from calib.plan_model import Calibrated, calibrated_from
 from calib.problem import ChannelOffset, ExperimentData, Nuisance
+from models.parameters import ParameterSet
 
 FREE = ("As", "Af", "CA", "h")
 CHANNELS = ("force", "temperature")
@@ -123,6 +124,41 @@ def test_the_prediction_matches_a_refit_with_the_candidate(
         unscaled = reported / math.sqrt(refit.redchi)
         predicted = best.after[name] / math.sqrt(result.redchi)
         assert unscaled == pytest.approx(predicted, rel=PREDICTION_UNSCALED)
+
+
+def test_a_heating_record_learns_which_experiment_would_give_ms(
+    rng: np.random.Generator, tmp_path: Path
+) -> None:
+    # an 8 s record that only heats never forms martensite: Ms does not move the force at all,
+    # so the fit cannot determine it (no "before"); a repeat cannot either, a record that goes
+    # on to cool (30 s) can
+    load = {"kind": "blocked", "preload_n": 2.0}
+    heating = synthetic.session(rng, "heating", load, ("force",), duration=8.0)
+    free = ("As", "Af", "CA", "h", "Ms")
+    params = ParameterSet.from_specs(synthetic.DEVICE.parameters, free)
+    calibrated = Calibrated(
+        device=synthetic.DEVICE,
+        params=params.with_values(synthetic.TRUTH),
+        experiments=(heating,),
+        nuisances=(),
+        per_session=({},),
+        stderr={},
+        units={},
+        redchi=1.0,
+    )
+    path = tmp_path / "candidates.yaml"
+    path.write_text(
+        "candidates:\n  - {name: repeat, like: heating}\n"
+        "  - {name: with-cooling, like: heating, duration_s: 30}\n",
+        encoding="utf-8",
+    )
+    found = plan(calibrated, read_candidates(path))
+    assert found.before is None
+    document = found.to_dict()
+    assert [c["name"] for c in document["candidates"]] == ["with-cooling", "repeat"]
+    assert [c["determines_targets"] for c in document["candidates"]] == [True, False]
+    assert [c["chosen"] for c in document["candidates"]] == [True, False]
+    assert document["candidates"][0]["after"]["Ms"] > 0
 
 
 # ---- the command line, on the bundled blocked example --------------------------------------

@@ -75,8 +75,21 @@ def test_criteria_of_a_halved_covariance() -> None:
     assert fisher.d_gain(before, before) == 0.0
 
 
-def test_a_parameter_without_information_is_refused() -> None:
-    with pytest.raises(np.linalg.LinAlgError):
-        fisher.target_covariance(np.array([[1.0, 0.0], [0.0, 0.0]]), [0])
-    with pytest.raises(np.linalg.LinAlgError):  # two parameters that move the data alike
+def test_a_target_without_information_is_refused() -> None:
+    with pytest.raises(np.linalg.LinAlgError):  # no information at all
+        fisher.target_covariance(np.array([[0.0, 0.0], [0.0, 1.0]]), [0])
+    with pytest.raises(np.linalg.LinAlgError):  # two targets that move the data alike
+        fisher.target_covariance(np.ones((2, 2)), [0, 1])
+    with pytest.raises(np.linalg.LinAlgError):  # a target confounded with a nuisance
         fisher.target_covariance(np.ones((2, 2)), [0])
+
+
+def test_undetermined_nuisances_do_not_hide_a_determined_target(
+    rng: np.random.Generator,
+) -> None:
+    # J = [t, n, n, 0]: a nuisance given twice (confounded with itself) and one that moves
+    # nothing; the target's variance is that of the problem with the nuisance once, [t, n]
+    t, n = rng.normal(size=30), rng.normal(size=30)
+    reduced = fisher.target_covariance(fisher.information(np.column_stack([t, n])), [0])
+    full = fisher.information(np.column_stack([t, n, n, np.zeros(30)]))
+    np.testing.assert_allclose(fisher.target_covariance(full, [0]), reduced, rtol=1e-8)
