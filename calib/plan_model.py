@@ -60,9 +60,16 @@ def calibrated_from(result: FitResult, device: Device, inputs: Mapping[str, Inpu
         )
     shared = {n: p for n, p in result.parameters.items() if split_name(n) is None}
     free = [n for n, p in shared.items() if p.vary]
-    params = ParameterSet.from_specs(device.parameters, free).with_values(
-        {n: p.value for n, p in shared.items()}
-    )
+    known = {spec.name for spec in device.parameters}
+    unknown = sorted(set(shared) - known)
+    if unknown:
+        raise CalibError(
+            f"fit.json: parameter '{unknown[0]}' is not one of model '{device.name}' (a fit "
+            "of another version of the model?)"
+        )
+    params = ParameterSet.from_specs(device.parameters, free).with_overrides(
+        {n: {"value": p.value, "min": p.min, "max": p.max} for n, p in shared.items()}
+    )  # fit.json's bounds: a P.yaml may have changed the model's
     fitted = [s for s, meta in result.sessions.items() if meta.get("role", "fit") == "fit"]
     nuisances: dict[str, Nuisance] = {}
     values: dict[str, dict[str, float]] = {s: {} for s in fitted}
@@ -174,11 +181,26 @@ def candidate_experiment(
     )
     values = {}
     for n in applicable(calibrated.nuisances, experiment):
-        if isinstance(n.quantity, GeometryValue | Ambient):
+        overridden = (
+            isinstance(n.quantity, Ambient)
+            and spec.ambient_c is not None
+            or isinstance(n.quantity, GeometryValue)
+            and _has_path(spec.geometry or {}, n.quantity.path)
+        )
+        if overridden or n.name not in fitted_values:
             values[n.name] = n.initial(experiment)  # the candidate's own geometry and ambient
         else:
-            values[n.name] = fitted_values.get(n.name, 0.0)
+            values[n.name] = fitted_values[n.name]  # as fitted for the session it is like
     return experiment, values, spec.like
+
+
+def _has_path(mapping: Mapping[str, Any], path: Sequence[str]) -> bool:
+    node: Any = mapping
+    for key in path:
+        if not isinstance(node, Mapping) or key not in node:
+            return False
+        node = node[key]
+    return True
 
 
 def _targets(

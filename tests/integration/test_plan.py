@@ -25,6 +25,7 @@ from support import synthetic
 
 from calib.cleaning_stage import CleaningChoice
 from calib.cli import main
+from calib.config import nuisance_of
 from calib.fit import fit
 from calib.pipeline import fit_sessions
 from calib.plan import plan
@@ -124,6 +125,31 @@ def test_the_prediction_matches_a_refit_with_the_candidate(
         unscaled = reported / math.sqrt(refit.redchi)
         predicted = best.after[name] / math.sqrt(result.redchi)
         assert unscaled == pytest.approx(predicted, rel=PREDICTION_UNSCALED)
+
+
+def test_every_kind_of_per_session_value_is_rebuilt_from_the_fit(
+    rng: np.random.Generator, tmp_path: Path
+) -> None:
+    # time offset, channel offset, ambient and preload per session, read back from fit.json's
+    # names (``geometry.load.preload_n[s1]``): "before" is still fit.json's covariance, and a
+    # repeat (with its own four values) still halves it
+    first = synthetic.session(rng, "s1", {"kind": "blocked", "preload_n": 2.0}, CHANNELS,
+                              time_offset=0.2)  # fmt: skip
+    first = dataclasses.replace(first, meta={"geometry": first.geometry, "ambient_c": 23.0})
+    names = ("time_offset", "offset.force", "ambient_c", "geometry.load.preload_n")
+    nuisances = tuple(nuisance_of(n, None, device=synthetic.DEVICE, where="test") for n in names)
+    result = fit(synthetic.problem([first], FREE, nuisances)).result
+    assert result.converged
+    path = tmp_path / "candidates.yaml"
+    path.write_text("candidates:\n  - {name: repeat, like: s1}\n", encoding="utf-8")
+    calibrated = calibrated_from(result, synthetic.DEVICE, {"s1": first.inputs})
+    found = plan(calibrated, read_candidates(path))
+    for name in FREE:
+        assert found.before[name] == pytest.approx(
+            result.parameters[name].stderr, rel=FIT_AGREEMENT
+        )
+        after = found.candidates[0].after[name]
+        assert after == pytest.approx(found.before[name] / math.sqrt(2), rel=ANALYTIC)
 
 
 def test_a_heating_record_learns_which_experiment_would_give_ms(
