@@ -115,6 +115,9 @@ def _protocol(spec: CandidateSpec, path: Path, where: str) -> dict[str, Protocol
                 f"{where}.{key}.channel: a planned experiment has no recording to take its "
                 "input from; give steps or a file"
             )
+        if single.file is not None and not (path.parent / single.file).is_file():
+            found = (path.parent / single.file).resolve()
+            raise CalibError(f"{where}.{key}.file: file not found: {found}")
     try:
         return protocol_inputs(spec.protocol, path)
     except IngestError as error:

@@ -256,6 +256,12 @@ def test_cli_writes_a_ranked_plan(example_fit: Path, tmp_path: Path, capsys) -> 
             "candidates:\n  - {name: a, like: wire-blocked}\n  - {name: a, like: wire-blocked}\n",
             "candidates.1.name",
         ),
+        (
+            "candidates:\n  - {name: a, like: wire-blocked, protocol: {kind: current, unit: A,"
+            " file: nothere.csv, column: I, time: {column: t, unit: s}}}\n",
+            "candidates.0.protocol.file: file not found",
+        ),
+        ("candidates:\n  - {name: a, like: wire-blocked, rate_hz: [1\n", "invalid YAML"),
     ],
 )
 def test_cli_bad_candidates_exit_2_naming_the_key(
