@@ -276,3 +276,23 @@ def test_cli_bad_candidates_exit_2_naming_the_key(
     assert len(err.splitlines()) == 1
     assert str(candidates) in err and expected in err
     assert not out.exists()
+
+
+def test_cli_bad_fit_or_target_exit_2(example_fit: Path, tmp_path: Path, capsys) -> None:
+    candidates = tmp_path / "candidates.yaml"
+    candidates.write_text("candidates:\n  - {name: a, like: wire-blocked}\n", encoding="utf-8")
+    out = tmp_path / "plan.json"
+    moved = json.loads(example_fit.read_text(encoding="utf-8"))
+    moved["sessions"]["wire-blocked"]["path"] = str(tmp_path / "gone")
+    moved_fit = tmp_path / "moved.json"
+    moved_fit.write_text(json.dumps(moved), encoding="utf-8")
+    cases = [
+        ([str(example_fit), "--target", "Ms"], "--target Ms: not a free parameter"),
+        ([str(moved_fit)], "sessions.wire-blocked.path"),
+        ([str(tmp_path / "none.json")], "none.json: file not found"),
+    ]
+    for args, expected in cases:
+        code = main(["plan", *args, "--candidates", str(candidates), "--out", str(out)])
+        err = capsys.readouterr().err.strip()
+        assert code == 2 and expected in err and len(err.splitlines()) == 1, err
+        assert not out.exists()
