@@ -45,8 +45,9 @@ UNDETERMINED = {
     "mean(C_after_ii / value_i^2)",
 }
 # step of the central difference, in standard errors of the fit: the information is the
-# curvature of chi-square on the scale of a standard error, and 0.1 se stays well above the
-# ODE solver's noise (relative tolerance ~1e-6 of the outputs) and well inside the linear range
+# curvature of chi-square on the scale of a standard error, and within 0.1 se the model is
+# linear; with it "before" agreed with fit.json's standard errors to 2e-6 (tests/integration/
+# test_plan.py on the blocked example and on synthetic sessions)
 STEP_IN_STDERR = 0.1
 RELATIVE_STEP = 1e-4  # where fit.json has no standard error: this fraction of max(|x|, 1)
 MODEL_ERRORS = (SimulationError, ParameterError, ProtocolError, SetupError)
@@ -174,6 +175,7 @@ def _session_information(
     shared: Sequence[Column],
     own: Sequence[Nuisance],
     own_columns: Sequence[Column],
+    what: str,
 ) -> np.ndarray:
     """J^T J of one experiment over (shared free parameters, its own nuisances)."""
     problem = Problem(
@@ -197,9 +199,7 @@ def _session_information(
     try:
         j = fisher.jacobian(residuals, x, steps, lower=lower, upper=upper)
     except MODEL_ERRORS as error:
-        raise CalibError(
-            f"session '{experiment.session}': the model fails near the fitted values: {error}"
-        ) from None
+        raise CalibError(f"{what}: the model fails near the fitted values: {error}") from None
     return fisher.information(j)
 
 
@@ -220,7 +220,8 @@ def current_information(calibrated: Calibrated) -> _Information:
         own_columns = _nuisance_columns(own, e.session, values, stderr)
         index = [*range(len(shared)), *range(len(columns), len(columns) + len(own_columns))]
         columns += own_columns
-        blocks.append((_session_information(calibrated, e, shared, own, own_columns), index))
+        what = f"session '{e.session}'"
+        blocks.append((_session_information(calibrated, e, shared, own, own_columns, what), index))
     matrix = np.zeros((len(columns), len(columns)))
     for block, index in blocks:
         matrix += fisher.embed(block, index, len(columns))
@@ -302,7 +303,9 @@ def plan(
         stderr = {n.name: calibrated.stderr.get(f"{n.name}[{like}]") for n in own}
         own_columns = _nuisance_columns(own, experiment.session, values, stderr)
         size = len(names) + len(own_columns)
-        block = _session_information(calibrated, experiment, shared, own, own_columns)
+        block = _session_information(
+            calibrated, experiment, shared, own, own_columns, candidate.where
+        )
         cand_index = [*range(len(shared)), *range(len(names), size)]
         total = fisher.embed(current.matrix, range(len(names)), size)
         total += fisher.embed(block, cand_index, size)
