@@ -152,6 +152,7 @@ def _parser() -> argparse.ArgumentParser:
     report.add_argument("--out", type=Path, required=True, help="HTML file to write")
 
     _add_dsc_parser(sub)
+    _add_study_parsers(sub)
 
     demo = sub.add_parser("demo", help="fit the bundled example sessions and write their reports")
     demo.add_argument(
@@ -237,6 +238,52 @@ def _add_dsc_parser(sub: argparse._SubParsersAction) -> None:
     dsc.add_argument("--model", default="sma_wire", help="model whose names P.yaml keeps")
 
 
+def _add_study_parsers(sub: argparse._SubParsersAction) -> None:
+    from calib.study_options import add_study_options
+
+    sweep = sub.add_parser("sweep", help="headline outputs of a device over a parameter grid")
+    add_study_options(sweep)
+    sweep.add_argument(
+        "--vary",
+        action="append",
+        default=[],
+        metavar="NAME=START:STOP:N",
+        help="an axis of the grid (or NAME=v1,v2,...): a parameter, geometry.<key>, ambient_c "
+        "or input.<name>.peak",
+    )
+    sweep.add_argument("--out", type=Path, required=True, help="CSV file to write")
+    sweep.add_argument("--figure", type=Path, help="figure to write (.svg, .png or .pdf)")
+
+    design = sub.add_parser("design", help="optimise a device's design under constraints")
+    add_study_options(design)
+    design.add_argument("--objective", required=True, help="'maximize OUTPUT' or 'minimize OUTPUT'")
+    design.add_argument(
+        "--constraint",
+        action="append",
+        default=[],
+        metavar="'OUTPUT <= VALUE [UNIT]'",
+        help="a limit on a headline output (<= or >=; the unit defaults to the output's)",
+    )
+    design.add_argument(
+        "--vary", action="append", default=[], metavar="NAME=LO:HI", help="a design variable"
+    )
+    design.add_argument("--starts", type=int, default=6, help="multistart points (default 6)")
+    design.add_argument("--out", type=Path, help="DESIGN.json to write")
+    design.add_argument("--figure", type=Path, help="figure to write (.svg, .png or .pdf)")
+
+
+def _sweep_command(args: argparse.Namespace, command: str) -> bool:
+    from calib.sweep_command import sweep_command
+
+    return sweep_command(args, command)
+
+
+def _design_command(args: argparse.Namespace, command: str) -> bool:
+    from calib.design_command import design_command
+
+    return design_command(args, command)
+
+
 def _dsc_command(args: argparse.Namespace, command: str) -> bool:
     from calib.dsc_command import dsc_command
 
@@ -259,6 +306,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "demo": fit_commands.demo_command,
         "batch": fit_commands.batch_command,
         "dsc": _dsc_command,
+        "sweep": _sweep_command,
+        "design": _design_command,
     }
     try:
         return EXIT_OK if handlers[args.command](args, command) else EXIT_FAILED

@@ -31,6 +31,10 @@ def models_command(args: argparse.Namespace, command: str) -> bool:
         console.print(
             "  outputs: " + escape(", ".join(f"{o['name']} [{o['unit']}]" for o in m["outputs"]))
         )
+        console.print(
+            "  headline outputs: "
+            + escape(", ".join(f"{h['name']} [{h['unit']}]" for h in m["headline_outputs"]))
+        )
         table = Table(
             "parameter", "unit", "default", "min", "max", "source", caption="* fitted by default"
         )

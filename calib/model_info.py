@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from models.base import Device
+from models.headlines import headline_outputs
 from models.registry import DEVICES
 
 
@@ -21,6 +22,10 @@ def describe_device(device: Device) -> dict[str, Any]:
         ],
         "outputs": [
             {"name": o.name, "unit": o.unit, "description": o.description} for o in device.outputs
+        ],
+        "headline_outputs": [
+            {"name": h.name, "unit": h.unit, "description": h.description}
+            for h in headline_outputs(device.name, {o.name: o.unit for o in device.outputs})
         ],
         "default_free": list(device.default_free),
         "parameters": [

@@ -36,6 +36,9 @@ class Progress:
     def update_frames(self, done: int, total: int | None) -> None:
         self.status.update(f"{self.what}: frame {done}" + (f" of {total}" if total else ""))
 
+    def update_points(self, done: int, total: int) -> None:
+        self.status.update(f"{self.what}: {done} of {total} points")
+
     def update_example(self, example: str, nfev: int) -> None:
         self.status.update(f"{self.what}: {example}, {nfev} model evaluations")
 
