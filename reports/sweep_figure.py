@@ -100,7 +100,8 @@ def figure_design(view: DesignView, title: str) -> Figure:
         ax.plot(view.axes[0], view.objective, color="black", label=view.objective_label)
         ax.set_ylabel(view.objective_label)
         other = ax.twinx() if view.constraints else None
-        for (label, values), color in zip(view.constraints.items(), ("C0", "C1", "C2", "C3")):
+        for k, (label, values) in enumerate(view.constraints.items()):
+            color = f"C{k % 10}"
             assert other is not None
             other.plot(view.axes[0], values, color=color, linestyle="--", label=label)
             other.axhline(view.limits[label], color=color, linestyle=":", linewidth=1)
@@ -114,7 +115,8 @@ def figure_design(view: DesignView, title: str) -> Figure:
         x, y = np.meshgrid(view.axes[0], view.axes[1])
         filled = ax.contourf(x, y, view.objective, levels=15, cmap="viridis")
         fig.colorbar(filled, ax=ax, label=view.objective_label)
-        for (label, values), color in zip(view.constraints.items(), ("white", "orange", "red")):
+        for k, (label, values) in enumerate(view.constraints.items()):
+            color = ("white", "orange", "red")[k % 3]
             finite = np.isfinite(values)
             if finite.any() and np.nanmin(values) < view.limits[label] < np.nanmax(values):
                 lines = ax.contour(x, y, values, levels=[view.limits[label]], colors=color)
