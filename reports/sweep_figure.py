@@ -120,7 +120,8 @@ def figure_design(view: DesignView, title: str) -> Figure:
             finite = np.isfinite(values)
             if finite.any() and np.nanmin(values) < view.limits[label] < np.nanmax(values):
                 lines = ax.contour(x, y, values, levels=[view.limits[label]], colors=color)
-                ax.clabel(lines, fmt={view.limits[label]: label}, fontsize="small")
+                text = f"{label} = {view.limits[label]:g}"
+                ax.clabel(lines, fmt={view.limits[label]: text}, fontsize="small")
         if view.optimum:
             ax.plot(*view.optimum[:2], marker="*", markersize=14, color="tab:red")
         ax.set_ylabel(view.axis_labels[1])
