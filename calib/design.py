@@ -5,7 +5,7 @@ by a small grammar (``maximize|minimize OUTPUT``; ``OUTPUT <=|>= NUMBER [UNIT]``
 converted to the output's SI unit with ingest's unit table; spaces in an output name may stand for
 underscores). The design variables are scaled to [0, 1]; SLSQP (finite-difference gradients)
 starts from each point of a small Latin hypercube (scipy.stats.qmc), and the best feasible end
-point is the optimum. At the optimum: the active constraints and bounds, the sensitivities of
+point (of the converged runs, if any) is the optimum. At the optimum: the active constraints and bounds, the sensitivities of
 every output to every variable (central differences), and for each active constraint the shadow
 price d(objective)/d(limit) (least squares on the gradients of the free variables, the Lagrange
 multiplier in the units of the problem).
@@ -282,8 +282,8 @@ def optimise(problem: Problem, *, starts: int, seed: int, workers: int = 1) -> D
         runs = [_run_start(t) for t in tasks]
     sign = 1.0 if problem.objective.sense == "maximize" else -1.0
     feasible = [r for r in runs if r.worst_margin >= -FEASIBLE_TOL and math.isfinite(r.objective)]
-    if feasible:
-        best = max(feasible, key=lambda r: sign * r.objective)
+    if feasible:  # a converged end point first: an unconverged one may sit just over a limit
+        best = max([r for r in feasible if r.success] or feasible, key=lambda r: sign * r.objective)
         status = "optimal" if best.success else "not_converged"
         message = best.message
     else:

@@ -142,3 +142,29 @@ def test_bad_design_input_exits_2(tmp_path: Path, capsys) -> None:  # noqa: ANN0
     )  # fmt: skip
     assert code == 2 and "--vary h=100:50: LO must be below HI" in capsys.readouterr().err
     assert not out.exists()
+
+
+PROBABILITY_ATOL = 0.25  # 40 samples: the binomial standard deviation of 0.5 is 0.08; 3 sd
+
+
+def test_probability_that_an_active_limit_is_met_is_one_half(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    # the optimum sits on peak_temperature = 90 degC; the peak temperature falls monotonically
+    # with h, and h is sampled symmetrically about the fitted value, so about half the samples
+    # meet the limit (independent expectation: P(h >= h_fit) = 1/2)
+    from unit.calib.test_sweep import write_fit
+
+    fit = write_fit(tmp_path / "fit.json")
+    out = tmp_path / "design.json"
+    code = main(
+        ["design", "sma_wire", "--objective", "maximize stroke",
+         "--constraint", "peak_temperature <= 90 degC", "--vary", "input.drive.peak=0.3:1.0",
+         "--material", str(fit), "--samples", "40", "--t-end", "12", "--starts", "2",
+         "--workers", "1", "--out", str(out)]
+    )  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    uncertainty = json.loads(out.read_text())["uncertainty"]
+    assert uncertainty["sampled_parameters"] == ["h"]
+    p = uncertainty["probability_met"]["peak_temperature <= 90 degC"]
+    assert p == pytest.approx(0.5, abs=PROBABILITY_ATOL)
+    spread = uncertainty["outputs"]["peak_temperature"]
+    assert spread["p5"] < 90.0 < spread["p95"]
