@@ -249,6 +249,23 @@ _BIPENNATE: tuple[tuple[HeadlineOutput, Rule], ...] = (
     ),
 )
 
+
+def _lowest(channel: str) -> Rule:
+    return lambda s, i: float(np.min(s[channel])) if channel in s.outputs else math.nan
+
+
+_ISOBARIC: tuple[tuple[HeadlineOutput, Rule], ...] = (
+    (HeadlineOutput("peak_strain", "1", "largest strain"), _peak("strain")),
+    (
+        HeadlineOutput("strain_range", "1", "largest minus smallest strain (the stroke)"),
+        lambda s, i: float(np.ptp(s["strain"])),
+    ),
+    (
+        HeadlineOutput("lowest_martensite_fraction", "1", "how far the transformation went"),
+        _lowest("martensite_fraction"),
+    ),
+)
+
 _GENERIC_UNITS = ("N", "m", "rad", "degC", "N*m", "1/m")  # a peak of these is a headline
 
 
@@ -275,6 +292,7 @@ DEDICATED: dict[str, tuple[tuple[HeadlineOutput, Rule], ...]] = {
     "esmaa_bending": _BENDING,
     "esmaa_bending_pplus": _PPLUS,
     "bipennate_rotary": _BIPENNATE,
+    "isobaric": _ISOBARIC,
 }
 
 

@@ -290,3 +290,37 @@ def test_material_without_standard_errors_cannot_be_sampled(tmp_path: Path, caps
          "--workers", "1", "--out", str(tmp_path / "s.csv")]
     )  # fmt: skip
     assert code == 2 and "reports no standard errors" in capsys.readouterr().err
+
+
+def test_every_device_lists_headline_outputs_with_units() -> None:
+    from calib.model_info import describe_models
+
+    for model in describe_models():
+        headlines = model["headline_outputs"]
+        assert headlines, model["name"]
+        assert all(h["unit"] and h["description"] for h in headlines)
+        names = [h["name"] for h in headlines]
+        assert len(names) == len(set(names)), model["name"]
+    wire = next(m for m in describe_models() if m["name"] == "sma_wire")
+    units = {h["name"]: h["unit"] for h in wire["headline_outputs"]}
+    assert units["peak_temperature"] == "degC" and units["stroke"] == "m"
+
+
+@pytest.mark.parametrize("model", ["isobaric", "origami_muscle", "knee_orthosis"])
+def test_every_device_sweeps_its_seed_experiment(model: str) -> None:
+    # the dedicated and the generic headline lists give finite peaks on a seed run (the generic
+    # time to 90 % is undefined where the first output falls, as knee_orthosis' angle does)
+    device = get_device(model)
+    seed = device.seed_experiment()
+    case = StudyCase(
+        model=model,
+        params=ParameterSet.from_specs(device.parameters),
+        geometry=seed.geometry,
+        ambient_c=seed.ambient_c,
+        inputs=seed.inputs,
+        time=np.linspace(0.0, seed.t_end, 201),
+        variables=(),
+    )
+    (result,) = run_points(case, [{}])
+    peaks = [v for o, v in zip(case.outputs, result.values, strict=True) if o.name != "time_to_90"]
+    assert result.error is None and np.isfinite(peaks).all()
