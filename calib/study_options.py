@@ -23,6 +23,13 @@ def add_study_options(parser: argparse.ArgumentParser) -> None:
         "--set", action="append", default=[], metavar="NAME=VALUE", help="override one parameter"
     )
     parser.add_argument("--protocol", type=Path, help="protocol YAML (default: the seed's)")
+    parser.add_argument(
+        "--geometry",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="change the seed geometry, e.g. kinetics=paper or wire.length_m=0.2",
+    )
     parser.add_argument("--t-end", type=float, help="end time [s]")
     parser.add_argument("--dt", type=float, default=DEFAULT_DT, help="output spacing [s]")
     parser.add_argument(

@@ -10,8 +10,11 @@ anything is written, and each is written atomically.
 from __future__ import annotations
 
 import argparse
-from collections.abc import Sequence
+import copy
+import dataclasses
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -67,18 +70,43 @@ def reference_case(
         keep = _overridden(args)
         taken = {n: v for n, v in material.values.items() if n not in keep}
         params = params.with_values(taken, source=material.source, origin="file")
-    variables = tuple(resolve_variable(device, n, seed.geometry, inputs, "--vary") for n in names)
+    geometry = with_geometry(seed.geometry, args.geometry)
+    variables = tuple(resolve_variable(device, n, geometry, inputs, "--vary") for n in names)
     if len({v.name for v in variables}) < len(variables):
         raise CalibError("--vary: each NAME may be given once")
     return StudyCase(
         model=device.name,
         params=params,
-        geometry=seed.geometry,
+        geometry=geometry,
         ambient_c=seed.ambient_c,
         inputs=inputs,
         time=np.arange(0.0, end + 0.5 * args.dt, args.dt),
         variables=variables,
     )
+
+
+def with_geometry(geometry: Mapping[str, Any], items: Sequence[str]) -> dict[str, Any]:
+    """``geometry`` with each ``--geometry KEY=VALUE`` set (a dotted KEY; a number or a word)."""
+    result = copy.deepcopy(dict(geometry))
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip() or not text.strip():
+            raise CalibError(f"--geometry {item}: expected KEY=VALUE, e.g. kinetics=paper")
+        try:
+            value: Any = float(text)
+        except ValueError:
+            value = text.strip()
+        node = result
+        parts = key.strip().split(".")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise CalibError(f"--geometry {item}: '{part}' is not a section of the geometry")
+        old = node.get(parts[-1])
+        if isinstance(old, int) and not isinstance(old, bool) and isinstance(value, float):
+            value = int(value) if value == int(value) else value
+        node[parts[-1]] = value
+    return result
 
 
 def _overridden(args: argparse.Namespace) -> set[str]:
@@ -96,6 +124,10 @@ def check_case(case: StudyCase, point: dict[str, float], flag: str) -> None:
     from calib.sweep import configure, evaluate
     from models.errors import ModelError
 
+    try:
+        configure(dataclasses.replace(case, variables=()), {})
+    except ModelError as error:
+        raise CalibError(f"the reference setup (seed geometry, --geometry): {error}") from None
     try:
         configure(case, point)
     except ModelError as error:

@@ -324,3 +324,21 @@ def test_every_device_sweeps_its_seed_experiment(model: str) -> None:
     (result,) = run_points(case, [{}])
     peaks = [v for o, v in zip(case.outputs, result.values, strict=True) if o.name != "time_to_90"]
     assert result.error is None and np.isfinite(peaks).all()
+
+
+def test_geometry_option_switches_the_reference_setup(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    out = tmp_path / "snake.csv"
+    code = main(
+        ["sweep", "snake_wire", "--geometry", "kinetics=paper",
+         "--vary", "geometry.spring.stiffness_n_m_per_rad=110", "--workers", "1", "--out", str(out)]
+    )  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    rotation = math.degrees(pd.read_csv(out)["rotation_1 [rad]"].iloc[0])
+    assert rotation == pytest.approx(5.485, rel=1e-3)  # SEED_NOTES A 1.4 column A, paper mode
+    code = main(
+        ["sweep", "snake_wire", "--geometry", "kinetics=fast", "--vary", "h=80",
+         "--workers", "1", "--out", str(tmp_path / "bad.csv")]
+    )  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 2 and "--geometry): geometry.kinetics: expected one of" in err
+    assert not (tmp_path / "bad.csv").exists()
