@@ -78,8 +78,6 @@ def design_figure(problem: Problem, result: DesignResult, fmt: str, workers: int
     from reports.sweep_figure import DesignView, figure_bytes, figure_design
 
     variables = problem.case.variables
-    if len(variables) > 2:
-        raise CalibError("--figure: a design figure needs one or two --vary variables")
     n = FIGURE_POINTS[len(variables)]
     axes = [np.linspace(lo, hi, n) for lo, hi in zip(problem.lower, problem.upper, strict=True)]
     # the second variable varies slowest, so the values reshape to (len(y), len(x))
@@ -181,6 +179,8 @@ def design_command(args: argparse.Namespace, command: str) -> bool:
     if args.workers < 1:
         raise CalibError(f"--workers: must be >= 1, found {args.workers}")
     fmt = figure_format(args.figure, "--figure")
+    if fmt is not None and len(args.vary) > 2:
+        raise CalibError("--figure: a design figure needs one or two --vary variables")
     ranges = [range_values(spec) for spec in args.vary]
     material = load_material(args)
     case = reference_case(args, [name for name, _, _ in ranges], material)

@@ -193,6 +193,8 @@ def sweep_command(args: argparse.Namespace, command: str) -> bool:
     if args.workers < 1:
         raise CalibError(f"--workers: must be >= 1, found {args.workers}")
     fmt = figure_format(args.figure, "--figure")
+    if fmt is not None and len(args.vary) > 2:
+        raise CalibError("--figure: a sweep figure shows one or two --vary axes")
     parsed = [grid_values(spec) for spec in args.vary]
     material = load_material(args)
     case = reference_case(args, [name for name, _ in parsed], material)

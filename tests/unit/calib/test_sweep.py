@@ -268,6 +268,10 @@ def test_sweep_command_writes_the_table_and_spread(tmp_path: Path, capsys) -> No
         (["--vary", "h=1:2:3", "--samples", "4"], "--samples: needs --material"),
         (["--vary", "h=1:2:3", "--figure", "x.gif"], "--figure x.gif: expected a name ending"),
         ([], "--vary: give at least one"),
+        (
+            ["--vary", "h=80", "--vary", "As=60", "--vary", "Af=80", "--figure", "f.svg"],
+            "--figure: a sweep figure shows one or two --vary axes",
+        ),
     ],
 )
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(
