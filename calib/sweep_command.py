@@ -21,7 +21,7 @@ import numpy as np
 from calib.errors import CalibError
 from calib.sweep import StudyCase, column, run_points, sweep_table
 from calib.sweep_spec import check_within, grid_points, grid_values, resolve_variable
-from calib.sweep_uncertainty import Material, material_from_fit, sample_material
+from calib.sweep_uncertainty import Material, material_from_fit, sample_material, without
 
 TAIL_S = 10.0  # s simulated after a protocol's last break point (as calib simulate)
 
@@ -43,7 +43,8 @@ def load_material(args: argparse.Namespace) -> Material | None:
         fit = FitResult.from_json(text)
     except (ValueError, KeyError, TypeError) as error:
         raise CalibError(f"--material {args.material}: not a fit.json ({error})") from None
-    return material_from_fit(resolve_device(args.model), fit, str(args.material))
+    material = material_from_fit(resolve_device(args.model), fit, str(args.material))
+    return without(material, _overridden(args))
 
 
 def reference_case(
@@ -66,10 +67,8 @@ def reference_case(
     if not end > 0:
         raise CalibError(f"--t-end: must be > 0 s, found {end!r}")
     params = initial_parameters(device, params_file=args.params, set_items=args.set)
-    if material is not None:
-        keep = _overridden(args)
-        taken = {n: v for n, v in material.values.items() if n not in keep}
-        params = params.with_values(taken, source=material.source, origin="file")
+    if material is not None:  # without the names --params/--set give (load_material)
+        params = params.with_values(material.values, source=material.source, origin="file")
     geometry = with_geometry(seed.geometry, args.geometry)
     variables = tuple(resolve_variable(device, n, geometry, inputs, "--vary") for n in names)
     if len({v.name for v in variables}) < len(variables):
@@ -232,5 +231,7 @@ def sweep_command(args: argparse.Namespace, command: str) -> bool:
         point, error = failed[0]
         where = ", ".join(f"{k}={v:g}" for k, v in point.items())
         print(f"{len(failed)} of {len(points)} points failed; first at {where}: {error}")
+    if material is not None:
+        print(f"material from {material.source}: {', '.join(material.values) or 'nothing'}")
     print(f"wrote {args.out}" + (f" and {args.figure}" if figure is not None else ""))
     return len(failed) < len(points)

@@ -64,6 +64,21 @@ def material_from_fit(device: Device, fit: FitResult, source: str) -> Material:
     )
 
 
+def without(material: Material, names: set[str]) -> Material:
+    """``material`` without the parameters ``names`` (set by the user: neither taken nor sampled)."""
+    keep = [i for i, n in enumerate(material.names) if n not in names]
+    cov = material.covariance
+    return Material(
+        source=material.source,
+        values={n: v for n, v in material.values.items() if n not in names},
+        names=tuple(material.names[i] for i in keep),
+        mean=material.mean[keep],
+        covariance=None if cov is None or not keep else cov[np.ix_(keep, keep)],
+        lower=material.lower[keep],
+        upper=material.upper[keep],
+    )
+
+
 def sample_material(material: Material, count: int, rng: np.random.Generator) -> list[dict]:
     """``count`` draws of the fitted parameters (multivariate normal, clipped to the bounds).
 
@@ -72,7 +87,8 @@ def sample_material(material: Material, count: int, rng: np.random.Generator) ->
     """
     if material.covariance is None or count < 1:
         raise CalibError(
-            f"--samples: the fit {material.source} reports no standard errors to sample from"
+            f"--samples: the fit {material.source} reports no standard errors to sample from "
+            "(for the parameters that --params/--set leave to it)"
         )
     cov = 0.5 * (material.covariance + material.covariance.T)
     eigval, eigvec = np.linalg.eigh(cov)

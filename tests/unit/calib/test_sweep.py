@@ -346,3 +346,22 @@ def test_geometry_option_switches_the_reference_setup(tmp_path: Path, capsys) ->
     err = capsys.readouterr().err
     assert code == 2 and "--geometry): geometry.kinetics: expected one of" in err
     assert not (tmp_path / "bad.csv").exists()
+
+
+def test_set_wins_over_the_material_and_is_not_sampled(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    fit = write_fit(tmp_path / "fit.json")
+    out = tmp_path / "s.csv"
+    code = main(
+        ["sweep", "sma_wire", "--vary", "geometry.wire.length_m=0.1", "--material", str(fit),
+         "--set", "h=70", "--t-end", "12", "--workers", "1", "--out", str(out)]
+    )  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    case = wire_case("geometry.wire.length_m", t_end=12.0)
+    case = StudyCase(**{**case.__dict__, "params": case.params.with_values({"h": 70.0})})
+    expected = evaluate(case, {"geometry.wire.length_m": 0.1})["peak_temperature"]
+    assert pd.read_csv(out)["peak_temperature [degC]"].iloc[0] == pytest.approx(expected, rel=1e-9)
+    code = main(
+        ["sweep", "sma_wire", "--vary", "h=80", "--material", str(fit), "--set", "h=70",
+         "--samples", "4", "--workers", "1", "--out", str(out)]
+    )  # fmt: skip
+    assert code == 2 and "reports no standard errors" in capsys.readouterr().err
