@@ -15,6 +15,7 @@ import dataclasses
 import hashlib
 import json
 import os
+import posixpath
 import time
 import traceback
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -36,6 +37,7 @@ from ingest.manifest import MANIFEST_NAME, load_manifest, manifest_files
 from reports.document import FittedValue, IndexEntry
 
 DEFAULT_CATALOG = "catalog.sqlite"
+INDEX_HTML = "index.html"  # OUT/index.html, which every report links back to
 CONNECT_TIMEOUT = "10s"  # to reach an existing Dask scheduler
 
 
@@ -171,7 +173,8 @@ def run_session(task: SessionTask, progress: Progress | None = None) -> SessionO
             validate_paths=(),
             cleaning=s.cleaning,
         )
-        outputs = FitOutputs.of(result)
+        # the report links back to OUT/index.html from OUT/<relative>/report.html
+        outputs = FitOutputs.of(result, index_href=posixpath.relpath(INDEX_HTML, task.relative))
     except bad_input_errors() as error:
         return SessionOutcome(
             task=task,
@@ -391,7 +394,7 @@ def run_batch(
             if on_done is not None:
                 on_done(outcome)
         ordered = tuple(entries[relative] for relative in relatives)
-        index = write_index(index_entries(ordered, out / "index.html"), out / "index.html")
+        index = write_index(index_entries(ordered, out / INDEX_HTML), out / INDEX_HTML)
         summary = BatchSummary(run_id=run_id, entries=ordered, index=index, catalog=catalog_path)
         catalog.finish_run(
             run_id, sessions=len(ordered), skipped=summary.skipped, failed=summary.failed

@@ -22,9 +22,9 @@ FIT_JSON = "fit.json"
 REPORT_HTML = "report.html"
 
 
-def render_fit_report(result: FitResult) -> str:
-    """The HTML report of ``result``."""
-    return render_report(report_document(result))
+def render_fit_report(result: FitResult, *, index_href: str | None = None) -> str:
+    """The HTML report of ``result``; ``index_href`` links back to a batch index."""
+    return render_report(report_document(result, index_href=index_href))
 
 
 @dataclass(frozen=True)
@@ -35,8 +35,8 @@ class FitOutputs:
     report_html: str
 
     @classmethod
-    def of(cls, result: FitResult) -> FitOutputs:
-        return cls(result.to_json(), render_fit_report(result))
+    def of(cls, result: FitResult, *, index_href: str | None = None) -> FitOutputs:
+        return cls(result.to_json(), render_fit_report(result, index_href=index_href))
 
 
 @dataclass(frozen=True)

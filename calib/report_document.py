@@ -7,8 +7,11 @@ numbers stay numbers, None stays None in the method details, and anything else i
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, Literal
+
+import numpy as np
 
 from calib.result import (
     ChannelMetrics,
@@ -20,6 +23,121 @@ from calib.result import (
 from calib.result_records import CleaningSummary, MethodInfo
 from ingest.cleaning import ChannelReport
 from reports import document as doc
+
+#: NRMSE (RMSE over the measured range) above which a channel is worth a look: a misfit of 5 % of
+#: the range is visible by eye in the overlay, whatever the noise.
+NRMSE_LIMIT = 0.05
+
+#: Reduced chi-square (mean squared residual in units of the noise that weighted the fit) above
+#: which the residuals exceed the noise: 2 is an RMS residual of 1.4 sigma, more than an error of
+#: a few tens of percent in the estimated noise explains; a model that fits gives about 1.
+REDCHI_LIMIT = 2.0
+
+THRESHOLDS = (
+    doc.Threshold(
+        metric="NRMSE",
+        limit=NRMSE_LIMIT,
+        unit="1",
+        reason="RMSE over the measured range; 5 % of the range is a misfit visible by eye",
+    ),
+    doc.Threshold(
+        metric="reduced χ²",
+        limit=REDCHI_LIMIT,
+        unit="1",
+        reason="mean squared residual in units of the noise σ; a model that fits gives about 1, "
+        "2 is an RMS residual of 1.4 σ, beyond what an error in the estimated noise explains",
+    ),
+)
+
+
+def channel_redchi(series: ChannelSeries) -> float | None:
+    """Mean of ((simulated - measured) / sigma)^2 over the samples with a finite, positive sigma
+    (None when there is none): 1 when the residuals are the noise that weighted the fit."""
+    residual = np.asarray(series.simulated, float) - np.asarray(series.measured, float)
+    sigma = np.asarray(series.sigma, float)
+    if sigma.shape != residual.shape:
+        return None
+    ok = np.isfinite(residual) & np.isfinite(sigma) & (sigma > 0)
+    if not ok.any():
+        return None
+    return float(np.mean((residual[ok] / sigma[ok]) ** 2))
+
+
+def channel_check(
+    *,
+    session: str,
+    role: Literal["fit", "validation"],
+    channel: str,
+    metrics: ChannelMetrics | None,
+    series: ChannelSeries | None,
+    noise: NoiseSetting | None,
+) -> doc.ChannelCheck:
+    """One channel against NRMSE_LIMIT and REDCHI_LIMIT: "pass", "look" (a fitted session
+    beyond a limit), "warn" (a held-out one: the calibration does not predict it) or "none"."""
+    redchi = None if series is None else channel_redchi(series)
+    nrmse = None if metrics is None else metrics.nrmse
+    reasons = []
+    if nrmse is not None and math.isfinite(nrmse) and nrmse > NRMSE_LIMIT:
+        reasons.append(f"NRMSE {100 * nrmse:.3g} % > {100 * NRMSE_LIMIT:g} %")
+    if nrmse is not None and not math.isfinite(nrmse):
+        reasons.append("NRMSE is not finite")
+    if redchi is not None and redchi > REDCHI_LIMIT:
+        reasons.append(
+            f"reduced χ² {redchi:.3g} > {REDCHI_LIMIT:g}: residuals {math.sqrt(redchi):.2g} σ RMS"
+        )
+    if nrmse is None and redchi is None:
+        mark = "none"
+    elif not reasons:
+        mark = "pass"
+    else:
+        mark = "warn" if role == "validation" else "look"
+    unit = series.unit if series is not None else None if noise is None else noise.unit
+    return doc.ChannelCheck(
+        session=session,
+        role=role,
+        channel=channel,
+        unit=unit,
+        rmse=None if metrics is None else metrics.rmse,
+        sigma=None if noise is None else noise.sigma,
+        nrmse=nrmse,
+        redchi=redchi,
+        n=0 if metrics is None else metrics.n,
+        mark=mark,
+        reasons=tuple(reasons),
+    )
+
+
+def agreement(result: FitResult) -> doc.Agreement:
+    """Every fitted, then every held-out, session's channels against THRESHOLDS."""
+    checks = []
+    roles: list[tuple[str, Literal["fit", "validation"], Mapping[str, ChannelMetrics]]] = [
+        (s, "fit", result.metrics.get(s, {})) for s in fitted_sessions(result)
+    ] + [(s, "validation", m) for s, m in result.validation.items()]
+    for session, role, metrics in roles:
+        series = result.series.get(session, {})
+        noise = result.noise.get(session, {})
+        for channel in dict.fromkeys([*metrics, *series]):
+            checks.append(
+                channel_check(
+                    session=session,
+                    role=role,
+                    channel=channel,
+                    metrics=metrics.get(channel),
+                    series=series.get(channel),
+                    noise=noise.get(channel),
+                )
+            )
+    return doc.Agreement(tuple(checks), THRESHOLDS)
+
+
+def agreement_warnings(checks: tuple[doc.ChannelCheck, ...]) -> tuple[str, ...]:
+    """A warning per held-out channel the calibration does not predict within the limits."""
+    return tuple(
+        f"held-out session {c.session}, {c.channel}: {'; '.join(c.reasons)}: the calibration "
+        "does not predict this session within its noise"
+        for c in checks
+        if c.mark == "warn"
+    )
 
 
 def _is_number(value: object) -> bool:
@@ -196,17 +314,18 @@ def sensitivity(result: FitResult, cleaning: CleaningSummary) -> doc.Sensitivity
     return doc.Sensitivity(tuple(runs), rows)
 
 
-def report_document(result: FitResult) -> doc.ReportDocument:
+def report_document(result: FitResult, *, index_href: str | None = None) -> doc.ReportDocument:
     """What the report of ``result`` shows (a failed fit too)."""
     record = result.method_record
     cleaning = result.cleaning_record
+    checks = agreement(result)
     return doc.ReportDocument(
         model=result.model,
         model_version=result.model_version,
         method=result.method,
         verdict=doc.Verdict(result.status, result.message, sampler_diagnostics(record)),
         intervals=intervals_of(record),
-        warnings=tuple(result.warnings),
+        warnings=tuple(result.warnings) + agreement_warnings(checks.checks),
         parameters=tuple(parameter_row(p) for p in result.parameters.values()),
         statistics=doc.FitStatistics(
             chisqr=result.chisqr,
@@ -235,4 +354,6 @@ def report_document(result: FitResult) -> doc.ReportDocument:
             tuple(result.versions.items()),
             result.command,
         ),
+        agreement=checks,
+        index_href=index_href,
     )

@@ -48,6 +48,47 @@ class Verdict:
     sampler: SamplerDiagnostics | None = None  # an emcee fit
 
 
+#: A channel's agreement mark: within the stated limits, worth a look (a fitted session beyond a
+#: limit), a warning (a held-out session beyond a limit: the calibration does not predict it), or
+#: nothing to judge (no metrics stored).
+Mark = Literal["pass", "look", "warn", "none"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Threshold:
+    """A limit the verdict judges a metric against, and why it sits there (stated on the page)."""
+
+    metric: str  # e.g. "NRMSE"
+    limit: float
+    unit: str
+    reason: str
+
+
+@dataclass(frozen=True, kw_only=True)
+class ChannelCheck:
+    """One session's channel judged against the thresholds: its metrics, mark and reasons."""
+
+    session: str
+    role: Literal["fit", "validation"]
+    channel: str
+    unit: str | None
+    rmse: float | None  # [unit]
+    sigma: float | None  # the median noise that weighted the channel [unit]
+    nrmse: float | None  # [1]
+    redchi: float | None  # mean squared residual in noise units [1]; None without a stored series
+    n: int
+    mark: Mark
+    reasons: tuple[str, ...] = ()  # which limits were exceeded, in words
+
+
+@dataclass(frozen=True)
+class Agreement:
+    """The verdict block: every session's channels against ``thresholds``, fit and held out."""
+
+    checks: tuple[ChannelCheck, ...] = ()
+    thresholds: tuple[Threshold, ...] = ()
+
+
 @dataclass(frozen=True, kw_only=True)
 class ParameterRow:
     """A parameter after the fit, in its unit; ``free`` ones were fitted, the others held."""
@@ -210,6 +251,8 @@ class ReportDocument:
     validation: tuple[SessionBlock, ...]  # held-out sessions, predicted without refitting
     correlation: Mapping[str, Mapping[str, float]]  # of the free parameters; pairs may be missing
     provenance: Provenance
+    agreement: Agreement = Agreement()  # the verdict block; empty: nothing judged
+    index_href: str | None = None  # relative link back to a batch index, when there is one
 
 
 @dataclass(frozen=True, kw_only=True)

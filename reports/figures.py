@@ -21,21 +21,9 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from reports.document import ChannelSeries
+from reports.units import DISPLAY_UNITS, display_unit, pretty_unit
 
-#: SI unit -> (displayed unit, factor); displayed value = factor * stored value.
-DISPLAY_UNITS: dict[str, tuple[str, float]] = {
-    "m": ("mm", 1e3),
-    "rad": ("deg", 180.0 / math.pi),
-    "rad/s": ("deg/s", 180.0 / math.pi),
-    "Pa": ("MPa", 1e-6),
-    "N": ("N", 1.0),
-    "N*m": ("N·m", 1.0),
-    "degC": ("°C", 1.0),
-    "1/m": ("1/m", 1.0),
-    "A": ("A", 1.0),
-    "V": ("V", 1.0),
-    "1": ("1", 1.0),
-}
+__all__ = ["DISPLAY_UNITS", "display_unit", "pretty_unit"]  # re-exported: the unit style
 
 #: Most points drawn per series. Above this, series are decimated for display only, which keeps
 #: an inline SVG small (~150 kB per figure); calib computes the metrics on every sample. A line
@@ -51,22 +39,6 @@ MAX_BAND_POINTS = 400
 
 #: Resolution [dpi] of the rasterized parts of an SVG (the measured points, see plot_overlay).
 RASTER_DPI = 200
-_PRETTY = (("degC", "°C"), ("^2", "²"), ("^3", "³"), ("*", "·"))
-
-
-def pretty_unit(unit: str) -> str:
-    """Typeset ``unit``: ``degC`` -> ``°C``, ``^2`` -> ``²``, ``^3`` -> ``³``, ``*`` -> ``·``."""
-    for plain, symbol in _PRETTY:
-        unit = unit.replace(plain, symbol)
-    return unit
-
-
-def display_unit(unit: str) -> tuple[str, float]:
-    """Return the unit a stored ``unit`` is shown in, and the factor to convert values to it.
-
-    Units without an entry in ``DISPLAY_UNITS`` are shown as they are (factor 1).
-    """
-    return DISPLAY_UNITS.get(unit, (pretty_unit(unit), 1.0))
 
 
 def channel_label(channel: str, unit: str) -> str:

@@ -18,6 +18,8 @@ import jinja2
 from markupsafe import Markup
 
 from reports.document import (
+    Agreement,
+    ChannelCheck,
     ChannelRow,
     CleanedChannel,
     Detail,
@@ -31,13 +33,8 @@ from reports.document import (
     SessionBlock,
     Verdict,
 )
-from reports.figures import (
-    display_unit,
-    figure_channel,
-    figure_correlation,
-    figure_to_svg,
-    pretty_unit,
-)
+from reports.figures import figure_channel, figure_correlation, figure_to_svg
+from reports.units import display_unit, pretty_unit
 
 MISSING = "—"
 
@@ -173,15 +170,82 @@ def interval_caption(intervals: Intervals) -> str:
     return "least-squares estimate with its standard error and 95 % interval (estimate ± 1.96 standard errors)"
 
 
+#: How each mark of the verdict block reads (its CSS class is the mark itself).
+MARK_TEXT = {"pass": "✓ pass", "look": "⚠ look at this", "warn": "✗ warning", "none": "—"}
+
+
+def _check_row(c: ChannelCheck) -> dict[str, Any]:
+    unit = MISSING if c.unit is None else display_unit(c.unit)[0]
+    return {
+        "session": c.session,
+        "anchor": f"{'fit' if c.role == 'fit' else 'validation'}-{c.session}",
+        "role": "fit" if c.role == "fit" else "held out",
+        "channel": c.channel,
+        "unit": unit,
+        "rmse": MISSING if c.rmse is None else _scaled(c.rmse, c.unit),
+        "sigma": MISSING if c.sigma is None else _scaled(c.sigma, c.unit),
+        "nrmse": MISSING if c.nrmse is None else format_value(100.0 * c.nrmse, 3),
+        "redchi": MISSING if c.redchi is None else format_value(c.redchi, 3),
+        "mark": c.mark,
+        "mark_text": MARK_TEXT[c.mark],
+        "reasons": "; ".join(c.reasons),
+    }
+
+
+def _headline(agreement: Agreement) -> dict[str, str]:
+    """The verdict's first line: all within the limits, which channels to look at, or which
+    held-out sessions the calibration does not predict (its kind is a CSS class)."""
+    checks = agreement.checks
+    judged = [c for c in checks if c.mark != "none"]
+    warned = [c for c in checks if c.mark == "warn"]
+    looked = [c for c in checks if c.mark == "look"]
+    names = lambda cs: ", ".join(f"{c.session} {c.channel}" for c in cs)  # noqa: E731
+    if not judged:
+        return {"kind": "warning", "text": "No channel could be judged: no metrics were stored."}
+    if warned:
+        return {
+            "kind": "failed",
+            "text": "Held-out data not predicted within the noise: " + names(warned),
+        }
+    if looked:
+        return {"kind": "warning", "text": "Look at: " + names(looked)}
+    fit = len({c.session for c in judged if c.role == "fit"})
+    held = len({c.session for c in judged if c.role == "validation"})
+    sessions = f"{fit} fitted" + (f" and {held} held-out" if held else "")
+    return {
+        "kind": "converged",
+        "text": f"The model reproduces the measurements: all {len(judged)} channels of "
+        f"{sessions} session{'s' if fit + held != 1 else ''} within the limits below",
+    }
+
+
+def _agreement(agreement: Agreement) -> dict[str, Any]:
+    return {
+        "headline": _headline(agreement),
+        "fit": [_check_row(c) for c in agreement.checks if c.role == "fit"],
+        "validation": [_check_row(c) for c in agreement.checks if c.role == "validation"],
+        "thresholds": [
+            {
+                "metric": t.metric,
+                "limit": f"{format_value(100 * t.limit)} %"
+                if t.metric == "NRMSE"
+                else format_value(t.limit),
+                "reason": t.reason,
+            }
+            for t in agreement.thresholds
+        ],
+    }
+
+
 def _statistics(s: FitStatistics) -> list[tuple[str, str, str]]:
     return [
         ("chi-square", format_value(s.chisqr), "1"),
         ("reduced chi-square", format_value(s.redchi), "1"),
         ("AIC", format_value(s.aic), "1"),
         ("BIC", format_value(s.bic), "1"),
-        ("data points (ndata)", format_value(s.ndata), "1"),
-        ("free parameters (nvarys)", format_value(s.nvarys), "1"),
-        ("model evaluations (nfev)", format_value(s.nfev), "1"),
+        ("data points (ndata)", format_value(s.ndata), ""),
+        ("free parameters (nvarys)", format_value(s.nvarys), ""),
+        ("model evaluations (nfev)", format_value(s.nfev), ""),
         ("wall time", format_value(s.wall_s), "s"),
     ]
 
@@ -297,7 +361,11 @@ def render_report(document: ReportDocument) -> str:
     """
     template = _environment().get_template("report.html")
     provenance = document.provenance
+    names = [s.name for s in (*document.sessions, *document.validation)]
     return template.render(
+        title=", ".join(names) or document.model,
+        agreement=_agreement(document.agreement),
+        index_href=document.index_href,
         banner=_banner(document.verdict),
         interval_caption=interval_caption(document.intervals),
         status=document.verdict.status,
@@ -370,7 +438,7 @@ def _parameter_table(
         else ""
         for x in converged.values()
     ]
-    headers = [f"{name} [{unit}]" for name, unit in keys]
+    headers = [f"{name} [{pretty_unit(unit)}]" for name, unit in keys]
     return headers, rows, spread if any(spread) else None
 
 

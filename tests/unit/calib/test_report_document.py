@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from calib.report_document import report_document
+from calib.report_document import NRMSE_LIMIT, REDCHI_LIMIT, channel_redchi, report_document
 from calib.result import (
     ChannelMetrics,
     ChannelSeries,
@@ -257,3 +257,100 @@ def test_sampler_and_profile_intervals(result: FitResult) -> None:
     document = report_document(dataclasses.replace(result, method_info=no_profile))
     assert document.intervals == "standard_error"
     assert [d.key for d in document.method_details] == ["profile_ci95_error"]  # {} lists nothing
+
+
+# --- the verdict block -----------------------------------------------------------------------
+
+N_VERDICT = 2000  # samples per synthetic channel: chi-square/n of pure noise is 1 ± 0.03
+NOISE_M = 5.4e-6  # [m] the displacement noise of the wire examples (their Kalman sigma)
+SWING_M = 4e-3  # [m] the measured range of a wire stroke (wire-bias-spring moves ~4 mm)
+
+
+def _noisy_series(rng: np.random.Generator, offset_sigmas: float) -> ChannelSeries:
+    """A stroke measured with white noise of NOISE_M, simulated ``offset_sigmas`` noise sigmas off."""
+    time = np.linspace(0.0, 10.0, N_VERDICT)
+    truth = 0.5 * SWING_M * (1.0 - np.cos(time))
+    measured = truth + rng.normal(0.0, NOISE_M, N_VERDICT)
+    return ChannelSeries(
+        channel="displacement",
+        unit="m",
+        time=time,
+        measured=measured,
+        simulated=truth + offset_sigmas * NOISE_M,
+        sigma=np.full(N_VERDICT, NOISE_M),
+    )
+
+
+def _with_series(result: FitResult, fitted: ChannelSeries, held_out: ChannelSeries) -> FitResult:
+    def metrics(s: ChannelSeries) -> ChannelMetrics:
+        r = s.simulated - s.measured
+        rmse = float(np.sqrt(np.mean(r**2)))
+        return ChannelMetrics(rmse=rmse, nrmse=rmse / np.ptp(s.measured), r2=0.99, n=r.size)
+
+    return dataclasses.replace(
+        result,
+        metrics={"s1": {"displacement": metrics(fitted)}},
+        validation={"s2": {"displacement": metrics(held_out)}},
+        series={"s1": {"displacement": fitted}, "s2": {"displacement": held_out}},
+        noise={
+            "s1": {"displacement": NoiseSetting(NOISE_M, "m", "Kalman")},
+            "s2": {"displacement": NoiseSetting(NOISE_M, "m", "Kalman")},
+        },
+    )
+
+
+def test_channel_redchi_is_the_mean_squared_residual_in_noise_units() -> None:
+    series = ChannelSeries(
+        channel="x",
+        unit="m",
+        time=np.arange(4.0),
+        measured=np.zeros(4),
+        simulated=np.array([2.0, -2.0, 2.0, np.nan]),  # a NaN sample is left out
+        sigma=np.array([1.0, 1.0, 1.0, 1.0]),
+    )
+    assert channel_redchi(series) == 4.0  # (2 / 1)^2 on each finite sample
+    assert channel_redchi(dataclasses.replace(series, sigma=np.zeros(4))) is None
+
+
+def test_a_held_out_misfit_beyond_the_noise_is_a_warning(
+    result: FitResult, rng: np.random.Generator
+) -> None:
+    # the fitted session is the noise itself; the held-out one is predicted 3 sigma off, which
+    # is a reduced chi-square of 1 + 9 = 10 (the issue's case: 0.0129 mm RMSE on 0.0054 mm noise)
+    document = report_document(
+        _with_series(result, _noisy_series(rng, 0.0), _noisy_series(rng, 3.0))
+    )
+    fit, held = document.agreement.checks
+    assert (fit.session, fit.role, fit.mark) == ("s1", "fit", "pass")
+    assert fit.redchi == pytest.approx(1.0, abs=5 * math.sqrt(2 / N_VERDICT))
+    assert (held.session, held.role, held.mark) == ("s2", "validation", "warn")
+    assert held.redchi == pytest.approx(10.0, abs=5 * math.sqrt(2 * 19 / N_VERDICT))
+    assert held.nrmse < NRMSE_LIMIT  # 16 um on a 4 mm stroke: only the noise scale shows it
+    assert [w for w in document.warnings if w.startswith("held-out session s2")] == [
+        f"held-out session s2, displacement: reduced χ² {held.redchi:.3g} > {REDCHI_LIMIT:g}: "
+        f"residuals {math.sqrt(held.redchi):.2g} σ RMS: the calibration does not predict this "
+        "session within its noise"
+    ]
+    assert [t.limit for t in document.agreement.thresholds] == [NRMSE_LIMIT, REDCHI_LIMIT]
+
+
+def test_a_fitted_misfit_is_marked_to_look_at_not_warned(
+    result: FitResult, rng: np.random.Generator
+) -> None:
+    document = report_document(
+        _with_series(result, _noisy_series(rng, 3.0), _noisy_series(rng, 0.0))
+    )
+    fit, held = document.agreement.checks
+    assert (fit.mark, held.mark) == ("look", "pass")
+    assert not any(w.startswith("held-out") for w in document.warnings)
+
+
+def test_channels_without_series_are_judged_by_nrmse_alone(result: FitResult) -> None:
+    # the fixture: s1 displacement has a series and 1 % NRMSE; s2 force has no series, 2 %
+    checks = {(c.session, c.channel): c for c in report_document(result).agreement.checks}
+    assert checks["s2", "force"].redchi is None and checks["s2", "force"].mark == "pass"
+    wide = dataclasses.replace(
+        result, validation={"s2": {"force": ChannelMetrics(rmse=1, nrmse=0.2, r2=0.1, n=3)}}
+    )
+    (held,) = [c for c in report_document(wide).agreement.checks if c.role == "validation"]
+    assert held.mark == "warn" and held.reasons == ("NRMSE 20 % > 5 %",)

@@ -9,6 +9,8 @@ import re
 import pytest
 
 from reports.document import (
+    Agreement,
+    ChannelCheck,
     ChannelSeries,
     CleanedChannel,
     Detail,
@@ -18,6 +20,7 @@ from reports.document import (
     SamplerDiagnostics,
     Sensitivity,
     SensitivityRow,
+    Threshold,
     Verdict,
 )
 from reports.figures import pretty_unit
@@ -119,7 +122,9 @@ def test_converged_result_has_no_failure_banner(report_html: str) -> None:
 def test_failed_result_shows_red_banner_with_message(make_document) -> None:
     failed = make_document(verdict=Verdict("failed", "max_nfev reached & no progress"))
     page = render_report(failed)
-    banner = re.search(r'<div class="banner failed" role="alert">(.*?)</div>', page, re.DOTALL)
+    banner = re.search(
+        r'<div class="banner failed" id="fit-status" role="alert">(.*?)</div>', page, re.DOTALL
+    )
     assert banner, "a failed fit must show the red banner"
     assert "FIT FAILED" in banner.group(1)
     assert "max_nfev reached &amp; no progress" in banner.group(1)
@@ -145,9 +150,9 @@ def test_fit_statistics_with_units(report_html: str) -> None:
     assert table["reduced chi-square"] == ["1.023", "1"]
     assert table["AIC"] == ["-512.3", "1"]
     assert table["BIC"] == ["-498.7", "1"]
-    assert table["data points (ndata)"] == ["120", "1"]
-    assert table["free parameters (nvarys)"] == ["3", "1"]
-    assert table["model evaluations (nfev)"] == ["87", "1"]
+    assert table["data points (ndata)"] == ["120", ""]  # counts carry no unit
+    assert table["free parameters (nvarys)"] == ["3", ""]
+    assert table["model evaluations (nfev)"] == ["87", ""]
     assert table["wall time"] == ["3.25", "s"]
 
 
@@ -291,7 +296,7 @@ def test_index_tabulates_fitted_parameters_with_their_spread() -> None:
             ),
         ]
     )
-    assert "<th>As [degC]</th><th>h [W/(m^2*K)]</th>" in page
+    assert "<th>As [°C]</th><th>h [W/(m²·K)]</th>" in page
     assert '<td class="num">99 ± 0.1</td>' in page  # the failed fit is listed ...
     # ... but not averaged: mean and sample standard deviation of 70 and 72 are 71 and sqrt(2)
     assert '<th class="num">71 ± 1.4 (2)</th>' in page
@@ -328,7 +333,9 @@ def test_format_detail(value, text: str) -> None:
 
 
 def _banner(page: str) -> str:
-    match = re.search(r'<div class="banner ([a-z]+)"[^>]*>(.*?)</div>', page, re.DOTALL)
+    match = re.search(
+        r'<div class="banner ([a-z]+)[^"]*" id="fit-status"[^>]*>(.*?)</div>', page, re.DOTALL
+    )
     assert match, "no banner"
     return match.group(1) + ": " + re.sub(r"<[^>]+>", " ", match.group(2)).strip()
 
@@ -420,3 +427,57 @@ def test_cleaning_rows_and_sensitivity(document: ReportDocument, make_document) 
     assert "--no-clean" not in page
     assert "--no-clean" in render_report(make_document(cleaning_enabled=False))
     assert "sensitivity" not in render_report(make_document())
+
+
+def _check(session: str, role: str, mark: str, reasons: tuple[str, ...] = ()) -> ChannelCheck:
+    return ChannelCheck(
+        session=session,
+        role=role,
+        channel="displacement",
+        unit="m",
+        rmse=1.29e-5,
+        sigma=5.4e-6,
+        nrmse=0.004,
+        redchi=5.71,
+        n=100,
+        mark=mark,
+        reasons=reasons,
+    )
+
+
+THRESHOLDS = (
+    Threshold(metric="NRMSE", limit=0.05, unit="1", reason="visible by eye"),
+    Threshold(metric="reduced χ²", limit=2.0, unit="1", reason="beyond the noise"),
+)
+
+
+def test_verdict_comes_first_with_marks_limits_and_a_held_out_warning(make_document) -> None:
+    agreement = Agreement(
+        (_check("run01", "fit", "pass"), _check("run02", "validation", "warn", ("χ² 5.71 > 2",))),
+        THRESHOLDS,
+    )
+    page = render_report(make_document(agreement=agreement))
+    assert page.index('id="verdict"') < page.index('id="warnings"') < page.index('id="parameters"')
+    verdict = _section(page, "verdict")
+    assert re.search(
+        r'class="banner headline failed"[^>]*>Held-out data not predicted within the noise: '
+        r"run02 displacement</div>",
+        verdict,
+    )
+    rows = re.findall(r'<tr class="(\w+)">(.*?)</tr>', verdict, flags=re.DOTALL)
+    assert [(mark, _cells(row)) for mark, row in rows] == [
+        ("pass", ["run01", "displacement", "0.4", "5.71", "0.0129", "0.0054", "mm", "✓ pass"]),
+        ("warn", ["run02", "displacement", "0.4", "5.71", "0.0129", "0.0054", "mm",
+                  "✗ warning χ² 5.71 &gt; 2"]),
+    ]  # fmt: skip
+    assert "Held-out sessions" in verdict and "<strong>NRMSE ≤ 5 %</strong>" in verdict
+    assert "<strong>reduced χ² ≤ 2</strong> (beyond the noise)" in verdict
+
+
+def test_verdict_headline_all_within_or_look_at(make_document) -> None:
+    fine = Agreement((_check("run01", "fit", "pass"), _check("run02", "validation", "pass")))
+    verdict = _section(render_report(make_document(agreement=fine)), "verdict")
+    assert "all 2 channels of 1 fitted and 1 held-out sessions within the limits below" in verdict
+    look = Agreement((_check("run01", "fit", "look", ("NRMSE 7 % > 5 %",)),))
+    verdict = _section(render_report(make_document(agreement=look)), "verdict")
+    assert 'class="banner headline warning"' in verdict and "Look at: run01 displacement" in verdict
