@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from calib.report_document import report_document
+from calib.report_sessions import read_extras
 from calib.result import FitResult
 from ingest.atomic_file import atomic_write_text
 from reports.document import IndexEntry
@@ -23,8 +24,10 @@ REPORT_HTML = "report.html"
 
 
 def render_fit_report(result: FitResult, *, index_href: str | None = None) -> str:
-    """The HTML report of ``result``; ``index_href`` links back to a batch index."""
-    return render_report(report_document(result, index_href=index_href))
+    """The HTML report of ``result``, with the inputs and flagged samples read back from its
+    session folders (calib.report_sessions); ``index_href`` links back to a batch index."""
+    document = report_document(result, index_href=index_href, extras=read_extras(result))
+    return render_report(document)
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from calib.report_sessions import SessionExtras
 from calib.result import (
     ChannelMetrics,
     ChannelSeries,
@@ -215,8 +216,10 @@ def parameter_row(p: ParameterEstimate) -> doc.ParameterRow:
     )
 
 
-def _series(s: ChannelSeries) -> doc.ChannelSeries:
+def _series(s: ChannelSeries, flagged: tuple[np.ndarray, np.ndarray] | None) -> doc.ChannelSeries:
     return doc.ChannelSeries(
+        flagged_time=None if flagged is None else flagged[0],
+        flagged_values=None if flagged is None else flagged[1],
         channel=s.channel,
         unit=s.unit,
         time=s.time,
@@ -259,6 +262,7 @@ def session_block(
     session: str,
     metrics: Mapping[str, ChannelMetrics],
     cleaning: CleaningSummary,
+    extras: SessionExtras | None = None,
 ) -> doc.SessionBlock:
     """One session: its metadata, a row per channel with metrics, noise or a series (their
     union, in that order), a figure per stored series, and the cleaning stage's rows."""
@@ -279,12 +283,15 @@ def session_block(
             )
         )
     cleaned = (cleaning.sessions or {}).get(session)
+    extras = extras or SessionExtras(note="inputs not read for this report")
     return doc.SessionBlock(
         name=session,
         metadata=session_metadata(result.sessions.get(session, {})),
         channels=tuple(rows),
-        series=tuple(_series(s) for s in series.values()),
+        series=tuple(_series(s, extras.flagged.get(s.channel)) for s in series.values()),
         cleaning=() if cleaned is None else tuple(_cleaned(r) for r in cleaned.channels.values()),
+        inputs=extras.inputs,
+        inputs_note=extras.note,
     )
 
 
@@ -314,8 +321,15 @@ def sensitivity(result: FitResult, cleaning: CleaningSummary) -> doc.Sensitivity
     return doc.Sensitivity(tuple(runs), rows)
 
 
-def report_document(result: FitResult, *, index_href: str | None = None) -> doc.ReportDocument:
-    """What the report of ``result`` shows (a failed fit too)."""
+def report_document(
+    result: FitResult,
+    *,
+    index_href: str | None = None,
+    extras: Mapping[str, SessionExtras] | None = None,
+) -> doc.ReportDocument:
+    """What the report of ``result`` shows (a failed fit too); ``extras`` are the inputs and
+    flagged samples read from the session folders (calib.report_sessions), by session."""
+    extras = extras or {}
     record = result.method_record
     cleaning = result.cleaning_record
     checks = agreement(result)
@@ -341,11 +355,17 @@ def report_document(result: FitResult, *, index_href: str | None = None) -> doc.
         cleaning_enabled=cleaning.enabled,
         sensitivity=sensitivity(result, cleaning),
         sessions=tuple(
-            session_block(result, session=s, metrics=result.metrics.get(s, {}), cleaning=cleaning)
+            session_block(
+                result,
+                session=s,
+                metrics=result.metrics.get(s, {}),
+                cleaning=cleaning,
+                extras=extras.get(s),
+            )
             for s in fitted_sessions(result)
         ),
         validation=tuple(
-            session_block(result, session=s, metrics=m, cleaning=cleaning)
+            session_block(result, session=s, metrics=m, cleaning=cleaning, extras=extras.get(s))
             for s, m in result.validation.items()
         ),
         correlation=result.correlation,

@@ -164,6 +164,22 @@ class ChannelSeries:
     simulated: np.ndarray
     sigma: np.ndarray
     clean: np.ndarray | None = None  # the Kalman-smoothed samples, where the cleaning stage ran
+    # the recorded samples the fit left out (flagged by the cleaning: outliers, level changes),
+    # time [s] and value [unit]; None: not known (the session folder was not read)
+    flagged_time: np.ndarray | None = None
+    flagged_values: np.ndarray | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class InputSeries:
+    """An applied input of a session (its protocol): current, voltage, duty... [unit] over time
+    [s]; ``hold`` steps keep each value until the next time, ``linear`` ones are sampled."""
+
+    name: str
+    unit: str
+    time: np.ndarray
+    values: np.ndarray
+    interpolation: Literal["hold", "linear"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -192,8 +208,10 @@ class SessionBlock:
     name: str
     metadata: tuple[Detail, ...]
     channels: tuple[ChannelRow, ...]
-    series: tuple[ChannelSeries, ...]  # one figure each
+    series: tuple[ChannelSeries, ...]  # drawn in the session's figure, in this order
     cleaning: tuple[CleanedChannel, ...] = ()
+    inputs: tuple[InputSeries, ...] = ()  # the applied protocol, when the session was readable
+    inputs_note: str = ""  # why no inputs are shown, when there are none
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -13,14 +13,14 @@ import hashlib
 import io
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 from matplotlib import rc_context
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from reports.document import ChannelSeries
+from reports.document import ChannelSeries, InputSeries
 from reports.units import DISPLAY_UNITS, display_unit, pretty_unit
 
 __all__ = ["DISPLAY_UNITS", "display_unit", "pretty_unit"]  # re-exported: the unit style
@@ -93,8 +93,60 @@ def _arrays(series: ChannelSeries) -> tuple[np.ndarray, np.ndarray, np.ndarray, 
     )
 
 
+#: Width [in] of every figure: the report's text column is ~1050 px, and an SVG inch is 96 px,
+#: so at full width the figure is drawn at about its own size and the fonts stay FONT_SIZE.
+FIGURE_WIDTH_IN = 10.5
+
+#: Font size [pt] of the figures' text (ticks one step smaller).
+FONT_SIZE = 11.0
+
+#: Height [in] per unit of panel height ratio (PANEL_RATIOS), plus the figure's margins.
+INCH_PER_RATIO, MARGIN_IN = 1.0, 0.9
+
+#: Relative panel heights: an input, a channel's overlay, its residuals, raw − cleaned.
+PANEL_RATIOS = {"input": 1.0, "overlay": 2.0, "residual": 1.1, "raw": 0.9}
+
+#: Shading of the heating phases (input on, or temperature rising without an input).
+HEATING_COLOR, HEATING_ALPHA = "tab:orange", 0.10
+
+#: Colours: measured points, simulated line, samples the cleaning flagged, the noise bands.
+MEASURED_COLOR, SIMULATED_COLOR, FLAGGED_COLOR, BAND_COLOR = (
+    "0.35",
+    "tab:red",
+    "tab:purple",
+    "tab:blue",
+)
+
+FIGURE_RC = {
+    "font.size": FONT_SIZE,
+    "axes.titlesize": FONT_SIZE,
+    "axes.labelsize": FONT_SIZE,
+    "xtick.labelsize": FONT_SIZE - 1,
+    "ytick.labelsize": FONT_SIZE - 1,
+    "legend.fontsize": FONT_SIZE - 1,
+}
+
+
+def _legend_above(ax: Axes) -> None:
+    """A legend in one row above the axes, outside the data."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(
+            handles,
+            labels,
+            loc="lower left",
+            bbox_to_anchor=(0.0, 1.0),
+            ncols=len(handles),
+            frameon=False,
+            borderaxespad=0.1,
+            handlelength=1.5,
+            markerscale=3.0,
+        )
+
+
 def plot_overlay(ax: Axes, series: ChannelSeries, label: str) -> Axes:
-    """Draw measured samples (points) and the simulation (line) of one channel.
+    """Draw measured samples (points), the simulation (line) and the samples the cleaning
+    flagged (crosses, left out of the fit) of one channel, in its displayed unit.
 
     Parameters
     ----------
@@ -105,7 +157,7 @@ def plot_overlay(ax: Axes, series: ChannelSeries, label: str) -> Axes:
     Returns
     -------
     Axes
-        ``ax``, with a legend and axis labels in the displayed units.
+        ``ax``, with a legend above it and axis labels in the displayed units.
     """
     time, measured, simulated, _ = _arrays(series)
     keep = scatter_indices(simulated - measured)
@@ -117,20 +169,27 @@ def plot_overlay(ax: Axes, series: ChannelSeries, label: str) -> Axes:
         linestyle="none",
         marker=".",
         markersize=2.5,
-        color="0.35",
+        color=MEASURED_COLOR,
         label="measured",
         rasterized=True,
     )
-    if series.clean is not None:  # the Kalman-smoothed signal, where the cleaning stage ran
-        clean = display_unit(series.unit)[1] * np.asarray(series.clean, dtype=np.float64)
-        keep = envelope_indices(clean)
-        ax.plot(time[keep], clean[keep], color="tab:blue", linewidth=0.9, label="clean (Kalman)")
     keep = envelope_indices(simulated)
-    ax.plot(time[keep], simulated[keep], color="tab:red", linewidth=1.4, label=label)
+    ax.plot(time[keep], simulated[keep], color=SIMULATED_COLOR, linewidth=1.4, label=label)
+    if series.flagged_time is not None and series.flagged_time.size:
+        factor = display_unit(series.unit)[1]
+        ax.plot(
+            series.flagged_time,
+            factor * np.asarray(series.flagged_values, dtype=np.float64),
+            linestyle="none",
+            marker="x",
+            markersize=5,
+            color=FLAGGED_COLOR,
+            label=f"flagged, not fitted ({series.flagged_time.size})",
+        )
     ax.set_xlabel("time [s]")
     ax.set_ylabel(channel_label(series.channel, series.unit))
     ax.grid(True, linewidth=0.4, alpha=0.5)
-    ax.legend(loc="best", fontsize="small", frameon=False)
+    _legend_above(ax)
     return ax
 
 
@@ -145,7 +204,7 @@ def plot_residuals(ax: Axes, series: ChannelSeries) -> Axes:
     Returns
     -------
     Axes
-        ``ax``, labelled ``simulated − measured [<displayed unit>]``.
+        ``ax``, labelled ``residual [<displayed unit>]`` (simulated − measured, in the legend).
     """
     time, measured, simulated, sigma = _arrays(series)
     residual = simulated - measured
@@ -153,8 +212,8 @@ def plot_residuals(ax: Axes, series: ChannelSeries) -> Axes:
         band = np.arange(0, time.size, max(1, math.ceil(time.size / MAX_BAND_POINTS)))
         band = np.union1d(band, [time.size - 1])
         t, s = time[band], sigma[band]
-        ax.fill_between(t, -2 * s, 2 * s, color="tab:blue", alpha=0.12, linewidth=0, label="±2σ")
-        ax.fill_between(t, -s, s, color="tab:blue", alpha=0.22, linewidth=0, label="±1σ")
+        ax.fill_between(t, -2 * s, 2 * s, color=BAND_COLOR, alpha=0.12, linewidth=0, label="±2σ")
+        ax.fill_between(t, -s, s, color=BAND_COLOR, alpha=0.22, linewidth=0, label="±1σ")
     ax.axhline(0.0, color="0.2", linewidth=0.6)
     keep = scatter_indices(residual)
     ax.plot(
@@ -164,26 +223,199 @@ def plot_residuals(ax: Axes, series: ChannelSeries) -> Axes:
         marker=".",
         markersize=2.0,
         alpha=0.7,
-        color="tab:red",
+        color=SIMULATED_COLOR,
         label="simulated − measured",
         rasterized=True,
     )
     unit = display_unit(series.unit)[0]
     ax.set_xlabel("time [s]")
-    ax.set_ylabel(f"simulated − measured [{unit}]")
+    ax.set_ylabel(f"residual\n[{unit}]")  # two lines: the label fits its short panel
     ax.grid(True, linewidth=0.4, alpha=0.5)
-    ax.legend(loc="upper right", fontsize="x-small", ncols=3, framealpha=0.8)
+    _legend_above(ax)
     return ax
 
 
-def figure_channel(series: ChannelSeries, title: str) -> Figure:
-    """Return a figure with the overlay of one channel above its residuals (shared time axis)."""
-    fig = Figure(figsize=(7.5, 4.8), layout="constrained")
-    top, bottom = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [2.2, 1.0]})
-    plot_overlay(top, series, "simulated")
-    top.set_title(title, fontsize="medium")
-    top.set_xlabel("")  # shared with the residual panel, labelled there
-    plot_residuals(bottom, series)
+def plot_raw_clean(ax: Axes, series: ChannelSeries) -> Axes:
+    """Draw what the cleaning took out: the recorded samples minus the Kalman-smoothed signal,
+    with the ±1σ measurement-noise band it estimated (nothing drawn without a clean signal)."""
+    if series.clean is None:
+        return ax
+    time, measured, _, sigma = _arrays(series)
+    clean = display_unit(series.unit)[1] * np.asarray(series.clean, dtype=np.float64)
+    if sigma.size == time.size and np.any(np.isfinite(sigma) & (sigma > 0)):
+        ax.fill_between(
+            [time[0], time[-1]],
+            -np.nanmedian(sigma),
+            np.nanmedian(sigma),
+            color=BAND_COLOR,
+            alpha=0.18,
+            linewidth=0,
+            label="±1σ",
+        )
+    difference = measured - clean
+    keep = scatter_indices(difference)
+    ax.plot(
+        time[keep],
+        difference[keep],
+        linestyle="none",
+        marker=".",
+        markersize=2.0,
+        color=MEASURED_COLOR,
+        label="raw − cleaned (Kalman)",
+        rasterized=True,
+    )
+    ax.axhline(0.0, color="0.2", linewidth=0.6)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(f"raw −\nclean\n[{display_unit(series.unit)[0]}]")  # fits the short panel
+    ax.grid(True, linewidth=0.4, alpha=0.5)
+    _legend_above(ax)
+    return ax
+
+
+def plot_input(ax: Axes, applied: InputSeries, end: float | None = None) -> Axes:
+    """Draw an applied input over time: steps held to the next time (to ``end`` [s] for the
+    last), or a sampled line."""
+    time = np.asarray(applied.time, dtype=np.float64)
+    values = display_unit(applied.unit)[1] * np.asarray(applied.values, dtype=np.float64)
+    if applied.interpolation == "hold":
+        if end is not None and end > time[-1]:
+            time, values = np.append(time, end), np.append(values, values[-1])
+        ax.step(time, values, where="post", color="black", linewidth=1.2, label=applied.name)
+    else:
+        keep = envelope_indices(values)
+        ax.plot(time[keep], values[keep], color="black", linewidth=1.0, label=applied.name)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(channel_label(applied.name, applied.unit).replace(" [", "\n["))  # fits the panel
+    ax.grid(True, linewidth=0.4, alpha=0.5)
+    return ax
+
+
+def _runs(mask: np.ndarray, time: np.ndarray) -> list[tuple[float, float]]:
+    """(start, end) times of the runs of True in ``mask`` (sampled at ``time``)."""
+    if not mask.any():
+        return []
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
+    return [
+        (float(time[a]), float(time[min(b, time.size - 1)]))
+        for a, b in zip(edges[::2], edges[1::2], strict=True)
+    ]
+
+
+def heating_phases(
+    inputs: Sequence[InputSeries], series: Sequence[ChannelSeries]
+) -> tuple[list[tuple[float, float]], str]:
+    """The heating phases [s] and what they were read from: the first input's "on" intervals
+    (a value above zero: Joule heating), else where the simulated temperature rises."""
+    end = max((float(np.max(s.time)) for s in series if np.size(s.time)), default=None)
+    for applied in inputs:
+        time = np.asarray(applied.time, dtype=np.float64)
+        on = np.asarray(applied.values, dtype=np.float64) > 0
+        if applied.interpolation == "hold":
+            stops = np.append(time[1:], max(end or time[-1], time[-1]))
+            return [(float(a), float(b)) for a, b, o in zip(time, stops, on, strict=True) if o], (
+                f"{applied.name} on"
+            )
+        return _runs(on, time), f"{applied.name} on"
+    for s in series:
+        if s.channel == "temperature" and np.size(s.time) > 2:
+            rising = np.gradient(np.asarray(s.simulated, dtype=np.float64), s.time) > 0
+            return _runs(rising, np.asarray(s.time, dtype=np.float64)), "temperature rising"
+    return [], ""
+
+
+def _shade(ax: Axes, phases: Sequence[tuple[float, float]], label: str | None) -> None:
+    for i, (a, b) in enumerate(phases):
+        ax.axvspan(
+            a,
+            b,
+            color=HEATING_COLOR,
+            alpha=HEATING_ALPHA,
+            linewidth=0,
+            label=label if i == 0 else None,
+        )
+
+
+def session_panels(
+    series: Sequence[ChannelSeries], inputs: Sequence[InputSeries] = ()
+) -> list[tuple[str, int]]:
+    """The panels of a session's figure, top to bottom: (kind, index) with kind one of
+    PANEL_RATIOS — each input, then per channel its overlay, residuals and raw − cleaned."""
+    panels = [("input", i) for i in range(len(inputs))]
+    for i, s in enumerate(series):
+        panels += [("overlay", i), ("residual", i)] + ([("raw", i)] if s.clean is not None else [])
+    return panels
+
+
+def figure_session(
+    series: Sequence[ChannelSeries], inputs: Sequence[InputSeries], title: str
+) -> Figure:
+    """A session's figure on one time axis: the applied inputs, then for every fitted channel
+    measured vs simulated, the residuals with ±1σ/±2σ bands and raw − cleaned; the heating
+    phases shaded in every panel."""
+    panels = session_panels(series, inputs)
+    ratios = [PANEL_RATIOS[kind] for kind, _ in panels]
+    height = INCH_PER_RATIO * sum(ratios) + MARGIN_IN
+    with rc_context(FIGURE_RC):
+        fig = Figure(figsize=(FIGURE_WIDTH_IN, height), layout="constrained")
+        axes = fig.subplots(
+            len(panels), 1, sharex=True, gridspec_kw={"height_ratios": ratios}, squeeze=False
+        )[:, 0]
+        end = max((float(np.max(s.time)) for s in series if np.size(s.time)), default=None)
+        phases, what = heating_phases(inputs, series)
+        for ax, (kind, i) in zip(axes, panels, strict=True):
+            if kind == "input":
+                plot_input(ax, inputs[i], end)
+            elif kind == "overlay":
+                plot_overlay(ax, series[i], "simulated")
+                ax.set_ylabel(ax.get_ylabel().replace(" [", "\n[", 1))  # fits the panel
+            elif kind == "residual":
+                plot_residuals(ax, series[i])
+            else:
+                plot_raw_clean(ax, series[i])
+            _shade(ax, phases, f"heating ({what})" if ax is axes[0] else None)
+            ax.set_xlabel("")
+        _legend_above(axes[0])  # again, now with the heating phases
+        axes[-1].set_xlabel("time [s]")
+        fig.suptitle(title, fontsize=FONT_SIZE + 1)
+    return fig
+
+
+#: Channels drawn against temperature in the hysteresis view (what SMA papers show).
+HYSTERESIS_CHANNELS = ("displacement", "strain", "force", "angle", "stress", "torque")
+
+
+def figure_hysteresis(series: Sequence[ChannelSeries], title: str) -> Figure | None:
+    """Each of HYSTERESIS_CHANNELS against temperature, measured (points) and simulated (line),
+    one panel each; None without a temperature channel or any such channel."""
+    temperature = next((s for s in series if s.channel == "temperature"), None)
+    others = [s for s in series if s.channel in HYSTERESIS_CHANNELS]
+    if temperature is None or not others or np.size(temperature.time) < 2:
+        return None
+    t_time = np.asarray(temperature.time, dtype=np.float64)
+    with rc_context(FIGURE_RC):
+        fig = Figure(figsize=(FIGURE_WIDTH_IN, 4.4), layout="constrained")
+        axes = fig.subplots(1, len(others), squeeze=False)[0]
+        for ax, s in zip(axes, others, strict=True):
+            time, measured, simulated, _ = _arrays(s)
+            t_measured = np.interp(time, t_time, temperature.measured)
+            t_simulated = np.interp(time, t_time, temperature.simulated)
+            keep = scatter_indices(simulated - measured)
+            ax.plot(
+                t_measured[keep],
+                measured[keep],
+                linestyle="none",
+                marker=".",
+                markersize=2.5,
+                color=MEASURED_COLOR,
+                label="measured",
+                rasterized=True,
+            )
+            ax.plot(t_simulated, simulated, color=SIMULATED_COLOR, linewidth=1.2, label="simulated")
+            ax.set_xlabel(channel_label("temperature", temperature.unit))
+            ax.set_ylabel(channel_label(s.channel, s.unit))
+            ax.grid(True, linewidth=0.4, alpha=0.5)
+            _legend_above(ax)
+        fig.suptitle(title, fontsize=FONT_SIZE + 1)
     return fig
 
 

@@ -33,7 +33,7 @@ from reports.document import (
     SessionBlock,
     Verdict,
 )
-from reports.figures import figure_channel, figure_correlation, figure_to_svg
+from reports.figures import figure_correlation, figure_hysteresis, figure_session, figure_to_svg
 from reports.units import display_unit, pretty_unit
 
 MISSING = "—"
@@ -276,16 +276,23 @@ def _channel_row(row: ChannelRow) -> dict[str, str]:
 def _session_block(session: SessionBlock) -> dict[str, Any]:
     """Everything one session shows: metadata, a metrics row and a figure per channel."""
     figures = []
-    for series in session.series:
-        title = f"{session.name}: {series.channel.replace('_', ' ')}"
-        figures.append(
-            {"channel": series.channel, "svg": Markup(figure_to_svg(figure_channel(series, title)))}
-        )
+    if session.series:
+        fig = figure_session(session.series, session.inputs, f"{session.name}: inputs and fit")
+        figures.append({"kind": "session", "svg": Markup(figure_to_svg(fig))})
+    hysteresis = figure_hysteresis(session.series, f"{session.name}: against temperature")
+    if hysteresis is not None:
+        figures.append({"kind": "hysteresis", "svg": Markup(figure_to_svg(hysteresis))})
     return {
         "name": session.name,
         "metadata": _details(session.metadata),
         "channels": [_channel_row(c) for c in session.channels],
         "figures": figures,
+        "inputs_note": session.inputs_note,
+        "has_inputs": bool(session.inputs),
+        "flag_counts": {
+            s.channel: (None if s.flagged_time is None else int(s.flagged_time.size))
+            for s in session.series
+        },
         "cleaning": [_cleaning_row(c) for c in session.cleaning],
     }
 

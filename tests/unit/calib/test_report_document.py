@@ -7,8 +7,10 @@ import math
 
 import numpy as np
 import pytest
+from smacal_testing import EXAMPLES
 
 from calib.report_document import NRMSE_LIMIT, REDCHI_LIMIT, channel_redchi, report_document
+from calib.report_sessions import read_session_extras
 from calib.result import (
     ChannelMetrics,
     ChannelSeries,
@@ -17,6 +19,7 @@ from calib.result import (
     NoiseSetting,
     ParameterEstimate,
 )
+from ingest.session import load_session
 from reports import document as doc
 
 EMCEE = {
@@ -354,3 +357,58 @@ def test_channels_without_series_are_judged_by_nrmse_alone(result: FitResult) ->
     )
     (held,) = [c for c in report_document(wide).agreement.checks if c.role == "validation"]
     assert held.mark == "warn" and held.reasons == ("NRMSE 20 % > 5 %",)
+
+
+# --- what the report reads back from the session folder ----------------------------------------
+
+
+def _example_result(result: FitResult, drop: list[int]) -> tuple[FitResult, np.ndarray]:
+    """``result`` fitted on the wire-blocked example's force, with samples ``drop`` left out."""
+    folder = EXAMPLES / "wire-blocked"
+    trace = load_session(folder).recording["force"]
+    keep = np.setdiff1d(np.arange(trace.time.size), drop)
+    series = ChannelSeries(
+        channel="force",
+        unit="N",
+        time=trace.time[keep],
+        measured=trace.values[keep],
+        simulated=trace.values[keep],
+        sigma=np.full(keep.size, 0.02),
+    )
+    fitted = dataclasses.replace(
+        result,
+        sessions={"s1": {"path": str(folder), "role": "fit"}},
+        series={"s1": {"force": series}},
+        inputs=(),
+    )
+    return fitted, trace.values
+
+
+def test_inputs_and_flagged_samples_are_read_back_from_the_session(result: FitResult) -> None:
+    fitted, values = _example_result(result, drop=[10, 500])
+    extras = read_session_extras(fitted, "s1")
+    assert extras.note == ""
+    (current,) = extras.inputs  # session.yaml: steps 0 A at 0 s, 0.65 A at 1 s, 0 A at 9 s
+    assert (current.name, current.unit, current.interpolation) == ("current", "A", "hold")
+    np.testing.assert_array_equal(current.time, [0.0, 1.0, 9.0])
+    np.testing.assert_array_equal(current.values, [0.0, 0.65, 0.0])
+    time, flagged = extras.flagged["force"]
+    np.testing.assert_array_equal(flagged, values[[10, 500]])
+    block = report_document(fitted, extras={"s1": extras}).sessions[0]
+    assert block.inputs == extras.inputs and block.series[0].flagged_time is time
+
+
+def test_a_session_folder_that_changed_or_vanished_shows_no_inputs(
+    result: FitResult, tmp_path
+) -> None:
+    fitted, _ = _example_result(result, drop=[])
+    manifest = str((EXAMPLES / "wire-blocked" / "session.yaml").resolve())
+    changed = dataclasses.replace(fitted, inputs=(InputFile(manifest, "0" * 64),))
+    extras = read_session_extras(changed, "s1")
+    assert (
+        extras.inputs == () and extras.note == f"inputs not shown: {manifest} changed since the fit"
+    )
+    gone = dataclasses.replace(fitted, sessions={"s1": {"path": str(tmp_path / "gone")}})
+    assert read_session_extras(gone, "s1").note.startswith(
+        f"inputs not shown: {tmp_path / 'gone'} could not be read"
+    )

@@ -2,21 +2,25 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 
 import numpy as np
 import pytest
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from reports.document import ChannelSeries
+from reports.document import ChannelSeries, InputSeries
 from reports.figures import (
     MAX_DISPLAY_POINTS,
     display_unit,
     envelope_indices,
-    figure_channel,
     figure_correlation,
+    figure_hysteresis,
+    figure_session,
     figure_to_svg,
+    heating_phases,
     plot_overlay,
     plot_residuals,
     scatter_indices,
@@ -92,8 +96,11 @@ def test_residuals_are_simulated_minus_measured() -> None:
     line = _line(ax, "simulated − measured")
     np.testing.assert_allclose(line.get_xdata(), [0.0, 0.5, 1.0])
     np.testing.assert_allclose(line.get_ydata(), [0.5, 0.0, -1.0], rtol=RTOL, atol=1e-15)
-    assert ax.get_ylabel() == "simulated − measured [mm]"
+    assert ax.get_ylabel() == "residual\n[mm]"
     assert ax.get_xlabel() == "time [s]"
+    assert ax.get_legend() is not None and "simulated − measured" in [
+        t.get_text() for t in ax.get_legend().get_texts()
+    ]
 
 
 def test_residual_bands_are_one_and_two_sigma() -> None:
@@ -119,14 +126,78 @@ def test_no_bands_without_a_usable_sigma() -> None:
     assert len(plot_residuals(_axes(), flat).collections) == 0
 
 
-def test_figure_channel_stacks_overlay_over_residuals() -> None:
-    fig = figure_channel(_series(), "wire-run01: displacement")
-    top, bottom = fig.axes
-    assert top.get_title() == "wire-run01: displacement"
-    assert top.get_ylabel() == "displacement [mm]"
-    assert bottom.get_ylabel() == "simulated − measured [mm]"
-    assert bottom.get_xlabel() == "time [s]"
-    assert top.get_shared_x_axes().joined(top, bottom)
+CURRENT = InputSeries(
+    name="current",
+    unit="A",
+    time=np.array([0.0, 0.25, 0.75]),
+    values=np.array([0.0, 0.65, 0.0]),
+    interpolation="hold",
+)
+
+
+def _cleaned(series: ChannelSeries) -> ChannelSeries:
+    return dataclasses.replace(series, clean=series.measured + 1e-4)
+
+
+def test_session_figure_has_an_input_then_three_panels_per_cleaned_channel() -> None:
+    series = (_cleaned(_series()), _series("temperature", "degC"))  # temperature not cleaned
+    fig = figure_session(series, (CURRENT,), "wire-run01")
+    labels = [ax.get_ylabel() for ax in fig.axes]
+    assert labels == [
+        "current\n[A]",
+        "displacement\n[mm]", "residual\n[mm]", "raw −\nclean\n[mm]",
+        "temperature\n[°C]", "residual\n[°C]",
+    ]  # fmt: skip
+    assert all(fig.axes[0].get_shared_x_axes().joined(fig.axes[0], ax) for ax in fig.axes)
+    assert [ax.get_xlabel() for ax in fig.axes] == [""] * 5 + ["time [s]"]
+    # raw - clean of the displacement is -1e-4 m = -0.1 mm on every sample
+    raw = _line(fig.axes[3], "raw − cleaned (Kalman)")
+    np.testing.assert_allclose(raw.get_ydata(), -0.1, rtol=1e-9)
+
+
+def test_heating_is_where_the_input_is_on() -> None:
+    phases, what = heating_phases((CURRENT,), (_series(),))
+    assert phases == [(0.25, 0.75)] and what == "current on"  # held from 0.25 s to 0.75 s
+    rising = heating_phases((), (_series("temperature", "degC"),))
+    assert rising == ([(0.0, 1.0)], "temperature rising")  # simulated 1.5, 2, 3: always rising
+
+
+def test_every_label_fits_its_panel_and_legends_sit_above_the_data() -> None:
+    series = (_cleaned(_series()), _series("temperature", "degC"))
+    fig = figure_session(series, (CURRENT,), "wire-run01")
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    fig.draw(renderer)
+    for ax in fig.axes:
+        label = ax.yaxis.label.get_window_extent(renderer)
+        box = ax.get_window_extent(renderer)
+        assert label.height <= box.height, f"{ax.get_ylabel()!r} is taller than its panel"
+        legend = ax.get_legend()
+        if legend is not None:
+            assert legend.get_window_extent(renderer).y0 >= box.y1 - 1, "legend over the data"
+
+
+def test_flagged_samples_are_marked_in_the_overlay() -> None:
+    series = dataclasses.replace(
+        _series(), flagged_time=np.array([0.25]), flagged_values=np.array([9e-3])
+    )
+    ax = plot_overlay(_axes(), series, "simulated")
+    flagged = _line(ax, "flagged, not fitted (1)")
+    assert flagged.get_marker() == "x"
+    np.testing.assert_allclose(flagged.get_ydata(), [9.0], rtol=RTOL)
+
+
+def test_hysteresis_draws_each_channel_against_temperature() -> None:
+    temperature = _series("temperature", "degC")
+    fig = figure_hysteresis((_series(), _series("force", "N"), temperature), "wire-run01")
+    assert [(ax.get_xlabel(), ax.get_ylabel()) for ax in fig.axes] == [
+        ("temperature [°C]", "displacement [mm]"),
+        ("temperature [°C]", "force [N]"),
+    ]
+    # measured displacement against measured temperature: the same time base, so no interpolation
+    measured = _line(fig.axes[0], "measured")
+    np.testing.assert_allclose(measured.get_xdata(), temperature.measured, rtol=RTOL)
+    np.testing.assert_allclose(measured.get_ydata(), [1.0, 2.0, 4.0], rtol=RTOL)
+    assert figure_hysteresis((_series(),), "no temperature") is None
 
 
 def test_correlation_figure_writes_values_in_cells() -> None:
@@ -157,7 +228,7 @@ def test_long_series_are_decimated_but_keep_the_outlier(rng: np.random.Generator
         simulated=np.sin(time),
         sigma=np.full(n, 0.01),
     )
-    fig = figure_channel(series, "long")
+    fig = figure_session((series,), (), "long")
     top, bottom = fig.axes
     for line in [*top.get_lines(), *bottom.get_lines()[1:]]:  # [0] is the zero line
         assert 10 < len(line.get_xdata()) <= MAX_DISPLAY_POINTS
@@ -192,8 +263,8 @@ def test_display_unit_table() -> None:
 
 
 def test_svg_is_inline_ready_and_ids_do_not_collide() -> None:
-    first = figure_to_svg(figure_channel(_series(), "a"))
-    second = figure_to_svg(figure_channel(_series("angle", "rad"), "b"))
+    first = figure_to_svg(figure_session((_series(),), (), "a"))
+    second = figure_to_svg(figure_session((_series("angle", "rad"),), (), "b"))
     for svg in (first, second):
         assert svg.startswith("<svg") and svg.endswith("</svg>")
         assert "<metadata" not in svg
@@ -204,6 +275,6 @@ def test_svg_is_inline_ready_and_ids_do_not_collide() -> None:
 
 
 def test_svg_is_reproducible() -> None:
-    assert figure_to_svg(figure_channel(_series(), "a")) == figure_to_svg(
-        figure_channel(_series(), "a")
+    assert figure_to_svg(figure_session((_series(),), (CURRENT,), "a")) == figure_to_svg(
+        figure_session((_series(),), (CURRENT,), "a")
     )

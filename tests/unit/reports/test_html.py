@@ -182,14 +182,25 @@ def test_metrics_and_noise_in_display_units(report_html: str) -> None:
     assert "<dt>ambient_c</dt><dd>23</dd>" in session.group(1)
 
 
-def test_one_inline_svg_per_channel_plus_correlation(
+def test_one_session_figure_each_a_hysteresis_view_with_temperature_and_correlation(
     document: ReportDocument, report_html: str
 ) -> None:
-    channels = sum(len(s.series) for s in (*document.sessions, *document.validation))
-    assert report_html.count("<svg") == channels + 1
-    sessions = _section(report_html, "sessions") + _section(report_html, "validation")
-    assert sessions.count("<svg") == channels
+    # the fitted session has displacement and temperature: its figure and a hysteresis view;
+    # the held-out one has displacement only: its figure
+    fitted = re.search(r'<article class="session" id="fit-wire-run01">(.*?)</article>',
+                       report_html, re.DOTALL).group(1)  # fmt: skip
+    assert re.findall(r'<figure class="(\w+)">', fitted) == ["session", "hysteresis"]
+    held = _section(report_html, "validation")
+    assert re.findall(r'<figure class="(\w+)">', held) == ["session"]
+    assert held.count("<svg") == 1
     assert _section(report_html, "correlation").count("<svg") == 1
+    assert report_html.count("<svg") == 4
+
+
+def test_back_link_to_the_index_only_when_given(make_document) -> None:
+    assert "batch index" not in render_report(make_document())
+    page = render_report(make_document(index_href="../index.html"))
+    assert '<a href="../index.html">← all sessions (batch index)</a>' in page
 
 
 def test_svg_count_follows_the_stored_series(document: ReportDocument, make_document) -> None:
