@@ -166,12 +166,17 @@ def method_details(info: Mapping[str, Any], prefix: str = "") -> tuple[doc.Detai
     return tuple(rows)
 
 
-def session_metadata(meta: Mapping[str, Any]) -> tuple[doc.Detail, ...]:
-    """A session's metadata rows: numbers stay numbers, anything else is its text."""
-    return tuple(
-        doc.Detail(str(key), value if _is_number(value) else str(value))
-        for key, value in meta.items()
-    )
+def session_metadata(meta: Mapping[str, Any], prefix: str = "") -> tuple[doc.Detail, ...]:
+    """A session's metadata rows: nested mappings (the geometry) as dotted keys, numbers stay
+    numbers, anything else is its text."""
+    rows: list[doc.Detail] = []
+    for key, value in meta.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping) and value:
+            rows += session_metadata(value, f"{name}.")
+        else:
+            rows.append(doc.Detail(name, value if _is_number(value) else str(value)))
+    return tuple(rows)
 
 
 def sampler_diagnostics(record: MethodInfo) -> doc.SamplerDiagnostics | None:

@@ -107,6 +107,7 @@ def _parameter_row(p: ParameterRow) -> dict[str, str | bool]:
         "initial": format_value(p.initial),
         "min": format_value(p.min),
         "max": format_value(p.max),
+        "bounds": f"[{format_value(p.min)}, {format_value(p.max)}]",
         "vary": "free" if p.free else "fixed",
         "free": p.free,
         "reference": format_value(p.reference),

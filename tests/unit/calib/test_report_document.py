@@ -197,7 +197,7 @@ def test_sessions_fitted_first_then_the_held_out_ones(result: FitResult) -> None
     assert s1.channels[1].metrics is None and s1.channels[1].noise.method == "manifest"
     assert [s.channel for s in s1.series] == ["displacement"]
     assert [(d.key, d.value) for d in s1.metadata] == [
-        ("path", "s1"), ("ambient_c", 23.0), ("geometry", "{'wire': {'d': 1}}"), ("role", "fit")
+        ("path", "s1"), ("ambient_c", 23.0), ("geometry.wire.d", 1), ("role", "fit")
     ]  # fmt: skip
     s2 = document.validation[0]
     assert [(d.key, d.value) for d in s2.metadata][1:3] == [("description", "None"),

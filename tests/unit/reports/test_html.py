@@ -81,23 +81,23 @@ def test_parameter_table_has_name_unit_value_stderr_interval(
         row = _row(report_html, f"param-{p.name}")
         cells = _cells(row)
         if p.free:  # fitted: name (with description), value, stderr, CI, unit, initial, bounds
-            assert cells[0] == p.name + html.escape(p.description)
+            assert cells[0] == p.name + " " + html.escape(p.description)
             assert cells[1:5] == [
                 format_value(p.value),
                 format_value(p.stderr),
                 format_interval(p.ci95),
                 html.escape(pretty_unit(p.unit)),
             ]
-            assert cells[5] == format_value(p.initial)
-            assert cells[6].startswith(p.initial_origin)  # where the start came from
-            assert cells[7:9] == [format_value(p.min), format_value(p.max)]
-            assert cells[9:11] == [format_value(p.reference), p.source]
+            # the start with where it came from, the bounds, the reference with its source
+            assert cells[5].startswith(format_value(p.initial) + " " + p.initial_origin)
+            assert cells[6] == f"[{format_value(p.min)}, {format_value(p.max)}]"
+            assert cells[7] == f"{format_value(p.reference)} {p.source}"
         else:  # fixed: name, description, value, unit, bounds, source
             assert 'class="fixed"' in _row_tag(report_html, f"param-{p.name}")
             assert cells[0] == p.name and cells[1] == html.escape(p.description)
             assert cells[2:4] == [format_value(p.value), html.escape(pretty_unit(p.unit))]
             assert cells[4].startswith(p.origin)
-            assert cells[5:8] == [format_value(p.min), format_value(p.max), p.source]
+            assert cells[5:7] == [f"[{format_value(p.min)}, {format_value(p.max)}]", p.source]
 
 
 def _row_tag(page: str, row_id: str) -> str:
@@ -173,12 +173,11 @@ def test_metrics_and_noise_in_display_units(report_html: str) -> None:
         "5",
         "0.9876",
         "60",
-        "0.01",
+        "0.01 kalman innovation",  # the noise with how it was found, in small type below
         "mm",
-        "kalman innovation",
     ]
     assert rows["temperature"][1] == "°C"
-    assert rows["temperature"][8] == "sensor data sheet"
+    assert rows["temperature"][6] == "0.5 sensor data sheet"
     assert "<dt>ambient_c</dt><dd>23</dd>" in session.group(1)
 
 
@@ -332,7 +331,9 @@ def test_method_details_are_listed(make_document) -> None:
     assert "<code>emcee.posterior.h.ci95</code>" in page and "[95.5, 96.5]" in page
     assert '<code>emcee.autocorrelation_steps</code></td><td class="num">—<' in page
     assert "[s1: no loop, s2: As 70.5]" in page
-    assert "method-details" not in render_report(make_document(method_details=()))
+    assert 'class="statistics method-details"' not in render_report(
+        make_document(method_details=())
+    )
 
 
 @pytest.mark.parametrize(
@@ -427,8 +428,8 @@ def test_cleaning_rows_and_sensitivity(document: ReportDocument, make_document) 
         make_document(sessions=(fitted,), sensitivity=sensitivity, cleaning_enabled=True)
     )
     assert _table_rows(page, "metrics cleaning") == [
-        ["displacement", "random_walk (level, rate)", "0.02", "mm", "quiet segment",
-         "level 1e-06, rate 0.0025", "likelihood", "600", "3", "1", "0", "fast"],
+        ["displacement", "random_walk (level, rate)", "0.02 quiet segment", "mm",
+         "level 1e-06, rate 0.0025 likelihood", "600", "3", "1", "0", "fast"],
     ]  # fmt: skip
     assert _table_rows(page, "statistics sensitivity") == [
         ["As", "°C", "45", "45.25 (+0.50 σ)", "—"],
