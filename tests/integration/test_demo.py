@@ -33,6 +33,9 @@ def test_demo_writes_the_examples_reports_and_index_and_reads_their_truth(tmp_pa
     assert fit.report == (out / EXAMPLE / "report.html").resolve()
     assert fit.truth == read_truth(examples / EXAMPLE) and fit.truth
     assert f'href="{EXAMPLE}/report.html"' in (out / "index.html").read_text(encoding="utf-8")
+    report = (out / EXAMPLE / "report.html").read_text(encoding="utf-8")
+    assert '<a href="../index.html">' in report  # and back
+    assert f"<h1>{EXAMPLE}</h1>" in report and 'id="verdict"' in report
     # progress after every model evaluation of the example's fit (the cleaning refits are quiet)
     assert calls == [(EXAMPLE, n) for n in range(1, fit.result.nfev + 1)]
 
