@@ -32,9 +32,12 @@ from calib.errors import CalibError, bad_input_errors
 from calib.fit import FitOptions, Progress
 from calib.outputs import FitOutputs, write_fit_outputs, write_index
 from calib.pipeline import ParameterChoices, fit_sessions
+from calib.report_document import agreement
+from calib.result import FitResult
 from ingest.hashing import sha256_file
 from ingest.manifest import MANIFEST_NAME, load_manifest, manifest_files
-from reports.document import FittedValue, IndexEntry
+from reports.document import FittedValue, IndexChannel, IndexEntry
+from reports.units import pretty_unit
 
 DEFAULT_CATALOG = "catalog.sqlite"
 INDEX_HTML = "index.html"  # OUT/index.html, which every report links back to
@@ -296,14 +299,32 @@ def _row(outcome: SessionOutcome, paths: tuple[str | None, str | None]) -> FitRo
     )
 
 
+def _index_channels(fit_json: str | None) -> tuple[IndexChannel, ...]:
+    """The verdict per fitted channel of a session, read from its fit.json (none when it is
+    missing or unreadable: the index still lists the session)."""
+    if fit_json is None:
+        return ()
+    try:
+        result = FitResult.from_json(Path(fit_json).read_text(encoding="utf-8"))
+    except (OSError, ValueError, KeyError):  # a damaged file (ResultError is a ValueError)
+        return ()
+    return tuple(
+        IndexChannel(channel=c.channel, nrmse=c.nrmse, redchi=c.redchi, mark=c.mark)
+        for c in agreement(result).checks
+    )
+
+
 def index_entries(entries: Iterable[BatchEntry], index: Path) -> list[IndexEntry]:
-    """Index rows: link to each report relative to the index page; an error shows its message."""
+    """Index rows: link to each report relative to the index page, the verdict per channel
+    from its fit.json; an error shows its message."""
     rows = []
     for entry in entries:
         row = entry.row
         href = "" if row.report is None else os.path.relpath(row.report, index.parent)
         summary = (
-            ", ".join(f"{p.name} = {p.value:.4g} {p.unit}" for p in row.parameters if p.vary)
+            ", ".join(
+                f"{p.name} = {p.value:.4g} {pretty_unit(p.unit)}" for p in row.parameters if p.vary
+            )
             or row.message
         )
         fitted = tuple(
@@ -321,6 +342,8 @@ def index_entries(entries: Iterable[BatchEntry], index: Path) -> list[IndexEntry
                 summary=summary,
                 skipped=entry.skipped,
                 fitted=fitted,
+                message=row.message,
+                channels=_index_channels(row.fit_json),
             )
         )
     return rows

@@ -284,6 +284,16 @@ class FittedValue:
 
 
 @dataclass(frozen=True, kw_only=True)
+class IndexChannel:
+    """A channel's agreement as the index lists it: NRMSE [1], reduced chi-square [1], mark."""
+
+    channel: str
+    nrmse: float | None
+    redchi: float | None
+    mark: Mark
+
+
+@dataclass(frozen=True, kw_only=True)
 class IndexEntry:
     """One row of a batch index: a session's fit and the relative link to its report."""
 
@@ -295,3 +305,7 @@ class IndexEntry:
     summary: str
     skipped: bool = False  # unchanged since an earlier batch run, whose fit is shown
     fitted: tuple[FittedValue, ...] = ()  # the free parameters, for the table across sessions
+    message: str = (
+        ""  # the fit's or the error's message (shown for a session that did not converge)
+    )
+    channels: tuple[IndexChannel, ...] = ()  # the verdict per channel, when fit.json was read

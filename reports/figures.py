@@ -476,3 +476,42 @@ def figure_to_svg(fig: Figure) -> str:
     text = re.sub(r"<metadata>.*?</metadata>\s*", "", text, flags=re.DOTALL)
     prefix = "s" + hashlib.sha256(text.encode("utf-8")).hexdigest()[:8] + "-"
     return _SVG_REFERENCE.sub(lambda m: m.group(1) + prefix + m.group(2), text).strip()
+
+
+def figure_across_sessions(
+    parameters: Sequence[tuple[str, str, Sequence[tuple[str, float, float | None, bool]]]],
+) -> Figure | None:
+    """Each parameter across the sessions of a batch, one small panel each: value ± standard
+    error per session in batch order (drift over specimens or cycles); open markers for
+    sessions that did not converge. ``parameters``: (name, unit, [(session, value, stderr,
+    converged)]). None when no parameter has two or more sessions."""
+    shown = [p for p in parameters if len(p[2]) >= 2]
+    if not shown:
+        return None
+    columns = min(3, len(shown))
+    rows = math.ceil(len(shown) / columns)
+    with rc_context(FIGURE_RC):
+        fig = Figure(figsize=(FIGURE_WIDTH_IN, 3.0 * rows + 0.6), layout="constrained")
+        axes = fig.subplots(rows, columns, squeeze=False).ravel()
+        for ax, (name, unit, points) in zip(axes, shown, strict=False):
+            shown_unit, factor = display_unit(unit)
+            x = np.arange(len(points))
+            for k, (_, value, stderr, converged) in enumerate(points):
+                ax.errorbar(
+                    x[k],
+                    factor * value,
+                    yerr=None if stderr is None else factor * stderr,
+                    marker="o",
+                    markersize=5,
+                    capsize=3,
+                    color="tab:blue" if converged else "tab:red",
+                    markerfacecolor="tab:blue" if converged else "none",
+                    linestyle="none",
+                )
+            ax.set_xticks(x, [p[0] for p in points], rotation=30, ha="right")
+            ax.set_ylabel(f"{name} [{shown_unit}]")
+            ax.set_xlabel("session")
+            ax.grid(True, linewidth=0.4, alpha=0.5)
+        for ax in axes[len(shown) :]:
+            ax.set_visible(False)
+    return fig

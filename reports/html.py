@@ -33,7 +33,13 @@ from reports.document import (
     SessionBlock,
     Verdict,
 )
-from reports.figures import figure_correlation, figure_hysteresis, figure_session, figure_to_svg
+from reports.figures import (
+    figure_across_sessions,
+    figure_correlation,
+    figure_hysteresis,
+    figure_session,
+    figure_to_svg,
+)
 from reports.units import display_unit, pretty_unit
 
 MISSING = "—"
@@ -396,8 +402,27 @@ def render_report(document: ReportDocument) -> str:
     )
 
 
+def _index_verdict(e: IndexEntry) -> dict[str, Any]:
+    """A session's verdict on the index: the worst mark over its channels, and per channel
+    "name NRMSE % · χ²"."""
+    order = ("warn", "look", "pass", "none")
+    marks = [c.mark for c in e.channels]
+    worst = min(marks, key=order.index) if marks else "none"
+    return {
+        "mark": worst,
+        "mark_text": MARK_TEXT[worst],
+        "channels": [
+            f"{c.channel} {MISSING if c.nrmse is None else format_value(100 * c.nrmse, 2)} %"
+            + ("" if c.redchi is None else f" · χ² {format_value(c.redchi, 3)}")
+            for c in e.channels
+        ],
+    }
+
+
 def render_index(entries: Sequence[IndexEntry]) -> str:
-    """Render the index page of a batch: one row per session, linking to its report."""
+    """Render the index page of a batch: one row per session with its status, verdict per
+    channel (NRMSE, reduced χ²) and link, the fitted parameters, and a figure of each across
+    the sessions."""
     rows = [
         {
             "session": e.session,
@@ -408,16 +433,42 @@ def render_index(entries: Sequence[IndexEntry]) -> str:
             "href": e.report_href,
             "redchi": format_value(e.redchi),
             "summary": e.summary,
+            "message": e.message if e.status != "converged" and e.message != e.summary else "",
+            "verdict": _index_verdict(e),
         }
         for e in entries
     ]
     failed = sum(row["failed"] for row in rows)
     columns, table, spread = _parameter_table(entries)
+    figure = _across_figure(entries)
     return (
         _environment()
         .get_template("index.html")
-        .render(rows=rows, failed=failed, columns=columns, parameter_rows=table, spread=spread)
+        .render(
+            rows=rows,
+            failed=failed,
+            columns=columns,
+            parameter_rows=table,
+            spread=spread,
+            figure=figure,
+        )
     )
+
+
+def _across_figure(entries: Sequence[IndexEntry]) -> Markup | None:
+    """The figure of each free parameter across the sessions (None: fewer than two)."""
+    keys = list(dict.fromkeys((v.name, v.unit) for e in entries for v in e.fitted))
+    parameters = []
+    for name, unit in keys:
+        points = [
+            (e.session, v.value, v.stderr, e.status == "converged")
+            for e in entries
+            for v in e.fitted
+            if (v.name, v.unit) == (name, unit)
+        ]
+        parameters.append((name, unit, points))
+    fig = figure_across_sessions(parameters)
+    return None if fig is None else Markup(figure_to_svg(fig))
 
 
 def _parameter_table(

@@ -9,6 +9,9 @@ import numpy as np
 import pytest
 from smacal_testing import EXAMPLES
 
+from calib.batch import BatchEntry, index_entries
+from calib.catalog import FitRow
+from calib.catalog import ParameterRow as CatalogParameter
 from calib.report_document import NRMSE_LIMIT, REDCHI_LIMIT, channel_redchi, report_document
 from calib.report_sessions import read_session_extras
 from calib.result import (
@@ -412,3 +415,34 @@ def test_a_session_folder_that_changed_or_vanished_shows_no_inputs(
     assert read_session_extras(gone, "s1").note.startswith(
         f"inputs not shown: {tmp_path / 'gone'} could not be read"
     )
+
+
+def test_the_index_reads_each_sessions_verdict_from_its_fit_json(
+    result: FitResult, tmp_path
+) -> None:
+    fit_json = tmp_path / "s1" / "fit.json"
+    fit_json.parent.mkdir()
+    fit_json.write_text(result.to_json(), encoding="utf-8")
+    row = FitRow(
+        session="s1", folder=str(tmp_path), key="k", status="failed", message="max_nfev",
+        model="sma_wire", redchi=1.5, nfev=12, wall_s=0.5, fit_json=str(fit_json),
+        report=str(tmp_path / "s1" / "report.html"),
+        parameters=(CatalogParameter(name="As", unit="degC", value=70.5, stderr=0.25, vary=True),),
+    )  # fmt: skip
+    missing = dataclasses.replace(row, session="s2", fit_json=str(tmp_path / "gone.json"))
+    first, second = index_entries(
+        [BatchEntry(row, skipped=False), BatchEntry(missing, skipped=True)], tmp_path / "index.html"
+    )
+    checks = report_document(result).agreement.checks
+    assert (
+        first.channels
+        == tuple(
+            doc.IndexChannel(channel=c.channel, nrmse=c.nrmse, redchi=c.redchi, mark=c.mark)
+            for c in checks
+        )
+        and first.channels
+    )  # the fixture's s1 displacement, s3 none, s2 force
+    assert (first.report_href, first.summary, first.message) == (
+        "s1/report.html", "As = 70.5 °C", "max_nfev"
+    )  # fmt: skip
+    assert second.channels == () and second.skipped  # no fit.json: listed without a verdict

@@ -15,6 +15,7 @@ from reports.document import (
     CleanedChannel,
     Detail,
     FittedValue,
+    IndexChannel,
     IndexEntry,
     ReportDocument,
     SamplerDiagnostics,
@@ -23,7 +24,7 @@ from reports.document import (
     Threshold,
     Verdict,
 )
-from reports.figures import pretty_unit
+from reports.figures import figure_across_sessions, pretty_unit
 from reports.html import (
     format_detail,
     format_interval,
@@ -493,3 +494,51 @@ def test_verdict_headline_all_within_or_look_at(make_document) -> None:
     look = Agreement((_check("run01", "fit", "look", ("NRMSE 7 % > 5 %",)),))
     verdict = _section(render_report(make_document(agreement=look)), "verdict")
     assert 'class="banner headline warning"' in verdict and "Look at: run01 displacement" in verdict
+
+
+def test_index_shows_the_verdict_per_channel_the_error_and_a_figure_across_sessions() -> None:
+    def entry(session: str, status: str, As: float, channels=(), message="") -> IndexEntry:
+        return IndexEntry(
+            session=session,
+            model="sma_wire",
+            status=status,
+            report_href=f"{session}/report.html",
+            redchi=1.0,
+            summary=f"As = {As} °C",
+            fitted=(FittedValue(name="As", unit="degC", value=As, stderr=0.1),),
+            message=message,
+            channels=channels,
+        )
+
+    fine = IndexChannel(channel="displacement", nrmse=0.0013, redchi=0.906, mark="pass")
+    off = IndexChannel(channel="force", nrmse=0.07, redchi=3.1, mark="look")
+    page = render_index(
+        [
+            entry("a", "converged", 70.0, (fine,), "ftol"),
+            entry("b", "converged", 71.0, (fine, off)),
+            entry("c", "failed", 99.0, (), "max_nfev reached"),
+        ]
+    )
+    index = page.split('<table class="parameters">')[0]  # the session table, not the parameters
+    found = map(_cells, re.findall(r"<tr[^>]*>(.*?)</tr>", index, re.DOTALL))
+    rows = {r[0]: r for r in found if r}  # the header row has no <td>
+    assert rows["a"][:4] == ["a", "converged", "✓ pass", "displacement 0.13 % · χ² 0.906"]
+    assert rows["b"][2] == "⚠ look at this"  # the worst channel's mark
+    assert rows["b"][3] == "displacement 0.13 % · χ² 0.906force 7 % · χ² 3.1"
+    assert rows["c"][2] == "—" and "max_nfev reached" in rows["c"][6]  # the error is shown
+    assert "ftol" not in page  # a converged fit's message is no news
+    assert page.count('<figure class="across">') == 1 and page.count("<svg") == 1
+
+
+def test_across_sessions_figure_has_a_panel_per_parameter_with_two_sessions() -> None:
+    fig = figure_across_sessions(
+        [
+            ("As", "degC", [("a", 70.0, 0.1, True), ("b", 71.0, None, False)]),
+            ("h", "W/(m^2*K)", [("a", 96.0, 0.01, True), ("b", 95.0, 0.02, True)]),
+            ("CM", "Pa/degC", [("a", 7e6, 1e5, True)]),  # one session: nothing to compare
+        ]
+    )
+    visible = [ax for ax in fig.axes if ax.get_visible()]
+    assert [ax.get_ylabel() for ax in visible] == ["As [°C]", "h [W/(m²·K)]"]
+    assert [t.get_text() for t in visible[0].get_xticklabels()] == ["a", "b"]
+    assert figure_across_sessions([("CM", "Pa/degC", [("a", 7e6, 1e5, True)])]) is None
