@@ -199,7 +199,7 @@ def _add_fit_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--no-sensitivity",
         action="store_true",
-        help="skip the refits that show how the cleaning settings move the result",
+        help="skip the refit with the cleaning off that shows how the cleaning moves the result",
     )
 
 

@@ -7,7 +7,7 @@
 3. the experiments: each session's targets cleaned by the Kalman stage or as recorded (a
    `Treatment`);
 4. the fit, predicting the held-out sessions;
-5. the cleaning-sensitivity refits (cleaning off, process noise halved and doubled);
+5. the cleaning-sensitivity refit (cleaning off);
 6. provenance: the inputs with their sha256, the software versions and the command.
 """
 
@@ -93,11 +93,11 @@ class Cleaning:
 
 Treatment = NoCleaning | Cleaning
 DEFAULT_CLEANING = CleaningChoice()
-SENSITIVITY_RUNS: tuple[tuple[str, Treatment], ...] = (
-    ("cleaning off", NoCleaning()),
-    ("process noise x0.5", Cleaning(0.5)),
-    ("process noise x2", Cleaning(2.0)),
-)
+# Process noise halved and doubled were refits too, and gave the main fit's values to the last
+# bit on both demo examples (issue 15): the fit uses the raw samples the stage did not flag,
+# weighted by the measurement noise, so the process noise moves a fit only through the flags;
+# the refits cost as much as the fit (an emcee fit: least-squares refits) and told nothing.
+SENSITIVITY_RUNS: tuple[tuple[str, Treatment], ...] = (("cleaning off", NoCleaning()),)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -276,8 +276,8 @@ def fit_sessions(
     temperatures not set by the user start from the tangent method where ``choices.start``
     asks for it (``auto``: where the sessions allow it). Each
     session goes through the Kalman cleaning stage unless ``cleaning.enabled`` is False; with
-    ``cleaning.sensitivity`` the fit is repeated without cleaning and with the process noise
-    halved and doubled, and the fitted values of each run are kept in ``result.cleaning``.
+    ``cleaning.sensitivity`` the fit is repeated without cleaning, and the fitted values of
+    that run are kept in ``result.cleaning``.
     The result carries the inputs with their sha256, the software versions and ``command``.
     """
     sessions = [load_session(p) for p in session_paths]

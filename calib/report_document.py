@@ -189,6 +189,7 @@ def sampler_diagnostics(record: MethodInfo) -> doc.SamplerDiagnostics | None:
         kept_steps=emcee.kept_steps,
         steps_per_autocorrelation=emcee.steps_per_autocorrelation,
         long_enough=emcee.long_enough,
+        autocorrelation=tuple((emcee.autocorrelation_steps or {}).items()),
     )
 
 
@@ -201,8 +202,29 @@ def intervals_of(record: MethodInfo) -> doc.Intervals:
     return "standard_error"
 
 
-def parameter_row(p: ParameterEstimate) -> doc.ParameterRow:
+#: How each kind of 95 % interval is named under it in the parameter table.
+POSTERIOR_INTERVAL = "posterior 2.5–97.5 % (emcee)"
+PROFILE_INTERVAL = "profile likelihood"
+STDERR_INTERVAL = "estimate ± 1.96 standard errors"
+
+
+def interval_method(record: MethodInfo, p: ParameterEstimate) -> str:
+    """What produced ``p``'s 95 % interval ("" for none): the sampler's percentiles, its
+    profile, or the standard error (a parameter whose profile was not found)."""
+    if p.ci95 is None:
+        return ""
+    emcee = record.emcee
+    if emcee is not None and p.name in emcee.posterior:
+        return POSTERIOR_INTERVAL
+    profile = record.profile
+    if profile is not None and p.name in profile.intervals:
+        return PROFILE_INTERVAL
+    return STDERR_INTERVAL
+
+
+def parameter_row(p: ParameterEstimate, method: str = "") -> doc.ParameterRow:
     return doc.ParameterRow(
+        interval_method=method,
         name=p.name,
         description=p.description,
         value=p.value,
@@ -345,7 +367,9 @@ def report_document(
         verdict=doc.Verdict(result.status, result.message, sampler_diagnostics(record)),
         intervals=intervals_of(record),
         warnings=tuple(result.warnings) + agreement_warnings(checks.checks),
-        parameters=tuple(parameter_row(p) for p in result.parameters.values()),
+        parameters=tuple(
+            parameter_row(p, interval_method(record, p)) for p in result.parameters.values()
+        ),
         statistics=doc.FitStatistics(
             chisqr=result.chisqr,
             redchi=result.redchi,

@@ -37,6 +37,8 @@ class SamplerDiagnostics:
     kept_steps: int  # steps per walker after the burn-in
     steps_per_autocorrelation: float | None  # None: no autocorrelation estimate
     long_enough: bool  # kept_steps >= 50 autocorrelation times (emcee's guideline)
+    # the integrated autocorrelation time [steps] per parameter (None: no reliable estimate)
+    autocorrelation: tuple[tuple[str, float | None], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -108,6 +110,7 @@ class ParameterRow:
     reference: float  # the model's default
     source: str  # of the reference value
     origin: str  # where the value came from ("fitted" for a free parameter)
+    interval_method: str = ""  # what made ``ci95``: posterior, profile likelihood, ±1.96 stderr
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -8,6 +8,7 @@ archived alone. Rendering returns the page as a string; the caller writes it.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import statistics
@@ -109,6 +110,7 @@ def _parameter_row(p: ParameterRow) -> dict[str, str | bool]:
         "value": format_value(p.value),
         "stderr": format_value(p.stderr),
         "ci95": format_interval(p.ci95),
+        "interval_method": p.interval_method,
         "unit": pretty_unit(p.unit),
         "initial": format_value(p.initial),
         "min": format_value(p.min),
@@ -160,6 +162,22 @@ def _banner(verdict: Verdict) -> dict[str, str]:
             "message": "; ".join(parts) + "; values are posterior medians",
         }
     return {"kind": "converged", "title": "Fit converged", "message": verdict.message}
+
+
+def autocorrelation_rows(verdict: Verdict) -> list[tuple[str, str, str]]:
+    """(parameter, autocorrelation time [steps], kept steps per autocorrelation time) of an
+    emcee fit; emcee asks for at least 50 of the latter."""
+    sampler = verdict.sampler
+    if sampler is None:
+        return []
+    return [
+        (
+            name,
+            MISSING if tau is None else format_value(tau, 3),
+            MISSING if not tau else format_value(sampler.kept_steps / tau, 3),
+        )
+        for name, tau in sampler.autocorrelation
+    ]
 
 
 def interval_caption(intervals: Intervals) -> str:
@@ -324,6 +342,25 @@ def _cleaning_row(c: CleanedChannel) -> dict[str, str]:
     }
 
 
+def informative_runs(sensitivity: Sensitivity) -> tuple[Sensitivity, str]:
+    """``sensitivity`` without the refits that gave every free parameter its fitted value
+    exactly (older results kept such process-noise refits), and a note naming them."""
+    same = [
+        k
+        for k, label in enumerate(sensitivity.runs)
+        if sensitivity.rows and all(p.refits[k] == p.value for p in sensitivity.rows)
+    ]
+    if not same:
+        return sensitivity, ""
+    keep = [k for k in range(len(sensitivity.runs)) if k not in same]
+    rows = tuple(
+        dataclasses.replace(p, refits=tuple(p.refits[k] for k in keep)) for p in sensitivity.rows
+    )
+    names = ", ".join(sensitivity.runs[k] for k in same)
+    note = f"{names}: the same values as the main fit, to the last digit (not shown)"
+    return Sensitivity(tuple(sensitivity.runs[k] for k in keep), rows if keep else ()), note
+
+
 def _sensitivity(sensitivity: Sensitivity) -> list[dict[str, Any]]:
     """Fitted values with the cleaning off, and with its process noise halved and doubled."""
     rows = []
@@ -376,6 +413,7 @@ def render_report(document: ReportDocument) -> str:
     template = _environment().get_template("report.html")
     provenance = document.provenance
     names = [s.name for s in (*document.sessions, *document.validation)]
+    shown, same_note = informative_runs(document.sensitivity)
     return template.render(
         title=", ".join(names) or document.model,
         agreement=_agreement(document.agreement),
@@ -390,8 +428,10 @@ def render_report(document: ReportDocument) -> str:
         parameters=[_parameter_row(p) for p in document.parameters],
         statistics=_statistics(document.statistics),
         method_details=_details(document.method_details),
-        sensitivity=_sensitivity(document.sensitivity),
-        sensitivity_runs=list(document.sensitivity.runs),
+        autocorrelation=autocorrelation_rows(document.verdict),
+        sensitivity=_sensitivity(shown),
+        sensitivity_runs=list(shown.runs),
+        sensitivity_same=same_note,
         cleaning_enabled=document.cleaning_enabled,
         sessions=[_session_block(s) for s in document.sessions],
         validation=[_session_block(s) for s in document.validation],

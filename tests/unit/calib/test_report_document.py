@@ -155,6 +155,7 @@ def test_parameters_statistics_and_provenance(result: FitResult) -> None:
         reference=69.0,
         source="Dynalloy",
         origin="fitted",
+        interval_method="estimate ± 1.96 standard errors",
     )
     assert [p.free for p in document.parameters] == [True, False]
     assert document.statistics == doc.FitStatistics(
@@ -446,3 +447,19 @@ def test_the_index_reads_each_sessions_verdict_from_its_fit_json(
         "s1/report.html", "As = 70.5 °C", "max_nfev"
     )  # fmt: skip
     assert second.channels == () and second.skipped  # no fit.json: listed without a verdict
+
+
+def test_each_interval_names_its_method_and_emcee_lists_its_autocorrelation(
+    result: FitResult,
+) -> None:
+    tau = EMCEE | {"autocorrelation_steps": {"As": 12.5}, "steps_per_autocorrelation": 16.0}
+    sampled = report_document(dataclasses.replace(result, method_info={"emcee": tau}))
+    assert sampled.parameters[0].interval_method == "posterior 2.5–97.5 % (emcee)"
+    assert sampled.parameters[1].interval_method == ""  # h is fixed: no interval
+    assert sampled.verdict.sampler.autocorrelation == (("As", 12.5),)
+    two = {"As": _estimate("As", True, 0.25), "Af": _estimate("Af", True, 0.3)}
+    profiled = dataclasses.replace(
+        result, parameters=two, method_info={"profile_ci95": {"As": [70.1, 70.9]}}
+    )  # Af's profile was not found: its interval is the standard error's
+    methods = [p.interval_method for p in report_document(profiled).parameters]
+    assert methods == ["profile likelihood", "estimate ± 1.96 standard errors"]

@@ -542,3 +542,44 @@ def test_across_sessions_figure_has_a_panel_per_parameter_with_two_sessions() ->
     assert [ax.get_ylabel() for ax in visible] == ["As [°C]", "h [W/(m²·K)]"]
     assert [t.get_text() for t in visible[0].get_xticklabels()] == ["a", "b"]
     assert figure_across_sessions([("CM", "Pa/degC", [("a", 7e6, 1e5, True)])]) is None
+
+
+def test_refits_that_repeat_the_main_fit_are_named_not_tabulated(make_document) -> None:
+    # older fit.json files hold process-noise refits equal to the main fit to the last bit
+    sensitivity = Sensitivity(
+        ("cleaning off", "process noise x0.5", "process noise x2"),
+        (
+            SensitivityRow(name="As", unit="degC", value=45.0, stderr=0.5, refits=(45.25, 45.0, 45.0)),
+            SensitivityRow(name="h", unit="W/(m^2*K)", value=55.0, stderr=1.0, refits=(56.0, 55.0, 55.0)),
+        ),
+    )  # fmt: skip
+    page = render_report(make_document(sensitivity=sensitivity, cleaning_enabled=True))
+    assert _table_rows(page, "statistics sensitivity") == [
+        ["As", "°C", "45", "45.25 (+0.50 σ)"],
+        ["h", "W/(m²·K)", "55", "56 (+1.00 σ)"],
+    ]
+    assert "<th>process noise" not in page
+    assert (
+        "process noise x0.5, process noise x2: the same values as the main fit, to the last digit"
+        in page
+    )
+    only_same = Sensitivity(("process noise x2",), (sensitivity.rows[0].__class__(
+        name="As", unit="degC", value=45.0, stderr=0.5, refits=(45.0,)),))  # fmt: skip
+    page = render_report(make_document(sensitivity=only_same, cleaning_enabled=True))
+    assert "Cleaning sensitivity: process noise x2: the same values" in page
+    assert 'class="statistics sensitivity"' not in page
+
+
+def test_autocorrelation_table_of_an_emcee_fit(make_document) -> None:
+    sampler = SamplerDiagnostics(
+        walkers=16,
+        acceptance_fraction=0.5,
+        kept_steps=400,
+        steps_per_autocorrelation=16.0,
+        long_enough=False,
+        autocorrelation=(("As", 25.0), ("Af", None)),
+    )
+    page = render_report(make_document(verdict=Verdict("converged", "ok", sampler)))
+    # 400 kept steps over tau = 25 steps: 16 autocorrelation times
+    assert _table_rows(page, "statistics autocorrelation") == [["As", "25", "16"], ["Af", "—", "—"]]
+    assert "autocorrelation" not in _section(render_report(make_document()), "statistics")
