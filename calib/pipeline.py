@@ -33,7 +33,7 @@ from calib.fit import DEFAULT_OPTIONS, FitOptions, Progress, fit, start_residual
 from calib.parameter_map import ParameterMap
 from calib.problem import ExperimentData, Nuisance, Problem
 from calib.result import FitResult
-from calib.versions import software_versions
+from calib.versions import run_context, software_versions
 from ingest.cleaning import CleanedRecording
 from ingest.session import Session, load_session
 from models.base import Device
@@ -289,7 +289,11 @@ def fit_sessions(
     result = fit_prepared(
         device, prepared=prepared, campaign=campaign, options=options, progress=progress
     )
-    info = result.method_info | {"start": campaign.start, "defaults": campaign.defaults.to_dict()}
+    info = result.method_info | {
+        "start": campaign.start,
+        "defaults": campaign.defaults.to_dict(),
+        "run": run_context(),  # when, where and from which folder (the report's provenance)
+    }
     report: dict[str, object] = {"enabled": cleaning.enabled}
     if cleaning.enabled:
         everything = [*sessions, *held_out]

@@ -202,6 +202,9 @@ def intervals_of(record: MethodInfo) -> doc.Intervals:
     return "standard_error"
 
 
+#: The method-info key under which the pipeline records when, where and from where a fit ran.
+RUN_KEY = "run"
+
 #: How each kind of 95 % interval is named under it in the parameter table.
 POSTERIOR_INTERVAL = "posterior 2.5–97.5 % (emcee)"
 PROFILE_INTERVAL = "profile likelihood"
@@ -380,7 +383,7 @@ def report_document(
             nfev=result.nfev,
             wall_s=result.wall_s,
         ),
-        method_details=method_details(record.to_dict()),
+        method_details=method_details({k: v for k, v in record.to_dict().items() if k != RUN_KEY}),
         cleaning_enabled=cleaning.enabled,
         sensitivity=sensitivity(result, cleaning),
         sessions=tuple(
@@ -402,6 +405,7 @@ def report_document(
             tuple(doc.InputFile(i.path, i.sha256) for i in result.inputs),
             tuple(result.versions.items()),
             result.command,
+            tuple((str(k), str(v)) for k, v in (record.extra.get(RUN_KEY) or {}).items()),
         ),
         agreement=checks,
         index_href=index_href,

@@ -251,6 +251,7 @@ class Provenance:
     inputs: tuple[InputFile, ...]
     versions: tuple[tuple[str, str], ...]  # (package, version)
     command: str
+    run: tuple[tuple[str, str], ...] = ()  # (date, host, cwd, platform: their values) of the fit
 
 
 @dataclass(frozen=True, kw_only=True)

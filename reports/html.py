@@ -439,6 +439,7 @@ def render_report(document: ReportDocument) -> str:
         inputs=[(i.path, i.sha256) for i in provenance.inputs],
         versions=sorted(provenance.versions),
         command=provenance.command,
+        run=list(provenance.run),
     )
 
 

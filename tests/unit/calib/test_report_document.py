@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 
 import numpy as np
 import pytest
@@ -22,6 +23,7 @@ from calib.result import (
     NoiseSetting,
     ParameterEstimate,
 )
+from calib.versions import run_context, software_versions
 from ingest.session import load_session
 from reports import document as doc
 
@@ -463,3 +465,18 @@ def test_each_interval_names_its_method_and_emcee_lists_its_autocorrelation(
     )  # Af's profile was not found: its interval is the standard error's
     methods = [p.interval_method for p in report_document(profiled).parameters]
     assert methods == ["profile likelihood", "estimate ± 1.96 standard errors"]
+
+
+def test_when_and_where_the_fit_ran_goes_to_the_provenance(result: FitResult) -> None:
+    run = {"date": "2026-12-17T09:00:00+00:00", "host": "lab-pc", "cwd": "/data/wires"}
+    document = report_document(dataclasses.replace(result, method_info={"run": run}))
+    assert document.provenance.run == tuple(run.items())
+    assert document.method_details == ()  # not repeated among the method details
+
+
+def test_software_versions_name_every_scientific_dependency() -> None:
+    versions = software_versions()
+    for package in ("numpy", "scipy", "lmfit", "emcee", "numba", "filterpy", "opencv"):
+        assert versions[package] != "not installed", package  # all are dependencies of smacal
+    context = run_context()
+    assert context["cwd"] == os.getcwd() and context["date"].endswith("+00:00")

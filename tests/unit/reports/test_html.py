@@ -583,3 +583,13 @@ def test_autocorrelation_table_of_an_emcee_fit(make_document) -> None:
     # 400 kept steps over tau = 25 steps: 16 autocorrelation times
     assert _table_rows(page, "statistics autocorrelation") == [["As", "25", "16"], ["Af", "—", "—"]]
     assert "autocorrelation" not in _section(render_report(make_document()), "statistics")
+
+
+def test_provenance_says_when_where_and_from_which_folder(make_document, document) -> None:
+    run = (("date", "2026-12-17T09:00:00+00:00"), ("host", "lab-pc"), ("cwd", "/data/wires"))
+    provenance = dataclasses.replace(document.provenance, run=run)
+    section = _section(render_report(make_document(provenance=provenance)), "provenance")
+    assert (
+        "<dt>host</dt><dd>lab-pc</dd>" in section and "<dt>cwd</dt><dd>/data/wires</dd>" in section
+    )
+    assert "does not say when" in _section(render_report(make_document()), "provenance")
