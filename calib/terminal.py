@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from typing import TYPE_CHECKING
 
 from rich.console import Console
@@ -9,6 +10,8 @@ from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn
 from rich.progress import Progress as RichProgress
 from rich.table import Table
+
+from reports.units import pretty_unit
 
 if TYPE_CHECKING:
     from calib.batch import BatchSummary, SessionOutcome
@@ -40,15 +43,61 @@ class Progress:
         self.status.update(f"{self.what}: {example}, {nfev} model evaluations")
 
 
+#: Width [columns] of the output when stdout is not a terminal and COLUMNS does not say.
+PIPE_COLUMNS = 120
+
+
 def stdout_console() -> Console:
-    """Console on stdout; at least 120 columns wide when stdout is not a terminal."""
+    """Console on stdout, as wide as COLUMNS says when set; otherwise the terminal's width, or
+    PIPE_COLUMNS when stdout is not a terminal."""
+    columns = os.environ.get("COLUMNS", "")
+    if columns.isdigit() and int(columns) > 0:
+        return Console(width=int(columns))
     console = Console()
-    return console if console.is_terminal else Console(width=max(console.width, 120))
+    return console if console.is_terminal else Console(width=max(console.width, PIPE_COLUMNS))
+
+
+#: How each verdict mark reads on the terminal.
+MARK_TEXT = {
+    "pass": "[green]pass[/green]",
+    "look": "[yellow]look at this[/yellow]",
+    "warn": "[red]warning[/red]",
+    "none": "—",
+}
+
+
+def print_agreement(console: Console, result: FitResult) -> None:
+    """The report's verdict: per session and channel NRMSE and reduced chi-square against the
+    stated limits, the fitted sessions first, then the held-out ones (the validation metric)."""
+    # imported here, not at the top: `calib --help` and the progress lines need none of it
+    from calib.report_document import NRMSE_LIMIT, REDCHI_LIMIT, agreement, agreement_warnings
+
+    checks = agreement(result).checks
+    if not checks:
+        return
+    table = Table(
+        "session", "role", "channel", "NRMSE [%]", "reduced χ²", "mark",
+        title=f"agreement (limits: NRMSE {100 * NRMSE_LIMIT:g} %, reduced χ² {REDCHI_LIMIT:g})",
+    )  # fmt: skip
+    for c in checks:
+        table.add_row(
+            escape(c.session),
+            "fit" if c.role == "fit" else "held out",
+            escape(c.channel),
+            "—" if c.nrmse is None else f"{100 * c.nrmse:.3g}",
+            "—" if c.redchi is None else f"{c.redchi:.3g}",
+            MARK_TEXT[c.mark],
+        )
+    console.print(table)
+    for warning in agreement_warnings(checks):
+        console.print(f"[red]warning:[/red] {escape(warning)}")
 
 
 def print_result(result: FitResult, truth: dict[str, float] | None = None) -> None:
     console = stdout_console()
-    session = ", ".join(result.sessions)
+    held_out = [s for s in result.sessions if s in result.validation]
+    fitted = [s for s in result.sessions if s not in held_out]
+    session = ", ".join(fitted) + (f" (held out: {', '.join(held_out)})" if held_out else "")
     colour = "green" if result.converged else "red"
     console.print(
         f"[bold]{escape(session)}[/bold] {result.model}: [{colour}]{result.status}[/{colour}] "
@@ -64,7 +113,7 @@ def print_result(result: FitResult, truth: dict[str, float] | None = None) -> No
             continue
         row = [
             name,
-            p.unit,
+            pretty_unit(p.unit),
             f"{p.value:.5g}",
             f"{p.stderr:.3g}" if p.stderr else "—",
             f"[{p.ci95[0]:.5g}, {p.ci95[1]:.5g}]" if p.ci95 else "—",
@@ -77,6 +126,7 @@ def print_result(result: FitResult, truth: dict[str, float] | None = None) -> No
             ]
         table.add_row(*(escape(cell) for cell in row))
     console.print(table)
+    print_agreement(console, result)
     for warning in result.warnings:
         console.print(f"[yellow]warning:[/yellow] {escape(warning)}")
 

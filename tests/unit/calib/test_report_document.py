@@ -23,6 +23,7 @@ from calib.result import (
     NoiseSetting,
     ParameterEstimate,
 )
+from calib.terminal import print_result
 from calib.versions import run_context, software_versions
 from ingest.session import load_session
 from reports import document as doc
@@ -480,3 +481,23 @@ def test_software_versions_name_every_scientific_dependency() -> None:
         assert versions[package] != "not installed", package  # all are dependencies of smacal
     context = run_context()
     assert context["cwd"] == os.getcwd() and context["date"].endswith("+00:00")
+
+
+# --- the terminal ----------------------------------------------------------------------------
+
+
+def test_terminal_header_lists_only_fitted_sessions_and_prints_the_validation_metric(
+    result: FitResult, rng: np.random.Generator, monkeypatch, capsys
+) -> None:
+    monkeypatch.setenv("COLUMNS", "72")
+    held = _with_series(result, _noisy_series(rng, 0.0), _noisy_series(rng, 3.0))
+    held = dataclasses.replace(held, sessions={"s1": {"role": "fit"}, "s2": {"role": "validation"}})
+    print_result(held)
+    out = capsys.readouterr().out
+    header = out.splitlines()[0]
+    assert header.startswith("s1 (held out: s2) sma_wire: converged")
+    assert max(len(line) for line in out.splitlines()) <= 72  # COLUMNS is honoured
+    rows = [line for line in out.splitlines() if line.startswith("│ s2")]
+    (check,) = [c for c in report_document(held).agreement.checks if c.session == "s2"]
+    assert rows and "held out" in rows[0] and f"{check.redchi:.3g}" in rows[0]
+    assert "warning" in rows[0]
