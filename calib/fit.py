@@ -50,6 +50,9 @@ PENALTY_FACTOR = 1e3  # a failed evaluation costs (1e3)^2 times the start's mean
 # emcee's guideline: a chain is long enough for stable intervals at 50 autocorrelation times
 EMCEE_MIN_TAU_MULTIPLE = 50.0
 
+#: Most steps per walker kept in fit.json for the trace and corner plots (the chain thinned).
+EMCEE_TRACE_STEPS = 200
+
 
 @dataclass(frozen=True, kw_only=True)
 class FitOptions:
@@ -314,6 +317,15 @@ def _sample(
         autocorr_log.setLevel(level)
     kept = options.emcee_steps - options.emcee_burn
     tau_max = None if tau is None else float(np.nanmax(tau))
+    # the kept chain per walker, thinned to at most EMCEE_TRACE_STEPS steps: the report's trace
+    # and corner plots (the full chain would grow fit.json by walkers x steps x parameters)
+    steps = np.asarray(run.chain)
+    thin = max(1, math.ceil(steps.shape[0] / EMCEE_TRACE_STEPS)) if steps.ndim == 3 else 1
+    walks = (
+        pmap.reported_values({n: steps[::thin, :, i] for i, n in enumerate(names)})
+        if steps.ndim == 3
+        else {}
+    )
     long_enough = tau_max is not None and kept >= EMCEE_MIN_TAU_MULTIPLE * tau_max
     return {
         "emcee": {
@@ -330,6 +342,8 @@ def _sample(
             "steps_per_autocorrelation": None if not tau_max else kept / tau_max,
             "long_enough": bool(long_enough),
             "posterior": posterior,
+            "trace_thin": thin,
+            "trace": {n: np.asarray(v, dtype=float).T.tolist() for n, v in walks.items()},
         }
     }
 

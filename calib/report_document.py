@@ -179,7 +179,9 @@ def session_metadata(meta: Mapping[str, Any], prefix: str = "") -> tuple[doc.Det
     return tuple(rows)
 
 
-def sampler_diagnostics(record: MethodInfo) -> doc.SamplerDiagnostics | None:
+def sampler_diagnostics(
+    record: MethodInfo, units: Mapping[str, str] | None = None
+) -> doc.SamplerDiagnostics | None:
     emcee = record.emcee
     if emcee is None:
         return None
@@ -190,6 +192,11 @@ def sampler_diagnostics(record: MethodInfo) -> doc.SamplerDiagnostics | None:
         steps_per_autocorrelation=emcee.steps_per_autocorrelation,
         long_enough=emcee.long_enough,
         autocorrelation=tuple((emcee.autocorrelation_steps or {}).items()),
+        trace=tuple(
+            (name, (units or {}).get(name, ""), np.asarray(walks, dtype=float))
+            for name, walks in (emcee.trace or {}).items()
+        ),
+        trace_thin=emcee.trace_thin,
     )
 
 
@@ -351,6 +358,15 @@ def sensitivity(result: FitResult, cleaning: CleaningSummary) -> doc.Sensitivity
     return doc.Sensitivity(tuple(runs), rows)
 
 
+def _listed_method_info(record: MethodInfo) -> dict[str, Any]:
+    """The method information the details table lists: without the run (the provenance shows
+    it) and the emcee chain (the trace and corner figures show it)."""
+    info = {k: v for k, v in record.to_dict().items() if k != RUN_KEY}
+    if "emcee" in info:
+        info["emcee"] = {k: v for k, v in info["emcee"].items() if k != "trace"}
+    return info
+
+
 def report_document(
     result: FitResult,
     *,
@@ -367,7 +383,11 @@ def report_document(
         model=result.model,
         model_version=result.model_version,
         method=result.method,
-        verdict=doc.Verdict(result.status, result.message, sampler_diagnostics(record)),
+        verdict=doc.Verdict(
+            result.status,
+            result.message,
+            sampler_diagnostics(record, {n: p.unit for n, p in result.parameters.items()}),
+        ),
         intervals=intervals_of(record),
         warnings=tuple(result.warnings) + agreement_warnings(checks.checks),
         parameters=tuple(
@@ -383,7 +403,7 @@ def report_document(
             nfev=result.nfev,
             wall_s=result.wall_s,
         ),
-        method_details=method_details({k: v for k, v in record.to_dict().items() if k != RUN_KEY}),
+        method_details=method_details(_listed_method_info(record)),
         cleaning_enabled=cleaning.enabled,
         sensitivity=sensitivity(result, cleaning),
         sessions=tuple(

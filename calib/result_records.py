@@ -90,6 +90,10 @@ class EmceeDiagnostics:
     steps_per_autocorrelation: float | None
     long_enough: bool
     posterior: dict[str, PosteriorSummary]
+    # the kept chain of each reported parameter, walkers x steps, thinned by ``trace_thin``
+    # (None: a result written before the trace was kept)
+    trace: dict[str, list[list[float]]] | None = None
+    trace_thin: int = 1
 
     @property
     def kept_steps(self) -> int:
@@ -110,7 +114,7 @@ class EmceeDiagnostics:
             "steps_per_autocorrelation": self.steps_per_autocorrelation,
             "long_enough": self.long_enough,
             "posterior": {n: p.to_dict() for n, p in self.posterior.items()},
-        }
+        } | ({} if self.trace is None else {"trace_thin": self.trace_thin, "trace": self.trace})
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any], where: str = "method_info.emcee") -> EmceeDiagnostics:
@@ -131,6 +135,8 @@ class EmceeDiagnostics:
                     n: PosteriorSummary.from_dict(p, f"{where}.posterior.{n}")
                     for n, p in d["posterior"].items()
                 },
+                trace=d.get("trace"),
+                trace_thin=d.get("trace_thin", 1),
             )
 
         return _piece(cls, d, where=where, read=read)

@@ -39,6 +39,10 @@ class SamplerDiagnostics:
     long_enough: bool  # kept_steps >= 50 autocorrelation times (emcee's guideline)
     # the integrated autocorrelation time [steps] per parameter (None: no reliable estimate)
     autocorrelation: tuple[tuple[str, float | None], ...] = ()
+    # the kept chain per reported parameter: (name, unit, walkers x steps array), thinned by
+    # ``trace_thin`` steps; empty when the result did not keep it
+    trace: tuple[tuple[str, str, np.ndarray], ...] = ()
+    trace_thin: int = 1
 
 
 @dataclass(frozen=True)

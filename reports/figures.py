@@ -515,3 +515,73 @@ def figure_across_sessions(
         for ax in axes[len(shown) :]:
             ax.set_visible(False)
     return fig
+
+
+#: Walkers drawn in a trace panel: enough to see mixing; as vector lines they stay ~30 kB per
+#: panel (rasterized, the overlapping translucent lines compress badly, ~400 kB).
+MAX_TRACE_WALKERS = 12
+
+#: Bins per axis of the corner plot's histograms.
+CORNER_BINS = 30
+
+
+def figure_traces(trace: Sequence[tuple[str, str, np.ndarray]], thin: int = 1) -> Figure | None:
+    """The emcee chain of each parameter against the step after the burn-in, one line per
+    walker (a chain that has mixed looks like a flat band); None without a trace."""
+    shown = [(n, u, np.asarray(w, dtype=np.float64)) for n, u, w in trace if np.size(w)]
+    if not shown:
+        return None
+    with rc_context(FIGURE_RC):
+        fig = Figure(figsize=(FIGURE_WIDTH_IN, 1.5 * len(shown) + 0.8), layout="constrained")
+        axes = fig.subplots(len(shown), 1, sharex=True, squeeze=False)[:, 0]
+        for ax, (name, unit, walks) in zip(axes, shown, strict=True):
+            factor = display_unit(unit)[1] if unit else 1.0
+            steps = thin * np.arange(walks.shape[1])
+            for walk in walks[:MAX_TRACE_WALKERS]:
+                ax.plot(steps, factor * walk, linewidth=0.6, alpha=0.5, color="tab:blue")
+            label = name if not unit else f"{name}\n[{display_unit(unit)[0]}]"
+            ax.set_ylabel(label)
+            ax.grid(True, linewidth=0.4, alpha=0.5)
+        axes[-1].set_xlabel("step after the burn-in")
+        fig.suptitle("emcee chains (one line per walker)", fontsize=FONT_SIZE + 1)
+    return fig
+
+
+def figure_corner(trace: Sequence[tuple[str, str, np.ndarray]]) -> Figure | None:
+    """A corner plot of the posterior samples: each parameter's histogram on the diagonal, each
+    pair's 2-D histogram below it; None with fewer than one parameter."""
+    shown = [(n, u, np.asarray(w, dtype=np.float64).ravel()) for n, u, w in trace if np.size(w)]
+    n = len(shown)
+    if n == 0:
+        return None
+    side = min(FIGURE_WIDTH_IN, 2.2 * n + 0.8)
+    with rc_context(FIGURE_RC):
+        fig = Figure(figsize=(side, side), layout="constrained")
+        axes = fig.subplots(n, n, squeeze=False)
+        scaled = [
+            (name, unit, (display_unit(unit)[1] if unit else 1.0) * x) for name, unit, x in shown
+        ]
+        for i, (name_i, unit_i, x_i) in enumerate(scaled):
+            for j, (name_j, unit_j, x_j) in enumerate(scaled):
+                ax = axes[i, j]
+                if j > i:
+                    ax.set_visible(False)
+                    continue
+                if i == j:
+                    ax.hist(
+                        x_i, bins=CORNER_BINS, color="tab:blue", histtype="stepfilled", alpha=0.6
+                    )
+                    ax.set_yticks([])
+                else:
+                    ax.hist2d(x_j, x_i, bins=CORNER_BINS, cmap="Blues", rasterized=True)
+                if i == n - 1:
+                    ax.set_xlabel(f"{name_j} [{display_unit(unit_j)[0]}]" if unit_j else name_j)
+                else:
+                    ax.set_xticklabels([])
+                if j == 0 and i > 0:
+                    ax.set_ylabel(f"{name_i} [{display_unit(unit_i)[0]}]" if unit_i else name_i)
+                elif j > 0:
+                    ax.set_yticklabels([])
+                ax.tick_params(axis="x", labelrotation=45)
+        fig.suptitle("posterior samples (emcee)", fontsize=FONT_SIZE + 1)
+    return fig

@@ -36,10 +36,12 @@ from reports.document import (
 )
 from reports.figures import (
     figure_across_sessions,
+    figure_corner,
     figure_correlation,
     figure_hysteresis,
     figure_session,
     figure_to_svg,
+    figure_traces,
 )
 from reports.units import display_unit, pretty_unit
 
@@ -162,6 +164,15 @@ def _banner(verdict: Verdict) -> dict[str, str]:
             "message": "; ".join(parts) + "; values are posterior medians",
         }
     return {"kind": "converged", "title": "Fit converged", "message": verdict.message}
+
+
+def _posterior_figures(verdict: Verdict) -> list[Markup]:
+    """The emcee chains and the corner plot, when the result kept the chain."""
+    sampler = verdict.sampler
+    if sampler is None or not sampler.trace:
+        return []
+    figures = [figure_traces(sampler.trace, sampler.trace_thin), figure_corner(sampler.trace)]
+    return [Markup(figure_to_svg(f)) for f in figures if f is not None]
 
 
 def autocorrelation_rows(verdict: Verdict) -> list[tuple[str, str, str]]:
@@ -429,6 +440,7 @@ def render_report(document: ReportDocument) -> str:
         statistics=_statistics(document.statistics),
         method_details=_details(document.method_details),
         autocorrelation=autocorrelation_rows(document.verdict),
+        posterior_figures=_posterior_figures(document.verdict),
         sensitivity=_sensitivity(shown),
         sensitivity_runs=list(shown.runs),
         sensitivity_same=same_note,

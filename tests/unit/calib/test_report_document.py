@@ -23,6 +23,7 @@ from calib.result import (
     NoiseSetting,
     ParameterEstimate,
 )
+from calib.result_records import EmceeDiagnostics
 from calib.terminal import print_result
 from calib.versions import run_context, software_versions
 from ingest.session import load_session
@@ -501,3 +502,19 @@ def test_terminal_header_lists_only_fitted_sessions_and_prints_the_validation_me
     (check,) = [c for c in report_document(held).agreement.checks if c.session == "s2"]
     assert rows and "held out" in rows[0] and f"{check.redchi:.3g}" in rows[0]
     assert "warning" in rows[0]
+
+
+def test_the_kept_emcee_chain_reaches_the_figures_not_the_details_table(
+    result: FitResult,
+) -> None:
+    walks = [[70.1, 70.2, 70.3], [70.0, 70.1, 70.2]]  # 2 walkers x 3 steps
+    kept = EMCEE | {"trace": {"As": walks}, "trace_thin": 2}
+    document = report_document(dataclasses.replace(result, method_info={"emcee": kept}))
+    ((name, unit, chain),) = document.verdict.sampler.trace
+    assert (name, unit, document.verdict.sampler.trace_thin) == ("As", "degC", 2)
+    np.testing.assert_array_equal(chain, walks)
+    keys = [d.key for d in document.method_details]
+    assert "emcee.trace_thin" in keys and not any(k.startswith("emcee.trace.") for k in keys)
+    # fit.json round trip of the record keeps the chain; an older record has none
+    assert EmceeDiagnostics.from_dict(kept).to_dict()["trace"] == {"As": walks}
+    assert EmceeDiagnostics.from_dict(EMCEE).trace is None

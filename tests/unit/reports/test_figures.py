@@ -16,10 +16,12 @@ from reports.figures import (
     MAX_DISPLAY_POINTS,
     display_unit,
     envelope_indices,
+    figure_corner,
     figure_correlation,
     figure_hysteresis,
     figure_session,
     figure_to_svg,
+    figure_traces,
     heating_phases,
     plot_overlay,
     plot_residuals,
@@ -278,3 +280,25 @@ def test_svg_is_reproducible() -> None:
     assert figure_to_svg(figure_session((_series(),), (CURRENT,), "a")) == figure_to_svg(
         figure_session((_series(),), (CURRENT,), "a")
     )
+
+
+def _trace(rng: np.random.Generator) -> tuple[tuple[str, str, np.ndarray], ...]:
+    """Two parameters, 4 walkers x 50 steps, the second correlated with the first."""
+    a = 70.0 + 0.1 * rng.standard_normal((4, 50))
+    return (("As", "degC", a), ("CA", "Pa/degC", 9e6 + 1e5 * (a - 70.0)))
+
+
+def test_trace_figure_has_a_panel_per_parameter_and_a_line_per_walker(rng) -> None:
+    fig = figure_traces(_trace(rng), thin=3)
+    assert [ax.get_ylabel() for ax in fig.axes] == ["As\n[°C]", "CA\n[Pa/°C]"]
+    lines = fig.axes[0].get_lines()
+    assert len(lines) == 4  # one per walker
+    np.testing.assert_array_equal(lines[0].get_xdata(), 3 * np.arange(50))  # steps, thinned
+    assert figure_traces(()) is None
+
+
+def test_corner_figure_is_a_lower_triangle_of_histograms(rng) -> None:
+    fig = figure_corner(_trace(rng))
+    visible = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(fig.axes) == 4 and len(visible) == 3  # 2 diagonal histograms, 1 pair below
+    assert visible[-1].get_xlabel() == "CA [Pa/°C]" and visible[1].get_ylabel() == "CA [Pa/°C]"
