@@ -423,10 +423,11 @@ def render_report(document: ReportDocument) -> str:
     """
     template = _environment().get_template("report.html")
     provenance = document.provenance
-    names = [s.name for s in (*document.sessions, *document.validation)]
+    fitted = ", ".join(s.name for s in document.sessions)
+    held = ", ".join(s.name for s in document.validation)
     shown, same_note = informative_runs(document.sensitivity)
     return template.render(
-        title=", ".join(names) or document.model,
+        title=(fitted or document.model) + (f" · held out: {held}" if held else ""),
         agreement=_agreement(document.agreement),
         index_href=document.index_href,
         banner=_banner(document.verdict),

@@ -593,3 +593,8 @@ def test_provenance_says_when_where_and_from_which_folder(make_document, documen
         "<dt>host</dt><dd>lab-pc</dd>" in section and "<dt>cwd</dt><dd>/data/wires</dd>" in section
     )
     assert "does not say when" in _section(render_report(make_document()), "provenance")
+
+
+def test_title_and_heading_name_the_fitted_and_the_held_out_sessions(report_html: str) -> None:
+    assert "<h1>wire-run01 · held out: wire-run02</h1>" in report_html
+    assert "<title>wire-run01 · held out: wire-run02: sma_wire calibration" in report_html
