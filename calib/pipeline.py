@@ -7,7 +7,7 @@
 3. the experiments: each session's targets cleaned by the Kalman stage or as recorded (a
    `Treatment`);
 4. the fit, predicting the held-out sessions;
-5. the cleaning-sensitivity refits (cleaning off, process noise halved and doubled);
+5. the cleaning-sensitivity refit (cleaning off);
 6. provenance: the inputs with their sha256, the software versions and the command.
 """
 
@@ -33,7 +33,7 @@ from calib.fit import DEFAULT_OPTIONS, FitOptions, Progress, fit, start_residual
 from calib.parameter_map import ParameterMap
 from calib.problem import ExperimentData, Nuisance, Problem
 from calib.result import FitResult
-from calib.versions import software_versions
+from calib.versions import run_context, software_versions
 from ingest.cleaning import CleanedRecording
 from ingest.session import Session, load_session
 from models.base import Device
@@ -93,11 +93,11 @@ class Cleaning:
 
 Treatment = NoCleaning | Cleaning
 DEFAULT_CLEANING = CleaningChoice()
-SENSITIVITY_RUNS: tuple[tuple[str, Treatment], ...] = (
-    ("cleaning off", NoCleaning()),
-    ("process noise x0.5", Cleaning(0.5)),
-    ("process noise x2", Cleaning(2.0)),
-)
+# Process noise halved and doubled were refits too, and gave the main fit's values to the last
+# bit on both demo examples (issue 15): the fit uses the raw samples the stage did not flag,
+# weighted by the measurement noise, so the process noise moves a fit only through the flags;
+# the refits cost as much as the fit (an emcee fit: least-squares refits) and told nothing.
+SENSITIVITY_RUNS: tuple[tuple[str, Treatment], ...] = (("cleaning off", NoCleaning()),)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -276,8 +276,8 @@ def fit_sessions(
     temperatures not set by the user start from the tangent method where ``choices.start``
     asks for it (``auto``: where the sessions allow it). Each
     session goes through the Kalman cleaning stage unless ``cleaning.enabled`` is False; with
-    ``cleaning.sensitivity`` the fit is repeated without cleaning and with the process noise
-    halved and doubled, and the fitted values of each run are kept in ``result.cleaning``.
+    ``cleaning.sensitivity`` the fit is repeated without cleaning, and the fitted values of
+    that run are kept in ``result.cleaning``.
     The result carries the inputs with their sha256, the software versions and ``command``.
     """
     sessions = [load_session(p) for p in session_paths]
@@ -293,7 +293,11 @@ def fit_sessions(
     result = fit_prepared(
         device, prepared=prepared, campaign=campaign, options=options, progress=progress
     )
-    info = result.method_info | {"start": campaign.start, "defaults": campaign.defaults.to_dict()}
+    info = result.method_info | {
+        "start": campaign.start,
+        "defaults": campaign.defaults.to_dict(),
+        "run": run_context(),  # when, where and from which folder (the report's provenance)
+    }
     report: dict[str, object] = {"enabled": cleaning.enabled}
     if cleaning.enabled:
         everything = [*sessions, *held_out]
