@@ -41,6 +41,7 @@ from pathlib import Path
 import _support  # noqa: F401  (this checkout and tests/ on sys.path: see _support.py)
 import cv2
 import numpy as np
+from real_clips import real_clip_figures
 from support.corpus import (
     FULL,
     GROSS_ERROR_DEG,
@@ -318,6 +319,8 @@ def main() -> None:
             figures.update(fiducial_figures(folder, fiducial_s, rng))
             figures.update(memory_figures(folder, short_s, long_s, rng))
         figures.update(corpus_figures(folder, args.quick))
+    if not args.corpus_only:
+        figures.update(real_clip_figures())  # the shared folder's fiducial clips, when present
     figures["wall_s"] = time.perf_counter() - started
     for name, value in figures.items():
         print(f"{name:32s} {value:12.4f}")

@@ -15,6 +15,7 @@ import dataclasses
 import hashlib
 import json
 import os
+import posixpath
 import time
 import traceback
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -31,11 +32,15 @@ from calib.errors import CalibError, bad_input_errors
 from calib.fit import FitOptions, Progress
 from calib.outputs import FitOutputs, write_fit_outputs, write_index
 from calib.pipeline import ParameterChoices, fit_sessions
+from calib.report_document import agreement
+from calib.result import FitResult
 from ingest.hashing import sha256_file
 from ingest.manifest import MANIFEST_NAME, load_manifest, manifest_files
-from reports.document import FittedValue, IndexEntry
+from reports.document import FittedValue, IndexChannel, IndexEntry
+from reports.units import pretty_unit
 
 DEFAULT_CATALOG = "catalog.sqlite"
+INDEX_HTML = "index.html"  # OUT/index.html, which every report links back to
 CONNECT_TIMEOUT = "10s"  # to reach an existing Dask scheduler
 
 
@@ -71,6 +76,7 @@ class SessionTask:
     key: str
     settings: BatchSettings
     command: str
+    root: Path | None = None  # the batch's root: every file the session names must lie below it
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -153,6 +159,19 @@ def session_key(folder: Path, settings: BatchSettings) -> str:
     return digest.hexdigest()
 
 
+def check_files_below(folder: Path, root: Path) -> None:
+    """Refuse a session that names a file outside the batch's root (``../../etc/passwd``, an
+    absolute path, a symlink out): a batch reads only what lies below the folder it was given."""
+    manifest = folder / MANIFEST_NAME
+    top = root.resolve()
+    for path in manifest_files(manifest, load_manifest(manifest)):
+        if top != path and top not in path.parents:
+            raise CalibError(
+                f"{manifest}: a file it names lies outside the batch root {top}: {path}; "
+                "expected every file below the root"
+            )
+
+
 def run_session(task: SessionTask, progress: Progress | None = None) -> SessionOutcome:
     """Ingest, clean, fit and render one session; every problem becomes an 'error' outcome.
 
@@ -161,6 +180,8 @@ def run_session(task: SessionTask, progress: Progress | None = None) -> SessionO
     start = time.perf_counter()
     s = task.settings
     try:
+        if task.root is not None:
+            check_files_below(task.folder, task.root)
         result = fit_sessions(
             [task.folder],
             model=s.model,
@@ -171,7 +192,8 @@ def run_session(task: SessionTask, progress: Progress | None = None) -> SessionO
             validate_paths=(),
             cleaning=s.cleaning,
         )
-        outputs = FitOutputs.of(result)
+        # the report links back to OUT/index.html from OUT/<relative>/report.html
+        outputs = FitOutputs.of(result, index_href=posixpath.relpath(INDEX_HTML, task.relative))
     except bad_input_errors() as error:
         return SessionOutcome(
             task=task,
@@ -293,14 +315,32 @@ def _row(outcome: SessionOutcome, paths: tuple[str | None, str | None]) -> FitRo
     )
 
 
+def _index_channels(fit_json: str | None) -> tuple[IndexChannel, ...]:
+    """The verdict per fitted channel of a session, read from its fit.json (none when it is
+    missing or unreadable: the index still lists the session)."""
+    if fit_json is None:
+        return ()
+    try:
+        result = FitResult.from_json(Path(fit_json).read_text(encoding="utf-8"))
+    except (OSError, ValueError, KeyError):  # a damaged file (ResultError is a ValueError)
+        return ()
+    return tuple(
+        IndexChannel(channel=c.channel, nrmse=c.nrmse, redchi=c.redchi, mark=c.mark)
+        for c in agreement(result).checks
+    )
+
+
 def index_entries(entries: Iterable[BatchEntry], index: Path) -> list[IndexEntry]:
-    """Index rows: link to each report relative to the index page; an error shows its message."""
+    """Index rows: link to each report relative to the index page, the verdict per channel
+    from its fit.json; an error shows its message."""
     rows = []
     for entry in entries:
         row = entry.row
         href = "" if row.report is None else os.path.relpath(row.report, index.parent)
         summary = (
-            ", ".join(f"{p.name} = {p.value:.4g} {p.unit}" for p in row.parameters if p.vary)
+            ", ".join(
+                f"{p.name} = {p.value:.4g} {pretty_unit(p.unit)}" for p in row.parameters if p.vary
+            )
             or row.message
         )
         fitted = tuple(
@@ -318,6 +358,8 @@ def index_entries(entries: Iterable[BatchEntry], index: Path) -> list[IndexEntry
                 summary=summary,
                 skipped=entry.skipped,
                 fitted=fitted,
+                message=row.message,
+                channels=_index_channels(row.fit_json),
             )
         )
     return rows
@@ -372,6 +414,7 @@ def run_batch(
                         key=key,
                         settings=settings,
                         command=command,
+                        root=root,
                     )
                 )
         if on_planned is not None:
@@ -391,7 +434,7 @@ def run_batch(
             if on_done is not None:
                 on_done(outcome)
         ordered = tuple(entries[relative] for relative in relatives)
-        index = write_index(index_entries(ordered, out / "index.html"), out / "index.html")
+        index = write_index(index_entries(ordered, out / INDEX_HTML), out / INDEX_HTML)
         summary = BatchSummary(run_id=run_id, entries=ordered, index=index, catalog=catalog_path)
         catalog.finish_run(
             run_id, sessions=len(ordered), skipped=summary.skipped, failed=summary.failed

@@ -24,6 +24,9 @@ from calib.errors import bad_input_errors
 # 0: success (status converged); 1: the work ran but gave no valid calibration (status failed or
 # not_identified; fit.json and the report are written); 2: bad input or usage, nothing written
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+# the commands whose --out is a folder; every other --out, and these options, name a file
+FOLDER_OUT_COMMANDS = frozenset({"fit", "batch", "demo"})
+FILE_OUTPUT_OPTIONS = ("overlay", "params_out", "catalog")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -117,6 +120,13 @@ def _parser() -> argparse.ArgumentParser:
         help="ArUco/AprilTag dictionary, e.g. DICT_APRILTAG_16h5 (default DICT_4X4_50)",
     )
     track.add_argument(
+        "--cam-id",
+        type=_id_list,
+        metavar="ID[,ID...]",
+        help="fiducial id(s) on the cam; several on one rigid sheet are fused into one pose "
+        "(default: the lowest id in the first frame with fiducials)",
+    )
+    track.add_argument(
         "--out",
         type=Path,
         required=True,
@@ -124,12 +134,16 @@ def _parser() -> argparse.ArgumentParser:
     )
     track.add_argument("--overlay", type=Path, help="QA video with detections and the angle")
 
-    inspect = sub.add_parser("inspect", help="channels, units, rates, gaps, flags and provenance")
+    inspect = sub.add_parser(
+        "inspect",
+        help="channels, units, rates, gaps, glitches and provenance; of a raw file, its "
+        "format and a sensors: entry for session.yaml",
+    )
     inspect.add_argument(
         "target",
         type=Path,
         metavar="SESSION|FILE",
-        help="session folder, session.yaml, .mcap or .tdms file",
+        help="session folder, session.yaml, or a raw file of any supported format",
     )
 
     ingest = sub.add_parser("ingest", help="write a session's aligned recording as MCAP")
@@ -140,6 +154,10 @@ def _parser() -> argparse.ArgumentParser:
     report.add_argument("fit_json", type=Path, metavar="FIT.json")
     report.add_argument("--out", type=Path, required=True, help="HTML file to write")
 
+    _add_dsc_parser(sub)
+    _add_plan_parser(sub)
+    _add_study_parsers(sub)
+
     demo = sub.add_parser("demo", help="fit the bundled example sessions and write their reports")
     demo.add_argument(
         "--out", type=Path, default=Path("demo-out"), help="output folder (default demo-out)"
@@ -148,6 +166,19 @@ def _parser() -> argparse.ArgumentParser:
         "--examples", type=Path, help="folder of example sessions (default: examples/)"
     )
     return parser
+
+
+def _id_list(text: str) -> tuple[int, ...]:
+    """``101,601`` -> (101, 601): fiducial ids, comma-separated."""
+    try:
+        ids = tuple(int(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected fiducial ids such as 101,601, found '{text}'"
+        ) from None
+    if any(i < 0 for i in ids):
+        raise argparse.ArgumentTypeError(f"expected ids >= 0, found '{text}'")
+    return ids
 
 
 def _add_fit_options(parser: argparse.ArgumentParser) -> None:
@@ -179,7 +210,7 @@ def _add_fit_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--no-sensitivity",
         action="store_true",
-        help="skip the refits that show how the cleaning settings move the result",
+        help="skip the refit with the cleaning off that shows how the cleaning moves the result",
     )
 
 
@@ -198,6 +229,94 @@ def _add_parameter_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_dsc_parser(sub: argparse._SubParsersAction) -> None:
+    dsc = sub.add_parser("dsc", help="transformation temperatures and enthalpies from a DSC export")
+    dsc.add_argument("file", type=Path, metavar="FILE", help="DSC text export (PerkinElmer Pyris)")
+    dsc.add_argument("--out", type=Path, help="DSC.json to write")
+    dsc.add_argument("--params-out", type=Path, help="parameter YAML for calib fit --params")
+    dsc.add_argument("--figure", type=Path, help="figure to write (.svg, .png or .pdf)")
+    dsc.add_argument("--rate", type=float, help="headline rate [K/min] (default: the slowest)")
+    dsc.add_argument(
+        "--flanks", default="main", choices=["main", "outer"], help="which peaks' flanks"
+    )
+    dsc.add_argument("--model", default="sma_wire", help="model whose names P.yaml keeps")
+
+
+def _add_plan_parser(sub: argparse._SubParsersAction) -> None:
+    plan = sub.add_parser(
+        "plan", help="rank candidate experiments by how much each shrinks the fit's uncertainty"
+    )
+    plan.add_argument("fit_json", type=Path, metavar="FIT.json")
+    plan.add_argument(
+        "--candidates", type=Path, required=True, metavar="CANDIDATES.yaml", help="candidates"
+    )
+    plan.add_argument(
+        "--target", metavar="NAME,NAME", help="parameters to plan for (default: free)"
+    )
+    plan.add_argument(
+        "--criterion", default="D", choices=["D", "A"], help="rank by D- (default) or A-optimality"
+    )
+    plan.add_argument("--out", type=Path, metavar="PLAN.json", help="PLAN.json to write")
+
+
+def _plan_command(args: argparse.Namespace, command: str) -> bool:
+    from calib.plan_command import plan_command
+
+    return plan_command(args, command)
+
+
+def _add_study_parsers(sub: argparse._SubParsersAction) -> None:
+    from calib.study_options import add_study_options
+
+    sweep = sub.add_parser("sweep", help="headline outputs of a device over a parameter grid")
+    add_study_options(sweep)
+    sweep.add_argument(
+        "--vary",
+        action="append",
+        default=[],
+        metavar="NAME=START:STOP:N",
+        help="an axis of the grid (or NAME=v1,v2,...): a parameter, geometry.<key>, ambient_c "
+        "or input.<name>.peak",
+    )
+    sweep.add_argument("--out", type=Path, required=True, help="CSV file to write")
+    sweep.add_argument("--figure", type=Path, help="figure to write (.svg, .png or .pdf)")
+
+    design = sub.add_parser("design", help="optimise a device's design under constraints")
+    add_study_options(design)
+    design.add_argument("--objective", required=True, help="'maximize OUTPUT' or 'minimize OUTPUT'")
+    design.add_argument(
+        "--constraint",
+        action="append",
+        default=[],
+        metavar="'OUTPUT <= VALUE [UNIT]'",
+        help="a limit on a headline output (<= or >=; the unit defaults to the output's)",
+    )
+    design.add_argument(
+        "--vary", action="append", default=[], metavar="NAME=LO:HI", help="a design variable"
+    )
+    design.add_argument("--starts", type=int, default=6, help="multistart points (default 6)")
+    design.add_argument("--out", type=Path, help="DESIGN.json to write")
+    design.add_argument("--figure", type=Path, help="figure to write (.svg, .png or .pdf)")
+
+
+def _sweep_command(args: argparse.Namespace, command: str) -> bool:
+    from calib.sweep_command import sweep_command
+
+    return sweep_command(args, command)
+
+
+def _design_command(args: argparse.Namespace, command: str) -> bool:
+    from calib.design_command import design_command
+
+    return design_command(args, command)
+
+
+def _dsc_command(args: argparse.Namespace, command: str) -> bool:
+    from calib.dsc_command import dsc_command
+
+    return dsc_command(args, command)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``calib`` console script."""
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -213,12 +332,32 @@ def main(argv: Sequence[str] | None = None) -> int:
         "report": fit_commands.report_command,
         "demo": fit_commands.demo_command,
         "batch": fit_commands.batch_command,
+        "dsc": _dsc_command,
+        "plan": _plan_command,
+        "sweep": _sweep_command,
+        "design": _design_command,
     }
     try:
+        _check_outputs(args)
         return EXIT_OK if handlers[args.command](args, command) else EXIT_FAILED
     except bad_input_errors() as error:
         print(f"calib {args.command}: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    """Refuse an unwritable output path before the work starts (a fit can take minutes): a
+    folder where a file is written (an existing file is replaced), a file where a folder is,
+    or a folder that refuses new files."""
+    from ingest.atomic_file import check_output_file, check_output_folder
+
+    out = getattr(args, "out", None)
+    if out is not None:
+        check = check_output_folder if args.command in FOLDER_OUT_COMMANDS else check_output_file
+        check(out)
+    for name in FILE_OUTPUT_OPTIONS:
+        if getattr(args, name, None) is not None:
+            check_output_file(getattr(args, name))
 
 
 if __name__ == "__main__":

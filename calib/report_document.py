@@ -7,9 +7,13 @@ numbers stay numbers, None stays None in the method details, and anything else i
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, Literal
 
+import numpy as np
+
+from calib.report_sessions import SessionExtras
 from calib.result import (
     ChannelMetrics,
     ChannelSeries,
@@ -20,6 +24,121 @@ from calib.result import (
 from calib.result_records import CleaningSummary, MethodInfo
 from ingest.cleaning import ChannelReport
 from reports import document as doc
+
+#: NRMSE (RMSE over the measured range) above which a channel is worth a look: a misfit of 5 % of
+#: the range is visible by eye in the overlay, whatever the noise.
+NRMSE_LIMIT = 0.05
+
+#: Reduced chi-square (mean squared residual in units of the noise that weighted the fit) above
+#: which the residuals exceed the noise: 2 is an RMS residual of 1.4 sigma, more than an error of
+#: a few tens of percent in the estimated noise explains; a model that fits gives about 1.
+REDCHI_LIMIT = 2.0
+
+THRESHOLDS = (
+    doc.Threshold(
+        metric="NRMSE",
+        limit=NRMSE_LIMIT,
+        unit="1",
+        reason="RMSE over the measured range; 5 % of the range is a misfit visible by eye",
+    ),
+    doc.Threshold(
+        metric="reduced χ²",
+        limit=REDCHI_LIMIT,
+        unit="1",
+        reason="mean squared residual in units of the noise σ; a model that fits gives about 1, "
+        "2 is an RMS residual of 1.4 σ, beyond what an error in the estimated noise explains",
+    ),
+)
+
+
+def channel_redchi(series: ChannelSeries) -> float | None:
+    """Mean of ((simulated - measured) / sigma)^2 over the samples with a finite, positive sigma
+    (None when there is none): 1 when the residuals are the noise that weighted the fit."""
+    residual = np.asarray(series.simulated, float) - np.asarray(series.measured, float)
+    sigma = np.asarray(series.sigma, float)
+    if sigma.shape != residual.shape:
+        return None
+    ok = np.isfinite(residual) & np.isfinite(sigma) & (sigma > 0)
+    if not ok.any():
+        return None
+    return float(np.mean((residual[ok] / sigma[ok]) ** 2))
+
+
+def channel_check(
+    *,
+    session: str,
+    role: Literal["fit", "validation"],
+    channel: str,
+    metrics: ChannelMetrics | None,
+    series: ChannelSeries | None,
+    noise: NoiseSetting | None,
+) -> doc.ChannelCheck:
+    """One channel against NRMSE_LIMIT and REDCHI_LIMIT: "pass", "look" (a fitted session
+    beyond a limit), "warn" (a held-out one: the calibration does not predict it) or "none"."""
+    redchi = None if series is None else channel_redchi(series)
+    nrmse = None if metrics is None else metrics.nrmse
+    reasons = []
+    if nrmse is not None and math.isfinite(nrmse) and nrmse > NRMSE_LIMIT:
+        reasons.append(f"NRMSE {100 * nrmse:.3g} % > {100 * NRMSE_LIMIT:g} %")
+    if nrmse is not None and not math.isfinite(nrmse):
+        reasons.append("NRMSE is not finite")
+    if redchi is not None and redchi > REDCHI_LIMIT:
+        reasons.append(
+            f"reduced χ² {redchi:.3g} > {REDCHI_LIMIT:g}: residuals {math.sqrt(redchi):.2g} σ RMS"
+        )
+    if nrmse is None and redchi is None:
+        mark = "none"
+    elif not reasons:
+        mark = "pass"
+    else:
+        mark = "warn" if role == "validation" else "look"
+    unit = series.unit if series is not None else None if noise is None else noise.unit
+    return doc.ChannelCheck(
+        session=session,
+        role=role,
+        channel=channel,
+        unit=unit,
+        rmse=None if metrics is None else metrics.rmse,
+        sigma=None if noise is None else noise.sigma,
+        nrmse=nrmse,
+        redchi=redchi,
+        n=0 if metrics is None else metrics.n,
+        mark=mark,
+        reasons=tuple(reasons),
+    )
+
+
+def agreement(result: FitResult) -> doc.Agreement:
+    """Every fitted, then every held-out, session's channels against THRESHOLDS."""
+    checks = []
+    roles: list[tuple[str, Literal["fit", "validation"], Mapping[str, ChannelMetrics]]] = [
+        (s, "fit", result.metrics.get(s, {})) for s in fitted_sessions(result)
+    ] + [(s, "validation", m) for s, m in result.validation.items()]
+    for session, role, metrics in roles:
+        series = result.series.get(session, {})
+        noise = result.noise.get(session, {})
+        for channel in dict.fromkeys([*metrics, *series]):
+            checks.append(
+                channel_check(
+                    session=session,
+                    role=role,
+                    channel=channel,
+                    metrics=metrics.get(channel),
+                    series=series.get(channel),
+                    noise=noise.get(channel),
+                )
+            )
+    return doc.Agreement(tuple(checks), THRESHOLDS)
+
+
+def agreement_warnings(checks: tuple[doc.ChannelCheck, ...]) -> tuple[str, ...]:
+    """A warning per held-out channel the calibration does not predict within the limits."""
+    return tuple(
+        f"held-out session {c.session}, {c.channel}: {'; '.join(c.reasons)}: the calibration "
+        "does not predict this session within its noise"
+        for c in checks
+        if c.mark == "warn"
+    )
 
 
 def _is_number(value: object) -> bool:
@@ -47,15 +166,22 @@ def method_details(info: Mapping[str, Any], prefix: str = "") -> tuple[doc.Detai
     return tuple(rows)
 
 
-def session_metadata(meta: Mapping[str, Any]) -> tuple[doc.Detail, ...]:
-    """A session's metadata rows: numbers stay numbers, anything else is its text."""
-    return tuple(
-        doc.Detail(str(key), value if _is_number(value) else str(value))
-        for key, value in meta.items()
-    )
+def session_metadata(meta: Mapping[str, Any], prefix: str = "") -> tuple[doc.Detail, ...]:
+    """A session's metadata rows: nested mappings (the geometry) as dotted keys, numbers stay
+    numbers, anything else is its text."""
+    rows: list[doc.Detail] = []
+    for key, value in meta.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping) and value:
+            rows += session_metadata(value, f"{name}.")
+        else:
+            rows.append(doc.Detail(name, value if _is_number(value) else str(value)))
+    return tuple(rows)
 
 
-def sampler_diagnostics(record: MethodInfo) -> doc.SamplerDiagnostics | None:
+def sampler_diagnostics(
+    record: MethodInfo, units: Mapping[str, str] | None = None
+) -> doc.SamplerDiagnostics | None:
     emcee = record.emcee
     if emcee is None:
         return None
@@ -65,6 +191,12 @@ def sampler_diagnostics(record: MethodInfo) -> doc.SamplerDiagnostics | None:
         kept_steps=emcee.kept_steps,
         steps_per_autocorrelation=emcee.steps_per_autocorrelation,
         long_enough=emcee.long_enough,
+        autocorrelation=tuple((emcee.autocorrelation_steps or {}).items()),
+        trace=tuple(
+            (name, (units or {}).get(name, ""), np.asarray(walks, dtype=float))
+            for name, walks in (emcee.trace or {}).items()
+        ),
+        trace_thin=emcee.trace_thin,
     )
 
 
@@ -77,8 +209,32 @@ def intervals_of(record: MethodInfo) -> doc.Intervals:
     return "standard_error"
 
 
-def parameter_row(p: ParameterEstimate) -> doc.ParameterRow:
+#: The method-info key under which the pipeline records when, where and from where a fit ran.
+RUN_KEY = "run"
+
+#: How each kind of 95 % interval is named under it in the parameter table.
+POSTERIOR_INTERVAL = "posterior 2.5–97.5 % (emcee)"
+PROFILE_INTERVAL = "profile likelihood"
+STDERR_INTERVAL = "estimate ± 1.96 standard errors"
+
+
+def interval_method(record: MethodInfo, p: ParameterEstimate) -> str:
+    """What produced ``p``'s 95 % interval ("" for none): the sampler's percentiles, its
+    profile, or the standard error (a parameter whose profile was not found)."""
+    if p.ci95 is None:
+        return ""
+    emcee = record.emcee
+    if emcee is not None and p.name in emcee.posterior:
+        return POSTERIOR_INTERVAL
+    profile = record.profile
+    if profile is not None and p.name in profile.intervals:
+        return PROFILE_INTERVAL
+    return STDERR_INTERVAL
+
+
+def parameter_row(p: ParameterEstimate, method: str = "") -> doc.ParameterRow:
     return doc.ParameterRow(
+        interval_method=method,
         name=p.name,
         description=p.description,
         value=p.value,
@@ -97,8 +253,10 @@ def parameter_row(p: ParameterEstimate) -> doc.ParameterRow:
     )
 
 
-def _series(s: ChannelSeries) -> doc.ChannelSeries:
+def _series(s: ChannelSeries, flagged: tuple[np.ndarray, np.ndarray] | None) -> doc.ChannelSeries:
     return doc.ChannelSeries(
+        flagged_time=None if flagged is None else flagged[0],
+        flagged_values=None if flagged is None else flagged[1],
         channel=s.channel,
         unit=s.unit,
         time=s.time,
@@ -141,6 +299,7 @@ def session_block(
     session: str,
     metrics: Mapping[str, ChannelMetrics],
     cleaning: CleaningSummary,
+    extras: SessionExtras | None = None,
 ) -> doc.SessionBlock:
     """One session: its metadata, a row per channel with metrics, noise or a series (their
     union, in that order), a figure per stored series, and the cleaning stage's rows."""
@@ -161,12 +320,15 @@ def session_block(
             )
         )
     cleaned = (cleaning.sessions or {}).get(session)
+    extras = extras or SessionExtras(note="inputs not read for this report")
     return doc.SessionBlock(
         name=session,
         metadata=session_metadata(result.sessions.get(session, {})),
         channels=tuple(rows),
-        series=tuple(_series(s) for s in series.values()),
+        series=tuple(_series(s, extras.flagged.get(s.channel)) for s in series.values()),
         cleaning=() if cleaned is None else tuple(_cleaned(r) for r in cleaned.channels.values()),
+        inputs=extras.inputs,
+        inputs_note=extras.note,
     )
 
 
@@ -196,18 +358,41 @@ def sensitivity(result: FitResult, cleaning: CleaningSummary) -> doc.Sensitivity
     return doc.Sensitivity(tuple(runs), rows)
 
 
-def report_document(result: FitResult) -> doc.ReportDocument:
-    """What the report of ``result`` shows (a failed fit too)."""
+def _listed_method_info(record: MethodInfo) -> dict[str, Any]:
+    """The method information the details table lists: without the run (the provenance shows
+    it) and the emcee chain (the trace and corner figures show it)."""
+    info = {k: v for k, v in record.to_dict().items() if k != RUN_KEY}
+    if "emcee" in info:
+        info["emcee"] = {k: v for k, v in info["emcee"].items() if k != "trace"}
+    return info
+
+
+def report_document(
+    result: FitResult,
+    *,
+    index_href: str | None = None,
+    extras: Mapping[str, SessionExtras] | None = None,
+) -> doc.ReportDocument:
+    """What the report of ``result`` shows (a failed fit too); ``extras`` are the inputs and
+    flagged samples read from the session folders (calib.report_sessions), by session."""
+    extras = extras or {}
     record = result.method_record
     cleaning = result.cleaning_record
+    checks = agreement(result)
     return doc.ReportDocument(
         model=result.model,
         model_version=result.model_version,
         method=result.method,
-        verdict=doc.Verdict(result.status, result.message, sampler_diagnostics(record)),
+        verdict=doc.Verdict(
+            result.status,
+            result.message,
+            sampler_diagnostics(record, {n: p.unit for n, p in result.parameters.items()}),
+        ),
         intervals=intervals_of(record),
-        warnings=tuple(result.warnings),
-        parameters=tuple(parameter_row(p) for p in result.parameters.values()),
+        warnings=tuple(result.warnings) + agreement_warnings(checks.checks),
+        parameters=tuple(
+            parameter_row(p, interval_method(record, p)) for p in result.parameters.values()
+        ),
         statistics=doc.FitStatistics(
             chisqr=result.chisqr,
             redchi=result.redchi,
@@ -218,15 +403,21 @@ def report_document(result: FitResult) -> doc.ReportDocument:
             nfev=result.nfev,
             wall_s=result.wall_s,
         ),
-        method_details=method_details(record.to_dict()),
+        method_details=method_details(_listed_method_info(record)),
         cleaning_enabled=cleaning.enabled,
         sensitivity=sensitivity(result, cleaning),
         sessions=tuple(
-            session_block(result, session=s, metrics=result.metrics.get(s, {}), cleaning=cleaning)
+            session_block(
+                result,
+                session=s,
+                metrics=result.metrics.get(s, {}),
+                cleaning=cleaning,
+                extras=extras.get(s),
+            )
             for s in fitted_sessions(result)
         ),
         validation=tuple(
-            session_block(result, session=s, metrics=m, cleaning=cleaning)
+            session_block(result, session=s, metrics=m, cleaning=cleaning, extras=extras.get(s))
             for s, m in result.validation.items()
         ),
         correlation=result.correlation,
@@ -234,5 +425,8 @@ def report_document(result: FitResult) -> doc.ReportDocument:
             tuple(doc.InputFile(i.path, i.sha256) for i in result.inputs),
             tuple(result.versions.items()),
             result.command,
+            tuple((str(k), str(v)) for k, v in (record.extra.get(RUN_KEY) or {}).items()),
         ),
+        agreement=checks,
+        index_href=index_href,
     )

@@ -3,11 +3,23 @@ and channel map (unit, scale, known-weight calibration, bridge, tare).
 
 Column locators by format: csv/tsv/mts/graphtec-gl/fluke/xlsx use the header text (xlsx also an
 Excel letter such as ``I``), lvm the header name or, without header, the 1-based position
-(``"2"``), tdms ``GROUP/CHANNEL``, mcap ``TOPIC:FIELD`` (dotted, ``[i]`` for array elements).
+(``"2"``), tdms ``GROUP/CHANNEL`` or ``{group, channel}`` (for a group name holding ``/``), mcap
+``TOPIC:FIELD`` (dotted, ``[i]`` for array elements). Instead of ``column``, a channel or time of
+a csv/tsv/lvm/xlsx table may give ``position: N`` (1-based; xlsx also a letter); a csv/tsv/xlsx
+sensor whose every column is given by position has no column-name row (`Sensor.headerless`).
+
+Rows of a table (every format whose time is a column or a rate): ``rows: [first, last]`` keeps
+data rows first..last (1-based, inclusive, counted after the header, units and skipped rows;
+blank and comment lines are not rows); ``duplicates: drop`` drops a row equal to the row before
+it in every column read, ``duplicates: first`` a row whose time stamp equals the one before it
+whatever its other columns hold (a logger's second row for one sample).
+A mat sensor names a series by ``variable:`` (with ``position: N`` for a matrix column;
+`ingest.mat_schema`).
 
 A ``video`` sensor (an overhead camera) has no ``time`` or ``channels``: the tracker
 (`vision.pipeline.track_video`) gives the ``angle`` channel on the container's time stamps. It
-takes ``markers`` (shapes, the default, or aruco) and, with aruco, ``dictionary``.
+takes ``markers`` (shapes, the default, or aruco) and, with aruco, ``dictionary`` and
+``cam_id``; ``zero``, ``sign`` and ``offset`` set the angle's convention (`VideoZeroSpec`).
 """
 
 from __future__ import annotations
@@ -18,7 +30,17 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BeforeValidator, Field, field_validator, model_validator
 
+from ingest.calibration_schema import CalibrationSpec, check_calibration, points_as_line
 from ingest.channels import CHANNELS
+from ingest.column_schema import (
+    DATETIME,
+    Position,
+    TdmsColumn,
+    TimeSpec,
+    check_one_column,
+    column_locator,
+)
+from ingest.mat_schema import MAT, check_variable_entry, check_variables
 from ingest.schema_base import (
     Char,
     Name,
@@ -32,11 +54,14 @@ from ingest.schema_base import (
 )
 
 SUPPORTED_FORMATS: tuple[str, ...] = (
-    "csv", "tsv", "graphtec-gl", "mts", "lvm", "fluke", "xlsx", "tdms", "mcap", "video",
+    "csv", "tsv", "graphtec-gl", "mts", "lvm", "fluke", "xlsx", "tdms", "mcap", "mat", "video",
 )  # fmt: skip
 """Raw file formats: a reader in ``ingest.readers``, or the tracker of ``vision`` for video."""
 VIDEO = "video"
-VIDEO_KEYS: tuple[str, ...] = ("file", "format", "markers", "dictionary", "trigger")
+VIDEO_OPTIONS: tuple[str, ...] = (
+    "markers", "dictionary", "cam_id", "trigger", "zero", "sign", "offset",
+)  # fmt: skip
+VIDEO_KEYS: tuple[str, ...] = ("file", "format", *VIDEO_OPTIONS)
 """Every key a video sensor takes."""
 VIDEO_CHANNEL = "angle"
 """The channel a video sensor gives (the cam angle tracked from its markers)."""
@@ -49,16 +74,19 @@ FORMAT_OPTIONS: dict[str, tuple[str, ...]] = {
     "mts": ("encoding", "na_values"),
     "lvm": ("encoding", "delimiter", "decimal"),
     "fluke": ("encoding",),
-    "xlsx": ("sheet", "header_rows"),
+    "xlsx": ("sheet", "header_rows", "units_row", "skip_rows"),
     "tdms": (),
     "mcap": (),
-    VIDEO: ("markers", "dictionary", "trigger"),
+    "mat": (),
+    VIDEO: VIDEO_OPTIONS,
 }
 TIME_FROM_FILE: tuple[str, ...] = ("tdms", "mcap", VIDEO)
-DATETIME = "datetime"
-"""Time unit of a clock-time column (csv/tsv), parsed with the time's ``format``."""
 """Formats whose series carry their own time axis, so ``time:`` is not given."""
 _ALL_OPTIONS = frozenset(key for keys in FORMAT_OPTIONS.values() for key in keys)
+POSITION_FORMATS: tuple[str, ...] = ("csv", "tsv", "lvm", "xlsx")
+"""Formats whose columns may be given by ``position: N`` (1-based) instead of ``column``."""
+HEADERLESS_FORMATS: tuple[str, ...] = ("csv", "tsv", "xlsx")
+"""Formats read without a column-name row when every column is given by position."""
 
 
 class TriggerSpec(Schema):
@@ -79,36 +107,20 @@ class TriggerSpec(Schema):
         return roi
 
 
-class TimeSpec(Schema):
-    """Time of a sensor's rows: a column with its unit, or a constant sampling rate.
+class VideoZeroSpec(Schema):
+    """Where a video's angle is zero: at ``time`` [s], or over ``window: [t0, t1]`` [s] (the
+    median of its tracked frames, as a channel's ``tare:``); both on the video's own clock,
+    before sync."""
 
-    ``unit: datetime`` marks a clock-time column (csv/tsv), parsed with ``format`` (strptime
-    codes, e.g. ``"%Y-%m-%d %H:%M:%S.%f"``); its time is seconds since the first row.
-    """
-
-    column: Name | None = None
-    unit: Name | None = None
-    rate_hz: Positive | None = None
-    format: Text | None = None
+    time: Number | None = None
+    window: list[Number] | None = None
 
     @model_validator(mode="after")
-    def _one_source(self) -> TimeSpec:
-        if (self.column is None) == (self.rate_hz is None):
-            raise invalid("expected either {column, unit} or {rate_hz}, not both or neither")
-        if self.column is not None:
-            if self.unit is None:
-                raise invalid("required key is missing (unit of the time column, e.g. s)", "unit")
-            if self.unit == DATETIME:
-                if self.format is None:
-                    raise invalid(
-                        "required key is missing (strptime format of the clock time)", "format"
-                    )
-                return self
-            check_unit(self.unit, "s", "unit", hint=f"; or {DATETIME} with a format")
-        elif self.unit is not None:
-            raise invalid("a unit goes with a time column; rate_hz is always in Hz", "unit")
-        if self.format is not None:
-            raise invalid(f"only with unit: {DATETIME}", "format")
+    def _one_reference(self) -> VideoZeroSpec:
+        if (self.time is None) == (self.window is None):
+            raise invalid("expected either time: SECONDS or window: [t0, t1]")
+        if self.window is not None and (len(self.window) != 2 or self.window[1] <= self.window[0]):
+            raise invalid("expected [t0, t1] with t0 < t1 (seconds)", "window")
         return self
 
 
@@ -144,20 +156,32 @@ class TareSpec(Schema):
 
 
 class ChannelSpec(Schema):
-    """One column mapped to a canonical channel: unit conversion, scale and offset, known-weight
-    calibration points ``[[raw, value], ...]``, or a bridge; optionally tared."""
+    """One column mapped to a canonical channel: unit conversion, scale and offset, known-point
+    calibration (`ingest.calibration_schema`), or a bridge; optionally tared.
 
-    column: Name
+    ``scale``, ``offset`` and ``calibration`` act in the declared ``unit`` when it measures the
+    channel's quantity (then the unit table converts to SI), else they give the SI unit.
+    """
+
+    column: Name | TdmsColumn | None = None
+    variable: Name | None = None
+    position: Position | None = None
     unit: Name
     scale: Number | None = None
     offset: Number | None = None
-    calibration: list[list[Number]] | None = None
+    calibration: Annotated[CalibrationSpec, BeforeValidator(points_as_line)] | None = None
     bridge: BridgeSpec | None = None
     tare: TareSpec | None = None
     sigma: Positive | None = None
 
+    @model_validator(mode="before")
+    @classmethod
+    def _variable_path(cls, data: Any) -> Any:
+        return check_variable_entry(data)
+
     @model_validator(mode="after")
     def _scale_offset(self) -> ChannelSpec:
+        check_one_column(self.column, self.position, self.variable)
         if self.scale == 0.0:
             raise invalid("scale must not be zero", "scale")
         if self.offset is not None and self.scale is None:
@@ -168,14 +192,16 @@ class ChannelSpec(Schema):
                 f"give one of scale, calibration or bridge, not {' and '.join(given)}", given[1]
             )
         if self.calibration is not None:
-            points = self.calibration
-            if len(points) < 2 or any(len(p) != 2 for p in points):
-                raise invalid("expected at least 2 pairs [raw, value]", "calibration")
-            if len({p[0] for p in points}) < 2:
-                raise invalid("expected at least 2 distinct raw readings", "calibration")
+            check_calibration(self.calibration)
         if self.bridge is not None:
             check_unit(self.unit, "V", "unit", hint=" (a bridge reads volts)")
         return self
+
+    @property
+    def locator(self) -> str:
+        """The reader's key of this column: its text, ``GROUP/CHANNEL``, ``position N`` or a
+        MAT-file variable (`ingest.mat_schema.mat_locator`)."""
+        return column_locator(self.column, self.position, self.variable)
 
     @property
     def direct_si(self) -> bool:
@@ -187,27 +213,33 @@ class Sensor(Schema):
     """One raw file: its format, reading options, time base and channel map.
 
     ``channels`` is required for every format but video, which gives the ``angle`` channel
-    from its markers (see `channel_names`); ``markers``, ``dictionary`` and ``trigger`` are
-    video options.
+    from its markers (see `channel_names`); ``VIDEO_OPTIONS`` are video options.
     """
 
     file: Name
     format: Literal[
-        "csv", "tsv", "graphtec-gl", "mts", "lvm", "fluke", "xlsx", "tdms", "mcap", "video"
+        "csv", "tsv", "graphtec-gl", "mts", "lvm", "fluke", "xlsx", "tdms", "mcap", "mat", "video"
     ]
     delimiter: Char | None = None
     decimal: Char = "."
     header_rows: Annotated[int, Field(ge=0)] = 0
     units_row: bool = False
+    skip_rows: Annotated[int, Field(ge=0)] = 0
     encoding: Text = "utf-8"
     na_values: list[Annotated[str, BeforeValidator(integer_as_text)]] = []
     comment: Char | None = None
     sheet: Annotated[str, BeforeValidator(integer_as_text)] | None = None
     markers: Literal["shapes", "aruco"] | None = None
     dictionary: Text | None = None
+    cam_id: Annotated[int, Field(ge=0)] | list[Annotated[int, Field(ge=0)]] | None = None
     trigger: TriggerSpec | None = None
+    zero: VideoZeroSpec | None = None
+    sign: Literal[1, -1] | None = None
+    offset: Number | None = None  # [deg], a video's angle
     time: TimeSpec | None = None
     channels: Annotated[dict[str, ChannelSpec], Field(min_length=1)] = {}
+    rows: list[Annotated[int, Field(ge=1)]] | None = None
+    duplicates: Literal["drop", "first"] | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -280,6 +312,12 @@ class Sensor(Schema):
             raise invalid("only with markers: aruco", "dictionary")
         if self.dictionary is not None:
             _check_dictionary(self.dictionary)
+        if self.cam_id is not None:
+            if self.markers != "aruco":
+                raise invalid("only with markers: aruco (fiducial ids)", "cam_id")
+            ids = [self.cam_id] if isinstance(self.cam_id, int) else self.cam_id
+            if not ids or len(set(ids)) != len(ids):
+                raise invalid(f"expected distinct fiducial ids, found {self.cam_id}", "cam_id")
         return self
 
     @model_validator(mode="after")
@@ -292,6 +330,87 @@ class Sensor(Schema):
             raise invalid(f"a {DATETIME} time column is read from csv or tsv only", "time.unit")
         if self.delimiter is not None and self.delimiter == self.decimal:
             raise invalid(f"decimal mark and delimiter are both '{self.decimal}'", "decimal")
+        return self
+
+    @model_validator(mode="after")
+    def _locators_fit_the_format(self) -> Sensor:
+        if self.format == MAT:  # variable: and its position: (`ingest.mat_schema`)
+            return self
+        entries = [(f"channels.{n}", c.column, c.position) for n, c in self.channels.items()]
+        if self.time is not None and self.time.rate_hz is None:
+            entries.insert(0, ("time", self.time.column, self.time.position))
+        for key, column, position in entries:
+            if position is not None and self.format not in POSITION_FORMATS:
+                raise invalid(
+                    f"format '{self.format}' names its columns; position is for "
+                    f"{', '.join(POSITION_FORMATS)}",
+                    f"{key}.position",
+                )
+            if isinstance(position, str) and self.format != "xlsx":
+                raise invalid(
+                    f"a column letter is for xlsx; expected a number >= 1, found '{position}'",
+                    f"{key}.position",
+                )
+            if isinstance(column, TdmsColumn) and self.format != "tdms":
+                raise invalid("{group, channel} names a TDMS channel; expected text", key)
+        if self.headerless and self.units_row:
+            raise invalid(
+                "every column is given by position, so the file has no column-name row to put "
+                "units under; remove units_row or name a column",
+                "units_row",
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _row_choice(self) -> Sensor:
+        own_time = f"format '{self.format}' keeps each channel's own time axis"
+        if self.rows is not None:
+            if self.format in TIME_FROM_FILE:
+                raise invalid(
+                    f"{own_time}; crop it with the session's window: [t_start, t_end]", "rows"
+                )
+            if len(self.rows) != 2 or self.rows[0] > self.rows[1]:
+                raise invalid(
+                    f"expected [first, last] data rows (1-based) with first <= last, "
+                    f"found {self.rows}",
+                    "rows",
+                )
+        if self.duplicates is not None:
+            if self.format in TIME_FROM_FILE:
+                raise invalid(f"{own_time}; it has no repeated rows", "duplicates")
+            if self.time is not None and self.time.rate_hz is not None:
+                raise invalid(
+                    "with rate_hz every row is one sample period; dropping rows would shift "
+                    "the later ones (give the time column)",
+                    "duplicates",
+                )
+        return self
+
+    @property
+    def headerless(self) -> bool:
+        """Whether the file has no column-name row: a csv/tsv/xlsx table whose every column,
+        time included, is given by position."""
+        if self.format not in HEADERLESS_FORMATS:
+            return False
+        positions = [spec.position for spec in self.channels.values()]
+        if self.time is not None and self.time.rate_hz is None:
+            positions.append(self.time.position)
+        return all(p is not None for p in positions)
+
+    @property
+    def locators(self) -> list[str]:
+        """Every column this sensor reads, the time column first, each once."""
+        columns = [spec.locator for spec in self.channels.values()]
+        if self.time is not None and self.time.locator is not None:
+            columns.insert(0, self.time.locator)
+        return list(dict.fromkeys(columns))
+
+    @model_validator(mode="after")
+    def _mat_entries(self) -> Sensor:
+        entries = {"time": self.time} if self.time is not None else {}
+        check_variables(
+            self.format, {**entries, **{f"channels.{n}": c for n, c in self.channels.items()}}
+        )
         return self
 
     @property

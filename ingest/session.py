@@ -31,7 +31,7 @@ from ingest.manifest import (
 )
 from ingest.recording import Recording, Trace
 from ingest.sensor_schema import VIDEO
-from ingest.sensors import SensorData, read_sensor
+from ingest.sensors import MAX_SESSION_TIME_S, SensorData, read_sensor
 from ingest.sync import sync_offsets
 from ingest.units import to_si
 from ingest.video_sensor import read_video_sensor
@@ -180,9 +180,14 @@ def load_session(folder_or_manifest: str | Path) -> Session:
         traces.update({c: t.shifted(offset) if offset else t for c, t in data.traces.items()})
         sigmas.update(data.sigmas)
         quality.update(data.quality)
+    recorded = traces  # a recorded input keeps its whole history, as a protocol does
+    if manifest.window is not None:
+        traces = {c: _windowed(t, manifest.window, manifest_path) for c, t in traces.items()}
     named = {}
     for key, spec in protocol_forms(manifest.protocol, "protocol"):
-        data = step_inputs.get(key) or _recorded_input(spec.channel, traces, manifest_path, key=key)
+        data = step_inputs.get(key) or _recorded_input(
+            spec.channel, recorded, manifest_path, key=key
+        )
         named[key.rpartition(".")[2] if "inputs." in key else data.kind] = data
     protocol = None if manifest.protocol.inputs is not None else next(iter(named.values()))
     inputs = hashes.inputs()
@@ -195,6 +200,7 @@ def load_session(folder_or_manifest: str | Path) -> Session:
         "inputs": [{"path": f.path, "sha256": f.sha256} for f in inputs],
         "quality": quality,
         "sync_s": offsets,
+        **({"window_s": list(manifest.window)} if manifest.window is not None else {}),
         "starts": {n: d.raw.start.isoformat() for n, d in read.items() if d.raw.start is not None},
     }
     recording = Recording(manifest.session, traces, meta)
@@ -207,6 +213,31 @@ def load_session(folder_or_manifest: str | Path) -> Session:
         inputs=inputs,
         sigmas=sigmas,
         inputs_protocols=named,
+    )
+
+
+def _windowed(trace: Trace, window: list[float], manifest_path: Path) -> Trace:
+    """The samples of ``trace`` with t_start <= t <= t_end (session time, after sync)."""
+    start, end = window
+    inside = (trace.time >= start) & (trace.time <= end)
+    n_inside = int(np.count_nonzero(inside))
+    if n_inside == trace.time.size:
+        return trace
+    if n_inside < 2:
+        raise ManifestError(
+            manifest_path,
+            "window",
+            f"[{start:g}, {end:g}] s keeps {n_inside} samples of channel '{trace.channel}', "
+            f"whose time runs {trace.time[0]:.6g}..{trace.time[-1]:.6g} s after sync; "
+            "expected at least 2",
+        )
+    return Trace(
+        channel=trace.channel,
+        unit=trace.unit,
+        time=_frozen(trace.time[inside]),
+        values=_frozen(trace.values[inside]),
+        provenance=trace.provenance,
+        sigma=None if trace.sigma is None else _frozen(trace.sigma[inside]),
     )
 
 
@@ -242,7 +273,13 @@ def load_protocol_inputs(path: str | Path) -> dict[str, ProtocolData]:
         As `load_protocol_file`.
     """
     yaml_path = Path(path).resolve()
-    spec = load_protocol_spec(yaml_path)
+    return protocol_inputs(load_protocol_spec(yaml_path), yaml_path)
+
+
+def protocol_inputs(spec: ProtocolSpec, yaml_path: str | Path) -> dict[str, ProtocolData]:
+    """The inputs of an already checked protocol spec with no recorded channel (files relative
+    to ``yaml_path``), keyed as `load_protocol_inputs` keys them."""
+    yaml_path = Path(yaml_path).resolve()
     hashes = _Hashes()
     out = {}
     for key, single in protocol_forms(spec):
@@ -305,6 +342,16 @@ def _check_time(time: np.ndarray, table: Table, field: str) -> None:
             line=int(table.lines[i]),
             field=field,
         )
+    far = np.abs(time) > MAX_SESSION_TIME_S  # a fit would simulate every second up to it
+    if np.any(far):
+        i = int(np.argmax(far))
+        raise DataFormatError(
+            table.path,
+            f"time reaches {float(time[i]):.6g} s; expected seconds since the start of the "
+            f"session, at most {MAX_SESSION_TIME_S:g} s (116 days): another unit or a clock?",
+            line=int(table.lines[i]),
+            field=field,
+        )
 
 
 def _protocol_data(
@@ -334,6 +381,14 @@ def _protocol_data(
     _check_time(time, table, spec.time.column)
     values = to_si(table[spec.column], spec.unit, si_unit, what=f"{prefix}unit")
     present = ~np.isnan(values)
+    if np.any(np.isinf(values)):  # inf would reach the model as an input
+        i = int(np.argmax(np.isinf(values)))
+        raise DataFormatError(
+            path,
+            f"found {float(values[i])!r}; expected a finite number",
+            line=int(table.lines[i]),
+            field=spec.column,
+        )
     if np.count_nonzero(present) < 2:
         raise DataFormatError(path, "expected at least 2 protocol values", field=spec.column)
     if spec.kind == "duty" and np.any((values[present] < 0.0) | (values[present] > 1.0)):

@@ -37,6 +37,12 @@ class SamplerDiagnostics:
     kept_steps: int  # steps per walker after the burn-in
     steps_per_autocorrelation: float | None  # None: no autocorrelation estimate
     long_enough: bool  # kept_steps >= 50 autocorrelation times (emcee's guideline)
+    # the integrated autocorrelation time [steps] per parameter (None: no reliable estimate)
+    autocorrelation: tuple[tuple[str, float | None], ...] = ()
+    # the kept chain per reported parameter: (name, unit, walkers x steps array), thinned by
+    # ``trace_thin`` steps; empty when the result did not keep it
+    trace: tuple[tuple[str, str, np.ndarray], ...] = ()
+    trace_thin: int = 1
 
 
 @dataclass(frozen=True)
@@ -46,6 +52,47 @@ class Verdict:
     status: str  # converged, failed or not_identified
     message: str
     sampler: SamplerDiagnostics | None = None  # an emcee fit
+
+
+#: A channel's agreement mark: within the stated limits, worth a look (a fitted session beyond a
+#: limit), a warning (a held-out session beyond a limit: the calibration does not predict it), or
+#: nothing to judge (no metrics stored).
+Mark = Literal["pass", "look", "warn", "none"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Threshold:
+    """A limit the verdict judges a metric against, and why it sits there (stated on the page)."""
+
+    metric: str  # e.g. "NRMSE"
+    limit: float
+    unit: str
+    reason: str
+
+
+@dataclass(frozen=True, kw_only=True)
+class ChannelCheck:
+    """One session's channel judged against the thresholds: its metrics, mark and reasons."""
+
+    session: str
+    role: Literal["fit", "validation"]
+    channel: str
+    unit: str | None
+    rmse: float | None  # [unit]
+    sigma: float | None  # the median noise that weighted the channel [unit]
+    nrmse: float | None  # [1]
+    redchi: float | None  # mean squared residual in noise units [1]; None without a stored series
+    n: int
+    mark: Mark
+    reasons: tuple[str, ...] = ()  # which limits were exceeded, in words
+
+
+@dataclass(frozen=True)
+class Agreement:
+    """The verdict block: every session's channels against ``thresholds``, fit and held out."""
+
+    checks: tuple[ChannelCheck, ...] = ()
+    thresholds: tuple[Threshold, ...] = ()
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -67,6 +114,7 @@ class ParameterRow:
     reference: float  # the model's default
     source: str  # of the reference value
     origin: str  # where the value came from ("fitted" for a free parameter)
+    interval_method: str = ""  # what made ``ci95``: posterior, profile likelihood, ±1.96 stderr
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -123,6 +171,22 @@ class ChannelSeries:
     simulated: np.ndarray
     sigma: np.ndarray
     clean: np.ndarray | None = None  # the Kalman-smoothed samples, where the cleaning stage ran
+    # the recorded samples the fit left out (flagged by the cleaning: outliers, level changes),
+    # time [s] and value [unit]; None: not known (the session folder was not read)
+    flagged_time: np.ndarray | None = None
+    flagged_values: np.ndarray | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class InputSeries:
+    """An applied input of a session (its protocol): current, voltage, duty... [unit] over time
+    [s]; ``hold`` steps keep each value until the next time, ``linear`` ones are sampled."""
+
+    name: str
+    unit: str
+    time: np.ndarray
+    values: np.ndarray
+    interpolation: Literal["hold", "linear"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -151,8 +215,10 @@ class SessionBlock:
     name: str
     metadata: tuple[Detail, ...]
     channels: tuple[ChannelRow, ...]
-    series: tuple[ChannelSeries, ...]  # one figure each
+    series: tuple[ChannelSeries, ...]  # drawn in the session's figure, in this order
     cleaning: tuple[CleanedChannel, ...] = ()
+    inputs: tuple[InputSeries, ...] = ()  # the applied protocol, when the session was readable
+    inputs_note: str = ""  # why no inputs are shown, when there are none
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -189,6 +255,7 @@ class Provenance:
     inputs: tuple[InputFile, ...]
     versions: tuple[tuple[str, str], ...]  # (package, version)
     command: str
+    run: tuple[tuple[str, str], ...] = ()  # (date, host, cwd, platform: their values) of the fit
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -210,6 +277,8 @@ class ReportDocument:
     validation: tuple[SessionBlock, ...]  # held-out sessions, predicted without refitting
     correlation: Mapping[str, Mapping[str, float]]  # of the free parameters; pairs may be missing
     provenance: Provenance
+    agreement: Agreement = Agreement()  # the verdict block; empty: nothing judged
+    index_href: str | None = None  # relative link back to a batch index, when there is one
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -220,6 +289,16 @@ class FittedValue:
     unit: str
     value: float
     stderr: float | None
+
+
+@dataclass(frozen=True, kw_only=True)
+class IndexChannel:
+    """A channel's agreement as the index lists it: NRMSE [1], reduced chi-square [1], mark."""
+
+    channel: str
+    nrmse: float | None
+    redchi: float | None
+    mark: Mark
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -234,3 +313,7 @@ class IndexEntry:
     summary: str
     skipped: bool = False  # unchanged since an earlier batch run, whose fit is shown
     fitted: tuple[FittedValue, ...] = ()  # the free parameters, for the table across sessions
+    message: str = (
+        ""  # the fit's or the error's message (shown for a session that did not converge)
+    )
+    channels: tuple[IndexChannel, ...] = ()  # the verdict per channel, when fit.json was read

@@ -8,6 +8,7 @@ archived alone. Rendering returns the page as a string; the caller writes it.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import statistics
@@ -18,6 +19,8 @@ import jinja2
 from markupsafe import Markup
 
 from reports.document import (
+    Agreement,
+    ChannelCheck,
     ChannelRow,
     CleanedChannel,
     Detail,
@@ -32,12 +35,15 @@ from reports.document import (
     Verdict,
 )
 from reports.figures import (
-    display_unit,
-    figure_channel,
+    figure_across_sessions,
+    figure_corner,
     figure_correlation,
+    figure_hysteresis,
+    figure_session,
     figure_to_svg,
-    pretty_unit,
+    figure_traces,
 )
+from reports.units import display_unit, pretty_unit
 
 MISSING = "—"
 
@@ -106,10 +112,12 @@ def _parameter_row(p: ParameterRow) -> dict[str, str | bool]:
         "value": format_value(p.value),
         "stderr": format_value(p.stderr),
         "ci95": format_interval(p.ci95),
+        "interval_method": p.interval_method,
         "unit": pretty_unit(p.unit),
         "initial": format_value(p.initial),
         "min": format_value(p.min),
         "max": format_value(p.max),
+        "bounds": f"[{format_value(p.min)}, {format_value(p.max)}]",
         "vary": "free" if p.free else "fixed",
         "free": p.free,
         "reference": format_value(p.reference),
@@ -158,6 +166,31 @@ def _banner(verdict: Verdict) -> dict[str, str]:
     return {"kind": "converged", "title": "Fit converged", "message": verdict.message}
 
 
+def _posterior_figures(verdict: Verdict) -> list[Markup]:
+    """The emcee chains and the corner plot, when the result kept the chain."""
+    sampler = verdict.sampler
+    if sampler is None or not sampler.trace:
+        return []
+    figures = [figure_traces(sampler.trace, sampler.trace_thin), figure_corner(sampler.trace)]
+    return [Markup(figure_to_svg(f)) for f in figures if f is not None]
+
+
+def autocorrelation_rows(verdict: Verdict) -> list[tuple[str, str, str]]:
+    """(parameter, autocorrelation time [steps], kept steps per autocorrelation time) of an
+    emcee fit; emcee asks for at least 50 of the latter."""
+    sampler = verdict.sampler
+    if sampler is None:
+        return []
+    return [
+        (
+            name,
+            MISSING if tau is None else format_value(tau, 3),
+            MISSING if not tau else format_value(sampler.kept_steps / tau, 3),
+        )
+        for name, tau in sampler.autocorrelation
+    ]
+
+
 def interval_caption(intervals: Intervals) -> str:
     """What the value and interval columns mean for the method that produced them."""
     if intervals == "posterior":
@@ -173,15 +206,82 @@ def interval_caption(intervals: Intervals) -> str:
     return "least-squares estimate with its standard error and 95 % interval (estimate ± 1.96 standard errors)"
 
 
+#: How each mark of the verdict block reads (its CSS class is the mark itself).
+MARK_TEXT = {"pass": "✓ pass", "look": "⚠ look at this", "warn": "✗ warning", "none": "—"}
+
+
+def _check_row(c: ChannelCheck) -> dict[str, Any]:
+    unit = MISSING if c.unit is None else display_unit(c.unit)[0]
+    return {
+        "session": c.session,
+        "anchor": f"{'fit' if c.role == 'fit' else 'validation'}-{c.session}",
+        "role": "fit" if c.role == "fit" else "held out",
+        "channel": c.channel,
+        "unit": unit,
+        "rmse": MISSING if c.rmse is None else _scaled(c.rmse, c.unit),
+        "sigma": MISSING if c.sigma is None else _scaled(c.sigma, c.unit),
+        "nrmse": MISSING if c.nrmse is None else format_value(100.0 * c.nrmse, 3),
+        "redchi": MISSING if c.redchi is None else format_value(c.redchi, 3),
+        "mark": c.mark,
+        "mark_text": MARK_TEXT[c.mark],
+        "reasons": "; ".join(c.reasons),
+    }
+
+
+def _headline(agreement: Agreement) -> dict[str, str]:
+    """The verdict's first line: all within the limits, which channels to look at, or which
+    held-out sessions the calibration does not predict (its kind is a CSS class)."""
+    checks = agreement.checks
+    judged = [c for c in checks if c.mark != "none"]
+    warned = [c for c in checks if c.mark == "warn"]
+    looked = [c for c in checks if c.mark == "look"]
+    names = lambda cs: ", ".join(f"{c.session} {c.channel}" for c in cs)  # noqa: E731
+    if not judged:
+        return {"kind": "warning", "text": "No channel could be judged: no metrics were stored."}
+    if warned:
+        return {
+            "kind": "failed",
+            "text": "Held-out data not predicted within the noise: " + names(warned),
+        }
+    if looked:
+        return {"kind": "warning", "text": "Look at: " + names(looked)}
+    fit = len({c.session for c in judged if c.role == "fit"})
+    held = len({c.session for c in judged if c.role == "validation"})
+    sessions = f"{fit} fitted" + (f" and {held} held-out" if held else "")
+    return {
+        "kind": "converged",
+        "text": f"The model reproduces the measurements: all {len(judged)} channels of "
+        f"{sessions} session{'s' if fit + held != 1 else ''} within the limits below",
+    }
+
+
+def _agreement(agreement: Agreement) -> dict[str, Any]:
+    return {
+        "headline": _headline(agreement),
+        "fit": [_check_row(c) for c in agreement.checks if c.role == "fit"],
+        "validation": [_check_row(c) for c in agreement.checks if c.role == "validation"],
+        "thresholds": [
+            {
+                "metric": t.metric,
+                "limit": f"{format_value(100 * t.limit)} %"
+                if t.metric == "NRMSE"
+                else format_value(t.limit),
+                "reason": t.reason,
+            }
+            for t in agreement.thresholds
+        ],
+    }
+
+
 def _statistics(s: FitStatistics) -> list[tuple[str, str, str]]:
     return [
         ("chi-square", format_value(s.chisqr), "1"),
         ("reduced chi-square", format_value(s.redchi), "1"),
         ("AIC", format_value(s.aic), "1"),
         ("BIC", format_value(s.bic), "1"),
-        ("data points (ndata)", format_value(s.ndata), "1"),
-        ("free parameters (nvarys)", format_value(s.nvarys), "1"),
-        ("model evaluations (nfev)", format_value(s.nfev), "1"),
+        ("data points (ndata)", format_value(s.ndata), ""),
+        ("free parameters (nvarys)", format_value(s.nvarys), ""),
+        ("model evaluations (nfev)", format_value(s.nfev), ""),
         ("wall time", format_value(s.wall_s), "s"),
     ]
 
@@ -212,16 +312,23 @@ def _channel_row(row: ChannelRow) -> dict[str, str]:
 def _session_block(session: SessionBlock) -> dict[str, Any]:
     """Everything one session shows: metadata, a metrics row and a figure per channel."""
     figures = []
-    for series in session.series:
-        title = f"{session.name}: {series.channel.replace('_', ' ')}"
-        figures.append(
-            {"channel": series.channel, "svg": Markup(figure_to_svg(figure_channel(series, title)))}
-        )
+    if session.series:
+        fig = figure_session(session.series, session.inputs, f"{session.name}: inputs and fit")
+        figures.append({"kind": "session", "svg": Markup(figure_to_svg(fig))})
+    hysteresis = figure_hysteresis(session.series, f"{session.name}: against temperature")
+    if hysteresis is not None:
+        figures.append({"kind": "hysteresis", "svg": Markup(figure_to_svg(hysteresis))})
     return {
         "name": session.name,
         "metadata": _details(session.metadata),
         "channels": [_channel_row(c) for c in session.channels],
         "figures": figures,
+        "inputs_note": session.inputs_note,
+        "has_inputs": bool(session.inputs),
+        "flag_counts": {
+            s.channel: (None if s.flagged_time is None else int(s.flagged_time.size))
+            for s in session.series
+        },
         "cleaning": [_cleaning_row(c) for c in session.cleaning],
     }
 
@@ -244,6 +351,25 @@ def _cleaning_row(c: CleanedChannel) -> dict[str, str]:
         "samples": format_value(c.samples),
         "path": c.path,
     }
+
+
+def informative_runs(sensitivity: Sensitivity) -> tuple[Sensitivity, str]:
+    """``sensitivity`` without the refits that gave every free parameter its fitted value
+    exactly (older results kept such process-noise refits), and a note naming them."""
+    same = [
+        k
+        for k, label in enumerate(sensitivity.runs)
+        if sensitivity.rows and all(p.refits[k] == p.value for p in sensitivity.rows)
+    ]
+    if not same:
+        return sensitivity, ""
+    keep = [k for k in range(len(sensitivity.runs)) if k not in same]
+    rows = tuple(
+        dataclasses.replace(p, refits=tuple(p.refits[k] for k in keep)) for p in sensitivity.rows
+    )
+    names = ", ".join(sensitivity.runs[k] for k in same)
+    note = f"{names}: the same values as the main fit, to the last digit (not shown)"
+    return Sensitivity(tuple(sensitivity.runs[k] for k in keep), rows if keep else ()), note
 
 
 def _sensitivity(sensitivity: Sensitivity) -> list[dict[str, Any]]:
@@ -297,7 +423,13 @@ def render_report(document: ReportDocument) -> str:
     """
     template = _environment().get_template("report.html")
     provenance = document.provenance
+    fitted = ", ".join(s.name for s in document.sessions)
+    held = ", ".join(s.name for s in document.validation)
+    shown, same_note = informative_runs(document.sensitivity)
     return template.render(
+        title=(fitted or document.model) + (f" · held out: {held}" if held else ""),
+        agreement=_agreement(document.agreement),
+        index_href=document.index_href,
         banner=_banner(document.verdict),
         interval_caption=interval_caption(document.intervals),
         status=document.verdict.status,
@@ -308,8 +440,11 @@ def render_report(document: ReportDocument) -> str:
         parameters=[_parameter_row(p) for p in document.parameters],
         statistics=_statistics(document.statistics),
         method_details=_details(document.method_details),
-        sensitivity=_sensitivity(document.sensitivity),
-        sensitivity_runs=list(document.sensitivity.runs),
+        autocorrelation=autocorrelation_rows(document.verdict),
+        posterior_figures=_posterior_figures(document.verdict),
+        sensitivity=_sensitivity(shown),
+        sensitivity_runs=list(shown.runs),
+        sensitivity_same=same_note,
         cleaning_enabled=document.cleaning_enabled,
         sessions=[_session_block(s) for s in document.sessions],
         validation=[_session_block(s) for s in document.validation],
@@ -317,11 +452,31 @@ def render_report(document: ReportDocument) -> str:
         inputs=[(i.path, i.sha256) for i in provenance.inputs],
         versions=sorted(provenance.versions),
         command=provenance.command,
+        run=list(provenance.run),
     )
 
 
+def _index_verdict(e: IndexEntry) -> dict[str, Any]:
+    """A session's verdict on the index: the worst mark over its channels, and per channel
+    "name NRMSE % · χ²"."""
+    order = ("warn", "look", "pass", "none")
+    marks = [c.mark for c in e.channels]
+    worst = min(marks, key=order.index) if marks else "none"
+    return {
+        "mark": worst,
+        "mark_text": MARK_TEXT[worst],
+        "channels": [
+            f"{c.channel} {MISSING if c.nrmse is None else format_value(100 * c.nrmse, 2)} %"
+            + ("" if c.redchi is None else f" · χ² {format_value(c.redchi, 3)}")
+            for c in e.channels
+        ],
+    }
+
+
 def render_index(entries: Sequence[IndexEntry]) -> str:
-    """Render the index page of a batch: one row per session, linking to its report."""
+    """Render the index page of a batch: one row per session with its status, verdict per
+    channel (NRMSE, reduced χ²) and link, the fitted parameters, and a figure of each across
+    the sessions."""
     rows = [
         {
             "session": e.session,
@@ -332,16 +487,42 @@ def render_index(entries: Sequence[IndexEntry]) -> str:
             "href": e.report_href,
             "redchi": format_value(e.redchi),
             "summary": e.summary,
+            "message": e.message if e.status != "converged" and e.message != e.summary else "",
+            "verdict": _index_verdict(e),
         }
         for e in entries
     ]
     failed = sum(row["failed"] for row in rows)
     columns, table, spread = _parameter_table(entries)
+    figure = _across_figure(entries)
     return (
         _environment()
         .get_template("index.html")
-        .render(rows=rows, failed=failed, columns=columns, parameter_rows=table, spread=spread)
+        .render(
+            rows=rows,
+            failed=failed,
+            columns=columns,
+            parameter_rows=table,
+            spread=spread,
+            figure=figure,
+        )
     )
+
+
+def _across_figure(entries: Sequence[IndexEntry]) -> Markup | None:
+    """The figure of each free parameter across the sessions (None: fewer than two)."""
+    keys = list(dict.fromkeys((v.name, v.unit) for e in entries for v in e.fitted))
+    parameters = []
+    for name, unit in keys:
+        points = [
+            (e.session, v.value, v.stderr, e.status == "converged")
+            for e in entries
+            for v in e.fitted
+            if (v.name, v.unit) == (name, unit)
+        ]
+        parameters.append((name, unit, points))
+    fig = figure_across_sessions(parameters)
+    return None if fig is None else Markup(figure_to_svg(fig))
 
 
 def _parameter_table(
@@ -370,7 +551,7 @@ def _parameter_table(
         else ""
         for x in converged.values()
     ]
-    headers = [f"{name} [{unit}]" for name, unit in keys]
+    headers = [f"{name} [{pretty_unit(unit)}]" for name, unit in keys]
     return headers, rows, spread if any(spread) else None
 
 

@@ -45,6 +45,28 @@ CASES = {
     "lvm_header_without_end": ("run.lvm", "line 1", "no '***End_of_Header***' line"),
     "xlsx_not_a_workbook": ("notes.xlsx", "", "(expected an .xlsx)"),
     "tdms_garbage": ("daq.tdms", "", "not a readable TDMS file"),
+    # issue 14 item 11: cases that escaped (a MemoryError, an "ok", an empty reason, FFmpeg's
+    # own line on stderr, "file not found" for a device)
+    "time_jump": (
+        "log.csv",
+        "line 5: field 't_s'",
+        "time jumps to 1e+12 s after 0.2 s (line 4); expected seconds since the start",
+    ),
+    "epoch_nanoseconds": (
+        "log.csv",
+        "line 2: field 't_s'",
+        "(as ns since 1970: 2025-12-17 00:00:00 UTC); expected seconds since the start",
+    ),
+    "inf_in_data": ("log.csv", "line 4: field 'x_mm'", "found inf; expected a finite number"),
+    "inf_in_protocol": ("supply.csv", "line 3: field 'I_A'", "found -inf; expected a finite"),
+    "device_file": (
+        "session.yaml",
+        "sensors.logger.file",
+        "not a regular file (a folder or device): /dev/zero; expected a data file",
+    ),
+    "empty_tdms": ("daq.tdms", "", "file is empty (0 bytes); expected a TDMS file"),
+    "empty_mcap": ("rec.mcap", "", "file is empty (0 bytes); expected an MCAP file"),
+    "unreadable_video": ("top.mp4", "", "expected a video OpenCV/FFmpeg can decode"),
 }
 
 
@@ -53,20 +75,12 @@ def test_every_case_of_the_corpus_is_listed():
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
-def test_bad_input_gives_one_line_naming_file_and_place(case, capfd, tmp_path):
+def test_bad_input_gives_one_line_naming_file_and_place(case, capfd):
     data_file, where, expected = CASES[case]
+    # a case names its data file in its folder, or a real file by path (the copies of
+    # tests/data/external, which its manifest names relative to itself)
     path = Path(data_file) if Path(data_file).is_absolute() else BAD / case / data_file
     session = BAD / case
-    if Path(data_file).is_absolute():
-        # the corpus points at the shared file by a relative path; wherever the shared data
-        # live (SMACAL_SHARED), load the same manifest with the file's absolute path
-        manifest = (session / "session.yaml").read_text()
-        relative = next(
-            line.split("file:")[1].strip() for line in manifest.splitlines() if "file:" in line
-        )
-        session = tmp_path / case
-        session.mkdir()
-        (session / "session.yaml").write_text(manifest.replace(relative, str(path)))
     before = path.read_bytes()
     with pytest.raises(IngestError) as caught:
         load_session(session)
@@ -75,7 +89,7 @@ def test_bad_input_gives_one_line_naming_file_and_place(case, capfd, tmp_path):
     assert message.startswith(f"{path.resolve()}: {where + ': ' if where else ''}"), message
     assert expected in message
     assert path.read_bytes() == before  # raw files are never modified
-    assert capfd.readouterr().err == ""  # nothing else printed (npTDMS logs are silenced)
+    assert capfd.readouterr().err == ""  # nothing else printed (npTDMS, FFmpeg logs silenced)
 
 
 @pytest.mark.parametrize("case", ["truncated_csv", "corrupt_mcap", "unit_mismatch"])

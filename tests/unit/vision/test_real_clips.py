@@ -7,10 +7,13 @@ import warnings
 import cv2
 import numpy as np
 import pytest
+import yaml
 
 from vision.cam_angle import Unwrapper, direction_angle
 from vision.config import TrackConfig
 from vision.errors import MarkerKindError, TrackingWarning
+from vision.fiducial_tracking import FiducialTracker
+from vision.fiducials import fiducial_angle
 from vision.pipeline import track_video
 from vision.video import iter_frames
 
@@ -28,16 +31,41 @@ MAX_STEP_DEG = 45.0
 # np.unwrap on edge 0->1): one edge departs from the four-edge mean by about the edges' std,
 # i.e. 2 sigma of ours; 5 of those bounds every frame (measured max 4.05, RMS 3.8 deg).
 AGREEMENT_SIGMAS = 5.0
+# The paroj ArUco sheet (SOURCES.md §4.1): six markers of the original ArUco dictionary.
+SHEET_IDS = (101, 601, 701, 801, 901, 1001)
+# Issue 13's target: the sheet tracked on >= 95 % of the frames in which any of its markers is
+# visible (143 of 145 by a plain detector; measured 143 of 143).
+SHEET_TRACKED_FRACTION = 0.95
+# The fused sheet against marker 101 alone (second implementation: `fiducial_angle` of a plain
+# detector's corners): the view is very oblique, so their difference varies with the
+# perspective; within 3 combined sigma of its median on every frame (measured max 1.33).
+SHEET_AGREEMENT_SIGMAS = 3.0
+# The still image turned by np.rot90 (exact quarter turns, counter-clockwise as seen), two
+# markers painted over after the first view: measured 0.0006 deg from 90 per turn.
+QUARTER_TURN_DEG = 0.01
+# The sheet's angle (that of marker 101) against 101's corners from the original ArUco library
+# (expected.yml): corners agree to 0.12 px RMS on ~90 px sides, ~0.05 deg on the mean of four
+# edges; measured 0.007 deg.
+REFERENCE_ANGLE_DEG = 0.1
 # The Tracker export's angle column (the repo's calc_angle.py) equals atan2 unwrapped minus pi;
 # the two computations agree to float rounding.
 WHEEL_EXACT_RAD = 1e-9
 
 
 @pytest.fixture
-def apriltag_result(apriltag_video):
-    return track_video(
-        apriltag_video, TrackConfig(markers="aruco", dictionary="DICT_APRILTAG_16h5")
-    )
+def apriltag_tracked(apriltag_video):
+    """The AprilTag clip's TrackResult and the TrackingWarnings it gave."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", TrackingWarning)
+        result = track_video(
+            apriltag_video, TrackConfig(markers="aruco", dictionary="DICT_APRILTAG_16h5")
+        )
+    return result, [str(w.message) for w in caught if w.category is TrackingWarning]
+
+
+@pytest.fixture
+def apriltag_result(apriltag_tracked):
+    return apriltag_tracked[0]
 
 
 def test_apriltag_is_tracked_in_every_frame_and_continuously(apriltag_result) -> None:
@@ -48,8 +76,17 @@ def test_apriltag_is_tracked_in_every_frame_and_continuously(apriltag_result) ->
     assert degrees[-1] < degrees[0]  # clockwise as seen: negative in our convention
     assert np.max(np.abs(np.diff(degrees))) < MAX_STEP_DEG
     assert np.all(result.sigma > 0) and np.all(np.isfinite(result.sigma))
-    # the phone wrote a variable-rate file: 30 ms steps with some of 60 and 90 ms
-    assert result.dropped_before.sum() > 0
+
+
+def test_apriltag_clip_is_variable_rate_with_one_warning(apriltag_tracked) -> None:
+    result, messages = apriltag_tracked
+    # the phone wrote a variable-rate file: 30 ms steps with some of 60 and 90 ms and a few of
+    # 13, 18, 42 and 47 ms (OpenCV's stamps, to the ms), which no constant-rate clip can have
+    assert result.variable_rate and result.dropped_before.sum() == 0
+    assert result.counts.describe().endswith("0 dropped, variable frame rate")
+    assert len(messages) == 1
+    assert "variable frame rate: steps of 13 to 90 ms (median 30 ms)" in messages[0]
+    assert "none is counted as dropped" in messages[0]
 
 
 def test_apriltag_agrees_with_a_plain_detector(apriltag_result, apriltag_video) -> None:
@@ -106,3 +143,59 @@ def test_wheel_track_angle_matches_the_exported_column(wheel_track) -> None:
     )
     assert np.ptp(exported) / (2 * np.pi) > 40  # 44 turns: many wraps
     np.testing.assert_allclose(ours - exported, -np.pi, atol=WHEEL_EXACT_RAD)
+
+
+def _plain_sheet_detections(video) -> list[dict[int, np.ndarray]]:
+    """Sheet markers per frame by OpenCV's detector with its default parameters."""
+    detector = cv2.aruco.ArucoDetector(
+        cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_ARUCO_ORIGINAL)
+    )
+    frames = []
+    for frame in iter_frames(video):
+        corners, ids, _ = detector.detectMarkers(cv2.cvtColor(frame.image, cv2.COLOR_BGR2GRAY))
+        ids = [] if ids is None else ids.ravel().tolist()
+        frames.append(
+            {i: c.reshape(4, 2) for i, c in zip(ids, corners, strict=True) if i in SHEET_IDS}
+        )
+    return frames
+
+
+def test_aruco_sheet_is_tracked_wherever_one_of_its_markers_is_seen(aruco_single) -> None:
+    video = aruco_single / "video.avi"
+    with pytest.warns(TrackingWarning, match=r"tracked \d+ of 145 frames"):
+        sheet = track_video(
+            video, TrackConfig(markers="aruco", dictionary="DICT_ARUCO_ORIGINAL", cam_id=SHEET_IDS)
+        )
+    plain = _plain_sheet_detections(video)
+    visible = np.array([bool(found) for found in plain])
+    assert visible.sum() == 143  # SOURCES.md §4.1: markers appear in 143 of 145 frames
+    assert np.mean(sheet.tracked[visible]) >= SHEET_TRACKED_FRACTION
+    assert not np.any(sheet.tracked[~visible])
+    single = np.array([fiducial_angle(f[101]) if 101 in f else (np.nan, np.nan) for f in plain])
+    both = sheet.tracked & np.isfinite(single[:, 0])
+    diff = sheet.angle[both] - np.unwrap(single[both, 0])
+    diff -= 2 * np.pi * np.round(np.median(diff) / (2 * np.pi))
+    combined = np.hypot(sheet.sigma[both], single[both, 1])
+    assert np.all(np.abs(diff - np.median(diff)) < SHEET_AGREEMENT_SIGMAS * combined)
+
+
+def test_still_sheet_turned_by_quarter_turns_with_markers_covered(aruco_single) -> None:
+    image = cv2.imread(str(aruco_single / "image-test.png"))
+    text = (aruco_single / "expected.yml").read_text().split("\n", 1)[1]  # drop "%YAML:1.0"
+    expected = {m["id"]: np.array(m["corners"]) for m in yaml.safe_load(text)["Markers"]}
+    canvas = np.full((640, 640, 3), 255, np.uint8)  # square, so every quarter turn fits
+    canvas[80:560] = image
+    config = TrackConfig(markers="aruco", dictionary="DICT_ARUCO_ORIGINAL", cam_id=SHEET_IDS)
+    tracker = FiducialTracker(config, (0, 0, 640, 640))
+    angles = []
+    for turns in range(4):
+        view = canvas.copy()
+        for marker_id in (101, 601) if turns else ():  # the reference marker and one more
+            corners = np.round(expected[marker_id] + (0, 80)).astype(np.int32)
+            cv2.fillPoly(view, [corners], (255, 255, 255))
+        angle, sigma, _, _ = tracker(0.1 * turns, np.ascontiguousarray(np.rot90(view, turns)))
+        assert sigma > 0
+        angles.append(np.degrees(angle))
+    np.testing.assert_allclose(np.diff(angles), 90.0, atol=QUARTER_TURN_DEG)
+    reference = np.degrees(fiducial_angle(expected[101])[0])
+    assert angles[0] == pytest.approx(reference, abs=REFERENCE_ANGLE_DEG)
