@@ -74,51 +74,91 @@ def solve_least_squares(design: np.ndarray, target: np.ndarray) -> np.ndarray:
         return np.linalg.lstsq(design, target, rcond=None)[0]
 
 
+def solve_3x3(normal: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:
+    """Solution of a symmetric 3 x 3 system by Cramer's rule (np.linalg.solve's call costs
+    more than the arithmetic), or None when it is singular to working precision."""
+    (a, b, c), (_, e, f), (_, _, i) = normal.tolist()
+    p, q, r = rhs.tolist()
+    co_a, co_b, co_c = e * i - f * f, c * f - b * i, b * f - c * e
+    det = a * co_a + b * co_b + c * co_c
+    if not abs(det) > 1e-12 * abs(a * e * i):
+        return None
+    return (
+        np.array(
+            [
+                co_a * p + co_b * q + co_c * r,
+                co_b * p + (a * i - c * c) * q + (b * c - a * f) * r,
+                co_c * p + (b * c - a * f) * q + (a * e - b * b) * r,
+            ]
+        )
+        / det
+    )
+
+
 def _median(values: np.ndarray) -> float:
     """Median of a non-empty array by a partial sort (np.median's overhead is larger)."""
-    middle = [(values.size - 1) // 2, values.size // 2]
-    lower, upper = np.partition(values, middle)[middle]
+    half = values.size // 2
+    if values.size % 2:
+        return float(np.partition(values, half)[half])
+    lower, upper = np.partition(values, [half - 1, half])[half - 1 : half + 1]
     return 0.5 * (float(lower) + float(upper))
 
 
-def _ring_plane(values: np.ndarray, xs: np.ndarray, ys: np.ndarray) -> tuple[np.ndarray, float]:
-    """Least-squares plane a + b x + c y through ring pixels, refitted without outliers.
+def _plane_image(coef: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """The plane a + b x + c y over an image of ``shape`` (float32)."""
+    gx = np.arange(shape[1], dtype=np.float32)[None, :]
+    gy = np.arange(shape[0], dtype=np.float32)[:, None]
+    return (np.float32(coef[0]) + np.float32(coef[1]) * gx) + np.float32(coef[2]) * gy
 
-    Returns the coefficients and the robust scatter of the kept residuals [grey levels].
+
+def _ring_plane(patch: np.ndarray, ring: np.ndarray) -> tuple[np.ndarray, float, float] | None:
+    """Least-squares plane a + b x + c y through the ring pixels, refitted without outliers.
+
+    Returns the coefficients, the robust scatter of the kept residuals [grey levels] and the
+    median of all the ring's residuals; None when the ring spans no plane.
     """
-    design = np.column_stack([np.ones_like(xs), xs, ys])
-    keep = np.ones(values.size, bool)
-    coef = np.zeros(3)
-    scatter = NOISE_FLOOR
-    for _ in range(2):
-        kept = design[keep]
-        coef = solve_least_squares(kept, values[keep])
-        residual = values - design @ coef
-        scatter = max(1.4826 * _median(np.abs(residual[keep])), NOISE_FLOOR)
-        inliers = np.abs(residual) <= RING_CLIP * scatter
-        if inliers.all() or inliers.sum() < RING_MIN_PIXELS:
+    ys, xs = np.nonzero(ring)
+    values = patch[ring].astype(np.float64)  # row-major order, as np.nonzero's
+    design = np.empty((3, xs.size))  # rows 1, x, y: the normal equations are design @ design.T
+    design[0], design[1], design[2] = 1.0, xs, ys
+    kept, inliers = design, slice(None)
+    for refit in (False, True):
+        coef = solve_3x3(kept @ design.T, kept @ values)
+        if coef is None:
+            return None
+        residual = values - coef @ design
+        magnitude = np.abs(residual)
+        scatter = max(1.4826 * _median(magnitude[inliers] if refit else magnitude), NOISE_FLOOR)
+        if refit:
+            break
+        inliers = magnitude <= RING_CLIP * scatter
+        count = int(np.count_nonzero(inliers))
+        if count == values.size or count < RING_MIN_PIXELS:
             break  # nothing to leave out (the usual case), or too little left
-        keep = inliers
-    return coef, scatter
+        kept = design * inliers  # the outliers' columns zeroed: left out of the sums
+    return coef, scatter, _median(residual)
 
 
-def _correlation_gain(residual: np.ndarray, ring: np.ndarray) -> float:
+def _correlation_gain(residual: np.ndarray, ring: np.ndarray, centre: float) -> float:
     """Variance gain of a smooth weighted sum of noise correlated like the ring's residuals.
 
     For noise with a one-pixel correlation rho along x and y (AR(1) in each), the variance of a
     slowly varying weighted sum is that of white noise times (1 + rho) / (1 - rho) per axis;
     rho is measured along x and taken for y too (blur, texture and compression are about
     isotropic). Blurred texture, compression and demosaicing correlate neighbouring pixels;
-    sensor noise added after the optics does not.
+    sensor noise added after the optics does not. ``centre`` is the median residual of the ring.
     """
-    weight = ring.astype(np.float32)
-    r = (residual - np.float32(_median(residual[ring]))) * weight
-    a, b = np.s_[:, 1:], np.s_[:, :-1]  # neighbours along x; y is taken as alike (isotropic)
-    if float(np.sum(weight[a] * weight[b])) < RING_MIN_PIXELS:
+    weight = ring.view(np.uint8)
+    wa, wb = weight[:, 1:], weight[:, :-1]  # neighbours along x; y is taken as alike (isotropic)
+    pairs = cv2.countNonZero(cv2.bitwise_and(wa, wb))
+    if pairs < RING_MIN_PIXELS:
         return 1.0
-    # products and squares over the pairs whose two pixels are both in the ring
-    uv = float(np.sum(r[a] * r[b]))
-    uu, vv = float(np.sum(r[a] ** 2 * weight[b])), float(np.sum(r[b] ** 2 * weight[a]))
+    # products and squares over the pairs whose two pixels are both in the ring (r is zero
+    # off the ring, so a product of neighbours counts only such pairs)
+    r = (residual - np.float32(centre)) * weight
+    ra, rb = r[:, 1:], r[:, :-1]
+    uv = float(np.vdot(ra, rb))
+    uu, vv = float(np.vdot(ra * ra, wb)), float(np.vdot(rb * rb, wa))
     rho = min(max(uv / max(np.sqrt(uu * vv), 1e-9), 0.0), RHO_MAX)
     return ((1.0 + rho) / (1.0 - rho)) ** 2
 
@@ -161,18 +201,19 @@ def measure_blob(
     patch = gray[ya:yb, xa:xb].astype(np.float32)
     mask = np.zeros(patch.shape, np.uint8)
     cv2.drawContours(mask, [contour], -1, 1, -1, offset=(-xa, -ya))
-    near = cv2.dilate(mask, _KERNELS[EDGE_PAD]).astype(bool)
-    outer = cv2.dilate(mask, _KERNELS[EDGE_PAD + RING]).astype(bool)
-    ring = outer & ~near
-    ys, xs = np.nonzero(ring)
-    if xs.size < RING_MIN_PIXELS:
+    near_u8 = cv2.dilate(mask, _KERNELS[EDGE_PAD])
+    outer_u8 = cv2.dilate(mask, _KERNELS[EDGE_PAD + RING])
+    ring = cv2.subtract(outer_u8, near_u8).view(bool)  # outer and not near (0/1 values)
+    if cv2.countNonZero(ring.view(np.uint8)) < RING_MIN_PIXELS:
         return None
-    coef, noise = _ring_plane(patch[ring].astype(np.float64), xs.astype(float), ys.astype(float))
-    gx = np.arange(patch.shape[1], dtype=np.float32)[None, :]
-    gy = np.arange(patch.shape[0], dtype=np.float32)[:, None]
-    background = np.float32(coef[0]) + np.float32(coef[1]) * gx + np.float32(coef[2]) * gy
-    darkness = background - patch
-    inside = mask.astype(bool)
+    fit = _ring_plane(patch, ring)
+    if fit is None:
+        return None
+    coef, noise, ring_centre = fit
+    background = _plane_image(coef, patch.shape)
+    residual = patch - background
+    darkness = -residual
+    inside = mask.view(bool)
     values = darkness[inside]
     rank = int(0.9 * (values.size - 1))
     peak = float(np.partition(values, rank)[rank]) if values.size else 0.0
@@ -187,8 +228,8 @@ def measure_blob(
     # gradient nor a shaded table weights one side of the marker more
     depth = np.maximum(background - np.float32(ink), np.float32(1.0))
     coverage = darkness / depth
-    weight = np.clip(coverage, 0.0, 1.0)
-    weight[~near] = 0.0
+    near = near_u8.view(bool)
+    weight = np.clip(coverage, 0.0, 1.0) * near_u8
     moments = cv2.moments(weight)
     mass = moments["m00"]
     if mass <= 0.0:
@@ -196,7 +237,7 @@ def measure_blob(
     cx, cy = moments["m10"] / mass, moments["m01"] / mass
     # noise enters through the pixels whose weight is not clipped at full coverage; their
     # spread about the centroid, sum (x - cx)^2 + (y - cy)^2, from the free mask's moments
-    free = cv2.moments((near & (coverage < 1.0)).astype(np.uint8), binaryImage=True)
+    free = cv2.moments((near & (coverage < 1.0)).view(np.uint8), binaryImage=True)
     spread = (
         free["m20"] + free["m02"] - 2.0 * (cx * free["m10"] + cy * free["m01"])
         + (cx * cx + cy * cy) * free["m00"]
@@ -205,9 +246,9 @@ def measure_blob(
         depth[min(int(round(cy)), depth.shape[0] - 1), min(int(round(cx)), depth.shape[1] - 1)]
     )
     variance = (noise / contrast) ** 2 * max(spread, 0.0) / (2.0 * mass**2)
-    variance *= _correlation_gain(patch - background, ring)
+    variance *= _correlation_gain(residual, ring, ring_centre)
     variance += SIGMA_FLOOR_PX**2
-    best = _shape_contour(coverage, outer, float(mask.sum()), (xa, ya))
+    best = _shape_contour(coverage, outer_u8.view(bool), float(cv2.countNonZero(mask)), (xa, ya))
     if best is None:
         best = contour
     return Blob(

@@ -15,7 +15,7 @@ from dataclasses import dataclass, replace
 import cv2
 import numpy as np
 
-from vision.blob_measure import measure_blob, solve_least_squares
+from vision.blob_measure import measure_blob, solve_3x3
 from vision.errors import TrackConfigError
 
 CIRCLE, CROSS, SQUARE = "circle", "cross", "square"
@@ -103,16 +103,34 @@ class Detection:
     contrast: float = float("nan")  # local background minus ink [grey levels]
 
 
-def _defect_depth(contour: np.ndarray) -> float:
-    """Deepest notch of a contour below its convex hull [px] (a cross's inner corners)."""
+def _defect_depth(contour: np.ndarray, hull: np.ndarray) -> float:
+    """Deepest notch of a contour below its convex hull (given as indices) [px] (a cross's
+    inner corners)."""
     if len(contour) < 4:
         return 0.0
-    hull = cv2.convexHull(contour, returnPoints=False)
     try:
         defects = cv2.convexityDefects(contour, hull)
     except cv2.error:  # self-intersecting pixel contours
         return 0.0
     return 0.0 if defects is None or defects.size == 0 else float(defects[..., 3].max()) / 256.0
+
+
+def _circle_fit(pts: np.ndarray) -> tuple[float, float, float] | None:
+    """Algebraic (Kasa) circle fit x^2 + y^2 = 2 a x + 2 b y + c: centre (a, b) and radius.
+
+    The normal equations' sums come from one product of the (n, 4) matrix [x, y, 1, x^2+y^2].
+    """
+    rows = np.column_stack([pts, np.ones(len(pts)), (pts**2).sum(axis=1)])
+    sums = rows.T @ rows
+    sxx, sxy, sx, sxz = sums[0]
+    syy, sy, syz = sums[1, 1:]
+    n, sz = sums[2, 2:]
+    normal = np.array([[4 * sxx, 4 * sxy, 2 * sx], [4 * sxy, 4 * syy, 2 * sy], [2 * sx, 2 * sy, n]])
+    solution = solve_3x3(normal, np.array([2 * sxz, 2 * syz, sz]))
+    if solution is None:
+        return None
+    a, b, c = solution
+    return a, b, float(np.sqrt(max(c + a * a + b * b, 1e-9)))
 
 
 def shape_features(contour: np.ndarray) -> dict[str, float]:
@@ -125,21 +143,22 @@ def shape_features(contour: np.ndarray) -> dict[str, float]:
     area = float(cv2.contourArea(contour))
     rw, rh = cv2.minAreaRect(contour)[1]
     _, radius = cv2.minEnclosingCircle(contour)
-    hull = float(cv2.contourArea(cv2.convexHull(contour)))
+    hull_index = cv2.convexHull(contour, returnPoints=False)
+    hull = float(cv2.contourArea(contour[hull_index[:, 0]]))
     if min(rw, rh) <= 0 or hull <= 0 or radius <= 0:
         return {}
     side = 0.5 * (rw + rh)
     pts = contour.reshape(-1, 2).astype(np.float64)
-    # algebraic (Kasa) circle fit: x^2 + y^2 = 2 a x + 2 b y + c
-    design = np.column_stack([2 * pts, np.ones(len(pts))])
-    a, b, c = solve_least_squares(design, (pts**2).sum(axis=1))
-    r_fit = np.sqrt(max(c + a * a + b * b, 1e-9))
+    circle = _circle_fit(pts)
+    if circle is None:
+        return {}
+    a, b, r_fit = circle
     radial = np.hypot(pts[:, 0] - a, pts[:, 1] - b) - r_fit
     return {
         "rect_fill": area / (rw * rh),
         "disc_fill": area / (np.pi * radius**2),
         "solidity": area / hull,
-        "notch": _defect_depth(contour) / side,
+        "notch": _defect_depth(contour, hull_index) / side,
         "aspect": max(rw, rh) / min(rw, rh),
         "round_rms": float(np.sqrt(np.mean(radial**2)) / r_fit),
         "side": side,
