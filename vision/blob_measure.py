@@ -187,12 +187,20 @@ def _shape_contour(
 
 
 def measure_blob(
-    gray: np.ndarray, contour: np.ndarray, box: tuple[int, int, int, int]
+    gray: np.ndarray,
+    contour: np.ndarray,
+    box: tuple[int, int, int, int],
+    *,
+    contrast_floor: tuple[float, float] = (0.0, 0.0),
 ) -> Blob | None:
     """Measure the blob bounded by ``contour`` (its bounding box ``box``) in ``gray``.
 
     Returns None when the ring is too small (the blob fills its image) or the blob is not
-    darker than its background.
+    darker than its background. ``contrast_floor`` = (grey levels, times the ring's noise):
+    a blob whose contrast cannot reach the larger of the two anywhere in its patch (the
+    background plane's highest corner less the ink) is returned unfinished, with that bound as
+    its ``contrast``, its shape, and NaN centroid, sigma and ink area: most blobs of a
+    textured table end there, and the caller rejects them as it would the finished blob.
     """
     x0, y0, w, h = box
     pad = EDGE_PAD + RING + 1
@@ -228,6 +236,26 @@ def measure_blob(
     # gradient nor a shaded table weights one side of the marker more
     depth = np.maximum(background - np.float32(ink), np.float32(1.0))
     coverage = darkness / depth
+    floor = max(contrast_floor[0], contrast_floor[1] * noise)
+    bound = max(
+        float(max(background[0, 0], background[0, -1], background[-1, 0], background[-1, -1]))
+        - ink,
+        1.0,
+    )  # a plane peaks at a corner
+    if bound < floor:
+        best = _shape_contour(
+            coverage, outer_u8.view(bool), float(cv2.countNonZero(mask)), (xa, ya)
+        )
+        nan = float("nan")
+        return Blob(
+            x=nan,
+            y=nan,
+            sigma_px=nan,
+            contrast=bound,
+            noise=noise,
+            ink_area=nan,
+            contour=contour if best is None else best,
+        )
     near = near_u8.view(bool)
     weight = np.clip(coverage, 0.0, 1.0) * near_u8
     moments = cv2.moments(weight)

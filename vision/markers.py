@@ -310,13 +310,16 @@ def _plausible(contour: np.ndarray) -> bool:
 
 def _measure(gray: np.ndarray, contour: np.ndarray, box: tuple[int, int, int, int]):
     """The Detection of one candidate blob, or None when it is no marker."""
-    blob = measure_blob(gray, contour, box)
+    floor = (CONTRAST_MIN, CONTRAST_SNR_MIN)  # a blob sure to fail them is left unfinished
+    blob = measure_blob(gray, contour, box, contrast_floor=floor)
     if blob is not None and cv2.contourArea(contour) > REMEASURE_RATIO * max(
         cv2.contourArea(blob.contour), 1.0
     ):
         # the first threshold took in a lighter surround (a follower body darker than the
         # table): measure again from the marker's own edge, against the body around it
-        blob = measure_blob(gray, blob.contour, cv2.boundingRect(blob.contour))
+        blob = measure_blob(
+            gray, blob.contour, cv2.boundingRect(blob.contour), contrast_floor=floor
+        )
     if blob is None or blob.contrast < max(CONTRAST_MIN, CONTRAST_SNR_MIN * blob.noise):
         return None
     features = shape_features(blob.contour)
