@@ -4,13 +4,12 @@ Pure, streaming numerics (one frame at a time). Directions are positive counter-
 seen in the image (x right, y down), so a direction (dx, dy) has angle atan2(-dy, dx); with a
 plane mapping the same holds in the cam plane, which keeps the image's handedness.
 
-Convention of the drawn-shape layout (``ShapeAngleEstimator``): the cam angle is the direction
-of the line from the circle to the cross minus the direction of the datum line from square_0
-(the follower with the smaller image x when the tracks start: the left one) to square_1,
-positive counter-clockwise as seen in the image. 0 means the cross points the way the datum
-runs (towards square_1); +90 deg, the cross points up the image when the datum runs to the
-right. (DESIGN.md words the cam line cross -> circle; the code and this docstring measure
-circle -> cross, which differs by 180 deg.) The circle and the cross are told apart, so the
+Convention of the drawn-shape layout (``ShapeAngleEstimator``, DESIGN.md): the cam angle is the
+direction of the line from the cross to the circle (the circle marks the cam's nose) minus the
+direction of the datum line from square_0 (the follower with the smaller image x when the
+tracks start: the left one) to square_1, positive counter-clockwise as seen in the image. 0
+means the circle points the way the datum runs (towards square_1); +90 deg, the circle points
+up the image when the datum runs to the right. The circle and the cross are told apart, so the
 angle is defined over a whole turn; it is unwrapped from its first tracked frame, whose value
 is taken in [-90, 270) deg (FIRST_BRANCH_LOW): a cam at rest near 0 or near 180 deg reads the
 same in every run, whatever the noise (only a start within noise of -90 deg could go either
@@ -195,7 +194,7 @@ class DatumEstimator:
 
 
 class ShapeAngleEstimator:
-    """Cam angle of the circle -> cross line against the datum line (module docstring).
+    """Cam angle of the cross -> circle line against the datum line (module docstring).
 
     Sigma is propagated, not fitted: each centroid's 1-sigma (``vision.blob_measure``, in the
     units of the points given) moves the cam line's direction by sigma / L across it, so
@@ -220,6 +219,6 @@ class ShapeAngleEstimator:
         ``datum`` is the datum line's (direction [rad], 1-sigma [rad]).
         """
         cam_length = float(np.hypot(*(np.asarray(cross) - circle)))
-        raw = float(wrap(direction_angle(circle, cross) - datum[0]))
+        raw = float(wrap(direction_angle(cross, circle) - datum[0]))
         sigma_cam = float(np.hypot(*sigmas)) / cam_length
         return self.unwrapper.update(time, raw), float(np.hypot(sigma_cam, datum[1]))

@@ -103,7 +103,7 @@ def test_truth_follows_the_documented_convention(tmp_path: Path, rng: np.random.
     truth = draw_clip(tmp_path / "clip", next(untilted), QUICK)
     circle, cross, left, right = (truth.centres[:, i] for i in range(4))
     assert np.all(left[:, 0] < right[:, 0]), "square_0 is the left follower"
-    cam = np.arctan2(-(cross - circle)[:, 1], (cross - circle)[:, 0])
+    cam = np.arctan2(-(circle - cross)[:, 1], (circle - cross)[:, 0])  # cross -> circle
     datum = np.arctan2(-(right - left)[:, 1], (right - left)[:, 0])
     by_hand = np.unwrap(cam - datum)
     by_hand += 2 * np.pi * np.round((truth.angle[0] - by_hand[0]) / (2 * np.pi))

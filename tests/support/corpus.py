@@ -16,15 +16,13 @@ and mp4v or MJPG compression. A perspective tilt of up to 15 deg is given by the
 points of the cam plane and their image positions (``ClipTruth.reference_plane`` and
 ``reference_image``), from which ``vision.geometry.homography_from_points`` builds the mapping.
 
-Truth convention (matches ``vision/cam_angle.py`` ``ShapeAngleEstimator`` and
-``vision/tracking.py`` ``ShapeTracker.initialise`` as of this writing): ``ClipTruth.angle`` is
-the direction of the circle -> cross line minus the direction of the square_0 -> square_1 line,
+Truth convention (DESIGN.md's, as ``vision/cam_angle.py`` ``ShapeAngleEstimator`` and
+``vision/tracking.py`` ``ShapeTracker.initialise`` measure it): ``ClipTruth.angle`` is
+the direction of the cross -> circle line minus the direction of the square_0 -> square_1 line,
 both measured in the cam plane (plane coordinates in mm, x right, y down like the image, so a
 direction (dx, dy) has angle atan2(-dy, dx): positive counter-clockwise as seen in the image),
 unwrapped over the clip, starting in (-pi, pi]. ``square_0`` is the left follower (smaller image
 x; the datum line is never steeper than RIG_ROTATION_MAX_DEG, so "left" is never ambiguous).
-DESIGN.md words the cam line the other way (cross -> circle): ``angle_cross_to_circle`` is that
-angle, which differs by pi.
 
 Marker coverage is exact area sampling: every pixel within EDGE_BAND_PX of a marker's edge is
 sampled at SUPERSAMPLE x SUPERSAMPLE points mapped through the inverse homography into the cam
@@ -204,11 +202,6 @@ class ClipTruth:
     @property
     def tilted(self) -> bool:
         return self.style.tilt_deg > 0.0
-
-    @property
-    def angle_cross_to_circle(self) -> np.ndarray:
-        """The angle with DESIGN.md's wording of the cam line (cross -> circle)."""
-        return self.angle - np.pi
 
 
 # -- the angle history ------------------------------------------------------------------------
@@ -970,8 +963,8 @@ def _reference_points(rig: _Rig, style: ClipStyle) -> np.ndarray:
 
 
 def _truth_angle(plane: np.ndarray) -> np.ndarray:
-    """Circle -> cross against square_0 -> square_1 [rad] in the cam plane, unwrapped."""
-    cam = plane[:, 1] - plane[:, 0]
+    """Cross -> circle against square_0 -> square_1 [rad] in the cam plane, unwrapped."""
+    cam = plane[:, 0] - plane[:, 1]
     datum = plane[:, 3] - plane[:, 2]
     raw = np.arctan2(-cam[:, 1], cam[:, 0]) - np.arctan2(-datum[:, 1], datum[:, 0])
     raw = np.angle(np.exp(1j * raw))  # (-pi, pi]

@@ -174,8 +174,8 @@ def _layout(scene: Scene, angle: float) -> dict[str, tuple[np.ndarray, float]]:
     out = radius + 1.2 * scene.marker_size
     e = _unit(scene.datum_angle)
     return {
-        "circle": (centre - reach * _unit(major), major),
-        "cross": (centre + reach * _unit(major), major),
+        "circle": (centre + reach * _unit(major), major),  # the nose: cross -> circle is the
+        "cross": (centre - reach * _unit(major), major),  # cam line (DESIGN.md)
         "square_0": (centre - out * e, scene.datum_angle),
         "square_1": (centre + out * e, scene.datum_angle),
     }

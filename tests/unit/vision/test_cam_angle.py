@@ -60,7 +60,7 @@ LENGTH_NOISE_RTOL = 0.01
 
 
 def test_shape_angle_and_its_propagated_sigma(rng) -> None:
-    # circle -> cross 100 px long at +30 degrees to the datum, centroids noisy by 0.1 px each:
+    # cross -> circle 100 px long at +30 degrees to the datum, centroids noisy by 0.1 px each:
     # the direction's sigma is sqrt(2) 0.1 / 100 rad (two ends, each moved across the line)
     estimator = ShapeAngleEstimator()
     theta, noise = np.radians(30.0), 0.1
@@ -68,8 +68,8 @@ def test_shape_angle_and_its_propagated_sigma(rng) -> None:
     cam = np.array([np.cos(theta + datum[0]), -np.sin(theta + datum[0])]) * 50.0
     errors, sigmas = [], []
     for k in range(2000):
-        circle = np.array([200.0, 200.0]) - cam + noise * rng.standard_normal(2)
-        cross = np.array([200.0, 200.0]) + cam + noise * rng.standard_normal(2)
+        circle = np.array([200.0, 200.0]) + cam + noise * rng.standard_normal(2)
+        cross = np.array([200.0, 200.0]) - cam + noise * rng.standard_normal(2)
         angle, sigma = estimator.update(k / 30.0, circle, cross, sigmas=(noise, noise), datum=datum)
         errors.append(angle - theta)
         sigmas.append(sigma)
@@ -85,7 +85,8 @@ def test_first_angle_branch_is_minus_90_to_270_degrees() -> None:
     for raw in (np.radians(179.99), np.radians(-179.99), np.pi):
         estimator = ShapeAngleEstimator()
         direction = np.array([np.cos(raw), -np.sin(raw)]) * 50.0
-        angle, _ = estimator.update(0.0, -direction, direction, sigmas=(0.1, 0.1), datum=(0.0, 0.0))
+        # circle at +direction, cross at -direction: the cross -> circle line points at ``raw``
+        angle, _ = estimator.update(0.0, direction, -direction, sigmas=(0.1, 0.1), datum=(0.0, 0.0))
         assert np.degrees(angle) == pytest.approx(180.0, abs=0.02)
     assert np.degrees(FIRST_BRANCH_LOW) == -90.0
     unwrapper = Unwrapper(first_low=FIRST_BRANCH_LOW)
