@@ -31,13 +31,15 @@ from typing import Any
 import lmfit
 import numpy as np
 from emcee.autocorr import integrated_time
+from lmfit.confidence import f_compare
+from scipy.stats import f as f_distribution
 
 from calib.assemble import assemble_result, failed_result
 from calib.errors import CalibError
 from calib.identification import identification
 from calib.parameter_map import ParameterMap
 from calib.problem import Problem
-from calib.profile_derived import profile_interval
+from calib.profile_derived import LEVEL, profile_interval
 from calib.result import FitResult
 from models.errors import ParameterError, ProtocolError, SetupError, SimulationError
 from models.parameters import ParameterSet
@@ -348,15 +350,62 @@ def _sample(
     }
 
 
+#: How the profile intervals are found, as the report's caption names it.
+PROFILE_METHOD = (
+    "F-test of the refit with the parameter held against the best fit (lmfit.conf_interval; "
+    "calib.profile_derived for the upper end of an ordered pair)"
+)
+
+
+class _ProfileCurves:
+    """Every refit a profile search makes, as (value held, chi-square rise) per parameter."""
+
+    def __init__(self, best: Any) -> None:
+        self.best, self.points = best, {}
+
+    def add(self, name: str, value: float, refit: Any) -> None:
+        rise = float(refit.chisqr) - float(self.best.chisqr)
+        if math.isfinite(rise) and math.isfinite(value):
+            self.points.setdefault(name, []).append((float(value), rise))
+
+    def prob(self, best: Any, new: Any) -> float:
+        """lmfit's F-test (f_compare), recording the refit of the one parameter held."""
+        held = [n for n in best.var_names if n not in new.var_names]
+        if len(held) == 1:
+            self.add(held[0], float(new.params[held[0]].value), new)
+        return float(f_compare(best, new))
+
+    def record(self, estimates: dict[str, float]) -> dict[str, Any]:
+        """method_info's ``profile_ci95_curves``: each curve by value, the estimate at 0, and the
+        chi-square rise the F-test's LEVEL point is (an interval end reaches it)."""
+        nfree = int(self.best.nfree)
+        threshold = float(self.best.chisqr) * float(f_distribution.ppf(LEVEL, 1, nfree)) / nfree
+        curves = {}
+        for name, points in self.points.items():
+            table = dict(points) | {estimates[name]: 0.0}  # 0 at the estimate, by definition
+            table = dict(sorted(table.items()))
+            curves[name] = {"value": list(table), "delta_chisqr": list(table.values())}
+        return {
+            "method": PROFILE_METHOD,
+            "level": LEVEL,
+            "threshold_delta_chisqr": threshold,
+            "curves": curves,
+        }
+
+
 def _profile(
     problem: Problem, *, minimizer: lmfit.Minimizer, out: Any, pmap: ParameterMap, penalty: float
 ) -> dict[str, Any]:
     """95 % profile-likelihood intervals: lmfit.conf_interval for the directly varied parameters,
-    calib.profile_derived for the upper ends of ordered pairs (fitted through their position)."""
+    calib.profile_derived for the upper ends of ordered pairs (fitted through their position);
+    the refits each search made are kept as the profile curves (``profile_ci95_curves``)."""
     reported = pmap.reported()
     direct = [r.name for r in reported if r.direct]
+    profiles = _ProfileCurves(out)
     try:
-        ci = lmfit.conf_interval(minimizer, out, p_names=direct, sigmas=[0.95])
+        ci = lmfit.conf_interval(
+            minimizer, out, p_names=direct, sigmas=[LEVEL], prob_func=profiles.prob
+        )
     except (ValueError, RuntimeError, lmfit.minimizer.MinimizerException) as error:
         return {"profile_ci95": {}, "profile_ci95_error": str(error)}
     intervals = {}
@@ -365,6 +414,7 @@ def _profile(
         intervals[name] = [float(min(values)), float(max(values))]
     shared, per_session = pmap.unpack(out.params)
     best = problem.params.with_values(shared)
+    estimates = {name: float(out.params[name].value) for name in direct}
     stderr = reported_stderr(out, pmap)
     at_bound = []
     for r in reported:
@@ -381,11 +431,14 @@ def _profile(
             )
             trial = ParameterMap.for_problem(problem, start, per_session)
             fixed = lmfit.Minimizer(_Residual(problem, trial, penalty), trial.lmfit_parameters())
-            return fixed.minimize(method="least_squares", x_scale="jac")
+            fitted = fixed.minimize(method="least_squares", x_scale="jac")
+            profiles.add(hi, value, fitted)
+            return fitted
 
         spec = problem.params.parameter(hi)
         # As must stay below the trial Af by the pair's gap
         low_end = max(spec.lower, problem.params.parameter(lo).lower + 3 * pmap.upper_ends[hi].gap)
+        estimates[hi] = float(best[hi])
         try:
             interval, stopped = profile_interval(
                 refit,
@@ -396,11 +449,19 @@ def _profile(
                 name=hi,
             )
         except (ValueError, RuntimeError, *MODEL_ERRORS) as error:
-            return {"profile_ci95": intervals, "profile_ci95_error": f"{hi}: {error}"}
+            return {
+                "profile_ci95": intervals,
+                "profile_ci95_error": f"{hi}: {error}",
+                "profile_ci95_curves": profiles.record(estimates),
+            }
         intervals[hi] = interval
         if stopped:
             at_bound.append(hi)
-    return {"profile_ci95": intervals} | ({"profile_ci95_at_bound": at_bound} if at_bound else {})
+    return (
+        {"profile_ci95": intervals}
+        | ({"profile_ci95_at_bound": at_bound} if at_bound else {})
+        | {"profile_ci95_curves": profiles.record(estimates)}
+    )
 
 
 def reported_stderr(out: Any, pmap: ParameterMap) -> dict[str, float]:

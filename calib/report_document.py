@@ -358,10 +358,41 @@ def sensitivity(result: FitResult, cleaning: CleaningSummary) -> doc.Sensitivity
     return doc.Sensitivity(tuple(runs), rows)
 
 
+def profiles(result: FitResult, record: MethodInfo) -> doc.Profiles | None:
+    """The profile curves of a --profile-ci fit (None: none kept), each with the parameter's
+    estimate, standard error and profile interval."""
+    profile = record.profile
+    if profile is None or profile.curves is None or not profile.curves.curves:
+        return None
+    kept = profile.curves
+    curves = []
+    for name, curve in kept.curves.items():
+        p = result.parameters.get(name)
+        interval = profile.intervals.get(name)
+        curves.append(
+            doc.ProfileCurve(
+                name=name,
+                unit="" if p is None else p.unit,
+                values=np.asarray(curve.values, dtype=float),
+                delta_chisqr=np.asarray(curve.delta_chisqr, dtype=float),
+                estimate=curve.values[int(np.argmin(curve.delta_chisqr))] if p is None else p.value,
+                stderr=None if p is None else p.stderr,
+                interval=None if interval is None else (float(interval[0]), float(interval[1])),
+            )
+        )
+    return doc.Profiles(
+        method=kept.method, level=kept.level, threshold=kept.threshold, curves=tuple(curves)
+    )
+
+
+#: Method-info keys the details table leaves out: the figures show them.
+FIGURE_KEYS = ("profile_ci95_curves",)
+
+
 def _listed_method_info(record: MethodInfo) -> dict[str, Any]:
     """The method information the details table lists: without the run (the provenance shows
-    it) and the emcee chain (the trace and corner figures show it)."""
-    info = {k: v for k, v in record.to_dict().items() if k != RUN_KEY}
+    it), the emcee chain and the profile curves (the figures show them)."""
+    info = {k: v for k, v in record.to_dict().items() if k != RUN_KEY and k not in FIGURE_KEYS}
     if "emcee" in info:
         info["emcee"] = {k: v for k, v in info["emcee"].items() if k != "trace"}
     return info
@@ -429,4 +460,5 @@ def report_document(
         ),
         agreement=checks,
         index_href=index_href,
+        profiles=profiles(result, record),
     )

@@ -143,15 +143,78 @@ class EmceeDiagnostics:
 
 
 @dataclass(frozen=True)
+class ProfileCurve:
+    """One parameter's profile: the values it was held at [its unit] and the rise of chi-square
+    of the refit there over the best fit (Delta chi-square [1], 0 at the estimate), by value."""
+
+    values: tuple[float, ...]
+    delta_chisqr: tuple[float, ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"value": list(self.values), "delta_chisqr": list(self.delta_chisqr)}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any], where: str) -> ProfileCurve:
+        def read(d: Mapping[str, Any]) -> ProfileCurve:
+            values, rise = tuple(map(float, d["value"])), tuple(map(float, d["delta_chisqr"]))
+            if len(values) != len(rise):
+                raise ValueError(f"{len(values)} values but {len(rise)} delta_chisqr")
+            return cls(values, rise)
+
+        return _piece(cls, d, where=where, read=read)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ProfileCurves:
+    """The profiles behind the profile intervals: how the intervals were found (``method``), at
+    which ``level``, the Delta chi-square ``threshold`` [1] an interval end reaches, and each
+    parameter's curve (every refit the search made, with the estimate at 0)."""
+
+    method: str
+    level: float
+    threshold: float
+    curves: dict[str, ProfileCurve]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "method": self.method,
+            "level": self.level,
+            "threshold_delta_chisqr": self.threshold,
+            "curves": {n: c.to_dict() for n, c in self.curves.items()},
+        }
+
+    @classmethod
+    def from_dict(
+        cls, d: Mapping[str, Any], where: str = "method_info.profile_ci95_curves"
+    ) -> ProfileCurves:
+        return _piece(
+            cls,
+            d,
+            where=where,
+            read=lambda d: cls(
+                method=str(d["method"]),
+                level=float(d["level"]),
+                threshold=float(d["threshold_delta_chisqr"]),
+                curves={
+                    n: ProfileCurve.from_dict(c, f"{where}.curves.{n}")
+                    for n, c in d["curves"].items()
+                },
+            ),
+        )
+
+
+@dataclass(frozen=True)
 class ProfileIntervals:
     """95 % profile-likelihood intervals (``--profile-ci``); ``error`` when profiling stopped,
-    ``at_bound`` the parameters whose profile reached a bound before the interval's end."""
+    ``at_bound`` the parameters whose profile reached a bound before the interval's end, and
+    ``curves`` the profiles themselves (None in a result written before they were kept)."""
 
     intervals: dict[str, tuple[float, float]]
     error: str | None = None
     at_bound: tuple[str, ...] | None = None
+    curves: ProfileCurves | None = None
 
-    KEYS = ("profile_ci95", "profile_ci95_error", "profile_ci95_at_bound")
+    KEYS = ("profile_ci95", "profile_ci95_error", "profile_ci95_at_bound", "profile_ci95_curves")
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {"profile_ci95": {n: list(v) for n, v in self.intervals.items()}}
@@ -159,16 +222,19 @@ class ProfileIntervals:
             out["profile_ci95_error"] = self.error
         if self.at_bound is not None:
             out["profile_ci95_at_bound"] = list(self.at_bound)
+        if self.curves is not None:
+            out["profile_ci95_curves"] = self.curves.to_dict()
         return out
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any], where: str = "method_info") -> ProfileIntervals:
         def read(d: Mapping[str, Any]) -> ProfileIntervals:
-            at_bound = d.get("profile_ci95_at_bound")
+            at_bound, curves = d.get("profile_ci95_at_bound"), d.get("profile_ci95_curves")
             return cls(
                 {n: (v[0], v[1]) for n, v in d["profile_ci95"].items()},
                 d.get("profile_ci95_error"),
                 None if at_bound is None else tuple(at_bound),
+                None if curves is None else ProfileCurves.from_dict(curves),
             )
 
         return _piece(cls, d, where=where, read=read)

@@ -45,6 +45,32 @@ class SamplerDiagnostics:
     trace_thin: int = 1
 
 
+@dataclass(frozen=True, kw_only=True)
+class ProfileCurve:
+    """One parameter's profile: Delta chi-square [1] of the refit with the parameter held at
+    each of ``values`` [unit] (the others refitted), its estimate, standard error and the
+    interval found where the curve reaches the threshold."""
+
+    name: str
+    unit: str
+    values: np.ndarray
+    delta_chisqr: np.ndarray
+    estimate: float
+    stderr: float | None
+    interval: tuple[float, float] | None
+
+
+@dataclass(frozen=True, kw_only=True)
+class Profiles:
+    """The profile-likelihood curves of a ``--profile-ci`` fit, and how their intervals were
+    found: the method, the level and the Delta chi-square threshold [1] an interval end reaches."""
+
+    method: str
+    level: float
+    threshold: float
+    curves: tuple[ProfileCurve, ...]
+
+
 @dataclass(frozen=True)
 class Verdict:
     """The banner's inputs: the fit's status and message, and the sampler's diagnostics."""
@@ -279,6 +305,7 @@ class ReportDocument:
     provenance: Provenance
     agreement: Agreement = Agreement()  # the verdict block; empty: nothing judged
     index_href: str | None = None  # relative link back to a batch index, when there is one
+    profiles: Profiles | None = None  # the profile curves of a --profile-ci fit, when kept
 
 
 @dataclass(frozen=True, kw_only=True)

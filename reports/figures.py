@@ -20,7 +20,7 @@ from matplotlib import rc_context
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from reports.document import ChannelSeries, InputSeries
+from reports.document import ChannelSeries, InputSeries, Profiles
 from reports.units import DISPLAY_UNITS, display_unit, pretty_unit
 
 __all__ = ["DISPLAY_UNITS", "display_unit", "pretty_unit"]  # re-exported: the unit style
@@ -584,4 +584,74 @@ def figure_corner(trace: Sequence[tuple[str, str, np.ndarray]]) -> Figure | None
                     ax.set_yticklabels([])
                 ax.tick_params(axis="x", labelrotation=45)
         fig.suptitle("posterior samples (emcee)", fontsize=FONT_SIZE + 1)
+    return fig
+
+
+#: The profile panels show Delta chi-square up to this many thresholds (a refit far out, e.g.
+#: at a failed evaluation's penalty, would flatten the part that matters).
+PROFILE_YMAX_THRESHOLDS = 2.5
+
+#: Room left and right of the refits, in shares of their span, so the interval's ends show.
+PROFILE_X_MARGIN = 0.12
+
+
+def figure_profiles(profiles: Profiles) -> Figure | None:
+    """Each profiled parameter's curve, one small panel each: Delta chi-square of the refit with
+    the parameter held (points: the refits made), the threshold (dashed), the interval (shaded,
+    its ends where the curve reaches the threshold), the estimate, and for comparison the
+    parabola through estimate ± 1.96 standard errors at the threshold (dotted). None without a
+    curve."""
+    shown = [c for c in profiles.curves if np.size(c.values) >= 2]
+    if not shown:
+        return None
+    columns = min(3, len(shown))
+    rows = math.ceil(len(shown) / columns)
+    threshold = profiles.threshold
+    with rc_context(FIGURE_RC):
+        fig = Figure(figsize=(FIGURE_WIDTH_IN, 2.9 * rows + 0.5), layout="constrained")
+        axes = fig.subplots(rows, columns, squeeze=False).ravel()
+        for ax, c in zip(axes, shown, strict=False):
+            unit, factor = display_unit(c.unit) if c.unit else ("", 1.0)
+            x = factor * np.asarray(c.values, dtype=np.float64)
+            y = np.asarray(c.delta_chisqr, dtype=np.float64)
+            top = max(
+                1.3 * threshold, min(float(np.nanmax(y)), PROFILE_YMAX_THRESHOLDS * threshold)
+            )
+            if c.interval is not None:
+                lo, hi = factor * c.interval[0], factor * c.interval[1]
+                ax.axvspan(lo, hi, color="tab:green", alpha=0.12, label="95 % interval")
+                for end in (lo, hi):
+                    ax.axvline(end, color="tab:green", linewidth=0.9)
+            span = float(x.max() - x.min()) or abs(float(x[0])) or 1.0
+            left, right = x.min() - PROFILE_X_MARGIN * span, x.max() + PROFILE_X_MARGIN * span
+            ax.set_xlim(left, right)
+            if c.stderr:
+                grid = np.linspace(left, right, 200)
+                half = 1.96 * factor * c.stderr
+                ax.plot(
+                    grid,
+                    threshold * ((grid - factor * c.estimate) / half) ** 2,
+                    linestyle=":",
+                    color="0.45",
+                    linewidth=1.0,
+                    label="± 1.96 σ parabola",
+                )
+            ax.plot(x, y, marker="o", markersize=3.5, color="tab:blue", linewidth=1.2,
+                    label="profile")  # fmt: skip
+            ax.axhline(threshold, color="tab:red", linestyle="--", linewidth=1.0,
+                       label=f"threshold {threshold:.3g}")  # fmt: skip
+            ax.axvline(factor * c.estimate, color="0.2", linewidth=0.6)
+            ax.set_ylim(0.0, top)
+            ax.set_xlabel(f"{c.name} [{unit}]" if unit else c.name)
+            ax.set_ylabel("Δχ² [1]")
+            ax.grid(True, linewidth=0.4, alpha=0.5)
+            ax.tick_params(axis="x", labelrotation=30)
+        handles, labels = axes[0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncols=len(handles), frameon=False)
+        for ax in axes[len(shown) :]:
+            ax.set_visible(False)
+        fig.suptitle(
+            f"profile likelihood ({100 * profiles.level:g} %: Δχ² threshold {threshold:.3g})",
+            fontsize=FONT_SIZE + 1,
+        )
     return fig

@@ -39,6 +39,7 @@ from reports.figures import (
     figure_corner,
     figure_correlation,
     figure_hysteresis,
+    figure_profiles,
     figure_session,
     figure_to_svg,
     figure_traces,
@@ -173,6 +174,23 @@ def _posterior_figures(verdict: Verdict) -> list[Markup]:
         return []
     figures = [figure_traces(sampler.trace, sampler.trace_thin), figure_corner(sampler.trace)]
     return [Markup(figure_to_svg(f)) for f in figures if f is not None]
+
+
+def _profiles(document: ReportDocument) -> dict[str, Any] | None:
+    """The profile figure of a --profile-ci fit and its caption's method and threshold."""
+    profiles = document.profiles
+    if profiles is None:
+        return None
+    figure = figure_profiles(profiles)
+    if figure is None:
+        return None
+    return {
+        "svg": Markup(figure_to_svg(figure)),
+        "method": profiles.method,
+        "level": format_value(100 * profiles.level),
+        "threshold": format_value(profiles.threshold, 4),
+        "names": ", ".join(c.name for c in profiles.curves),
+    }
 
 
 def autocorrelation_rows(verdict: Verdict) -> list[tuple[str, str, str]]:
@@ -442,6 +460,7 @@ def render_report(document: ReportDocument) -> str:
         method_details=_details(document.method_details),
         autocorrelation=autocorrelation_rows(document.verdict),
         posterior_figures=_posterior_figures(document.verdict),
+        profiles=_profiles(document),
         sensitivity=_sensitivity(shown),
         sensitivity_runs=list(shown.runs),
         sensitivity_same=same_note,
