@@ -329,6 +329,7 @@ def session_block(
         cleaning=() if cleaned is None else tuple(_cleaned(r) for r in cleaned.channels.values()),
         inputs=extras.inputs,
         inputs_note=extras.note,
+        videos=extras.videos,
     )
 
 

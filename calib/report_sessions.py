@@ -3,8 +3,9 @@
 fit.json keeps the fitted samples only; the figures also show the protocol that drove the device
 and the recorded samples the cleaning flagged (left out of the fit). Both are read from the
 session folder named in the result, and only when its files still hash as they did at the fit,
-so a report never shows data the fit did not see. Video sessions are not re-read (that would
-track the video again); their figures go without inputs.
+so a report never shows data the fit did not see. A video session is not loaded again (that
+would track its video once more, besides calib.report_video): its figures go without inputs, and
+each video shows its tracking counts and a few overlay frames (calib.report_video).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from calib.report_video import video_views
 from calib.result import FitResult
 from ingest.errors import IngestError
 from ingest.manifest import load_manifest
@@ -30,6 +32,7 @@ class SessionExtras:
     inputs: tuple[doc.InputSeries, ...] = ()
     flagged: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     note: str = ""
+    videos: tuple[doc.VideoView, ...] = ()  # the tracking counts and overlay frames of each video
 
 
 def _flagged(
@@ -51,8 +54,12 @@ def read_session_extras(result: FitResult, session: str) -> SessionExtras:
         return SessionExtras(note="inputs not shown: the result names no session folder")
     try:
         manifest_path = Path(path) / "session.yaml"
-        if any(s.format == VIDEO_FORMAT for s in load_manifest(manifest_path).sensors.values()):
-            return SessionExtras(note="inputs not shown: video sessions are not re-read")
+        manifest = load_manifest(manifest_path)
+        if any(s.format == VIDEO_FORMAT for s in manifest.sensors.values()):
+            return SessionExtras(
+                note="inputs not shown: video sessions are not loaded again",
+                videos=video_views(result, manifest, manifest_path.parent),
+            )
         loaded = load_session(path)
     except (IngestError, OSError) as error:
         return SessionExtras(note=f"inputs not shown: {path} could not be read ({error})")

@@ -235,6 +235,33 @@ class CleanedChannel:
 
 
 @dataclass(frozen=True, kw_only=True)
+class VideoFrame:
+    """One video frame with the tracking drawn on it: encoded image bytes (``mime``), its size
+    [px], the frame's index, time [s] and tracked cam angle [rad]."""
+
+    index: int
+    time: float
+    angle: float
+    image: bytes
+    mime: str  # "image/jpeg" or "image/png"
+    width: int
+    height: int
+
+
+@dataclass(frozen=True, kw_only=True)
+class VideoView:
+    """A video sensor of a session: the tracker's counts line, the fraction of frames tracked
+    [1] and a few overlay frames, or a ``note`` saying why they are not shown."""
+
+    sensor: str
+    file: str
+    counts: str = ""  # e.g. "tracked 43 of 45 frames (95.6 %), 1 gaps (2 frames untracked), ..."
+    fraction_tracked: float | None = None
+    frames: tuple[VideoFrame, ...] = ()
+    note: str = ""
+
+
+@dataclass(frozen=True, kw_only=True)
 class SessionBlock:
     """One fitted or held-out session: metadata, metrics per channel, cleaning and figures."""
 
@@ -245,6 +272,7 @@ class SessionBlock:
     cleaning: tuple[CleanedChannel, ...] = ()
     inputs: tuple[InputSeries, ...] = ()  # the applied protocol, when the session was readable
     inputs_note: str = ""  # why no inputs are shown, when there are none
+    videos: tuple[VideoView, ...] = ()  # the session's video sensors: counts and overlay frames
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -8,6 +8,7 @@ archived alone. Rendering returns the page as a string; the caller writes it.
 
 from __future__ import annotations
 
+import base64
 import dataclasses
 import functools
 import math
@@ -33,6 +34,7 @@ from reports.document import (
     Sensitivity,
     SessionBlock,
     Verdict,
+    VideoView,
 )
 from reports.figures import (
     figure_across_sessions,
@@ -348,6 +350,33 @@ def _session_block(session: SessionBlock) -> dict[str, Any]:
             for s in session.series
         },
         "cleaning": [_cleaning_row(c) for c in session.cleaning],
+        "videos": [_video(v) for v in session.videos],
+    }
+
+
+def _video(view: VideoView) -> dict[str, Any]:
+    """A video sensor: its counts line and its overlay frames as data URIs (the page stays
+    self-contained), each with its frame index, time and tracked angle."""
+    frames = [
+        {
+            "src": f"data:{f.mime};base64,{base64.b64encode(f.image).decode('ascii')}",
+            "width": f.width,
+            "height": f.height,
+            "caption": f"frame {f.index} · t = {format_value(f.time, 4)} s · angle "
+            f"{MISSING if not math.isfinite(f.angle) else f'{math.degrees(f.angle):.2f}'} deg",
+        }
+        for f in view.frames
+    ]
+    return {
+        "sensor": view.sensor,
+        "file": view.file.replace("\\", "/").rsplit("/", 1)[-1],
+        "path": view.file,
+        "counts": view.counts,
+        "fraction": MISSING
+        if view.fraction_tracked is None
+        else format_value(100 * view.fraction_tracked, 3),
+        "frames": frames,
+        "note": view.note,
     }
 
 
