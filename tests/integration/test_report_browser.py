@@ -1,6 +1,8 @@
 """The demo's reports and index in headless Chromium, at 1280 and 400 px: no console error, every
 image decoded, the verdict and parameter table present, nothing wider than the viewport, no
 network request. Screenshots go to the pytest tmp folder (printed; run with -s to see them).
+Besides the demo: the report of a session with a video (its overlay frames are images to decode)
+and of a ``--profile-ci`` fit (its profile panels).
 
 Chromium is Debian's ``chromium`` package, which ``.ci/run`` installs; the test installs nothing.
 Without it the test fails and says how to install it; SMACAL_NO_BROWSER=1 skips it instead (for
@@ -12,11 +14,19 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 from smacal_testing import EXAMPLES
 from support.chromium_page import Chromium, PageReport, find_chromium
+from support.synthetic import problem, session
+from support.video_session import video_session
 
+from calib.cli import main
 from calib.demo import run_demo
+from calib.fit import FitOptions, fit
+from calib.report_document import report_document
+from reports.html import render_report
+from vision.errors import TrackingWarning
 
 #: The viewport widths [CSS px] of the issue: a laptop, and a phone held upright.
 WIDTHS = (1280, 400)
@@ -46,8 +56,24 @@ def demo(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
-def _pages(demo: Path) -> list[Path]:
-    return [demo / "index.html", *sorted(demo.glob("*/report.html"))]
+@pytest.fixture(scope="module")
+def more_reports(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
+    """The report of a fitted session with a video, and of a --profile-ci fit."""
+    out = tmp_path_factory.mktemp("more")
+    rng = np.random.default_rng(20261217)  # module-scoped: the rng fixture is per test
+    folder, _ = video_session(out / "wire-cam", EXAMPLES, rng)
+    with pytest.warns(TrackingWarning):  # the tracker's warning of the clip's (intended) gap
+        assert main(["fit", str(folder), "--no-sensitivity", "--out", str(out / "video")]) == 0
+    profiled = problem([session(rng, "b", {"kind": "blocked", "preload_n": 2.0},
+                                ("force", "temperature"), duration=15.0)], ("CA", "h"))  # fmt: skip
+    result = fit(profiled, options=FitOptions(profile_ci=True)).result
+    (out / "profile").mkdir()
+    (out / "profile" / "report.html").write_text(render_report(report_document(result)))
+    return [out / "video" / "report.html", out / "profile" / "report.html"]
+
+
+def _pages(demo: Path, more: list[Path]) -> list[Path]:
+    return [demo / "index.html", *sorted(demo.glob("*/report.html")), *more]
 
 
 def _problems(report: PageReport, *, is_index: bool) -> list[str]:
@@ -69,13 +95,13 @@ def _problems(report: PageReport, *, is_index: bool) -> list[str]:
 
 
 def test_demo_pages_render_cleanly_at_laptop_and_phone_width(
-    chromium: str, demo: Path, tmp_path: Path
+    chromium: str, demo: Path, more_reports: list[Path], tmp_path: Path
 ) -> None:
     shots = tmp_path / "screenshots"
     shots.mkdir()
     problems: dict[str, list[str]] = {}
     with Chromium(chromium) as browser:
-        for page in _pages(demo):
+        for page in _pages(demo, more_reports):
             name = page.parent.name if page.name == "report.html" else "index"
             for width in WIDTHS:
                 shot = shots / f"{name}-{width}.png"
@@ -84,7 +110,7 @@ def test_demo_pages_render_cleanly_at_laptop_and_phone_width(
                 found = _problems(report, is_index=page.name == "index.html")
                 if found:
                     problems[f"{name} at {width} px"] = found
-    assert len(list(shots.glob("*.png"))) == len(_pages(demo)) * len(WIDTHS)
+    assert len(list(shots.glob("*.png"))) == len(_pages(demo, more_reports)) * len(WIDTHS)
     assert not problems, problems
 
 
