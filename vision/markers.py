@@ -1,44 +1,90 @@
 """Marker detection on one image: drawn shapes by contour geometry (fiducials: vision.fiducials).
 
-Pure functions of an image array; nothing here opens a file. Coordinates are image pixels
-(x right, y down) of the full frame, with ``offset`` added when a sub-image is given.
+Drawn shapes: candidate blobs come from adaptive thresholds at two reaches; each is measured
+on its own local background (``vision.blob_measure``: centroid, its 1-sigma, the shape at half
+coverage) and classed by a Gaussian model of five scale-free shape features, whose posterior
+is the detection's ``quality``. Pure functions of an image array; nothing here opens a file.
+Coordinates are image pixels (x right, y down) of the full frame, with ``offset`` added when a
+sub-image is given.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
 
+from vision.blob_measure import measure_blob, solve_least_squares
 from vision.errors import TrackConfigError
 
 CIRCLE, CROSS, SQUARE = "circle", "cross", "square"
 
-# Area / min-area-rectangle area ("rect fill"): square 1, disc pi/4, cross with arms a third of
-# its span 5/9. Area / min-enclosing-circle area ("disc fill"): disc 1, square and cross 2/pi.
-# Class limits sit half-way between prototypes; blur rounds square corners, so squares are told
-# from discs by the disc fill (which blur hardly moves for a disc), not by the rect fill.
-DISC_FILL_CIRCLE_MIN = 0.82
-RECT_FILL_SQUARE_MIN = 0.80
-# Area / convex-hull area: discs and squares are convex (1, but a 14 px square turned by ~10
-# degrees has a jagged pixel contour: 0.91 measured), an ideal cross 5/7, which 1 px of blur
-# raises to 0.84 at 14 px. The limit sits between the two.
-SOLIDITY_CONVEX_MIN = 0.88
-RECT_FILL_CROSS = (0.40, 0.86)
-# Blur makes a small cross nearly convex (solidity 0.89, rect fill 0.83 at 1 px blur on 14 px):
-# its inner corners still notch the hull by >= 0.089 sizes, a jagged or blurred square's by
-# <= 0.066 (sharp) to 0.09 (1.5 px blur), measured; only blobs with rect fill under
-# RECT_FILL_SQUARE_SURE (squares fill >= 0.88) are asked.
-DEFECT_CROSS = 0.08
-RECT_FILL_SQUARE_SURE = 0.88
-# A drawn marker is about as wide as it is tall; a rectangle of aspect > 1.35 is something else.
-ASPECT_MAX = 1.35
+# Shape classes: a Gaussian model of the features of shape_features per class (quadratic
+# discriminant), measured on 4000 randomized patches of benchmarks/shape_patches.py (seed 1:
+# 12-40 px, filled and outlined, blur 0-1.5 px, motion blur 0-8 px, noise 0-8, JPEG, plain,
+# gradient, mottled and textured backgrounds, up to 15 deg of tilt); on 2000 others (seed 2)
+# 98.6 % are classed right (2.4 % of squares taken for crosses, mostly smeared by motion).
+CLASS_FEATURES = ("disc_fill", "solidity", "notch", "round_rms", "rect_fill")
+CLASS_MEANS = {
+    CIRCLE: (0.89808, 0.97028, 0.03661, 0.03005, 0.78415),
+    CROSS: (0.62116, 0.75478, 0.20738, 0.19296, 0.67974),
+    SQUARE: (0.66294, 0.94882, 0.04293, 0.1051, 0.91305),
+}
+CLASS_COVARIANCES = {
+    CIRCLE: (
+        (0.0032499, 0.00096422, -0.00099978, -0.0010904, 0.00078597),
+        (0.00096422, 0.00039362, -0.00035075, -0.00033944, 0.00037918),
+        (-0.00099978, -0.00035075, 0.00041877, 0.00036083, -0.00029713),
+        (-0.0010904, -0.00033944, 0.00036083, 0.00041536, -0.00026496),
+        (0.00078597, 0.00037918, -0.00029713, -0.00026496, 0.00057092),
+    ),
+    CROSS: (
+        (0.0011195, 0.0011308, -0.0007213, -0.00053414, 0.0012138),
+        (0.0011308, 0.0028926, -0.0016716, -0.0013481, 0.0027051),
+        (-0.0007213, -0.0016716, 0.0013399, 0.00090991, -0.0015446),
+        (-0.00053414, -0.0013481, 0.00090991, 0.00077294, -0.0012046),
+        (0.0012138, 0.0027051, -0.0015446, -0.0012046, 0.0027977),
+    ),
+    SQUARE: (
+        (0.00089653, 0.00021879, -0.00010288, -0.00020719, -1.802e-05),
+        (0.00021879, 0.00048471, -0.00040262, -9.056e-05, 0.00075),
+        (-0.00010288, -0.00040262, 0.00044751, 6.8145e-05, -0.00073268),
+        (-0.00020719, -9.056e-05, 6.8145e-05, 8.1265e-05, -3.0217e-05),
+        (-1.802e-05, 0.00075, -0.00073268, -3.0217e-05, 0.0015986),
+    ),
+}
+# A blob farther than this squared Mahalanobis distance from its nearest class is no marker:
+# 99 % of the patches' markers lie within 49, 99.9 % within 105 (blur and motion blur on
+# 12 px markers make the long tail); a chance blob of the table lies far beyond.
+CLASS_D2_MAX = 60.0
+# First look at a candidate blob before it is measured: solidity and aspect of the blob the
+# adaptive threshold gives. 99.75 % of the markers of the shape_patches corpus (seed 3, both
+# reaches) pass, and 36 % of the blobs of a finely textured table (corpus clip 1954263998).
+PRECHECK_SOLIDITY_MIN = 0.5
+PRECHECK_ASPECT_MAX = 2.0
+# Blobs larger than a marker (up to SPLIT_AREA_MAX times the largest, at least SPLIT_AREA_MIN
+# marker sizes squared) are split at their own Otsu level: a follower body darker than the
+# table, 2.4 x 2 marker sizes in the issue's clips, holds its square.
+SPLIT_AREA_MAX = 4.0
+SPLIT_AREA_MIN = 0.5
+# A candidate blob this many times larger than its marker's half-coverage shape holds a lighter
+# surround; thresholds of a plain marker differ by < 30 % in area (shape_patches corpus).
+REMEASURE_RATIO = 1.6
+# Markers must stand out of their background: contrast at least this many times the ring's
+# noise, and this many grey levels (the mottle of a table is tens of pixels wide and dark by
+# less than this against its own neighbourhood).
+CONTRAST_SNR_MIN = 4.0
+CONTRAST_MIN = 20.0
+# A drawn marker is about as wide as it is tall; motion blur of 8 px stretches a 12 px one to
+# 1.7: beyond 1.8 a blob is something else.
+ASPECT_MAX = 1.8
 # Adaptive threshold: a pixel is ink when darker than its neighbourhood mean by this [grey levels].
 INK_CONTRAST = 12
-# Ring of pixels [px] around a contour used for the intensity-weighted sub-pixel centroid.
-CENTROID_PAD = 2
-_CENTROID_KERNEL = np.ones((2 * CENTROID_PAD + 1,) * 2, np.uint8)
+# Neighbourhoods of the adaptive threshold, in marker sizes either side of a pixel: a wide one
+# that a marker fills only in part, and a narrow one inside a follower or cam body darker
+# than the table, which the wide one takes in with the marker (corpus clips).
+INK_REACH = (1.5, 0.6)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -48,11 +94,13 @@ class Detection:
     kind: str  # "circle", "cross", "square" or "fiducial"
     x: float  # sub-pixel centroid [px]
     y: float  # [px]
-    area: float  # contour area [px^2]
-    size: float  # side of the min-area rectangle, mean of both [px]
-    quality: float  # 0..1: how closely the geometry matches the ideal shape
+    area: float  # ink area [px^2]: coverage sum for drawn shapes, quad area for fiducials
+    size: float  # side of the min-area rectangle of the shape, mean of both [px]
+    quality: float  # 0..1: probability of ``kind`` given the shape (1 for fiducials)
     marker_id: int = -1  # fiducial id, -1 for drawn shapes
     corners: np.ndarray | None = None  # fiducial corners (4, 2) [px], OpenCV order
+    sigma_px: float = float("nan")  # 1-sigma of the centroid along any direction [px]
+    contrast: float = float("nan")  # local background minus ink [grey levels]
 
 
 def _defect_depth(contour: np.ndarray) -> float:
@@ -67,69 +115,68 @@ def _defect_depth(contour: np.ndarray) -> float:
     return 0.0 if defects is None or defects.size == 0 else float(defects[..., 3].max()) / 256.0
 
 
-def _unit(value: float) -> float:
-    """``value`` clipped to 0..1 (np.clip costs more than the rest of a scalar's work)."""
-    return float(min(max(value, 0.0), 1.0))
+def shape_features(contour: np.ndarray) -> dict[str, float]:
+    """Scale-free shape features of a marker's outer contour (image pixels).
 
-
-def _classify(
-    contour: np.ndarray, area: float, size: float, *, sides: tuple[float, float]
-) -> tuple[str | None, float]:
-    """Return (kind, quality in 0..1) of a contour from its fills, solidity, notches and aspect.
-
-    ``sides`` are the sides of the contour's min-area rectangle [px].
+    rect_fill: area / min-area rectangle; disc_fill: area / min enclosing circle; solidity:
+    area / convex hull; notch: deepest hull notch / mean rectangle side; aspect: long / short
+    rectangle side; round_rms: RMS radial residual of a least-squares circle / its radius.
     """
-    rw, rh = sides
+    area = float(cv2.contourArea(contour))
+    rw, rh = cv2.minAreaRect(contour)[1]
     _, radius = cv2.minEnclosingCircle(contour)
-    hull = cv2.contourArea(cv2.convexHull(contour))
-    if rw <= 0 or rh <= 0 or hull <= 0 or max(rw, rh) / min(rw, rh) > ASPECT_MAX:
-        return None, 0.0
-    rect_fill, disc_fill, solidity = area / (rw * rh), area / (np.pi * radius**2), area / hull
-    lo, hi = RECT_FILL_CROSS
-    notched = rect_fill < RECT_FILL_SQUARE_SURE and _defect_depth(contour) >= DEFECT_CROSS * size
-    if solidity >= SOLIDITY_CONVEX_MIN and not notched:
-        if disc_fill >= DISC_FILL_CIRCLE_MIN:
-            # a digitised disc fills ~0.95 of its enclosing circle
-            return CIRCLE, _unit((disc_fill - DISC_FILL_CIRCLE_MIN) / 0.13)
-        if rect_fill >= RECT_FILL_SQUARE_MIN:
-            return SQUARE, _unit((rect_fill - RECT_FILL_SQUARE_MIN) / 0.15)
-        return None, 0.0
-    if lo <= rect_fill <= hi and disc_fill < DISC_FILL_CIRCLE_MIN:
-        return CROSS, _unit(1.0 - abs(solidity - 5.0 / 7.0) / 0.25)
-    return None, 0.0
+    hull = float(cv2.contourArea(cv2.convexHull(contour)))
+    if min(rw, rh) <= 0 or hull <= 0 or radius <= 0:
+        return {}
+    side = 0.5 * (rw + rh)
+    pts = contour.reshape(-1, 2).astype(np.float64)
+    # algebraic (Kasa) circle fit: x^2 + y^2 = 2 a x + 2 b y + c
+    design = np.column_stack([2 * pts, np.ones(len(pts))])
+    a, b, c = solve_least_squares(design, (pts**2).sum(axis=1))
+    r_fit = np.sqrt(max(c + a * a + b * b, 1e-9))
+    radial = np.hypot(pts[:, 0] - a, pts[:, 1] - b) - r_fit
+    return {
+        "rect_fill": area / (rw * rh),
+        "disc_fill": area / (np.pi * radius**2),
+        "solidity": area / hull,
+        "notch": _defect_depth(contour) / side,
+        "aspect": max(rw, rh) / min(rw, rh),
+        "round_rms": float(np.sqrt(np.mean(radial**2)) / r_fit),
+        "side": side,
+    }
 
 
-def _median_u8(values: np.ndarray) -> float:
-    """Median of a non-empty uint8 array (a partial sort: np.median's overhead is larger)."""
-    middle = [(values.size - 1) // 2, values.size // 2]
-    lower, upper = np.partition(values, middle)[middle]
-    return 0.5 * (int(lower) + int(upper))
+def _class_model() -> dict[str, tuple[np.ndarray, np.ndarray, float]]:
+    """Per class: mean, inverse covariance and log-determinant of the covariance."""
+    out = {}
+    for kind, mean in CLASS_MEANS.items():
+        cov = np.asarray(CLASS_COVARIANCES[kind], dtype=np.float64)
+        out[kind] = (np.asarray(mean), np.linalg.inv(cov), float(np.linalg.slogdet(cov)[1]))
+    return out
 
 
-def _weighted_centroid(
-    gray: np.ndarray, contour: np.ndarray, box: tuple[int, int, int, int]
-) -> tuple[float, float] | None:
-    """Darkness-weighted centroid inside the contour dilated by CENTROID_PAD pixels.
+_CLASS_MODEL = _class_model()
 
-    ``box`` is the contour's bounding rectangle (x, y, width, height) [px].
+
+def classify_features(features: dict[str, float]) -> tuple[str | None, float]:
+    """Return (kind, posterior probability of that kind) from ``shape_features``.
+
+    (None, 0) for a blob too elongated or too far from every class (CLASS_D2_MAX).
     """
-    x0, y0, w, h = box
-    pad = CENTROID_PAD + 1
-    xa, ya = max(x0 - pad, 0), max(y0 - pad, 0)
-    xb, yb = min(x0 + w + pad, gray.shape[1]), min(y0 + h + pad, gray.shape[0])
-    patch = gray[ya:yb, xa:xb]
-    mask = np.zeros(patch.shape, np.uint8)
-    cv2.drawContours(mask, [contour], -1, 255, -1, offset=(-xa, -ya))
-    outside = cv2.dilate(mask, _CENTROID_KERNEL) == 0
-    ring = patch[outside]
-    if ring.size == 0:
-        return None
-    weight = np.maximum(_median_u8(ring) - patch.astype(np.float32), 0.0)
-    weight[outside] = 0.0
-    moments = cv2.moments(weight)
-    if moments["m00"] <= 0.0:
-        return None
-    return xa + moments["m10"] / moments["m00"], ya + moments["m01"] / moments["m00"]
+    if not features or features["aspect"] > ASPECT_MAX:
+        return None, 0.0
+    x = np.array([features[name] for name in CLASS_FEATURES])
+    log_like, distance = {}, {}
+    for kind, (mean, inverse, logdet) in _CLASS_MODEL.items():
+        d = x - mean
+        distance[kind] = float(d @ inverse @ d)
+        log_like[kind] = -0.5 * (distance[kind] + logdet)
+    best = max(log_like, key=log_like.get)
+    if distance[best] > CLASS_D2_MAX:
+        return None, 0.0
+    top = log_like[best]
+    total = sum(np.exp(v - top) for v in log_like.values())
+    return best, float(1.0 / total)
 
 
 def _touches_border(box: tuple[int, int, int, int], shape: tuple[int, ...]) -> bool:
@@ -138,9 +185,12 @@ def _touches_border(box: tuple[int, int, int, int], shape: tuple[int, ...]) -> b
     return x <= 0 or y <= 0 or x + w >= shape[1] or y + h >= shape[0]
 
 
-def ink_mask(gray: np.ndarray, marker_size: float) -> np.ndarray:
-    """Binary mask of pixels darker than their neighbourhood (robust to uneven light)."""
-    block = int(2 * round(1.5 * marker_size) + 1)
+def ink_mask(gray: np.ndarray, marker_size: float, reach: float = INK_REACH[0]) -> np.ndarray:
+    """Binary mask of pixels darker than their neighbourhood (robust to uneven light).
+
+    The neighbourhood reaches ``reach`` marker sizes either side of the pixel.
+    """
+    block = int(2 * round(reach * marker_size) + 1)
     return cv2.adaptiveThreshold(
         gray, 255, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV, max(block, 3), INK_CONTRAST
     )
@@ -162,6 +212,7 @@ def detect_shapes(
     gray: np.ndarray,
     marker_size: float,
     offset: tuple[float, float] = (0.0, 0.0),
+    stop_at: str | None = None,
 ) -> list[Detection]:
     """Find drawn circles, crosses and squares (filled or outlined) in a grey image.
 
@@ -170,6 +221,8 @@ def detect_shapes(
     gray : 2-D uint8 image (or a sub-image of a frame).
     marker_size : expected marker side [px]; blobs outside 0.5..2 times it are ignored.
     offset : (x, y) [px] of the sub-image's top-left corner in the frame.
+    stop_at : a kind; once one is found, the further threshold reaches are not tried (a
+        search window around one marker's prediction).
 
     Returns
     -------
@@ -177,22 +230,102 @@ def detect_shapes(
     """
     if marker_size <= 0:
         raise TrackConfigError(f"marker_size must be positive [px], found {marker_size}")
+    found = []
+    for reach in INK_REACH:
+        found.extend(_detect_at_reach(gray, marker_size, reach))
+        if stop_at is not None and any(d.kind == stop_at for d in found):
+            break  # the marker looked for is found: the narrower reach is not needed
+    found = _best_of_duplicates(found, marker_size)
+    if offset != (0.0, 0.0):
+        found = [replace(d, x=d.x + offset[0], y=d.y + offset[1]) for d in found]
+    return found
+
+
+def _detect_at_reach(gray: np.ndarray, marker_size: float, reach: float) -> list[Detection]:
+    """Detections from the candidates of the adaptive threshold of one reach."""
     lo, hi = (0.5 * marker_size) ** 2 * 0.5, (2.0 * marker_size) ** 2
     found = []
-    for contour in _outer_contours(ink_mask(gray, marker_size)):
+    for contour in _outer_contours(ink_mask(gray, marker_size, reach)):
         area = cv2.contourArea(contour)
-        if not lo <= area <= hi:
+        if not lo <= area <= SPLIT_AREA_MAX * hi:
             continue
         box = cv2.boundingRect(contour)
         if _touches_border(box, gray.shape):
             continue
-        sides = cv2.minAreaRect(contour)[1]
-        kind, quality = _classify(contour, area, marker_size, sides=sides)
-        if kind is None:
-            continue
-        centre = _weighted_centroid(gray, contour, box)
-        if centre is None:
-            continue
-        x, y, side = centre[0] + offset[0], centre[1] + offset[1], 0.5 * (sides[0] + sides[1])
-        found.append(Detection(kind=kind, x=x, y=y, area=area, size=side, quality=quality))
+        detection = _measure(gray, contour, box) if area <= hi and _plausible(contour) else None
+        if detection is not None:
+            found.append(detection)
+        elif area >= SPLIT_AREA_MIN * marker_size**2:
+            # a marker on a darker body (a follower darker than the table) is one blob with
+            # it at the first threshold: look again at the darker of the blob's two levels
+            for inner in _split_by_level(gray, contour, box):
+                inner_box = cv2.boundingRect(inner)
+                if lo <= cv2.contourArea(inner) <= hi and not _touches_border(
+                    inner_box, gray.shape
+                ):
+                    detection = _measure(gray, inner, inner_box)
+                    if detection is not None:
+                        found.append(detection)
     return found
+
+
+def _best_of_duplicates(found: list[Detection], marker_size: float) -> list[Detection]:
+    """One detection per marker: of those within half a size, the likeliest, then the least noisy."""
+    kept: list[Detection] = []
+    for det in sorted(found, key=lambda d: (-d.quality, d.sigma_px)):
+        radius = 0.5 * max(det.size, 0.5 * marker_size)
+        if all(np.hypot(k.x - det.x, k.y - det.y) >= radius for k in kept):
+            kept.append(det)
+    return kept
+
+
+def _plausible(contour: np.ndarray) -> bool:
+    """A cheap first look at a candidate's own contour: compact enough to be a marker."""
+    hull = cv2.contourArea(cv2.convexHull(contour))
+    sides = cv2.minAreaRect(contour)[1]
+    if hull <= 0 or min(sides) <= 0:
+        return False
+    solid = cv2.contourArea(contour) / hull >= PRECHECK_SOLIDITY_MIN
+    return solid and max(sides) / min(sides) <= PRECHECK_ASPECT_MAX
+
+
+def _measure(gray: np.ndarray, contour: np.ndarray, box: tuple[int, int, int, int]):
+    """The Detection of one candidate blob, or None when it is no marker."""
+    blob = measure_blob(gray, contour, box)
+    if blob is not None and cv2.contourArea(contour) > REMEASURE_RATIO * max(
+        cv2.contourArea(blob.contour), 1.0
+    ):
+        # the first threshold took in a lighter surround (a follower body darker than the
+        # table): measure again from the marker's own edge, against the body around it
+        blob = measure_blob(gray, blob.contour, cv2.boundingRect(blob.contour))
+    if blob is None or blob.contrast < max(CONTRAST_MIN, CONTRAST_SNR_MIN * blob.noise):
+        return None
+    features = shape_features(blob.contour)
+    kind, quality = classify_features(features)
+    if kind is None:
+        return None
+    return Detection(
+        kind=kind,
+        x=blob.x,
+        y=blob.y,
+        area=blob.ink_area,
+        size=features["side"],
+        quality=quality,
+        sigma_px=blob.sigma_px,
+        contrast=blob.contrast,
+    )
+
+
+def _split_by_level(
+    gray: np.ndarray, contour: np.ndarray, box: tuple[int, int, int, int]
+) -> list[np.ndarray]:
+    """Outer contours of the pixels below the blob's Otsu level (its darker population)."""
+    x, y, w, h = box
+    patch = gray[y : y + h, x : x + w]
+    mask = np.zeros(patch.shape, np.uint8)
+    cv2.drawContours(mask, [contour], -1, 1, -1, offset=(-x, -y))
+    values = patch[mask.astype(bool)].reshape(-1, 1)
+    level, _ = cv2.threshold(values, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+    inner = ((patch < level) & mask.astype(bool)).astype(np.uint8)
+    contours, _ = cv2.findContours(inner, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE, offset=(x, y))
+    return [c for c in contours if len(c) > 2]

@@ -67,3 +67,8 @@ def test_other_blobs_are_not_markers() -> None:
 def test_marker_size_must_be_positive() -> None:
     with pytest.raises(TrackConfigError, match="marker_size must be positive"):
         detect_shapes(np.zeros((8, 8), np.uint8), 0.0)
+
+
+def test_detections_carry_a_sigma_and_a_contrast() -> None:
+    found = detect_shapes(_canvas("cross", (32.0, 32.0)), SIZE)
+    assert found[0].sigma_px > 0 and found[0].contrast == pytest.approx(180.0, rel=0.05)
