@@ -45,6 +45,32 @@ class SamplerDiagnostics:
     trace_thin: int = 1
 
 
+@dataclass(frozen=True, kw_only=True)
+class ProfileCurve:
+    """One parameter's profile: Delta chi-square [1] of the refit with the parameter held at
+    each of ``values`` [unit] (the others refitted), its estimate, standard error and the
+    interval found where the curve reaches the threshold."""
+
+    name: str
+    unit: str
+    values: np.ndarray
+    delta_chisqr: np.ndarray
+    estimate: float
+    stderr: float | None
+    interval: tuple[float, float] | None
+
+
+@dataclass(frozen=True, kw_only=True)
+class Profiles:
+    """The profile-likelihood curves of a ``--profile-ci`` fit, and how their intervals were
+    found: the method, the level and the Delta chi-square threshold [1] an interval end reaches."""
+
+    method: str
+    level: float
+    threshold: float
+    curves: tuple[ProfileCurve, ...]
+
+
 @dataclass(frozen=True)
 class Verdict:
     """The banner's inputs: the fit's status and message, and the sampler's diagnostics."""
@@ -209,6 +235,33 @@ class CleanedChannel:
 
 
 @dataclass(frozen=True, kw_only=True)
+class VideoFrame:
+    """One video frame with the tracking drawn on it: encoded image bytes (``mime``), its size
+    [px], the frame's index, time [s] and tracked cam angle [rad]."""
+
+    index: int
+    time: float
+    angle: float
+    image: bytes
+    mime: str  # "image/jpeg" or "image/png"
+    width: int
+    height: int
+
+
+@dataclass(frozen=True, kw_only=True)
+class VideoView:
+    """A video sensor of a session: the tracker's counts line, the fraction of frames tracked
+    [1] and a few overlay frames, or a ``note`` saying why they are not shown."""
+
+    sensor: str
+    file: str
+    counts: str = ""  # e.g. "tracked 43 of 45 frames (95.6 %), 1 gaps (2 frames untracked), ..."
+    fraction_tracked: float | None = None
+    frames: tuple[VideoFrame, ...] = ()
+    note: str = ""
+
+
+@dataclass(frozen=True, kw_only=True)
 class SessionBlock:
     """One fitted or held-out session: metadata, metrics per channel, cleaning and figures."""
 
@@ -219,6 +272,7 @@ class SessionBlock:
     cleaning: tuple[CleanedChannel, ...] = ()
     inputs: tuple[InputSeries, ...] = ()  # the applied protocol, when the session was readable
     inputs_note: str = ""  # why no inputs are shown, when there are none
+    videos: tuple[VideoView, ...] = ()  # the session's video sensors: counts and overlay frames
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -279,6 +333,7 @@ class ReportDocument:
     provenance: Provenance
     agreement: Agreement = Agreement()  # the verdict block; empty: nothing judged
     index_href: str | None = None  # relative link back to a batch index, when there is one
+    profiles: Profiles | None = None  # the profile curves of a --profile-ci fit, when kept
 
 
 @dataclass(frozen=True, kw_only=True)

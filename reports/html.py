@@ -8,6 +8,7 @@ archived alone. Rendering returns the page as a string; the caller writes it.
 
 from __future__ import annotations
 
+import base64
 import dataclasses
 import functools
 import math
@@ -33,12 +34,14 @@ from reports.document import (
     Sensitivity,
     SessionBlock,
     Verdict,
+    VideoView,
 )
 from reports.figures import (
     figure_across_sessions,
     figure_corner,
     figure_correlation,
     figure_hysteresis,
+    figure_profiles,
     figure_session,
     figure_to_svg,
     figure_traces,
@@ -173,6 +176,23 @@ def _posterior_figures(verdict: Verdict) -> list[Markup]:
         return []
     figures = [figure_traces(sampler.trace, sampler.trace_thin), figure_corner(sampler.trace)]
     return [Markup(figure_to_svg(f)) for f in figures if f is not None]
+
+
+def _profiles(document: ReportDocument) -> dict[str, Any] | None:
+    """The profile figure of a --profile-ci fit and its caption's method and threshold."""
+    profiles = document.profiles
+    if profiles is None:
+        return None
+    figure = figure_profiles(profiles)
+    if figure is None:
+        return None
+    return {
+        "svg": Markup(figure_to_svg(figure)),
+        "method": profiles.method,
+        "level": format_value(100 * profiles.level),
+        "threshold": format_value(profiles.threshold, 4),
+        "names": ", ".join(c.name for c in profiles.curves),
+    }
 
 
 def autocorrelation_rows(verdict: Verdict) -> list[tuple[str, str, str]]:
@@ -330,6 +350,33 @@ def _session_block(session: SessionBlock) -> dict[str, Any]:
             for s in session.series
         },
         "cleaning": [_cleaning_row(c) for c in session.cleaning],
+        "videos": [_video(v) for v in session.videos],
+    }
+
+
+def _video(view: VideoView) -> dict[str, Any]:
+    """A video sensor: its counts line and its overlay frames as data URIs (the page stays
+    self-contained), each with its frame index, time and tracked angle."""
+    frames = [
+        {
+            "src": f"data:{f.mime};base64,{base64.b64encode(f.image).decode('ascii')}",
+            "width": f.width,
+            "height": f.height,
+            "caption": f"frame {f.index} · t = {format_value(f.time, 4)} s · angle "
+            f"{MISSING if not math.isfinite(f.angle) else f'{math.degrees(f.angle):.2f}'} deg",
+        }
+        for f in view.frames
+    ]
+    return {
+        "sensor": view.sensor,
+        "file": view.file.replace("\\", "/").rsplit("/", 1)[-1],
+        "path": view.file,
+        "counts": view.counts,
+        "fraction": MISSING
+        if view.fraction_tracked is None
+        else format_value(100 * view.fraction_tracked, 3),
+        "frames": frames,
+        "note": view.note,
     }
 
 
@@ -442,6 +489,7 @@ def render_report(document: ReportDocument) -> str:
         method_details=_details(document.method_details),
         autocorrelation=autocorrelation_rows(document.verdict),
         posterior_figures=_posterior_figures(document.verdict),
+        profiles=_profiles(document),
         sensitivity=_sensitivity(shown),
         sensitivity_runs=list(shown.runs),
         sensitivity_same=same_note,
