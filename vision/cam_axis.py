@@ -12,8 +12,6 @@ its own circle, instead of near a prediction that assumed the old speed.
 
 from __future__ import annotations
 
-from collections import deque
-
 import numpy as np
 
 # Frames of circle and cross positions kept (about 4 s at 30 fps).
@@ -30,19 +28,22 @@ class CamAxis:
     """Running least-squares estimate of the cam's axis (image pixels)."""
 
     def __init__(self) -> None:
-        self.history: deque[tuple[float, float, float, float]] = deque(maxlen=AXIS_HISTORY)
+        # the last AXIS_HISTORY frames' (circle x, y, cross x, y) [px], oldest first
+        self.history = np.empty((0, 4))
         self.axis: np.ndarray | None = None  # (2,) [px]
         self.radii = (0.0, 0.0)  # circle's and cross's distance from the axis [px]
         self.separation = np.pi  # direction of the cross minus that of the circle, from A [rad]
 
     def add(self, circle: tuple[float, float], cross: tuple[float, float]) -> None:
         """Add one frame's circle and cross centroids [px] and refit."""
-        self.history.append((*circle, *cross))
-        points = np.asarray(self.history)
+        new = np.array([[circle[0], circle[1], cross[0], cross[1]]], dtype=np.float64)
+        self.history = points = np.concatenate([self.history[1 - AXIS_HISTORY :], new])
         c, x = points[:, :2], points[:, 2:]
         d = x - c
-        phase = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
-        if np.ptp(phase) < AXIS_MIN_TURN:
+        # range of the cam line's direction, unwrapped: the sum of the wrapped frame steps
+        phase = np.arctan2(d[:, 1], d[:, 0])
+        turned = np.cumsum((np.diff(phase) + np.pi) % (2.0 * np.pi) - np.pi)
+        if turned.max(initial=0.0) - turned.min(initial=0.0) < AXIS_MIN_TURN:
             self.axis = None
             return
         n = len(points)
@@ -52,7 +53,10 @@ class CamAxis:
         design[:n, :2], design[n:, :2] = 2.0 * pc, 2.0 * px
         design[:n, 2], design[n:, 3] = 1.0, 1.0
         target = np.r_[(pc**2).sum(axis=1), (px**2).sum(axis=1)]
-        ax, ay, kc, kx = np.linalg.lstsq(design, target, rcond=None)[0]
+        try:  # normal equations: a few times cheaper than lstsq on 2 x AXIS_HISTORY rows
+            ax, ay, kc, kx = np.linalg.solve(design.T @ design, design.T @ target)
+        except np.linalg.LinAlgError:
+            ax, ay, kc, kx = np.linalg.lstsq(design, target, rcond=None)[0]
         rc2, rx2 = kc + ax * ax + ay * ay, kx + ax * ax + ay * ay
         if min(rc2, rx2) <= 0.0:
             self.axis = None

@@ -165,13 +165,12 @@ def shape_features(contour: np.ndarray) -> dict[str, float]:
     }
 
 
-def _class_model() -> dict[str, tuple[np.ndarray, np.ndarray, float]]:
-    """Per class: mean, inverse covariance and log-determinant of the covariance."""
-    out = {}
-    for kind, mean in CLASS_MEANS.items():
-        cov = np.asarray(CLASS_COVARIANCES[kind], dtype=np.float64)
-        out[kind] = (np.asarray(mean), np.linalg.inv(cov), float(np.linalg.slogdet(cov)[1]))
-    return out
+def _class_model() -> tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray]:
+    """Classes, their means (k, 5), inverse covariances (k, 5, 5) and log-determinants (k,)."""
+    kinds = tuple(CLASS_MEANS)
+    covariances = np.array([CLASS_COVARIANCES[kind] for kind in kinds], dtype=np.float64)
+    means = np.array([CLASS_MEANS[kind] for kind in kinds], dtype=np.float64)
+    return kinds, means, np.linalg.inv(covariances), np.linalg.slogdet(covariances)[1]
 
 
 _CLASS_MODEL = _class_model()
@@ -184,18 +183,14 @@ def classify_features(features: dict[str, float]) -> tuple[str | None, float]:
     """
     if not features or features["aspect"] > ASPECT_MAX:
         return None, 0.0
-    x = np.array([features[name] for name in CLASS_FEATURES])
-    log_like, distance = {}, {}
-    for kind, (mean, inverse, logdet) in _CLASS_MODEL.items():
-        d = x - mean
-        distance[kind] = float(d @ inverse @ d)
-        log_like[kind] = -0.5 * (distance[kind] + logdet)
-    best = max(log_like, key=log_like.get)
+    kinds, means, inverses, logdets = _CLASS_MODEL
+    d = np.array([features[name] for name in CLASS_FEATURES]) - means
+    distance = np.einsum("ki,kij,kj->k", d, inverses, d)  # squared Mahalanobis, per class
+    log_like = -0.5 * (distance + logdets)
+    best = int(np.argmax(log_like))
     if distance[best] > CLASS_D2_MAX:
         return None, 0.0
-    top = log_like[best]
-    total = sum(np.exp(v - top) for v in log_like.values())
-    return best, float(1.0 / total)
+    return kinds[best], float(1.0 / np.sum(np.exp(log_like - log_like[best])))
 
 
 def _touches_border(box: tuple[int, int, int, int], shape: tuple[int, ...]) -> bool:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from support.render import _composite, _rotated, marker_polygons
 
-from vision.blob_measure import measure_blob
+from vision.blob_measure import measure_blob, solve_3x3
 from vision.markers import _outer_contours, ink_mask
 
 SIZE = 20.0
@@ -22,6 +22,8 @@ CENTROID_TOLERANCE_PX = 0.05
 N_PATCHES = 200
 Z_RMS_RANGE = (0.7, 1.5)
 WITHIN_2_SIGMA_MIN = 0.9
+# Cramer's rule against LAPACK on systems of condition number < 1e3: double rounding only.
+SOLVE_RTOL = 1e-9
 
 
 def _patch(kind: str, centre, angle: float, *, surface, light=None) -> np.ndarray:
@@ -92,3 +94,43 @@ def test_a_blob_no_darker_than_its_surround_is_none() -> None:
     image[15:25, 15:25] = 200  # a light patch: no ink
     contour = np.array([[15, 15], [24, 15], [24, 24], [15, 24]], np.int32).reshape(-1, 1, 2)
     assert measure_blob(image, contour, (15, 15, 10, 10)) is None
+
+
+@pytest.mark.parametrize("kind", ["circle", "cross", "square"])
+def test_contrast_floor_only_cuts_short_the_blobs_below_it(kind, rng) -> None:
+    """Below the floor a blob comes back unfinished, with a contrast no lower than the finished
+    one's (an upper bound); at or under its contrast the floor changes nothing."""
+    yy, xx = np.mgrid[0:SIDE, 0:SIDE].astype(np.float32)
+    surface = 150.0 + 0.5 * (xx - SIDE / 2) + 0.3 * (yy - SIDE / 2)
+    image = _patch(
+        kind, SIDE / 2 + rng.uniform(-0.5, 0.5, 2), rng.uniform(0, np.pi), surface=surface
+    )
+    image += rng.normal(0.0, 3.0, image.shape)
+    gray = np.clip(image + 0.5, 0, 255).astype(np.uint8)
+    contour = max(_outer_contours(ink_mask(gray, SIZE)), key=cv2.contourArea)
+    box = cv2.boundingRect(contour)
+    full = measure_blob(gray, contour, box)
+    same = measure_blob(gray, contour, box, contrast_floor=(0.5 * full.contrast, 1.0))
+    assert (same.x, same.y, same.sigma_px, same.contrast) == (
+        full.x,
+        full.y,
+        full.sigma_px,
+        full.contrast,
+    )
+    cut = measure_blob(gray, contour, box, contrast_floor=(10.0 * full.contrast, 0.0))
+    assert np.isnan(cut.x) and np.isnan(cut.sigma_px)
+    assert full.contrast <= cut.contrast < 10.0 * full.contrast
+    np.testing.assert_array_equal(cut.contour, full.contour)
+    cut_by_noise = measure_blob(gray, contour, box, contrast_floor=(0.0, 1e6))
+    assert np.isnan(cut_by_noise.x)
+
+
+def test_solve_3x3_agrees_with_lapack(rng) -> None:
+    """Cramer's rule against np.linalg.solve on random well-conditioned symmetric systems."""
+    for _ in range(50):
+        a = rng.normal(size=(3, 3))
+        normal, rhs = a @ a.T + 0.1 * np.eye(3), rng.normal(size=3)
+        np.testing.assert_allclose(
+            solve_3x3(normal, rhs), np.linalg.solve(normal, rhs), rtol=SOLVE_RTOL
+        )
+    assert solve_3x3(np.ones((3, 3)), np.ones(3)) is None  # singular
