@@ -16,8 +16,10 @@ fraction of errors within 2 sigma, the confidence on clean frames, and the worst
 limits it. Clips are drawn and tracked in two processes.
 
 The throughput ratio assumes an otherwise idle machine. Decoding alone keeps about 1.4 of 2
-cores busy (2.3 ms of CPU per 720p frame); tracking adds about 1 ms of CPU per frame in its
-own thread. On a loaded machine the ratio falls towards the ratio of CPU times (about 0.7).
+cores busy (2.3-2.7 ms of CPU per 720p frame on a quiet machine); drawn-shape tracking adds
+about 6.4 ms of CPU per frame in its own thread at main 8801b5b (issue 13's detection), about
+15 % less since vision/speed (measured side by side under load: 9.2 against 10.8 ms per frame,
+decode 5.6-5.9 ms). On a loaded machine the ratio falls towards the ratio of CPU times.
 
     python benchmarks/bench_track.py [--quick] [--corpus-only]
 
