@@ -1,99 +1,51 @@
 """``calib batch``: every session under a folder through ingest -> clean -> fit -> report.
 
-The coordinating process finds the sessions, keys each by the sha256 of its raw files and the
-fit settings, skips those the catalog already holds under that key (with their fit.json still
-on disk), and hands the rest to workers: in this process (one worker), a local process pool, or
-an existing Dask cluster (``scheduler``). Workers only compute; they return the fit.json and
-report texts, and the coordinator writes them (atomically), the SQLite catalog and the index.
-A failing session is recorded with its error and the others go on.
+The coordinating process finds the sessions, reads the campaign file (calib.campaign_file:
+groups fitted jointly; every other session is its own fit), keys each fit by the sha256 of its
+raw files and its settings, skips those the catalog already holds under that key (with their
+fit.json still on disk), and hands the rest to workers (calib.executors: this process, a local
+process pool, or an existing Dask cluster). Workers only compute (calib.batch_work); they
+return the fit.json and report texts, and the coordinator writes them (atomically), the SQLite
+catalog and the index. A failing fit is recorded with its error and the others go on.
+
+A fit is named everywhere (output folder, catalog, terminal, index) by its session's path below
+ROOT, or by its group's name; the sessions' ``session:`` fields are its ``label``.
 """
 
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import hashlib
 import json
 import os
 import time
-import traceback
-from collections.abc import Callable, Iterable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
-from functools import partial
-from multiprocessing import get_context
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from calib import __version__
-from calib.catalog import Catalog, FitRow, ParameterRow
-from calib.cleaning_stage import CleaningChoice
+from calib.batch_work import BatchSettings, SessionOutcome, SessionTask, run_session
+from calib.campaign_file import Campaign, load_campaign
+from calib.catalog import Catalog, FitRow, MemberRow
 from calib.errors import CalibError, bad_input_errors
-from calib.fit import FitOptions, Progress
-from calib.outputs import FitOutputs, write_fit_outputs, write_index
-from calib.pipeline import ParameterChoices, fit_sessions
+from calib.executors import connect_dask, dask, executor_name, in_process, process_pool
+from calib.outputs import write_fit_outputs, write_index
 from ingest.hashing import sha256_file
 from ingest.manifest import MANIFEST_NAME, load_manifest, manifest_files
 from reports.document import FittedValue, IndexEntry
 
+__all__ = [
+    "DEFAULT_CATALOG", "BatchEntry", "BatchSettings", "BatchSummary", "SessionOutcome",
+    "SessionTask", "find_sessions", "index_entries", "run_batch", "run_session",
+]  # fmt: skip
+
 DEFAULT_CATALOG = "catalog.sqlite"
-CONNECT_TIMEOUT = "10s"  # to reach an existing Dask scheduler
-
-
-@dataclass(frozen=True, kw_only=True)
-class BatchSettings:
-    """The fit settings every session of a batch gets (a session's device unless ``model``)."""
-
-    model: str | None = None
-    choices: ParameterChoices = ParameterChoices()
-    options: FitOptions = FitOptions()
-    cleaning: CleaningChoice = CleaningChoice()
-
-    def fingerprint(self) -> dict[str, object]:
-        """Everything that changes a fit, as JSON-able values (a P.yaml by its sha256)."""
-        choices = dataclasses.asdict(self.choices)
-        if self.choices.params_file is not None:
-            choices["params_file"] = sha256_file(self.choices.params_file)
-        return {
-            "model": self.model,
-            "choices": choices,
-            "options": dataclasses.asdict(self.options),
-            "cleaning": dataclasses.asdict(self.cleaning),
-            "smacal": __version__,
-        }
-
-
-@dataclass(frozen=True, kw_only=True)
-class SessionTask:
-    """One session to fit: its folder, its output subfolder (relative), its key, the settings."""
-
-    folder: Path
-    relative: str
-    key: str
-    settings: BatchSettings
-    command: str
-
-
-@dataclass(frozen=True, kw_only=True)
-class SessionOutcome:
-    """What a worker returns for one session (texts, not files: the coordinator writes)."""
-
-    task: SessionTask
-    status: str  # converged, failed (the fit ran but did not converge) or error
-    message: str
-    session: str
-    model: str | None = None
-    redchi: float | None = None
-    nfev: int | None = None
-    wall_s: float = 0.0
-    outputs: FitOutputs | None = None  # the texts of fit.json and report.html
-    parameters: tuple[ParameterRow, ...] = ()
-    inputs: tuple[tuple[str, str], ...] = ()
-    detail: str = ""  # the traceback of an unexpected error, for the terminal
+DEFAULT_SETTINGS = BatchSettings()
 
 
 @dataclass(frozen=True)
 class BatchEntry:
-    """One session of the batch as the index shows it: computed now or skipped."""
+    """One fit of the batch as the index shows it: computed now or skipped."""
 
     row: FitRow
     skipped: bool
@@ -101,12 +53,15 @@ class BatchEntry:
 
 @dataclass(frozen=True, kw_only=True)
 class BatchSummary:
-    """The whole batch: every session's entry, the run id and where the index went."""
+    """The whole batch: every fit's entry, the run id, where the index went, and where the
+    coordinator's time went (``timings``, s: plan, compute, write, index)."""
 
     run_id: int
     entries: tuple[BatchEntry, ...]
     index: Path
     catalog: Path
+    timings: dict[str, float] = field(default_factory=dict)
+    outcomes: tuple[SessionOutcome, ...] = ()  # the computed ones, without their texts
 
     @property
     def failed(self) -> int:
@@ -136,149 +91,118 @@ def find_sessions(root: Path, exclude: Sequence[Path] = ()) -> list[Path]:
     return found
 
 
-def session_key(folder: Path, settings: BatchSettings) -> str:
-    """sha256 of the session's raw files (as the manifest names them) and the settings.
+@dataclass(frozen=True)
+class _SessionFiles:
+    """A session's raw files (as its manifest names them) and its ``session:`` field."""
 
-    A manifest that does not load is keyed by its own bytes; its error is recorded by the fit.
-    """
+    files: tuple[Path, ...]
+    label: str
+
+
+def _session_files(folder: Path) -> _SessionFiles:
+    """A manifest that does not load is keyed by its own bytes; its error is recorded by the fit."""
     manifest = folder / MANIFEST_NAME
     try:
-        files = manifest_files(manifest, load_manifest(manifest))
+        loaded = load_manifest(manifest)
+        return _SessionFiles(tuple(manifest_files(manifest, loaded)), loaded.session)
     except bad_input_errors():
-        files = [manifest]
+        return _SessionFiles((manifest,), "")
+
+
+def task_key(
+    fitted: Sequence[_SessionFiles], held_out: Sequence[_SessionFiles], settings: BatchSettings
+) -> str:
+    """sha256 of the fit's raw files, fitted then held out, and of its settings."""
     digest = hashlib.sha256()
-    for path in files:
-        digest.update(f"{path.name}\0{sha256_file(path)}\0".encode())
+    for role, sessions in (("fitted", fitted), ("held_out", held_out)):
+        digest.update(f"{role}\0".encode())
+        for session in sessions:
+            for path in session.files:
+                digest.update(f"{path.name}\0{sha256_file(path)}\0".encode())
+            digest.update(b"\1")
     digest.update(json.dumps(settings.fingerprint(), sort_keys=True, default=str).encode())
     return digest.hexdigest()
 
 
-def run_session(task: SessionTask, progress: Progress | None = None) -> SessionOutcome:
-    """Ingest, clean, fit and render one session; every problem becomes an 'error' outcome.
-
-    ``progress(nfev)`` is called after every model evaluation (in this process only).
-    """
-    start = time.perf_counter()
-    s = task.settings
-    try:
-        result = fit_sessions(
-            [task.folder],
-            model=s.model,
-            choices=s.choices,
-            options=s.options,
-            progress=progress,
-            command=task.command,
-            validate_paths=(),
-            cleaning=s.cleaning,
-        )
-        outputs = FitOutputs.of(result)
-    except bad_input_errors() as error:
-        return SessionOutcome(
-            task=task,
-            status="error",
-            message=str(error),
-            session=task.relative,
-            wall_s=time.perf_counter() - start,
-        )
-    except Exception as error:  # a bug must not stop the batch; its traceback is kept
-        return SessionOutcome(
-            task=task,
-            status="error",
-            message=f"internal error ({type(error).__name__}): {error}",
-            session=task.relative,
-            wall_s=time.perf_counter() - start,
-            detail=traceback.format_exc(),
-        )
-    parameters = tuple(
-        ParameterRow(name=n, unit=p.unit, value=p.value, stderr=p.stderr, vary=p.vary)
-        for n, p in result.parameters.items()
-    )
-    return SessionOutcome(
-        task=task,
-        status=result.status,
-        message=result.message,
-        session=next(iter(result.sessions)),
-        model=result.model,
-        redchi=result.redchi,
-        nfev=result.nfev,
-        wall_s=time.perf_counter() - start,
-        outputs=outputs,
-        parameters=parameters,
-        inputs=tuple((i.path, i.sha256) for i in result.inputs),
-    )
+def session_key(folder: Path, settings: BatchSettings) -> str:
+    """The key of one session fitted on its own."""
+    return task_key([_session_files(folder)], [], settings)
 
 
-def _in_process(
-    tasks: Sequence[SessionTask], on_evaluation: Callable[[str, int], None] | None
-) -> Iterator[SessionOutcome]:
-    for task in tasks:
-        progress = None if on_evaluation is None else partial(on_evaluation, task.relative)
-        yield run_session(task, progress)
+@dataclass(frozen=True, kw_only=True)
+class _Planned:
+    """A fit to do or skip: its task and its members (for the catalog)."""
+
+    task: SessionTask
+    members: tuple[MemberRow, ...]
 
 
-def _process_pool(tasks: Sequence[SessionTask], workers: int) -> Iterator[SessionOutcome]:
-    # forkserver: workers fork from a clean server that has imported smacal once (no threads
-    # or numba state of this process are forked, and each worker does not re-import)
-    context = get_context("forkserver")
-    context.set_forkserver_preload(["calib.batch"])
-    with ProcessPoolExecutor(workers, mp_context=context) as pool:
-        futures = {pool.submit(run_session, t): t for t in tasks}
-        for future in as_completed(futures):
-            yield _outcome(future, futures[future])
-
-
-def connect_dask(address: str):
-    """A client of the existing Dask cluster at ``address``; CalibError when it is unreachable."""
-    try:
-        from distributed import Client
-    except ImportError:
-        raise CalibError("--scheduler needs dask.distributed: pip install 'smacal[dask]'") from None
-    try:
-        return Client(address, timeout=CONNECT_TIMEOUT)
-    except (OSError, TimeoutError) as error:
-        raise CalibError(f"cannot reach the Dask scheduler at {address}: {error}") from None
-
-
-def _dask(tasks: Sequence[SessionTask], client) -> Iterator[SessionOutcome]:
-    from distributed import as_completed as dask_completed
-
-    futures = {client.submit(run_session, t, pure=False): t for t in tasks}
-    for future in dask_completed(list(futures)):
-        yield _outcome(future, futures[future])
-
-
-def _outcome(future, task: SessionTask) -> SessionOutcome:
-    """A future's outcome; a worker that died gives an error outcome for its session."""
-    try:
-        return future.result()
-    except Exception as error:
-        return SessionOutcome(
-            task=task,
-            status="error",
-            message=f"worker failed ({type(error).__name__}): {error}",
-            session=task.relative,
-        )
-
-
-def executor_name(workers: int, scheduler: str | None) -> str:
-    if scheduler:
-        return f"dask {scheduler}"
-    return "in-process" if workers == 1 else f"process pool ({workers} workers)"
+def plan_tasks(
+    root: Path,
+    folders: Sequence[Path],
+    campaign: Campaign,
+    settings: BatchSettings,
+    command: str,
+) -> list[_Planned]:
+    """One task per campaign group (where its first session stands) and per other session."""
+    relatives = [folder.relative_to(root).as_posix() for folder in folders]
+    by_name = dict(zip(relatives, folders, strict=True))
+    files = {name: _session_files(folder) for name, folder in by_name.items()}
+    first = {g.sessions[0]: g for g in campaign.groups}
+    grouped = campaign.grouped()
+    planned = []
+    for name in relatives:
+        if name in first:
+            g = first[name]
+            group_settings = BatchSettings(
+                model=g.model, choices=g.choices, options=g.options, cleaning=g.cleaning
+            )
+            fitted = [files[s] for s in g.sessions]
+            held_out = [files[s] for s in g.held_out]
+            task = SessionTask(
+                name=g.name,
+                folders=tuple(by_name[s] for s in g.sessions),
+                held_out=tuple(by_name[s] for s in g.held_out),
+                group=True,
+                key=task_key(fitted, held_out, group_settings),
+                settings=group_settings,
+                command=command,
+            )
+            members = tuple(
+                MemberRow(session=s, label=files[s].label, role=role)
+                for role, names in (("fitted", g.sessions), ("held_out", g.held_out))
+                for s in names
+            )
+        elif name in grouped:
+            continue
+        else:
+            task = SessionTask(
+                name=name,
+                folders=(by_name[name],),
+                key=task_key([files[name]], [], settings),
+                settings=settings,
+                command=command,
+            )
+            members = (MemberRow(session=name, label=files[name].label),)
+        planned.append(_Planned(task=task, members=members))
+    return planned
 
 
 def _write_outputs(outcome: SessionOutcome, out: Path) -> tuple[str | None, str | None]:
-    """Write fit.json and report.html of a computed session; returns their absolute paths."""
+    """Write fit.json and report.html of a computed fit; returns their absolute paths."""
     if outcome.outputs is None:
         return None, None
-    written = write_fit_outputs(outcome.outputs, out / outcome.task.relative)
+    written = write_fit_outputs(outcome.outputs, out / outcome.task.name)
     return str(written.fit_json.resolve()), str(written.report.resolve())
 
 
-def _row(outcome: SessionOutcome, paths: tuple[str | None, str | None]) -> FitRow:
+def _row(
+    outcome: SessionOutcome, paths: tuple[str | None, str | None], members: tuple[MemberRow, ...]
+) -> FitRow:
     task = outcome.task
     return FitRow(
-        session=outcome.session,
-        folder=str(task.folder.resolve()),
+        session=task.name,
+        folder=str(task.folders[0].resolve()),
         key=task.key,
         status=outcome.status,
         message=outcome.message,
@@ -290,6 +214,9 @@ def _row(outcome: SessionOutcome, paths: tuple[str | None, str | None]) -> FitRo
         report=paths[1],
         parameters=outcome.parameters,
         inputs=outcome.inputs,
+        label=", ".join(m.label for m in members if m.label),
+        kind="group" if task.group else "session",
+        members=members,
     )
 
 
@@ -327,7 +254,7 @@ def run_batch(
     root: Path,
     out: Path,
     *,
-    settings: BatchSettings = BatchSettings(),
+    settings: BatchSettings = DEFAULT_SETTINGS,
     workers: int = 1,
     scheduler: str | None = None,
     catalog_path: Path | None = None,
@@ -337,16 +264,26 @@ def run_batch(
     on_done: Callable[[SessionOutcome], None] | None = None,
     on_evaluation: Callable[[str, int], None] | None = None,
 ) -> BatchSummary:
-    """Fit every session under ``root``; OUT/<relative folder>/{fit.json,report.html}, OUT/index.html.
+    """Fit every session (or campaign group) under ``root``; OUT/<name>/{fit.json,report.html},
+    OUT/index.html.
 
-    ``on_planned(to_run, skipped)`` is called once the unchanged sessions are known, and
-    ``on_done(outcome)`` after each computed session. ``force`` recomputes unchanged ones.
-    ``on_evaluation(relative folder, nfev)`` is called after every model evaluation of a
-    session fitted in this process (one worker, no scheduler; workers elsewhere do not report).
+    ``on_planned(to_run, skipped)`` is called once the unchanged fits are known, and
+    ``on_done(outcome)`` after each computed one. ``force`` recomputes unchanged ones.
+    ``on_evaluation(name, nfev)`` is called after every model evaluation of a fit computed in
+    this process (one worker, no scheduler; workers elsewhere do not report).
     """
     if workers < 1:
         raise CalibError(f"--workers must be at least 1, found {workers}")
+    started = time.perf_counter()
     folders = find_sessions(root, exclude=[out])
+    campaign = load_campaign(
+        root,
+        [folder.relative_to(root).as_posix() for folder in folders],
+        model=settings.model,
+        choices=settings.choices,
+        options=settings.options,
+        cleaning=settings.cleaning,
+    )
     catalog_path = catalog_path or out / DEFAULT_CATALOG
     client = connect_dask(scheduler) if scheduler else None  # before anything is written
     with Catalog(catalog_path) as catalog, client or contextlib.nullcontext():
@@ -356,44 +293,61 @@ def run_batch(
             version=__version__,
             executor=executor_name(workers, scheduler),
         )
-        relatives = [folder.relative_to(root).as_posix() for folder in folders]
+        planned = plan_tasks(root, folders, campaign, settings, command)
+        members = {p.task.name: p.members for p in planned}
         entries: dict[str, BatchEntry] = {}
         tasks = []
-        for folder, relative in zip(folders, relatives, strict=True):
-            key = session_key(folder, settings)
-            previous = None if force else catalog.finished_fit(key)
+        for p in planned:
+            previous = None if force else catalog.finished_fit(p.task.key)
             if previous is not None and previous.fit_json and Path(previous.fit_json).is_file():
-                entries[relative] = BatchEntry(previous, skipped=True)
+                entries[p.task.name] = BatchEntry(previous, skipped=True)
             else:
-                tasks.append(
-                    SessionTask(
-                        folder=folder,
-                        relative=relative,
-                        key=key,
-                        settings=settings,
-                        command=command,
-                    )
-                )
+                tasks.append(p.task)
         if on_planned is not None:
             on_planned(len(tasks), len(entries))
+        timings = {"plan_s": time.perf_counter() - started, "write_s": 0.0}
         if not tasks:
             outcomes: Iterable[SessionOutcome] = ()
         elif client is not None:
-            outcomes = _dask(tasks, client)
+            outcomes = dask(tasks, client)
         elif workers == 1 or len(tasks) == 1:
-            outcomes = _in_process(tasks, on_evaluation)
+            outcomes = in_process(tasks, on_evaluation)
         else:
-            outcomes = _process_pool(tasks, min(workers, len(tasks)))
+            outcomes = process_pool(tasks, min(workers, len(tasks)))
+        computing = time.perf_counter()
+        done = []
         for outcome in outcomes:
-            row = _row(outcome, _write_outputs(outcome, out))
+            writing = time.perf_counter()
+            name = outcome.task.name
+            row = _row(outcome, _write_outputs(outcome, out), members[name])
             catalog.add_fit(run_id, row)
-            entries[outcome.task.relative] = BatchEntry(row, skipped=False)
+            entries[name] = BatchEntry(row, skipped=False)
+            done.append(_without_texts(outcome))
             if on_done is not None:
                 on_done(outcome)
-        ordered = tuple(entries[relative] for relative in relatives)
+            timings["write_s"] += time.perf_counter() - writing
+        timings["compute_s"] = time.perf_counter() - computing
+        indexing = time.perf_counter()
+        ordered = tuple(entries[p.task.name] for p in planned)
         index = write_index(index_entries(ordered, out / "index.html"), out / "index.html")
-        summary = BatchSummary(run_id=run_id, entries=ordered, index=index, catalog=catalog_path)
+        timings["index_s"] = time.perf_counter() - indexing
+        summary = BatchSummary(
+            run_id=run_id,
+            entries=ordered,
+            index=index,
+            catalog=catalog_path,
+            timings=timings,
+            outcomes=tuple(done),
+        )
         catalog.finish_run(
             run_id, sessions=len(ordered), skipped=summary.skipped, failed=summary.failed
         )
     return summary
+
+
+def _without_texts(outcome: SessionOutcome) -> SessionOutcome:
+    """The outcome without its fit.json and report texts (written already; the summary keeps
+    only numbers, so a long batch does not hold every report in memory)."""
+    import dataclasses
+
+    return dataclasses.replace(outcome, outputs=None, parameters=(), inputs=())

@@ -5,7 +5,11 @@ settings, so a later run can skip a session whose inputs and settings are unchan
 
 Tables: ``runs`` (one per ``calib batch``), ``fits`` (one per session processed, with its
 status: converged, failed, not_identified or error), ``parameters`` (value, standard error and unit of each
-parameter of a fit) and ``inputs`` (path and sha256 of each raw file a fit read).
+parameter of a fit), ``inputs`` (path and sha256 of each raw file a fit read) and ``members``
+(the sessions of a fit, fitted or held out, each by its path below ROOT and its ``session:``).
+
+A fit is named by its session's path below ROOT (``fits.session``), or by its campaign group's
+name (``kind`` group); ``label`` holds the ``session:`` fields of its sessions.
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ from pathlib import Path
 
 from calib.errors import CalibError
 
-SCHEMA_VERSION = 2  # 2: status not_identified
+SCHEMA_VERSION = 3  # 2: status not_identified; 3: label, kind, recording, members
 STATUSES = ("converged", "failed", "not_identified", "error")
 FITS_TABLE = """
 CREATE TABLE IF NOT EXISTS {name} (
@@ -73,6 +77,18 @@ CREATE TABLE IF NOT EXISTS inputs (
     sha256 TEXT NOT NULL
 );
 """.replace("{fits}", _fits_table("fits"))
+# version 3, on top of version 2's tables (so a version 1 file is migrated in two steps)
+SCHEMA_3 = """
+ALTER TABLE fits ADD COLUMN label TEXT NOT NULL DEFAULT '';
+ALTER TABLE fits ADD COLUMN kind TEXT NOT NULL DEFAULT 'session';
+ALTER TABLE fits ADD COLUMN recording TEXT;
+CREATE TABLE IF NOT EXISTS members (
+    fit_id INTEGER NOT NULL REFERENCES fits(fit_id),
+    session TEXT NOT NULL,
+    label TEXT NOT NULL,
+    role TEXT NOT NULL CHECK (role IN ('fitted', 'held_out'))
+);
+"""
 # deterministic outcomes: an unchanged session is skipped (an error is tried again)
 FINAL_STATUSES = ("converged", "failed", "not_identified")
 
@@ -89,8 +105,17 @@ class ParameterRow:
 
 
 @dataclass(frozen=True, kw_only=True)
+class MemberRow:
+    """One session of a fit: its path below ROOT, its ``session:`` field, fitted or held out."""
+
+    session: str
+    label: str
+    role: str = "fitted"
+
+
+@dataclass(frozen=True, kw_only=True)
 class FitRow:
-    """What the catalog keeps of one session's fit (paths relative to the batch output)."""
+    """What the catalog keeps of one fit: a session's, or a campaign group's (``kind``)."""
 
     session: str
     folder: str
@@ -105,6 +130,10 @@ class FitRow:
     report: str | None
     parameters: tuple[ParameterRow, ...] = ()
     inputs: tuple[tuple[str, str], ...] = ()
+    label: str = ""  # the session: field(s), comma-separated
+    kind: str = "session"  # or group
+    recording: str | None = None  # the session's processed recording (.mcap)
+    members: tuple[MemberRow, ...] = ()
 
 
 # the columns of the fits table that FitRow reads back, in FitRow's field names
@@ -120,6 +149,9 @@ _FIT_ROW_COLUMNS = (
     "wall_s",
     "fit_json",
     "report",
+    "label",
+    "kind",
+    "recording",
 )
 
 
@@ -141,8 +173,8 @@ class Catalog:
             raise CalibError(f"{self.path}: not a usable SQLite catalog ({error})") from None
         if tables and version == 1:
             self._migrate_from_1()
-            version = SCHEMA_VERSION
-        if tables and version != SCHEMA_VERSION:
+            version = 2
+        if tables and version not in (2, SCHEMA_VERSION):
             self.db.close()
             raise CalibError(
                 f"{self.path}: catalog schema version {version}, expected {SCHEMA_VERSION} "
@@ -150,7 +182,10 @@ class Catalog:
             )
         with self.db:
             self.db.executescript(SCHEMA)
-            self.db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+        if not tables or version == 2:
+            self.db.executescript(
+                f"BEGIN;{SCHEMA_3}PRAGMA user_version = {SCHEMA_VERSION}; COMMIT;"
+            )
 
     def _migrate_from_1(self) -> None:
         """Version 1 refused the status not_identified: rebuild ``fits`` with the new check
@@ -162,7 +197,7 @@ class Catalog:
                 + "INSERT INTO fits_v2 SELECT * FROM fits; DROP TABLE fits;"
                 "ALTER TABLE fits_v2 RENAME TO fits;"
                 "CREATE INDEX IF NOT EXISTS fits_by_key ON fits (key);"
-                f"PRAGMA user_version = {SCHEMA_VERSION}; COMMIT;"
+                "PRAGMA user_version = 2; COMMIT;"
             )
 
     def __enter__(self) -> Catalog:
@@ -194,8 +229,8 @@ class Catalog:
         with self.db:
             cursor = self.db.execute(
                 "INSERT INTO fits (run_id, session, folder, key, status, message, model, redchi, "
-                "nfev, wall_s, fit_json, report, finished) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                "nfev, wall_s, fit_json, report, finished, label, kind, recording) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 (
                     run_id,
                     row.session,
@@ -210,6 +245,9 @@ class Catalog:
                     row.fit_json,
                     row.report,
                     _now(),
+                    row.label,
+                    row.kind,
+                    row.recording,
                 ),
             )
             fit_id = int(cursor.lastrowid)
@@ -221,6 +259,10 @@ class Catalog:
             self.db.executemany(
                 "INSERT INTO inputs (fit_id, path, sha256) VALUES (?, ?, ?)",
                 [(fit_id, path, sha) for path, sha in row.inputs],
+            )
+            self.db.executemany(
+                "INSERT INTO members (fit_id, session, label, role) VALUES (?, ?, ?, ?)",
+                [(fit_id, m.session, m.label, m.role) for m in row.members],
             )
         return fit_id
 
@@ -235,8 +277,16 @@ class Catalog:
             return None
         fit_id, *fields = found
         return FitRow(
-            **dict(zip(_FIT_ROW_COLUMNS, fields, strict=True)), parameters=self._parameters(fit_id)
+            **dict(zip(_FIT_ROW_COLUMNS, fields, strict=True)),
+            parameters=self._parameters(fit_id),
+            members=self._members(fit_id),
         )
+
+    def _members(self, fit_id: int) -> tuple[MemberRow, ...]:
+        rows = self.db.execute(
+            "SELECT session, label, role FROM members WHERE fit_id = ? ORDER BY rowid", (fit_id,)
+        ).fetchall()
+        return tuple(MemberRow(session=s, label=lb, role=r) for s, lb, r in rows)
 
     def _parameters(self, fit_id: int) -> tuple[ParameterRow, ...]:
         rows = self.db.execute(

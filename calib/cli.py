@@ -53,20 +53,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     fit.add_argument("--model", help="device to fit (default: the sessions' device)")
     _add_fit_options(fit)
-    fit.add_argument(
-        "--per-session",
-        metavar="NAME,NAME",
-        help="parameters free per session: time_offset, ambient_c, offset.<channel>, geometry.<key>",
-    )
-    fit.add_argument("--max-nfev", type=int, help="stop after this many model evaluations")
-    fit.add_argument(
-        "--profile-ci",
-        action="store_true",
-        help="95 %% intervals by profile likelihood (several fits per parameter)",
-    )
-    fit.add_argument("--emcee-steps", type=int, help="emcee steps per walker (default 600)")
-    fit.add_argument("--emcee-walkers", type=int, help="emcee walkers (default 32)")
-    fit.add_argument("--emcee-burn", type=int, help="emcee burn-in steps discarded (default 200)")
+    _add_method_options(fit)
     fit.add_argument("--workers", type=int, help="emcee: processes for the walkers (default 1)")
     fit.add_argument(
         "--validate",
@@ -102,6 +89,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     batch.add_argument("--model", help="device to fit (default: each session's device)")
     _add_fit_options(batch)
+    _add_method_options(batch)
 
     track = sub.add_parser("track", help="cam angle per frame from an overhead video")
     track.add_argument("video", type=Path, metavar="VIDEO")
@@ -206,6 +194,26 @@ def _add_fit_options(parser: argparse.ArgumentParser) -> None:
         "--no-sensitivity",
         action="store_true",
         help="skip the refits that show how the cleaning settings move the result",
+    )
+
+
+def _add_method_options(parser: argparse.ArgumentParser) -> None:
+    """Per-session parameters, the evaluation budget, profile intervals, the sampler's size."""
+    parser.add_argument(
+        "--per-session",
+        metavar="NAME,NAME",
+        help="parameters free per session: time_offset, ambient_c, offset.<channel>, geometry.<key>",
+    )
+    parser.add_argument("--max-nfev", type=int, help="stop after this many model evaluations")
+    parser.add_argument(
+        "--profile-ci",
+        action="store_true",
+        help="95 %% intervals by profile likelihood (several fits per parameter)",
+    )
+    parser.add_argument("--emcee-steps", type=int, help="emcee steps per walker (default 600)")
+    parser.add_argument("--emcee-walkers", type=int, help="emcee walkers (default 32)")
+    parser.add_argument(
+        "--emcee-burn", type=int, help="emcee burn-in steps discarded (default 200)"
     )
 
 

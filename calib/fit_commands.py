@@ -51,14 +51,20 @@ def fit_command(args: argparse.Namespace, command: str) -> bool:
 EMCEE_OPTIONS = {"emcee_steps": 600, "emcee_walkers": 32, "emcee_burn": 200, "workers": 1}
 
 
-def _fit_options(args: argparse.Namespace) -> FitOptions:
-    """FitOptions from the command line; the sampler's options are checked only for emcee."""
+def _fit_options(args: argparse.Namespace, *, emcee_workers: bool = True) -> FitOptions:
+    """FitOptions from the command line; the sampler's options are checked only for emcee.
+    Without ``emcee_workers`` (``calib batch``, whose --workers is its pool) emcee runs in
+    one process per fit."""
     from calib.fit import FitOptions
 
-    given = {k: getattr(args, k) for k in EMCEE_OPTIONS if getattr(args, k) is not None}
+    names = [k for k in EMCEE_OPTIONS if emcee_workers or k != "workers"]
+    given = {k: getattr(args, k) for k in names if getattr(args, k) is not None}
     if given and args.method != "emcee":
         names = ", ".join("--" + k.replace("_", "-") for k in given)
-        print(f"calib fit: warning: {names} apply only to --method emcee; ignored", file=sys.stderr)
+        print(
+            f"calib {args.command}: warning: {names} apply only to --method emcee; ignored",
+            file=sys.stderr,
+        )
         given = {}
     return FitOptions(
         method=args.method,
@@ -70,10 +76,10 @@ def _fit_options(args: argparse.Namespace) -> FitOptions:
 
 
 def batch_command(args: argparse.Namespace, command: str) -> bool:
-    from calib.batch import BatchSettings, executor_name, run_batch
+    from calib.batch import BatchSettings, run_batch
     from calib.cleaning_stage import CleaningChoice
-    from calib.config import parse_free_option
-    from calib.fit import FitOptions
+    from calib.config import parse_free_option, parse_per_session_option
+    from calib.executors import executor_name
     from calib.pipeline import ParameterChoices
     from calib.terminal import BatchProgress, print_batch
 
@@ -83,9 +89,10 @@ def batch_command(args: argparse.Namespace, command: str) -> bool:
             params_file=args.params,
             set_items=tuple(args.set),
             free=parse_free_option(args.free),
+            per_session=parse_per_session_option(args.per_session),
             start=args.start,
         ),
-        options=FitOptions(method=args.method, seed=args.seed),
+        options=_fit_options(args, emcee_workers=False),
         cleaning=CleaningChoice(not args.no_clean, not args.no_sensitivity),
     )
     with BatchProgress(executor_name(args.workers, args.scheduler)) as progress:

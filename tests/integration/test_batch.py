@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 from smacal_testing import EXAMPLES, file_hashes, run_calib
 
-import calib.batch
 import calib.catalog
+import calib.executors
 from calib.batch import BatchSettings, run_batch
 from calib.catalog import Catalog
 from calib.cleaning_stage import CleaningChoice
@@ -154,7 +154,7 @@ def test_a_file_that_is_not_a_catalog_is_refused_and_left_alone(root, tmp_path, 
 
 
 def test_an_unreachable_scheduler_exits_2_before_writing(root, tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(calib.batch, "CONNECT_TIMEOUT", "1s")
+    monkeypatch.setattr(calib.executors, "CONNECT_TIMEOUT", "1s")
     out = tmp_path / "out"
     assert main(["batch", str(root), "--out", str(out), "--scheduler", "tcp://127.0.0.1:9"]) == 2
     assert "cannot reach the Dask scheduler at tcp://127.0.0.1:9" in capsys.readouterr().err
@@ -210,7 +210,7 @@ def test_a_version_1_catalog_is_migrated_and_takes_not_identified(tmp_path):
         )
         catalog.add_fit(run, row)
         assert catalog.finished_fit("k3").status == "not_identified"  # final: skipped next time
-    assert sqlite3.connect(path).execute("PRAGMA user_version").fetchone()[0] == 2
+    assert sqlite3.connect(path).execute("PRAGMA user_version").fetchone()[0] == 3
 
 
 def test_a_not_identified_session_is_recorded_and_skipped_when_unchanged(tmp_path):

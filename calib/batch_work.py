@@ -1,0 +1,141 @@
+"""The work of ``calib batch`` that a worker does: one task (a session, or a campaign group) in,
+its outcome (texts and numbers, no files) out. Only picklable values cross to the coordinator.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+
+from calib import __version__
+from calib.catalog import ParameterRow
+from calib.cleaning_stage import CleaningChoice
+from calib.errors import bad_input_errors
+from calib.fit import FitOptions, Progress
+from calib.outputs import FitOutputs
+from calib.pipeline import ParameterChoices, fit_sessions
+from ingest.hashing import sha256_file
+
+
+@dataclass(frozen=True, kw_only=True)
+class BatchSettings:
+    """The fit settings of a task (a session's device unless ``model``)."""
+
+    model: str | None = None
+    choices: ParameterChoices = ParameterChoices()
+    options: FitOptions = FitOptions()
+    cleaning: CleaningChoice = CleaningChoice()
+
+    def fingerprint(self) -> dict[str, object]:
+        """Everything that changes a fit, as JSON-able values (a P.yaml by its sha256)."""
+        choices = dataclasses.asdict(self.choices)
+        if self.choices.params_file is not None:
+            choices["params_file"] = sha256_file(self.choices.params_file)
+        return {
+            "model": self.model,
+            "choices": choices,
+            "options": dataclasses.asdict(self.options),
+            "cleaning": dataclasses.asdict(self.cleaning),
+            "smacal": __version__,
+        }
+
+
+@dataclass(frozen=True, kw_only=True)
+class SessionTask:
+    """One fit: its name (a session's path below ROOT, or a group's name, also its output
+    subfolder), the session folders fitted and held out, its key, the settings."""
+
+    name: str
+    folders: tuple[Path, ...]
+    held_out: tuple[Path, ...] = ()
+    group: bool = False
+    key: str
+    settings: BatchSettings
+    command: str
+
+    @property
+    def relative(self) -> str:
+        """The output subfolder below OUT (the name)."""
+        return self.name
+
+
+@dataclass(frozen=True, kw_only=True)
+class SessionOutcome:
+    """What a worker returns for one task (texts, not files: the coordinator writes)."""
+
+    task: SessionTask
+    status: str  # converged, failed, not_identified or error
+    message: str
+    model: str | None = None
+    redchi: float | None = None
+    nfev: int | None = None
+    wall_s: float = 0.0  # in the worker, from the task's start to its outcome
+    cpu_s: float = 0.0  # the worker's CPU time for the task
+    outputs: FitOutputs | None = None  # the texts of fit.json and report.html
+    parameters: tuple[ParameterRow, ...] = ()
+    inputs: tuple[tuple[str, str], ...] = ()
+    detail: str = ""  # the traceback of an unexpected error, for the terminal
+    worker: int = 0  # the process id that computed it
+
+
+def run_session(task: SessionTask, progress: Progress | None = None) -> SessionOutcome:
+    """Ingest, clean, fit and render one task; every problem becomes an 'error' outcome.
+
+    The fit is `calib.pipeline.fit_sessions`, as ``calib fit`` calls it. ``progress(nfev)`` is
+    called after every model evaluation (in this process only).
+    """
+    import os
+
+    start, cpu = time.perf_counter(), time.process_time()
+    s = task.settings
+
+    def failed(message: str, detail: str = "") -> SessionOutcome:
+        return SessionOutcome(
+            task=task,
+            status="error",
+            message=message,
+            wall_s=time.perf_counter() - start,
+            cpu_s=time.process_time() - cpu,
+            detail=detail,
+            worker=os.getpid(),
+        )
+
+    try:
+        result = fit_sessions(
+            list(task.folders),
+            model=s.model,
+            choices=s.choices,
+            options=s.options,
+            progress=progress,
+            command=task.command,
+            validate_paths=list(task.held_out),
+            cleaning=s.cleaning,
+        )
+        outputs = FitOutputs.of(result)
+    except bad_input_errors() as error:
+        return failed(str(error))
+    except Exception as error:  # a bug must not stop the batch; its traceback is kept
+        return failed(
+            f"internal error ({type(error).__name__}): {error}", detail=traceback.format_exc()
+        )
+    parameters = tuple(
+        ParameterRow(name=n, unit=p.unit, value=p.value, stderr=p.stderr, vary=p.vary)
+        for n, p in result.parameters.items()
+    )
+    return SessionOutcome(
+        task=task,
+        status=result.status,
+        message=result.message,
+        model=result.model,
+        redchi=result.redchi,
+        nfev=result.nfev,
+        wall_s=time.perf_counter() - start,
+        cpu_s=time.process_time() - cpu,
+        outputs=outputs,
+        parameters=parameters,
+        inputs=tuple((i.path, i.sha256) for i in result.inputs),
+        worker=os.getpid(),
+    )
