@@ -110,10 +110,14 @@ def _session_files(folder: Path) -> _SessionFiles:
 
 
 def task_key(
-    fitted: Sequence[_SessionFiles], held_out: Sequence[_SessionFiles], settings: BatchSettings
+    name: str,
+    fitted: Sequence[_SessionFiles],
+    held_out: Sequence[_SessionFiles],
+    settings: BatchSettings,
 ) -> str:
-    """sha256 of the fit's raw files, fitted then held out, and of its settings."""
-    digest = hashlib.sha256()
+    """sha256 of the fit's name (its output folder: two copies of a session are two fits), its
+    raw files, fitted then held out, and its settings."""
+    digest = hashlib.sha256(f"{name}\0".encode())
     for role, sessions in (("fitted", fitted), ("held_out", held_out)):
         digest.update(f"{role}\0".encode())
         for session in sessions:
@@ -122,11 +126,6 @@ def task_key(
             digest.update(b"\1")
     digest.update(json.dumps(settings.fingerprint(), sort_keys=True, default=str).encode())
     return digest.hexdigest()
-
-
-def session_key(folder: Path, settings: BatchSettings) -> str:
-    """The key of one session fitted on its own."""
-    return task_key([_session_files(folder)], [], settings)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -164,7 +163,7 @@ def plan_tasks(
                 folders=tuple(by_name[s] for s in g.sessions),
                 held_out=tuple(by_name[s] for s in g.held_out),
                 group=True,
-                key=task_key(fitted, held_out, group_settings),
+                key=task_key(g.name, fitted, held_out, group_settings),
                 settings=group_settings,
                 command=command,
             )
@@ -179,7 +178,7 @@ def plan_tasks(
             task = SessionTask(
                 name=name,
                 folders=(by_name[name],),
-                key=task_key([files[name]], [], settings),
+                key=task_key(name, [files[name]], [], settings),
                 settings=settings,
                 command=command,
             )
