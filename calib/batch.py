@@ -30,6 +30,7 @@ from calib.catalog import Catalog, FitRow, MemberRow
 from calib.errors import CalibError, bad_input_errors
 from calib.executors import connect_dask, dask, executor_name, in_process, process_pool
 from calib.outputs import write_fit_outputs, write_index
+from ingest.atomic_file import atomic_write_bytes
 from ingest.hashing import sha256_file
 from ingest.manifest import MANIFEST_NAME, load_manifest, manifest_files
 from reports.document import FittedValue, IndexEntry
@@ -163,6 +164,7 @@ def plan_tasks(
                 folders=tuple(by_name[s] for s in g.sessions),
                 held_out=tuple(by_name[s] for s in g.held_out),
                 group=True,
+                label=", ".join(f.label for f in fitted if f.label),
                 key=task_key(g.name, fitted, held_out, group_settings),
                 settings=group_settings,
                 command=command,
@@ -178,6 +180,7 @@ def plan_tasks(
             task = SessionTask(
                 name=name,
                 folders=(by_name[name],),
+                label=files[name].label,
                 key=task_key(name, [files[name]], [], settings),
                 settings=settings,
                 command=command,
@@ -187,16 +190,30 @@ def plan_tasks(
     return planned
 
 
-def _write_outputs(outcome: SessionOutcome, out: Path) -> tuple[str | None, str | None]:
-    """Write fit.json and report.html of a computed fit; returns their absolute paths."""
+RECORDING_MCAP = "recording.mcap"
+
+
+def _write_outputs(
+    outcome: SessionOutcome, out: Path, root: Path
+) -> tuple[str | None, str | None, str | None]:
+    """Write fit.json and report.html of a computed fit in OUT/<name>/, and each session's
+    recording as OUT/<its path below ROOT>/recording.mcap; returns the absolute paths of
+    fit.json, report.html and (of a one-session fit) the recording."""
     if outcome.outputs is None:
-        return None, None
+        return None, None, None
     written = write_fit_outputs(outcome.outputs, out / outcome.task.name)
-    return str(written.fit_json.resolve()), str(written.report.resolve())
+    recordings = [
+        atomic_write_bytes(out / folder.relative_to(root) / RECORDING_MCAP, data)
+        for folder, data in outcome.recordings
+    ]
+    own = str(recordings[0].resolve()) if recordings and not outcome.task.group else None
+    return str(written.fit_json.resolve()), str(written.report.resolve()), own
 
 
 def _row(
-    outcome: SessionOutcome, paths: tuple[str | None, str | None], members: tuple[MemberRow, ...]
+    outcome: SessionOutcome,
+    paths: tuple[str | None, str | None, str | None],
+    members: tuple[MemberRow, ...],
 ) -> FitRow:
     task = outcome.task
     return FitRow(
@@ -213,8 +230,9 @@ def _row(
         report=paths[1],
         parameters=outcome.parameters,
         inputs=outcome.inputs,
-        label=", ".join(m.label for m in members if m.label),
+        label=task.label,
         kind="group" if task.group else "session",
+        recording=paths[2],
         members=members,
     )
 
@@ -314,11 +332,12 @@ def run_batch(
         else:
             outcomes = process_pool(tasks, min(workers, len(tasks)))
         computing = time.perf_counter()
+        timings["compute_started_at"] = time.time()
         done = []
         for outcome in outcomes:
             writing = time.perf_counter()
             name = outcome.task.name
-            row = _row(outcome, _write_outputs(outcome, out), members[name])
+            row = _row(outcome, _write_outputs(outcome, out, root), members[name])
             catalog.add_fit(run_id, row)
             entries[name] = BatchEntry(row, skipped=False)
             done.append(_without_texts(outcome))
@@ -349,4 +368,4 @@ def _without_texts(outcome: SessionOutcome) -> SessionOutcome:
     only numbers, so a long batch does not hold every report in memory)."""
     import dataclasses
 
-    return dataclasses.replace(outcome, outputs=None, parameters=(), inputs=())
+    return dataclasses.replace(outcome, outputs=None, parameters=(), inputs=(), recordings=())

@@ -1,10 +1,13 @@
 """The work of ``calib batch`` that a worker does: one task (a session, or a campaign group) in,
-its outcome (texts and numbers, no files) out. Only picklable values cross to the coordinator.
+its outcome (texts, bytes and numbers; no files) out. Only picklable values cross to the
+coordinator, which writes the files: fit.json, report.html, and each session's aligned
+recording as MCAP (what ``calib ingest`` writes).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import tempfile
 import time
 import traceback
 from dataclasses import dataclass
@@ -18,6 +21,7 @@ from calib.fit import FitOptions, Progress
 from calib.outputs import FitOutputs
 from calib.pipeline import ParameterChoices, fit_sessions
 from ingest.hashing import sha256_file
+from ingest.mcap_export import ingest_to_mcap
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -52,6 +56,7 @@ class SessionTask:
     folders: tuple[Path, ...]
     held_out: tuple[Path, ...] = ()
     group: bool = False
+    label: str = ""  # the sessions' ``session:`` fields, comma-separated, for a person
     key: str
     settings: BatchSettings
     command: str
@@ -78,7 +83,9 @@ class SessionOutcome:
     parameters: tuple[ParameterRow, ...] = ()
     inputs: tuple[tuple[str, str], ...] = ()
     detail: str = ""  # the traceback of an unexpected error, for the terminal
+    recordings: tuple[tuple[Path, bytes], ...] = ()  # (session folder, its MCAP file's bytes)
     worker: int = 0  # the process id that computed it
+    started_at: float = 0.0  # time.time() at the task's start in the worker (for the timings)
 
 
 def run_session(task: SessionTask, progress: Progress | None = None) -> SessionOutcome:
@@ -89,7 +96,7 @@ def run_session(task: SessionTask, progress: Progress | None = None) -> SessionO
     """
     import os
 
-    start, cpu = time.perf_counter(), time.process_time()
+    start, cpu, started_at = time.perf_counter(), time.process_time(), time.time()
     s = task.settings
 
     def failed(message: str, detail: str = "") -> SessionOutcome:
@@ -101,6 +108,7 @@ def run_session(task: SessionTask, progress: Progress | None = None) -> SessionO
             cpu_s=time.process_time() - cpu,
             detail=detail,
             worker=os.getpid(),
+            started_at=started_at,
         )
 
     try:
@@ -115,6 +123,7 @@ def run_session(task: SessionTask, progress: Progress | None = None) -> SessionO
             cleaning=s.cleaning,
         )
         outputs = FitOutputs.of(result)
+        recordings = tuple((f, recording_mcap(f)) for f in (*task.folders, *task.held_out))
     except bad_input_errors() as error:
         return failed(str(error))
     except Exception as error:  # a bug must not stop the batch; its traceback is kept
@@ -137,5 +146,13 @@ def run_session(task: SessionTask, progress: Progress | None = None) -> SessionO
         outputs=outputs,
         parameters=parameters,
         inputs=tuple((i.path, i.sha256) for i in result.inputs),
+        recordings=recordings,
         worker=os.getpid(),
+        started_at=started_at,
     )
+
+
+def recording_mcap(folder: Path) -> bytes:
+    """The session's aligned recording and protocol inputs as MCAP bytes (`calib ingest`)."""
+    with tempfile.TemporaryDirectory(prefix="smacal-batch-") as scratch:
+        return ingest_to_mcap(folder, Path(scratch) / "recording.mcap").read_bytes()

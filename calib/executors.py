@@ -17,12 +17,9 @@ from multiprocessing import get_context
 
 from calib.batch_work import SessionOutcome, SessionTask, run_session
 from calib.errors import CalibError
-from calib.worker_guard import guard_worker, mark_coordinator
+from calib.worker_guard import guard_worker, start_forkserver
 
 CONNECT_TIMEOUT = "10s"  # to reach an existing Dask scheduler
-# imported by the forkserver before it forks a worker: the guard first (it arms the
-# forkserver's parent-death signal), then everything a task needs
-FORKSERVER_PRELOAD = ["calib.worker_guard", "calib.batch_work"]
 
 
 def in_process(
@@ -36,9 +33,8 @@ def in_process(
 
 def process_pool(tasks: Sequence[SessionTask], workers: int) -> Iterator[SessionOutcome]:
     """The tasks on ``workers`` local processes, in the order given, outcomes as they finish."""
-    mark_coordinator()
+    start_forkserver()  # unless started already (calib batch starts it first thing)
     context = get_context("forkserver")
-    context.set_forkserver_preload(FORKSERVER_PRELOAD)
     with ProcessPoolExecutor(
         workers, mp_context=context, initializer=guard_worker, initargs=(os.getpid(),)
     ) as pool:

@@ -76,6 +76,10 @@ def _fit_options(args: argparse.Namespace, *, emcee_workers: bool = True) -> Fit
 
 
 def batch_command(args: argparse.Namespace, command: str) -> bool:
+    if args.workers > 1 and not args.scheduler:
+        from calib.worker_guard import start_forkserver
+
+        start_forkserver()  # the workers' imports overlap this process's own
     from calib.batch import BatchSettings, run_batch
     from calib.cleaning_stage import CleaningChoice
     from calib.config import parse_free_option, parse_per_session_option

@@ -111,7 +111,8 @@ class BatchProgress:
         colour = "green" if outcome.status == "converged" else "red"
         self.console.print(
             f"[{colour}]{outcome.status}[/{colour}] {escape(outcome.task.relative)} "
-            f"({outcome.wall_s:.1f} s)"
+            + (f"(session: {escape(label)}) " if (label := outcome.task.label) else "")
+            + f"({outcome.wall_s:.1f} s)"
             + ("" if outcome.status == "converged" else f": {escape(outcome.message)}")
         )
         if outcome.detail:

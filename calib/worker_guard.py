@@ -83,6 +83,25 @@ def mark_coordinator() -> None:
     os.environ[GUARD_ENV] = str(os.getpid())
 
 
+# imported by the forkserver before it forks a worker: this guard first (it arms the
+# forkserver's parent-death signal), then everything a task needs
+FORKSERVER_PRELOAD = ["calib.worker_guard", "calib.batch_work"]
+
+
+def start_forkserver() -> None:
+    """Start the pool's forkserver now (it imports smacal while this process goes on: the
+    ``calib batch`` command calls this before its own imports, so the two overlap).
+
+    Light on purpose: this module imports nothing of the numerical stack.
+    """
+    import multiprocessing
+    from multiprocessing import forkserver
+
+    mark_coordinator()
+    multiprocessing.get_context("forkserver").set_forkserver_preload(FORKSERVER_PRELOAD)
+    forkserver.ensure_running()
+
+
 def _arm_in_forkserver() -> None:
     """Imported by the forkserver (its parent is the coordinator named by GUARD_ENV)."""
     with contextlib.suppress(ValueError):

@@ -27,7 +27,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from filterpy.kalman import KalmanFilter
 
 from ingest.errors import FilterSettingError
 from ingest.kalman_fast import run_fast
@@ -247,6 +246,8 @@ def run_reference(
     Same arguments, conventions and returns as ``ingest.kalman_fast.run_fast``; only the
     gating and rewind bookkeeping is ours, the filter and smoother algebra is filterpy's.
     """
+    from filterpy.kalman import KalmanFilter  # here: importing filterpy (scipy.stats) costs ~1 s
+
     N, n = len(z), len(H)
     kf = KalmanFilter(dim_x=n, dim_z=1)
     kf.H = np.asarray(H, dtype=float).reshape(1, n)

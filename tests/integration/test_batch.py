@@ -6,6 +6,7 @@ import shutil
 import sqlite3
 from pathlib import Path
 
+import numpy as np
 import pytest
 from smacal_testing import EXAMPLES, file_hashes, run_calib
 
@@ -16,6 +17,8 @@ from calib.catalog import Catalog
 from calib.cleaning_stage import CleaningChoice
 from calib.cli import main
 from calib.pipeline import ParameterChoices, fit_sessions
+from ingest.mcap_export import read_recording_mcap
+from ingest.session import load_session
 
 FAST = CleaningChoice(enabled=True, sensitivity=False)  # the refits add nothing to these checks
 SETTINGS = BatchSettings(cleaning=FAST)
@@ -54,6 +57,19 @@ def test_batch_fits_each_session_like_calib_fit_and_records_the_broken_one(root,
     batch_values = fitted_values(out / GOOD[0] / "fit.json")
     assert batch_values == {n: p.value for n, p in direct.parameters.items() if p.vary}
     assert (out / "day2" / GOOD[1] / "report.html").is_file()
+    # the aligned recording beside them, as `calib ingest` reads it (round trip)
+    recording = read_recording_mcap(out / "day2" / GOOD[1] / "recording.mcap")
+    loaded = load_session(root / "day2" / GOOD[1]).recording
+    assert recording.traces.keys() == loaded.traces.keys()
+    for channel, trace in loaded.traces.items():
+        assert np.array_equal(recording.traces[channel].values, trace.values)
+    # one name everywhere: the path below ROOT; the session: field beside it
+    names = {e.row.session: (e.row.label, e.row.recording) for e in summary.entries}
+    assert names == {
+        GOOD[0]: (GOOD[0], str((out / GOOD[0] / "recording.mcap").resolve())),
+        f"day2/{GOOD[1]}": (GOOD[1], str((out / "day2" / GOOD[1] / "recording.mcap").resolve())),
+        "broken": ("", None),
+    }
     index = (out / "index.html").read_text()
     assert "3 sessions" in index and "1 failed" in index and "devise: unknown key" in index
     assert 'href="day2/wire-blocked/report.html"' in index
@@ -121,6 +137,7 @@ def test_cli_end_to_end_exits_1_when_a_session_fails(root, tmp_path):
     assert done.returncode == 1, done.stderr
     assert "3 session(s): 2 converged" in done.stdout
     assert "error broken" in done.stderr and "devise: unknown key" in done.stderr
+    assert "day2/wire-blocked (session: wire-blocked)" in done.stderr
     shutil.rmtree(root / "broken")
     again = run_calib("batch", root, "--out", out, "--no-sensitivity")
     assert again.returncode == 0, again.stderr
