@@ -9,9 +9,10 @@ process whatever ends it (calib.worker_guard).
 
 from __future__ import annotations
 
+import itertools
 import os
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from functools import partial
 from multiprocessing import get_context
 
@@ -31,16 +32,39 @@ def in_process(
         yield run_session(task, progress)
 
 
+AHEAD_PER_WORKER = 2  # tasks handed to the pool per worker before one finishes
+DASK_AHEAD = 1000  # tasks on the Dask scheduler at once (it balances them across workers)
+
+
 def process_pool(tasks: Sequence[SessionTask], workers: int) -> Iterator[SessionOutcome]:
-    """The tasks on ``workers`` local processes, in the order given, outcomes as they finish."""
+    """The tasks on ``workers`` local processes, in the order given, outcomes as they finish.
+
+    Only ``AHEAD_PER_WORKER`` tasks per worker are submitted ahead, so the coordinator's
+    memory does not grow with the number of tasks.
+    """
     start_forkserver()  # unless started already (calib batch starts it first thing)
     context = get_context("forkserver")
     with ProcessPoolExecutor(
         workers, mp_context=context, initializer=guard_worker, initargs=(os.getpid(),)
     ) as pool:
-        futures = {pool.submit(run_session, t): t for t in tasks}
-        for future in as_completed(futures):
-            yield _outcome(future, futures.pop(future))
+        yield from _windowed(tasks, pool.submit, workers * AHEAD_PER_WORKER)
+
+
+def _windowed(
+    tasks: Sequence[SessionTask], submit: Callable, window: int
+) -> Iterator[SessionOutcome]:
+    """Keep ``window`` tasks submitted; yield each outcome as its future finishes."""
+    pending = iter(tasks)
+    running = {}
+    for task in itertools.islice(pending, window):
+        running[submit(run_session, task)] = task
+    while running:
+        done, _ = wait(running, return_when=FIRST_COMPLETED)
+        for future in done:
+            task = running.pop(future)
+            for queued in itertools.islice(pending, 1):
+                running[submit(run_session, queued)] = queued
+            yield _outcome(future, task)
 
 
 def connect_dask(address: str):
@@ -56,12 +80,24 @@ def connect_dask(address: str):
 
 
 def dask(tasks: Sequence[SessionTask], client) -> Iterator[SessionOutcome]:
-    """The tasks on the cluster of ``client`` (a task whose worker dies is retried)."""
+    """The tasks on the cluster of ``client``, ``DASK_AHEAD`` at a time (a task whose worker
+    dies is retried)."""
     from distributed import as_completed as dask_completed
 
-    futures = {client.submit(run_session, t, pure=False, retries=1): t for t in tasks}
-    for future in dask_completed(list(futures)):
-        yield _outcome(future, futures.pop(future))
+    pending, running, finished = iter(tasks), {}, dask_completed()
+
+    def submit(task: SessionTask) -> None:
+        future = client.submit(run_session, task, pure=False, retries=1)
+        running[future.key] = task
+        finished.add(future)
+
+    for task in itertools.islice(pending, DASK_AHEAD):
+        submit(task)
+    for future in finished:
+        task = running.pop(future.key)
+        for queued in itertools.islice(pending, 1):
+            submit(queued)
+        yield _outcome(future, task)
 
 
 def _outcome(future, task: SessionTask) -> SessionOutcome:
