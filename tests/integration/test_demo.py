@@ -27,7 +27,7 @@ def test_demo_writes_the_examples_reports_and_index_and_reads_their_truth(tmp_pa
         command="calib demo",
     )
     assert sorted(os.listdir(out)) == ["index.html", EXAMPLE]  # no catalog left behind
-    assert sorted(os.listdir(out / EXAMPLE)) == ["fit.json", "report.html"]
+    assert sorted(os.listdir(out / EXAMPLE)) == ["fit.json", "recording.mcap", "report.html"]
     assert fit.result.to_json() == (out / EXAMPLE / "fit.json").read_text(encoding="utf-8")
     assert FitResult.from_json(fit.result.to_json()).command == "calib demo"
     assert fit.report == (out / EXAMPLE / "report.html").resolve()
