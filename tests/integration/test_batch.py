@@ -6,16 +6,19 @@ import shutil
 import sqlite3
 from pathlib import Path
 
+import numpy as np
 import pytest
 from smacal_testing import EXAMPLES, file_hashes, run_calib
 
-import calib.batch
 import calib.catalog
+import calib.executors
 from calib.batch import BatchSettings, run_batch
 from calib.catalog import Catalog
 from calib.cleaning_stage import CleaningChoice
 from calib.cli import main
 from calib.pipeline import ParameterChoices, fit_sessions
+from ingest.mcap_export import read_recording_mcap
+from ingest.session import load_session
 
 FAST = CleaningChoice(enabled=True, sensitivity=False)  # the refits add nothing to these checks
 SETTINGS = BatchSettings(cleaning=FAST)
@@ -54,6 +57,19 @@ def test_batch_fits_each_session_like_calib_fit_and_records_the_broken_one(root,
     batch_values = fitted_values(out / GOOD[0] / "fit.json")
     assert batch_values == {n: p.value for n, p in direct.parameters.items() if p.vary}
     assert (out / "day2" / GOOD[1] / "report.html").is_file()
+    # the aligned recording beside them, as `calib ingest` reads it (round trip)
+    recording = read_recording_mcap(out / "day2" / GOOD[1] / "recording.mcap")
+    loaded = load_session(root / "day2" / GOOD[1]).recording
+    assert recording.traces.keys() == loaded.traces.keys()
+    for channel, trace in loaded.traces.items():
+        assert np.array_equal(recording.traces[channel].values, trace.values)
+    # one name everywhere: the path below ROOT; the session: field beside it
+    names = {e.row.session: (e.row.label, e.row.recording) for e in summary.entries}
+    assert names == {
+        GOOD[0]: (GOOD[0], str((out / GOOD[0] / "recording.mcap").resolve())),
+        f"day2/{GOOD[1]}": (GOOD[1], str((out / "day2" / GOOD[1] / "recording.mcap").resolve())),
+        "broken": ("", None),
+    }
     index = (out / "index.html").read_text()
     assert "3 sessions" in index and "1 failed" in index and "devise: unknown key" in index
     assert 'href="day2/wire-blocked/report.html"' in index
@@ -121,6 +137,7 @@ def test_cli_end_to_end_exits_1_when_a_session_fails(root, tmp_path):
     assert done.returncode == 1, done.stderr
     assert "3 session(s): 2 converged" in done.stdout
     assert "error broken" in done.stderr and "devise: unknown key" in done.stderr
+    assert "day2/wire-blocked (session: wire-blocked)" in done.stderr
     shutil.rmtree(root / "broken")
     again = run_calib("batch", root, "--out", out, "--no-sensitivity")
     assert again.returncode == 0, again.stderr
@@ -154,7 +171,7 @@ def test_a_file_that_is_not_a_catalog_is_refused_and_left_alone(root, tmp_path, 
 
 
 def test_an_unreachable_scheduler_exits_2_before_writing(root, tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(calib.batch, "CONNECT_TIMEOUT", "1s")
+    monkeypatch.setattr(calib.executors, "CONNECT_TIMEOUT", "1s")
     out = tmp_path / "out"
     assert main(["batch", str(root), "--out", str(out), "--scheduler", "tcp://127.0.0.1:9"]) == 2
     assert "cannot reach the Dask scheduler at tcp://127.0.0.1:9" in capsys.readouterr().err
@@ -210,7 +227,7 @@ def test_a_version_1_catalog_is_migrated_and_takes_not_identified(tmp_path):
         )
         catalog.add_fit(run, row)
         assert catalog.finished_fit("k3").status == "not_identified"  # final: skipped next time
-    assert sqlite3.connect(path).execute("PRAGMA user_version").fetchone()[0] == 2
+    assert sqlite3.connect(path).execute("PRAGMA user_version").fetchone()[0] == 3
 
 
 def test_a_not_identified_session_is_recorded_and_skipped_when_unchanged(tmp_path):
