@@ -9,6 +9,7 @@ analytic tests of tests/unit/calib/test_dsc_analysis.py.
 from __future__ import annotations
 
 import json
+import shutil
 
 import numpy as np
 import yaml
@@ -146,3 +147,37 @@ def test_figure_type_follows_its_suffix(tmp_path, capsys) -> None:
     stderr = capsys.readouterr().err
     assert "--figure" in stderr and ".svg, .png, .pdf" in stderr
     assert not (tmp_path / "f.txt").exists()
+
+
+def test_dsc_parameters_start_a_campaign_group(tmp_path, capsys) -> None:
+    # calib dsc --params-out P.yaml, named as a group's params: in campaign.yaml, gives that
+    # group's starting values (through the loader calib fit uses)
+    from smacal_testing import EXAMPLES
+
+    from calib.campaign_file import load_campaign
+    from calib.cleaning_stage import CleaningChoice
+    from calib.fit import FitOptions
+    from calib.pipeline import ParameterChoices
+
+    root = tmp_path / "root"
+    for name in ("wire-bias-spring", "wire-blocked"):
+        shutil.copytree(EXAMPLES / name, root / name)
+    assert main(["dsc", str(DSC), "--params-out", str(root / "dsc-start.yaml")]) == 0
+    capsys.readouterr()
+    (root / "campaign.yaml").write_text(
+        "groups:\n  wire:\n    sessions: [wire-bias-spring, wire-blocked]\n"
+        "    params: dsc-start.yaml\n"
+    )
+    campaign = load_campaign(
+        root,
+        ["wire-bias-spring", "wire-blocked"],
+        model=None,
+        choices=ParameterChoices(),
+        options=FitOptions(),
+        cleaning=CleaningChoice(),
+    )
+    (group,) = campaign.groups
+    start = initial_parameters(get_device("sma_wire"), params_file=group.choices.params_file)
+    document = yaml.safe_load((root / "dsc-start.yaml").read_text())
+    for name in ("As", "Af", "Ms", "Mf"):
+        assert start[name] == document[name]["value"]  # the DSC's tangent temperatures
