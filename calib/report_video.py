@@ -5,7 +5,7 @@ settings (as ``ingest.video_sensor`` tracks it at the fit: fit.json keeps neithe
 the marker positions), and only when the file still hashes as at the fit, so the report never
 shows a video the fit did not see. The counts line is ``vision.config.TrackCounts.describe``,
 the line ``calib track`` and ``calib inspect`` print. The first, middle and last tracked frames
-are drawn with ``vision.overlay_video.draw_overlay`` (markers, cam and datum lines, angle),
+are drawn with ``vision.overlay_video.draw_tracked_frame`` (markers, cam and datum lines, angle),
 shrunk to at most OVERLAY_WIDTH_PX wide and JPEG-encoded for the page (reports embeds them as
 data URIs). Tracking again costs what it cost at the fit (about a second for a minute of
 320x240 video); the frames are decoded once more, up to the last one shown.
@@ -26,7 +26,7 @@ from ingest.sensor_schema import VIDEO, Sensor
 from reports import document as doc
 from vision.config import TrackConfig, TrackResult
 from vision.errors import TrackingWarning, VisionError
-from vision.overlay_video import draw_overlay
+from vision.overlay_video import draw_tracked_frame
 from vision.pipeline import track_video
 from vision.video import iter_frames
 
@@ -78,15 +78,7 @@ def overlay_frames(path: Path, result: TrackResult, indices: list[int]) -> list[
     for frame in iter_frames(path):
         k = frame.index
         if k in wanted:
-            drawn = draw_overlay(
-                frame.image,
-                result.positions[k],
-                result.names,
-                angle=result.angle[k],
-                sigma=result.sigma[k],
-                confidence=result.confidence[k],
-                time=result.time[k],
-            )
+            drawn = draw_tracked_frame(frame.image, result, k)
             data, width, height = encode_frame(drawn)
             frames.append(
                 doc.VideoFrame(

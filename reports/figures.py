@@ -127,6 +127,22 @@ FIGURE_RC = {
 }
 
 
+def _measured_points(ax: Axes, x: np.ndarray, y: np.ndarray, *, keep: np.ndarray) -> None:
+    """The measured samples ``keep`` as small dots, rasterized: as vector markers each point
+    would cost ~110 bytes of SVG; as one embedded image the panel stays small and the simulated
+    line stays vector."""
+    ax.plot(
+        x[keep],
+        y[keep],
+        linestyle="none",
+        marker=".",
+        markersize=2.5,
+        color=MEASURED_COLOR,
+        label="measured",
+        rasterized=True,
+    )
+
+
 def _legend_above(ax: Axes) -> None:
     """A legend in one row above the axes, outside the data."""
     handles, labels = ax.get_legend_handles_labels()
@@ -160,19 +176,7 @@ def plot_overlay(ax: Axes, series: ChannelSeries, label: str) -> Axes:
         ``ax``, with a legend above it and axis labels in the displayed units.
     """
     time, measured, simulated, _ = _arrays(series)
-    keep = scatter_indices(simulated - measured)
-    # The measured points are rasterized: as vector markers each point would cost ~110 bytes of
-    # SVG; as one embedded image the panel stays small and the simulated line stays vector.
-    ax.plot(
-        time[keep],
-        measured[keep],
-        linestyle="none",
-        marker=".",
-        markersize=2.5,
-        color=MEASURED_COLOR,
-        label="measured",
-        rasterized=True,
-    )
+    _measured_points(ax, time, measured, keep=scatter_indices(simulated - measured))
     keep = envelope_indices(simulated)
     ax.plot(time[keep], simulated[keep], color=SIMULATED_COLOR, linewidth=1.4, label=label)
     if series.flagged_time is not None and series.flagged_time.size:
@@ -400,16 +404,7 @@ def figure_hysteresis(series: Sequence[ChannelSeries], title: str) -> Figure | N
             t_measured = np.interp(time, t_time, temperature.measured)
             t_simulated = np.interp(time, t_time, temperature.simulated)
             keep = scatter_indices(simulated - measured)
-            ax.plot(
-                t_measured[keep],
-                measured[keep],
-                linestyle="none",
-                marker=".",
-                markersize=2.5,
-                color=MEASURED_COLOR,
-                label="measured",
-                rasterized=True,
-            )
+            _measured_points(ax, t_measured, measured, keep=keep)
             ax.plot(t_simulated, simulated, color=SIMULATED_COLOR, linewidth=1.2, label="simulated")
             ax.set_xlabel(channel_label("temperature", temperature.unit))
             ax.set_ylabel(channel_label(s.channel, s.unit))

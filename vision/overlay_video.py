@@ -82,6 +82,19 @@ def draw_overlay(
     return out
 
 
+def draw_tracked_frame(image: np.ndarray, result: TrackResult, k: int) -> np.ndarray:
+    """``draw_overlay`` of frame ``k`` of a tracked video with that frame's numbers."""
+    return draw_overlay(
+        image,
+        result.positions[k],
+        result.names,
+        angle=result.angle[k],
+        sigma=result.sigma[k],
+        confidence=result.confidence[k],
+        time=result.time[k],
+    )
+
+
 def write_overlay(
     video: str | Path,
     result: TrackResult,
@@ -105,17 +118,7 @@ def write_overlay(
             if writer is None:
                 size = (frame.image.shape[1], frame.image.shape[0])
                 writer = VideoWriter(out, result.fps or 30.0, size)
-            writer.write(
-                draw_overlay(
-                    frame.image,
-                    result.positions[k],
-                    result.names,
-                    angle=result.angle[k],
-                    sigma=result.sigma[k],
-                    confidence=result.confidence[k],
-                    time=result.time[k],
-                )
-            )
+            writer.write(draw_tracked_frame(frame.image, result, k))
             if progress is not None:
                 progress(k + 1, total)
     finally:
