@@ -293,6 +293,7 @@ def index_entries(entries: Iterable[BatchEntry], index: Path) -> list[IndexEntry
                 fitted=fitted,
                 message=row.message,
                 channels=_index_channels(row.fit_json),
+                label=row.label,
             )
         )
     return rows

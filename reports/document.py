@@ -372,3 +372,4 @@ class IndexEntry:
         ""  # the fit's or the error's message (shown for a session that did not converge)
     )
     channels: tuple[IndexChannel, ...] = ()  # the verdict per channel, when fit.json was read
+    label: str = ""  # the sessions' ``session:`` fields, shown beside the name (a path below ROOT)

@@ -528,6 +528,7 @@ def render_index(entries: Sequence[IndexEntry]) -> str:
     rows = [
         {
             "session": e.session,
+            "label": e.label if e.label != e.session else "",
             "model": e.model,
             "status": e.status,
             "failed": e.status != "converged",

@@ -315,6 +315,22 @@ def test_index_tabulates_fitted_parameters_with_their_spread() -> None:
     assert "<tr><td>d</td>" not in page  # nothing fitted, no row
 
 
+def test_index_shows_the_session_field_beside_the_path() -> None:
+    # the row is named by its path below ROOT; its session: field (escaped) stands beside it,
+    # and is not repeated when the two are the same
+    common = {"model": "sma_wire", "status": "converged", "redchi": 1.0, "summary": ""}
+    page = render_index(
+        [
+            IndexEntry(
+                session="day1/w1", report_href="day1/w1/report.html", label="w<1>", **common
+            ),
+            IndexEntry(session="w2", report_href="w2/report.html", label="w2", **common),
+        ]
+    )
+    assert '<span class="label">session: w&lt;1&gt;</span>' in page
+    assert page.count('class="label"') == 1
+
+
 def test_empty_index() -> None:
     assert "No sessions." in render_index([])
 
