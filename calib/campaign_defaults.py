@@ -57,7 +57,9 @@ def session_stress(
     if "stress" not in {o.name for o in device.outputs}:
         return None
     try:
-        simulation = device.simulate(params, experiment.inputs, experiment.times, setup=experiment.setup)
+        simulation = device.simulate(
+            params, experiment.inputs, experiment.times, setup=experiment.setup
+        )
     except (SimulationError, ParameterError, ProtocolError, SetupError):
         return None
     return float(np.median(simulation["stress"]))

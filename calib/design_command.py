@@ -20,7 +20,7 @@ import numpy as np
 from calib.design import DesignResult, Problem, optimise, parse_constraint, parse_objective
 from calib.errors import CalibError
 from calib.sweep import column, evaluate, run_points
-from calib.sweep_command import check_case, figure_format, load_material, reference_case
+from calib.sweep_command import check_case, load_material, reference_case
 from calib.sweep_spec import check_within, grid_points, range_values
 from calib.sweep_uncertainty import Material, probability_met, sample_material
 
@@ -75,7 +75,8 @@ def uncertainty(
 
 def design_figure(problem: Problem, result: DesignResult, fmt: str, workers: int) -> bytes:
     """Objective over the design space (line or contours), constraint limits, the optimum."""
-    from reports.sweep_figure import DesignView, figure_bytes, figure_design
+    from reports.figures import figure_bytes
+    from reports.sweep_figure import DesignView, figure_design
 
     variables = problem.case.variables
     n = FIGURE_POINTS[len(variables)]
@@ -178,6 +179,8 @@ def design_command(args: argparse.Namespace, command: str) -> bool:
         raise CalibError(f"--starts: must be >= 1, found {args.starts}")
     if args.workers < 1:
         raise CalibError(f"--workers: must be >= 1, found {args.workers}")
+    from calib.outputs import figure_format
+
     fmt = figure_format(args.figure, "--figure")
     if fmt is not None and len(args.vary) > 2:
         raise CalibError("--figure: a design figure needs one or two --vary variables")

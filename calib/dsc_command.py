@@ -27,12 +27,13 @@ from calib.dsc_analysis import (
     analyse_scan,
 )
 from calib.errors import CalibError
+from calib.outputs import figure_format
 from ingest.atomic_file import atomic_write_bytes
 from ingest.hashing import sha256_file
 from ingest.readers.dsc_text import DscExport, DscSegment, read_dsc_text
 from models.parameters import ParameterSet
 from models.registry import get_device
-from reports.dsc_figure import FIGURE_FORMATS, DscPanel, dsc_figure_file
+from reports.dsc_figure import DscPanel, dsc_figure_file
 
 J_PER_G = 1e3  # J/kg per J/g
 W_PER_G = 1e3  # W/kg per W/g
@@ -367,12 +368,7 @@ def dsc_command(args: argparse.Namespace, command: str) -> bool:
         (args.figure, "--figure"),
     ):
         _check_output(path, option)
-    figure_format = None if args.figure is None else args.figure.suffix.lower().lstrip(".")
-    if figure_format is not None and figure_format not in FIGURE_FORMATS:
-        raise CalibError(
-            f"--figure {args.figure}: expected a file name ending in "
-            + ", ".join(f".{f}" for f in FIGURE_FORMATS)
-        )
+    fmt = figure_format(args.figure, "--figure")
     try:
         get_device(args.model)
     except KeyError as error:
@@ -387,7 +383,7 @@ def dsc_command(args: argparse.Namespace, command: str) -> bool:
     if args.figure is not None:
         title = f"{Path(export.path).name}: {export.sample_id}, {export.sample_mass_kg * 1e6:g} mg"
         panels = _panels(export, analysed, document["scans"], args.flanks)
-        outputs.append((args.figure, dsc_figure_file(panels, title, figure_format)))
+        outputs.append((args.figure, dsc_figure_file(panels, title, fmt)))
     for path, data in outputs:
         atomic_write_bytes(path, data)
     head = document["headline"]

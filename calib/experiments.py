@@ -46,7 +46,9 @@ def resolve_device(name: str, where: str | None = None) -> Device:
 def to_protocol(data: ProtocolData) -> Protocol:
     """models.Protocol from the protocol ingest read: the same SI arrays (ingest checked the kind
     and converted its values to the kind's SI unit, which is what a model takes)."""
-    return Protocol(kind=data.kind, time=data.time, values=data.values, interpolation=data.interpolation)
+    return Protocol(
+        kind=data.kind, time=data.time, values=data.values, interpolation=data.interpolation
+    )
 
 
 def to_inputs(device: Device, protocols: Mapping[str, ProtocolData], where: str) -> Inputs:

@@ -12,11 +12,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from calib.errors import CalibError
 from calib.report_document import report_document
 from calib.report_sessions import read_extras
 from calib.result import FitResult
 from ingest.atomic_file import atomic_write_text
 from reports.document import IndexEntry
+from reports.figures import FIGURE_FORMATS
 from reports.html import render_index, render_report
 
 FIT_JSON = "fit.json"
@@ -68,3 +70,17 @@ def write_report(result: FitResult, path: str | os.PathLike[str]) -> Path:
 def write_index(entries: Sequence[IndexEntry], path: str | os.PathLike[str]) -> Path:
     """Render the batch index of ``entries`` and write it to ``path``."""
     return atomic_write_text(path, render_index(entries))
+
+
+def figure_format(path: Path | None, flag: str) -> str | None:
+    """A figure file's format from its suffix (`reports.figures.FIGURE_FORMATS`), None without a
+    file; CalibError naming ``flag`` for another suffix (checked before the work starts)."""
+    if path is None:
+        return None
+    fmt = path.suffix.lower().lstrip(".")
+    if fmt not in FIGURE_FORMATS:
+        raise CalibError(
+            f"{flag} {path}: expected a name ending in "
+            + ", ".join(f".{f}" for f in FIGURE_FORMATS)
+        )
+    return fmt

@@ -250,7 +250,10 @@ class Problem:
         per_session = per_session or [NoValues] * len(self.experiments)
         return [
             self.device.simulate(
-                params, e.inputs, times - values.get("time_offset", 0.0), setup=self._setup(e, values)
+                params,
+                e.inputs,
+                times - values.get("time_offset", 0.0),
+                setup=self._setup(e, values),
             )
             for e, times, values in zip(self.experiments, self._times, per_session, strict=True)
         ]

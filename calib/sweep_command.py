@@ -137,21 +137,10 @@ def check_case(case: StudyCase, point: dict[str, float], flag: str) -> None:
         pass  # a point whose run fails is reported with the others
 
 
-def figure_format(path: Path | None, flag: str) -> str | None:
-    """The figure's format from its suffix; CalibError naming ``flag`` for an unknown one."""
-    if path is None:
-        return None
-    from reports.sweep_figure import FIGURE_FORMATS
-
-    fmt = path.suffix.lower().lstrip(".")
-    if fmt not in FIGURE_FORMATS:
-        raise CalibError(f"{flag} {path}: expected a name ending in .svg, .png or .pdf")
-    return fmt
-
-
 def sweep_figure(case: StudyCase, table, fmt: str) -> bytes:  # noqa: ANN001 (a DataFrame)
     """The sweep figure: every output against the first variable, lines for the second."""
-    from reports.sweep_figure import Curve, figure_bytes, figure_sweep
+    from reports.figures import figure_bytes
+    from reports.sweep_figure import Curve, figure_sweep
 
     first = case.variables[0]
     second = case.variables[1] if len(case.variables) > 1 else None
@@ -191,6 +180,8 @@ def sweep_command(args: argparse.Namespace, command: str) -> bool:
         raise CalibError("--vary: give at least one NAME=START:STOP:N or NAME=v1,v2,...")
     if args.workers < 1:
         raise CalibError(f"--workers: must be >= 1, found {args.workers}")
+    from calib.outputs import figure_format
+
     fmt = figure_format(args.figure, "--figure")
     if fmt is not None and len(args.vary) > 2:
         raise CalibError("--figure: a sweep figure shows one or two --vary axes")

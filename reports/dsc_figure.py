@@ -8,14 +8,13 @@ at every peak. Plain arrays and dicts in (reports imports no other project packa
 
 from __future__ import annotations
 
-import io
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from reports.figures import RASTER_DPI, figure_to_svg
+from reports.figures import figure_bytes
 
 HEATING_COLOR, COOLING_COLOR = "tab:red", "tab:blue"
 
@@ -88,27 +87,6 @@ def figure_dsc(panels: Sequence[DscPanel | str | None], title: str) -> Figure:
     return fig
 
 
-def dsc_figure_svg(panels: Sequence[DscPanel], title: str) -> str:
-    """The figure as SVG text."""
-    return figure_to_svg(figure_dsc(panels, title))
-
-
-FIGURE_FORMATS = ("svg", "png", "pdf")
-"""File types a DSC figure is written as, told by the file name's suffix."""
-
-
 def dsc_figure_file(panels: Sequence[DscPanel], title: str, fmt: str) -> bytes:
-    """The figure as the bytes of an ``fmt`` file (one of FIGURE_FORMATS)."""
-    if fmt == "svg":
-        return (
-            '<?xml version="1.0" encoding="utf-8"?>\n' + dsc_figure_svg(panels, title) + "\n"
-        ).encode()
-    buffer = io.BytesIO()
-    figure_dsc(panels, title).savefig(
-        buffer,
-        format=fmt,
-        dpi=RASTER_DPI,
-        bbox_inches="tight",
-        metadata={"CreationDate": None} if fmt == "pdf" else {"Software": None},
-    )
-    return buffer.getvalue()
+    """The figure as the bytes of an ``fmt`` file (`reports.figures.FIGURE_FORMATS`)."""
+    return figure_bytes(figure_dsc(panels, title), fmt)

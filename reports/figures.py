@@ -473,6 +473,26 @@ def figure_to_svg(fig: Figure) -> str:
     return _SVG_REFERENCE.sub(lambda m: m.group(1) + prefix + m.group(2), text).strip()
 
 
+FIGURE_FORMATS = ("svg", "png", "pdf")
+"""File types a figure is written as, told by the file name's suffix."""
+
+
+def figure_bytes(fig: Figure, fmt: str) -> bytes:
+    """``fig`` as the bytes of an ``fmt`` file (one of FIGURE_FORMATS): SVG as `figure_to_svg`
+    with an XML declaration, PNG and PDF rasterized at RASTER_DPI without a date."""
+    if fmt == "svg":
+        return ('<?xml version="1.0" encoding="utf-8"?>\n' + figure_to_svg(fig) + "\n").encode()
+    buffer = io.BytesIO()
+    fig.savefig(
+        buffer,
+        format=fmt,
+        dpi=RASTER_DPI,
+        bbox_inches="tight",
+        metadata={"CreationDate": None} if fmt == "pdf" else {"Software": None},
+    )
+    return buffer.getvalue()
+
+
 def figure_across_sessions(
     parameters: Sequence[tuple[str, str, Sequence[tuple[str, float, float | None, bool]]]],
 ) -> Figure | None:

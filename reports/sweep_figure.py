@@ -9,16 +9,12 @@ project package); every axis label carries its unit.
 
 from __future__ import annotations
 
-import io
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from reports.figures import RASTER_DPI, figure_to_svg
-
-FIGURE_FORMATS = ("svg", "png", "pdf")
 """File types a figure is written as, told by the file name's suffix."""
 MAX_LINES = 12  # at most this many values of the second variable are drawn as separate lines
 
@@ -127,18 +123,3 @@ def figure_design(view: DesignView, title: str) -> Figure:
         ax.set_ylabel(view.axis_labels[1])
     ax.set_xlabel(view.axis_labels[0])
     return fig
-
-
-def figure_bytes(fig: Figure, fmt: str) -> bytes:
-    """``fig`` as the bytes of an ``fmt`` file (one of FIGURE_FORMATS)."""
-    if fmt == "svg":
-        return ('<?xml version="1.0" encoding="utf-8"?>\n' + figure_to_svg(fig) + "\n").encode()
-    buffer = io.BytesIO()
-    fig.savefig(
-        buffer,
-        format=fmt,
-        dpi=RASTER_DPI,
-        bbox_inches="tight",
-        metadata={"CreationDate": None} if fmt == "pdf" else {"Software": None},
-    )
-    return buffer.getvalue()
