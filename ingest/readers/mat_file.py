@@ -14,8 +14,9 @@ array is a dataset of object references into ``#refs#``.
 from __future__ import annotations
 
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any, TypeVar
 
 import h5py
 import numpy as np
@@ -24,6 +25,8 @@ from scipy.io.matlab import MatReadError
 
 from ingest.errors import DataFormatError
 from ingest.readers.base import RawFile, frozen
+
+T = TypeVar("T")
 
 _LOCATOR = re.compile(r"(?P<variable>.+?)(?:\(:,(?P<column>[1-9][0-9]*)\))?")
 _STEP = re.compile(r"\.(?P<field>[A-Za-z][A-Za-z0-9_]*)|\{(?P<cell>[1-9][0-9]*)\}")
@@ -50,15 +53,11 @@ def read_mat(path: str | Path, columns: Sequence[str]) -> RawFile:
         series of different lengths.
     """
     path_text = str(path)
-    mat = _V73File(path_text) if _is_hdf5(path_text) else _V5File(path_text, columns)
-    try:
-        values = {column: frozen(_series(mat, column, path_text)) for column in columns}
-    except DataFormatError:
-        raise
-    except _DAMAGED as error:
-        raise DataFormatError(path_text, f"not a readable MAT-file: {error}") from None
-    finally:
-        mat.close()
+    version, values = _read(
+        path_text,
+        columns,
+        lambda mat: {column: frozen(_series(mat, column, path_text)) for column in columns},
+    )
     first = columns[0] if columns else None
     other = next((c for c in columns if values[c].size != values[first].size), None)
     if other is not None:
@@ -69,19 +68,24 @@ def read_mat(path: str | Path, columns: Sequence[str]) -> RawFile:
             "the other its own sensor)",
             field=other,
         )
-    return RawFile(path=path_text, columns=values, meta={"mat_version": mat.version})
+    return RawFile(path=path_text, columns=values, meta={"mat_version": version})
 
 
 def mat_variables(path: str | Path) -> list[str]:
     """The file's variables as ``NAME (class r x c)``, for messages and ``calib inspect``."""
-    path_text = str(path)
-    mat = _V73File(path_text) if _is_hdf5(path_text) else _V5File(path_text, ())
+    return _read(str(path), (), lambda mat: mat.listing())[1]
+
+
+def _read(path: str, columns: Sequence[str], action: Callable[[Any], T]) -> tuple[str, T]:
+    """``action`` on the opened file (v7.3 through h5py, else scipy; ``columns`` are what a v5
+    file needs to load), with its version; a damaged file is a one-line DataFormatError."""
+    mat = _V73File(path) if _is_hdf5(path) else _V5File(path, columns)
     try:
-        return mat.listing()
+        return mat.version, action(mat)
     except DataFormatError:
         raise
     except _DAMAGED as error:
-        raise DataFormatError(path_text, f"not a readable MAT-file: {error}") from None
+        raise DataFormatError(path, f"not a readable MAT-file: {error}") from None
     finally:
         mat.close()
 
