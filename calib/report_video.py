@@ -23,8 +23,9 @@ from calib.result import FitResult
 from ingest.hashing import sha256_file
 from ingest.manifest import Manifest
 from ingest.sensor_schema import VIDEO, Sensor
+from ingest.video_sensor import track_config
 from reports import document as doc
-from vision.config import TrackConfig, TrackResult
+from vision.config import TrackResult
 from vision.errors import TrackingWarning, VisionError
 from vision.overlay_video import draw_tracked_frame
 from vision.pipeline import track_video
@@ -39,15 +40,6 @@ JPEG_QUALITY = 80
 
 #: How many tracked frames are shown: the first, the middle and the last.
 OVERLAY_FRAMES = 3
-
-
-def track_config(sensor: Sensor) -> TrackConfig:
-    """The tracker settings of a video sensor, as ``ingest.video_sensor`` builds them."""
-    options: dict = {} if sensor.dictionary is None else {"dictionary": sensor.dictionary}
-    if sensor.cam_id is not None:
-        ids = sensor.cam_id
-        options["cam_id"] = ids if isinstance(ids, int) else tuple(ids)
-    return TrackConfig(markers=sensor.markers or "shapes", **options)
 
 
 def shown_frames(tracked: np.ndarray, count: int = OVERLAY_FRAMES) -> list[int]:

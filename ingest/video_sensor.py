@@ -29,7 +29,18 @@ from ingest.sensors import SensorData
 from ingest.video_convention import apply_convention, zero_at_time, zero_over_window
 
 if TYPE_CHECKING:
-    from vision.config import TrackResult
+    from vision.config import TrackConfig, TrackResult
+
+
+def track_config(sensor: Sensor) -> TrackConfig:
+    """The tracker settings a ``format: video`` sensor asks for (markers, dictionary, cam ids)."""
+    from vision.config import TrackConfig
+
+    options: dict = {} if sensor.dictionary is None else {"dictionary": sensor.dictionary}
+    if sensor.cam_id is not None:
+        ids = sensor.cam_id
+        options["cam_id"] = ids if isinstance(ids, int) else tuple(ids)
+    return TrackConfig(markers=sensor.markers or "shapes", **options)  # shapes: the default
 
 
 def read_video_sensor(
@@ -67,7 +78,6 @@ def read_video_sensor(
     vision.errors.TrackingWarning
         From the tracker, when some frames could not be tracked (the video still loads).
     """
-    from vision.config import TrackConfig
     from vision.errors import VisionError
     from vision.pipeline import track_video
     from vision.trigger import trigger_time
@@ -78,11 +88,7 @@ def read_video_sensor(
         )
     markers = sensor.markers or "shapes"
     try:
-        options: dict = {} if sensor.dictionary is None else {"dictionary": sensor.dictionary}
-        if sensor.cam_id is not None:
-            ids = sensor.cam_id
-            options["cam_id"] = ids if isinstance(ids, int) else tuple(ids)
-        result = track_video(path, TrackConfig(markers=markers, **options))
+        result = track_video(path, track_config(sensor))
         trigger_s = (
             None if sensor.trigger is None else trigger_time(path, tuple(sensor.trigger.roi))
         )
