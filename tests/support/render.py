@@ -315,6 +315,23 @@ def render_video(
     )
 
 
+def turned_bitmap(
+    fine: np.ndarray, angle: float, centre: np.ndarray, scene: Scene, ss: int
+) -> np.ndarray:
+    """A frame of ``scene``'s size showing the ``ss``-times supersampled bitmap ``fine`` turned
+    by ``angle`` [rad] (counter-clockwise as seen) about ``centre`` [px], on the background;
+    the affine warp averages the fine pixels into each frame pixel."""
+    half = fine.shape[0] / 2.0
+    # image = centre + R(angle) (p - half) / ss, R counter-clockwise as seen (y down)
+    c, s = np.cos(angle), np.sin(angle)
+    rot = np.array([[c, s], [-s, c]]) / ss
+    shift = centre - rot @ np.array([half - 0.5, half - 0.5]) - 0.5 * (1 - 1 / ss)
+    affine, size = np.c_[rot, shift], (scene.width, scene.height)
+    white = cv2.warpAffine(np.ones_like(fine), affine, size, flags=cv2.INTER_LINEAR)
+    drawn = cv2.warpAffine(fine, affine, size, flags=cv2.INTER_LINEAR)
+    return BACKGROUND * (1.0 - white) + drawn
+
+
 def render_fiducial_video(
     path: str | Path,
     angles: np.ndarray,
@@ -333,24 +350,10 @@ def render_fiducial_video(
     ss = 16
     fine = _tag_bitmap(dictionary, marker_id, 4.0 * scene.marker_size, ss)
     centre = np.array([scene.width / 2.0, scene.height / 2.0])
-    half = fine.shape[0] / 2.0
     gain_map, noise = _light_and_noise(scene, degradations, rng)
     with VideoWriter(path, scene.fps, (scene.width, scene.height), codec=scene.codec) as writer:
         for k, angle in enumerate(np.asarray(angles, dtype=np.float64)):
-            # image = centre + R(angle) (p - half) / ss, R counter-clockwise as seen (y down)
-            c, s_ = np.cos(angle), np.sin(angle)
-            rot = np.array([[c, s_], [-s_, c]]) / ss
-            shift = centre - rot @ np.array([half - 0.5, half - 0.5]) - 0.5 * (1 - 1 / ss)
-            white = cv2.warpAffine(
-                np.ones_like(fine),
-                np.c_[rot, shift],
-                (scene.width, scene.height),
-                flags=cv2.INTER_LINEAR,
-            )
-            drawn = cv2.warpAffine(
-                fine, np.c_[rot, shift], (scene.width, scene.height), flags=cv2.INTER_LINEAR
-            )
-            image = BACKGROUND * (1.0 - white) + drawn
+            image = turned_bitmap(fine, angle, centre, scene, ss)
             writer.write(_degrade(image, k, scene, degradations, gain_map, noise, rng))
     n = len(angles)
     return RenderedVideo(

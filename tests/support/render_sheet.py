@@ -11,17 +11,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from support.render import (
-    BACKGROUND,
     Degradations,
     RenderedVideo,
     Scene,
     _degrade,
     _light_and_noise,
     _tag_bitmap,
+    turned_bitmap,
 )
 from vision.video import VideoWriter
 
@@ -68,16 +67,7 @@ def render_sheet_video(
             if hidden not in cache:
                 cache[hidden] = _sheet_bitmap(dictionary, ids, 3.0 * scene.marker_size, hidden)[0]
             fine = cache[hidden]
-            half = fine.shape[0] / 2.0
-            # image = centre + R(angle) (p - half) / ss, R counter-clockwise as seen (y down)
-            c, s = np.cos(angle), np.sin(angle)
-            rot = np.array([[c, s], [-s, c]]) / SUPERSAMPLE
-            shift = centre - rot @ np.array([half - 0.5, half - 0.5]) - 0.5 * (1 - 1 / SUPERSAMPLE)
-            affine = np.c_[rot, shift]
-            size = (scene.width, scene.height)
-            white = cv2.warpAffine(np.ones_like(fine), affine, size, flags=cv2.INTER_LINEAR)
-            drawn = cv2.warpAffine(fine, affine, size, flags=cv2.INTER_LINEAR)
-            image = BACKGROUND * (1.0 - white) + drawn
+            image = turned_bitmap(fine, angle, centre, scene, SUPERSAMPLE)
             writer.write(_degrade(image, k, scene, degradations, gain_map, noise, rng))
     n = len(angles)
     return RenderedVideo(
