@@ -164,8 +164,11 @@ def _check_listing(names: Iterable[tuple[str, str]], where: str) -> None:
                 )
 
 
-def _session_folder(files: list[UploadedFile], what: str) -> list[UploadedFile]:
-    """FILES with a common top folder stripped; refuse them without a top-level session.yaml."""
+def _session_folder(files: list[UploadedFile], missing: str) -> list[UploadedFile]:
+    """FILES with a common top folder stripped; refuse them without a top-level session.yaml.
+
+    MISSING is the message then, to which the names found are added.
+    """
     tops = {file.name.split("/")[0] for file in files}
     if len(tops) == 1 and all("/" in file.name for file in files):
         cut = len(tops.pop()) + 1
@@ -178,7 +181,7 @@ def _session_folder(files: list[UploadedFile], what: str) -> list[UploadedFile]:
     )
     found = " ".join(names[:_FOUND_SHOWN]) if names else "nothing"
     more = " ..." if len(names) > _FOUND_SHOWN else ""
-    raise UploadError(f"no {SESSION_FILE} at the top of {what} (found: {found}{more})")
+    raise UploadError(f"{missing} (found: {found}{more})")
 
 
 def _check_count(count: int, limits: UploadLimits, where: str, name: str) -> None:
@@ -346,7 +349,7 @@ def files_from_zip(
             data = _read_member(archive_file, info, total, limits, where)
             total += len(data)
             files.append(UploadedFile(name, data))
-    return _session_folder(files, f"the archive {archive}")
+    return _session_folder(files, f"{archive}: no {SESSION_FILE} at the top of the archive")
 
 
 def check_files(
@@ -377,4 +380,4 @@ def check_files(
         total += len(file.data)
         _check_size(len(file.data), total, limits, where, file.name, "holds")
     _check_listing(listing, where)
-    return _session_folder(checked, "the uploaded files")
+    return _session_folder(checked, f"no {SESSION_FILE} at the top of the uploaded files")
