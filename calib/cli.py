@@ -20,6 +20,7 @@ from pathlib import Path
 
 from calib import __version__, data_commands, fit_commands, model_commands
 from calib.errors import bad_input_errors
+from calib.service import command as serve_command
 
 # 0: success (status converged); 1: the work ran but gave no valid calibration (status failed or
 # not_identified; fit.json and the report are written); 2: bad input or usage, nothing written
@@ -145,6 +146,8 @@ def _parser() -> argparse.ArgumentParser:
     _add_dsc_parser(sub)
     _add_plan_parser(sub)
     _add_study_parsers(sub)
+
+    serve_command.add_parser(sub)
 
     demo = sub.add_parser("demo", help="fit the bundled example sessions and write their reports")
     demo.add_argument(
@@ -344,6 +347,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "plan": _plan_command,
         "sweep": _sweep_command,
         "design": _design_command,
+        "serve": serve_command.serve_command,
     }
     try:
         _check_outputs(args)
