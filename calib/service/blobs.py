@@ -115,10 +115,10 @@ def materialize(store: BlobStore, listing: Mapping[str, str], folder: Path) -> P
     Raises
     ------
     UploadError
-        A name of LISTING that is not a relative path inside the folder (see ``check_name``),
-        or one used both as a file and as a folder.
+        A name of LISTING that is not a relative path inside the folder (see ``check_name``).
     CalibError
-        A malformed digest, a digest not in STORE, or a file where FOLDER should be.
+        A name listed twice (after normalisation) or used both as a file and as a folder; a
+        malformed digest or one not in STORE; a file where FOLDER should be. Nothing is left.
     """
     folder = Path(folder)
     if folder.is_dir():

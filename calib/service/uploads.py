@@ -13,7 +13,9 @@ member and saying what was expected. Pure: no HTTP, no database, nothing written
 
 from __future__ import annotations
 
+import io
 import lzma
+import os
 import re
 import stat
 import struct
@@ -254,9 +256,23 @@ def _check_member(info: zipfile.ZipInfo, where: str) -> tuple[str, bool]:
     return name, is_folder
 
 
-def _members(archive_file: zipfile.ZipFile, limits: UploadLimits,
+def _archive_bytes(source: BinaryIO | Path) -> int:
+    """The size of the archive SOURCE (a path, or a stream left where it was)."""
+    if isinstance(source, str | os.PathLike):
+        return os.stat(source).st_size
+    position = source.tell()
+    end = source.seek(0, io.SEEK_END)
+    source.seek(position)
+    return end
+
+
+def _members(archive_file: zipfile.ZipFile, archive_bytes: int, limits: UploadLimits,
              where: str) -> list[tuple[zipfile.ZipInfo, str]]:
-    """The members to read, with their normalised names, all headers checked before any read."""
+    """The members to read, with their normalised names, all headers checked before any read.
+
+    A compressed size beyond the archive's own (ARCHIVE_BYTES) is forged: it would hide a zip
+    bomb's ratio, and zipfile would read on into the next members.
+    """
     members = []
     total = 0
     for info in archive_file.infolist():
@@ -267,6 +283,12 @@ def _members(archive_file: zipfile.ZipFile, limits: UploadLimits,
         _check_count(len(members), limits, where, info.filename)
         total += info.file_size
         _check_size(info.file_size, total, limits, where, info.filename, "declares")
+        if info.compress_size > archive_bytes:
+            raise UploadError(
+                f"{where} {info.filename!r} declares {info.compress_size} compressed bytes in an "
+                f"archive of {archive_bytes}; expected an intact zip archive",
+                file=info.filename,
+            )
         _check_ratio(info.file_size, info.compress_size, limits, where, info.filename)
     _check_listing(((name, info.filename) for info, name in members), where)
     return members
@@ -336,6 +358,7 @@ def files_from_zip(
     """
     where = f"{archive}: member"
     try:
+        archive_bytes = _archive_bytes(source)
         archive_file = zipfile.ZipFile(source)
     except (*_DAMAGE, UnicodeDecodeError) as error:
         raise UploadError(
@@ -345,7 +368,7 @@ def files_from_zip(
     with archive_file:
         files = []
         total = 0
-        for info, name in _members(archive_file, limits, where):
+        for info, name in _members(archive_file, archive_bytes, limits, where):
             data = _read_member(archive_file, info, total, limits, where)
             total += len(data)
             files.append(UploadedFile(name, data))

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from calib.errors import CalibError, ResultError, TangentError
+from calib.errors import CalibError, ResultError, TangentError, UploadError
 from ingest.errors import FilterSettingError, IngestError, NoiseTuningError
 
 
@@ -14,6 +14,7 @@ from ingest.errors import FilterSettingError, IngestError, NoiseTuningError
     [
         (ResultError, CalibError, ValueError),
         (TangentError, CalibError, ValueError),
+        (UploadError, CalibError, ValueError),
         (FilterSettingError, IngestError, ValueError),
         (NoiseTuningError, IngestError, ValueError),
     ],

@@ -331,6 +331,17 @@ def test_a_deflate_bomb_is_refused_by_its_ratio() -> None:
     assert "expected at most 200 (a zip bomb?)" in str(error)
 
 
+def test_a_bomb_whose_header_overstates_its_compressed_size_is_refused() -> None:
+    # declared 300 kB compressed for 50 MiB: ratio 175 passes, but the archive is ~50 kB
+    zeros = bytes(50 * 2**20)
+    data = _patch_central(_session_zip(**{"bomb.bin": zeros}), "bomb.bin", compressed=300_000)
+    error = _refusal(data)
+    assert str(error) == (
+        f"rig.zip: member 'bomb.bin' declares 300000 compressed bytes in an archive of "
+        f"{len(data)}; expected an intact zip archive"
+    )
+
+
 def test_a_small_member_of_zeros_is_not_a_bomb() -> None:
     # a constant column deflates beyond 200:1, yet is too small to be refused for it
     zeros = bytes(RATIO_FREE_BYTES)
