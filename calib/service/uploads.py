@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO
 
-from calib.errors import UploadError
+from calib.errors import CalibError, UploadError
 
 __all__ = [
     "SESSION_FILE",
@@ -72,6 +72,16 @@ class UploadLimits:
     max_file_bytes: int = 256 * 2**20
     max_total_bytes: int = 256 * 2**20
     max_ratio: float = 200.0  # uncompressed/compressed size of a zip member: a zip bomb beyond
+
+    def __post_init__(self) -> None:
+        for field, value, least in (
+            ("max_files", self.max_files, 1),
+            ("max_file_bytes", self.max_file_bytes, 0),
+            ("max_total_bytes", self.max_total_bytes, 0),
+            ("max_ratio", self.max_ratio, 1),
+        ):
+            if not value >= least:  # also refuses NaN
+                raise CalibError(f"UploadLimits.{field} = {value!r}; expected at least {least}")
 
 
 @dataclass(frozen=True)

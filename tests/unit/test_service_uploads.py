@@ -141,6 +141,17 @@ def test_upload_error_is_a_calib_error_with_file_and_key() -> None:
     assert UploadError("no file").file is None
 
 
+@pytest.mark.parametrize(
+    "limits",
+    [{"max_files": 0}, {"max_file_bytes": -1}, {"max_total_bytes": -5}, {"max_ratio": 0.5},
+     {"max_ratio": float("nan")}],
+)
+def test_limits_that_would_refuse_everything_are_refused(limits: dict[str, float]) -> None:
+    (field, value), = limits.items()
+    with pytest.raises(CalibError, match=f"UploadLimits.{field} = {value!r}; expected at least"):
+        UploadLimits(**limits)
+
+
 # --- a good archive ------------------------------------------------------------------------
 
 def test_a_session_zip_yields_its_files_byte_for_byte(rng: np.random.Generator) -> None:
