@@ -141,6 +141,17 @@ def test_upload_error_is_a_calib_error_with_file_and_key() -> None:
     assert UploadError("no file").file is None
 
 
+@pytest.mark.parametrize(
+    "limits",
+    [{"max_files": 0}, {"max_file_bytes": -1}, {"max_total_bytes": -5}, {"max_ratio": 0.5},
+     {"max_ratio": float("nan")}],
+)
+def test_limits_that_would_refuse_everything_are_refused(limits: dict[str, float]) -> None:
+    (field, value), = limits.items()
+    with pytest.raises(CalibError, match=f"UploadLimits.{field} = {value!r}; expected at least"):
+        UploadLimits(**limits)
+
+
 # --- a good archive ------------------------------------------------------------------------
 
 def test_a_session_zip_yields_its_files_byte_for_byte(rng: np.random.Generator) -> None:
@@ -329,6 +340,17 @@ def test_a_deflate_bomb_is_refused_by_its_ratio() -> None:
     error = _refusal(_session_zip(**{"bomb.bin": zeros}))
     assert str(error).startswith("rig.zip: member 'bomb.bin' inflates ")
     assert "expected at most 200 (a zip bomb?)" in str(error)
+
+
+def test_a_bomb_whose_header_overstates_its_compressed_size_is_refused() -> None:
+    # declared 300 kB compressed for 50 MiB: ratio 175 passes, but the archive is ~50 kB
+    zeros = bytes(50 * 2**20)
+    data = _patch_central(_session_zip(**{"bomb.bin": zeros}), "bomb.bin", compressed=300_000)
+    error = _refusal(data)
+    assert str(error) == (
+        f"rig.zip: member 'bomb.bin' declares 300000 compressed bytes in an archive of "
+        f"{len(data)}; expected an intact zip archive"
+    )
 
 
 def test_a_small_member_of_zeros_is_not_a_bomb() -> None:
