@@ -60,7 +60,11 @@ def read_upload(
     if archive is not None and files:
         raise UploadError("send either an archive or files, not both", key="archive")
     if archive is not None:
-        return files_from_zip(archive.file, limits, archive=archive.filename or "upload.zip")
+        try:
+            return files_from_zip(archive.file, limits, archive=archive.filename or "upload.zip")
+        except UploadError as error:
+            error.key = error.key or "archive"
+            raise
     if not files:
         raise UploadError(
             "expected a zip as the form field 'archive', or the session's files (session.yaml "
@@ -79,7 +83,11 @@ def read_upload(
                 key="files",
             )
         read.append(UploadedFile(name=part.filename or "", data=data))
-    return check_files(read, limits)
+    try:
+        return check_files(read, limits)
+    except UploadError as error:
+        error.key = error.key or "files"
+        raise
 
 
 @router.post(

@@ -23,7 +23,9 @@ import httpx
 
 REPO = Path(__file__).resolve().parents[2]
 EXAMPLES = REPO / "examples"
-START_TIMEOUT_S = 120.0  # the first start imports numpy, scipy, matplotlib, numba on a loaded machine
+START_TIMEOUT_S = (
+    120.0  # the first start imports numpy, scipy, matplotlib, numba on a loaded machine
+)
 JOB_TIMEOUT_S = 300.0  # an example fit takes ~10 s alone; several share 2 cores in the tests
 
 
@@ -83,8 +85,18 @@ class ServiceProcess:
     def start(self) -> ServiceProcess:
         stderr = open(self.stderr_path, "ab")  # noqa: SIM115 (the server's, closed with it)
         self.process = subprocess.Popen(
-            [sys.executable, "-m", "calib", "serve", "--root", str(self.root), "--port",
-             str(self.port), "--workers", str(self.workers)],  # fmt: skip
+            [
+                sys.executable,
+                "-m",
+                "calib",
+                "serve",
+                "--root",
+                str(self.root),
+                "--port",
+                str(self.port),
+                "--workers",
+                str(self.workers),
+            ],  # fmt: skip
             stdout=subprocess.DEVNULL,
             stderr=stderr,
             cwd=REPO,
@@ -104,7 +116,11 @@ class ServiceProcess:
         raise RuntimeError(f"calib serve did not answer within {START_TIMEOUT_S} s: {self.log()}")
 
     def log(self) -> str:
-        return self.stderr_path.read_text(errors="replace")[-4000:] if self.stderr_path.exists() else ""
+        return (
+            self.stderr_path.read_text(errors="replace")[-4000:]
+            if self.stderr_path.exists()
+            else ""
+        )
 
     def kill(self) -> None:
         """SIGKILL: no clean-up at all, as a power cut or the OOM killer would do."""
