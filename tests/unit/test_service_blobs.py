@@ -1,5 +1,5 @@
 """calib.service.blobs: blobs named by their SHA-256 (hashlib's, computed here), written once,
-and session folders built from them whole or not at all; a real example session round-trips
+and session folders built from them whole or not at all; a session folder round-trips
 through files_from_zip -> BlobStore.put -> materialize byte for byte."""
 
 from __future__ import annotations
@@ -14,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from smacal_testing import EXAMPLES
 
 from calib.errors import CalibError, UploadError
 from calib.service import blobs
@@ -41,8 +40,10 @@ def store(tmp_path: Path) -> BlobStore:
 
 # --- BlobStore ----------------------------------------------------------------------------
 
-def test_put_stores_the_bytes_under_their_sha256(store: BlobStore, rng: np.random.Generator
-                                                 ) -> None:
+
+def test_put_stores_the_bytes_under_their_sha256(
+    store: BlobStore, rng: np.random.Generator
+) -> None:
     data = rng.bytes(10_000)
     digest = store.put(data)
     expected = hashlib.sha256(data).hexdigest()
@@ -61,8 +62,9 @@ def test_put_of_the_empty_file(store: BlobStore) -> None:
     assert store.path(empty).read_bytes() == b""
 
 
-def test_put_of_the_same_bytes_twice_writes_once(store: BlobStore, rng: np.random.Generator,
-                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+def test_put_of_the_same_bytes_twice_writes_once(
+    store: BlobStore, rng: np.random.Generator, monkeypatch: pytest.MonkeyPatch
+) -> None:
     data = rng.bytes(4096)
     path = store.path(store.put(data))
     before = path.stat()
@@ -76,25 +78,31 @@ def test_put_of_the_same_bytes_twice_writes_once(store: BlobStore, rng: np.rando
     assert store.put(data) == path.name
     after = path.stat()
     assert (after.st_ino, after.st_mtime_ns, after.st_nlink) == (
-        before.st_ino, before.st_mtime_ns, before.st_nlink
+        before.st_ino,
+        before.st_mtime_ns,
+        before.st_nlink,
     )
 
 
-def test_put_does_not_replace_a_blob_stored_meanwhile(store: BlobStore,
-                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+def test_put_does_not_replace_a_blob_stored_meanwhile(
+    store: BlobStore, monkeypatch: pytest.MonkeyPatch
+) -> None:
     # another worker stores the same bytes between put's check and its link
     data = b"t,F\n0,1.5\n"
     path = store.path(hashlib.sha256(data).hexdigest())
     path.parent.mkdir(parents=True)
     path.write_bytes(data)
     theirs = path.stat().st_ino
-    monkeypatch.setattr(Path, "exists", lambda self: False if self == path else os.path.exists(self))
+    monkeypatch.setattr(
+        Path, "exists", lambda self: False if self == path else os.path.exists(self)
+    )
     assert store.put(data) == path.name
     assert path.stat().st_ino == theirs and os.listdir(path.parent) == [path.name]
 
 
-def test_put_renames_where_hard_links_are_refused(store: BlobStore,
-                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+def test_put_renames_where_hard_links_are_refused(
+    store: BlobStore, monkeypatch: pytest.MonkeyPatch
+) -> None:
     def refuse(source: object, target: object) -> None:
         raise OSError(errno.EPERM, "Operation not permitted")
 
@@ -135,10 +143,16 @@ def test_a_malformed_digest_is_refused(store: BlobStore, digest: object) -> None
 
 # --- materialize --------------------------------------------------------------------------
 
-def test_materialize_builds_the_folder_of_read_only_links(store: BlobStore, tmp_path: Path,
-                                                          rng: np.random.Generator) -> None:
-    contents = {"session.yaml": b"session: s\n", "video/cam.mp4": rng.bytes(3000),
-                "video/deep/er.csv": b"1\n", "copy.yaml": b"session: s\n"}
+
+def test_materialize_builds_the_folder_of_read_only_links(
+    store: BlobStore, tmp_path: Path, rng: np.random.Generator
+) -> None:
+    contents = {
+        "session.yaml": b"session: s\n",
+        "video/cam.mp4": rng.bytes(3000),
+        "video/deep/er.csv": b"1\n",
+        "copy.yaml": b"session: s\n",
+    }
     listing = {name: store.put(data) for name, data in contents.items()}
     folder = materialize(store, listing, tmp_path / "sessions" / "s1")
     assert folder == tmp_path / "sessions" / "s1"
@@ -179,8 +193,9 @@ def test_materialize_leaves_an_existing_folder_as_it_is(store: BlobStore, tmp_pa
     assert sorted(os.listdir(tmp_path)) == ["blobs", "s"]
 
 
-def test_materialize_refuses_a_file_where_the_folder_should_be(store: BlobStore,
-                                                               tmp_path: Path) -> None:
+def test_materialize_refuses_a_file_where_the_folder_should_be(
+    store: BlobStore, tmp_path: Path
+) -> None:
     (tmp_path / "s").write_bytes(b"x")
     with pytest.raises(CalibError, match="is a file; expected a session folder"):
         materialize(store, {"session.yaml": store.put(b"a")}, tmp_path / "s")
@@ -197,9 +212,9 @@ def test_materialize_refuses_a_file_where_the_folder_should_be(store: BlobStore,
         ({"a": "present", "a/b": "present"}, CalibError, "which is also a file"),
     ],
 )
-def test_a_bad_listing_leaves_nothing_behind(store: BlobStore, tmp_path: Path,
-                                             listing: dict[str, str], error: type,
-                                             message: str) -> None:
+def test_a_bad_listing_leaves_nothing_behind(
+    store: BlobStore, tmp_path: Path, listing: dict[str, str], error: type, message: str
+) -> None:
     present = store.put(b"present")
     missing = hashlib.sha256(b"never stored").hexdigest()
     digests = {"present": present, "missing": missing}
@@ -210,8 +225,9 @@ def test_a_bad_listing_leaves_nothing_behind(store: BlobStore, tmp_path: Path,
     assert not (tmp_path / "escape").exists()
 
 
-def test_a_failure_while_building_leaves_no_folder(store: BlobStore, tmp_path: Path,
-                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_failure_while_building_leaves_no_folder(
+    store: BlobStore, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     listing = {"session.yaml": store.put(b"s"), "b.csv": store.put(b"b"), "c.csv": store.put(b"c")}
     placed = []
 
@@ -237,8 +253,9 @@ def test_a_folder_built_meanwhile_by_another_worker_is_kept(
 
     def other_worker_first(source: Path, target: Path) -> None:
         monkeypatch.setattr(blobs.os, "rename", rename)  # the other worker's rename is plain
-        materialize(store, {"session.yaml": listing["session.yaml"], "theirs": store.put(b"t")},
-                    folder)
+        materialize(
+            store, {"session.yaml": listing["session.yaml"], "theirs": store.put(b"t")}, folder
+        )
         rename(source, target)  # now onto a folder that is not empty: refused
 
     monkeypatch.setattr(blobs.os, "rename", other_worker_first)
@@ -249,8 +266,17 @@ def test_a_folder_built_meanwhile_by_another_worker_is_kept(
 
 # --- the round trip of a real session -----------------------------------------------------
 
-def test_an_example_session_round_trips_byte_for_byte(store: BlobStore, tmp_path: Path) -> None:
-    original = EXAMPLES / "wire-blocked"
+
+def test_a_session_folder_round_trips_byte_for_byte(
+    store: BlobStore, tmp_path: Path, rng: np.random.Generator
+) -> None:
+    """A session folder made here (the example sessions stay out of unit tests; the service
+    test uploads a real one): text, random binary and a subfolder."""
+    original = tmp_path / "wire-blocked"
+    (original / "video").mkdir(parents=True)
+    (original / "session.yaml").write_text("session: wire-blocked\ndevice: sma_wire\n")
+    (original / "loadcell.tsv").write_text("time_ms\tF_V\n0\t0.12\n10\t0.13\n")
+    (original / "video" / "cam.bin").write_bytes(rng.bytes(200_000))
     expected = _tree(original)
     assert "session.yaml" in expected and len(expected) >= 2
     buffer = io.BytesIO()
@@ -261,7 +287,7 @@ def test_an_example_session_round_trips_byte_for_byte(store: BlobStore, tmp_path
     files = files_from_zip(buffer, archive="wire-blocked.zip")
     listing = {file.name: store.put(file.data) for file in files}
     assert listing == expected  # each digest put returned is the original file's SHA-256
-    folder = materialize(store, listing, tmp_path / "sessions" / "wire-blocked")
+    folder = materialize(store, listing, tmp_path / "sessions" / "copy")
     assert _tree(folder) == expected
     for name in expected:
         assert (folder / name).read_bytes() == (original / name).read_bytes()
