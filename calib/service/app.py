@@ -13,8 +13,9 @@ import logging
 import time
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from typing import Any
 
-from fastapi import FastAPI, Request
+from fastapi import FastAPI, HTTPException, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, Response
 from starlette.exceptions import HTTPException as StarletteHTTPException
@@ -100,13 +101,7 @@ def create_app(
     async def headers_and_log(request: Request, call_next):  # type: ignore[no-untyped-def]
         started = time.perf_counter()
         request.state.user = None
-        length = request.headers.get("content-length", "")
-        if length.isdigit() and int(length) > limits.max_total_bytes + MAX_BODY_SLACK:
-            response: Response = problem(
-                413, f"the request is {int(length)} bytes; the limit is {limits.max_total_bytes}"
-            )
-        else:
-            response = await call_next(request)
+        response: Response = await call_next(request)
         for name, value in SECURITY_HEADERS.items():
             response.headers.setdefault(name, value)
         if request.url.path.startswith("/api/"):
@@ -136,4 +131,39 @@ def create_app(
     async def http_error(_request: Request, error: StarletteHTTPException) -> JSONResponse:
         return problem(error.status_code, str(error.detail), headers=error.headers)
 
+    app.add_middleware(BodyLimit, limit=limits.max_total_bytes + MAX_BODY_SLACK)
     return app
+
+
+class BodyLimit:
+    """Refuse a request body beyond ``limit`` bytes with 413: at once when its Content-Length
+    says so, else while it arrives (a chunked upload), before the form parser stores more."""
+
+    def __init__(self, app: Any, limit: int) -> None:
+        self.app, self.limit = app, limit
+
+    async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        length = dict(scope.get("headers", [])).get(b"content-length", b"")
+        if length.isdigit() and int(length) > self.limit:
+            too_large = problem(
+                413, f"the request is {int(length)} bytes; the limit is {self.limit}"
+            )
+            await too_large(scope, receive, send)
+            return
+        received = 0
+
+        async def limited() -> dict:
+            nonlocal received
+            message = await receive()
+            if message["type"] == "http.request":
+                received += len(message.get("body", b""))
+                if received > self.limit:
+                    raise HTTPException(
+                        413, detail=f"the request is larger than {self.limit} bytes"
+                    )
+            return message
+
+        await self.app(scope, limited, send)

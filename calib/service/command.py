@@ -27,6 +27,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                        help="jobs run at once, each in its own process (default: one per core)")  # fmt: skip
     serve.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                        help="run the fits on this Dask cluster")  # fmt: skip
+    serve.add_argument("--max-upload-mb", type=float, default=256.0,
+                       help="largest upload, all files together [MB] (default 256)")  # fmt: skip
+    serve.add_argument("--max-files", type=int, default=1000,
+                       help="most files in one upload (default 1000)")  # fmt: skip
     tasks = serve.add_subparsers(dest="serve_command", metavar="add-user")
     add_user = tasks.add_parser("add-user", help="add a user and print its token (shown once)")
     add_user.add_argument("name", metavar="NAME")
@@ -44,6 +48,11 @@ def serve_command(args: argparse.Namespace, _command: str) -> bool:
         return _add_user(layout, args.name, args.role)
     if args.workers < 1:
         raise CalibError(f"--workers must be at least 1, found {args.workers}")
+    if not args.max_upload_mb > 0 or args.max_files < 1:
+        raise CalibError(
+            f"--max-upload-mb {args.max_upload_mb} / --max-files {args.max_files}: expected a "
+            "size above 0 and at least 1 file"
+        )
     if not 0 < args.port < 65536:
         raise CalibError(f"--port {args.port}: expected 1-65535")
     return _serve(layout, args)
@@ -80,7 +89,11 @@ def _serve(layout, args: argparse.Namespace) -> bool:  # type: ignore[no-untyped
 
         connect_dask(args.scheduler).close()  # an unreachable cluster is refused at start
     _configure_logging(layout)
-    app = create_app(layout, slots=args.workers, scheduler=args.scheduler)
+    from calib.service.uploads import UploadLimits
+
+    size = int(args.max_upload_mb * 1e6)
+    limits = UploadLimits(max_files=args.max_files, max_file_bytes=size, max_total_bytes=size)
+    app = create_app(layout, slots=args.workers, scheduler=args.scheduler, limits=limits)
     print(f"calib serve: http://{args.host}:{args.port}/ (root {layout.root}); Ctrl-C stops",
           file=sys.stderr)  # fmt: skip
     uvicorn.run(app, host=args.host, port=args.port, log_level="warning", access_log=False,

@@ -11,6 +11,7 @@ when the server that started it is gone, so a killed server leaves no fit runnin
 from __future__ import annotations
 
 import os
+import re
 import sys
 import threading
 import time
@@ -65,6 +66,14 @@ class _Progress:
             os._exit(EXIT_LOST)
 
 
+def _relative(message: object, layout: ServiceLayout) -> str:
+    """A message with the service's folders taken out: ``wire-blocked/session.yaml: ...``."""
+    text = str(message)
+    for folder in (layout.jobs, layout.results):
+        text = re.sub(rf"{re.escape(str(folder))}/job-\d+/", "", text)
+    return text
+
+
 def run_job(layout: ServiceLayout, db: ServiceDB, job: JobRecord, scheduler: str | None) -> bool:
     """Fit the job and record its end; False when its attempt no longer held it."""
     from calib.batch import run_batch
@@ -83,13 +92,13 @@ def run_job(layout: ServiceLayout, db: ServiceDB, job: JobRecord, scheduler: str
             on_evaluation=_Progress(db, job),
         )
     except bad_input_errors() as error:
-        return db.finish(job.job_id, job.attempt, state="failed", message=str(error))
+        return db.finish(job.job_id, job.attempt, state="failed", message=_relative(error, layout))
     row = summary.entries[0].row
     return db.finish(
         job.job_id,
         job.attempt,
         state="failed" if row.status == "error" else "done",
-        message=row.message,
+        message=_relative(row.message, layout),
         fit_id=db.latest_fit_id(row.key),
         fit_status=row.status,
     )

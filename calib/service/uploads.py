@@ -60,8 +60,15 @@ _KINDS = {
 }
 # what zipfile raises on a damaged archive (zlib/lzma: bad compressed data; EOFError: cut
 # short; NotImplementedError: an unknown compression method; struct.error: a cut header)
-_DAMAGE = (zipfile.BadZipFile, zlib.error, lzma.LZMAError, EOFError, NotImplementedError,
-           struct.error, OSError)
+_DAMAGE = (
+    zipfile.BadZipFile,
+    zlib.error,
+    lzma.LZMAError,
+    EOFError,
+    NotImplementedError,
+    struct.error,
+    OSError,
+)
 
 
 @dataclass(frozen=True)
@@ -204,8 +211,9 @@ def _check_count(count: int, limits: UploadLimits, where: str, name: str) -> Non
         )
 
 
-def _check_size(size: int, total: int, limits: UploadLimits, where: str, name: str,
-                how: str) -> None:
+def _check_size(
+    size: int, total: int, limits: UploadLimits, where: str, name: str, how: str
+) -> None:
     """Refuse a file of SIZE bytes (HOW: "declares", "holds") taking the upload to TOTAL."""
     if size > limits.max_file_bytes:
         raise UploadError(
@@ -220,8 +228,7 @@ def _check_size(size: int, total: int, limits: UploadLimits, where: str, name: s
         )
 
 
-def _check_ratio(size: int, compressed: int, limits: UploadLimits, where: str,
-                 name: str) -> None:
+def _check_ratio(size: int, compressed: int, limits: UploadLimits, where: str, name: str) -> None:
     """Refuse SIZE bytes inflated from COMPRESSED beyond the ratio limit (a zip bomb)."""
     if size > RATIO_FREE_BYTES and size > limits.max_ratio * max(compressed, 1):
         raise UploadError(
@@ -276,8 +283,9 @@ def _archive_bytes(source: BinaryIO | Path) -> int:
     return end
 
 
-def _members(archive_file: zipfile.ZipFile, archive_bytes: int, limits: UploadLimits,
-             where: str) -> list[tuple[zipfile.ZipInfo, str]]:
+def _members(
+    archive_file: zipfile.ZipFile, archive_bytes: int, limits: UploadLimits, where: str
+) -> list[tuple[zipfile.ZipInfo, str]]:
     """The members to read, with their normalised names, all headers checked before any read.
 
     A compressed size beyond the archive's own (ARCHIVE_BYTES) is forged: it would hide a zip
@@ -304,8 +312,13 @@ def _members(archive_file: zipfile.ZipFile, archive_bytes: int, limits: UploadLi
     return members
 
 
-def _read_member(archive_file: zipfile.ZipFile, info: zipfile.ZipInfo, total: int,
-                 limits: UploadLimits, where: str) -> bytes:
+def _read_member(
+    archive_file: zipfile.ZipFile,
+    info: zipfile.ZipInfo,
+    total: int,
+    limits: UploadLimits,
+    where: str,
+) -> bytes:
     """The bytes of one member, read in chunks and stopped as soon as a limit is passed.
 
     TOTAL is what the members before it held. The declared size was checked already; this

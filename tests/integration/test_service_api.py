@@ -203,6 +203,16 @@ def test_a_job_with_an_unknown_option_or_session_is_refused_before_it_is_queued(
     assert ann.get("/api/v1/jobs").json() == queued
 
 
+def test_a_job_that_fails_gives_its_one_line_error(ann, fitted):
+    upload, _ = fitted
+    job = ann.post("/api/v1/jobs", json={"sessions": [upload["session_id"]],
+                                         "model": "bipennate_rotary"}).json()  # fmt: skip
+    final = wait_for_job(ann, job["job_id"])
+    assert final["state"] == "failed" and final["fit_status"] == "error", final
+    assert final["message"].startswith("wire-blocked/session.yaml: device is 'sma_wire'"), final
+    assert "\n" not in final["message"]
+
+
 def test_cancel_stops_a_running_job(ann, fitted):
     upload, _ = fitted
     long = {"sessions": [upload["session_id"]], "method": "emcee", "emcee_steps": 100_000,
@@ -261,3 +271,25 @@ def test_a_root_that_is_a_file_is_refused(tmp_path: Path):
     (tmp_path / "file").write_text("x")
     done = calib("serve", "--root", str(tmp_path / "file"), "--port", "1")
     assert done.returncode == 2 and "not a folder" in done.stderr
+
+
+def test_uploads_beyond_the_limits_are_refused(tmp_path: Path, rng):
+    root = tmp_path / "root"
+    token = add_user(root, "ann", "upload")
+    small = ServiceProcess(root, extra=("--max-upload-mb", "0.02", "--max-files", "2")).start()
+    try:
+        with client(small, token) as http:
+            too_big = http.post(
+                "/api/v1/sessions", files={"archive": ("b.zip", rng.bytes(2_000_000))}
+            )
+            assert too_big.status_code == 413 and "limit" in too_big.json()["detail"]
+            # 43 kB of example files unpacked (the zip itself is smaller than the limit)
+            unpacked = http.post("/api/v1/sessions", files={"archive": ("w.zip", session_zip())})
+            assert unpacked.status_code == 422, unpacked.text
+            many = _zip({"session.yaml": b"x", "a": b"1", "b": b"2"})
+            assert (
+                http.post("/api/v1/sessions", files={"archive": ("m.zip", many)}).status_code == 422
+            )
+            assert http.get("/api/v1/sessions").json() == []
+    finally:
+        small.stop()

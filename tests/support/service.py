@@ -71,6 +71,7 @@ class ServiceProcess:
 
     root: Path
     workers: int = 1
+    extra: tuple[str, ...] = ()  # more options of calib serve
     port: int = field(default_factory=free_port)
     process: subprocess.Popen | None = None
 
@@ -96,7 +97,8 @@ class ServiceProcess:
                 str(self.port),
                 "--workers",
                 str(self.workers),
-            ],  # fmt: skip
+                *self.extra,
+            ],
             stdout=subprocess.DEVNULL,
             stderr=stderr,
             cwd=REPO,
