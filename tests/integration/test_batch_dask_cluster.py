@@ -114,3 +114,27 @@ def test_a_real_cluster_gives_the_pool_catalog_and_survives_a_killed_worker(
     assert killed
     assert catalog_view(again) == catalog_view(pooled)
     assert again.failed == 0 and again.skipped == 0
+
+
+def test_calib_serve_sends_its_fits_to_the_cluster(cluster, tmp_path: Path):
+    """``calib serve --scheduler``: a job's fit runs on the cluster (the catalog's run says
+    which executor computed it) and the job ends done."""
+    import sqlite3
+
+    from support.service import ServiceProcess, add_user, client, session_zip, wait_for_job
+
+    address, _ = cluster
+    root = tmp_path / "service"
+    token = add_user(root, "ann", "upload")
+    service = ServiceProcess(root, extra=("--scheduler", address)).start()
+    try:
+        with client(service, token) as http:
+            session = http.post("/api/v1/sessions", files={"archive": ("w.zip", session_zip())})
+            job = http.post("/api/v1/jobs", json={"sessions": [session.json()["session_id"]]})
+            final = wait_for_job(http, job.json()["job_id"])
+    finally:
+        service.stop()
+    assert final["state"] == "done" and final["fit_status"] == "converged", final
+    with sqlite3.connect(root / "catalog.sqlite") as db:
+        executors = [r[0] for r in db.execute("SELECT executor FROM runs")]
+    assert executors == [f"dask {address}"], executors
