@@ -83,8 +83,9 @@ def check_output_folder(path: str | os.PathLike[str]) -> Path:
     return target
 
 
-def _fsync_directory(directory: Path) -> None:
-    # makes the rename itself durable; POSIX only (a directory cannot be opened on Windows)
+def fsync_directory(directory: Path) -> None:
+    """Make a rename or link in ``directory`` durable (POSIX only: a directory cannot be
+    opened on Windows)."""
     if os.name != "posix":
         return
     fd = os.open(directory, os.O_RDONLY)
@@ -128,7 +129,7 @@ def atomic_output(path: str | os.PathLike[str], suffix: str = ".tmp") -> Iterato
     except BaseException:
         temporary.unlink(missing_ok=True)
         raise
-    _fsync_directory(target.parent)
+    fsync_directory(target.parent)
 
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:

@@ -22,22 +22,12 @@ from pathlib import Path
 
 from calib.errors import CalibError
 from calib.service.uploads import check_name
+from ingest.atomic_file import fsync_directory
 
 __all__ = ["BlobStore", "materialize"]
 
 _DIGEST = re.compile(r"[0-9a-f]{64}")
 READ_ONLY = stat.S_IRUSR | stat.S_IRGRP | stat.S_IROTH  # 0o444: a blob, and each file linked to it
-
-
-def _fsync_folder(folder: Path) -> None:
-    """Make a rename or link in FOLDER durable (POSIX: a folder cannot be opened on Windows)."""
-    if os.name != "posix":
-        return
-    fd = os.open(folder, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
 
 
 class BlobStore:
@@ -91,7 +81,7 @@ class BlobStore:
                     os.replace(temporary, target)
         finally:
             temporary.unlink(missing_ok=True)
-        _fsync_folder(target.parent)
+        fsync_directory(target.parent)
         return digest
 
 
@@ -162,5 +152,5 @@ def materialize(store: BlobStore, listing: Mapping[str, str], folder: Path) -> P
     finally:
         with contextlib.suppress(FileNotFoundError):
             shutil.rmtree(building)
-    _fsync_folder(folder.parent)
+    fsync_directory(folder.parent)
     return folder

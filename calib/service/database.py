@@ -209,6 +209,18 @@ def _upload(row: Sequence[Any]) -> UploadRecord:
     )
 
 
+def _where(*conditions: tuple[Any, ...]) -> tuple[str, list[Any]]:
+    """A WHERE clause of the conditions whose values are given: each is (SQL with one ``?``
+    per value, values...), dropped when its first value is None or empty; (SQL,) always kept."""
+    kept, values = [], []
+    for sql, *given in conditions:
+        if given and not given[0]:
+            continue
+        kept.append(sql)
+        values += given
+    return (f"WHERE {' AND '.join(kept)}" if kept else ""), values
+
+
 class ServiceDB:
     """The service's view of ROOT/catalog.sqlite; creates the tables (and the batch catalog's)."""
 
@@ -304,21 +316,14 @@ class ServiceDB:
     ) -> list[UploadRecord]:
         """Sessions, newest first, filtered by device, specimen, a text in the name or
         description, and the upload date (ISO dates, inclusive)."""
-        where, values = [], []
-        for column, value in (("device", device), ("specimen", specimen)):
-            if value:
-                where.append(f"{column} = ?")
-                values.append(value)
-        if text:
-            where.append("(instr(lower(name), ?) > 0 OR instr(lower(description), ?) > 0)")
-            values += [text.lower(), text.lower()]
-        if since:
-            where.append("substr(uploaded, 1, 10) >= ?")
-            values.append(since)
-        if until:
-            where.append("substr(uploaded, 1, 10) <= ?")
-            values.append(until)
-        clause = f"WHERE {' AND '.join(where)}" if where else ""
+        lowered = text.lower() if text else None
+        clause, values = _where(
+            ("device = ?", device),
+            ("specimen = ?", specimen),
+            ("(instr(lower(name), ?) > 0 OR instr(lower(description), ?) > 0)", lowered, lowered),
+            ("substr(uploaded, 1, 10) >= ?", since),
+            ("substr(uploaded, 1, 10) <= ?", until),
+        )
         with self.connect() as db:
             rows = db.execute(
                 f"SELECT {_UPLOAD_COLUMNS} FROM uploads {clause} "
@@ -353,14 +358,10 @@ class ServiceDB:
         self, *, state: str | None = None, session_id: str | None = None, limit: int = 200
     ) -> list[JobRecord]:
         """Jobs, newest first; of one state, or naming one session."""
-        where, values = [], []
-        if state:
-            where.append("state = ?")
-            values.append(state)
-        if session_id:
-            where.append("instr(sessions, ?) > 0")
-            values.append(f'"{session_id}"')
-        clause = f"WHERE {' AND '.join(where)}" if where else ""
+        clause, values = _where(
+            ("state = ?", state),
+            ("instr(sessions, ?) > 0", f'"{session_id}"' if session_id else None),
+        )
         with self.connect() as db:
             rows = db.execute(
                 f"SELECT {_JOB_COLUMNS} FROM jobs {clause} ORDER BY job_id DESC LIMIT ?",
@@ -499,25 +500,19 @@ class ServiceDB:
     ) -> list[dict[str, Any]]:
         """The fits of finished jobs, newest first, with the job, its first session's upload
         and the fit's status; filtered by device (the fit's model), status and finish date."""
-        where, values = ["j.fit_id IS NOT NULL"], []
-        if device:
-            where.append("f.model = ?")
-            values.append(device)
-        if status:
-            where.append("f.status = ?")
-            values.append(status)
-        if since:
-            where.append("substr(f.finished, 1, 10) >= ?")
-            values.append(since)
-        if until:
-            where.append("substr(f.finished, 1, 10) <= ?")
-            values.append(until)
+        clause, values = _where(
+            ("j.fit_id IS NOT NULL",),
+            ("f.model = ?", device),
+            ("f.status = ?", status),
+            ("substr(f.finished, 1, 10) >= ?", since),
+            ("substr(f.finished, 1, 10) <= ?", until),
+        )
         with self.connect() as db:
             db.row_factory = sqlite3.Row
             rows = db.execute(
                 "SELECT j.job_id, j.sessions, f.fit_id, f.status, f.model, f.redchi, f.nfev, "
                 "f.finished, f.message FROM jobs j JOIN fits f ON f.fit_id = j.fit_id "
-                f"WHERE {' AND '.join(where)} ORDER BY j.job_id DESC LIMIT ?",
+                f"{clause} ORDER BY j.job_id DESC LIMIT ?",
                 (*values, limit),
             ).fetchall()
         return [dict(r) | {"sessions": json.loads(r["sessions"])} for r in rows]
@@ -525,10 +520,9 @@ class ServiceDB:
     def trend_rows(self, parameter: str, *, device: str | None = None) -> list[dict[str, Any]]:
         """One parameter's fitted value across the finished jobs, oldest first: with the
         sessions' specimen and name (the first session's) and the fit's status."""
-        where, values = ["p.name = ?", "j.state = 'done'"], [parameter]
-        if device:
-            where.append("f.model = ?")
-            values.append(device)
+        clause, values = _where(
+            ("p.name = ?", parameter), ("j.state = 'done'",), ("f.model = ?", device)
+        )
         with self.connect() as db:
             db.row_factory = sqlite3.Row
             rows = db.execute(
@@ -537,7 +531,7 @@ class ServiceDB:
                 "u.uploaded FROM jobs j JOIN fits f ON f.fit_id = j.fit_id "
                 "JOIN parameters p ON p.fit_id = f.fit_id "
                 "LEFT JOIN uploads u ON u.session_id = json_extract(j.sessions, '$[0]') "
-                f"WHERE {' AND '.join(where)} ORDER BY j.job_id",
+                f"{clause} ORDER BY j.job_id",
                 values,
             ).fetchall()
         return [dict(r) | {"sessions": json.loads(r["sessions"])} for r in rows]
