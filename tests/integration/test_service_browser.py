@@ -60,6 +60,14 @@ JOB_TIMEOUT_MS = int(JOB_TIMEOUT_S * 1000)
 #: The hosts a page may load anything from: the server itself.
 LOOPBACK = "127.0.0.1"
 
+#: What every page must come with whatever app.py's list says: nothing loads from anywhere but
+#: the page itself, no sniffing of types, no framing.
+REQUIRED_HEADERS = {
+    "content-security-policy": "default-src 'none';",
+    "x-content-type-options": "nosniff",
+    "x-frame-options": "DENY",
+}
+
 #: The states a job ends in.
 FINAL = re.compile(r"^(done|failed|cancelled)$")
 
@@ -142,10 +150,17 @@ class Watched:
 
 
 def _missing_headers(headers: dict[str, str]) -> list[str]:
-    return [
+    """The security headers a response lacks or has other than app.py sets them (the names
+    Playwright gives are lower case)."""
+    wrong = [
         f"{name}: {headers.get(name.lower())!r} (expected {value!r})"
         for name, value in SECURITY_HEADERS.items()
         if headers.get(name.lower()) != value
+    ]
+    return wrong + [
+        f"{name}: {headers.get(name)!r} (expected it to start {start!r})"
+        for name, start in REQUIRED_HEADERS.items()
+        if not headers.get(name, "").startswith(start)
     ]
 
 
@@ -230,15 +245,23 @@ def test_a_wrong_token_is_refused_on_the_login_page(served: Served, watched: Wat
     assert not too_wide, too_wide
 
 
-def test_a_read_only_user_sees_no_upload_form(served: Served, watched: Watched) -> None:
+def test_a_read_only_user_sees_no_upload_form_and_logs_out(
+    served: Served, watched: Watched
+) -> None:
     page = watched.page
     log_in(page, served, served.reader)
     assert urlparse(page.url).path == "/"
     assert page.locator("nav #user").text_content() == "rob (read)"
     assert page.locator("form[action='/upload']").count() == 0
     assert page.locator("input[type=file]").count() == 0
+    assert "role upload" in page.locator("#read-only").text_content()  # and is told why
     assert page.locator("h1").text_content() == "Sessions"
     too_wide = shoot(page, "home-read-only")
+    page.click("nav button[type=submit]")  # log out: the cookie goes, the pages need a login
+    assert urlparse(page.url).path == "/login"
+    assert page.context.cookies() == []
+    page.goto(served.service.url + "/fits")
+    assert urlparse(page.url).path == "/login"
     assert not too_wide, too_wide
 
 
@@ -295,6 +318,8 @@ def test_a_person_uploads_the_example_fits_it_and_reads_its_report(
     assert state.text_content() == "done", page.locator("main").inner_text()
     assert page.locator("meta[http-equiv=refresh]").count() == 0  # and stops when it has
     assert page.locator("h2").first.text_content() == "Fit: converged"
+    evaluations = re.fullmatch(r"done \((\d+) model evaluations\)", page.inner_text("#progress"))
+    assert evaluations, page.inner_text("#progress")
     parameters = page.locator("main table").nth(1).locator("tbody tr")
     assert parameters.count() >= 1
     too_wide += shoot(page, "job-done")
@@ -331,6 +356,7 @@ def test_a_person_uploads_the_example_fits_it_and_reads_its_report(
     too_wide += shoot(page, "session")
     page.click("nav a[href='/fits']")
     assert page.locator("tbody tr td").nth(2).text_content() == "converged"
+    assert page.locator("tbody tr td").nth(4).text_content() == evaluations[1]  # the fit's own
     too_wide += shoot(page, "fits")
     page.click("nav a[href='/trends']")
     assert page.locator("figure svg").count() == 1, "no trend figure after the fit"
@@ -340,4 +366,9 @@ def test_a_person_uploads_the_example_fits_it_and_reads_its_report(
     parameter = page.locator("select[name=parameter] option[selected]").text_content()
     assert parameter in page.locator("figure figcaption").text_content()
     too_wide += shoot(page, "trends")
+    page.click("nav a[href='/']")
+    session_row = page.locator("main table").first.locator("tbody tr").first
+    assert session_row.locator("a").text_content() == "wire-blocked"
+    assert session_row.locator("td").nth(2).text_content() == "W-7"
+    too_wide += shoot(page, "home-after-fit")
     assert not too_wide, too_wide
