@@ -95,7 +95,8 @@ class Served:
 
 
 @pytest.fixture(scope="module")
-def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Served]:
+def served(chromium: str, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Served]:
+    """The server, started only when there is a browser to test it with."""
     root = tmp_path_factory.mktemp("serve") / "root"
     uploader, reader = add_user(root, "ada", "upload"), add_user(root, "rob", "read")
     service = ServiceProcess(root, workers=1).start()
@@ -347,11 +348,17 @@ def test_a_person_uploads_the_example_fits_it_and_reads_its_report(
     assert rasters and min(rasters) > 0, rasters  # the measured points decode (data: PNGs)
     assert page.locator("table.parameters tbody tr").count() >= 1
     too_wide += shoot(page, "report")
+    with page.expect_navigation():
+        page.click("p.back a")  # the report's link to its batch index, a page of the job too
+    assert urlparse(page.url).path.endswith("/index.html"), page.url
+    assert page.locator("table.parameters").count() == 1
 
     # the session page, the fits list, and the trend of a fitted parameter with its figure
     page.goto(job_url)
     page.locator("main table").first.locator("a").first.click()
     assert urlparse(page.url).path.startswith("/sessions/")
+    session_url = page.url
+    assert page.locator("main form[action$='/fit']").count() == 1  # the uploader may refit
     assert page.locator("h1").text_content() == "Session wire-blocked"
     too_wide += shoot(page, "session")
     page.click("nav a[href='/fits']")
@@ -371,4 +378,12 @@ def test_a_person_uploads_the_example_fits_it_and_reads_its_report(
     assert session_row.locator("a").text_content() == "wire-blocked"
     assert session_row.locator("td").nth(2).text_content() == "W-7"
     too_wide += shoot(page, "home-after-fit")
+
+    # a reader sees the session and its job, without their buttons
+    page.click("nav button[type=submit]")
+    log_in(page, served, served.reader)
+    page.goto(session_url)
+    assert page.locator("h1").text_content() == "Session wire-blocked"
+    assert page.locator("main form").count() == 0  # no "Fit this session"
+    too_wide += shoot(page, "session-read-only")
     assert not too_wide, too_wide
