@@ -5,12 +5,17 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from datetime import datetime
+from datetime import datetime, timedelta
 
+from matplotlib.dates import AutoDateLocator, ConciseDateFormatter
 from matplotlib.figure import Figure
 
 from reports.figures import figure_to_svg
 from reports.units import pretty_unit
+
+MIN_SPAN = timedelta(
+    hours=2
+)  # the time axis spans at least this (matplotlib pads a lone date by years)
 
 
 @dataclass(frozen=True)
@@ -34,9 +39,15 @@ def figure_trend(parameter: str, unit: str, series: Sequence[TrendSeries]) -> Fi
     ax.set_ylabel(f"{parameter} [{pretty_unit(unit)}]")
     ax.set_title(f"{parameter} across sessions (error bars: 1 standard error)")
     ax.grid(True, alpha=0.3)
+    when = [t for s in series for t in s.when]
+    if when and max(when) - min(when) < MIN_SPAN:  # one fit, or a burst: show the day around it
+        middle = min(when) + (max(when) - min(when)) / 2
+        ax.set_xlim(middle - MIN_SPAN / 2, middle + MIN_SPAN / 2)
+    locator = AutoDateLocator()
+    ax.xaxis.set_major_locator(locator)
+    ax.xaxis.set_major_formatter(ConciseDateFormatter(locator))
     if len(series) > 1 or (series and series[0].specimen):
         ax.legend(title="specimen", fontsize="small")
-    fig.autofmt_xdate()
     return fig
 
 

@@ -212,7 +212,7 @@ def list_fits(
     until: Annotated[str | None, Query(pattern=DATE)] = None,
 ) -> list[FitSummary]:
     rows = state.db.job_fits(device=device, status=status, since=since, until=until)
-    return [FitSummary(**r) for r in rows]
+    return [FitSummary(**r, session=r["session_name"]) for r in rows]
 
 
 def fit_or_404(state: ServiceState, fit_id: int) -> dict[str, Any]:

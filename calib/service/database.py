@@ -424,6 +424,7 @@ class ServiceDB:
         message: str,
         fit_id: int | None = None,
         fit_status: str | None = None,
+        nfev: int | None = None,
     ) -> bool:
         """Record the end of a running job's attempt; False (nothing written) when the attempt
         no longer holds the job (it was cancelled, or queued again after a restart)."""
@@ -432,9 +433,10 @@ class ServiceDB:
         with self.connect() as db:
             cursor = db.execute(
                 "UPDATE jobs SET state = ?, message = ?, fit_id = ?, fit_status = ?, "
-                "finished = ?, completions = completions + 1, progress = ? "
+                "finished = ?, completions = completions + 1, progress = ?, "
+                "nfev = coalesce(?, nfev) "
                 "WHERE job_id = ? AND attempt = ? AND state = 'running'",
-                (state, message, fit_id, fit_status, now(), state, job_id, attempt),
+                (state, message, fit_id, fit_status, now(), state, nfev, job_id, attempt),
             )
         return cursor.rowcount == 1
 
@@ -511,7 +513,9 @@ class ServiceDB:
             db.row_factory = sqlite3.Row
             rows = db.execute(
                 "SELECT j.job_id, j.sessions, f.fit_id, f.status, f.model, f.redchi, f.nfev, "
-                "f.finished, f.message FROM jobs j JOIN fits f ON f.fit_id = j.fit_id "
+                "f.finished, f.message, f.report, u.name AS session_name, u.specimen "
+                "FROM jobs j JOIN fits f ON f.fit_id = j.fit_id "
+                "LEFT JOIN uploads u ON u.session_id = json_extract(j.sessions, '$[0]') "
                 f"{clause} ORDER BY j.job_id DESC LIMIT ?",
                 (*values, limit),
             ).fetchall()

@@ -101,6 +101,7 @@ def run_job(layout: ServiceLayout, db: ServiceDB, job: JobRecord, scheduler: str
         message=_relative(row.message, layout),
         fit_id=db.latest_fit_id(row.key),
         fit_status=row.status,
+        nfev=row.nfev,
     )
 
 

@@ -139,6 +139,8 @@ class FitSummary(BaseModel):
     job_id: int
     fit_id: int
     sessions: list[str]
+    session: str | None = Field(description="the first session's session: field")
+    specimen: str | None
     status: str
     model: str | None
     redchi: float | None

@@ -103,7 +103,9 @@ def login_form(request: Request) -> HTMLResponse:
 def login(request: Request, token: Annotated[str, Form(max_length=256)]) -> Response:
     user = authenticate(service(request).db, token.strip())
     if user is None:
-        return page(request, "login.html", status=401, error="Unknown token.")
+        refused = page(request, "login.html", status=401, error="Unknown token.")
+        refused.headers["WWW-Authenticate"] = "Bearer"
+        return refused
     response = RedirectResponse("/", status_code=303)
     response.set_cookie(COOKIE, token.strip(), httponly=True, samesite="strict",
                         secure=request.url.scheme == "https", max_age=30 * 24 * 3600)  # fmt: skip
@@ -260,7 +262,11 @@ def fits_page(request: Request) -> Response:
     for key in ("since", "until"):
         if filters[key] and len(filters[key]) != DATE_LENGTH:
             filters[key] = ""
-    fits = service(request).db.job_fits(**{k: v or None for k, v in filters.items()})
+    state: ServiceState = service(request)
+    fits = [
+        f | {"href": _results_href(state, f["report"])}
+        for f in state.db.job_fits(**{k: v or None for k, v in filters.items()})
+    ]
     return page(request, "fits.html", role=user.role, fits=fits, filters=filters,
                 states=JOB_STATES)  # fmt: skip
 

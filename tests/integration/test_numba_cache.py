@@ -152,7 +152,9 @@ def test_two_environments_sharing_one_tree_each_use_their_own_cache(
 ) -> None:
     tree = tmp_path / "tree"  # the source tree both environments run
     for package in ("calib", "models"):  # calib/__init__ imports only its numba_cache
-        shutil.copytree(REPO / package, tree / package, ignore=shutil.ignore_patterns("__pycache__"))
+        shutil.copytree(
+            REPO / package, tree / package, ignore=shutil.ignore_patterns("__pycache__")
+        )
     env = clean_env(tmp_path)
     first_a = run(sys.executable, SIMULATE, tree, env)
     then_b = run(environment_b, SIMULATE, tree, env)

@@ -362,8 +362,11 @@ def test_a_person_uploads_the_example_fits_it_and_reads_its_report(
     assert page.locator("h1").text_content() == "Session wire-blocked"
     too_wide += shoot(page, "session")
     page.click("nav a[href='/fits']")
-    assert page.locator("tbody tr td").nth(2).text_content() == "converged"
-    assert page.locator("tbody tr td").nth(4).text_content() == evaluations[1]  # the fit's own
+    cells = page.locator("tbody tr td")
+    assert cells.nth(1).text_content() == "wire-blockedW-7"  # the session and its specimen
+    assert cells.nth(3).text_content() == "converged"
+    assert cells.nth(5).text_content() == evaluations[1]  # the fit's own
+    assert cells.nth(7).locator("a").get_attribute("href").endswith("/report.html")
     too_wide += shoot(page, "fits")
     page.click("nav a[href='/trends']")
     assert page.locator("figure svg").count() == 1, "no trend figure after the fit"

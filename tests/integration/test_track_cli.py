@@ -69,7 +69,9 @@ def test_track_and_inspect_report_the_same_counts(tmp_path: Path, rng: np.random
         "track", clip, "--markers", "aruco", "--cam-id", "1,2,3,4", "--out", tmp_path / "a.csv"
     )
     assert tracked.returncode == 0, tracked.stderr
-    counts = "tracked 35 of 40 frames (87.5 %), 1 gaps (5 frames untracked), 0 duplicated, 0 dropped"
+    counts = (
+        "tracked 35 of 40 frames (87.5 %), 1 gaps (5 frames untracked), 0 duplicated, 0 dropped"
+    )
     assert f"a.csv: {counts}" in tracked.stdout
     assert f"warning: {clip}: {counts}" in tracked.stderr
     inspected = run_calib("inspect", tmp_path)

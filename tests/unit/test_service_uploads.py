@@ -50,8 +50,9 @@ def _session_zip(**extra: bytes) -> bytes:
     return _zip(("session.yaml", SESSION), *extra.items())
 
 
-def _refusal(data: bytes, limits: UploadLimits | None = None, archive: str = "rig.zip"
-             ) -> UploadError:
+def _refusal(
+    data: bytes, limits: UploadLimits | None = None, archive: str = "rig.zip"
+) -> UploadError:
     """The one-line UploadError files_from_zip raises on DATA, checked to name the archive."""
     with pytest.raises(UploadError) as caught:
         files_from_zip(io.BytesIO(data), limits or UploadLimits(), archive=archive)
@@ -70,7 +71,7 @@ def _patch_central(data: bytes, name: str, **fields: int) -> bytes:
     while True:
         entry = _CENTRAL_FIXED.unpack_from(data, start)
         name_length, extra_length, comment_length = entry[10], entry[11], entry[12]
-        entry_name = data[start + 46:start + 46 + name_length].decode()
+        entry_name = data[start + 46 : start + 46 + name_length].decode()
         if entry_name == name:
             for field, value in fields.items():
                 struct.pack_into(formats[field], patched, start + positions[field], value)
@@ -87,6 +88,7 @@ def _data_offset(data: bytes, name: str) -> int:
 
 
 # --- names ---------------------------------------------------------------------------------
+
 
 @pytest.mark.parametrize(
     ("name", "expected"),
@@ -143,16 +145,22 @@ def test_upload_error_is_a_calib_error_with_file_and_key() -> None:
 
 @pytest.mark.parametrize(
     "limits",
-    [{"max_files": 0}, {"max_file_bytes": -1}, {"max_total_bytes": -5}, {"max_ratio": 0.5},
-     {"max_ratio": float("nan")}],
+    [
+        {"max_files": 0},
+        {"max_file_bytes": -1},
+        {"max_total_bytes": -5},
+        {"max_ratio": 0.5},
+        {"max_ratio": float("nan")},
+    ],
 )
 def test_limits_that_would_refuse_everything_are_refused(limits: dict[str, float]) -> None:
-    (field, value), = limits.items()
+    ((field, value),) = limits.items()
     with pytest.raises(CalibError, match=f"UploadLimits.{field} = {value!r}; expected at least"):
         UploadLimits(**limits)
 
 
 # --- a good archive ------------------------------------------------------------------------
+
 
 def test_a_session_zip_yields_its_files_byte_for_byte(rng: np.random.Generator) -> None:
     raw = rng.bytes(5000)
@@ -204,7 +212,9 @@ def test_a_windows_zip_without_unix_modes_and_its_thumbs_db() -> None:
 def test_only_one_top_folder_is_stripped() -> None:
     data = _zip(("a/b/session.yaml", SESSION))
     error = _refusal(data)
-    assert "rig.zip: no session.yaml at the top of the archive (found: b/session.yaml)" in str(error)
+    assert "rig.zip: no session.yaml at the top of the archive (found: b/session.yaml)" in str(
+        error
+    )
 
 
 def test_no_session_yaml_at_the_top_lists_what_was_found() -> None:
@@ -228,6 +238,7 @@ def test_names_are_case_sensitive() -> None:
 
 
 # --- hostile members -----------------------------------------------------------------------
+
 
 @pytest.mark.parametrize(
     ("name", "reason"),
@@ -313,8 +324,13 @@ def test_more_files_than_the_limit_are_refused() -> None:
 
 def test_folders_and_junk_do_not_count_as_files() -> None:
     limits = UploadLimits(max_files=2)
-    data = _zip(("s/session.yaml", SESSION), ("s/a", b"1"), ("s/.DS_Store", b"j"),
-                (_info("s/d/", 0o40755), b""), ("__MACOSX/s/._a", b"j"))
+    data = _zip(
+        ("s/session.yaml", SESSION),
+        ("s/a", b"1"),
+        ("s/.DS_Store", b"j"),
+        (_info("s/d/", 0o40755), b""),
+        ("__MACOSX/s/._a", b"j"),
+    )
     assert [file.name for file in files_from_zip(io.BytesIO(data), limits)] == ["session.yaml", "a"]
 
 
@@ -404,13 +420,15 @@ def test_reading_stops_at_the_limit_whatever_the_header_says(
 def test_a_member_holding_more_than_declared_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
     data = _session_zip(**{"log.csv": b"1,2\n"})
     monkeypatch.setattr(
-        zipfile.ZipFile, "open",
+        zipfile.ZipFile,
+        "open",
         lambda self, info: io.BytesIO(SESSION if info.filename == "session.yaml" else b"1,2\n3"),
     )
     assert "holds more than the 4 bytes its header declares" in str(_refusal(data))
 
 
 # --- damaged archives ----------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("data", [b"", b"PK\x03\x04 not really", b"session: x\n" * 100])
 def test_a_file_that_is_not_a_zip_is_refused(data: bytes) -> None:
@@ -426,8 +444,7 @@ def test_a_truncated_zip_is_refused(rng: np.random.Generator) -> None:
 
 
 @pytest.mark.parametrize("deflate", [False, True])
-def test_a_flipped_byte_of_member_data_is_refused(deflate: bool, rng: np.random.Generator
-                                                  ) -> None:
+def test_a_flipped_byte_of_member_data_is_refused(deflate: bool, rng: np.random.Generator) -> None:
     text = b"".join(b"%d,%.6f\n" % (k, x) for k, x in enumerate(rng.normal(size=2000)))
     data = bytearray(_zip(("session.yaml", SESSION), ("log.csv", text), deflate=deflate))
     data[_data_offset(bytes(data), "log.csv") + 500] ^= 0x55
@@ -442,6 +459,7 @@ def test_a_mis_stated_compressed_size_is_refused() -> None:
 
 
 # --- individually uploaded files -----------------------------------------------------------
+
 
 def test_check_files_normalises_drops_junk_and_strips_the_browser_folder() -> None:
     uploaded = [
@@ -463,8 +481,11 @@ def test_check_files_normalises_drops_junk_and_strips_the_browser_folder() -> No
             "uploaded file '../x' has a '..' component; expected a path inside the session folder",
         ),
         (
-            [UploadedFile("session.yaml", SESSION), UploadedFile("a", b"1"),
-             UploadedFile("./a", b"2")],
+            [
+                UploadedFile("session.yaml", SESSION),
+                UploadedFile("a", b"1"),
+                UploadedFile("./a", b"2"),
+            ],
             "uploaded file './a' is given twice (also as 'a'); expected each file once",
         ),
         (
