@@ -111,6 +111,8 @@ def create_app(
                  1000 * (time.perf_counter() - started))  # fmt: skip
         return response
 
+    app.add_exception_handler(web.LoginRequired, web.login_redirect)
+
     @app.exception_handler(UploadError)
     async def refused_upload(_request: Request, error: UploadError) -> JSONResponse:
         return problem(422, str(error), file=error.file, key=error.key)

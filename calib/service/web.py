@@ -53,8 +53,8 @@ def csrf_token(token: str) -> str:
     return hmac.new(token.encode(), b"smacal-csrf", hashlib.sha256).hexdigest()[:32]
 
 
-class _Login(Exception):
-    """No valid cookie: the page redirects to the login form."""
+class LoginRequired(Exception):
+    """No valid cookie (or token): the page redirects to the login form (app.py's handler)."""
 
 
 def _user(request: Request) -> User:
@@ -62,7 +62,16 @@ def _user(request: Request) -> User:
         request, request.cookies.get(COOKIE) or request.headers.get("authorization")
     )
     if user is None:
-        raise _Login
+        raise LoginRequired
+    return user
+
+
+def _writer(request: Request, csrf: str) -> User:
+    """The user of a form that changes something: logged in, the form's own, role upload."""
+    user = _user(request)
+    _check_csrf(request, csrf)
+    if not user.may_upload:
+        raise HTTPException(403, detail=f"user '{user.name}' may only read (role read)")
     return user
 
 
@@ -90,7 +99,7 @@ def page(request: Request, template: str, status: int = 200, **context: Any) -> 
     return HTMLResponse(html, status_code=status)
 
 
-def login_redirect() -> RedirectResponse:
+async def login_redirect(_request: Request, _error: Exception) -> RedirectResponse:
     return RedirectResponse("/login", status_code=303)
 
 
@@ -132,10 +141,7 @@ def _home(request: Request, user: User, *, error: str = "", status: int = 200) -
 
 @router.get("/", response_class=HTMLResponse)
 def home(request: Request) -> Response:
-    try:
-        user = _user(request)
-    except _Login:
-        return login_redirect()
+    user = _user(request)
     return _home(request, user)
 
 
@@ -147,13 +153,7 @@ def upload(
     specimen: Annotated[str, Form(max_length=80)] = "",
     fit: Annotated[str, Form(max_length=8)] = "",
 ) -> Response:
-    try:
-        user = _user(request)
-    except _Login:
-        return login_redirect()
-    _check_csrf(request, csrf)
-    if not user.may_upload:
-        raise HTTPException(403, detail=f"user '{user.name}' may only read (role read)")
+    user = _writer(request, csrf)
     state: ServiceState = service(request)
     try:
         files = files_from_zip(archive.file, state.limits, archive=archive.filename or "upload.zip")
@@ -176,10 +176,7 @@ def _submit(state: ServiceState, user: User, spec: dict[str, Any]) -> int:
 
 @router.get("/sessions/{session_id}", response_class=HTMLResponse)
 def session_page(request: Request, session_id: str) -> Response:
-    try:
-        user = _user(request)
-    except _Login:
-        return login_redirect()
+    user = _user(request)
     state: ServiceState = service(request)
     record = state.db.upload(session_id)
     if record is None:
@@ -192,23 +189,14 @@ def session_page(request: Request, session_id: str) -> Response:
 def fit_session(
     request: Request, session_id: str, csrf: Annotated[str, Form(max_length=64)] = ""
 ) -> Response:
-    try:
-        user = _user(request)
-    except _Login:
-        return login_redirect()
-    _check_csrf(request, csrf)
-    if not user.may_upload:
-        raise HTTPException(403, detail=f"user '{user.name}' may only read (role read)")
+    user = _writer(request, csrf)
     job = _submit(service(request), user, {"sessions": [session_id]})
     return RedirectResponse(f"/jobs/{job}", status_code=303)
 
 
 @router.get("/jobs/{job_id}", response_class=HTMLResponse)
 def job_page(request: Request, job_id: int) -> Response:
-    try:
-        user = _user(request)
-    except _Login:
-        return login_redirect()
+    user = _user(request)
     state: ServiceState = service(request)
     job = state.db.job(job_id)
     if job is None:
@@ -237,13 +225,7 @@ def _results_href(state: ServiceState, path: str | None) -> str | None:
 def cancel(
     request: Request, job_id: int, csrf: Annotated[str, Form(max_length=64)] = ""
 ) -> Response:
-    try:
-        user = _user(request)
-    except _Login:
-        return login_redirect()
-    _check_csrf(request, csrf)
-    if not user.may_upload:
-        raise HTTPException(403, detail=f"user '{user.name}' may only read (role read)")
+    _writer(request, csrf)
     state: ServiceState = service(request)
     if state.db.cancel(job_id) is None:
         raise HTTPException(404, detail=f"job {job_id} not found")
@@ -253,10 +235,7 @@ def cancel(
 
 @router.get("/fits", response_class=HTMLResponse)
 def fits_page(request: Request) -> Response:
-    try:
-        user = _user(request)
-    except _Login:
-        return login_redirect()
+    user = _user(request)
     params = request.query_params
     filters = {k: params.get(k, "").strip()[:100] for k in ("device", "status", "since", "until")}
     for key in ("since", "until"):
@@ -273,10 +252,7 @@ def fits_page(request: Request) -> Response:
 
 @router.get("/trends", response_class=HTMLResponse)
 def trends_page(request: Request) -> Response:
-    try:
-        user = _user(request)
-    except _Login:
-        return login_redirect()
+    user = _user(request)
     state: ServiceState = service(request)
     names = state.db.parameter_names()
     parameter = request.query_params.get("parameter", "")[:100] or (names[0] if names else "")
@@ -293,10 +269,7 @@ def trends_page(request: Request) -> Response:
 def results_file(request: Request, path: str) -> Response:
     """A file the batch engine wrote for a job (report.html, fit.json, index.html), by its path
     below DIR/results; folders are not listed."""
-    try:
-        _user(request)
-    except _Login:
-        return login_redirect()
+    _user(request)
     root = service(request).layout.results
     target = (root / path).resolve()
     if not target.is_relative_to(root) or not target.is_file():
