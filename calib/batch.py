@@ -19,7 +19,7 @@ import hashlib
 import json
 import os
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Collection, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -312,6 +312,7 @@ def run_batch(
     on_planned: Callable[[int, int], None] | None = None,
     on_done: Callable[[SessionOutcome], None] | None = None,
     on_evaluation: Callable[[str, int], None] | None = None,
+    only: Collection[str] | None = None,
 ) -> BatchSummary:
     """Fit every session (or campaign group) under ``root``; OUT/<name>/{fit.json,report.html},
     OUT/index.html.
@@ -319,7 +320,9 @@ def run_batch(
     ``on_planned(to_run, skipped)`` is called once the unchanged fits are known, and
     ``on_done(outcome)`` after each computed one. ``force`` recomputes unchanged ones.
     ``on_evaluation(name, nfev)`` is called after every model evaluation of a fit computed in
-    this process (one worker, no scheduler; workers elsewhere do not report).
+    this process (one worker, no scheduler; workers elsewhere do not report). ``only`` names
+    the fits to run (a group's name, a session's path), leaving out the others (``calib
+    serve``: a job's held-out sessions are not also fitted on their own).
     """
     if workers < 1:
         raise CalibError(f"--workers must be at least 1, found {workers}")
@@ -343,6 +346,8 @@ def run_batch(
             executor=executor_name(workers, scheduler),
         )
         planned = plan_tasks(root, folders, campaign, settings, command)
+        if only is not None:
+            planned = [p for p in planned if p.task.name in only]
         members = {p.task.name: p.members for p in planned}
         entries: dict[str, BatchEntry] = {}
         tasks = []

@@ -90,10 +90,11 @@ def run_job(layout: ServiceLayout, db: ServiceDB, job: JobRecord, scheduler: str
             catalog_path=layout.catalog,
             command=f"calib serve ({job.name})",
             on_evaluation=_Progress(db, job),
+            only={job.name},
         )
     except bad_input_errors() as error:
         return db.finish(job.job_id, job.attempt, state="failed", message=_relative(error, layout))
-    row = summary.entries[0].row
+    (row,) = (e.row for e in summary.entries if e.row.session == job.name)
     return db.finish(
         job.job_id,
         job.attempt,

@@ -203,6 +203,36 @@ def test_a_job_with_an_unknown_option_or_session_is_refused_before_it_is_queued(
     assert ann.get("/api/v1/jobs").json() == queued
 
 
+def test_a_joint_job_fits_one_session_and_predicts_the_held_out_one(service, ann, fitted, tmp_path):
+    """The campaign-group path, against ``calib fit S1 --validate S2`` on the example folders."""
+    upload, _ = fitted
+    other = ann.post(
+        "/api/v1/sessions", files={"archive": ("b.zip", session_zip("wire-bias-spring"))}
+    )
+    held = other.json()["session_id"]
+    body = {"sessions": [upload["session_id"]], "validate": [held], "free": ["As", "h"]}
+    job = wait_for_job(ann, ann.post("/api/v1/jobs", json=body).json()["job_id"])
+    assert job["state"] == "done" and job["validate"] == [held], job
+    served = ann.get(f"/api/v1/fits/{job['fit_id']}/fit.json").json()
+    done = calib("fit", str(EXAMPLES / "wire-blocked"), "--validate", str(EXAMPLES / "wire-bias-spring"),
+                 "--free", "As,h", "--out", str(tmp_path / "cli"))  # fmt: skip
+    assert done.returncode in (0, 1), done.stderr
+    cli = json.loads((tmp_path / "cli" / "fit.json").read_text())
+    for name in ("As", "h"):
+        assert served["parameters"][name]["value"] == pytest.approx(
+            cli["parameters"][name]["value"], rel=SAME_FIT_RTOL
+        )
+    assert served["validation"] and len(served["validation"]) == len(cli["validation"])
+    recording = ann.get(f"/api/v1/jobs/{job['job_id']}/recordings/{held}.mcap")
+    assert recording.status_code == 200  # the held-out session's recording too
+    with sqlite3.connect(service.root / "catalog.sqlite") as db:
+        runs = db.execute(
+            "SELECT count(*) FROM fits WHERE run_id = (SELECT run_id FROM fits WHERE fit_id = ?)",
+            (job["fit_id"],),
+        ).fetchone()
+    assert runs == (1,)  # the held-out session is predicted, not also fitted on its own
+
+
 def test_a_job_that_fails_gives_its_one_line_error(ann, fitted):
     upload, _ = fitted
     job = ann.post("/api/v1/jobs", json={"sessions": [upload["session_id"]],
