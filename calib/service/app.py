@@ -66,9 +66,10 @@ def create_app(
     slots: int = 1,
     scheduler: str | None = None,
     limits: UploadLimits = DEFAULT_LIMITS,
+    job_timeout_s: float | None = None,
 ) -> FastAPI:
     db = ServiceDB(layout.catalog)
-    dispatcher = Dispatcher(layout, db, slots=slots, scheduler=scheduler)
+    dispatcher = Dispatcher(layout, db, slots=slots, scheduler=scheduler, timeout_s=job_timeout_s)
 
     @asynccontextmanager
     async def lifespan(_app: FastAPI) -> AsyncIterator[None]:

@@ -11,6 +11,8 @@ from pathlib import Path
 from calib.errors import CalibError
 
 DEFAULT_ROOT = Path("smacal-service")
+DEFAULT_JOB_TIMEOUT_S = 86_400.0  # a day: longer than any sampler run of the examples by far
+LOCK_NAME = "serve.lock"  # held while a server runs on the folder: one server per folder
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -29,6 +31,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                        help="run the fits on this Dask cluster")  # fmt: skip
     serve.add_argument("--max-upload-mb", type=float, default=256.0,
                        help="largest upload, all files together [MB] (default 256)")  # fmt: skip
+    serve.add_argument("--job-timeout", type=float, default=DEFAULT_JOB_TIMEOUT_S, metavar="S",
+                       help="stop a job running longer than this and fail it [s] "
+                       f"(default {DEFAULT_JOB_TIMEOUT_S:g}; 0: never)")  # fmt: skip
     serve.add_argument("--max-files", type=int, default=1000,
                        help="most files in one upload (default 1000)")  # fmt: skip
     tasks = serve.add_subparsers(dest="serve_command", metavar="add-user")
@@ -93,9 +98,30 @@ def _serve(layout, args: argparse.Namespace) -> bool:  # type: ignore[no-untyped
 
     size = int(args.max_upload_mb * 1e6)
     limits = UploadLimits(max_files=args.max_files, max_file_bytes=size, max_total_bytes=size)
-    app = create_app(layout, slots=args.workers, scheduler=args.scheduler, limits=limits)
+    if args.job_timeout < 0:
+        raise CalibError(f"--job-timeout {args.job_timeout:g}: expected seconds >= 0 (0: never)")
+    lock = _lock(layout)
+    app = create_app(layout, slots=args.workers, scheduler=args.scheduler, limits=limits,
+                     job_timeout_s=args.job_timeout or None)  # fmt: skip
     print(f"calib serve: http://{args.host}:{args.port}/ (root {layout.root}); Ctrl-C stops",
           file=sys.stderr)  # fmt: skip
     uvicorn.run(app, host=args.host, port=args.port, log_level="warning", access_log=False,
                 server_header=False)  # fmt: skip
+    lock.close()
     return True
+
+
+def _lock(layout):  # type: ignore[no-untyped-def]
+    """DIR/serve.lock, locked for as long as this process lives (the kernel drops the lock of
+    a killed process): a second server on the same folder would run its jobs twice."""
+    import fcntl
+
+    handle = open(layout.root / LOCK_NAME, "a+")  # noqa: SIM115 (held until the server ends)
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        handle.close()
+        raise CalibError(
+            f"--root {layout.root}: another calib serve runs on this folder (one server per folder)"
+        ) from None
+    return handle

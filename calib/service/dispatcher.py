@@ -3,7 +3,8 @@
 At start it queues again the jobs a stopped server left running. Then, every ``POLL_S`` or when
 woken by a new job, it: reaps finished processes (a process that ended without recording its
 job, e.g. killed by the system, fails the job with its exit code and log), stops the processes
-of cancelled jobs, and claims queued jobs while fewer than ``slots`` run. On a clean stop the
+of cancelled jobs and of jobs running longer than ``timeout_s`` (failed with that message),
+and claims queued jobs while fewer than ``slots`` run. On a clean stop the
 running processes are ended and their jobs queued again, to be run at the next start.
 """
 
@@ -14,7 +15,8 @@ import os
 import subprocess
 import sys
 import threading
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 
 from calib.service.database import ServiceDB
 from calib.service.layout import ServiceLayout
@@ -29,21 +31,32 @@ class _Running:
     process: subprocess.Popen
     attempt: int
     name: str
+    started: float = field(default_factory=time.monotonic)
 
 
 class Dispatcher:
     """Runs the queue of ``db`` with at most ``slots`` job processes."""
 
     def __init__(
-        self, layout: ServiceLayout, db: ServiceDB, *, slots: int, scheduler: str | None = None
+        self,
+        layout: ServiceLayout,
+        db: ServiceDB,
+        *,
+        slots: int,
+        scheduler: str | None = None,
+        timeout_s: float | None = None,
     ) -> None:
         self.layout, self.db, self.slots, self.scheduler = layout, db, slots, scheduler
+        self.timeout_s = timeout_s
         self.running: dict[int, _Running] = {}
         self._wake = threading.Event()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._loop, name="dispatcher", daemon=True)
 
     def start(self) -> None:
+        removed = self.layout.remove_scratch()
+        if removed:
+            log.info("removed %d scratch file(s) left by the last stop", removed)
         requeued = self.db.requeue_in_flight()
         if requeued:
             log.info("queued again %d job(s) in flight at the last stop: %s", len(requeued),
@@ -80,6 +93,13 @@ class Dispatcher:
                     log.info("stopping %s (cancelled)", run.name)
                     _end(run.process)
                     del self.running[job_id]
+                elif self.timeout_s and time.monotonic() - run.started > self.timeout_s:
+                    log.info("stopping %s (over --job-timeout %g s)", run.name, self.timeout_s)
+                    _end(run.process)
+                    del self.running[job_id]
+                    self.db.finish(job_id, run.attempt, state="failed",
+                                   message=f"stopped after {self.timeout_s:g} s (calib serve "
+                                   "--job-timeout)")  # fmt: skip
                 continue
             del self.running[job_id]
             if job is not None and job.state == "running" and job.attempt == run.attempt:

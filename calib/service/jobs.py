@@ -116,7 +116,7 @@ def _load(folder: Path, names: Sequence[str]) -> None:
 def check_job(layout: ServiceLayout, db: ServiceDB, spec: Mapping[str, Any]) -> None:
     """Build the job's input in a scratch folder and load its campaign file: the options
     checked as ``calib batch`` checks a group (an UploadError naming the option)."""
-    scratch_parent = layout.root / "tmp"
+    scratch_parent = layout.scratch
     scratch_parent.mkdir(exist_ok=True)
     scratch = Path(tempfile.mkdtemp(prefix="job-", dir=scratch_parent))
     try:

@@ -6,10 +6,12 @@ DIR/sessions/ID/     an uploaded session materialised from its blobs (read-only 
 DIR/jobs/job-N/      a job's input folder: its sessions and its campaign.yaml
 DIR/results/job-N/   what the batch engine wrote for the job: fit.json, report.html, MCAP
 DIR/logs/            serve.log (one line per request) and job-N.log (a job process's output)
+DIR/tmp/             scratch folders of uploads and job checks, removed when done (and at start)
 """
 
 from __future__ import annotations
 
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -59,6 +61,24 @@ class ServiceLayout:
     @property
     def logs(self) -> Path:
         return self.root / "logs"
+
+    def remove_scratch(self) -> int:
+        """Remove what a stopped server left half-made: DIR/tmp/*, and the hidden temporary
+        files and folders that blobs, sessions and job inputs are built in before their rename
+        (their names start with '.'). Returns how many were removed."""
+        leftovers = [*self.scratch.glob("*")] if self.scratch.is_dir() else []
+        leftovers += [p for p in self.sessions.glob(".*")] + [p for p in self.jobs.glob(".*")]
+        leftovers += [p for p in self.blobs.rglob(".*") if p.is_file()]
+        for path in leftovers:
+            if path.is_dir() and not path.is_symlink():
+                shutil.rmtree(path, ignore_errors=True)
+            else:
+                path.unlink(missing_ok=True)
+        return len(leftovers)
+
+    @property
+    def scratch(self) -> Path:
+        return self.root / "tmp"
 
     def session_folder(self, session_id: str) -> Path:
         return self.sessions / session_id

@@ -119,7 +119,7 @@ def accept_session(
     if known is not None:
         return Accepted(known, created=False)
     names = [f.name for f in files]
-    scratch_parent = layout.root / "tmp"
+    scratch_parent = layout.scratch
     scratch_parent.mkdir(exist_ok=True)
     scratch = Path(tempfile.mkdtemp(prefix="upload-", dir=scratch_parent))
     try:

@@ -303,23 +303,45 @@ def test_a_root_that_is_a_file_is_refused(tmp_path: Path):
     assert done.returncode == 2 and "not a folder" in done.stderr
 
 
-def test_uploads_beyond_the_limits_are_refused(tmp_path: Path, rng):
-    root = tmp_path / "root"
+JOB_TIMEOUT_S = 4  # the small service's --job-timeout: far below the sampler job's length
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory: pytest.TempPathFactory):
+    """A service with small limits: 50 kB and 3 files per upload, jobs stopped after 4 s."""
+    root = tmp_path_factory.mktemp("small") / "root"
     token = add_user(root, "ann", "upload")
-    small = ServiceProcess(root, extra=("--max-upload-mb", "0.02", "--max-files", "2")).start()
-    try:
-        with client(small, token) as http:
-            too_big = http.post(
-                "/api/v1/sessions", files={"archive": ("b.zip", rng.bytes(2_000_000))}
-            )
-            assert too_big.status_code == 413 and "limit" in too_big.json()["detail"]
-            # 43 kB of example files unpacked (the zip itself is smaller than the limit)
-            unpacked = http.post("/api/v1/sessions", files={"archive": ("w.zip", session_zip())})
-            assert unpacked.status_code == 422, unpacked.text
-            many = _zip({"session.yaml": b"x", "a": b"1", "b": b"2"})
-            assert (
-                http.post("/api/v1/sessions", files={"archive": ("m.zip", many)}).status_code == 422
-            )
-            assert http.get("/api/v1/sessions").json() == []
-    finally:
-        small.stop()
+    options = ("--max-upload-mb", "0.05", "--max-files", "3", "--job-timeout", str(JOB_TIMEOUT_S))
+    running = ServiceProcess(root, extra=options).start()
+    with client(running, token) as http:
+        yield running, http
+    running.stop()
+
+
+def test_uploads_beyond_the_limits_are_refused(small, rng):
+    _, http = small
+    too_big = http.post("/api/v1/sessions", files={"archive": ("b.zip", rng.bytes(2_000_000))})
+    assert too_big.status_code == 413 and "limit" in too_big.json()["detail"]
+    unpacked = _example_files() | {"padding.bin": rng.bytes(20_000)}  # 63 kB unpacked
+    bulky = http.post("/api/v1/sessions", files={"archive": ("w.zip", _zip(unpacked))})
+    assert bulky.status_code == 422, bulky.text
+    many = _zip({"session.yaml": b"x", "a": b"1", "b": b"2", "c": b"3"})
+    assert http.post("/api/v1/sessions", files={"archive": ("m.zip", many)}).status_code == 422
+    assert http.get("/api/v1/sessions").json() == []
+
+
+def test_a_job_over_the_time_limit_is_stopped_and_failed(small):
+    service, http = small
+    upload = http.post("/api/v1/sessions", files={"archive": ("w.zip", session_zip())})
+    assert upload.status_code in (200, 201), upload.text
+    long = {"sessions": [upload.json()["session_id"]], "method": "emcee",
+            "emcee_steps": 100_000, "emcee_walkers": 32, "emcee_burn": 10}  # fmt: skip
+    final = wait_for_job(http, http.post("/api/v1/jobs", json=long).json()["job_id"])
+    assert final["state"] == "failed", final
+    assert final["message"] == f"stopped after {JOB_TIMEOUT_S} s (calib serve --job-timeout)"
+
+
+def test_a_second_server_on_the_same_folder_is_refused(small):
+    service, _ = small
+    done = calib("serve", "--root", str(service.root), "--port", str(service.port + 1))
+    assert done.returncode == 2 and "another calib serve runs on this folder" in done.stderr
