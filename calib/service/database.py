@@ -30,6 +30,7 @@ ROLES = ("read", "upload")
 JOB_STATES = ("queued", "running", "done", "failed", "cancelled")
 FINISHED_STATES = ("done", "failed", "cancelled")
 BUSY_TIMEOUT_S = 30.0  # writers queue behind one another; a fit's catalog write takes < 1 s
+ROW_ID_RANGE = range(-(2**63), 2**63)  # SQLite's INTEGER; an id outside it names no row
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS users (
@@ -343,6 +344,8 @@ class ServiceDB:
         return job
 
     def job(self, job_id: int) -> JobRecord | None:
+        if job_id not in ROW_ID_RANGE:
+            return None
         with self.connect() as db:
             row = db.execute(
                 f"SELECT {_JOB_COLUMNS} FROM jobs WHERE job_id = ?", (job_id,)
@@ -440,6 +443,8 @@ class ServiceDB:
     def cancel(self, job_id: int) -> str | None:
         """Cancel a queued or running job; returns the state it had (None: no such job). A
         running job's process is stopped by the dispatcher, which sees the new state."""
+        if job_id not in ROW_ID_RANGE:
+            return None
         with self.connect() as db:
             db.execute("BEGIN IMMEDIATE")
             row = db.execute("SELECT state FROM jobs WHERE job_id = ?", (job_id,)).fetchone()
@@ -470,6 +475,8 @@ class ServiceDB:
 
     def fit(self, fit_id: int) -> dict[str, Any] | None:
         """A fit row with its parameters and members, as JSON-able values."""
+        if fit_id not in ROW_ID_RANGE:
+            return None
         with self.connect() as db:
             db.row_factory = sqlite3.Row
             row = db.execute(
