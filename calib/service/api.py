@@ -238,7 +238,10 @@ def get_fit_json(fit_id: int, user: Reader, state: State) -> FileResponse:
     return FileResponse(fit_file(state, fit_id, "fit_json"), media_type="application/json")
 
 
-@router.get("/fits/{fit_id}/report", response_class=HTMLResponse, summary="the HTML report")
+# response_class=Response: a route's response class sets the media type of every documented
+# response, so HTMLResponse documented its JSON errors (Problem) as text/html
+@router.get("/fits/{fit_id}/report", summary="the HTML report", response_class=Response,
+            responses={200: {"content": {"text/html": {"schema": {"type": "string"}}}}})  # fmt: skip
 def get_report(fit_id: int, user: Reader, state: State) -> HTMLResponse:
     return HTMLResponse(fit_file(state, fit_id, "report").read_text(encoding="utf-8"))
 
@@ -256,7 +259,8 @@ def get_trend(
 
 
 @router.get("/trends.svg", summary="a parameter across sessions, as a figure",
-            responses={200: {"content": {"image/svg+xml": {}}}})  # fmt: skip
+            response_class=Response,  # else its 200 is documented as JSON too
+            responses={200: {"content": {"image/svg+xml": {"schema": {"type": "string"}}}}})  # fmt: skip
 def get_trend_figure(
     user: Reader,
     state: State,
