@@ -89,6 +89,7 @@ def read_upload(
     responses=WRITE_ERRORS
     | {
         200: {"model": UploadOut, "description": "uploaded before"},
+        400: {"model": Problem, "description": "the body is not a valid multipart form"},
         413: {"model": Problem, "description": "too large"},
     },  # fmt: skip
     summary="upload a session: a zip, or its files with session.yaml",
