@@ -35,6 +35,8 @@ ERRORS: dict[int | str, dict[str, Any]] = {
     422: {"model": Problem, "description": "the request is not valid: one line, file and key"},
 }
 WRITE_ERRORS = ERRORS | {403: {"model": Problem, "description": "the token may only read"}}
+# the body cannot be parsed (not JSON, not multipart): answered before the route runs
+BAD_BODY = {400: {"model": Problem, "description": "the body cannot be parsed"}}
 DATE = r"^\d{4}-\d{2}-\d{2}$"
 
 router = APIRouter(prefix="/api/v1", responses=ERRORS)
@@ -87,9 +89,9 @@ def read_upload(
     response_model=UploadOut,
     status_code=201,
     responses=WRITE_ERRORS
+    | BAD_BODY
     | {
         200: {"model": UploadOut, "description": "uploaded before"},
-        400: {"model": Problem, "description": "the body is not a valid multipart form"},
         413: {"model": Problem, "description": "too large"},
     },  # fmt: skip
     summary="upload a session: a zip, or its files with session.yaml",
@@ -138,7 +140,7 @@ def get_session(session_id: str, user: Reader, state: State) -> SessionOut:
     "/jobs",
     response_model=JobOut,
     status_code=202,
-    responses=WRITE_ERRORS,
+    responses=WRITE_ERRORS | BAD_BODY,
     summary="fit sessions (queued; poll GET /jobs/{job_id})",
 )
 def submit_job(request: JobRequest, user: Uploader, state: State) -> JobOut:
