@@ -113,5 +113,14 @@ def main(argv: list[str]) -> int:
         return 1
 
 
+def exit_now(code: int) -> None:
+    """End the process without the interpreter's teardown: once the job is recorded, the
+    clean-up of the batch engine's modules takes ~1 s, during which the dispatcher still counts
+    the job's slot as taken and the next job waits."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    exit_now(main(sys.argv[1:]))
