@@ -3,7 +3,8 @@
 Scenario: a fresh ``calib serve`` (one job slot) on 127.0.0.1. First the load of the service's
 load test (support.service_load): 50 distinct sessions uploaded at once while 10 pollers send
 200 status requests (GET /api/v1/jobs/{id}, /api/v1/sessions, /healthz in turn), one fit
-running meanwhile: uploads per second and the status requests' p50/p95 latency. Then, the
+running meanwhile: uploads per second and the status requests' p50/p95 latency, against the
+same status requests on the idle server (the baseline, first). Then, the
 server idle, the time from upload to report of the example session (wire-blocked, its
 description changed each time so every run is a new session and a new fit, never a catalog
 hit): upload, submit the job, poll its state every POLL_S until done, GET its report; against
@@ -47,27 +48,37 @@ FIT_TIMEOUT_S = 600.0
 
 
 def load_figures(service: ServiceProcess, token: str) -> dict[str, float]:
-    """The load test's load; its figures (a running fit included)."""
+    """The load test's load; its figures (a running fit included), and the same status
+    requests on the idle server first (their job: one cancelled at once, so nothing runs)."""
     with client(service, token) as http:
         first = http.post("/api/v1/sessions", files={"archive": ("s.zip", session_zip())})
         first.raise_for_status()
-        job = http.post("/api/v1/jobs", json={"sessions": [first.json()["session_id"]]})
+        spec = {"sessions": [first.json()["session_id"]]}
+        idle_job = http.post("/api/v1/jobs", json=spec).json()["job_id"]
+        http.post(f"/api/v1/jobs/{idle_job}/cancel").raise_for_status()
+    idle = run_load(service.url, token, [], status_requests=STATUS_REQUESTS, job_id=idle_job,
+                    pollers=POLLERS)  # fmt: skip
+    with client(service, token) as http:  # the fit that runs during the load
+        job = http.post("/api/v1/jobs", json=spec)
         job.raise_for_status()
     job_id = job.json()["job_id"]
     zips = [varied_session(i)[1] for i in range(UPLOADS)]
     load = run_load(service.url, token, zips, status_requests=STATUS_REQUESTS, job_id=job_id,
                     pollers=POLLERS)  # fmt: skip
-    failed = [t for t in load.uploads + load.status if not 200 <= t.status < 300]
+    failed = [t for t in load.uploads + load.status + idle.status if not 200 <= t.status < 300]
     if failed:
         raise SystemExit(f"{len(failed)} requests failed under load, e.g. {failed[:3]}")
     with client(service, token) as http:
         wait_for_job(http, job_id, timeout=FIT_TIMEOUT_S)
     status_ms = [1000 * t.seconds for t in load.status]
+    idle_ms = [1000 * t.seconds for t in idle.status]
     upload_ms = [1000 * t.seconds for t in load.uploads]
     figures = {
         "uploads_per_s": round(UPLOADS / load.upload_wall_s, 2),
         "status_p50_ms": round(percentile(status_ms, 50), 1),
         "status_p95_ms": round(percentile(status_ms, 95), 1),
+        "status_idle_p50_ms": round(percentile(idle_ms, 50), 1),  # the baseline: no load
+        "status_idle_p95_ms": round(percentile(idle_ms, 95), 1),
         "upload_p50_ms": round(percentile(upload_ms, 50), 1),
         "upload_p95_ms": round(percentile(upload_ms, 95), 1),
         "load_wall_s": round(load.wall_s, 2),
@@ -216,7 +227,9 @@ def main() -> None:
         f"requests from {POLLERS} pollers: p50 {f['status_p50_ms']:.0f} ms, p95 "
         f"{f['status_p95_ms']:.0f} ms (job {f['status_job_p50_ms']:.0f}/{f['status_job_p95_ms']:.0f},"
         f" sessions {f['status_sessions_p50_ms']:.0f}/{f['status_sessions_p95_ms']:.0f}, healthz "
-        f"{f['status_healthz_p50_ms']:.0f}/{f['status_healthz_p95_ms']:.0f} ms p50/p95)"
+        f"{f['status_healthz_p50_ms']:.0f}/{f['status_healthz_p95_ms']:.0f} ms p50/p95); the same "
+        f"requests on the idle server: p50 {f['status_idle_p50_ms']:.0f} ms, p95 "
+        f"{f['status_idle_p95_ms']:.0f} ms"
     )
     print(
         f"upload to report {service_s:.2f} s (median of {repeats}: upload {f['e2e_upload_s']:.2f} s,"
