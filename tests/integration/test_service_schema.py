@@ -156,8 +156,9 @@ def assert_server_sound(served: Served) -> None:
     """The server still answers, logged no error, and no job failed with an internal error."""
     with client(served.service, None) as http:
         assert http.get("/healthz").status_code == 200
-    log = served.service.log()
-    assert not SERVER_ERRORS.search(log), log
+    log = served.service.stderr_path.read_text(errors="replace")  # all of it (log() is a tail)
+    found = SERVER_ERRORS.search(log)
+    assert found is None, log[max(0, found.start() - 200) : found.start() + 3000]
     with client(served.service, served.auth["Authorization"].split()[1]) as http:
         failed = http.get("/api/v1/jobs", params={"status": "failed"}).json()
     internal = [j for j in failed if j["message"].startswith("internal error")]
