@@ -35,6 +35,8 @@ ERRORS: dict[int | str, dict[str, Any]] = {
     422: {"model": Problem, "description": "the request is not valid: one line, file and key"},
 }
 WRITE_ERRORS = ERRORS | {403: {"model": Problem, "description": "the token may only read"}}
+# the body cannot be parsed (not JSON, not multipart): answered before the route runs
+BAD_BODY = {400: {"model": Problem, "description": "the body cannot be parsed"}}
 DATE = r"^\d{4}-\d{2}-\d{2}$"
 
 router = APIRouter(prefix="/api/v1", responses=ERRORS)
@@ -95,6 +97,7 @@ def read_upload(
     response_model=UploadOut,
     status_code=201,
     responses=WRITE_ERRORS
+    | BAD_BODY
     | {
         200: {"model": UploadOut, "description": "uploaded before"},
         413: {"model": Problem, "description": "too large"},
@@ -145,7 +148,7 @@ def get_session(session_id: str, user: Reader, state: State) -> SessionOut:
     "/jobs",
     response_model=JobOut,
     status_code=202,
-    responses=WRITE_ERRORS,
+    responses=WRITE_ERRORS | BAD_BODY,
     summary="fit sessions (queued; poll GET /jobs/{job_id})",
 )
 def submit_job(request: JobRequest, user: Uploader, state: State) -> JobOut:
@@ -246,7 +249,10 @@ def get_fit_json(fit_id: int, user: Reader, state: State) -> FileResponse:
     return FileResponse(fit_file(state, fit_id, "fit_json"), media_type="application/json")
 
 
-@router.get("/fits/{fit_id}/report", response_class=HTMLResponse, summary="the HTML report")
+# response_class=Response: a route's response class sets the media type of every documented
+# response, so HTMLResponse documented its JSON errors (Problem) as text/html
+@router.get("/fits/{fit_id}/report", summary="the HTML report", response_class=Response,
+            responses={200: {"content": {"text/html": {"schema": {"type": "string"}}}}})  # fmt: skip
 def get_report(fit_id: int, user: Reader, state: State) -> HTMLResponse:
     return HTMLResponse(fit_file(state, fit_id, "report").read_text(encoding="utf-8"))
 
@@ -264,7 +270,8 @@ def get_trend(
 
 
 @router.get("/trends.svg", summary="a parameter across sessions, as a figure",
-            responses={200: {"content": {"image/svg+xml": {}}}})  # fmt: skip
+            response_class=Response,  # else its 200 is documented as JSON too
+            responses={200: {"content": {"image/svg+xml": {"schema": {"type": "string"}}}}})  # fmt: skip
 def get_trend_figure(
     user: Reader,
     state: State,
