@@ -9,7 +9,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Depends, File, Form, HTTPException, Query, Request, UploadFile
 from fastapi.responses import FileResponse, HTMLResponse, Response
 
-from calib.errors import CalibError, UploadError
+from calib.errors import UploadError
 from calib.service.database import JOB_STATES, User
 from calib.service.jobs import check_job, job_sessions
 from calib.service.schemas import (
@@ -280,5 +280,5 @@ def get_trend_figure(
 ) -> Response:
     unit, points = trend_points(state.db, parameter, device=device)
     if not points:
-        raise CalibError(f"parameter '{parameter}': no finished fit has it")
+        raise _not_found(f"a finished fit of parameter '{parameter}'")
     return Response(trend_svg(parameter, unit, points), media_type="image/svg+xml")
