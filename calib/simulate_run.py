@@ -14,6 +14,7 @@ from calib.experiments import resolve_device, setup_of, to_inputs
 from ingest.session import load_protocol_inputs, load_session
 from models.base import Headline, Simulation
 from models.errors import SetupError
+from models.grid import MAX_GRID_POINTS
 from models.parameters import ParameterSet
 
 DEFAULT_DT = 0.01  # s, output spacing of calib simulate
@@ -66,6 +67,12 @@ def run_simulation(
     end = default_end if t_end is None else t_end
     if not end > 0:
         raise CalibError(f"--t-end: must be > 0 s, found {end!r}")
+    rows = end / dt + 1
+    if rows > MAX_GRID_POINTS:
+        raise CalibError(
+            f"--t-end {end:g} s with --dt {dt:g} s asks for {rows:.3g} output rows; expected at "
+            f"most {MAX_GRID_POINTS:.0e} (a longer --dt, or a shorter --t-end)"
+        )
     time = np.arange(0.0, end + 0.5 * dt, dt)
     simulation = device.simulate(params, inputs, time, setup=setup)
     seed_run = session is None and protocol_file is None and t_end is None

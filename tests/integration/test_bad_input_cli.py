@@ -162,6 +162,14 @@ def test_inspect_of_an_empty_file_exits_2(capfd, suffix: str, tmp_path: Path) ->
     assert one_line(err).startswith(f"calib inspect: error: {path}: file is empty (0 bytes)")
 
 
+def test_a_simulation_too_long_for_memory_is_refused_before_any_work(capfd, tmp_path: Path) -> None:
+    out = tmp_path / "s.csv"
+    code, err = run(capfd, "simulate", "sma_wire", "--t-end", "1e12", "--out", out)
+    assert code == EXIT_BAD_INPUT  # was a MemoryError with its traceback
+    assert one_line(err).startswith("calib simulate: error: --t-end 1e+12 s with --dt 0.01 s asks")
+    assert not out.exists()
+
+
 # --- messages name the file the user gave
 
 
