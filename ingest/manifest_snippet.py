@@ -54,6 +54,9 @@ CHANNEL_OF_WORD = (
 ASSUMED = "unit not stated in the file: assumed"
 
 
+COARSE_STAMPS = 0.1  # more repeated stamps than this fraction of rows: a coarse clock, not glitches
+
+
 @dataclass(frozen=True, kw_only=True)
 class ColumnFound:
     """One column as the file gives it: locator, the unit it states (or ""), value range."""
@@ -64,6 +67,8 @@ class ColumnFound:
     minimum: float
     maximum: float
     increasing: bool
+    repeats: int = 0  # rows equal to the row before, in a column that never goes back
+    step: float = float("nan")  # the smallest increase between rows (the stamp's resolution)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -79,13 +84,17 @@ class ColumnUse:
 def column_found(locator: str, unit: str, values: np.ndarray) -> ColumnFound:
     """A column's summary: rows, finite range, and whether its finite values increase."""
     finite = values[np.isfinite(values)]
+    steps = np.diff(finite)
+    rising = steps[steps > 0]
     return ColumnFound(
         locator=locator,
         unit=unit,
         rows=int(values.size),
         minimum=float(finite.min()) if finite.size else float("nan"),
         maximum=float(finite.max()) if finite.size else float("nan"),
-        increasing=bool(finite.size > 1 and np.all(np.diff(finite) > 0)),
+        increasing=bool(finite.size > 1 and np.all(steps > 0)),
+        repeats=int(np.sum(steps == 0)) if rising.size and np.all(steps >= 0) else 0,
+        step=float(rising.min()) if rising.size else float("nan"),
     )
 
 
@@ -155,11 +164,23 @@ def sensors_block(
                          " or time: {rate_hz: RATE}")  # fmt: skip
         else:
             note = f"  # {ASSUMED} s" if time.assumed else ""
+            spread, repeats = "", time.column.repeats
+            if repeats > COARSE_STAMPS * time.column.rows:  # the stamps are coarser than the rate
+                spread = f", resolution: {time.column.step:.6g}"
+                note += (
+                    f"  # {repeats} rows share their time stamp with the row before: resolution"
+                    " spreads them over the stamp's step"
+                )
+            elif repeats:  # a few repeated rows: a logger's glitch
+                lines.append(
+                    f"    duplicates: first  # {repeats} rows repeat the time stamp before them: "
+                    "first keeps the first of each (drop: only rows repeated whole)"
+                )
             lines.append(
                 f"    time: {{{key}: {yaml_scalar(_locator(time.column, positional))}, "
-                f"unit: {yaml_scalar(time.unit)}}}{note}"
+                f"unit: {yaml_scalar(time.unit)}{spread}}}{note}"
             )
-            if not time.column.increasing:
+            if not time.column.increasing and not repeats:
                 lines.append("    # this time does not increase everywhere (see the time stamps"
                              " above): the session will not load as it is")  # fmt: skip
     taken: dict[str, str] = {}

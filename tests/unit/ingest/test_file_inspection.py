@@ -84,16 +84,29 @@ def test_xlsx_workbook_round_trip(tmp_path):
 
 
 @requires_shared(MUSCLE)
-def test_real_workbook_block_says_its_time_repeats(tmp_path):
+def test_real_workbook_block_keeps_the_first_of_its_repeated_stamps(tmp_path):
     report = inspect_report(MUSCLE / "artificial_muscle_electric" / "Period_21.xlsx")
     assert "header_rows: 4" in report and "sheets: 69%, -25%, 69%, 0%" in report
     assert 'strain: {column: "Strain (%)", unit: "%"}' in report
     assert "# CHANNEL: {column: I, unit: UNIT}  # 0 .. 2.08" in report  # the unnamed input
-    assert "# this time does not increase everywhere" in report
+    assert "duplicates: first  # 3 rows repeat the time stamp before them" in report
     (tmp_path / "session.yaml").write_text(MANIFEST_HEAD + block_of(report), encoding="utf-8")
-    # sheet '69%, -25%', Excel rows 651 and 652: both 66.9 s
-    with pytest.raises(DataFormatError, match=r"line 652: field 'Time \(s\)': time must be"):
-        load_session(tmp_path)
+    # sheet '69%, -25%', Excel rows 651 and 652: both 66.9 s; the block as pasted now loads,
+    # keeping one sample at 66.9 s
+    time = load_session(tmp_path).recording["force"].time
+    assert np.all(np.diff(time) > 0)
+    assert np.sum(np.isclose(time, 66.9, rtol=0, atol=1e-9)) == 1
+
+
+def test_coarse_time_stamps_get_their_resolution_in_the_block(tmp_path):
+    report, rec = pasted(tmp_path, REACT / "isobaric_7cycle.txt")
+    assert 'time: {column: "Time (h)", unit: h, resolution: 0.001}' in report
+    assert "does not increase everywhere" not in report  # it only repeats: the block loads
+    # the file's four rows stamped 0.001 h (3.6 s) spread over the stamp's step: 3.6 s +
+    # 3.6 s * ((j + 1/2) / 4 - 1/2), j = 0..3 (the resolution rule, ingest.timestamps)
+    time = rec["force"].time
+    first = int(np.argmin(np.abs(time - 2.25)))
+    assert time[first : first + 4] == pytest.approx([2.25, 3.15, 4.05, 4.95], rel=RTOL)
 
 
 def test_fluke_export_round_trip(tmp_path):
