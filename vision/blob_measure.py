@@ -134,9 +134,7 @@ def _ring_plane(
     (one pass over the patch each), the outliers' share taken out of them for the refit.
     """
     ring_u8 = ring.view(np.uint8)
-    normal, rhs = _plane_sums(
-        cv2.moments(ring_u8, binaryImage=True), cv2.moments(patch * ring_u8)
-    )
+    normal, rhs = _plane_sums(cv2.moments(ring_u8, binaryImage=True), cv2.moments(patch * ring_u8))
     coef = solve_3x3(np.array(normal), np.array(rhs))
     if coef is None:
         return None
@@ -159,9 +157,7 @@ def _ring_plane(
     }  # fmt: skip
     out_rhs = [v.sum(), x @ v, y @ v]
     out_normal, _ = _plane_sums(out, out)
-    coef = solve_3x3(
-        np.array(normal) - np.array(out_normal), np.array(rhs) - np.array(out_rhs)
-    )
+    coef = solve_3x3(np.array(normal) - np.array(out_normal), np.array(rhs) - np.array(out_rhs))
     if coef is None:
         return None
     residual = patch - _plane_image(coef, patch.shape)
