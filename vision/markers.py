@@ -10,6 +10,7 @@ sub-image is given.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import cv2
@@ -120,11 +121,11 @@ def _circle_fit(pts: np.ndarray) -> tuple[float, float, float] | None:
 
     The normal equations' sums come from one product of the (n, 4) matrix [x, y, 1, x^2+y^2].
     """
-    rows = np.column_stack([pts, np.ones(len(pts)), (pts**2).sum(axis=1)])
-    sums = rows.T @ rows
-    sxx, sxy, sx, sxz = sums[0]
-    syy, sy, syz = sums[1, 1:]
-    n, sz = sums[2, 2:]
+    rows = np.empty((len(pts), 4))
+    rows[:, :2] = pts
+    rows[:, 2] = 1.0
+    rows[:, 3] = pts[:, 0] * pts[:, 0] + pts[:, 1] * pts[:, 1]
+    (sxx, sxy, sx, sxz), (_, syy, sy, syz), (_, _, n, sz), _ = (rows.T @ rows).tolist()
     normal = np.array([[4 * sxx, 4 * sxy, 2 * sx], [4 * sxy, 4 * syy, 2 * sy], [2 * sx, 2 * sy, n]])
     solution = solve_3x3(normal, np.array([2 * sxz, 2 * syz, sz]))
     if solution is None:
@@ -153,14 +154,15 @@ def shape_features(contour: np.ndarray) -> dict[str, float]:
     if circle is None:
         return {}
     a, b, r_fit = circle
-    radial = np.hypot(pts[:, 0] - a, pts[:, 1] - b) - r_fit
+    offset = pts - (a, b)
+    radial = np.sqrt(np.einsum("ij,ij->i", offset, offset)) - r_fit
     return {
         "rect_fill": area / (rw * rh),
         "disc_fill": area / (np.pi * radius**2),
         "solidity": area / hull,
         "notch": _defect_depth(contour, hull_index) / side,
         "aspect": max(rw, rh) / min(rw, rh),
-        "round_rms": float(np.sqrt(np.mean(radial**2)) / r_fit),
+        "round_rms": float(np.sqrt(radial @ radial / radial.size) / r_fit),
         "side": side,
     }
 
@@ -185,12 +187,14 @@ def classify_features(features: dict[str, float]) -> tuple[str | None, float]:
         return None, 0.0
     kinds, means, inverses, logdets = _CLASS_MODEL
     d = np.array([features[name] for name in CLASS_FEATURES]) - means
-    distance = np.einsum("ki,kij,kj->k", d, inverses, d)  # squared Mahalanobis, per class
-    log_like = -0.5 * (distance + logdets)
-    best = int(np.argmax(log_like))
+    # squared Mahalanobis distance per class: d_k' S_k^-1 d_k as a stack of matrix products
+    distance = (d[:, None, :] @ inverses @ d[:, :, None]).ravel()
+    log_like = (-0.5 * (distance + logdets)).tolist()
+    best = max(range(len(kinds)), key=log_like.__getitem__)
     if distance[best] > CLASS_D2_MAX:
         return None, 0.0
-    return kinds[best], float(1.0 / np.sum(np.exp(log_like - log_like[best])))
+    top = log_like[best]
+    return kinds[best], 1.0 / sum(math.exp(v - top) for v in log_like)
 
 
 def _touches_border(box: tuple[int, int, int, int], shape: tuple[int, ...]) -> bool:
