@@ -52,6 +52,17 @@ DUPLICATE_RATIO = 0.05
 DUPLICATE_MEMORY = 31
 # Frames decoded ahead by the decoder thread (bounded: frames are streamed, never all held).
 PREFETCH = 4
+# A decoder's first plane is taken for the frame's luma when a linear table of its 256 levels
+# gives cv2.cvtColor's grey levels of the same frame decoded to BGR to within the rounding of
+# that conversion: measured mean errors of 1e-4 (mp4v renders) and 0.42 levels (an H.264
+# phone clip), never above 1 level. A table off by more on average, or by more than
+# LUMA_WORST levels on LUMA_WORST_SHARE of the pixels (another colour matrix, a packed
+# format: 1.4 levels on average, 16 at worst on an MJPEG clip), is not used.
+LUMA_MEAN_ERROR = 0.5
+# The fit needs a first frame whose luma spans this many levels (1st to 99th percentile).
+LUMA_SPAN_MIN = 32.0
+LUMA_WORST = 3
+LUMA_WORST_SHARE = 0.001
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -71,8 +82,32 @@ class Frame:
 
     index: int  # position in decoding order, from 0
     time: float  # container time stamp [s]
-    image: np.ndarray  # BGR, uint8, (height, width, 3)
+    image: np.ndarray  # BGR, uint8, (height, width, 3); or the luma plane (height, width)
     duplicate: bool  # same image (DUPLICATE_RATIO) or time stamp as the previous frame
+    # with a luma plane: the grey level (as cv2.cvtColor BGR2GRAY gives it) of each luma level
+    grey_levels: np.ndarray | None = None
+
+    def grey(self, box: tuple[int, int, int, int] | None = None) -> np.ndarray:
+        """Grey levels of the (x, y, width, height) ``box`` of the image (all of it: None)."""
+        return grey_crop(self.image, box, self.grey_levels)
+
+
+def grey_crop(
+    image: np.ndarray,
+    box: tuple[int, int, int, int] | None = None,
+    levels: np.ndarray | None = None,
+) -> np.ndarray:
+    """Grey levels of ``box`` of a BGR image, or of a luma plane mapped by ``levels`` (256
+    entries: `Frame.grey_levels`; None: the plane's levels are grey levels already).
+
+    Only the box is converted: a search window of a 720p frame is a few thousandths of it.
+    """
+    if box is not None:
+        x, y, w, h = box
+        image = image[y : y + h, x : x + w]
+    if image.ndim == 3:
+        return cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+    return image if levels is None else cv2.LUT(image, levels)
 
 
 def _open(path: str | Path) -> tuple[cv2.VideoCapture, VideoInfo]:
@@ -192,6 +227,48 @@ def _mean_abs_difference(image: np.ndarray, previous: np.ndarray | None) -> floa
     return cv2.norm(rows, rows_previous, cv2.NORM_L1) / rows.size
 
 
+def _luma_levels(path: str | Path, plane: np.ndarray) -> np.ndarray | None:
+    """Table of the grey level of each luma level, fitted on ``plane`` (the first frame's first
+    plane) against the first frame decoded to BGR; None when no table reproduces it."""
+    capture, _ = _open(path)
+    try:
+        ok, image = capture.read()
+    finally:
+        capture.release()
+    if not ok or plane.ndim != 2 or image.shape[:2] != plane.shape:
+        return None
+    # every 4th row: a quarter of a frame pins a line down, as in _mean_abs_difference
+    sample = plane[::4].ravel()
+    grey = cv2.cvtColor(image[::4], cv2.COLOR_BGR2GRAY).ravel().astype(np.float64)
+    luma = sample.astype(np.float64)
+    low, high = np.percentile(luma, [1.0, 99.0])
+    if high - low < LUMA_SPAN_MIN:
+        return None  # a black or flat first frame: the table would be extrapolated
+    gain = float(np.cov(luma, grey)[0, 1] / np.var(luma, ddof=1))
+    shift = float(grey.mean() - gain * luma.mean())
+    levels = np.clip(np.round(gain * np.arange(256) + shift), 0, 255).astype(np.uint8)
+    error = np.abs(levels[sample].astype(np.float64) - grey)
+    if error.mean() > LUMA_MEAN_ERROR or np.mean(error > LUMA_WORST) > LUMA_WORST_SHARE:
+        return None
+    return levels
+
+
+def _start_luma(
+    path: str | Path, capture: cv2.VideoCapture
+) -> tuple[cv2.VideoCapture, np.ndarray | None, tuple[np.ndarray, float] | None]:
+    """Switch an unread ``capture`` to the luma plane (no BGR conversion: a fifth less of the
+    decoder's CPU on 720p mp4v) and read the first frame: (capture, grey-level table, first
+    (plane, stamp [s])); a fresh BGR capture, None and None when the decoder's plane is no
+    luma (`_luma_levels`)."""
+    capture.set(cv2.CAP_PROP_CONVERT_RGB, 0)
+    ok, plane = capture.read()
+    levels = _luma_levels(path, plane) if ok else None
+    if levels is None:
+        capture.release()
+        return _open(path)[0], None, None
+    return capture, levels, (plane, capture.get(cv2.CAP_PROP_POS_MSEC) / 1000.0)
+
+
 def _decode(capture: cv2.VideoCapture, out: queue.Queue, stop: threading.Event) -> None:
     """Decoder thread: put (image, stamp [s]) pairs, then None; OpenCV releases the GIL."""
     try:
@@ -210,8 +287,13 @@ def _decode(capture: cv2.VideoCapture, out: queue.Queue, stop: threading.Event) 
         out.put(None)
 
 
-def _decoded(capture: cv2.VideoCapture) -> Iterator[tuple[np.ndarray, float]]:
-    """Decode ahead in a thread, at most PREFETCH frames: decoding overlaps the tracking."""
+def _decoded(
+    capture: cv2.VideoCapture, first: tuple[np.ndarray, float] | None = None
+) -> Iterator[tuple[np.ndarray, float]]:
+    """Decode ahead in a thread, at most PREFETCH frames: decoding overlaps the tracking.
+    ``first``: a frame already read from ``capture``, given first."""
+    if first is not None:
+        yield first
     frames: queue.Queue = queue.Queue(maxsize=PREFETCH)
     stop = threading.Event()
     worker = threading.Thread(target=_decode, args=(capture, frames, stop), daemon=True)
@@ -229,8 +311,12 @@ def _decoded(capture: cv2.VideoCapture) -> Iterator[tuple[np.ndarray, float]]:
         worker.join()
 
 
-def iter_frames(path: str | Path) -> Iterator[Frame]:
+def iter_frames(path: str | Path, *, luma: bool = False) -> Iterator[Frame]:
     """Decode ``path`` frame by frame; at most PREFETCH + 2 frames are held at any time.
+
+    With ``luma``, frames are the decoder's luma plane with its table of grey levels
+    (`Frame.grey`) when the decoder gives one (`_luma_levels`), BGR frames otherwise: for a
+    consumer of grey levels only, the BGR conversion is decoding work for nothing.
 
     Raises
     ------
@@ -238,13 +324,16 @@ def iter_frames(path: str | Path) -> Iterator[Frame]:
         If the file cannot be opened or yields no frame at all.
     """
     capture, info = _open(path)
+    levels, first = None, None
+    if luma:
+        capture, levels, first = _start_luma(path, capture)
     period = 1.0 / info.fps if info.fps > 0 else 0.0
     previous: np.ndarray | None = None
     previous_time = -np.inf
     recent: deque[float] = deque(maxlen=DUPLICATE_MEMORY)
     index = 0
     try:
-        for image, stamp in _decoded(capture):
+        for image, stamp in _decoded(capture, first):
             if not np.isfinite(stamp) or (stamp <= 0.0 and index > 0):
                 stamp = index * period  # containers without stamps: nominal timing
             difference = _mean_abs_difference(image, previous)
@@ -256,7 +345,13 @@ def iter_frames(path: str | Path) -> Iterator[Frame]:
             )
             if np.isfinite(difference) and not duplicate:
                 recent.append(difference)
-            yield Frame(index=index, time=stamp, image=image, duplicate=bool(duplicate))
+            yield Frame(
+                index=index,
+                time=stamp,
+                image=image,
+                duplicate=bool(duplicate),
+                grey_levels=levels if image.ndim == 2 else None,
+            )
             previous, previous_time = image, max(stamp, previous_time)
             index += 1
     finally:
