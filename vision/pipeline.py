@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Callable
+from contextlib import closing
 from dataclasses import replace
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from vision.config import TrackConfig, TrackResult
@@ -26,6 +26,10 @@ Progress = Callable[[int, int | None], None]
 # Below this fraction of frames tracked, the video is checked for markers of another kind: a
 # clip of fiducials can hold a chance circle/cross/square layout in a frame or two.
 USABLE_FRACTION = 0.5
+# A drawn-shape clip whose first PROBE_FRAMES frames hold no layout is checked for markers of
+# another kind at once, not after tracking it all (a clip of fiducials has no layout, and each
+# of its frames would be searched for one).
+PROBE_FRAMES = 5
 # Dictionaries tried on a frame to tell the user which fiducials a video holds instead.
 PROBE_DICTIONARIES = (
     "DICT_4X4_50",
@@ -37,9 +41,9 @@ PROBE_DICTIONARIES = (
 )
 
 
-def _probe_other_kinds(image: np.ndarray, config: TrackConfig) -> str | None:
-    """Describe markers of another kind than asked for found on ``image``, or None."""
-    gray = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+def _probe_other_kinds(gray: np.ndarray, config: TrackConfig) -> str | None:
+    """Describe markers of another kind than asked for found on ``gray`` (grey levels of a
+    frame), or None."""
     for name in PROBE_DICTIONARIES:
         if config.markers == "aruco" and name == config.dictionary:
             continue
@@ -48,10 +52,21 @@ def _probe_other_kinds(image: np.ndarray, config: TrackConfig) -> str | None:
             ids = sorted({d.marker_id for d in found})
             return f"fiducials of {name} (ids {ids})"
     if config.markers == "aruco":
-        full = (0, 0, image.shape[1], image.shape[0])
-        if find_marker_size(image, full) is not None:
+        full = (0, 0, gray.shape[1], gray.shape[0])
+        if find_marker_size(gray, full) is not None:
             return "drawn shapes (circle, cross, squares); use markers 'shapes'"
     return None
+
+
+def _probe_early(path: str, config: TrackConfig, first: np.ndarray, *, frames: int) -> None:
+    """Raise MarkerKindError when the first ``frames`` frames, which hold no drawn layout, hold
+    markers of another kind (grey levels ``first`` of the first frame)."""
+    other = _probe_other_kinds(first, config)
+    if other is not None:
+        raise MarkerKindError(
+            path,
+            f"expected drawn shapes, found {other} (tracked 0 % of the first {frames} frames)",
+        )
 
 
 def _check_outcome(
@@ -95,7 +110,8 @@ def track_video(
     VideoError
         Missing, unreadable or empty video.
     MarkerKindError
-        No markers of the asked kind, but markers of another kind.
+        No markers of the asked kind, but markers of another kind (drawn shapes asked: as
+        soon as the first PROBE_FRAMES frames hold no layout).
     NoMarkersError
         No markers in any frame.
 
@@ -111,17 +127,25 @@ def track_video(
     rows: list[tuple[float, float, float, float, bool, int]] = []
     positions: list[np.ndarray] = []
     first = None
-    for frame in iter_frames(path):
-        if first is None:
-            first = frame.image.copy()
-        if frame.duplicate:  # a repeated image is no new measurement: a gap, flagged
-            angle, sigma, conf, pos = np.nan, np.nan, 0.0, np.full((len(step.names), 2), np.nan)
-        else:
-            angle, sigma, conf, pos = step(frame.time, frame.image)
-        rows.append((frame.time, angle, sigma, conf, frame.duplicate, 0))
-        positions.append(pos)
-        if progress is not None:
-            progress(frame.index + 1, info.frame_count)
+    shapes = config.markers == "shapes"
+    # drawn shapes need grey levels only; closing stops the decoder on an early error
+    with closing(iter_frames(path, luma=shapes)) as frames:
+        for frame in frames:
+            if first is None:
+                first = frame.grey()  # for the probes of other marker kinds
+            if frame.duplicate:  # a repeated image is no new measurement: a gap, flagged
+                angle, sigma, conf = np.nan, np.nan, 0.0
+                pos = np.full((len(step.names), 2), np.nan)
+            elif shapes:
+                angle, sigma, conf, pos = step(frame.time, frame.image, frame.grey_levels)
+            else:
+                angle, sigma, conf, pos = step(frame.time, frame.image)
+            if shapes and frame.index + 1 == PROBE_FRAMES and not step.tracker.initialised:
+                _probe_early(str(path), config, first, frames=frame.index + 1)
+            rows.append((frame.time, angle, sigma, conf, frame.duplicate, 0))
+            positions.append(pos)
+            if progress is not None:
+                progress(frame.index + 1, info.frame_count)
     result = _assemble(str(path), info.fps, rows, positions=positions, names=step.names)
     _check_outcome(str(path), config, result, first=first)
     return result

@@ -10,7 +10,6 @@ while a follower is missing, so a frame is a gap only when the circle or the cro
 
 from __future__ import annotations
 
-import cv2
 import numpy as np
 
 from vision.blob_measure import SIGMA_FLOOR_PX
@@ -19,6 +18,7 @@ from vision.config import AUTO_MARKER_SIZES, TrackConfig
 from vision.geometry import PlaneMapping
 from vision.markers import Detection, detect_shapes
 from vision.tracking import SHAPE_LAYOUT, ShapeTracker, dedupe, identity_probability
+from vision.video import grey_crop
 
 CAM_NAMES = ("circle", "cross")
 # A cam marker's ink area (its coverage sum) against its track's running area: 99 % of the
@@ -35,11 +35,13 @@ LENGTH_SPREAD = 0.03
 CONFIDENCE_MIN = 0.01
 # Weight of a new length in the running cam-line length.
 LENGTH_GAIN = 0.05
-
-
-def _gray(image: np.ndarray, box: tuple[int, int, int, int]) -> np.ndarray:
-    x, y, w, h = box
-    return cv2.cvtColor(image[y : y + h, x : x + w], cv2.COLOR_BGR2GRAY)
+# While no layout has been found, the size search (every trial size of AUTO_MARKER_SIZES over
+# the whole ROI: a tenth of a second on a 720p frame) runs on each of the first
+# SIZE_SEARCH_EAGER frames, then on every SIZE_SEARCH_EVERY-th: a clip that does not show the
+# layout (fiducials, a covered cam) is not searched nine times over in every frame, and one
+# that shows it late loses at most SIZE_SEARCH_EVERY - 1 frames more.
+SIZE_SEARCH_EAGER = 10
+SIZE_SEARCH_EVERY = 5
 
 
 def _clip_box(
@@ -51,13 +53,18 @@ def _clip_box(
     return x0, y0, max(x1 - x0, 0), max(y1 - y0, 0)
 
 
-def find_marker_size(image: np.ndarray, roi: tuple[int, int, int, int]) -> float | None:
+def find_marker_size(
+    image: np.ndarray, roi: tuple[int, int, int, int], levels: np.ndarray | None = None
+) -> float | None:
     """Marker size [px] of the default layout on ``image``, or None when there is none.
+
+    ``image`` is a BGR frame, or a grey or luma plane with its grey-level table ``levels``
+    (`vision.video.grey_crop`).
 
     Each trial size that yields a circle, a cross and two squares is scored by how alike the
     four marker sizes are (all are drawn the same size); the best layout's median size wins.
     """
-    gray = _gray(image, roi)
+    gray = grey_crop(image, roi, levels)
     best, best_spread = None, np.inf
     for size in AUTO_MARKER_SIZES:
         probe = ShapeTracker()
@@ -76,6 +83,7 @@ def _search_windows(
     *,
     roi: tuple[int, int, int, int],
     kinds: list[str],
+    levels: np.ndarray | None = None,
 ) -> list[Detection]:
     """Shapes in the (x, y, half-width) windows, clipped to the ROI; overlaps found once.
 
@@ -86,7 +94,7 @@ def _search_windows(
     for (x, y, half), kind in zip(windows, kinds, strict=True):
         box = _clip_box(x, y, half, roi=roi)
         if box[2] > 2 and box[3] > 2:
-            found.extend(detect_shapes(_gray(image, box), size, box[:2], stop_at=kind))
+            found.extend(detect_shapes(grey_crop(image, box, levels), size, box[:2], stop_at=kind))
     return dedupe(found)
 
 
@@ -114,19 +122,28 @@ class ShapeStep:
         self.datum = DatumEstimator()
         self.cam_length: float | None = None  # running circle-cross distance in the plane
         self.refused = 0  # consecutive frames whose cam pair was refused
+        self.levels: np.ndarray | None = None  # this frame's grey-level table (luma frames)
+        self.unsized = 0  # frames so far without a layout, hence a marker size
 
     def _match_in_windows(self, image: np.ndarray) -> tuple[dict, list[Detection]]:
         """Look near the predictions, then in the gate windows of the markers missed there."""
         tracker, size = self.tracker, self.size
         kinds = [track.kind for track in tracker.tracks.values()]  # in track order, as windows
-        found = _search_windows(image, tracker.windows(near=True), size, roi=self.roi, kinds=kinds)
+        found = _search_windows(
+            image, tracker.windows(near=True), size, roi=self.roi, kinds=kinds, levels=self.levels
+        )
         matched = tracker.match(found)
         if all(d is not None for d in matched.values()):
             return matched, found
         gates = zip(tracker.windows(wide=True), matched.values(), kinds, strict=True)
         missed = [(window, kind) for window, d, kind in gates if d is None]
         more = _search_windows(
-            image, [w for w, _ in missed], size, roi=self.roi, kinds=[k for _, k in missed]
+            image,
+            [w for w, _ in missed],
+            size,
+            roi=self.roi,
+            kinds=[k for _, k in missed],
+            levels=self.levels,
         )
         found = dedupe(found + more)
         return tracker.match(found, wide=True), found
@@ -136,14 +153,14 @@ class ShapeStep:
         layout has not been found yet."""
         tracker = self.tracker
         if tracker.lost:
-            found = detect_shapes(_gray(image, self.roi), self.size, self.roi[:2])
+            found = detect_shapes(grey_crop(image, self.roi, self.levels), self.size, self.roi[:2])
             if not tracker.initialised and not tracker.initialise(found):
                 return None
             return tracker.match(found, wide=True), found
         matched, found = self._match_in_windows(image)
         if any(matched[name] is None for name in CAM_NAMES):
             # a cam marker missed in its windows: look once in the whole ROI before a gap
-            found = detect_shapes(_gray(image, self.roi), self.size, self.roi[:2])
+            found = detect_shapes(grey_crop(image, self.roi, self.levels), self.size, self.roi[:2])
             matched = tracker.match(found, wide=True)
         return matched, found
 
@@ -177,12 +194,21 @@ class ShapeStep:
             p *= float(np.exp(-0.5 * (change / LENGTH_SPREAD) ** 2))
         return p
 
-    def __call__(self, time: float, image: np.ndarray) -> tuple[float, float, float, np.ndarray]:
-        """(angle [rad], sigma [rad], confidence [1], positions (4, 2) [px]) of one frame."""
+    def __call__(
+        self, time: float, image: np.ndarray, levels: np.ndarray | None = None
+    ) -> tuple[float, float, float, np.ndarray]:
+        """(angle [rad], sigma [rad], confidence [1], positions (4, 2) [px]) of one frame.
+
+        ``image`` is a BGR frame, or a luma plane with its grey-level table ``levels``
+        (`vision.video.Frame`): only the searched windows are turned into grey levels.
+        """
         nan = np.full((len(self.names), 2), np.nan)
+        self.levels = levels
         if self.size is None:
-            self.size = find_marker_size(image, self.roi)
+            due = self.unsized < SIZE_SEARCH_EAGER or self.unsized % SIZE_SEARCH_EVERY == 0
+            self.size = find_marker_size(image, self.roi, levels) if due else None
             if self.size is None:
+                self.unsized += 1
                 return np.nan, np.nan, 0.0, nan
         step = self._match(image)
         if step is None:
