@@ -111,59 +111,32 @@ def _plane_image(coef: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     return (np.float32(coef[0]) + np.float32(coef[1]) * gx) + np.float32(coef[2]) * gy
 
 
-def _plane_sums(geometry: dict[str, float], weighted: dict[str, float]) -> tuple[list, list]:
-    """Normal equations of the plane a + b x + c y from the moments of a pixel set (binary)
-    and of its grey values: sums of 1, x, y, x^2, x y, y^2 and of v, x v, y v."""
-    g, w = geometry, weighted
-    normal = [
-        [g["m00"], g["m10"], g["m01"]],
-        [g["m10"], g["m20"], g["m11"]],
-        [g["m01"], g["m11"], g["m02"]],
-    ]
-    return normal, [w["m00"], w["m10"], w["m01"]]
-
-
-def _ring_plane(
-    patch: np.ndarray, ring: np.ndarray
-) -> tuple[np.ndarray, float, float, np.ndarray] | None:
+def _ring_plane(patch: np.ndarray, ring: np.ndarray) -> tuple[np.ndarray, float, float] | None:
     """Least-squares plane a + b x + c y through the ring pixels, refitted without outliers.
 
-    Returns the coefficients, the robust scatter of the kept residuals [grey levels], the
-    median of all the ring's residuals and the residual image (patch - plane, float32); None
-    when the ring spans no plane. The normal equations' sums are image moments of the ring
-    (one pass over the patch each), the outliers' share taken out of them for the refit.
+    Returns the coefficients, the robust scatter of the kept residuals [grey levels] and the
+    median of all the ring's residuals; None when the ring spans no plane.
     """
-    ring_u8 = ring.view(np.uint8)
-    normal, rhs = _plane_sums(cv2.moments(ring_u8, binaryImage=True), cv2.moments(patch * ring_u8))
-    coef = solve_3x3(np.array(normal), np.array(rhs))
-    if coef is None:
-        return None
-    residual = patch - _plane_image(coef, patch.shape)
-    values = residual[ring]
-    magnitude = np.abs(values)
-    scatter = max(1.4826 * _median(magnitude), NOISE_FLOOR)
-    limit = RING_CLIP * scatter
-    inliers = magnitude <= limit
-    count = int(np.count_nonzero(inliers))
-    if count == values.size or count < RING_MIN_PIXELS:
-        # nothing to leave out (rare), or too little left
-        return coef, scatter, _median(values), residual
-    ys, xs = np.nonzero(ring & (np.abs(residual) > limit))
-    v = patch[ys, xs].astype(np.float64)
-    x, y = xs.astype(np.float64), ys.astype(np.float64)
-    out = {
-        "m00": float(xs.size), "m10": x.sum(), "m01": y.sum(),
-        "m20": x @ x, "m11": x @ y, "m02": y @ y,
-    }  # fmt: skip
-    out_rhs = [v.sum(), x @ v, y @ v]
-    out_normal, _ = _plane_sums(out, out)
-    coef = solve_3x3(np.array(normal) - np.array(out_normal), np.array(rhs) - np.array(out_rhs))
-    if coef is None:
-        return None
-    residual = patch - _plane_image(coef, patch.shape)
-    values = residual[ring]
-    scatter = max(1.4826 * _median(np.abs(values[inliers])), NOISE_FLOOR)
-    return coef, scatter, _median(values), residual
+    ys, xs = np.nonzero(ring)
+    values = patch[ring].astype(np.float64)  # row-major order, as np.nonzero's
+    design = np.empty((3, xs.size))  # rows 1, x, y: the normal equations are design @ design.T
+    design[0], design[1], design[2] = 1.0, xs, ys
+    kept, inliers = design, slice(None)
+    for refit in (False, True):
+        coef = solve_3x3(kept @ design.T, kept @ values)
+        if coef is None:
+            return None
+        residual = values - coef @ design
+        magnitude = np.abs(residual)
+        scatter = max(1.4826 * _median(magnitude[inliers] if refit else magnitude), NOISE_FLOOR)
+        if refit:
+            break
+        inliers = magnitude <= RING_CLIP * scatter
+        count = int(np.count_nonzero(inliers))
+        if count == values.size or count < RING_MIN_PIXELS:
+            break  # nothing to leave out (the usual case), or too little left
+        kept = design * inliers  # the outliers' columns zeroed: left out of the sums
+    return coef, scatter, _median(residual)
 
 
 def _correlation_gain(residual: np.ndarray, ring: np.ndarray, centre: float) -> float:
@@ -183,10 +156,9 @@ def _correlation_gain(residual: np.ndarray, ring: np.ndarray, centre: float) -> 
     # products and squares over the pairs whose two pixels are both in the ring (r is zero
     # off the ring, so a product of neighbours counts only such pairs)
     r = (residual - np.float32(centre)) * weight
-    square = r * r
-    uv = float(np.sum(r[:, 1:] * r[:, :-1], dtype=np.float64))
-    uu = float(np.sum(square[:, 1:] * wb, dtype=np.float64))
-    vv = float(np.sum(square[:, :-1] * wa, dtype=np.float64))
+    ra, rb = r[:, 1:], r[:, :-1]
+    uv = float(np.vdot(ra, rb))
+    uu, vv = float(np.vdot(ra * ra, wb)), float(np.vdot(rb * rb, wa))
     rho = min(max(uv / max(np.sqrt(uu * vv), 1e-9), 0.0), RHO_MAX)
     return ((1.0 + rho) / (1.0 - rho)) ** 2
 
@@ -194,22 +166,21 @@ def _correlation_gain(residual: np.ndarray, ring: np.ndarray, centre: float) -> 
 def _shape_contour(
     coverage: np.ndarray, outer: np.ndarray, candidate_area: float, offset: tuple[int, int]
 ) -> np.ndarray | None:
-    """Outer contour of the marker at half coverage (its true edge), in image coordinates,
-    inside ``outer`` (a 0/255 mask).
+    """Outer contour of the marker at half coverage (its true edge), in image coordinates.
 
     A thin, faint outline can fall below half coverage along its sides and break into
     pieces; then a quarter of the coverage is tried, and last the candidate's own contour
     (None) is left to the caller.
     """
     for level in SHAPE_LEVELS:
-        shape = cv2.bitwise_and(cv2.compare(coverage, level, cv2.CMP_GE), outer)
+        shape = ((coverage >= level) & outer).astype(np.uint8)
         # bridge the 1 px gaps of a thin line running diagonally
         shape = cv2.morphologyEx(shape, cv2.MORPH_CLOSE, _CLOSE)
         contours, _ = cv2.findContours(
             shape, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE, offset=offset
         )
         if contours:
-            best = max(contours, key=cv2.contourArea) if len(contours) > 1 else contours[0]
+            best = max(contours, key=cv2.contourArea)
             if cv2.contourArea(best) >= SHAPE_AREA_MIN * candidate_area:
                 return best
     return None
@@ -246,8 +217,9 @@ def measure_blob(
     fit = _ring_plane(patch, ring)
     if fit is None:
         return None
-    coef, noise, ring_centre, residual = fit
-    background = patch - residual
+    coef, noise, ring_centre = fit
+    background = _plane_image(coef, patch.shape)
+    residual = patch - background
     darkness = -residual
     inside = mask.view(bool)
     values = darkness[inside]
@@ -271,7 +243,9 @@ def measure_blob(
         1.0,
     )  # a plane peaks at a corner
     if bound < floor:
-        best = _shape_contour(coverage, outer_u8 * 255, float(cv2.countNonZero(mask)), (xa, ya))
+        best = _shape_contour(
+            coverage, outer_u8.view(bool), float(cv2.countNonZero(mask)), (xa, ya)
+        )
         nan = float("nan")
         return Blob(
             x=nan,
@@ -282,9 +256,8 @@ def measure_blob(
             ink_area=nan,
             contour=contour if best is None else best,
         )
-    # coverage clipped to 0..1 (two thresholds: a tenth of np.clip's cost), on the near pixels
-    clipped = cv2.threshold(coverage, 1.0, 1.0, cv2.THRESH_TRUNC)[1]
-    weight = cv2.threshold(clipped, 0.0, 0.0, cv2.THRESH_TOZERO)[1] * near_u8
+    near = near_u8.view(bool)
+    weight = np.clip(coverage, 0.0, 1.0) * near_u8
     moments = cv2.moments(weight)
     mass = moments["m00"]
     if mass <= 0.0:
@@ -292,9 +265,7 @@ def measure_blob(
     cx, cy = moments["m10"] / mass, moments["m01"] / mass
     # noise enters through the pixels whose weight is not clipped at full coverage; their
     # spread about the centroid, sum (x - cx)^2 + (y - cy)^2, from the free mask's moments
-    free = cv2.moments(
-        cv2.bitwise_and(cv2.compare(coverage, 1.0, cv2.CMP_LT), near_u8), binaryImage=True
-    )
+    free = cv2.moments((near & (coverage < 1.0)).view(np.uint8), binaryImage=True)
     spread = (
         free["m20"] + free["m02"] - 2.0 * (cx * free["m10"] + cy * free["m01"])
         + (cx * cx + cy * cy) * free["m00"]
@@ -305,7 +276,7 @@ def measure_blob(
     variance = (noise / contrast) ** 2 * max(spread, 0.0) / (2.0 * mass**2)
     variance *= _correlation_gain(residual, ring, ring_centre)
     variance += SIGMA_FLOOR_PX**2
-    best = _shape_contour(coverage, outer_u8 * 255, float(cv2.countNonZero(mask)), (xa, ya))
+    best = _shape_contour(coverage, outer_u8.view(bool), float(cv2.countNonZero(mask)), (xa, ya))
     if best is None:
         best = contour
     return Blob(
