@@ -6,9 +6,10 @@ import cv2
 import numpy as np
 import pytest
 
+import vision.shape_step as shape_step
 from vision.config import TrackConfig
 from vision.markers import detect_shapes
-from vision.shape_step import ShapeStep
+from vision.shape_step import SIZE_SEARCH_EAGER, SIZE_SEARCH_EVERY, ShapeStep
 from vision.tracking import NEAR_SIZES
 
 SIZE = 20
@@ -55,3 +56,24 @@ def test_a_marker_beyond_its_near_window_is_still_tracked() -> None:
     angle, _, _, positions = step(0.1, _frame(shift=jump))
     assert np.isfinite(angle)
     assert positions[0] == pytest.approx([100 + jump, 120], abs=0.1)
+
+
+def test_the_size_search_backs_off_until_the_layout_shows(monkeypatch) -> None:
+    searched = []
+    real = shape_step.find_marker_size
+
+    def counted(image, roi, levels=None):
+        searched.append(len(searched))
+        return real(image, roi, levels)
+
+    monkeypatch.setattr(shape_step, "find_marker_size", counted)
+    step = ShapeStep(TrackConfig(), (0, 0, 400, 240))
+    blank = np.full((240, 400, 3), 200, np.uint8)
+    frames = SIZE_SEARCH_EAGER + 3 * SIZE_SEARCH_EVERY
+    for k in range(frames):
+        assert np.isnan(step(k / 30.0, blank)[0])
+    # every one of the first frames, then one in SIZE_SEARCH_EVERY
+    assert len(searched) == SIZE_SEARCH_EAGER + 3
+    for k in range(SIZE_SEARCH_EVERY):  # the layout shows: found within SIZE_SEARCH_EVERY frames
+        step((frames + k) / 30.0, _frame())
+    assert step.size == pytest.approx(SIZE, rel=0.1) and step.tracker.initialised

@@ -2,12 +2,24 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 from support.render import Degradations
 
 from vision.errors import VideoError
-from vision.video import VideoWriter, dropped_frames, frame_timing, iter_frames, probe_video
+from vision.video import (
+    VideoWriter,
+    dropped_frames,
+    frame_timing,
+    grey_crop,
+    iter_frames,
+    probe_video,
+)
+
+# Luma frames mapped by their table against cvtColor of the BGR frames: the two conversions
+# round differently by at most one grey level (vision.video.LUMA_MEAN_ERROR).
+LUMA_GREY_TOLERANCE = 1
 
 
 def test_frames_carry_the_container_time_stamps(render_clip) -> None:
@@ -95,3 +107,37 @@ def test_writer_checks_the_frame_size(tmp_path) -> None:
         pytest.raises(VideoError, match=r"expected frames of \(32, 24\), found \(24, 32\)"),
     ):
         writer.write(np.zeros((32, 24, 3), np.uint8))
+
+
+def test_luma_frames_give_the_grey_levels_of_bgr_frames(render_clip) -> None:
+    truth = render_clip(Degradations(noise_sigma=3.0, duplicate_after=(6,)), n_frames=12)
+    bgr, luma = list(iter_frames(truth.path)), list(iter_frames(truth.path, luma=True))
+    assert len(luma) == len(bgr) == 13  # frame 6 written twice
+    assert [(f.time, f.duplicate) for f in luma] == [(f.time, f.duplicate) for f in bgr]
+    for plain, plane in zip(bgr, luma, strict=True):
+        assert plane.image.shape == (240, 320) and plane.grey_levels is not None
+        expected = cv2.cvtColor(plain.image, cv2.COLOR_BGR2GRAY).astype(int)
+        assert np.abs(plane.grey().astype(int) - expected).max() <= LUMA_GREY_TOLERANCE
+        box = (17, 30, 41, 25)  # only the box is converted, to the same levels
+        np.testing.assert_array_equal(plane.grey(box), plane.grey()[30:55, 17:58])
+        np.testing.assert_array_equal(plain.grey(box), expected[30:55, 17:58])
+
+
+def test_a_flat_first_frame_gives_bgr_frames(tmp_path, rng) -> None:
+    # a black first frame spans no luma levels to fit the table on: BGR frames throughout
+    path = tmp_path / "dark_start.mp4"
+    with VideoWriter(path, 30.0, (64, 48)) as writer:
+        writer.write(np.zeros((48, 64, 3), np.uint8))
+        for _ in range(3):
+            writer.write(rng.integers(0, 256, (48, 64, 3), dtype=np.uint8))
+    frames = list(iter_frames(path, luma=True))
+    assert len(frames) == 4
+    assert all(f.image.shape == (48, 64, 3) and f.grey_levels is None for f in frames)
+    np.testing.assert_array_equal(
+        frames[2].grey(), cv2.cvtColor(frames[2].image, cv2.COLOR_BGR2GRAY)
+    )
+
+
+def test_grey_crop_of_a_grey_plane_without_table_is_the_crop() -> None:
+    plane = np.arange(48, dtype=np.uint8).reshape(6, 8)
+    np.testing.assert_array_equal(grey_crop(plane, (2, 1, 3, 4)), plane[1:5, 2:5])
