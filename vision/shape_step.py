@@ -53,10 +53,11 @@ def _clip_box(
     return x0, y0, max(x1 - x0, 0), max(y1 - y0, 0)
 
 
-def find_marker_size(
+def size_search(
     image: np.ndarray, roi: tuple[int, int, int, int], levels: np.ndarray | None = None
-) -> float | None:
-    """Marker size [px] of the default layout on ``image``, or None when there is none.
+) -> tuple[float, list[Detection]] | None:
+    """Marker size [px] of the default layout on ``image`` and the detections of the trial
+    size that gave it, or None when there is no layout.
 
     ``image`` is a BGR frame, or a grey or luma plane with its grey-level table ``levels``
     (`vision.video.grey_crop`).
@@ -68,12 +69,21 @@ def find_marker_size(
     best, best_spread = None, np.inf
     for size in AUTO_MARKER_SIZES:
         probe = ShapeTracker()
-        if probe.initialise(detect_shapes(gray, size, roi[:2])):
+        found = detect_shapes(gray, size, roi[:2])
+        if probe.initialise(found):
             sizes = np.array([t.size for t in probe.tracks.values()])
             spread = float(np.std(sizes) / np.mean(sizes))
             if spread < best_spread:
-                best, best_spread = float(np.median(sizes)), spread
+                best, best_spread = (float(np.median(sizes)), found), spread
     return best
+
+
+def find_marker_size(
+    image: np.ndarray, roi: tuple[int, int, int, int], levels: np.ndarray | None = None
+) -> float | None:
+    """Marker size [px] of the default layout on ``image`` (`size_search`), or None."""
+    found = size_search(image, roi, levels)
+    return None if found is None else found[0]
 
 
 def _search_windows(
@@ -124,6 +134,8 @@ class ShapeStep:
         self.refused = 0  # consecutive frames whose cam pair was refused
         self.levels: np.ndarray | None = None  # this frame's grey-level table (luma frames)
         self.unsized = 0  # frames so far without a layout, hence a marker size
+        # the detections of the size search's frame, which the tracks then start from
+        self.searched: list[Detection] | None = None
 
     def _match_in_windows(self, image: np.ndarray) -> tuple[dict, list[Detection]]:
         """Look near the predictions, then in the gate windows of the markers missed there."""
@@ -152,6 +164,11 @@ class ShapeStep:
         """This frame's detection per marker (None: missed) and the candidates; None when the
         layout has not been found yet."""
         tracker = self.tracker
+        if tracker.lost and self.searched is not None:  # the size search's frame
+            found, self.searched = self.searched, None
+            if not tracker.initialise(found):
+                return None
+            return tracker.match(found, wide=True), found
         if tracker.lost:
             found = detect_shapes(grey_crop(image, self.roi, self.levels), self.size, self.roi[:2])
             if not tracker.initialised and not tracker.initialise(found):
@@ -206,10 +223,11 @@ class ShapeStep:
         self.levels = levels
         if self.size is None:
             due = self.unsized < SIZE_SEARCH_EAGER or self.unsized % SIZE_SEARCH_EVERY == 0
-            self.size = find_marker_size(image, self.roi, levels) if due else None
-            if self.size is None:
+            search = size_search(image, self.roi, levels) if due else None
+            if search is None:
                 self.unsized += 1
                 return np.nan, np.nan, 0.0, nan
+            self.size, self.searched = search
         step = self._match(image)
         if step is None:
             return np.nan, np.nan, 0.0, nan

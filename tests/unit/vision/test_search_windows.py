@@ -60,13 +60,13 @@ def test_a_marker_beyond_its_near_window_is_still_tracked() -> None:
 
 def test_the_size_search_backs_off_until_the_layout_shows(monkeypatch) -> None:
     searched = []
-    real = shape_step.find_marker_size
+    real = shape_step.size_search
 
     def counted(image, roi, levels=None):
         searched.append(len(searched))
         return real(image, roi, levels)
 
-    monkeypatch.setattr(shape_step, "find_marker_size", counted)
+    monkeypatch.setattr(shape_step, "size_search", counted)
     step = ShapeStep(TrackConfig(), (0, 0, 400, 240))
     blank = np.full((240, 400, 3), 200, np.uint8)
     frames = SIZE_SEARCH_EAGER + 3 * SIZE_SEARCH_EVERY
