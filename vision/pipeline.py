@@ -1,7 +1,9 @@
 """track_video: stream a video through detection, tracking and the cam angle.
 
 Frames are decoded one at a time (a decoder thread reads a few ahead, so decoding overlaps the
-detection) and dropped after use; only per-frame numbers are kept. The per-frame work is
+detection) and dropped after use; only per-frame numbers are kept. Drawn shapes are tracked on
+the decoder's luma plane (``vision.video.iter_frames(luma=True)``): only the searched windows
+are turned into grey levels, and the decoder skips its BGR conversion. The per-frame work is
 ``vision.shape_step.ShapeStep`` for drawn shapes, ``vision.fiducial_tracking`` for fiducials.
 """
 
