@@ -16,10 +16,19 @@ fraction of errors within 2 sigma, the confidence on clean frames, and the worst
 limits it. Clips are drawn and tracked in two processes.
 
 The throughput ratio assumes an otherwise idle machine. Decoding alone keeps about 1.4 of 2
-cores busy (2.3-2.7 ms of CPU per 720p frame on a quiet machine); drawn-shape tracking adds
-about 6.4 ms of CPU per frame in its own thread at main 8801b5b (issue 13's detection), about
-15 % less since vision/speed (measured side by side under load: 9.2 against 10.8 ms per frame,
-decode 5.6-5.9 ms). On a loaded machine the ratio falls towards the ratio of CPU times.
+cores busy (2.3-2.7 ms of CPU per 720p frame on a quiet machine, 19.7 million instructions
+counted by valgrind). Drawn-shape tracking decodes the luma plane only
+(vision.video.iter_frames(luma=True): no BGR conversion) and, in its own thread, spends about 12
+million instructions per tracked frame, the same at main 2fe345e and at vision-speed: four
+search windows, each a threshold, its contours and one blob measured on its own background and
+classed (vision/blob_measure.py, vision/markers.py: some 60 numpy and OpenCV calls per marker),
+4-6 ms of CPU. That one thread takes about twice the decoder's wall time per frame, so the
+ratio stays near 0.5 even on a quiet machine (issue 13 asks 0.8); the first frame's size
+search adds about 0.1 s (nine whole-frame detections). The whole run of the --quick clip, all
+threads, counts 30.7 million instructions per frame against 34.1 million at main 2fe345e
+(valgrind); measured side by side under load (load average 3-5): 10.2-10.6 ms of CPU per frame
+against 11.7-12.5 ms (decoder thread 4.5 against 5.3-5.6 ms), ratios of wall times 0.38-0.49
+against 0.37-0.48. On a loaded machine the ratio falls towards the ratio of CPU times.
 
     python benchmarks/bench_track.py [--quick] [--corpus-only]
 
