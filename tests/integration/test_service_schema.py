@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import jsonschema_rs  # schemathesis's own JSON Schema validator (one of its dependencies)
 import pytest
 import schemathesis
 from hypothesis import HealthCheck, settings
@@ -87,8 +88,12 @@ def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Served]:
             service=service,
             auth={"Authorization": f"Bearer {token}"},
             path_ids={"session_id": session_id, "job_id": job["job_id"], "fit_id": job["fit_id"]},
-            query_values={"session": session_id, "parameter": fitted, "device": "sma_wire",
-                          "status": "converged"},  # fmt: skip
+            query_values={
+                "session": session_id,
+                "parameter": fitted,
+                "device": "sma_wire",
+                "status": "converged",
+            },  # fmt: skip
             archive=archive,
         )
         yield KNOWN["served"]
@@ -97,14 +102,46 @@ def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Served]:
         service.stop()
 
 
-def _mixed(generated: dict[str, Any], known: dict[str, Any]) -> st.SearchStrategy:
-    """Each generated value that has a known counterpart: either of the two."""
-    present = {k: v for k, v in known.items() if k in generated}
+def _valid(value: Any, schema: dict[str, Any] | None) -> bool:
+    """Whether ``value`` meets its schema in the document (its $refs resolved there)."""
+    if schema is None:
+        return False
+    rooted = {**schema, "components": DOCUMENT.get("components", {})}
+    try:
+        return jsonschema_rs.is_valid(rooted, value)
+    except ValueError:  # not a JSON value: a file part (format binary takes any bytes)
+        return schema.get("format") == "binary"
+
+
+def _schemas(context: Any, where: str) -> dict[str, dict[str, Any]]:
+    """The schema of each path or query parameter, or each body property, of the operation."""
+    operation = DOCUMENT["paths"][context.operation.path][context.operation.method.lower()]
+    if where != "body":
+        return {p["name"]: p.get("schema", {}) for p in operation.get("parameters", [])
+                if p["in"] == where}  # fmt: skip
+    for content in operation.get("requestBody", {}).get("content", {}).values():
+        body = content.get("schema", {})
+        if "$ref" in body:
+            body = DOCUMENT["components"]["schemas"][body["$ref"].rsplit("/", 1)[1]]
+        return body.get("properties", {})
+    return {}
+
+
+def _mixed(
+    generated: dict[str, Any], known: dict[str, Any], schemas: dict[str, dict[str, Any]]
+) -> st.SearchStrategy:
+    """Each generated value that has a known counterpart: either of the two. Only a value that
+    meets its schema is swapped: a negative case (a value made to break the schema, which the
+    server must refuse) stays as schemathesis made it."""
+    present = {k: v for k, v in known.items()
+               if k in generated and _valid(generated[k], schemas.get(k))}  # fmt: skip
     if not present:
         return st.just(generated)
     return st.fixed_dictionaries(
-        {k: st.sampled_from([v, present[k]]) if k in present else st.just(v)
-         for k, v in generated.items()}  # fmt: skip
+        {
+            k: st.sampled_from([v, present[k]]) if k in present else st.just(v)
+            for k, v in generated.items()
+        }  # fmt: skip
     )
 
 
@@ -126,17 +163,17 @@ KNOWN: dict[str, Served] = {}  # "served": the running server, set by the fixtur
 
 
 @schema.hook
-def flatmap_path_parameters(_context, path_parameters):  # type: ignore[no-untyped-def]
+def flatmap_path_parameters(context, path_parameters):  # type: ignore[no-untyped-def]
     if not isinstance(path_parameters, dict):
         return st.just(path_parameters)
-    return _mixed(path_parameters, KNOWN["served"].path_ids)
+    return _mixed(path_parameters, KNOWN["served"].path_ids, _schemas(context, "path"))
 
 
 @schema.hook
-def flatmap_query(_context, query):  # type: ignore[no-untyped-def]
+def flatmap_query(context, query):  # type: ignore[no-untyped-def]
     if not isinstance(query, dict):
         return st.just(query)
-    return _mixed(query, KNOWN["served"].query_values)
+    return _mixed(query, KNOWN["served"].query_values, _schemas(context, "query"))
 
 
 @schema.hook
@@ -149,7 +186,7 @@ def flatmap_body(context, body):  # type: ignore[no-untyped-def]
         known = {"sessions": [served.path_ids["session_id"]], "validate": []}
     elif context.operation.path.endswith("/sessions") and "archive" in body:
         known = {"archive": served.archive}
-    return _mixed(body, known)
+    return _mixed(body, known, _schemas(context, "body"))
 
 
 def assert_server_sound(served: Served) -> None:
@@ -163,8 +200,6 @@ def assert_server_sound(served: Served) -> None:
         failed = http.get("/api/v1/jobs", params={"status": "failed"}).json()
     internal = [j for j in failed if j["message"].startswith("internal error")]
     assert not internal, internal
-
-
 
 
 @schema.parametrize()
@@ -211,4 +246,3 @@ def test_the_server_serves_this_document(served: Served) -> None:
 def test_the_server_survives_the_fuzzing(served: Served) -> None:
     """After the two tests above (run first, in file order): no hidden failure."""
     assert_server_sound(served)
-
