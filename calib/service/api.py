@@ -11,7 +11,7 @@ from fastapi.responses import FileResponse, HTMLResponse, Response
 
 from calib.errors import UploadError
 from calib.service.database import JOB_STATES, User
-from calib.service.jobs import check_job, job_sessions
+from calib.service.jobs import job_sessions
 from calib.service.schemas import (
     FitOut,
     FitSummary,
@@ -152,11 +152,7 @@ def get_session(session_id: str, user: Reader, state: State) -> SessionOut:
     summary="fit sessions (queued; poll GET /jobs/{job_id})",
 )
 def submit_job(request: JobRequest, user: Uploader, state: State) -> JobOut:
-    spec = request.spec()
-    check_job(state.layout, state.db, spec)
-    job = state.db.submit(spec, [*spec["sessions"], *spec.get("validate", [])], user.name)
-    state.dispatcher.wake()
-    return JobOut(**job.public())
+    return JobOut(**state.submit(request.spec(), user).public())
 
 
 @router.get("/jobs", response_model=list[JobOut], summary="jobs, newest first")

@@ -4,13 +4,14 @@ who sends it: the bearer token's user, or the web page's cookie."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Annotated
+from typing import Annotated, Any
 
 from fastapi import Depends, Header, HTTPException, Request
 
 from calib.service.auth import authenticate
-from calib.service.database import ServiceDB, User
+from calib.service.database import JobRecord, ServiceDB, User
 from calib.service.dispatcher import Dispatcher
+from calib.service.jobs import check_job
 from calib.service.layout import ServiceLayout
 from calib.service.uploads import UploadLimits
 
@@ -23,6 +24,13 @@ class ServiceState:
     db: ServiceDB
     dispatcher: Dispatcher
     limits: UploadLimits
+
+    def submit(self, spec: dict[str, Any], user: User) -> JobRecord:
+        """Check a job request as ``calib batch`` checks a group, queue it, wake the dispatcher."""
+        check_job(self.layout, self.db, spec)
+        job = self.db.submit(spec, [*spec["sessions"], *spec.get("validate", [])], user.name)
+        self.dispatcher.wake()
+        return job
 
 
 def service(request: Request) -> ServiceState:

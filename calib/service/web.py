@@ -22,7 +22,7 @@ from calib import __version__
 from calib.errors import CalibError
 from calib.service.auth import authenticate
 from calib.service.database import JOB_STATES, User
-from calib.service.jobs import check_job, job_sessions
+from calib.service.jobs import job_sessions
 from calib.service.sessions import accept_session
 from calib.service.state import COOKIE, ServiceState, request_user, service
 from calib.service.trends import trend_points, trend_svg
@@ -161,17 +161,10 @@ def upload(
                                   specimen=specimen)  # fmt: skip
         if not fit:
             return RedirectResponse(f"/sessions/{accepted.record.session_id}", status_code=303)
-        job = _submit(state, user, {"sessions": [accepted.record.session_id]})
+        job = state.submit({"sessions": [accepted.record.session_id]}, user).job_id
     except CalibError as error:
         return _home(request, user, error=str(error), status=422)
     return RedirectResponse(f"/jobs/{job}", status_code=303)
-
-
-def _submit(state: ServiceState, user: User, spec: dict[str, Any]) -> int:
-    check_job(state.layout, state.db, spec)
-    job = state.db.submit(spec, spec["sessions"], user.name)
-    state.dispatcher.wake()
-    return job.job_id
 
 
 @router.get("/sessions/{session_id}", response_class=HTMLResponse)
@@ -190,7 +183,7 @@ def fit_session(
     request: Request, session_id: str, csrf: Annotated[str, Form(max_length=64)] = ""
 ) -> Response:
     user = _writer(request, csrf)
-    job = _submit(service(request), user, {"sessions": [session_id]})
+    job = service(request).submit({"sessions": [session_id]}, user).job_id
     return RedirectResponse(f"/jobs/{job}", status_code=303)
 
 
