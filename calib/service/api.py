@@ -24,7 +24,7 @@ from calib.service.schemas import (
     TrendPoint,
     UploadOut,
 )
-from calib.service.sessions import accept_session
+from calib.service.sessions import Accepted, accept_session
 from calib.service.state import ServiceState, current_user, service, uploader
 from calib.service.trends import trend_points, trend_svg
 from calib.service.uploads import UploadedFile, check_files, files_from_zip
@@ -104,7 +104,7 @@ def read_upload(
     },  # fmt: skip
     summary="upload a session: a zip, or its files with session.yaml",
 )
-def upload_session(
+async def upload_session(
     request: Request,
     response: Response,
     user: Uploader,
@@ -113,10 +113,13 @@ def upload_session(
     files: Annotated[list[UploadFile] | None, File(description="the session's files")] = None,
     specimen: Annotated[str, Form(max_length=80, description="specimen name")] = "",
 ) -> UploadOut:
-    uploaded = read_upload(state, archive, files)
-    accepted = accept_session(
-        state.layout, state.db, uploaded, uploader=user.name, specimen=specimen
-    )
+
+    def store() -> Accepted:
+        uploaded = read_upload(state, archive, files)
+        return accept_session(state.layout, state.db, uploaded, uploader=user.name,
+                              specimen=specimen)  # fmt: skip
+
+    accepted = await state.in_upload_thread(store)
     if not accepted.created:
         response.status_code = 200
     return UploadOut(**accepted.record.public(), created=accepted.created)

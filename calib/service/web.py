@@ -17,13 +17,14 @@ from typing import Annotated, Any
 import jinja2
 from fastapi import APIRouter, Form, HTTPException, Request, UploadFile
 from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
+from starlette.concurrency import run_in_threadpool
 
 from calib import __version__
 from calib.errors import CalibError
 from calib.service.auth import authenticate
 from calib.service.database import JOB_STATES, User
 from calib.service.jobs import job_sessions
-from calib.service.sessions import accept_session
+from calib.service.sessions import Accepted, accept_session
 from calib.service.state import COOKIE, ServiceState, request_user, service
 from calib.service.trends import trend_points, trend_svg
 from calib.service.uploads import files_from_zip
@@ -146,24 +147,30 @@ def home(request: Request) -> Response:
 
 
 @router.post("/upload")
-def upload(
+async def upload(
     request: Request,
     archive: UploadFile,
     csrf: Annotated[str, Form(max_length=64)] = "",
     specimen: Annotated[str, Form(max_length=80)] = "",
     fit: Annotated[str, Form(max_length=8)] = "",
 ) -> Response:
-    user = _writer(request, csrf)
+    user = await run_in_threadpool(_writer, request, csrf)
     state: ServiceState = service(request)
+
+    def store() -> Accepted:
+        name = archive.filename or "upload.zip"
+        files = files_from_zip(archive.file, state.limits, archive=name)
+        return accept_session(state.layout, state.db, files, uploader=user.name,
+                              specimen=specimen)  # fmt: skip
+
     try:
-        files = files_from_zip(archive.file, state.limits, archive=archive.filename or "upload.zip")
-        accepted = accept_session(state.layout, state.db, files, uploader=user.name,
-                                  specimen=specimen)  # fmt: skip
+        accepted = await state.in_upload_thread(store)
         if not fit:
             return RedirectResponse(f"/sessions/{accepted.record.session_id}", status_code=303)
-        job = state.submit({"sessions": [accepted.record.session_id]}, user).job_id
+        spec = {"sessions": [accepted.record.session_id]}
+        job = (await run_in_threadpool(state.submit, spec, user)).job_id
     except CalibError as error:
-        return _home(request, user, error=str(error), status=422)
+        return await run_in_threadpool(_home, request, user, error=str(error), status=422)
     return RedirectResponse(f"/jobs/{job}", status_code=303)
 
 
