@@ -227,19 +227,15 @@ def fit_or_404(state: ServiceState, fit_id: int) -> dict[str, Any]:
 @router.get("/fits/{fit_id}", response_model=FitOut, summary="a fit and its parameters")
 def get_fit(fit_id: int, user: Reader, state: State) -> FitOut:
     fit = fit_or_404(state, fit_id)
-    jobs = [j for j in state.db.jobs(limit=10_000) if j.fit_id == fit_id]
-    return FitOut(**fit, job_id=jobs[-1].job_id if jobs else None)
+    return FitOut(**fit, job_id=state.db.job_of_fit(fit_id))
 
 
 def fit_file(state: ServiceState, fit_id: int, column: str) -> Path:
     """fit.json or report.html of a fit, which must lie below the service's results."""
-    path = fit_or_404(state, fit_id).get(column)
-    if not path or not Path(path).is_file():
+    found = state.layout.result_file(fit_or_404(state, fit_id).get(column))
+    if found is None:
         raise _not_found(f"the {column} of fit {fit_id}")
-    resolved = Path(path).resolve()
-    if not resolved.is_relative_to(state.layout.results):
-        raise _not_found(f"the {column} of fit {fit_id}")
-    return resolved
+    return found
 
 
 @router.get("/fits/{fit_id}/fit.json", summary="the fit's fit.json",

@@ -476,6 +476,12 @@ class ServiceDB:
             ).fetchone()
         return None if row is None else int(row[0])
 
+    def job_of_fit(self, fit_id: int) -> int | None:
+        """The newest job whose result is this fit (None: a fit of no job)."""
+        with self.connect() as db:
+            row = db.execute("SELECT max(job_id) FROM jobs WHERE fit_id = ?", (fit_id,)).fetchone()
+        return row[0]
+
     def fit(self, fit_id: int) -> dict[str, Any] | None:
         """A fit row with its parameters and members, as JSON-able values."""
         if fit_id not in ROW_ID_RANGE:

@@ -80,6 +80,14 @@ class ServiceLayout:
     def scratch(self) -> Path:
         return self.root / "tmp"
 
+    def result_file(self, path: str | Path | None) -> Path | None:
+        """``path`` resolved, when it is a file below DIR/results (a fit's report or fit.json,
+        a job's index); None otherwise (outside, a folder, missing): nothing else is served."""
+        if not path:
+            return None
+        resolved = (self.results / path).resolve()  # an absolute path replaces results
+        return resolved if resolved.is_relative_to(self.results) and resolved.is_file() else None
+
     def session_folder(self, session_id: str) -> Path:
         return self.sessions / session_id
 

@@ -11,7 +11,6 @@ from __future__ import annotations
 import functools
 import hashlib
 import hmac
-from pathlib import Path
 from typing import Annotated, Any
 
 import jinja2
@@ -213,12 +212,10 @@ def job_page(request: Request, job_id: int) -> Response:
 
 
 def _results_href(state: ServiceState, path: str | None) -> str | None:
-    if not path:
-        return None
-    resolved = Path(path).resolve()
-    if not resolved.is_relative_to(state.layout.results):
-        return None
-    return "/results/" + resolved.relative_to(state.layout.results).as_posix()
+    found = state.layout.result_file(path)
+    return (
+        None if found is None else "/results/" + found.relative_to(state.layout.results).as_posix()
+    )
 
 
 @router.post("/jobs/{job_id}/cancel")
@@ -270,8 +267,7 @@ def results_file(request: Request, path: str) -> Response:
     """A file the batch engine wrote for a job (report.html, fit.json, index.html), by its path
     below DIR/results; folders are not listed."""
     _user(request)
-    root = service(request).layout.results
-    target = (root / path).resolve()
-    if not target.is_relative_to(root) or not target.is_file():
+    target = service(request).layout.result_file(path)
+    if target is None:
         raise HTTPException(404, detail=f"/results/{path} not found")
     return FileResponse(target)

@@ -7,20 +7,19 @@ from __future__ import annotations
 import os
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 from collections.abc import Iterator
 from pathlib import Path
 
+import distributed  # a dev dependency: the tests run a real cluster
 import pytest
 from smacal_testing import EXAMPLES, REPO
+from support.service import ServiceProcess, add_user, client, free_port, session_zip, wait_for_job
 
 from calib.batch import BatchSettings, run_batch
 from calib.cleaning_stage import CleaningChoice
 from calib.pipeline import ParameterChoices
-
-distributed = pytest.importorskip("distributed")
 
 SESSIONS = 4
 # quick fits: one parameter, no cleaning (the executor, not the fit, is under test)
@@ -28,12 +27,6 @@ SETTINGS = BatchSettings(
     choices=ParameterChoices(free=("h",)), cleaning=CleaningChoice(enabled=False)
 )
 START_TIMEOUT_S = 120  # the processes import dask and smacal on a loaded 2-core machine
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.fixture()
@@ -120,8 +113,6 @@ def test_calib_serve_sends_its_fits_to_the_cluster(cluster, tmp_path: Path):
     """``calib serve --scheduler``: a job's fit runs on the cluster (the catalog's run says
     which executor computed it) and the job ends done."""
     import sqlite3
-
-    from support.service import ServiceProcess, add_user, client, session_zip, wait_for_job
 
     address, _ = cluster
     root = tmp_path / "service"

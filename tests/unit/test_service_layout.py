@@ -30,3 +30,16 @@ def test_scratch_is_removed_and_finished_things_are_kept(tmp_path: Path):
     assert not any(p.exists() for p in left)
     assert not (layout.sessions / ".abc.x1.tmp").exists()
     assert layout.remove_scratch() == 0
+
+
+def test_only_files_below_the_results_are_served(tmp_path: Path):
+    layout = ServiceLayout.create(tmp_path / "root")
+    report = layout.results / "job-1" / "job-1" / "report.html"
+    report.parent.mkdir(parents=True)
+    report.write_text("x")
+    (layout.root / "catalog.sqlite").write_text("secret")
+    assert layout.result_file("job-1/job-1/report.html") == report.resolve()
+    assert layout.result_file(str(report)) == report.resolve()  # the catalog's absolute path
+    for outside in ("../catalog.sqlite", str(layout.root / "catalog.sqlite"), "job-1", "",
+                    None, "job-1/missing.html", "/etc/passwd"):  # fmt: skip
+        assert layout.result_file(outside) is None, outside
