@@ -23,6 +23,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from vision.blob_kernel import NO_BLOB, UNFINISHED, measure_core
+
 # Pixels [px] around the thresholded blob that still carry its blurred edge (blur sigma up to
 # 1.5 px reaches ~2 px) and so enter the centroid.
 EDGE_PAD = 2
@@ -63,104 +65,6 @@ class Blob:
     noise: float  # scatter of the background ring about its plane [grey levels]
     ink_area: float  # sum of the ink coverage [px^2]
     contour: np.ndarray  # outer contour of the half-coverage shape, image coordinates
-
-
-def solve_least_squares(design: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """Least-squares solution by the normal equations (a tenth of lstsq's cost on a few
-    hundred rows of 3 or 4 columns), by lstsq when they are singular."""
-    try:
-        return np.linalg.solve(design.T @ design, design.T @ target)
-    except np.linalg.LinAlgError:
-        return np.linalg.lstsq(design, target, rcond=None)[0]
-
-
-def solve_3x3(normal: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:
-    """Solution of a symmetric 3 x 3 system by Cramer's rule (np.linalg.solve's call costs
-    more than the arithmetic), or None when it is singular to working precision."""
-    (a, b, c), (_, e, f), (_, _, i) = normal.tolist()
-    p, q, r = rhs.tolist()
-    co_a, co_b, co_c = e * i - f * f, c * f - b * i, b * f - c * e
-    det = a * co_a + b * co_b + c * co_c
-    if not abs(det) > 1e-12 * abs(a * e * i):
-        return None
-    return (
-        np.array(
-            [
-                co_a * p + co_b * q + co_c * r,
-                co_b * p + (a * i - c * c) * q + (b * c - a * f) * r,
-                co_c * p + (b * c - a * f) * q + (a * e - b * b) * r,
-            ]
-        )
-        / det
-    )
-
-
-def _median(values: np.ndarray) -> float:
-    """Median of a non-empty array by a partial sort (np.median's overhead is larger)."""
-    half = values.size // 2
-    if values.size % 2:
-        return float(np.partition(values, half)[half])
-    lower, upper = np.partition(values, [half - 1, half])[half - 1 : half + 1]
-    return 0.5 * (float(lower) + float(upper))
-
-
-def _plane_image(coef: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
-    """The plane a + b x + c y over an image of ``shape`` (float32)."""
-    gx = np.arange(shape[1], dtype=np.float32)[None, :]
-    gy = np.arange(shape[0], dtype=np.float32)[:, None]
-    return (np.float32(coef[0]) + np.float32(coef[1]) * gx) + np.float32(coef[2]) * gy
-
-
-def _ring_plane(patch: np.ndarray, ring: np.ndarray) -> tuple[np.ndarray, float, float] | None:
-    """Least-squares plane a + b x + c y through the ring pixels, refitted without outliers.
-
-    Returns the coefficients, the robust scatter of the kept residuals [grey levels] and the
-    median of all the ring's residuals; None when the ring spans no plane.
-    """
-    ys, xs = np.nonzero(ring)
-    values = patch[ring].astype(np.float64)  # row-major order, as np.nonzero's
-    design = np.empty((3, xs.size))  # rows 1, x, y: the normal equations are design @ design.T
-    design[0], design[1], design[2] = 1.0, xs, ys
-    kept, inliers = design, slice(None)
-    for refit in (False, True):
-        coef = solve_3x3(kept @ design.T, kept @ values)
-        if coef is None:
-            return None
-        residual = values - coef @ design
-        magnitude = np.abs(residual)
-        scatter = max(1.4826 * _median(magnitude[inliers] if refit else magnitude), NOISE_FLOOR)
-        if refit:
-            break
-        inliers = magnitude <= RING_CLIP * scatter
-        count = int(np.count_nonzero(inliers))
-        if count == values.size or count < RING_MIN_PIXELS:
-            break  # nothing to leave out (the usual case), or too little left
-        kept = design * inliers  # the outliers' columns zeroed: left out of the sums
-    return coef, scatter, _median(residual)
-
-
-def _correlation_gain(residual: np.ndarray, ring: np.ndarray, centre: float) -> float:
-    """Variance gain of a smooth weighted sum of noise correlated like the ring's residuals.
-
-    For noise with a one-pixel correlation rho along x and y (AR(1) in each), the variance of a
-    slowly varying weighted sum is that of white noise times (1 + rho) / (1 - rho) per axis;
-    rho is measured along x and taken for y too (blur, texture and compression are about
-    isotropic). Blurred texture, compression and demosaicing correlate neighbouring pixels;
-    sensor noise added after the optics does not. ``centre`` is the median residual of the ring.
-    """
-    weight = ring.view(np.uint8)
-    wa, wb = weight[:, 1:], weight[:, :-1]  # neighbours along x; y is taken as alike (isotropic)
-    pairs = cv2.countNonZero(cv2.bitwise_and(wa, wb))
-    if pairs < RING_MIN_PIXELS:
-        return 1.0
-    # products and squares over the pairs whose two pixels are both in the ring (r is zero
-    # off the ring, so a product of neighbours counts only such pairs)
-    r = (residual - np.float32(centre)) * weight
-    ra, rb = r[:, 1:], r[:, :-1]
-    uv = float(np.vdot(ra, rb))
-    uu, vv = float(np.vdot(ra * ra, wb)), float(np.vdot(rb * rb, wa))
-    rho = min(max(uv / max(np.sqrt(uu * vv), 1e-9), 0.0), RHO_MAX)
-    return ((1.0 + rho) / (1.0 - rho)) ** 2
 
 
 def _shape_contour(
@@ -209,80 +113,39 @@ def measure_blob(
     patch = gray[ya:yb, xa:xb].astype(np.float32)
     mask = np.zeros(patch.shape, np.uint8)
     cv2.drawContours(mask, [contour], -1, 1, -1, offset=(-xa, -ya))
-    near_u8 = cv2.dilate(mask, _KERNELS[EDGE_PAD])
-    outer_u8 = cv2.dilate(mask, _KERNELS[EDGE_PAD + RING])
-    ring = cv2.subtract(outer_u8, near_u8).view(bool)  # outer and not near (0/1 values)
-    if cv2.countNonZero(ring.view(np.uint8)) < RING_MIN_PIXELS:
+    near = cv2.dilate(mask, _KERNELS[EDGE_PAD])
+    outer = cv2.dilate(mask, _KERNELS[EDGE_PAD + RING])
+    ring = cv2.subtract(outer, near)  # outer and not near (0/1 values)
+    if cv2.countNonZero(ring) < RING_MIN_PIXELS:
         return None
-    fit = _ring_plane(patch, ring)
-    if fit is None:
-        return None
-    coef, noise, ring_centre = fit
-    background = _plane_image(coef, patch.shape)
-    residual = patch - background
-    darkness = -residual
-    inside = mask.view(bool)
-    values = darkness[inside]
-    rank = int(0.9 * (values.size - 1))
-    peak = float(np.partition(values, rank)[rank]) if values.size else 0.0
-    if peak <= 0.0:
-        return None
-    core = inside & (darkness >= CORE_FRACTION * peak)
-    # one ink level: a plane through the core pixels, tried too, follows the partly covered
-    # pixels at the core's rim and moved the centroids more than it helped (patch corpus)
-    ink = _median(patch[core])
-    # coverage = (background - I) / (background - ink), both local: light multiplies ink and
-    # surface alike and a surface's shade adds to the background only, so neither a light
-    # gradient nor a shaded table weights one side of the marker more
-    depth = np.maximum(background - np.float32(ink), np.float32(1.0))
-    coverage = darkness / depth
-    floor = max(contrast_floor[0], contrast_floor[1] * noise)
-    bound = max(
-        float(max(background[0, 0], background[0, -1], background[-1, 0], background[-1, -1]))
-        - ink,
-        1.0,
-    )  # a plane peaks at a corner
-    if bound < floor:
-        best = _shape_contour(
-            coverage, outer_u8.view(bool), float(cv2.countNonZero(mask)), (xa, ya)
-        )
-        nan = float("nan")
-        return Blob(
-            x=nan,
-            y=nan,
-            sigma_px=nan,
-            contrast=bound,
-            noise=noise,
-            ink_area=nan,
-            contour=contour if best is None else best,
-        )
-    near = near_u8.view(bool)
-    weight = np.clip(coverage, 0.0, 1.0) * near_u8
-    moments = cv2.moments(weight)
-    mass = moments["m00"]
-    if mass <= 0.0:
-        return None
-    cx, cy = moments["m10"] / mass, moments["m01"] / mass
-    # noise enters through the pixels whose weight is not clipped at full coverage; their
-    # spread about the centroid, sum (x - cx)^2 + (y - cy)^2, from the free mask's moments
-    free = cv2.moments((near & (coverage < 1.0)).view(np.uint8), binaryImage=True)
-    spread = (
-        free["m20"] + free["m02"] - 2.0 * (cx * free["m10"] + cy * free["m01"])
-        + (cx * cx + cy * cy) * free["m00"]
-    )  # fmt: skip
-    contrast = float(
-        depth[min(int(round(cy)), depth.shape[0] - 1), min(int(round(cx)), depth.shape[1] - 1)]
+    outcome, cx, cy, sigma, contrast, noise, mass, coverage = measure_core(
+        patch,
+        mask,
+        near,
+        ring,
+        float(contrast_floor[0]),
+        float(contrast_floor[1]),
+        RING_CLIP,
+        RING_MIN_PIXELS,
+        NOISE_FLOOR,
+        CORE_FRACTION,
+        RHO_MAX,
+        SIGMA_FLOOR_PX,
     )
-    variance = (noise / contrast) ** 2 * max(spread, 0.0) / (2.0 * mass**2)
-    variance *= _correlation_gain(residual, ring, ring_centre)
-    variance += SIGMA_FLOOR_PX**2
-    best = _shape_contour(coverage, outer_u8.view(bool), float(cv2.countNonZero(mask)), (xa, ya))
+    if outcome == NO_BLOB:
+        return None
+    best = _shape_contour(coverage, outer.view(bool), float(cv2.countNonZero(mask)), (xa, ya))
     if best is None:
         best = contour
+    if outcome == UNFINISHED:
+        nan = float("nan")
+        return Blob(
+            x=nan, y=nan, sigma_px=nan, contrast=contrast, noise=noise, ink_area=nan, contour=best
+        )
     return Blob(
         x=xa + cx,
         y=ya + cy,
-        sigma_px=float(np.sqrt(variance)),
+        sigma_px=sigma,
         contrast=contrast,
         noise=noise,
         ink_area=mass,

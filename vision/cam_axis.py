@@ -13,6 +13,7 @@ its own circle, instead of near a prediction that assumed the old speed.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 # Frames of circle and cross positions kept (about 4 s at 30 fps).
 AXIS_HISTORY = 120
@@ -24,53 +25,120 @@ AXIS_MIN_TURN = np.radians(10.0)
 AXIS_RESIDUAL_MAX = 0.05
 
 
+# Outcomes of fit_axis.
+_NO_TURN, _NO_FIT, _FITTED = 0, 1, 2
+
+
+@njit(cache=True)
+def _solve(normal: np.ndarray, rhs: np.ndarray) -> tuple[bool, np.ndarray]:
+    """Gaussian elimination with partial pivoting of a small dense system; False when a pivot
+    vanishes against the matrix's scale (singular to working precision)."""
+    n = rhs.size
+    m, v = normal.copy(), rhs.copy()
+    scale = np.abs(m).max()
+    for col in range(n):
+        pivot = col + int(np.argmax(np.abs(m[col:, col])))
+        if not abs(m[pivot, col]) > 1e-13 * scale:
+            return False, v
+        if pivot != col:
+            for j in range(n):
+                m[col, j], m[pivot, j] = m[pivot, j], m[col, j]
+            v[col], v[pivot] = v[pivot], v[col]
+        for row in range(col + 1, n):
+            factor = m[row, col] / m[col, col]
+            m[row, col:] -= factor * m[col, col:]
+            v[row] -= factor * v[col]
+    for col in range(n - 1, -1, -1):
+        v[col] = (v[col] - np.dot(m[col, col + 1 :], v[col + 1 :])) / m[col, col]
+    return True, v
+
+
+@njit(cache=True)
+def fit_axis(
+    points: np.ndarray, min_turn: float, residual_max: float
+) -> tuple[int, float, float, float, float, float]:
+    """Axis of two rigidly turning points from their (n, 4) history (circle x, y, cross x, y)
+    [px], oldest first: (outcome, axis x, axis y, circle radius, cross radius, separation).
+
+    Outcome _NO_TURN: the cam line turned less than ``min_turn`` [rad]; _NO_FIT: no circle
+    pair fits (singular, imaginary radius, or an RMS residual beyond ``residual_max`` times the
+    radii); _FITTED.
+    """
+    n = points.shape[0]
+    # range of the cam line's direction, unwrapped: the sum of the wrapped frame steps
+    turned = low = high = 0.0
+    previous = np.arctan2(points[0, 3] - points[0, 1], points[0, 2] - points[0, 0])
+    for k in range(1, n):
+        phase = np.arctan2(points[k, 3] - points[k, 1], points[k, 2] - points[k, 0])
+        turned += (phase - previous + np.pi) % (2.0 * np.pi) - np.pi
+        low, high = min(low, turned), max(high, turned)
+        previous = phase
+    if high - low < min_turn:
+        return _NO_TURN, 0.0, 0.0, 0.0, 0.0, 0.0
+    ox, oy = points[:, 0].mean(), points[:, 1].mean()  # centred for conditioning
+    # |p|^2 = 2 A.p + k, one k per marker: rows (2 x, 2 y, 1, 0) and (2 x, 2 y, 0, 1)
+    normal, rhs = np.zeros((4, 4)), np.zeros(4)
+    for k in range(n):
+        for marker in range(2):
+            x, y = points[k, 2 * marker] - ox, points[k, 2 * marker + 1] - oy
+            row = np.array([2.0 * x, 2.0 * y, 1.0 - marker, float(marker)])
+            target = x * x + y * y
+            for i in range(4):
+                rhs[i] += row[i] * target
+                for j in range(4):
+                    normal[i, j] += row[i] * row[j]
+    ok, solution = _solve(normal, rhs)
+    if not ok:
+        return _NO_FIT, 0.0, 0.0, 0.0, 0.0, 0.0
+    ax, ay, kc, kx = solution[0], solution[1], solution[2], solution[3]
+    rc2, rx2 = kc + ax * ax + ay * ay, kx + ax * ax + ay * ay
+    if min(rc2, rx2) <= 0.0:
+        return _NO_FIT, 0.0, 0.0, 0.0, 0.0, 0.0
+    rc, rx = np.sqrt(rc2), np.sqrt(rx2)
+    square, turn_x, turn_y = 0.0, 0.0, 0.0
+    for k in range(n):
+        cx, cy = points[k, 0] - ox - ax, points[k, 1] - oy - ay
+        xx, xy = points[k, 2] - ox - ax, points[k, 3] - oy - ay
+        square += (np.hypot(cx, cy) - rc) ** 2 + (np.hypot(xx, xy) - rx) ** 2
+        turn = np.arctan2(xy, xx) - np.arctan2(cy, cx)
+        turn_x += np.cos(turn)
+        turn_y += np.sin(turn)
+    if np.sqrt(square / (2 * n)) > residual_max * max(rc, rx):
+        return _NO_FIT, 0.0, 0.0, 0.0, 0.0, 0.0
+    return _FITTED, ax + ox, ay + oy, rc, rx, np.arctan2(turn_y, turn_x)
+
+
 class CamAxis:
     """Running least-squares estimate of the cam's axis (image pixels)."""
 
     def __init__(self) -> None:
-        # the last AXIS_HISTORY frames' (circle x, y, cross x, y) [px], oldest first
-        self.history = np.empty((0, 4))
+        self._buffer = np.empty((2 * AXIS_HISTORY, 4))  # a window slides along it
+        self._start, self._count = 0, 0
         self.axis: np.ndarray | None = None  # (2,) [px]
         self.radii = (0.0, 0.0)  # circle's and cross's distance from the axis [px]
         self.separation = np.pi  # direction of the cross minus that of the circle, from A [rad]
 
+    @property
+    def history(self) -> np.ndarray:
+        """The last AXIS_HISTORY frames' (circle x, y, cross x, y) [px], oldest first (a view)."""
+        return self._buffer[self._start : self._start + self._count]
+
     def add(self, circle: tuple[float, float], cross: tuple[float, float]) -> None:
         """Add one frame's circle and cross centroids [px] and refit."""
-        new = np.array([[circle[0], circle[1], cross[0], cross[1]]], dtype=np.float64)
-        self.history = points = np.concatenate([self.history[1 - AXIS_HISTORY :], new])
-        c, x = points[:, :2], points[:, 2:]
-        d = x - c
-        # range of the cam line's direction, unwrapped: the sum of the wrapped frame steps
-        phase = np.arctan2(d[:, 1], d[:, 0])
-        turned = np.cumsum((np.diff(phase) + np.pi) % (2.0 * np.pi) - np.pi)
-        if turned.max(initial=0.0) - turned.min(initial=0.0) < AXIS_MIN_TURN:
+        if self._count == AXIS_HISTORY:
+            self._start, self._count = self._start + 1, self._count - 1
+        if self._start + self._count == len(self._buffer):  # the window reached the end
+            self._buffer[: self._count] = self.history
+            self._start = 0
+        self._buffer[self._start + self._count] = (circle[0], circle[1], cross[0], cross[1])
+        self._count += 1
+        outcome, ax, ay, rc, rx, separation = fit_axis(
+            self.history, AXIS_MIN_TURN, AXIS_RESIDUAL_MAX
+        )
+        if outcome != _FITTED:
             self.axis = None
             return
-        n = len(points)
-        origin = c.mean(axis=0)  # centred for conditioning
-        pc, px = c - origin, x - origin
-        design = np.zeros((2 * n, 4))
-        design[:n, :2], design[n:, :2] = 2.0 * pc, 2.0 * px
-        design[:n, 2], design[n:, 3] = 1.0, 1.0
-        target = np.r_[(pc**2).sum(axis=1), (px**2).sum(axis=1)]
-        try:  # normal equations: a few times cheaper than lstsq on 2 x AXIS_HISTORY rows
-            ax, ay, kc, kx = np.linalg.solve(design.T @ design, design.T @ target)
-        except np.linalg.LinAlgError:
-            ax, ay, kc, kx = np.linalg.lstsq(design, target, rcond=None)[0]
-        rc2, rx2 = kc + ax * ax + ay * ay, kx + ax * ax + ay * ay
-        if min(rc2, rx2) <= 0.0:
-            self.axis = None
-            return
-        centre = np.array([ax, ay])
-        rc, rx = float(np.sqrt(rc2)), float(np.sqrt(rx2))
-        residual = np.r_[np.hypot(*(pc - centre).T) - rc, np.hypot(*(px - centre).T) - rx]
-        if np.sqrt(np.mean(residual**2)) > AXIS_RESIDUAL_MAX * max(rc, rx):
-            self.axis = None
-            return
-        self.axis, self.radii = centre + origin, (rc, rx)
-        vc, vx = pc - centre, px - centre
-        turn = np.arctan2(vx[:, 1], vx[:, 0]) - np.arctan2(vc[:, 1], vc[:, 0])
-        self.separation = float(np.angle(np.mean(np.exp(1j * turn))))
+        self.axis, self.radii, self.separation = np.array([ax, ay]), (rc, rx), separation
 
     def radius(self, kind_is_circle: bool) -> float:
         """Distance [px] of the circle (or the cross) from the axis."""

@@ -10,14 +10,14 @@ sub-image is given.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
 
-from vision.blob_measure import measure_blob, solve_3x3
+from vision.blob_measure import measure_blob
 from vision.errors import TrackConfigError
+from vision.shape_kernel import circle_fit_rms, class_scores
 
 CIRCLE, CROSS, SQUARE = "circle", "cross", "square"
 
@@ -116,24 +116,6 @@ def _defect_depth(contour: np.ndarray, hull: np.ndarray) -> float:
     return 0.0 if defects is None or defects.size == 0 else float(defects[..., 3].max()) / 256.0
 
 
-def _circle_fit(pts: np.ndarray) -> tuple[float, float, float] | None:
-    """Algebraic (Kasa) circle fit x^2 + y^2 = 2 a x + 2 b y + c: centre (a, b) and radius.
-
-    The normal equations' sums come from one product of the (n, 4) matrix [x, y, 1, x^2+y^2].
-    """
-    rows = np.empty((len(pts), 4))
-    rows[:, :2] = pts
-    rows[:, 2] = 1.0
-    rows[:, 3] = pts[:, 0] * pts[:, 0] + pts[:, 1] * pts[:, 1]
-    (sxx, sxy, sx, sxz), (_, syy, sy, syz), (_, _, n, sz), _ = (rows.T @ rows).tolist()
-    normal = np.array([[4 * sxx, 4 * sxy, 2 * sx], [4 * sxy, 4 * syy, 2 * sy], [2 * sx, 2 * sy, n]])
-    solution = solve_3x3(normal, np.array([2 * sxz, 2 * syz, sz]))
-    if solution is None:
-        return None
-    a, b, c = solution
-    return a, b, float(np.sqrt(max(c + a * a + b * b, 1e-9)))
-
-
 def shape_features(contour: np.ndarray) -> dict[str, float]:
     """Scale-free shape features of a marker's outer contour (image pixels).
 
@@ -149,20 +131,16 @@ def shape_features(contour: np.ndarray) -> dict[str, float]:
     if min(rw, rh) <= 0 or hull <= 0 or radius <= 0:
         return {}
     side = 0.5 * (rw + rh)
-    pts = contour.reshape(-1, 2).astype(np.float64)
-    circle = _circle_fit(pts)
-    if circle is None:
+    fitted, _, _, _, round_rms = circle_fit_rms(contour)
+    if not fitted:
         return {}
-    a, b, r_fit = circle
-    offset = pts - (a, b)
-    radial = np.sqrt(np.einsum("ij,ij->i", offset, offset)) - r_fit
     return {
         "rect_fill": area / (rw * rh),
         "disc_fill": area / (np.pi * radius**2),
         "solidity": area / hull,
         "notch": _defect_depth(contour, hull_index) / side,
         "aspect": max(rw, rh) / min(rw, rh),
-        "round_rms": float(np.sqrt(radial @ radial / radial.size) / r_fit),
+        "round_rms": round_rms,
         "side": side,
     }
 
@@ -186,15 +164,11 @@ def classify_features(features: dict[str, float]) -> tuple[str | None, float]:
     if not features or features["aspect"] > ASPECT_MAX:
         return None, 0.0
     kinds, means, inverses, logdets = _CLASS_MODEL
-    d = np.array([features[name] for name in CLASS_FEATURES]) - means
-    # squared Mahalanobis distance per class: d_k' S_k^-1 d_k as a stack of matrix products
-    distance = (d[:, None, :] @ inverses @ d[:, :, None]).ravel()
-    log_like = (-0.5 * (distance + logdets)).tolist()
-    best = max(range(len(kinds)), key=log_like.__getitem__)
-    if distance[best] > CLASS_D2_MAX:
+    vector = np.array([features[name] for name in CLASS_FEATURES])
+    best, distance, posterior = class_scores(vector, means, inverses, logdets)
+    if distance > CLASS_D2_MAX:
         return None, 0.0
-    top = log_like[best]
-    return kinds[best], 1.0 / sum(math.exp(v - top) for v in log_like)
+    return kinds[best], posterior
 
 
 def _touches_border(box: tuple[int, int, int, int], shape: tuple[int, ...]) -> bool:

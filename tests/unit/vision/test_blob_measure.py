@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from support.render import _composite, _rotated, marker_polygons
 
-from vision.blob_measure import measure_blob, solve_3x3
+from vision.blob_measure import measure_blob
 from vision.markers import _outer_contours, ink_mask
 
 SIZE = 20.0
@@ -22,8 +22,6 @@ CENTROID_TOLERANCE_PX = 0.05
 N_PATCHES = 200
 Z_RMS_RANGE = (0.7, 1.5)
 WITHIN_2_SIGMA_MIN = 0.9
-# Cramer's rule against LAPACK on systems of condition number < 1e3: double rounding only.
-SOLVE_RTOL = 1e-9
 
 
 def _patch(kind: str, centre, angle: float, *, surface, light=None) -> np.ndarray:
@@ -123,14 +121,3 @@ def test_contrast_floor_only_cuts_short_the_blobs_below_it(kind, rng) -> None:
     np.testing.assert_array_equal(cut.contour, full.contour)
     cut_by_noise = measure_blob(gray, contour, box, contrast_floor=(0.0, 1e6))
     assert np.isnan(cut_by_noise.x)
-
-
-def test_solve_3x3_agrees_with_lapack(rng) -> None:
-    """Cramer's rule against np.linalg.solve on random well-conditioned symmetric systems."""
-    for _ in range(50):
-        a = rng.normal(size=(3, 3))
-        normal, rhs = a @ a.T + 0.1 * np.eye(3), rng.normal(size=3)
-        np.testing.assert_allclose(
-            solve_3x3(normal, rhs), np.linalg.solve(normal, rhs), rtol=SOLVE_RTOL
-        )
-    assert solve_3x3(np.ones((3, 3)), np.ones(3)) is None  # singular

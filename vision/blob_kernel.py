@@ -1,0 +1,261 @@
+"""Compiled numerics of one blob measured on its own background (``vision.blob_measure``).
+
+The model is the one ``vision.blob_measure`` documents: a background plane fitted to a ring of
+pixels with outliers left out, ink coverage below it, a coverage-weighted centroid and its
+1-sigma from the ring's noise and neighbour correlation. Written as one numba kernel because a
+marker's patch holds only a few thousand pixels: as some forty numpy calls, each call's
+overhead cost about ten times the arithmetic (0.55 ms of a tracked frame's 1 ms per marker).
+
+Sums are accumulated in float64; the background plane, darkness and coverage are float32 as
+in the numpy formulation (tests/unit/vision/test_blob_kernel.py compares the two).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+# The kernel's outcome, first element of its result.
+NO_BLOB = 0  # no background plane, or not darker than it
+UNFINISHED = 1  # contrast cannot reach the floor: only ``contrast`` and ``noise`` are set
+MEASURED = 2
+
+
+@njit(cache=True)
+def _select(values: np.ndarray, k: int) -> float:
+    """The k-th smallest of ``values`` (reordered in place) by Hoare's selection: the few
+    hundred values of a ring take a few microseconds (numba's np.median takes ten times more)."""
+    lo, hi = 0, values.size - 1
+    while hi > lo:
+        pivot = values[(lo + hi) // 2]
+        i, j = lo, hi
+        while i <= j:
+            while values[i] < pivot:
+                i += 1
+            while values[j] > pivot:
+                j -= 1
+            if i <= j:
+                values[i], values[j] = values[j], values[i]
+                i += 1
+                j -= 1
+        if k <= j:
+            hi = j
+        elif k >= i:
+            lo = i
+        else:
+            break
+    return float(values[k])
+
+
+@njit(cache=True)
+def _median(values: np.ndarray) -> float:
+    """Median of a non-empty array (not changed), the two middle values averaged in float64."""
+    scratch = values.copy()
+    half = scratch.size // 2
+    upper = _select(scratch, half)
+    if scratch.size % 2:
+        return upper
+    return 0.5 * (float(scratch[:half].max()) + upper)  # the lower half holds what is <= upper
+
+
+@njit(cache=True)
+def solve_3x3(
+    a: float, b: float, c: float, e: float, f: float, i: float, p: float, q: float, r: float
+) -> tuple[bool, float, float, float]:
+    """Symmetric 3 x 3 system [[a b c] [b e f] [c f i]] x = (p q r) by Cramer's rule; False
+    when singular to working precision (np.linalg.solve's call costs more than the
+    arithmetic)."""
+    co_a, co_b, co_c = e * i - f * f, c * f - b * i, b * f - c * e
+    det = a * co_a + b * co_b + c * co_c
+    if not abs(det) > 1e-12 * abs(a * e * i):
+        return False, 0.0, 0.0, 0.0
+    x0 = (co_a * p + co_b * q + co_c * r) / det
+    x1 = (co_b * p + (a * i - c * c) * q + (b * c - a * f) * r) / det
+    x2 = (co_c * p + (b * c - a * f) * q + (a * e - b * b) * r) / det
+    return True, x0, x1, x2
+
+
+@njit(cache=True)
+def _plane_fit(
+    xs: np.ndarray, ys: np.ndarray, values: np.ndarray, use: np.ndarray
+) -> tuple[bool, float, float, float]:
+    """Least-squares plane a + b x + c y through the points where ``use`` is set."""
+    s1 = sx = sy = sxx = sxy = syy = sv = sxv = syv = 0.0
+    for k in range(values.size):
+        if use[k]:
+            x, y, v = xs[k], ys[k], values[k]
+            s1 += 1.0
+            sx += x
+            sy += y
+            sxx += x * x
+            sxy += x * y
+            syy += y * y
+            sv += v
+            sxv += x * v
+            syv += y * v
+    return solve_3x3(s1, sx, sy, sxx, sxy, syy, sv, sxv, syv)
+
+
+@njit(cache=True)
+def ring_plane(
+    patch: np.ndarray, ring: np.ndarray, clip: float, min_pixels: int, noise_floor: float
+) -> tuple[bool, float, float, float, float, float]:
+    """Plane through the ``ring`` pixels of ``patch``, refitted without the residuals beyond
+    ``clip`` robust sigmas (unless that leaves fewer than ``min_pixels``).
+
+    Returns (ok, a, b, c, robust scatter of the kept residuals, median of all residuals).
+    """
+    n = 0
+    for row in range(ring.shape[0]):
+        for col in range(ring.shape[1]):
+            if ring[row, col]:
+                n += 1
+    xs, ys, values = np.empty(n), np.empty(n), np.empty(n)
+    k = 0
+    for row in range(ring.shape[0]):  # row-major order
+        for col in range(ring.shape[1]):
+            if ring[row, col]:
+                xs[k], ys[k], values[k] = col, row, patch[row, col]
+                k += 1
+    use = np.ones(n, np.bool_)
+    ok, a, b, c = _plane_fit(xs, ys, values, use)
+    if not ok:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0
+    residual = values - (a + b * xs + c * ys)
+    magnitude = np.abs(residual)
+    scatter = max(1.4826 * _median(magnitude), noise_floor)
+    inliers = magnitude <= clip * scatter
+    count = int(np.count_nonzero(inliers))
+    if count < n and count >= min_pixels:
+        ok, a, b, c = _plane_fit(xs, ys, values, inliers)
+        if not ok:
+            return False, 0.0, 0.0, 0.0, 0.0, 0.0
+        residual = values - (a + b * xs + c * ys)
+        magnitude = np.abs(residual)
+        scatter = max(1.4826 * _median(magnitude[inliers]), noise_floor)
+    return True, a, b, c, scatter, _median(residual)
+
+
+@njit(cache=True)
+def correlation_gain(
+    residual: np.ndarray, ring: np.ndarray, centre: float, min_pairs: int, rho_max: float
+) -> float:
+    """Variance gain (1 + rho)^2 / (1 - rho)^2 of a smooth weighted sum of noise whose
+    one-pixel correlation rho is that of the ring's residuals along x (taken for y too)."""
+    pairs = 0
+    uv = uu = vv = 0.0
+    c32 = np.float32(centre)
+    for row in range(ring.shape[0]):
+        for col in range(1, ring.shape[1]):
+            if ring[row, col] and ring[row, col - 1]:
+                pairs += 1
+                ra = float(residual[row, col] - c32)
+                rb = float(residual[row, col - 1] - c32)
+                uv += ra * rb
+                uu += ra * ra
+                vv += rb * rb
+    if pairs < min_pairs:
+        return 1.0
+    rho = min(max(uv / max(np.sqrt(uu * vv), 1e-9), 0.0), rho_max)
+    return ((1.0 + rho) / (1.0 - rho)) ** 2
+
+
+@njit(cache=True)
+def measure_core(
+    patch: np.ndarray,
+    inside: np.ndarray,
+    near: np.ndarray,
+    ring: np.ndarray,
+    floor_levels: float,
+    floor_snr: float,
+    clip: float,
+    min_pixels: int,
+    noise_floor: float,
+    core_fraction: float,
+    rho_max: float,
+    sigma_floor: float,
+) -> tuple[int, float, float, float, float, float, float, np.ndarray]:
+    """Measure one blob of a float32 ``patch`` given its masks (uint8 0/1 arrays).
+
+    Returns (outcome, x, y, sigma [px], contrast [grey levels], noise [grey levels], ink area
+    [px^2], coverage (float32, the patch's shape)); x, y in patch coordinates.
+    """
+    height, width = patch.shape
+    empty = np.zeros((0, 0), np.float32)
+    ok, a, b, c, noise, ring_centre = ring_plane(patch, ring, clip, min_pixels, noise_floor)
+    if not ok:
+        return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty
+    a32, b32, c32 = np.float32(a), np.float32(b), np.float32(c)
+    background = np.empty((height, width), np.float32)
+    darkness = np.empty((height, width), np.float32)
+    count = 0
+    for row in range(height):
+        for col in range(width):
+            level = (a32 + b32 * np.float32(col)) + c32 * np.float32(row)
+            background[row, col] = level
+            darkness[row, col] = -(patch[row, col] - level)
+            if inside[row, col]:
+                count += 1
+    if count == 0:
+        return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty
+    values = np.empty(count, np.float32)
+    k = 0
+    for row in range(height):
+        for col in range(width):
+            if inside[row, col]:
+                values[k] = darkness[row, col]
+                k += 1
+    rank = int(0.9 * (count - 1))
+    peak = _select(values, rank)
+    if peak <= 0.0:
+        return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty
+    threshold = np.float32(core_fraction * peak)
+    core = np.empty(count)
+    k = 0
+    for row in range(height):
+        for col in range(width):
+            if inside[row, col] and darkness[row, col] >= threshold:
+                core[k] = patch[row, col]
+                k += 1
+    ink = _median(core[:k])
+    ink32, one = np.float32(ink), np.float32(1.0)
+    coverage = np.empty((height, width), np.float32)
+    for row in range(height):
+        for col in range(width):
+            coverage[row, col] = darkness[row, col] / max(background[row, col] - ink32, one)
+    corner = max(
+        max(background[0, 0], background[0, width - 1]),
+        max(background[height - 1, 0], background[height - 1, width - 1]),
+    )
+    bound = max(float(corner) - ink, 1.0)  # a plane peaks at a corner
+    if bound < max(floor_levels, floor_snr * noise):
+        return UNFINISHED, 0.0, 0.0, 0.0, bound, noise, 0.0, coverage
+    mass = m10 = m01 = 0.0
+    for row in range(height):
+        for col in range(width):
+            if near[row, col]:
+                w = float(min(max(coverage[row, col], np.float32(0.0)), one))
+                mass += w
+                m10 += w * col
+                m01 += w * row
+    if mass <= 0.0:
+        return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty
+    cx, cy = m10 / mass, m01 / mass
+    # noise enters through the pixels whose weight is not clipped at full coverage: their
+    # spread about the centroid, sum (x - cx)^2 + (y - cy)^2
+    spread = 0.0
+    for row in range(height):
+        for col in range(width):
+            if near[row, col] and coverage[row, col] < one:
+                spread += (col - cx) ** 2 + (row - cy) ** 2
+    contrast = float(
+        max(
+            background[min(int(np.rint(cy)), height - 1), min(int(np.rint(cx)), width - 1)] - ink32,
+            one,
+        )
+    )
+    variance = (noise / contrast) ** 2 * spread / (2.0 * mass * mass)
+    residual = -darkness
+    variance *= correlation_gain(residual, ring, ring_centre, min_pixels, rho_max)
+    variance += sigma_floor * sigma_floor
+    return MEASURED, cx, cy, np.sqrt(variance), contrast, noise, mass, coverage
