@@ -6,7 +6,8 @@ pixels with outliers left out, ink coverage below it, a coverage-weighted centro
 marker's patch holds only a few thousand pixels: as some forty numpy calls, each call's
 overhead cost about ten times the arithmetic (0.55 ms of a tracked frame's 1 ms per marker).
 
-Sums are accumulated in float64; the background plane, darkness and coverage are float32 as
+The kernels release the GIL (``nogil``): the decoder thread hands its frames over while they
+run. Sums are accumulated in float64; the background plane, darkness and coverage are float32 as
 in the numpy formulation (tests/unit/vision/test_blob_kernel.py compares the two).
 """
 
@@ -21,7 +22,7 @@ UNFINISHED = 1  # contrast cannot reach the floor: only ``contrast`` and ``noise
 MEASURED = 2
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _select(values: np.ndarray, k: int) -> float:
     """The k-th smallest of ``values`` (reordered in place) by Hoare's selection: the few
     hundred values of a ring take a few microseconds (numba's np.median takes ten times more)."""
@@ -47,7 +48,7 @@ def _select(values: np.ndarray, k: int) -> float:
     return float(values[k])
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _median(values: np.ndarray) -> float:
     """Median of a non-empty array (not changed), the two middle values averaged in float64."""
     scratch = values.copy()
@@ -58,7 +59,7 @@ def _median(values: np.ndarray) -> float:
     return 0.5 * (float(scratch[:half].max()) + upper)  # the lower half holds what is <= upper
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def solve_3x3(
     a: float, b: float, c: float, e: float, f: float, i: float, p: float, q: float, r: float
 ) -> tuple[bool, float, float, float]:
@@ -75,7 +76,7 @@ def solve_3x3(
     return True, x0, x1, x2
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _plane_fit(
     xs: np.ndarray, ys: np.ndarray, values: np.ndarray, use: np.ndarray
 ) -> tuple[bool, float, float, float]:
@@ -96,7 +97,7 @@ def _plane_fit(
     return solve_3x3(s1, sx, sy, sxx, sxy, syy, sv, sxv, syv)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def ring_plane(
     patch: np.ndarray, ring: np.ndarray, clip: float, min_pixels: int, noise_floor: float
 ) -> tuple[bool, float, float, float, float, float]:
@@ -136,36 +137,13 @@ def ring_plane(
     return True, a, b, c, scatter, _median(residual)
 
 
-@njit(cache=True)
-def correlation_gain(
-    residual: np.ndarray, ring: np.ndarray, centre: float, min_pairs: int, rho_max: float
-) -> float:
-    """Variance gain (1 + rho)^2 / (1 - rho)^2 of a smooth weighted sum of noise whose
-    one-pixel correlation rho is that of the ring's residuals along x (taken for y too)."""
-    pairs = 0
-    uv = uu = vv = 0.0
-    c32 = np.float32(centre)
-    for row in range(ring.shape[0]):
-        for col in range(1, ring.shape[1]):
-            if ring[row, col] and ring[row, col - 1]:
-                pairs += 1
-                ra = float(residual[row, col] - c32)
-                rb = float(residual[row, col - 1] - c32)
-                uv += ra * rb
-                uu += ra * ra
-                vv += rb * rb
-    if pairs < min_pairs:
-        return 1.0
-    rho = min(max(uv / max(np.sqrt(uu * vv), 1e-9), 0.0), rho_max)
-    return ((1.0 + rho) / (1.0 - rho)) ** 2
-
-
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def measure_core(
     patch: np.ndarray,
     inside: np.ndarray,
     near: np.ndarray,
     ring: np.ndarray,
+    outer: np.ndarray,
     floor_levels: float,
     floor_snr: float,
     clip: float,
@@ -174,80 +152,85 @@ def measure_core(
     core_fraction: float,
     rho_max: float,
     sigma_floor: float,
-) -> tuple[int, float, float, float, float, float, float, np.ndarray]:
+) -> tuple[int, float, float, float, float, float, float, np.ndarray, np.ndarray]:
     """Measure one blob of a float32 ``patch`` given its masks (uint8 0/1 arrays).
 
     Returns (outcome, x, y, sigma [px], contrast [grey levels], noise [grey levels], ink area
-    [px^2], coverage (float32, the patch's shape)); x, y in patch coordinates.
+    [px^2], coverage (float32), shape (uint8: coverage >= 1/2 within ``outer``)); x, y in patch
+    coordinates; the arrays have the patch's shape.
     """
     height, width = patch.shape
     empty = np.zeros((0, 0), np.float32)
+    no_shape = np.zeros((0, 0), np.uint8)
     ok, a, b, c, noise, ring_centre = ring_plane(patch, ring, clip, min_pixels, noise_floor)
     if not ok:
-        return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty
+        return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty, no_shape
     a32, b32, c32 = np.float32(a), np.float32(b), np.float32(c)
     background = np.empty((height, width), np.float32)
     darkness = np.empty((height, width), np.float32)
+    values = np.empty(height * width, np.float32)  # the darkness inside the blob
+    where = np.empty(height * width, np.int64)  # and its pixels (flat indices)
     count = 0
     for row in range(height):
         for col in range(width):
             level = (a32 + b32 * np.float32(col)) + c32 * np.float32(row)
             background[row, col] = level
-            darkness[row, col] = -(patch[row, col] - level)
+            dark = -(patch[row, col] - level)
+            darkness[row, col] = dark
             if inside[row, col]:
+                values[count], where[count] = dark, row * width + col
                 count += 1
     if count == 0:
-        return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty
-    values = np.empty(count, np.float32)
-    k = 0
-    for row in range(height):
-        for col in range(width):
-            if inside[row, col]:
-                values[k] = darkness[row, col]
-                k += 1
-    rank = int(0.9 * (count - 1))
-    peak = _select(values, rank)
-    if peak <= 0.0:
-        return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty
-    threshold = np.float32(core_fraction * peak)
+        return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty, no_shape
+    threshold = np.float32(core_fraction * _select(values[:count].copy(), int(0.9 * (count - 1))))
+    if not threshold > 0.0:  # the 90th percentile of the darkness is not above the plane
+        return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty, no_shape
     core = np.empty(count)
     k = 0
-    for row in range(height):
-        for col in range(width):
-            if inside[row, col] and darkness[row, col] >= threshold:
-                core[k] = patch[row, col]
-                k += 1
+    flat = patch.ravel()
+    for i in range(count):
+        if values[i] >= threshold:
+            core[k] = flat[where[i]]
+            k += 1
     ink = _median(core[:k])
-    ink32, one = np.float32(ink), np.float32(1.0)
+    ink32, one, half = np.float32(ink), np.float32(1.0), np.float32(0.5)
     coverage = np.empty((height, width), np.float32)
+    shape = np.zeros((height, width), np.uint8)
+    # moments of the clipped coverage over ``near``, and of the pixels there whose weight is
+    # not clipped at full coverage (through which the noise enters), about the patch's middle
+    ox, oy = 0.5 * (width - 1), 0.5 * (height - 1)
+    mass = m10 = m01 = 0.0
+    free = f10 = f01 = f2 = 0.0
     for row in range(height):
         for col in range(width):
-            coverage[row, col] = darkness[row, col] / max(background[row, col] - ink32, one)
+            cover = darkness[row, col] / max(background[row, col] - ink32, one)
+            coverage[row, col] = cover
+            if outer[row, col] and cover >= half:
+                shape[row, col] = 1
+            if near[row, col]:
+                w = float(min(max(cover, np.float32(0.0)), one))
+                x, y = col - ox, row - oy
+                mass += w
+                m10 += w * x
+                m01 += w * y
+                if cover < one:
+                    free += 1.0
+                    f10 += x
+                    f01 += y
+                    f2 += x * x + y * y
     corner = max(
         max(background[0, 0], background[0, width - 1]),
         max(background[height - 1, 0], background[height - 1, width - 1]),
     )
     bound = max(float(corner) - ink, 1.0)  # a plane peaks at a corner
     if bound < max(floor_levels, floor_snr * noise):
-        return UNFINISHED, 0.0, 0.0, 0.0, bound, noise, 0.0, coverage
-    mass = m10 = m01 = 0.0
-    for row in range(height):
-        for col in range(width):
-            if near[row, col]:
-                w = float(min(max(coverage[row, col], np.float32(0.0)), one))
-                mass += w
-                m10 += w * col
-                m01 += w * row
+        return UNFINISHED, 0.0, 0.0, 0.0, bound, noise, 0.0, coverage, shape
     if mass <= 0.0:
-        return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty
-    cx, cy = m10 / mass, m01 / mass
-    # noise enters through the pixels whose weight is not clipped at full coverage: their
-    # spread about the centroid, sum (x - cx)^2 + (y - cy)^2
-    spread = 0.0
-    for row in range(height):
-        for col in range(width):
-            if near[row, col] and coverage[row, col] < one:
-                spread += (col - cx) ** 2 + (row - cy) ** 2
+        return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty, no_shape
+    dx, dy = m10 / mass, m01 / mass  # the centroid from the patch's middle
+    # spread of the free pixels about the centroid, sum (x - cx)^2 + (y - cy)^2
+    spread = max(f2 - 2.0 * (dx * f10 + dy * f01) + (dx * dx + dy * dy) * free, 0.0)
+    cx, cy = dx + ox, dy + oy
     contrast = float(
         max(
             background[min(int(np.rint(cy)), height - 1), min(int(np.rint(cx)), width - 1)] - ink32,
@@ -255,7 +238,31 @@ def measure_core(
         )
     )
     variance = (noise / contrast) ** 2 * spread / (2.0 * mass * mass)
-    residual = -darkness
-    variance *= correlation_gain(residual, ring, ring_centre, min_pixels, rho_max)
+    variance *= _correlation_gain(darkness, ring, ring_centre, min_pixels, rho_max)
     variance += sigma_floor * sigma_floor
-    return MEASURED, cx, cy, np.sqrt(variance), contrast, noise, mass, coverage
+    return MEASURED, cx, cy, np.sqrt(variance), contrast, noise, mass, coverage, shape
+
+
+@njit(cache=True, nogil=True)
+def _correlation_gain(
+    darkness: np.ndarray, ring: np.ndarray, centre: float, min_pairs: int, rho_max: float
+) -> float:
+    """Variance gain (1 + rho)^2 / (1 - rho)^2 of a smooth weighted sum of noise whose
+    one-pixel correlation rho is that of the ring's residuals (-darkness) along x, taken for
+    y too (blur, texture and compression are about isotropic)."""
+    pairs = 0
+    uv = uu = vv = 0.0
+    c32 = np.float32(centre)
+    for row in range(ring.shape[0]):
+        for col in range(1, ring.shape[1]):
+            if ring[row, col] and ring[row, col - 1]:
+                pairs += 1
+                ra = float(-darkness[row, col] - c32)
+                rb = float(-darkness[row, col - 1] - c32)
+                uv += ra * rb
+                uu += ra * ra
+                vv += rb * rb
+    if pairs < min_pairs:
+        return 1.0
+    rho = min(max(uv / max(np.sqrt(uu * vv), 1e-9), 0.0), rho_max)
+    return ((1.0 + rho) / (1.0 - rho)) ** 2

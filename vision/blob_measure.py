@@ -48,7 +48,7 @@ RHO_MAX = 0.9
 SIGMA_FLOOR_PX = 0.02
 # Coverage levels tried for the marker's edge, and the least area, relative to the candidate
 # blob's, of an unbroken shape (thresholds of 0.5 and of the candidate differ by < 30 %).
-SHAPE_LEVELS = (0.5, 0.25)
+SHAPE_LEVELS = (0.5, 0.25)  # the first is vision.blob_kernel's shape
 SHAPE_AREA_MIN = 0.6
 _CLOSE = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
 _KERNELS = {r: cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2) for r in range(1, 9)}
@@ -68,16 +68,21 @@ class Blob:
 
 
 def _shape_contour(
-    coverage: np.ndarray, outer: np.ndarray, candidate_area: float, offset: tuple[int, int]
+    half_shape: np.ndarray,
+    coverage: np.ndarray,
+    outer: np.ndarray,
+    candidate_area: float,
+    offset: tuple[int, int],
 ) -> np.ndarray | None:
     """Outer contour of the marker at half coverage (its true edge), in image coordinates.
 
-    A thin, faint outline can fall below half coverage along its sides and break into
-    pieces; then a quarter of the coverage is tried, and last the candidate's own contour
-    (None) is left to the caller.
+    ``half_shape`` is the pixels of ``outer`` at half coverage or more (uint8). A thin, faint
+    outline can fall below half coverage along its sides and break into pieces; then a
+    quarter of the coverage is tried, and last the candidate's own contour (None) is left to
+    the caller.
     """
     for level in SHAPE_LEVELS:
-        shape = ((coverage >= level) & outer).astype(np.uint8)
+        shape = half_shape if level == 0.5 else ((coverage >= level) & outer).astype(np.uint8)
         # bridge the 1 px gaps of a thin line running diagonally
         shape = cv2.morphologyEx(shape, cv2.MORPH_CLOSE, _CLOSE)
         contours, _ = cv2.findContours(
@@ -118,11 +123,12 @@ def measure_blob(
     ring = cv2.subtract(outer, near)  # outer and not near (0/1 values)
     if cv2.countNonZero(ring) < RING_MIN_PIXELS:
         return None
-    outcome, cx, cy, sigma, contrast, noise, mass, coverage = measure_core(
+    outcome, cx, cy, sigma, contrast, noise, mass, coverage, half_shape = measure_core(
         patch,
         mask,
         near,
         ring,
+        outer,
         float(contrast_floor[0]),
         float(contrast_floor[1]),
         RING_CLIP,
@@ -134,7 +140,8 @@ def measure_blob(
     )
     if outcome == NO_BLOB:
         return None
-    best = _shape_contour(coverage, outer.view(bool), float(cv2.countNonZero(mask)), (xa, ya))
+    area = float(cv2.countNonZero(mask))
+    best = _shape_contour(half_shape, coverage, outer.view(bool), area, (xa, ya))
     if best is None:
         best = contour
     if outcome == UNFINISHED:

@@ -29,7 +29,7 @@ AXIS_RESIDUAL_MAX = 0.05
 _NO_TURN, _NO_FIT, _FITTED = 0, 1, 2
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _solve(normal: np.ndarray, rhs: np.ndarray) -> tuple[bool, np.ndarray]:
     """Gaussian elimination with partial pivoting of a small dense system; False when a pivot
     vanishes against the matrix's scale (singular to working precision)."""
@@ -53,7 +53,7 @@ def _solve(normal: np.ndarray, rhs: np.ndarray) -> tuple[bool, np.ndarray]:
     return True, v
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def fit_axis(
     points: np.ndarray, min_turn: float, residual_max: float
 ) -> tuple[int, float, float, float, float, float]:

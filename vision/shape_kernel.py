@@ -12,7 +12,7 @@ from numba import njit
 from vision.blob_kernel import solve_3x3
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def circle_fit_rms(points: np.ndarray) -> tuple[bool, float, float, float, float]:
     """Algebraic (Kasa) circle fit x^2 + y^2 = 2 a x + 2 b y + c of an OpenCV contour
     (n, 1, 2) and the RMS of its points' radial residuals.
@@ -53,7 +53,7 @@ def circle_fit_rms(points: np.ndarray) -> tuple[bool, float, float, float, float
     return True, a + mx, b + my, radius, np.sqrt(square / n) / radius
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def class_scores(
     features: np.ndarray, means: np.ndarray, inverses: np.ndarray, logdets: np.ndarray
 ) -> tuple[int, float, float]:

@@ -37,6 +37,7 @@ SOLVE_RTOL = 1e-9
 # the largest differences were 1.5e-6 px in the centroid and 2.7e-6 relative in sigma, noise
 # and contrast; ten times that is allowed.
 CENTROID_ATOL_PX = 1.5e-5
+SHAPE_PIXELS_OFF = 1
 RELATIVE_TOL = 3e-5
 # Circle fit on centred float64 sums against lstsq on the raw points: double rounding only.
 CIRCLE_RTOL = 1e-9
@@ -55,11 +56,11 @@ def _masks(contour: np.ndarray, box, shape) -> tuple:
     cv2.drawContours(mask, [contour], -1, 1, -1, offset=(-xa, -ya))
     disc = {r: cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2) for r in (2, 5)}
     near = cv2.dilate(mask, disc[EDGE_PAD])
-    ring = cv2.subtract(cv2.dilate(mask, disc[EDGE_PAD + RING]), near)
-    return (slice(ya, yb), slice(xa, xb)), mask, near, ring
+    outer = cv2.dilate(mask, disc[EDGE_PAD + RING])
+    return (slice(ya, yb), slice(xa, xb)), mask, near, cv2.subtract(outer, near), outer
 
 
-def _reference(patch, inside, near, ring, floor=(0.0, 0.0)):
+def _reference(patch, inside, near, ring, outer, floor=(0.0, 0.0)):
     """The blob model of vision.blob_measure, written with numpy in float64."""
     patch = patch.astype(np.float64)
     gy, gx = np.mgrid[0 : patch.shape[0], 0 : patch.shape[1]].astype(np.float64)
@@ -103,6 +104,7 @@ def _reference(patch, inside, near, ring, floor=(0.0, 0.0)):
     variance = (scatter / contrast) ** 2 * spread / (2 * mass**2)
     variance = variance * ((1 + rho) / (1 - rho)) ** 2 + SIGMA_FLOOR_PX**2
     return MEASURED, {
+        "shape": outer.astype(bool) & (coverage >= 0.5),
         "x": cx,
         "y": cy,
         "sigma": np.sqrt(variance),
@@ -142,13 +144,13 @@ def test_measure_core_agrees_with_a_numpy_formulation(rng) -> None:
     measured = 0
     for _ in range(N_PATCHES):
         gray, contour = _random_patch(rng)
-        window, inside, near, ring = _masks(contour, cv2.boundingRect(contour), gray.shape)
+        window, inside, near, ring, outer = _masks(contour, cv2.boundingRect(contour), gray.shape)
         patch = gray[window].astype(np.float32)
-        outcome, x, y, sigma, contrast, noise, mass, coverage = measure_core(
-            patch, inside, near, ring, 0.0, 0.0, RING_CLIP, RING_MIN_PIXELS, NOISE_FLOOR,
+        outcome, x, y, sigma, contrast, noise, mass, coverage, shape = measure_core(
+            patch, inside, near, ring, outer, 0.0, 0.0, RING_CLIP, RING_MIN_PIXELS, NOISE_FLOOR,
             CORE_FRACTION, RHO_MAX, SIGMA_FLOOR_PX,
         )  # fmt: skip
-        expected_outcome, expected = _reference(patch, inside, near, ring)
+        expected_outcome, expected = _reference(patch, inside, near, ring, outer)
         assert outcome == expected_outcome
         if outcome != MEASURED:
             continue
@@ -159,20 +161,22 @@ def test_measure_core_agrees_with_a_numpy_formulation(rng) -> None:
             assert value == pytest.approx(expected[name], rel=RELATIVE_TOL), name
         assert mass == pytest.approx(expected["mass"], rel=RELATIVE_TOL)
         assert coverage.shape == patch.shape and coverage.dtype == np.float32
+        # a pixel at exactly half coverage may fall either side between float32 and float64
+        assert np.count_nonzero(shape.astype(bool) != expected["shape"]) <= SHAPE_PIXELS_OFF
     assert measured >= 0.9 * N_PATCHES  # the patches are markers: nearly all are measured
 
 
 def test_measure_core_stops_at_the_contrast_floor(rng) -> None:
     """A floor above the blob's reachable contrast: unfinished, with that bound as contrast."""
     gray, contour = _random_patch(rng)
-    window, inside, near, ring = _masks(contour, cv2.boundingRect(contour), gray.shape)
+    window, inside, near, ring, outer = _masks(contour, cv2.boundingRect(contour), gray.shape)
     patch = gray[window].astype(np.float32)
     floor = (1e4, 0.0)
-    outcome, *_, contrast, noise, _, _ = measure_core(
-        patch, inside, near, ring, *floor, RING_CLIP, RING_MIN_PIXELS, NOISE_FLOOR,
+    outcome, *_, contrast, noise, _, _, _ = measure_core(
+        patch, inside, near, ring, outer, *floor, RING_CLIP, RING_MIN_PIXELS, NOISE_FLOOR,
         CORE_FRACTION, RHO_MAX, SIGMA_FLOOR_PX,
     )  # fmt: skip
-    expected_outcome, expected = _reference(patch, inside, near, ring, floor)
+    expected_outcome, expected = _reference(patch, inside, near, ring, outer, floor)
     assert outcome == expected_outcome == UNFINISHED
     assert contrast == pytest.approx(expected["contrast"], rel=RELATIVE_TOL)
     assert noise == pytest.approx(expected["noise"], rel=RELATIVE_TOL)
@@ -183,9 +187,9 @@ def test_measure_core_refuses_a_blob_no_darker_than_its_ring() -> None:
     inside = np.zeros((30, 30), np.uint8)
     inside[10:20, 10:20] = 1
     near = cv2.dilate(inside, np.ones((5, 5), np.uint8))
-    ring = cv2.subtract(cv2.dilate(inside, np.ones((11, 11), np.uint8)), near)
+    outer = cv2.dilate(inside, np.ones((11, 11), np.uint8))
     outcome = measure_core(
-        patch, inside, near, ring, 0.0, 0.0, RING_CLIP, RING_MIN_PIXELS, NOISE_FLOOR,
+        patch, inside, near, cv2.subtract(outer, near), outer, 0.0, 0.0, RING_CLIP, RING_MIN_PIXELS, NOISE_FLOOR,
         CORE_FRACTION, RHO_MAX, SIGMA_FLOOR_PX,
     )[0]  # fmt: skip
     assert outcome == NO_BLOB
