@@ -110,34 +110,13 @@ def grey_crop(
     return image if levels is None else cv2.LUT(image, levels)
 
 
-def decoder_threads() -> int:
-    """Decoder threads for a stream read by one consumer thread: the cores this process may
-    use, less the consumer's own (at least one).
-
-    On 2 cores, one decoder thread beside the tracker (CPU 2.3-2.7 ms per 720p mp4v frame) runs
-    the pair at 2.7-3.2 ms a frame; FFmpeg's default two threads there contend with the
-    tracker for both cores (3.2-3.8 ms a frame, decoding 2.6-3.2 ms of CPU: frame threading
-    has its own cost), measured with benchmarks/bench_track.py's clip.
-    """
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        cores = os.cpu_count() or 1
-    return max(cores - 1, 1)
-
-
-def _open(path: str | Path, threads: int | None = None) -> tuple[cv2.VideoCapture, VideoInfo]:
-    """Open ``path`` with FFmpeg's own choice of decoder threads, or ``threads``."""
+def _open(path: str | Path) -> tuple[cv2.VideoCapture, VideoInfo]:
     path = Path(path)
     if not path.is_file():
         raise VideoError(path, "expected a video file, found no such file")
     if path.stat().st_size == 0:
         raise VideoError(path, "expected a video file, found an empty file (0 bytes)")
-    capture = None
-    if threads is not None:
-        capture = cv2.VideoCapture(str(path), cv2.CAP_ANY, [cv2.CAP_PROP_N_THREADS, threads])
-    if capture is None or not capture.isOpened():  # a backend that takes no thread count
-        capture = cv2.VideoCapture(str(path))
+    capture = cv2.VideoCapture(str(path))
     if not capture.isOpened():
         raise VideoError(
             path, "expected a video OpenCV/FFmpeg can decode, found an unreadable file"
@@ -275,7 +254,7 @@ def _luma_levels(path: str | Path, plane: np.ndarray) -> np.ndarray | None:
 
 
 def _start_luma(
-    path: str | Path, capture: cv2.VideoCapture, threads: int | None = None
+    path: str | Path, capture: cv2.VideoCapture
 ) -> tuple[cv2.VideoCapture, np.ndarray | None, tuple[np.ndarray, float] | None]:
     """Switch an unread ``capture`` to the luma plane (no BGR conversion: a fifth less of the
     decoder's CPU on 720p mp4v) and read the first frame: (capture, grey-level table, first
@@ -286,7 +265,7 @@ def _start_luma(
     levels = _luma_levels(path, plane) if ok else None
     if levels is None:
         capture.release()
-        return _open(path, threads)[0], None, None
+        return _open(path)[0], None, None
     return capture, levels, (plane, capture.get(cv2.CAP_PROP_POS_MSEC) / 1000.0)
 
 
@@ -337,19 +316,17 @@ def iter_frames(path: str | Path, *, luma: bool = False) -> Iterator[Frame]:
 
     With ``luma``, frames are the decoder's luma plane with its table of grey levels
     (`Frame.grey`) when the decoder gives one (`_luma_levels`), BGR frames otherwise: for a
-    consumer of grey levels only, the BGR conversion is decoding work for nothing. The
-    decoder gets `decoder_threads` threads.
+    consumer of grey levels only, the BGR conversion is decoding work for nothing.
 
     Raises
     ------
     VideoError
         If the file cannot be opened or yields no frame at all.
     """
-    threads = decoder_threads()
-    capture, info = _open(path, threads)
+    capture, info = _open(path)
     levels, first = None, None
     if luma:
-        capture, levels, first = _start_luma(path, capture, threads)
+        capture, levels, first = _start_luma(path, capture)
     period = 1.0 / info.fps if info.fps > 0 else 0.0
     previous: np.ndarray | None = None
     previous_time = -np.inf
