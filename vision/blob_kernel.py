@@ -98,19 +98,62 @@ def _plane_fit(
 
 
 @njit(cache=True, nogil=True)
+def row_reach(mask: np.ndarray) -> np.ndarray:
+    """Per pixel, the distance along its row to the nearest set pixel of ``mask`` (width + 1
+    and more: none)."""
+    height, width = mask.shape
+    far = width + 1
+    reach = np.empty((height, width), np.int64)
+    for row in range(height):
+        last = -far
+        for col in range(width):
+            if mask[row, col]:
+                last = col
+            reach[row, col] = col - last
+        last = 2 * far
+        for col in range(width - 1, -1, -1):
+            if mask[row, col]:
+                last = col
+            reach[row, col] = min(reach[row, col], last - col)
+    return reach
+
+
+@njit(cache=True, nogil=True)
+def dilate(reach: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """Binary dilation, as cv2.dilate with nothing set beyond the image, of the mask whose
+    `row_reach` is ``reach`` by a symmetric element given by its rows' half-widths (row dy of
+    its 2r + 1 spans columns -w..w; an empty row has w < 0): one look-up per element row and
+    pixel instead of one per element pixel."""
+    height, width = reach.shape
+    r = rows.size // 2
+    dilated = np.zeros((height, width), np.uint8)
+    for row in range(height):
+        for col in range(width):
+            for dy in range(-r, r + 1):
+                source = row + dy
+                if 0 <= source < height and reach[source, col] <= rows[dy + r]:
+                    dilated[row, col] = 1
+                    break
+    return dilated
+
+
+@njit(cache=True, nogil=True)
 def ring_plane(
     patch: np.ndarray, ring: np.ndarray, clip: float, min_pixels: int, noise_floor: float
 ) -> tuple[bool, float, float, float, float, float]:
     """Plane through the ``ring`` pixels of ``patch``, refitted without the residuals beyond
     ``clip`` robust sigmas (unless that leaves fewer than ``min_pixels``).
 
-    Returns (ok, a, b, c, robust scatter of the kept residuals, median of all residuals).
+    Returns (ok, a, b, c, robust scatter of the kept residuals, median of all residuals); not
+    ok for a ring of fewer than ``min_pixels`` or one that spans no plane.
     """
     n = 0
     for row in range(ring.shape[0]):
         for col in range(ring.shape[1]):
             if ring[row, col]:
                 n += 1
+    if n < min_pixels:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0
     xs, ys, values = np.empty(n), np.empty(n), np.empty(n)
     k = 0
     for row in range(ring.shape[0]):  # row-major order
@@ -139,11 +182,10 @@ def ring_plane(
 
 @njit(cache=True, nogil=True)
 def measure_core(
-    patch: np.ndarray,
+    image: np.ndarray,
     inside: np.ndarray,
-    near: np.ndarray,
-    ring: np.ndarray,
-    outer: np.ndarray,
+    near_rows: np.ndarray,
+    outer_rows: np.ndarray,
     floor_levels: float,
     floor_snr: float,
     clip: float,
@@ -152,19 +194,27 @@ def measure_core(
     core_fraction: float,
     rho_max: float,
     sigma_floor: float,
-) -> tuple[int, float, float, float, float, float, float, np.ndarray, np.ndarray]:
-    """Measure one blob of a float32 ``patch`` given its masks (uint8 0/1 arrays).
+) -> tuple[int, float, float, float, float, float, float, np.ndarray, np.ndarray, np.ndarray]:
+    """Measure one blob of a grey ``image`` patch (uint8) given its filled outline ``inside``
+    (uint8 0/1). The pixels that carry its blurred edge (``near``) and those beyond them up to
+    the ring's outer edge (``outer``) are ``inside`` dilated by the elements of ``near_rows``
+    and ``outer_rows`` (`dilate`); the background ring is ``outer`` less ``near``.
 
     Returns (outcome, x, y, sigma [px], contrast [grey levels], noise [grey levels], ink area
-    [px^2], coverage (float32), shape (uint8: coverage >= 1/2 within ``outer``)); x, y in patch
-    coordinates; the arrays have the patch's shape.
+    [px^2], coverage (float32), shape (uint8: coverage >= 1/2 within ``outer``), outer
+    (uint8)); x, y in patch coordinates; the arrays have the patch's shape. A ring of fewer
+    than ``min_pixels`` is NO_BLOB.
     """
-    height, width = patch.shape
+    height, width = image.shape
     empty = np.zeros((0, 0), np.float32)
-    no_shape = np.zeros((0, 0), np.uint8)
+    no_mask = np.zeros((0, 0), np.uint8)
+    reach = row_reach(inside)
+    near, outer = dilate(reach, near_rows), dilate(reach, outer_rows)
+    ring = outer - near  # near lies within outer: 0/1
+    patch = image.astype(np.float32)
     ok, a, b, c, noise, ring_centre = ring_plane(patch, ring, clip, min_pixels, noise_floor)
     if not ok:
-        return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty, no_shape
+        return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty, no_mask, no_mask
     a32, b32, c32 = np.float32(a), np.float32(b), np.float32(c)
     background = np.empty((height, width), np.float32)
     darkness = np.empty((height, width), np.float32)
@@ -181,10 +231,10 @@ def measure_core(
                 values[count], where[count] = dark, row * width + col
                 count += 1
     if count == 0:
-        return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty, no_shape
+        return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty, no_mask, no_mask
     threshold = np.float32(core_fraction * _select(values[:count].copy(), int(0.9 * (count - 1))))
     if not threshold > 0.0:  # the 90th percentile of the darkness is not above the plane
-        return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty, no_shape
+        return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty, no_mask, no_mask
     core = np.empty(count)
     k = 0
     flat = patch.ravel()
@@ -224,9 +274,9 @@ def measure_core(
     )
     bound = max(float(corner) - ink, 1.0)  # a plane peaks at a corner
     if bound < max(floor_levels, floor_snr * noise):
-        return UNFINISHED, 0.0, 0.0, 0.0, bound, noise, 0.0, coverage, shape
+        return UNFINISHED, 0.0, 0.0, 0.0, bound, noise, 0.0, coverage, shape, outer
     if mass <= 0.0:
-        return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty, no_shape
+        return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty, no_mask, no_mask
     dx, dy = m10 / mass, m01 / mass  # the centroid from the patch's middle
     # spread of the free pixels about the centroid, sum (x - cx)^2 + (y - cy)^2
     spread = max(f2 - 2.0 * (dx * f10 + dy * f01) + (dx * dx + dy * dy) * free, 0.0)
@@ -240,7 +290,7 @@ def measure_core(
     variance = (noise / contrast) ** 2 * spread / (2.0 * mass * mass)
     variance *= _correlation_gain(darkness, ring, ring_centre, min_pixels, rho_max)
     variance += sigma_floor * sigma_floor
-    return MEASURED, cx, cy, np.sqrt(variance), contrast, noise, mass, coverage, shape
+    return MEASURED, cx, cy, np.sqrt(variance), contrast, noise, mass, coverage, shape, outer
 
 
 @njit(cache=True, nogil=True)

@@ -51,7 +51,16 @@ SIGMA_FLOOR_PX = 0.02
 SHAPE_LEVELS = (0.5, 0.25)  # the first is vision.blob_kernel's shape
 SHAPE_AREA_MIN = 0.6
 _CLOSE = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
-_KERNELS = {r: cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2) for r in range(1, 9)}
+
+
+def _ellipse_rows(radius: int) -> np.ndarray:
+    """Half-width of each row of OpenCV's elliptic structuring element of that radius (-1: an
+    empty row), the form vision.blob_kernel.dilate takes."""
+    element = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+    return np.array([row.sum() // 2 if row.any() else -1 for row in element], dtype=np.int64)
+
+
+_NEAR_ROWS, _OUTER_ROWS = _ellipse_rows(EDGE_PAD), _ellipse_rows(EDGE_PAD + RING)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -115,20 +124,14 @@ def measure_blob(
     pad = EDGE_PAD + RING + 1
     xa, ya = max(x0 - pad, 0), max(y0 - pad, 0)
     xb, yb = min(x0 + w + pad, gray.shape[1]), min(y0 + h + pad, gray.shape[0])
-    patch = gray[ya:yb, xa:xb].astype(np.float32)
+    patch = np.ascontiguousarray(gray[ya:yb, xa:xb])
     mask = np.zeros(patch.shape, np.uint8)
     cv2.drawContours(mask, [contour], -1, 1, -1, offset=(-xa, -ya))
-    near = cv2.dilate(mask, _KERNELS[EDGE_PAD])
-    outer = cv2.dilate(mask, _KERNELS[EDGE_PAD + RING])
-    ring = cv2.subtract(outer, near)  # outer and not near (0/1 values)
-    if cv2.countNonZero(ring) < RING_MIN_PIXELS:
-        return None
-    outcome, cx, cy, sigma, contrast, noise, mass, coverage, half_shape = measure_core(
+    outcome, cx, cy, sigma, contrast, noise, mass, coverage, half_shape, outer = measure_core(
         patch,
         mask,
-        near,
-        ring,
-        outer,
+        _NEAR_ROWS,
+        _OUTER_ROWS,
         float(contrast_floor[0]),
         float(contrast_floor[1]),
         RING_CLIP,

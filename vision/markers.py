@@ -10,7 +10,7 @@ sub-image is given.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -224,17 +224,17 @@ def detect_shapes(
         raise TrackConfigError(f"marker_size must be positive [px], found {marker_size}")
     found = []
     for reach in INK_REACH:
-        found.extend(_detect_at_reach(gray, marker_size, reach))
+        found.extend(_detect_at_reach(gray, marker_size, reach, offset))
         if stop_at is not None and any(d.kind == stop_at for d in found):
             break  # the marker looked for is found: the narrower reach is not needed
-    found = _best_of_duplicates(found, marker_size)
-    if offset != (0.0, 0.0):
-        found = [replace(d, x=d.x + offset[0], y=d.y + offset[1]) for d in found]
-    return found
+    return _best_of_duplicates(found, marker_size)
 
 
-def _detect_at_reach(gray: np.ndarray, marker_size: float, reach: float) -> list[Detection]:
-    """Detections from the candidates of the adaptive threshold of one reach."""
+def _detect_at_reach(
+    gray: np.ndarray, marker_size: float, reach: float, offset: tuple[float, float]
+) -> list[Detection]:
+    """Detections from the candidates of the adaptive threshold of one reach (frame
+    coordinates: ``offset`` added)."""
     lo, hi = (0.5 * marker_size) ** 2 * 0.5, (2.0 * marker_size) ** 2
     found = []
     for contour in _outer_contours(ink_mask(gray, marker_size, reach)):
@@ -244,7 +244,11 @@ def _detect_at_reach(gray: np.ndarray, marker_size: float, reach: float) -> list
         box = cv2.boundingRect(contour)
         if _touches_border(box, gray.shape):
             continue
-        detection = _measure(gray, contour, box) if area <= hi and _plausible(contour) else None
+        detection = (
+            _measure(gray, contour, box, area, offset)
+            if area <= hi and _plausible(contour)
+            else None
+        )
         if detection is not None:
             found.append(detection)
         elif area >= SPLIT_AREA_MIN * marker_size**2:
@@ -255,7 +259,7 @@ def _detect_at_reach(gray: np.ndarray, marker_size: float, reach: float) -> list
                 if lo <= cv2.contourArea(inner) <= hi and not _touches_border(
                     inner_box, gray.shape
                 ):
-                    detection = _measure(gray, inner, inner_box)
+                    detection = _measure(gray, inner, inner_box, None, offset)
                     if detection is not None:
                         found.append(detection)
     return found
@@ -281,13 +285,20 @@ def _plausible(contour: np.ndarray) -> bool:
     return solid and max(sides) / min(sides) <= PRECHECK_ASPECT_MAX
 
 
-def _measure(gray: np.ndarray, contour: np.ndarray, box: tuple[int, int, int, int]):
-    """The Detection of one candidate blob, or None when it is no marker."""
+def _measure(
+    gray: np.ndarray,
+    contour: np.ndarray,
+    box: tuple[int, int, int, int],
+    area: float | None,
+    offset: tuple[float, float],
+) -> Detection | None:
+    """The Detection of one candidate blob (of contour ``area``, None: not computed yet), in
+    frame coordinates, or None when it is no marker."""
     floor = (CONTRAST_MIN, CONTRAST_SNR_MIN)  # a blob sure to fail them is left unfinished
     blob = measure_blob(gray, contour, box, contrast_floor=floor)
-    if blob is not None and cv2.contourArea(contour) > REMEASURE_RATIO * max(
-        cv2.contourArea(blob.contour), 1.0
-    ):
+    if area is None:
+        area = cv2.contourArea(contour)
+    if blob is not None and area > REMEASURE_RATIO * max(cv2.contourArea(blob.contour), 1.0):
         # the first threshold took in a lighter surround (a follower body darker than the
         # table): measure again from the marker's own edge, against the body around it
         blob = measure_blob(
@@ -301,8 +312,8 @@ def _measure(gray: np.ndarray, contour: np.ndarray, box: tuple[int, int, int, in
         return None
     return Detection(
         kind=kind,
-        x=blob.x,
-        y=blob.y,
+        x=blob.x + offset[0],
+        y=blob.y + offset[1],
         area=blob.ink_area,
         size=features["side"],
         quality=quality,

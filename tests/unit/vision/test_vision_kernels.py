@@ -15,8 +15,18 @@ from scipy.special import logsumexp
 from scipy.stats import multivariate_normal
 from support.render import _composite, _rotated, marker_polygons
 
-from vision.blob_kernel import MEASURED, NO_BLOB, UNFINISHED, measure_core, solve_3x3
+from vision.blob_kernel import (
+    MEASURED,
+    NO_BLOB,
+    UNFINISHED,
+    dilate,
+    measure_core,
+    row_reach,
+    solve_3x3,
+)
 from vision.blob_measure import (
+    _NEAR_ROWS,
+    _OUTER_ROWS,
     CORE_FRACTION,
     EDGE_PAD,
     NOISE_FLOOR,
@@ -145,9 +155,9 @@ def test_measure_core_agrees_with_a_numpy_formulation(rng) -> None:
     for _ in range(N_PATCHES):
         gray, contour = _random_patch(rng)
         window, inside, near, ring, outer = _masks(contour, cv2.boundingRect(contour), gray.shape)
-        patch = gray[window].astype(np.float32)
-        outcome, x, y, sigma, contrast, noise, mass, coverage, shape = measure_core(
-            patch, inside, near, ring, outer, 0.0, 0.0, RING_CLIP, RING_MIN_PIXELS, NOISE_FLOOR,
+        patch = np.ascontiguousarray(gray[window])
+        outcome, x, y, sigma, contrast, noise, mass, coverage, shape, dilated = measure_core(
+            patch, inside, _NEAR_ROWS, _OUTER_ROWS, 0.0, 0.0, RING_CLIP, RING_MIN_PIXELS, NOISE_FLOOR,
             CORE_FRACTION, RHO_MAX, SIGMA_FLOOR_PX,
         )  # fmt: skip
         expected_outcome, expected = _reference(patch, inside, near, ring, outer)
@@ -161,6 +171,7 @@ def test_measure_core_agrees_with_a_numpy_formulation(rng) -> None:
             assert value == pytest.approx(expected[name], rel=RELATIVE_TOL), name
         assert mass == pytest.approx(expected["mass"], rel=RELATIVE_TOL)
         assert coverage.shape == patch.shape and coverage.dtype == np.float32
+        np.testing.assert_array_equal(dilated, outer)
         # a pixel at exactly half coverage may fall either side between float32 and float64
         assert np.count_nonzero(shape.astype(bool) != expected["shape"]) <= SHAPE_PIXELS_OFF
     assert measured >= 0.9 * N_PATCHES  # the patches are markers: nearly all are measured
@@ -170,10 +181,10 @@ def test_measure_core_stops_at_the_contrast_floor(rng) -> None:
     """A floor above the blob's reachable contrast: unfinished, with that bound as contrast."""
     gray, contour = _random_patch(rng)
     window, inside, near, ring, outer = _masks(contour, cv2.boundingRect(contour), gray.shape)
-    patch = gray[window].astype(np.float32)
+    patch = np.ascontiguousarray(gray[window])
     floor = (1e4, 0.0)
-    outcome, *_, contrast, noise, _, _, _ = measure_core(
-        patch, inside, near, ring, outer, *floor, RING_CLIP, RING_MIN_PIXELS, NOISE_FLOOR,
+    outcome, *_, contrast, noise, _, _, _, _ = measure_core(
+        patch, inside, _NEAR_ROWS, _OUTER_ROWS, *floor, RING_CLIP, RING_MIN_PIXELS, NOISE_FLOOR,
         CORE_FRACTION, RHO_MAX, SIGMA_FLOOR_PX,
     )  # fmt: skip
     expected_outcome, expected = _reference(patch, inside, near, ring, outer, floor)
@@ -183,16 +194,35 @@ def test_measure_core_stops_at_the_contrast_floor(rng) -> None:
 
 
 def test_measure_core_refuses_a_blob_no_darker_than_its_ring() -> None:
-    patch = np.full((30, 30), 120.0, np.float32)
+    patch = np.full((30, 30), 120, np.uint8)
     inside = np.zeros((30, 30), np.uint8)
     inside[10:20, 10:20] = 1
-    near = cv2.dilate(inside, np.ones((5, 5), np.uint8))
-    outer = cv2.dilate(inside, np.ones((11, 11), np.uint8))
     outcome = measure_core(
-        patch, inside, near, cv2.subtract(outer, near), outer, 0.0, 0.0, RING_CLIP, RING_MIN_PIXELS, NOISE_FLOOR,
+        patch, inside, _NEAR_ROWS, _OUTER_ROWS, 0.0, 0.0, RING_CLIP, RING_MIN_PIXELS, NOISE_FLOOR,
         CORE_FRACTION, RHO_MAX, SIGMA_FLOOR_PX,
     )[0]  # fmt: skip
     assert outcome == NO_BLOB
+
+
+def test_measure_core_refuses_a_blob_that_leaves_no_ring() -> None:
+    """A blob filling its patch leaves fewer than RING_MIN_PIXELS for the background."""
+    patch = np.full((8, 8), 40, np.uint8)
+    outcome = measure_core(
+        patch, np.ones((8, 8), np.uint8), _NEAR_ROWS, _OUTER_ROWS, 0.0, 0.0, RING_CLIP,
+        RING_MIN_PIXELS, NOISE_FLOOR, CORE_FRACTION, RHO_MAX, SIGMA_FLOOR_PX,
+    )[0]  # fmt: skip
+    assert outcome == NO_BLOB
+
+
+@pytest.mark.parametrize("radius", [1, 2, 3, 5, 8])
+def test_dilate_equals_opencv_with_an_elliptic_element(radius, rng) -> None:
+    """Random blobs and specks, some touching the border (nothing is set beyond it)."""
+    element = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+    rows = np.array([r.sum() // 2 if r.any() else -1 for r in element], dtype=np.int64)
+    for _ in range(20):
+        shape = tuple(int(v) for v in rng.integers(5, 60, 2))
+        mask = (rng.random(shape) < rng.uniform(0.001, 0.2)).astype(np.uint8)
+        np.testing.assert_array_equal(dilate(row_reach(mask), rows), cv2.dilate(mask, element))
 
 
 def test_solve_3x3_agrees_with_lapack(rng) -> None:
