@@ -99,11 +99,11 @@ def _plane_fit(
 
 @njit(cache=True, nogil=True)
 def row_reach(mask: np.ndarray) -> np.ndarray:
-    """Per pixel, the distance along its row to the nearest set pixel of ``mask`` (width + 1
-    and more: none)."""
+    """Per pixel, the distance along its row to the nearest set pixel of ``mask`` (int16;
+    width + 1 and more: none)."""
     height, width = mask.shape
     far = width + 1
-    reach = np.empty((height, width), np.int64)
+    reach = np.empty((height, width), np.int16)
     for row in range(height):
         last = -far
         for col in range(width):
@@ -122,18 +122,20 @@ def row_reach(mask: np.ndarray) -> np.ndarray:
 def dilate(reach: np.ndarray, rows: np.ndarray) -> np.ndarray:
     """Binary dilation, as cv2.dilate with nothing set beyond the image, of the mask whose
     `row_reach` is ``reach`` by a symmetric element given by its rows' half-widths (row dy of
-    its 2r + 1 spans columns -w..w; an empty row has w < 0): one look-up per element row and
-    pixel instead of one per element pixel."""
+    its 2r + 1 spans columns -w..w; an empty row has w < 0): one comparison per element row
+    and pixel instead of one per element pixel (a pixel is set when the mask reaches it along
+    any of the element's rows)."""
     height, width = reach.shape
     r = rows.size // 2
     dilated = np.zeros((height, width), np.uint8)
     for row in range(height):
-        for col in range(width):
-            for dy in range(-r, r + 1):
-                source = row + dy
-                if 0 <= source < height and reach[source, col] <= rows[dy + r]:
-                    dilated[row, col] = 1
-                    break
+        for dy in range(-r, r + 1):
+            source = row + dy
+            if source < 0 or source >= height or rows[dy + r] < 0:
+                continue
+            limit = np.int16(rows[dy + r])
+            for col in range(width):
+                dilated[row, col] |= reach[source, col] <= limit
     return dilated
 
 
@@ -147,17 +149,17 @@ def ring_plane(
     Returns (ok, a, b, c, robust scatter of the kept residuals, median of all residuals); not
     ok for a ring of fewer than ``min_pixels`` or one that spans no plane.
     """
+    height, width = ring.shape
     n = 0
-    for row in range(ring.shape[0]):
-        for col in range(ring.shape[1]):
-            if ring[row, col]:
-                n += 1
+    for row in range(height):
+        for col in range(width):
+            n += ring[row, col]
     if n < min_pixels:
         return False, 0.0, 0.0, 0.0, 0.0, 0.0
     xs, ys, values = np.empty(n), np.empty(n), np.empty(n)
     k = 0
-    for row in range(ring.shape[0]):  # row-major order
-        for col in range(ring.shape[1]):
+    for row in range(height):  # row-major order
+        for col in range(width):
             if ring[row, col]:
                 xs[k], ys[k], values[k] = col, row, patch[row, col]
                 k += 1
@@ -211,37 +213,35 @@ def measure_core(
     reach = row_reach(inside)
     near, outer = dilate(reach, near_rows), dilate(reach, outer_rows)
     ring = outer - near  # near lies within outer: 0/1
-    patch = image.astype(np.float32)
-    ok, a, b, c, noise, ring_centre = ring_plane(patch, ring, clip, min_pixels, noise_floor)
+    ok, a, b, c, noise, ring_centre = ring_plane(image, ring, clip, min_pixels, noise_floor)
     if not ok:
         return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty, no_mask, no_mask
     a32, b32, c32 = np.float32(a), np.float32(b), np.float32(c)
-    background = np.empty((height, width), np.float32)
+    # the background plane, darkness below it, coverage: float32, as the tracker's numpy
+    # formulation had them; the plane's level is recomputed where needed, not stored
     darkness = np.empty((height, width), np.float32)
     values = np.empty(height * width, np.float32)  # the darkness inside the blob
-    where = np.empty(height * width, np.int64)  # and its pixels (flat indices)
     count = 0
     for row in range(height):
         for col in range(width):
             level = (a32 + b32 * np.float32(col)) + c32 * np.float32(row)
-            background[row, col] = level
-            dark = -(patch[row, col] - level)
+            dark = -(np.float32(image[row, col]) - level)
             darkness[row, col] = dark
             if inside[row, col]:
-                values[count], where[count] = dark, row * width + col
+                values[count] = dark
                 count += 1
     if count == 0:
         return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty, no_mask, no_mask
-    threshold = np.float32(core_fraction * _select(values[:count].copy(), int(0.9 * (count - 1))))
+    threshold = np.float32(core_fraction * _select(values[:count], int(0.9 * (count - 1))))
     if not threshold > 0.0:  # the 90th percentile of the darkness is not above the plane
         return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty, no_mask, no_mask
-    core = np.empty(count)
+    core = np.empty(count)  # the grey levels of the blob's darkest pixels
     k = 0
-    flat = patch.ravel()
-    for i in range(count):
-        if values[i] >= threshold:
-            core[k] = flat[where[i]]
-            k += 1
+    for row in range(height):
+        for col in range(width):
+            if inside[row, col] and darkness[row, col] >= threshold:
+                core[k] = image[row, col]
+                k += 1
     ink = _median(core[:k])
     ink32, one, half = np.float32(ink), np.float32(1.0), np.float32(0.5)
     coverage = np.empty((height, width), np.float32)
@@ -253,7 +253,8 @@ def measure_core(
     free = f10 = f01 = f2 = 0.0
     for row in range(height):
         for col in range(width):
-            cover = darkness[row, col] / max(background[row, col] - ink32, one)
+            level = (a32 + b32 * np.float32(col)) + c32 * np.float32(row)
+            cover = darkness[row, col] / max(level - ink32, one)
             coverage[row, col] = cover
             if outer[row, col] and cover >= half:
                 shape[row, col] = 1
@@ -268,11 +269,14 @@ def measure_core(
                     f10 += x
                     f01 += y
                     f2 += x * x + y * y
-    corner = max(
-        max(background[0, 0], background[0, width - 1]),
-        max(background[height - 1, 0], background[height - 1, width - 1]),
+    corner = max(  # a plane peaks at a corner
+        max(a32, a32 + b32 * np.float32(width - 1)),
+        max(
+            a32 + c32 * np.float32(height - 1),
+            (a32 + b32 * np.float32(width - 1)) + c32 * np.float32(height - 1),
+        ),
     )
-    bound = max(float(corner) - ink, 1.0)  # a plane peaks at a corner
+    bound = max(float(corner) - ink, 1.0)
     if bound < max(floor_levels, floor_snr * noise):
         return UNFINISHED, 0.0, 0.0, 0.0, bound, noise, 0.0, coverage, shape, outer
     if mass <= 0.0:
@@ -281,12 +285,9 @@ def measure_core(
     # spread of the free pixels about the centroid, sum (x - cx)^2 + (y - cy)^2
     spread = max(f2 - 2.0 * (dx * f10 + dy * f01) + (dx * dx + dy * dy) * free, 0.0)
     cx, cy = dx + ox, dy + oy
-    contrast = float(
-        max(
-            background[min(int(np.rint(cy)), height - 1), min(int(np.rint(cx)), width - 1)] - ink32,
-            one,
-        )
-    )
+    row, col = min(int(np.rint(cy)), height - 1), min(int(np.rint(cx)), width - 1)
+    level = (a32 + b32 * np.float32(col)) + c32 * np.float32(row)
+    contrast = float(max(level - ink32, one))
     variance = (noise / contrast) ** 2 * spread / (2.0 * mass * mass)
     variance *= _correlation_gain(darkness, ring, ring_centre, min_pixels, rho_max)
     variance += sigma_floor * sigma_floor
