@@ -124,10 +124,12 @@ def shape_features(contour: np.ndarray) -> dict[str, float]:
     rectangle side; round_rms: RMS radial residual of a least-squares circle / its radius.
     """
     area = float(cv2.contourArea(contour))
-    rw, rh = cv2.minAreaRect(contour)[1]
-    _, radius = cv2.minEnclosingCircle(contour)
     hull_index = cv2.convexHull(contour, returnPoints=False)
-    hull = float(cv2.contourArea(contour[hull_index[:, 0]]))
+    hull_points = contour[hull_index[:, 0]]
+    hull = float(cv2.contourArea(hull_points))
+    # the least rectangle and circle holding the contour hold its hull: fewer points to scan
+    rw, rh = cv2.minAreaRect(hull_points)[1]
+    _, radius = cv2.minEnclosingCircle(hull_points)
     if min(rw, rh) <= 0 or hull <= 0 or radius <= 0:
         return {}
     side = 0.5 * (rw + rh)

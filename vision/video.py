@@ -50,8 +50,15 @@ VFR_MIN_FRACTION = 0.005
 # silently repeated measurements. An exact repeat (difference 0) is always one.
 DUPLICATE_RATIO = 0.05
 DUPLICATE_MEMORY = 31
-# Frames decoded ahead by the decoder thread (bounded: frames are streamed, never all held).
-PREFETCH = 4
+# Frames decoded ahead by the decoder thread (bounded: frames are streamed, never all held):
+# at most PREFETCH frames and PREFETCH_BYTES of them, at least PREFETCH_MIN. A deep queue lets
+# FFmpeg's frame threads run ahead while the tracker works on a frame: on the 720p bench clip
+# (2 shared cores) 16 frames gave a median throughput ratio of 0.76 (0.68-0.87) against 0.69
+# (0.64-0.73) with 4, higher in 6 of 8 paired runs of benchmarks/bench_track.py's throughput
+# section.
+PREFETCH = 16
+PREFETCH_BYTES = 32 * 1024 * 1024
+PREFETCH_MIN = 2
 # A decoder's first plane is taken for the frame's luma when a linear table of its 256 levels
 # gives cv2.cvtColor's grey levels of the same frame decoded to BGR to within the rounding of
 # that conversion: measured mean errors of 1e-4 (mp4v renders) and 0.42 levels (an H.264
@@ -287,14 +294,19 @@ def _decode(capture: cv2.VideoCapture, out: queue.Queue, stop: threading.Event) 
         out.put(None)
 
 
+def prefetch_depth(frame_bytes: int) -> int:
+    """Frames to decode ahead for frames of ``frame_bytes`` (PREFETCH, PREFETCH_BYTES)."""
+    return max(PREFETCH_MIN, min(PREFETCH, PREFETCH_BYTES // max(frame_bytes, 1)))
+
+
 def _decoded(
-    capture: cv2.VideoCapture, first: tuple[np.ndarray, float] | None = None
+    capture: cv2.VideoCapture, depth: int, first: tuple[np.ndarray, float] | None = None
 ) -> Iterator[tuple[np.ndarray, float]]:
-    """Decode ahead in a thread, at most PREFETCH frames: decoding overlaps the tracking.
+    """Decode ahead in a thread, at most ``depth`` frames: decoding overlaps the tracking.
     ``first``: a frame already read from ``capture``, given first."""
     if first is not None:
         yield first
-    frames: queue.Queue = queue.Queue(maxsize=PREFETCH)
+    frames: queue.Queue = queue.Queue(maxsize=depth)
     stop = threading.Event()
     worker = threading.Thread(target=_decode, args=(capture, frames, stop), daemon=True)
     worker.start()
@@ -312,7 +324,7 @@ def _decoded(
 
 
 def iter_frames(path: str | Path, *, luma: bool = False) -> Iterator[Frame]:
-    """Decode ``path`` frame by frame; at most PREFETCH + 2 frames are held at any time.
+    """Decode ``path`` frame by frame; at most `prefetch_depth` + 2 frames are held at a time.
 
     With ``luma``, frames are the decoder's luma plane with its table of grey levels
     (`Frame.grey`) when the decoder gives one (`_luma_levels`), BGR frames otherwise: for a
@@ -332,8 +344,10 @@ def iter_frames(path: str | Path, *, luma: bool = False) -> Iterator[Frame]:
     previous_time = -np.inf
     recent: deque[float] = deque(maxlen=DUPLICATE_MEMORY)
     index = 0
+    planes = 1 if levels is not None else 3  # a luma plane, or BGR
+    depth = prefetch_depth(info.width * info.height * planes)
     try:
-        for image, stamp in _decoded(capture, first):
+        for image, stamp in _decoded(capture, depth, first):
             if not np.isfinite(stamp) or (stamp <= 0.0 and index > 0):
                 stamp = index * period  # containers without stamps: nominal timing
             difference = _mean_abs_difference(image, previous)

@@ -9,11 +9,15 @@ from support.render import Degradations
 
 from vision.errors import VideoError
 from vision.video import (
+    PREFETCH,
+    PREFETCH_BYTES,
+    PREFETCH_MIN,
     VideoWriter,
     dropped_frames,
     frame_timing,
     grey_crop,
     iter_frames,
+    prefetch_depth,
     probe_video,
 )
 
@@ -141,3 +145,12 @@ def test_a_flat_first_frame_gives_bgr_frames(tmp_path, rng) -> None:
 def test_grey_crop_of_a_grey_plane_without_table_is_the_crop() -> None:
     plane = np.arange(48, dtype=np.uint8).reshape(6, 8)
     np.testing.assert_array_equal(grey_crop(plane, (2, 1, 3, 4)), plane[1:5, 2:5])
+
+
+def test_the_decoder_runs_ahead_by_a_bounded_memory() -> None:
+    """PREFETCH frames of 720p luma; fewer of larger frames, within PREFETCH_BYTES; never
+    fewer than PREFETCH_MIN."""
+    assert prefetch_depth(1280 * 720) == PREFETCH
+    assert prefetch_depth(1920 * 1080 * 3) == PREFETCH_BYTES // (1920 * 1080 * 3) < PREFETCH
+    assert prefetch_depth(1920 * 1080 * 3) * 1920 * 1080 * 3 <= PREFETCH_BYTES
+    assert prefetch_depth(7680 * 4320 * 3) == PREFETCH_MIN
