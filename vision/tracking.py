@@ -8,6 +8,7 @@ are kept by the prediction, not by their order in the image.
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
@@ -199,7 +200,7 @@ class ShapeTracker:
             elif wide and track.kind == SQUARE:
                 gate = max(gate, REACQUIRE_SIZES * track.size)
             for j, det in enumerate(candidates):
-                distance = np.hypot(det.x - px, det.y - py)
+                distance = math.hypot(det.x - px, det.y - py)
                 area_ok = abs(det.area - track.area) <= AREA_TOLERANCE * track.area
                 if distance <= gate and area_ok:
                     cost[i, j] = distance
@@ -223,7 +224,7 @@ class ShapeTracker:
         mx, my = self._cam_middle if self.axis.axis is None else self.axis.axis
         turn = self.cam_rate * (track.misses + 1)  # the track's position is misses frames old
         dx, dy = track.x - mx, track.y - my
-        cos, sin = np.cos(turn), np.sin(turn)
+        cos, sin = math.cos(turn), math.sin(turn)
         return mx + cos * dx - sin * dy, my + sin * dx + cos * dy
 
     def commit(self, matched: dict[str, Detection | None]) -> None:
@@ -234,7 +235,7 @@ class ShapeTracker:
             self._frames_since_cam += 1
             return
         circle, cross = matched["circle"], matched["cross"]
-        phase = float(np.arctan2(cross.y - circle.y, cross.x - circle.x))
+        phase = math.atan2(cross.y - circle.y, cross.x - circle.x)
         if self._cam_phase is not None and self._frames_since_cam <= self.max_misses:
             step = (phase - self._cam_phase + np.pi) % (2.0 * np.pi) - np.pi
             self.cam_rate = step / (self._frames_since_cam + 1)
@@ -298,7 +299,7 @@ class ShapeTracker:
                 if det.kind != kind:
                     continue
                 dx, dy = det.x - axis[0], det.y - axis[1]
-                if abs(np.hypot(dx, dy) - radius) > tolerance:
+                if abs(math.hypot(dx, dy) - radius) > tolerance:
                     continue
                 if abs(det.area - track.area) > AREA_TOLERANCE * track.area:
                     continue
@@ -361,7 +362,7 @@ def identity_probability(
             continue
         d = (det.x - px) ** 2 + (det.y - py) ** 2
         if d <= gate * gate or det is chosen:
-            total += np.exp(-(d - d_chosen) / scale)
+            total += math.exp(-(d - d_chosen) / scale)
     return float(1.0 / max(total, 1.0))
 
 
@@ -369,6 +370,6 @@ def dedupe(detections: Iterable[Detection], radius: float = 1.0) -> list[Detecti
     """Drop detections of the same kind closer than ``radius`` [px] to one already kept."""
     kept: list[Detection] = []
     for det in detections:
-        if all(k.kind != det.kind or np.hypot(k.x - det.x, k.y - det.y) >= radius for k in kept):
+        if all(k.kind != det.kind or math.hypot(k.x - det.x, k.y - det.y) >= radius for k in kept):
             kept.append(det)
     return kept
