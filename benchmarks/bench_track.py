@@ -15,20 +15,19 @@ markers visible that are tracked, the angle RMS for markers >= 20 px, RMS(error/
 fraction of errors within 2 sigma, the confidence on clean frames, and the worst clip with what
 limits it. Clips are drawn and tracked in two processes.
 
-The throughput ratio assumes an otherwise idle machine. Decoding alone keeps about 1.4 of 2
-cores busy (2.3-2.7 ms of CPU per 720p frame on a quiet machine, 19.7 million instructions
-counted by valgrind). Drawn-shape tracking decodes the luma plane only
-(vision.video.iter_frames(luma=True): no BGR conversion) and, in its own thread, spends about 12
-million instructions per tracked frame, the same at main 2fe345e and at vision-speed: four
-search windows, each a threshold, its contours and one blob measured on its own background and
-classed (vision/blob_measure.py, vision/markers.py: some 60 numpy and OpenCV calls per marker),
-4-6 ms of CPU. That one thread takes about twice the decoder's wall time per frame, so the
-ratio stays near 0.5 even on a quiet machine (issue 13 asks 0.8); the first frame's size
-search adds about 0.1 s (nine whole-frame detections). The whole run of the --quick clip, all
-threads, counts 30.7 million instructions per frame against 34.1 million at main 2fe345e
-(valgrind); measured side by side under load (load average 3-5): 10.2-10.6 ms of CPU per frame
-against 11.7-12.5 ms (decoder thread 4.5 against 5.3-5.6 ms), ratios of wall times 0.38-0.49
-against 0.37-0.48. On a loaded machine the ratio falls towards the ratio of CPU times.
+The throughput ratio assumes an otherwise idle machine. Decoding alone keeps about 1.5 of 2
+cores busy (3-4 ms of CPU per 720p frame, 1.7-2.7 ms of wall time, on the shared 2-core
+machine). Drawn-shape tracking decodes the luma plane only (vision.video.iter_frames(luma=True):
+no BGR conversion, 2.1-3.1 ms of CPU) and, in its own thread, measures four search windows per
+frame: each a threshold, its contours and one blob measured on its own background (the
+compiled kernels of vision/blob_kernel.py, vision/shape_kernel.py and vision/cam_axis.py) and
+classed, 1.6 ms of CPU per frame on pre-decoded frames (4.1 ms before those kernels; the
+outputs on this clip agree to 1e-11). Running beside the decoder, that thread's CPU per frame
+grows to 2.0-2.9 ms (the two threads share the machine's caches and cores), so the wall
+ratio swings with the machine's load: 0.64-0.87 in paired runs of this section on the 30 s
+clip, 0.62-0.79 on the 10 s clip of --quick, whose first frame's size search (nine
+whole-frame detections, 45-75 ms) and luma table (25-35 ms) weigh three times more. On a
+loaded machine the ratio falls towards the ratio of CPU times.
 
     python benchmarks/bench_track.py [--quick] [--corpus-only]
 
