@@ -3,12 +3,13 @@
 The model is the one ``vision.blob_measure`` documents: a background plane fitted to a ring of
 pixels with outliers left out, ink coverage below it, a coverage-weighted centroid and its
 1-sigma from the ring's noise and neighbour correlation. Written as one numba kernel because a
-marker's patch holds only a few thousand pixels: as some forty numpy calls, each call's
-overhead cost about ten times the arithmetic (0.55 ms of a tracked frame's 1 ms per marker).
+marker's patch holds only a few thousand pixels: as some forty numpy and OpenCV calls the
+measurement cost about 0.2 ms per marker, mostly the calls' own overhead; as one kernel
+0.04-0.08 ms (the tracker's thread went from 4.1 to 3.3 ms per 720p frame with it).
 
 The kernels release the GIL (``nogil``): the decoder thread hands its frames over while they
 run. Sums are accumulated in float64; the background plane, darkness and coverage are float32 as
-in the numpy formulation (tests/unit/vision/test_blob_kernel.py compares the two).
+in the numpy formulation (tests/unit/vision/test_vision_kernels.py compares the two).
 """
 
 from __future__ import annotations
@@ -242,7 +243,12 @@ def measure_core(
             if inside[row, col] and darkness[row, col] >= threshold:
                 core[k] = image[row, col]
                 k += 1
+    # one ink level: a plane through the core pixels, tried too, follows the partly covered
+    # pixels at the core's rim and moved the centroids more than it helped (patch corpus)
     ink = _median(core[:k])
+    # coverage = (background - I) / (background - ink), both local: light multiplies ink and
+    # surface alike and a surface's shade adds to the background only, so neither a light
+    # gradient nor a shaded table weights one side of the marker more
     ink32, one, half = np.float32(ink), np.float32(1.0), np.float32(0.5)
     coverage = np.empty((height, width), np.float32)
     shape = np.zeros((height, width), np.uint8)
@@ -298,9 +304,15 @@ def measure_core(
 def _correlation_gain(
     darkness: np.ndarray, ring: np.ndarray, centre: float, min_pairs: int, rho_max: float
 ) -> float:
-    """Variance gain (1 + rho)^2 / (1 - rho)^2 of a smooth weighted sum of noise whose
-    one-pixel correlation rho is that of the ring's residuals (-darkness) along x, taken for
-    y too (blur, texture and compression are about isotropic)."""
+    """Variance gain of a smooth weighted sum of noise correlated like the ring's residuals
+    (-darkness) about their median ``centre``.
+
+    For noise with a one-pixel correlation rho along x and y (AR(1) in each), the variance of a
+    slowly varying weighted sum is that of white noise times (1 + rho) / (1 - rho) per axis;
+    rho is measured along x, over the neighbour pairs both on the ring, and taken for y too
+    (blur, texture and compression are about isotropic). Blurred texture, compression and
+    demosaicing correlate neighbouring pixels; sensor noise added after the optics does not.
+    """
     pairs = 0
     uv = uu = vv = 0.0
     c32 = np.float32(centre)

@@ -1,7 +1,10 @@
-"""Compiled numerics of the shape features (``vision.markers.shape_features``): the circle fit.
+"""Compiled numerics of the shape classes (``vision.markers``): the circle fit of a contour
+and the Gaussian class model.
 
-A marker's contour has some 100-200 points; as numpy calls the fit cost 50 us of overhead per
-marker, as one compiled loop it costs a few.
+A marker's contour has some 100-200 points and the class model five features: as numpy calls
+they cost more in call overhead than in arithmetic (shape_features went from 136 to 57 us and
+classify_features from 29 to 8 us per marker, measured in one instrumented run of the bench
+clip), as compiled loops a few microseconds.
 """
 
 from __future__ import annotations

@@ -33,6 +33,12 @@ LENGTH_SPREAD = 0.03
 # Below this probability of being right, a frame's cam markers are taken as missed (a gap):
 # e.g. a cam line 5 LENGTH_SPREADs off its running length (exp(-12.5) = 4e-6).
 CONFIDENCE_MIN = 0.01
+# The tracks start from the likeliest layout of one frame (``ShapeTracker.initialise``); when
+# its posterior among that frame's candidate layouts is below LAYOUT_SURE (the confidence the
+# issue asks of a clean frame) the frame gives no angle: its identities rest on that frame
+# alone (FULL corpus clip 218306493: a chance blob taken for the cross at 0.79, 107 deg off
+# with confidence 1). The next frames are measured from the tracks as usual.
+LAYOUT_SURE = 0.9
 # Weight of a new length in the running cam-line length.
 LENGTH_GAIN = 0.05
 # While no layout has been found, the size search (every trial size of AUTO_MARKER_SIZES over
@@ -136,6 +142,7 @@ class ShapeStep:
         self.unsized = 0  # frames so far without a layout, hence a marker size
         # the detections of the size search's frame, which the tracks then start from
         self.searched: list[Detection] | None = None
+        self.started = False  # whether this frame's tracks started from its layout
 
     def _match_in_windows(self, image: np.ndarray) -> tuple[dict, list[Detection]]:
         """Look near the predictions, then in the gate windows of the markers missed there."""
@@ -164,15 +171,19 @@ class ShapeStep:
         """This frame's detection per marker (None: missed) and the candidates; None when the
         layout has not been found yet."""
         tracker = self.tracker
+        self.started = False
         if tracker.lost and self.searched is not None:  # the size search's frame
             found, self.searched = self.searched, None
             if not tracker.initialise(found):
                 return None
+            self.started = True
             return tracker.match(found, wide=True), found
         if tracker.lost:
             found = detect_shapes(grey_crop(image, self.roi, self.levels), self.size, self.roi[:2])
-            if not tracker.initialised and not tracker.initialise(found):
-                return None
+            if not tracker.initialised:
+                if not tracker.initialise(found):
+                    return None
+                self.started = True
             return tracker.match(found, wide=True), found
         matched, found = self._match_in_windows(image)
         if any(matched[name] is None for name in CAM_NAMES):
@@ -197,9 +208,10 @@ class ShapeStep:
         The product of, per cam marker, its shape-class posterior (``Detection.quality``), the
         probability that no rival candidate is the marker (``identity_probability``) and the
         agreement of its ink area with the track's (AREA_CALM, AREA_SPREAD), and of the
-        agreement of the cam line's length with its running value (LENGTH_SPREAD).
+        agreement of the cam line's length with its running value (LENGTH_SPREAD); on the
+        frame the tracks start from, of the layout's posterior too.
         """
-        p = 1.0
+        p = self.tracker.layout_probability if self.started else 1.0
         for name in CAM_NAMES:
             det, track = matched[name], self.tracker.tracks[name]
             p *= det.quality * identity_probability(self.tracker, name, det, found)
@@ -255,7 +267,8 @@ class ShapeStep:
             self.refused = 0
         self.tracker.commit(matched)
         self._update_datum(matched, plane, scale)
-        if not cam_seen or not self.datum.known or confidence < CONFIDENCE_MIN:
+        unsure_start = self.started and self.tracker.layout_probability < LAYOUT_SURE
+        if not cam_seen or not self.datum.known or confidence < CONFIDENCE_MIN or unsure_start:
             return np.nan, np.nan, 0.0, positions
         if self.cam_length is None:
             self.cam_length = cam_length

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from support.corpus import (
+    FULL,
     GROSS_ERROR_DEG,
     NAMES,
     QUICK,
@@ -48,6 +49,8 @@ TRACKED_FLOOR = 0.90
 # (measured 0.004 px RMS, 0.028 px max at SUPERSAMPLE 8); what the issue asks of the truth.
 CENTROID_MAX_PX = 0.05
 CENTROID_TRIALS = 40
+# A FULL-profile clip whose first frame holds a decoy of the cross (see its test).
+UNSURE_START_SEED = 218306493
 
 _CORPUS: dict[str, list[tuple[ClipTruth, ClipScore]]] = {}
 
@@ -171,3 +174,13 @@ def test_corpus_confidence_on_clean_frames(corpus) -> None:
         + _worst(corpus, lambda s: np.median(s.clean_confidence) if s.clean_confidence.size else 1)
     )
     assert share >= CLEAN_SHARE_MIN, message
+
+
+def test_an_unsure_first_layout_gives_no_angle(tmp_path: Path) -> None:
+    """Clip 218306493 of the FULL profile (the benchmark's corpus): on its first frame a
+    textured blob scores as the cross at a layout posterior of 0.79, and was reported 107 deg
+    off with confidence 1. The frame the tracks start from gives an angle only when the layout
+    is sure (vision.shape_step.LAYOUT_SURE), so no tracked frame is off by GROSS_ERROR_DEG."""
+    truth, score = draw_and_score(UNSURE_START_SEED, tmp_path, FULL)
+    assert score.gross == 0, what_limits(truth, score)
+    assert score.tracked_fraction >= TRACKED_FLOOR

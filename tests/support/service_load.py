@@ -81,7 +81,9 @@ async def _timed(kind: str, send) -> Timed:  # type: ignore[no-untyped-def]
     try:
         response = await send()
     except httpx.HTTPError as error:
-        return Timed(kind, 0, time.perf_counter() - started, error=f"{type(error).__name__}: {error}")
+        return Timed(
+            kind, 0, time.perf_counter() - started, error=f"{type(error).__name__}: {error}"
+        )
     seconds = time.perf_counter() - started
     try:
         body = response.json()
