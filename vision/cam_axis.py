@@ -37,9 +37,15 @@ def _solve(normal: np.ndarray, rhs: np.ndarray) -> tuple[bool, np.ndarray]:
     vanishes against the matrix's scale (singular to working precision)."""
     n = rhs.size
     m, v = normal.copy(), rhs.copy()
-    scale = np.abs(m).max()
+    scale = 0.0
+    for i in range(n):
+        for j in range(n):
+            scale = max(scale, abs(m[i, j]))
     for col in range(n):
-        pivot = col + int(np.argmax(np.abs(m[col:, col])))
+        pivot = col
+        for row in range(col + 1, n):
+            if abs(m[row, col]) > abs(m[pivot, col]):
+                pivot = row
         if not abs(m[pivot, col]) > 1e-13 * scale:
             return False, v
         if pivot != col:
@@ -48,10 +54,14 @@ def _solve(normal: np.ndarray, rhs: np.ndarray) -> tuple[bool, np.ndarray]:
             v[col], v[pivot] = v[pivot], v[col]
         for row in range(col + 1, n):
             factor = m[row, col] / m[col, col]
-            m[row, col:] -= factor * m[col, col:]
+            for j in range(col, n):
+                m[row, j] -= factor * m[col, j]
             v[row] -= factor * v[col]
     for col in range(n - 1, -1, -1):
-        v[col] = (v[col] - np.dot(m[col, col + 1 :], v[col + 1 :])) / m[col, col]
+        total = v[col]
+        for j in range(col + 1, n):
+            total -= m[col, j] * v[j]
+        v[col] = total / m[col, col]
     return True, v
 
 
@@ -78,17 +88,33 @@ def fit_axis(
     if high - low < min_turn:
         return _NO_TURN, 0.0, 0.0, 0.0, 0.0, 0.0
     ox, oy = points[:, 0].mean(), points[:, 1].mean()  # centred for conditioning
-    # |p|^2 = 2 A.p + k, one k per marker: rows (2 x, 2 y, 1, 0) and (2 x, 2 y, 0, 1)
+    # |p|^2 = 2 A.p + k, one k per marker: rows (2 x, 2 y, 1, 0) and (2 x, 2 y, 0, 1); the
+    # normal equations from the sums of each marker's x, y, xx, xy, yy, z, xz, yz (z = |p|^2)
     normal, rhs = np.zeros((4, 4)), np.zeros(4)
-    for k in range(n):
-        for marker in range(2):
+    for marker in range(2):
+        sx = sy = sxx = sxy = syy = sz = sxz = syz = 0.0
+        for k in range(n):
             x, y = points[k, 2 * marker] - ox, points[k, 2 * marker + 1] - oy
-            row = np.array([2.0 * x, 2.0 * y, 1.0 - marker, float(marker)])
-            target = x * x + y * y
-            for i in range(4):
-                rhs[i] += row[i] * target
-                for j in range(4):
-                    normal[i, j] += row[i] * row[j]
+            z = x * x + y * y
+            sx += x
+            sy += y
+            sxx += x * x
+            sxy += x * y
+            syy += y * y
+            sz += z
+            sxz += x * z
+            syz += y * z
+        own = 2 + marker  # this marker's k
+        normal[0, 0] += 4.0 * sxx
+        normal[0, 1] += 4.0 * sxy
+        normal[1, 1] += 4.0 * syy
+        normal[0, own] = normal[own, 0] = 2.0 * sx
+        normal[1, own] = normal[own, 1] = 2.0 * sy
+        normal[own, own] = n
+        rhs[0] += 2.0 * sxz
+        rhs[1] += 2.0 * syz
+        rhs[own] = sz
+    normal[1, 0] = normal[0, 1]
     ok, solution = _solve(normal, rhs)
     if not ok:
         return _NO_FIT, 0.0, 0.0, 0.0, 0.0, 0.0
