@@ -134,7 +134,9 @@ def handoff_once(service: ServiceProcess, token: str, i: int) -> float:
     with client(service, token) as http:
         jobs = []
         for k in (i, i + 1):
-            upload = http.post("/api/v1/sessions", files={"archive": ("s.zip", varied_session(k)[1])})
+            upload = http.post(
+                "/api/v1/sessions", files={"archive": ("s.zip", varied_session(k)[1])}
+            )
             upload.raise_for_status()
             job = http.post("/api/v1/jobs", json={"sessions": [upload.json()["session_id"]]})
             job.raise_for_status()
@@ -161,7 +163,15 @@ def cli_once(folder: Path, i: int) -> float:
     with zipfile.ZipFile(BytesIO(archive)) as opened:
         opened.extractall(session)
     session = session / "wire-blocked"
-    command = [sys.executable, "-m", "calib", "fit", str(session), "--out", str(folder / f"out-{i}")]
+    command = [
+        sys.executable,
+        "-m",
+        "calib",
+        "fit",
+        str(session),
+        "--out",
+        str(folder / f"out-{i}"),
+    ]
     start = time.perf_counter()
     done = subprocess.run(command, capture_output=True, text=True, cwd=REPO, timeout=FIT_TIMEOUT_S)
     wall = time.perf_counter() - start
