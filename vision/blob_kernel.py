@@ -141,6 +141,37 @@ def dilate(reach: np.ndarray, rows: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
+def close_cross(mask: np.ndarray) -> np.ndarray:
+    """Morphological closing of a 0/1 mask by the 3 x 3 cross, as cv2.morphologyEx(MORPH_CLOSE)
+    with OpenCV's default borders (nothing set beyond the image while dilating, everything
+    while eroding): bridges the one-pixel gaps of a thin line running diagonally."""
+    height, width = mask.shape
+    grown = np.zeros((height, width), np.uint8)
+    for row in range(height):
+        for col in range(width):
+            if (
+                mask[row, col]
+                or (row > 0 and mask[row - 1, col])
+                or (row + 1 < height and mask[row + 1, col])
+                or (col > 0 and mask[row, col - 1])
+                or (col + 1 < width and mask[row, col + 1])
+            ):
+                grown[row, col] = 1
+    closed = np.zeros((height, width), np.uint8)
+    for row in range(height):
+        for col in range(width):
+            if (
+                grown[row, col]
+                and (row == 0 or grown[row - 1, col])
+                and (row + 1 == height or grown[row + 1, col])
+                and (col == 0 or grown[row, col - 1])
+                and (col + 1 == width or grown[row, col + 1])
+            ):
+                closed[row, col] = 1
+    return closed
+
+
+@njit(cache=True, nogil=True)
 def ring_plane(
     patch: np.ndarray, ring: np.ndarray, clip: float, min_pixels: int, noise_floor: float
 ) -> tuple[bool, float, float, float, float, float]:
@@ -204,9 +235,9 @@ def measure_core(
     and ``outer_rows`` (`dilate`); the background ring is ``outer`` less ``near``.
 
     Returns (outcome, x, y, sigma [px], contrast [grey levels], noise [grey levels], ink area
-    [px^2], coverage (float32), shape (uint8: coverage >= 1/2 within ``outer``), outer
-    (uint8)); x, y in patch coordinates; the arrays have the patch's shape. A ring of fewer
-    than ``min_pixels`` is NO_BLOB.
+    [px^2], coverage (float32), shape (uint8: coverage >= 1/2 within ``outer``, closed by
+    `close_cross`), outer (uint8)); x, y in patch coordinates; the arrays have the patch's
+    shape. A ring of fewer than ``min_pixels`` is NO_BLOB.
     """
     height, width = image.shape
     empty = np.zeros((0, 0), np.float32)
@@ -284,7 +315,7 @@ def measure_core(
     )
     bound = max(float(corner) - ink, 1.0)
     if bound < max(floor_levels, floor_snr * noise):
-        return UNFINISHED, 0.0, 0.0, 0.0, bound, noise, 0.0, coverage, shape, outer
+        return UNFINISHED, 0.0, 0.0, 0.0, bound, noise, 0.0, coverage, close_cross(shape), outer
     if mass <= 0.0:
         return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty, no_mask, no_mask
     dx, dy = m10 / mass, m01 / mass  # the centroid from the patch's middle
@@ -297,6 +328,7 @@ def measure_core(
     variance = (noise / contrast) ** 2 * spread / (2.0 * mass * mass)
     variance *= _correlation_gain(darkness, ring, ring_centre, min_pixels, rho_max)
     variance += sigma_floor * sigma_floor
+    shape = close_cross(shape)
     return MEASURED, cx, cy, np.sqrt(variance), contrast, noise, mass, coverage, shape, outer
 
 

@@ -85,15 +85,17 @@ def _shape_contour(
 ) -> np.ndarray | None:
     """Outer contour of the marker at half coverage (its true edge), in image coordinates.
 
-    ``half_shape`` is the pixels of ``outer`` at half coverage or more (uint8). A thin, faint
-    outline can fall below half coverage along its sides and break into pieces; then a
-    quarter of the coverage is tried, and last the candidate's own contour (None) is left to
-    the caller.
+    ``half_shape`` is the pixels of ``outer`` at half coverage or more, closed by the 3 x 3
+    cross (uint8, vision.blob_kernel.close_cross). A thin, faint outline can fall below half
+    coverage along its sides and break into pieces; then a quarter of the coverage is tried,
+    and last the candidate's own contour (None) is left to the caller.
     """
     for level in SHAPE_LEVELS:
-        shape = half_shape if level == 0.5 else ((coverage >= level) & outer).astype(np.uint8)
-        # bridge the 1 px gaps of a thin line running diagonally
-        shape = cv2.morphologyEx(shape, cv2.MORPH_CLOSE, _CLOSE)
+        if level == 0.5:
+            shape = half_shape
+        else:  # bridge the 1 px gaps of a thin line running diagonally
+            shape = ((coverage >= level) & outer).astype(np.uint8)
+            shape = cv2.morphologyEx(shape, cv2.MORPH_CLOSE, _CLOSE)
         contours, _ = cv2.findContours(
             shape, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE, offset=offset
         )

@@ -19,6 +19,7 @@ from vision.blob_kernel import (
     MEASURED,
     NO_BLOB,
     UNFINISHED,
+    close_cross,
     dilate,
     measure_core,
     row_reach,
@@ -173,7 +174,12 @@ def test_measure_core_agrees_with_a_numpy_formulation(rng) -> None:
         assert coverage.shape == patch.shape and coverage.dtype == np.float32
         np.testing.assert_array_equal(dilated, outer)
         # a pixel at exactly half coverage may fall either side between float32 and float64
-        assert np.count_nonzero(shape.astype(bool) != expected["shape"]) <= SHAPE_PIXELS_OFF
+        closed = cv2.morphologyEx(
+            expected["shape"].astype(np.uint8),
+            cv2.MORPH_CLOSE,
+            np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], np.uint8),
+        )
+        assert np.count_nonzero(shape != closed) <= SHAPE_PIXELS_OFF
     assert measured >= 0.9 * N_PATCHES  # the patches are markers: nearly all are measured
 
 
@@ -223,6 +229,17 @@ def test_dilate_equals_opencv_with_an_elliptic_element(radius, rng) -> None:
         shape = tuple(int(v) for v in rng.integers(5, 60, 2))
         mask = (rng.random(shape) < rng.uniform(0.001, 0.2)).astype(np.uint8)
         np.testing.assert_array_equal(dilate(row_reach(mask), rows), cv2.dilate(mask, element))
+
+
+def test_close_cross_equals_opencv(rng) -> None:
+    """Random specks and thin diagonal lines, some touching the border."""
+    cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+    for _ in range(30):
+        shape = tuple(int(v) for v in rng.integers(3, 50, 2))
+        mask = (rng.random(shape) < rng.uniform(0.05, 0.6)).astype(np.uint8)
+        np.testing.assert_array_equal(
+            close_cross(mask), cv2.morphologyEx(mask, cv2.MORPH_CLOSE, cross)
+        )
 
 
 def test_solve_3x3_agrees_with_lapack(rng) -> None:
