@@ -34,10 +34,10 @@ LENGTH_SPREAD = 0.03
 # e.g. a cam line 5 LENGTH_SPREADs off its running length (exp(-12.5) = 4e-6).
 CONFIDENCE_MIN = 0.01
 # The tracks start from the likeliest layout of one frame (``ShapeTracker.initialise``); when
-# its posterior among that frame's candidate layouts is below LAYOUT_SURE (the confidence the
-# issue asks of a clean frame) the frame gives no angle: its identities rest on that frame
-# alone (FULL corpus clip 218306493: a chance blob taken for the cross at 0.79, 107 deg off
-# with confidence 1). The next frames are measured from the tracks as usual.
+# the posterior of its circle and cross among that frame's candidate layouts is below
+# LAYOUT_SURE (the confidence the issue asks of a clean frame) the frame gives no angle: its
+# identities rest on that frame alone (FULL corpus clip 218306493: a chance blob taken for the
+# cross at 0.79, 107 deg off with confidence 1). The next frames are measured from the tracks.
 LAYOUT_SURE = 0.9
 # Weight of a new length in the running cam-line length.
 LENGTH_GAIN = 0.05

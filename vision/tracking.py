@@ -103,8 +103,9 @@ class ShapeTracker:
         self._frames_since_cam = 0
         self._cam_middle = (0.0, 0.0)
         self.axis = CamAxis()
-        # posterior of the layout the tracks started from, among the candidate layouts of
-        # that frame (equal priors, `_layout_score` as log-likelihood)
+        # posterior of the cam pair (circle, cross) the tracks started from, among the candidate
+        # layouts of that frame (equal priors, `_layout_score` as log-likelihood; summed over
+        # the layouts that differ in the squares only, which the cam angle does not rest on)
         self.layout_probability = 0.0
 
     @property
@@ -155,8 +156,8 @@ class ShapeTracker:
         markers are most alike in size (all are drawn the same size; a hub on the shaft or a
         chance blob is not) and likeliest by class, with both marker lines long enough;
         ``square_0`` is the left one (smaller x), so the datum line runs from the left
-        follower to the right one. Its posterior among the sets is kept in
-        ``layout_probability``.
+        follower to the right one. The posterior of its circle and cross among the sets is kept
+        in ``layout_probability``.
         """
         by_kind = {
             kind: sorted((d for d in detections if d.kind == kind), key=lambda d: -d.quality)[
@@ -170,13 +171,14 @@ class ShapeTracker:
         for circle, cross in itertools.product(by_kind[CIRCLE], by_kind[CROSS]):
             for a, b in itertools.combinations(by_kind[SQUARE], 2):
                 score = _layout_score((circle, cross, a, b))
-                scores.append(score)
+                scores.append((circle, cross, score))
                 if score > best_score:
                     best, best_score = (circle, cross, a, b), score
         if best is None:
             return False
-        self.layout_probability = 1.0 / sum(math.exp(v - best_score) for v in scores)
         circle, cross, a, b = best
+        weights = [(c is circle and x is cross, math.exp(v - best_score)) for c, x, v in scores]
+        self.layout_probability = sum(w for same, w in weights if same) / sum(w for _, w in weights)
         left, right = sorted((a, b), key=lambda d: d.x)
         chosen = {"circle": circle, "cross": cross, "square_0": left, "square_1": right}
         self.tracks = {

@@ -36,15 +36,19 @@ def test_initialise_needs_the_whole_layout() -> None:
     assert not ShapeTracker().initialise(_layout((50.0, 100.0), (60.0, 100.0)))
 
 
-def test_the_layout_posterior_says_how_sure_the_start_is() -> None:
+def test_the_layout_posterior_says_how_sure_the_cam_pair_is() -> None:
     """Equal priors: one possible layout is sure (1); a second cross as likely and alike in
-    size halves it (the two layouts score the same)."""
+    size halves it (the two layouts score the same); a third square (a trigger light) makes
+    three layouts, all with the same circle and cross: the cam pair stays sure."""
     tracker = ShapeTracker()
     assert tracker.initialise(_layout())
     assert tracker.layout_probability == pytest.approx(1.0)
     rival = ShapeTracker()
     assert rival.initialise(_layout() + [_det("cross", 140, 140)])
     assert rival.layout_probability == pytest.approx(0.5)
+    light = ShapeTracker()
+    assert light.initialise(_layout() + [_det("square", 100, 20)])
+    assert light.layout_probability == pytest.approx(1.0)
 
 
 def test_crossing_squares_keep_their_identity() -> None:
