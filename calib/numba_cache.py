@@ -2,9 +2,9 @@
 
 What. ``configure()`` runs from ``calib/__init__.py``: every application path (the ``calib``
 command, batch workers on a pool or a Dask cluster, the tests' conftest) imports calib before
-``models`` and ``ingest`` (the packages with ``numba.njit(cache=True)`` kernels) import numba
-(numba reads ``NUMBA_CACHE_DIR`` when it is imported, and a kernel's cache folder is fixed when
-its module is imported):
+``models``, ``ingest`` and ``vision`` (the packages with ``numba.njit(cache=True)`` kernels)
+import numba (numba reads ``NUMBA_CACHE_DIR`` when it is imported, and a kernel's cache folder
+is fixed when its module is imported):
 
 - Unless the user set ``NUMBA_CACHE_DIR``, it is set to this environment's folder,
   ``$XDG_CACHE_HOME/smacal/numba/<key>`` (default ``~/.cache/smacal/numba/<key>``); ``<key>``
@@ -32,8 +32,8 @@ EACCES into a miss: on POSIX every load or save error (``UnpicklingError``, ``EO
 cache folder anywhere is a ``RuntimeError`` when its module is imported.
 
 Where. Setting a process-wide environment variable and guarding numba is the application's
-decision, not a library's: ``models`` and ``ingest`` (which may not import each other) stay
-free of it, and a program that imports them alone keeps numba's own defaults.
+decision, not a library's: ``models``, ``ingest`` and ``vision`` (which may not import calib)
+stay free of it, and a program that imports them alone keeps numba's own defaults.
 """
 
 from __future__ import annotations
@@ -225,7 +225,7 @@ class _GuardOnImport:
     """An import hook: guards numba's cache as soon as ``import numba`` has run.
 
     The guard needs numba's classes, and importing numba here would cost every import of
-    ``models`` or ``ingest`` half a second, also where no kernel runs.
+    ``models``, ``ingest`` or ``vision`` half a second, also where no kernel runs.
     """
 
     smacal_numba_guard = True
