@@ -3,9 +3,10 @@
 The model is the one ``vision.blob_measure`` documents: a background plane fitted to a ring of
 pixels with outliers left out, ink coverage below it, a coverage-weighted centroid and its
 1-sigma from the ring's noise and neighbour correlation. Written as one numba kernel because a
-marker's patch holds only a few thousand pixels: as some forty numpy and OpenCV calls the
-measurement cost about 0.2 ms per marker, mostly the calls' own overhead; as one kernel
-0.04-0.08 ms (the tracker's thread went from 4.1 to 3.3 ms per 720p frame with it).
+marker's patch holds only a few thousand pixels, and as some forty numpy and OpenCV calls the
+measurement cost mostly the calls' own overhead: with the first version of this kernel the
+tracker's thread went from 4.1 to 3.3 ms per 720p frame (four markers); the kernel itself
+takes 0.04 ms on a patch in cache, 0.08 ms on one that is not.
 
 The kernels release the GIL (``nogil``): the decoder thread hands its frames over while they
 run. Sums are accumulated in float64; the background plane, darkness and coverage are float32 as
@@ -101,7 +102,7 @@ def _plane_fit(
 @njit(cache=True, nogil=True)
 def row_reach(mask: np.ndarray) -> np.ndarray:
     """Per pixel, the distance along its row to the nearest set pixel of ``mask`` (int16;
-    width + 1 and more: none)."""
+    width + 1: none)."""
     height, width = mask.shape
     far = width + 1
     reach = np.empty((height, width), np.int16)
@@ -110,12 +111,12 @@ def row_reach(mask: np.ndarray) -> np.ndarray:
         for col in range(width):
             if mask[row, col]:
                 last = col
-            reach[row, col] = col - last
+            reach[row, col] = min(col - last, far)  # within int16 for any width < 32767
         last = 2 * far
         for col in range(width - 1, -1, -1):
             if mask[row, col]:
                 last = col
-            reach[row, col] = min(reach[row, col], last - col)
+            reach[row, col] = min(reach[row, col], min(last - col, far))
     return reach
 
 

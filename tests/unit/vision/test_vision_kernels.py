@@ -52,6 +52,11 @@ SHAPE_PIXELS_OFF = 1
 RELATIVE_TOL = 3e-5
 # Circle fit on centred float64 sums against lstsq on the raw points: double rounding only.
 CIRCLE_RTOL = 1e-9
+# The radial RMS against the one from lstsq's fit: 1.4e-11 relative at most over 300 such
+# contours (seed 11), so double rounding only, as CIRCLE_RTOL.
+CIRCLE_RMS_RTOL = 1e-9
+# Class posterior and Mahalanobis distance in float64 against scipy: double rounding only.
+CLASS_RTOL = 1e-9
 N_PATCHES = 40
 SIDE = 64
 KINDS = ("circle", "cross", "square")
@@ -276,7 +281,9 @@ def test_circle_fit_agrees_with_lstsq_on_marker_contours(rng) -> None:
         np.testing.assert_allclose(
             (a, b, radius), (centre_x, centre_y, expected_radius), rtol=CIRCLE_RTOL
         )
-        assert rms == pytest.approx(np.sqrt(np.mean(radial**2)) / expected_radius, rel=1e-6)
+        assert rms == pytest.approx(
+            np.sqrt(np.mean(radial**2)) / expected_radius, rel=CIRCLE_RMS_RTOL
+        )
 
 
 def test_circle_fit_of_points_on_a_circle_is_exact() -> None:
@@ -303,8 +310,10 @@ def test_class_scores_agree_with_scipy_gaussians(rng) -> None:
             ]
         )
         assert best == int(np.argmax(log_pdf))
-        assert posterior == pytest.approx(np.exp(log_pdf[best] - logsumexp(log_pdf)), rel=1e-9)
+        assert posterior == pytest.approx(
+            np.exp(log_pdf[best] - logsumexp(log_pdf)), rel=CLASS_RTOL
+        )
         difference = features - means[best]
         assert distance == pytest.approx(
-            difference @ np.linalg.solve(covariances[best], difference), rel=1e-9
+            difference @ np.linalg.solve(covariances[best], difference), rel=CLASS_RTOL
         )
