@@ -39,6 +39,11 @@ DATUM_WARMUP = 5
 DATUM_GATE = 5.0
 # Consecutive outliers after which the datum is estimated afresh (the camera was moved).
 DATUM_RESTART = 30
+# The unwrapper extrapolates the last rate across a gap only as long as the cam's last
+# acceleration could have taken it at most this far [rad] off the constant-rate path (a quarter
+# of the half turn at which the branch would be missed); beyond that the rate seen before the
+# gap says nothing, and the cam is taken to have stopped.
+EXTRAPOLATION_SLACK = np.pi / 4.0
 
 
 def wrap(angle: float | np.ndarray) -> float | np.ndarray:
@@ -96,6 +101,11 @@ class ScatterEstimator:
 class Unwrapper:
     """Unwrap an angle online, predicting across gaps with the last angular rate.
 
+    The prediction runs at the last rate for at most sqrt(2 EXTRAPOLATION_SLACK / a), a the
+    larger of the last two accelerations seen: a cam turning steadily is followed across a
+    long gap, a cam caught in a step (which ends within a few frames) is not sent round
+    another turn by a rate it has long stopped having.
+
     ``first_low`` [rad], when given, puts the first value in [first_low, first_low + 2 pi)
     instead of leaving it as given.
     """
@@ -104,7 +114,16 @@ class Unwrapper:
         self.first_low = first_low
         self.last: float | None = None
         self.last_time = 0.0
-        self.rate = 0.0  # [rad/s]
+        self.rate = 0.0  # [rad/s] over the last step
+        self.last_step = 0.0  # [s] that step's length
+        self.accelerations = (0.0, 0.0)  # [rad/s^2] the last two, magnitudes
+
+    def horizon(self, dt: float) -> float:
+        """Part of a gap of ``dt`` [s] over which the last rate is extrapolated [s]."""
+        acceleration = max(self.accelerations)
+        if acceleration <= 0.0:
+            return dt
+        return min(dt, float(np.sqrt(2.0 * EXTRAPOLATION_SLACK / acceleration)))
 
     def update(self, time: float, raw: float) -> float:
         """Return the unwrapped angle [rad] closest to the prediction at ``time`` [s]."""
@@ -114,10 +133,14 @@ class Unwrapper:
                 value = self.first_low + (value - self.first_low) % (2.0 * np.pi)
         else:
             dt = time - self.last_time
-            predicted = self.last + self.rate * dt
+            predicted = self.last + self.rate * self.horizon(dt)
             value = predicted + float(wrap(raw - predicted))
             if dt > 0:
-                self.rate = (value - self.last) / dt
+                rate = (value - self.last) / dt
+                if self.last_step > 0:  # rates are means over their steps: mid-step to mid-step
+                    change = abs(rate - self.rate) / (0.5 * (dt + self.last_step))
+                    self.accelerations = (self.accelerations[1], change)
+                self.rate, self.last_step = rate, dt
         self.last, self.last_time = value, time
         return value
 

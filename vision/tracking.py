@@ -124,7 +124,11 @@ class ShapeTracker:
         )
 
     def gate(self, track: Track) -> float:
+        """Gate radius [px]: wider with every frame missed, but not for a cam marker whose
+        prediction the other one gives (`_from_partner`), which is as good as a fresh one."""
         base = self.gate_px if self.gate_px is not None else GATE_SIZES * track.size
+        if track.misses and track.kind != SQUARE and self._from_partner(track) is not None:
+            return base
         return base * (1 + track.misses)
 
     def windows(self, near: bool = False, wide: bool = False) -> list[tuple[float, float, float]]:
@@ -199,11 +203,10 @@ class ShapeTracker:
         cost = np.full((len(tracks), len(candidates)), np.inf)
         for i, track in enumerate(tracks):
             px, py = self.predicted(track)
-            lost = track.misses > self.max_misses
-            if lost:
-                px, py = track.x, track.y
             gate = self.gate(track)
-            if lost:
+            # lost: looked for from where it was (a cam marker the other one places is not lost)
+            if track.misses > self.max_misses and self._from_partner(track) is None:
+                px, py = track.x, track.y
                 gate = REACQUIRE_SIZES * track.size if track.kind == SQUARE else np.inf
             elif wide and track.kind == SQUARE:
                 gate = max(gate, REACQUIRE_SIZES * track.size)
@@ -227,7 +230,12 @@ class ShapeTracker:
         the last turn rate (a straight-line prediction would miss by r w^2 dt^2 per frame);
         the squares slide along their guides and get the constant-velocity prediction.
         """
-        if track.kind not in (CIRCLE, CROSS) or self.cam_rate is None:
+        if track.kind not in (CIRCLE, CROSS):
+            return track.predicted()
+        rigid = self._from_partner(track)
+        if rigid is not None:
+            return rigid
+        if self.cam_rate is None:
             return track.predicted()
         mx, my = self._cam_middle if self.axis.axis is None else self.axis.axis
         turn = self.cam_rate * (track.misses + 1)  # the track's position is misses frames old
@@ -235,21 +243,64 @@ class ShapeTracker:
         cos, sin = math.cos(turn), math.sin(turn)
         return mx + cos * dx - sin * dy, my + sin * dx + cos * dy
 
+    def _from_partner(self, track: Track) -> tuple[float, float] | None:
+        """Position [px] of a missing cam marker given by the other one, or None.
+
+        The cam is rigid: once its axis is known, a cam marker missed while the other one was
+        seen in the last frame is where the cam's turn puts it, at its own distance from the
+        axis and its constant angle from the other marker. Its last position, some frames old,
+        turned by the last rate would drift with every frame it stays hidden.
+        """
+        axis = self.axis.axis
+        if axis is None or track.misses == 0:
+            return None
+        partner = self.tracks.get("cross" if track.kind == CIRCLE else "circle")
+        if partner is None or partner.misses > 0:
+            return None
+        px, py = self.predicted(partner)
+        turn = -self.axis.separation if track.kind == CIRCLE else self.axis.separation
+        phase = math.atan2(py - axis[1], px - axis[0]) + turn
+        radius = self.axis.radius(track.kind == CIRCLE)
+        return axis[0] + radius * math.cos(phase), axis[1] + radius * math.sin(phase)
+
+    def _cam_line(self, matched: dict[str, Detection | None]) -> tuple[float, ...] | None:
+        """(circle x, y, cross x, y) [px] of this frame, the missing end of the cam line put
+        by the cam's rigid turn when one marker was seen and the axis is known; or None."""
+        circle, cross, axis = matched.get("circle"), matched.get("cross"), self.axis.axis
+        if circle is not None and cross is not None:
+            return circle.x, circle.y, cross.x, cross.y
+        seen = circle if circle is not None else cross
+        if seen is None or axis is None:
+            return None
+        turn = self.axis.separation if seen is circle else -self.axis.separation
+        phase = math.atan2(seen.y - axis[1], seen.x - axis[0]) + turn
+        radius = self.axis.radius(seen is not circle)
+        other = axis[0] + radius * math.cos(phase), axis[1] + radius * math.sin(phase)
+        if seen is circle:
+            return seen.x, seen.y, other[0], other[1]
+        return other[0], other[1], seen.x, seen.y
+
     def commit(self, matched: dict[str, Detection | None]) -> None:
-        """Advance every track with its match of this frame (None: missing)."""
+        """Advance every track with its match of this frame (None: missing).
+
+        The cam's turn rate follows the cam line, also while one of its markers is hidden
+        (the other one and the axis give it); the axis is fitted on frames with both.
+        """
         for name, det in matched.items():
             self._advance(self.tracks[name], det)
-        if matched.get("circle") is None or matched.get("cross") is None:
+        line = self._cam_line(matched)
+        if line is None:
             self._frames_since_cam += 1
             return
-        circle, cross = matched["circle"], matched["cross"]
-        phase = math.atan2(cross.y - circle.y, cross.x - circle.x)
+        cx, cy, xx, xy = line
+        phase = math.atan2(xy - cy, xx - cx)
         if self._cam_phase is not None and self._frames_since_cam <= self.max_misses:
             step = (phase - self._cam_phase + np.pi) % (2.0 * np.pi) - np.pi
             self.cam_rate = step / (self._frames_since_cam + 1)
         self._cam_phase, self._frames_since_cam = phase, 0
-        self._cam_middle = (0.5 * (circle.x + cross.x), 0.5 * (circle.y + cross.y))
-        self.axis.add((circle.x, circle.y), (cross.x, cross.y))
+        self._cam_middle = (0.5 * (cx + xx), 0.5 * (cy + xy))
+        if matched.get("circle") is not None and matched.get("cross") is not None:
+            self.axis.add((cx, cy), (xx, xy))
 
     def match(
         self, detections: Iterable[Detection], wide: bool = False

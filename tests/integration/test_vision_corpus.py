@@ -51,6 +51,9 @@ CENTROID_MAX_PX = 0.05
 CENTROID_TRIALS = 40
 # A FULL-profile clip whose first frame holds a decoy of the cross (see its test).
 UNSURE_START_SEED = 218306493
+# A FULL-profile clip whose circle is hidden for 6 frames in the middle of a step of the cam,
+# drawn from seeds chosen afresh (corpus_seeds(default_rng(20261217), 5)), not tuned.
+HIDDEN_IN_A_STEP_SEED = 1997546381
 
 _CORPUS: dict[str, list[tuple[ClipTruth, ClipScore]]] = {}
 
@@ -184,3 +187,16 @@ def test_an_unsure_first_layout_gives_no_angle(tmp_path: Path) -> None:
     truth, score = draw_and_score(UNSURE_START_SEED, tmp_path, FULL)
     assert score.gross == 0, what_limits(truth, score)
     assert score.tracked_fraction >= TRACKED_FLOOR
+
+
+def test_a_cam_marker_hidden_in_a_step_keeps_the_turn_count(tmp_path: Path) -> None:
+    """Clip 1997546381 of the FULL profile: the circle is hidden in frames 41-46 while the cam
+    steps and swings back. The hidden circle was predicted by turning its last position on at
+    the step's rate, a hub on the shaft lay nearer that prediction, and the circle, seen again
+    from frame 44, was refused up to frame 57; the unwrapper then carried the step's rate over
+    the 17 frames and put frames 58-65 a whole turn (360 deg) off, with confidence 0.95-1.
+    Now the cross and the cam's axis place the hidden circle, and the unwrapper extrapolates
+    a rate only as long as the acceleration seen allows (vision.cam_angle.Unwrapper)."""
+    truth, score = draw_and_score(HIDDEN_IN_A_STEP_SEED, tmp_path, FULL)
+    assert score.gross == 0, what_limits(truth, score)
+    assert score.tracked_fraction >= TRACKED_MIN, what_limits(truth, score)

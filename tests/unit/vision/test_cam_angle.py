@@ -48,6 +48,32 @@ def test_unwrapping_bridges_a_gap_with_the_last_rate() -> None:
     assert unwrapper.update(1.9, float(wrap(2.0 * 1.9))) == pytest.approx(3.8)
 
 
+def test_unwrapping_bridges_a_gap_in_a_steady_turn_with_noise(rng) -> None:
+    # 4.5 rad/s, 0.02 deg of noise per frame (the corpus's typical angle noise), no angle for
+    # 1 s (4.5 rad, more than a half turn: only the rate gets it right); the noise's own
+    # accelerations must not cut the extrapolation short
+    time = np.arange(60) / 30.0
+    truth = 4.5 * time + np.radians(0.02) * rng.standard_normal(time.size)
+    unwrapper = Unwrapper()
+    seen = np.r_[0:20, 50:60]
+    out = [unwrapper.update(time[k], float(wrap(truth[k]))) for k in seen]
+    np.testing.assert_allclose(out, truth[seen], atol=1e-9)
+
+
+def test_unwrapping_does_not_carry_a_step_round_a_turn() -> None:
+    # a 100 deg step over 6 frames (raised cosine), the angle lost from its 4th frame for 20
+    # frames, the cam at rest after it: the rate of mid-step (30 deg per frame) carried over
+    # the gap would put it 480 deg on, i.e. a turn too far
+    fps, start, frames = 30.0, 10, 6
+    k = np.arange(40)
+    phase = np.clip((k - start) / frames, 0.0, 1.0)
+    truth = np.radians(20.0 + 50.0 * (1.0 - np.cos(np.pi * phase)))
+    seen = np.r_[0 : start + 3, start + 23 : 40]
+    unwrapper = Unwrapper()
+    out = [unwrapper.update(j / fps, float(wrap(truth[j]))) for j in seen]
+    np.testing.assert_allclose(out, truth[seen], atol=1e-9)
+
+
 def test_scatter_recovers_white_noise_sigma(rng) -> None:
     estimator = ScatterEstimator(prior_sigma=1.0)
     values = 40.0 + 0.3 * rng.standard_normal(2000)

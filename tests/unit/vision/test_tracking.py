@@ -185,3 +185,50 @@ def test_cam_markers_missed_after_a_step_are_found_on_their_circles() -> None:
     assert tracker.match(jumped)["circle"] is None  # outside the gate
     matched = tracker.match(jumped, wide=True)
     assert matched["circle"] is jumped[0] and matched["cross"] is jumped[1]
+
+
+# A cam marker predicted by the rigid turn from the other one is off by the change of rate
+# within one frame only: here at most 0.04 rad at 50 px, i.e. 2 px.
+RIGID_PREDICTION_PX = 2.5
+
+
+def test_a_hidden_cam_marker_is_predicted_from_the_other_one() -> None:
+    """The circle hidden for 14 frames while the cam speeds up, stops and swings back (as in
+    corpus clip 1997546381): the cross and the axis say where it is. The old prediction
+    turned its last position on at the rate of the frame it vanished in; a hub on the shaft,
+    a circle too, then lay nearer to that prediction than the circle itself, and the circle's
+    identity probability fell to 0."""
+    tracker = ShapeTracker(gate_px=10.0)
+    centre = np.array([200.0, 200.0])
+
+    def frame(phase: float, circle: bool = True) -> list[Detection]:
+        u = np.array([np.cos(phase), np.sin(phase)])
+        dets = [
+            _det("cross", *(centre + 50.0 * u)),
+            _det("circle", *centre, area=AREA * 0.8),  # a hub on the axis, of about its size
+            _det("square", 40.0, 200.0),
+            _det("square", 360.0, 200.0),
+        ]
+        if circle:
+            dets.insert(0, _det("circle", *(centre - 50.0 * u)))
+        return dets
+
+    tracker.initialise(frame(0.0)[:1] + frame(0.0)[1:2] + frame(0.0)[3:])
+    phase = 0.0
+    for k in range(12):  # a slow turn: the axis becomes known
+        phase += 0.05
+        tracker.update(frame(phase))
+    assert tracker.axis.axis is not None
+    rates = (0.09, 0.13, 0.17, 0.2, 0.16, 0.12, 0.08, 0.04, 0.0, -0.04, -0.08, -0.12, -0.16, -0.16)
+    for rate in rates:
+        phase += rate  # a step that stops, then a swing back, the circle hidden all along
+        u = np.array([np.cos(phase), np.sin(phase)])
+        px, py = tracker.predicted(tracker.tracks["circle"])
+        assert np.hypot(*(np.array([px, py]) - (centre - 50.0 * u))) < RIGID_PREDICTION_PX
+        matched = tracker.update(frame(phase, circle=False))
+        assert matched["circle"] is None and matched["cross"] is not None
+    assert tracker.cam_rate == pytest.approx(-0.16)  # followed with the cross alone
+    back = frame(phase - 0.16)  # seen again, the cam still turning back
+    matched = tracker.update(back)
+    assert matched["circle"] is back[0]
+    assert identity_probability(tracker, "circle", back[0], back) == pytest.approx(1.0)
