@@ -213,9 +213,10 @@ def test_a_hidden_cam_marker_is_predicted_from_the_other_one() -> None:
             dets.insert(0, _det("circle", *(centre - 50.0 * u)))
         return dets
 
-    tracker.initialise(frame(0.0)[:1] + frame(0.0)[1:2] + frame(0.0)[3:])
+    start = frame(0.0)
+    tracker.initialise([d for d in start if d.area == AREA])  # the layout, without the hub
     phase = 0.0
-    for k in range(12):  # a slow turn: the axis becomes known
+    for _ in range(12):  # a slow turn: the axis becomes known
         phase += 0.05
         tracker.update(frame(phase))
     assert tracker.axis.axis is not None
