@@ -22,6 +22,11 @@ AXIS_HISTORY = 120
 # The fit needs the markers seen over this range of directions [rad] about their middle:
 # below it the circles' centre is ill-defined.
 AXIS_MIN_TURN = np.radians(10.0)
+# Frames before a fit is confirmed: two frames fit any pair of points exactly (four equations,
+# four unknowns), so the residual test below says nothing until there are more; five leave six
+# degrees of freedom to it. An unconfirmed axis only says where to search for a lost marker;
+# predictions turn markers about a confirmed one.
+AXIS_MIN_FRAMES = 5
 # A fit whose RMS residual exceeds this fraction of the radii is no rigid turn (a mistaken
 # marker in the history, or a cam that also moves): the axis is left unknown.
 AXIS_RESIDUAL_MAX = 0.05
@@ -167,6 +172,12 @@ class CamAxis:
             self.axis = None
             return
         self.axis, self.radii, self.separation = np.array([ax, ay]), (rc, rx), separation
+
+    @property
+    def confirmed(self) -> bool:
+        """An axis fitted on AXIS_MIN_FRAMES frames or more, which its residual test has
+        checked (from fewer it is only a guess, good enough to say where to look)."""
+        return self.axis is not None and self._count >= AXIS_MIN_FRAMES
 
     def radius(self, kind_is_circle: bool) -> float:
         """Distance [px] of the circle (or the cross) from the axis."""

@@ -204,9 +204,10 @@ class ShapeTracker:
         for i, track in enumerate(tracks):
             px, py = self.predicted(track)
             gate = self.gate(track)
-            # lost: looked for from where it was (a cam marker the other one places is not lost)
-            if track.misses > self.max_misses and self._from_partner(track) is None:
-                px, py = track.x, track.y
+            if track.misses > self.max_misses:  # lost: a square near where it was, a cam
+                # marker anywhere, the nearest to where the other one places it (or was)
+                if track.kind == SQUARE or self._from_partner(track) is None:
+                    px, py = track.x, track.y
                 gate = REACQUIRE_SIZES * track.size if track.kind == SQUARE else np.inf
             elif wide and track.kind == SQUARE:
                 gate = max(gate, REACQUIRE_SIZES * track.size)
@@ -226,9 +227,11 @@ class ShapeTracker:
     def predicted(self, track: Track) -> tuple[float, float]:
         """Position [px] expected in the next frame.
 
-        Circle and cross turn with the cam: they are turned about the middle of the cam line by
-        the last turn rate (a straight-line prediction would miss by r w^2 dt^2 per frame);
-        the squares slide along their guides and get the constant-velocity prediction.
+        Circle and cross turn with the cam: one missed while the other was seen is placed by
+        it (`_from_partner`); else they are turned by the last turn rate about the cam's axis
+        once it is confirmed (`CamAxis.confirmed`), about the middle of the cam line until
+        then (a straight-line prediction would miss by r w^2 dt^2 per frame). The squares
+        slide along their guides and get the constant-velocity prediction.
         """
         if track.kind not in (CIRCLE, CROSS):
             return track.predicted()
@@ -237,7 +240,7 @@ class ShapeTracker:
             return rigid
         if self.cam_rate is None:
             return track.predicted()
-        mx, my = self._cam_middle if self.axis.axis is None else self.axis.axis
+        mx, my = self.axis.axis if self.axis.confirmed else self._cam_middle
         turn = self.cam_rate * (track.misses + 1)  # the track's position is misses frames old
         dx, dy = track.x - mx, track.y - my
         cos, sin = math.cos(turn), math.sin(turn)
@@ -252,7 +255,7 @@ class ShapeTracker:
         turned by the last rate would drift with every frame it stays hidden.
         """
         axis = self.axis.axis
-        if axis is None or track.misses == 0:
+        if not self.axis.confirmed or track.misses == 0:
             return None
         partner = self.tracks.get("cross" if track.kind == CIRCLE else "circle")
         if partner is None or partner.misses > 0:
@@ -270,7 +273,7 @@ class ShapeTracker:
         if circle is not None and cross is not None:
             return circle.x, circle.y, cross.x, cross.y
         seen = circle if circle is not None else cross
-        if seen is None or axis is None:
+        if seen is None or not self.axis.confirmed:
             return None
         turn = self.axis.separation if seen is circle else -self.axis.separation
         phase = math.atan2(seen.y - axis[1], seen.x - axis[0]) + turn

@@ -54,6 +54,9 @@ UNSURE_START_SEED = 218306493
 # A FULL-profile clip whose circle is hidden for 6 frames in the middle of a step of the cam,
 # drawn from seeds chosen afresh (corpus_seeds(default_rng(20261217), 5)), not tuned.
 HIDDEN_IN_A_STEP_SEED = 1997546381
+# A FULL-profile clip whose first tracked frames are smeared by fast motion (fresh seeds
+# corpus_seeds(default_rng(20261218), 12), not tuned).
+SMEARED_START_SEED = 1036949306
 
 _CORPUS: dict[str, list[tuple[ClipTruth, ClipScore]]] = {}
 
@@ -200,3 +203,14 @@ def test_a_cam_marker_hidden_in_a_step_keeps_the_turn_count(tmp_path: Path) -> N
     truth, score = draw_and_score(HIDDEN_IN_A_STEP_SEED, tmp_path, FULL)
     assert score.gross == 0, what_limits(truth, score)
     assert score.tracked_fraction >= TRACKED_MIN, what_limits(truth, score)
+
+
+def test_an_axis_from_smeared_first_frames_does_not_steer_the_tracks(tmp_path: Path) -> None:
+    """Clip 1036949306 of the FULL profile: its first two tracked frames, smeared by 10-13 px
+    of motion, fit a cam axis 100 px off the shaft exactly (two frames always fit). The cam
+    markers predicted about it were lost in frames 3-29 (0.69 of the frames tracked); placed
+    by it (the rigid prediction) in all but 2 frames. Predictions now use an axis only once
+    AXIS_MIN_FRAMES frames have confirmed it (vision.cam_axis.CamAxis.confirmed)."""
+    truth, score = draw_and_score(SMEARED_START_SEED, tmp_path, FULL)
+    assert score.tracked_fraction >= TRACKED_MIN, what_limits(truth, score)
+    assert score.gross == 0, what_limits(truth, score)

@@ -197,8 +197,9 @@ def test_a_hidden_cam_marker_is_predicted_from_the_other_one() -> None:
     corpus clip 1997546381): the cross and the axis say where it is. The old prediction
     turned its last position on at the rate of the frame it vanished in; a hub on the shaft,
     a circle too, then lay nearer to that prediction than the circle itself, and the circle's
-    identity probability fell to 0."""
-    tracker = ShapeTracker(gate_px=10.0)
+    identity probability fell to 0. (``max_misses`` 20: not lost meanwhile; a lost cam marker
+    is taken anywhere, the nearest to where the other one places it.)"""
+    tracker = ShapeTracker(gate_px=10.0, max_misses=20)
     centre = np.array([200.0, 200.0])
 
     def frame(phase: float, circle: bool = True) -> list[Detection]:
