@@ -249,36 +249,38 @@ class ShapeTracker:
     def _from_partner(self, track: Track) -> tuple[float, float] | None:
         """Position [px] of a missing cam marker given by the other one, or None.
 
-        The cam is rigid: once its axis is known, a cam marker missed while the other one was
-        seen in the last frame is where the cam's turn puts it, at its own distance from the
-        axis and its constant angle from the other marker. Its last position, some frames old,
-        turned by the last rate would drift with every frame it stays hidden.
+        The cam is rigid: once its axis is confirmed, a cam marker missed while the other one
+        was seen in the last frame is where the cam's turn puts it (`_placed`). Its last
+        position, some frames old, turned by the last rate would drift with every frame it
+        stays hidden.
         """
-        axis = self.axis.axis
         if not self.axis.confirmed or track.misses == 0:
             return None
         partner = self.tracks.get("cross" if track.kind == CIRCLE else "circle")
         if partner is None or partner.misses > 0:
             return None
-        px, py = self.predicted(partner)
-        turn = -self.axis.separation if track.kind == CIRCLE else self.axis.separation
-        phase = math.atan2(py - axis[1], px - axis[0]) + turn
-        radius = self.axis.radius(track.kind == CIRCLE)
+        return self._placed(*self.predicted(partner), seen_is_circle=track.kind != CIRCLE)
+
+    def _placed(self, x: float, y: float, seen_is_circle: bool) -> tuple[float, float]:
+        """Where the cam's turn puts the other cam marker [px] given one at (x, y): at its own
+        distance from the axis and its constant angle from the one seen."""
+        axis = self.axis.axis
+        turn = self.axis.separation if seen_is_circle else -self.axis.separation
+        phase = math.atan2(y - axis[1], x - axis[0]) + turn
+        radius = self.axis.radius(not seen_is_circle)
         return axis[0] + radius * math.cos(phase), axis[1] + radius * math.sin(phase)
 
     def _cam_line(self, matched: dict[str, Detection | None]) -> tuple[float, ...] | None:
         """(circle x, y, cross x, y) [px] of this frame, the missing end of the cam line put
-        by the cam's rigid turn when one marker was seen and the axis is known; or None."""
-        circle, cross, axis = matched.get("circle"), matched.get("cross"), self.axis.axis
+        by the cam's turn (`_placed`) when one marker was seen and the axis is confirmed; or
+        None."""
+        circle, cross = matched.get("circle"), matched.get("cross")
         if circle is not None and cross is not None:
             return circle.x, circle.y, cross.x, cross.y
         seen = circle if circle is not None else cross
         if seen is None or not self.axis.confirmed:
             return None
-        turn = self.axis.separation if seen is circle else -self.axis.separation
-        phase = math.atan2(seen.y - axis[1], seen.x - axis[0]) + turn
-        radius = self.axis.radius(seen is not circle)
-        other = axis[0] + radius * math.cos(phase), axis[1] + radius * math.sin(phase)
+        other = self._placed(seen.x, seen.y, seen_is_circle=seen is circle)
         if seen is circle:
             return seen.x, seen.y, other[0], other[1]
         return other[0], other[1], seen.x, seen.y
