@@ -18,6 +18,8 @@ from vision.cam_angle import (
 # Relative error of a running sigma estimate from ~n = 2000 squared differences: about
 # sqrt(2/n) for white noise, i.e. 3 %; 10 % leaves room for the 50-frame memory's own scatter.
 SIGMA_RTOL = 0.25
+# An unwrapped value is the raw angle plus whole turns: only float rounding (~1e-15 rad) differs.
+UNWRAP_ATOL = 1e-9
 
 
 def test_counter_clockwise_as_seen_in_the_image() -> None:
@@ -37,7 +39,7 @@ def test_unwrapping_follows_several_turns() -> None:
     truth = 9.0 * time - 0.3 * np.sin(2.0 * time)  # up to 0.3 rad per frame, 9.5 turns
     unwrapper = Unwrapper()
     out = [unwrapper.update(t, float(wrap(a))) for t, a in zip(time, truth, strict=True)]
-    np.testing.assert_allclose(out, truth, atol=1e-9)
+    np.testing.assert_allclose(out, truth, atol=UNWRAP_ATOL)
 
 
 def test_unwrapping_bridges_a_gap_with_the_last_rate() -> None:
@@ -57,7 +59,7 @@ def test_unwrapping_bridges_a_gap_in_a_steady_turn_with_noise(rng) -> None:
     unwrapper = Unwrapper()
     seen = np.r_[0:20, 50:60]
     out = [unwrapper.update(time[k], float(wrap(truth[k]))) for k in seen]
-    np.testing.assert_allclose(out, truth[seen], atol=1e-9)
+    np.testing.assert_allclose(out, truth[seen], atol=UNWRAP_ATOL)
 
 
 def test_unwrapping_does_not_carry_a_step_round_a_turn() -> None:
@@ -71,7 +73,7 @@ def test_unwrapping_does_not_carry_a_step_round_a_turn() -> None:
     seen = np.r_[0 : start + 3, start + 23 : 40]
     unwrapper = Unwrapper()
     out = [unwrapper.update(j / fps, float(wrap(truth[j]))) for j in seen]
-    np.testing.assert_allclose(out, truth[seen], atol=1e-9)
+    np.testing.assert_allclose(out, truth[seen], atol=UNWRAP_ATOL)
 
 
 def test_scatter_recovers_white_noise_sigma(rng) -> None:
