@@ -6,7 +6,9 @@ pixels with outliers left out, ink coverage below it, a coverage-weighted centro
 marker's patch holds only a few thousand pixels, and as some forty numpy and OpenCV calls the
 measurement cost mostly the calls' own overhead: with the first version of this kernel the
 tracker's thread went from 4.1 to 3.3 ms per 720p frame (four markers); the kernel itself
-takes 0.04 ms on a patch in cache, 0.08 ms on one that is not.
+takes 0.04 ms on a patch in cache, 0.08 ms on one that is not (0.095 ms on the 720p bench
+clip's last 100 patches, 0.078-0.081 ms since the medians are taken by `_order_pair` and the
+ink level from a histogram of grey levels).
 
 The kernels release the GIL (``nogil``): the decoder thread hands its frames over while they
 run. Sums are accumulated in float64; the background plane, darkness and coverage are float32 as
@@ -24,41 +26,77 @@ UNFINISHED = 1  # contrast cannot reach the floor: only ``contrast`` and ``noise
 MEASURED = 2
 
 
+# Bins of the value histogram that `_order_pair` narrows a selection with.
+_SELECT_BINS = 256
+
+
 @njit(cache=True, nogil=True)
-def _select(values: np.ndarray, k: int) -> float:
-    """The k-th smallest of ``values`` (reordered in place) by Hoare's selection: the few
-    hundred values of a ring take a few microseconds (numba's np.median takes ten times more)."""
-    lo, hi = 0, values.size - 1
-    while hi > lo:
-        pivot = values[(lo + hi) // 2]
-        i, j = lo, hi
-        while i <= j:
-            while values[i] < pivot:
-                i += 1
-            while values[j] > pivot:
-                j -= 1
-            if i <= j:
-                values[i], values[j] = values[j], values[i]
-                i += 1
-                j -= 1
-        if k <= j:
-            hi = j
-        elif k >= i:
-            lo = i
-        else:
+def _order_pair(values: np.ndarray, k: int) -> tuple[float, float]:
+    """The k-th and (k + 1)-th smallest of ``values`` (0-based; the k-th twice when k is the
+    last), exactly, without reordering them: a histogram of _SELECT_BINS bins between the
+    extremes (binning keeps the order) finds the bins holding both, and only their few values
+    are sorted. Its passes hardly branch on the data; Hoare's partitioning mispredicts about
+    every other comparison: on 2000 random sets of 488 values (a ring's size) 5.5 against
+    7.2 us, and the ring's plane fit (three medians) 20-23 against 28 us."""
+    n = values.size
+    low = high = values[0]
+    for i in range(1, n):
+        low = min(low, values[i])
+        high = max(high, values[i])
+    second = min(k + 1, n - 1)
+    if not high > low:
+        return np.float64(low), np.float64(low)
+    scale = (_SELECT_BINS - 1) / (high - low)
+    counts = np.zeros(_SELECT_BINS, np.int64)
+    for i in range(n):
+        counts[int((values[i] - low) * scale)] += 1
+    total, first_bin, last_bin, before = 0, -1, _SELECT_BINS - 1, 0
+    for b in range(_SELECT_BINS):
+        if first_bin < 0 and total + counts[b] > k:
+            first_bin, before = b, total
+        if total + counts[b] > second:
+            last_bin = b
             break
-    return float(values[k])
+        total += counts[b]
+    m = 0
+    for b in range(first_bin, last_bin + 1):
+        m += counts[b]
+    picked = np.empty(m, values.dtype)
+    j = 0
+    for i in range(n):
+        b = int((values[i] - low) * scale)
+        if first_bin <= b <= last_bin:
+            picked[j] = values[i]
+            j += 1
+    picked.sort()
+    return np.float64(picked[k - before]), np.float64(picked[second - before])
 
 
 @njit(cache=True, nogil=True)
 def _median(values: np.ndarray) -> float:
     """Median of a non-empty array (not changed), the two middle values averaged in float64."""
-    scratch = values.copy()
-    half = scratch.size // 2
-    upper = _select(scratch, half)
-    if scratch.size % 2:
-        return upper
-    return 0.5 * (float(scratch[:half].max()) + upper)  # the lower half holds what is <= upper
+    half = values.size // 2
+    if values.size % 2:
+        return _order_pair(values, half)[0]
+    lower, upper = _order_pair(values, half - 1)
+    return 0.5 * (lower + upper)
+
+
+@njit(cache=True, nogil=True)
+def _histogram_median(counts: np.ndarray, total: int) -> float:
+    """Median of ``total`` integer levels given by their histogram ``counts`` (level i
+    counted counts[i] times), the two middle levels averaged as np.median does."""
+    half = total // 2
+    lower = upper = -1
+    seen = 0
+    for level in range(counts.size):
+        seen += counts[level]
+        if lower < 0 and seen > half - 1:
+            lower = level
+        if seen > half:
+            upper = level
+            break
+    return float(upper) if total % 2 else 0.5 * (lower + upper)
 
 
 @njit(cache=True, nogil=True)
@@ -265,19 +303,19 @@ def measure_core(
                 count += 1
     if count == 0:
         return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty, no_mask, no_mask
-    threshold = np.float32(core_fraction * _select(values[:count], int(0.9 * (count - 1))))
+    threshold = np.float32(core_fraction * _order_pair(values[:count], int(0.9 * (count - 1)))[0])
     if not threshold > 0.0:  # the 90th percentile of the darkness is not above the plane
         return NO_BLOB, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, empty, no_mask, no_mask
-    core = np.empty(count)  # the grey levels of the blob's darkest pixels
+    core = np.zeros(256, np.int64)  # histogram of the grey levels of the darkest pixels
     k = 0
     for row in range(height):
         for col in range(width):
             if inside[row, col] and darkness[row, col] >= threshold:
-                core[k] = image[row, col]
+                core[image[row, col]] += 1
                 k += 1
     # one ink level: a plane through the core pixels, tried too, follows the partly covered
     # pixels at the core's rim and moved the centroids more than it helped (patch corpus)
-    ink = _median(core[:k])
+    ink = _histogram_median(core, k)
     # coverage = (background - I) / (background - ink), both local: light multiplies ink and
     # surface alike and a surface's shade adds to the background only, so neither a light
     # gradient nor a shaded table weights one side of the marker more

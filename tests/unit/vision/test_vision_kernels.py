@@ -19,6 +19,9 @@ from vision.blob_kernel import (
     MEASURED,
     NO_BLOB,
     UNFINISHED,
+    _histogram_median,
+    _median,
+    _order_pair,
     close_cross,
     dilate,
     measure_core,
@@ -317,3 +320,41 @@ def test_class_scores_agree_with_scipy_gaussians(rng) -> None:
         assert distance == pytest.approx(
             difference @ np.linalg.solve(covariances[best], difference), rel=CLASS_RTOL
         )
+
+
+def _sample(rng: np.random.Generator) -> np.ndarray:
+    """Values as the kernels select from: residuals (float64), darkness (float32), with ties,
+    a constant run, an outlier, a single value."""
+    n = int(rng.integers(1, 900))
+    kind = int(rng.integers(5))
+    if kind == 0:
+        return rng.normal(0.0, 3.0, n)
+    if kind == 1:
+        return rng.normal(0.0, 3.0, n).astype(np.float32)
+    if kind == 2:
+        return rng.integers(0, 4, n).astype(np.float64)  # many ties
+    if kind == 3:
+        return np.full(n, 2.5)
+    return np.r_[rng.normal(0.0, 1.0, n), 1e9]  # one far outlier squeezes the bins
+
+
+def test_order_statistics_agree_with_numpy(rng) -> None:
+    """`_order_pair` against np.partition, `_median` against np.median (exact: both pick
+    values, and the mean of two is taken in float64 in both)."""
+    for _ in range(400):
+        values = _sample(rng)
+        k = int(rng.integers(values.size))
+        second = min(k + 1, values.size - 1)
+        expected = np.partition(values, (k, second))
+        assert _order_pair(values, k) == (float(expected[k]), float(expected[second]))
+        assert _median(values) == float(np.median(values.astype(np.float64)))
+        before = values.copy()
+        _median(values)
+        np.testing.assert_array_equal(values, before)  # not reordered
+
+
+def test_histogram_median_agrees_with_numpy(rng) -> None:
+    for _ in range(400):
+        levels = rng.integers(0, int(rng.integers(1, 257)), int(rng.integers(1, 900)))
+        counts = np.bincount(levels, minlength=256).astype(np.int64)
+        assert _histogram_median(counts, levels.size) == float(np.median(levels))
