@@ -47,6 +47,9 @@ def _order_pair(values: np.ndarray, k: int) -> tuple[float, float]:
     if not high > low:
         return np.float64(low), np.float64(low)
     scale = (_SELECT_BINS - 1) / (high - low)
+    if not np.isfinite(scale):  # a range too narrow to divide into bins: sort them all
+        ordered = np.sort(values)
+        return np.float64(ordered[k]), np.float64(ordered[second])
     counts = np.zeros(_SELECT_BINS, np.int64)
     for i in range(n):
         counts[int((values[i] - low) * scale)] += 1

@@ -324,9 +324,11 @@ def test_class_scores_agree_with_scipy_gaussians(rng) -> None:
 
 def _sample(rng: np.random.Generator) -> np.ndarray:
     """Values as the kernels select from: residuals (float64), darkness (float32), with ties,
-    a constant run, an outlier, a single value."""
+    a constant run, an outlier, a single value; and a range too narrow to bin."""
     n = int(rng.integers(1, 900))
-    kind = int(rng.integers(5))
+    kind = int(rng.integers(6))
+    if kind == 5:  # a range too narrow for bins (subnormal differences)
+        return rng.integers(0, 3, n) * 5e-324
     if kind == 0:
         return rng.normal(0.0, 3.0, n)
     if kind == 1:
