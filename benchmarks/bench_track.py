@@ -21,11 +21,11 @@ machine). Drawn-shape tracking decodes the luma plane only (vision.video.iter_fr
 no BGR conversion, 2.1-3.1 ms of CPU) and, in its own thread, measures four search windows per
 frame: each a threshold, its contours and one blob measured on its own background (the
 compiled kernels of vision/blob_kernel.py, vision/shape_kernel.py and vision/cam_axis.py) and
-classed, 1.6 ms of CPU per frame on pre-decoded frames (4.1 ms before those kernels; the
+classed, 1.5-1.6 ms of CPU per frame on pre-decoded frames (4.1 ms before those kernels; the
 outputs on this clip agree to 1e-11). Running beside the decoder, that thread's CPU per frame
 grows to 2.0-2.9 ms (the two threads share the machine's caches and cores), so the wall
-ratio swings with the machine's load: 0.778 and 0.790 (CPU ratios 0.644 and 0.657) in two
-full runs, 0.74-0.85 in three runs of this section alone on its 30 s clip; 0.62-0.79 on the
+ratio swings with the machine's load: 0.766-0.796 (CPU ratios 0.63-0.66) in four full runs,
+0.74-0.85 in three runs of this section alone on its 30 s clip; 0.62-0.79 on the
 10 s clip of --quick, whose first frame's size search (nine whole-frame detections, 45-75
 ms) and luma table (25-35 ms) weigh three times more. On a loaded machine the ratio falls
 towards the ratio of CPU times.
