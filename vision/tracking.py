@@ -127,7 +127,7 @@ class ShapeTracker:
         """Gate radius [px]: wider with every frame missed, but not for a cam marker whose
         prediction the other one gives (`_from_partner`), which is as good as a fresh one."""
         base = self.gate_px if self.gate_px is not None else GATE_SIZES * track.size
-        if track.misses and track.kind != SQUARE and self._from_partner(track) is not None:
+        if track.misses and self._from_partner(track) is not None:
             return base
         return base * (1 + track.misses)
 
@@ -206,7 +206,7 @@ class ShapeTracker:
             gate = self.gate(track)
             if track.misses > self.max_misses:  # lost: a square near where it was, a cam
                 # marker anywhere, the nearest to where the other one places it (or was)
-                if track.kind == SQUARE or self._from_partner(track) is None:
+                if self._from_partner(track) is None:
                     px, py = track.x, track.y
                 gate = REACQUIRE_SIZES * track.size if track.kind == SQUARE else np.inf
             elif wide and track.kind == SQUARE:
@@ -247,14 +247,15 @@ class ShapeTracker:
         return mx + cos * dx - sin * dy, my + sin * dx + cos * dy
 
     def _from_partner(self, track: Track) -> tuple[float, float] | None:
-        """Position [px] of a missing cam marker given by the other one, or None.
+        """Position [px] of a missing cam marker given by the other one, or None (also for a
+        square, which no other marker places).
 
         The cam is rigid: once its axis is confirmed, a cam marker missed while the other one
         was seen in the last frame is where the cam's turn puts it (`_placed`). Its last
         position, some frames old, turned by the last rate would drift with every frame it
         stays hidden.
         """
-        if not self.axis.confirmed or track.misses == 0:
+        if track.kind not in (CIRCLE, CROSS) or not self.axis.confirmed or track.misses == 0:
             return None
         partner = self.tracks.get("cross" if track.kind == CIRCLE else "circle")
         if partner is None or partner.misses > 0:
