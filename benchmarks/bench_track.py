@@ -24,7 +24,7 @@ compiled kernels of vision/blob_kernel.py, vision/shape_kernel.py and vision/cam
 classed, 1.5-1.6 ms of CPU per frame on pre-decoded frames (4.1 ms before those kernels; the
 outputs on this clip agree to 1e-11). Running beside the decoder, that thread's CPU per frame
 grows to 2.0-2.9 ms (the two threads share the machine's caches and cores), so the wall
-ratio swings with the machine's load: 0.766-0.796 (CPU ratios 0.63-0.66) in four full runs,
+ratio swings with the machine's load: 0.766-0.796 (CPU ratios 0.627-0.657) in five full runs,
 0.74-0.85 in three runs of this section alone on its 30 s clip; 0.62-0.79 on the
 10 s clip of --quick, whose first frame's size search (nine whole-frame detections, 45-75
 ms) and luma table (25-35 ms) weigh three times more. On a loaded machine the ratio falls
